@@ -1,0 +1,142 @@
+"""Encounter life cycle: when avoidance starts (Eq. 14), what it is, when it ends.
+
+For each target the own ship is in one of two states of Eq. (14):
+
+* **global** (Target = 0): range x >= m + v*t, or no risk of collision;
+* **local avoidance** (Target = 1): range x < m + v*t *and* the predicted closest
+  approach (both vessels holding course and speed) is under the safe distance m
+  and still ahead (TCPA > 0).
+
+Choices beyond the paper, as a seaman would expect them:
+
+* v in ``m + v*t`` is the larger of the own speed and the closing speed, so a fast
+  target closing on a slow own ship is met as early as a fast own ship would be;
+  t is ``lookahead_s`` (default 10 s).
+* The risk test (CPA < m) keeps the boat from manoeuvring for a ship that will
+  pass clear anyway.
+* The encounter class and the own ship's course and speed are judged once, when
+  the encounter starts, and kept until it ends: a give-way vessel stays give-way.
+* The encounter ends when the range has opened past m (range > m and the
+  closest approach has passed), as in the paper's Sec. 2.1.
+* A stand-on vessel (crossing stand-on, overtaken) keeps course and speed; if the
+  predicted closest approach is still under m within ``rule17_tcpa_s`` of it, the
+  give-way vessel has not acted in time and the own ship acts by Rule 17:
+  alter to starboard (Rule 17(c): never to port for a vessel on her own port side).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from usv_guidance.colregs import Action, EncounterType, classify, cpa_tcpa, planned_action
+from usv_guidance.geometry import velocity_en
+from usv_guidance.messages import EncounterEvent, OwnShip, Target
+
+
+@dataclass(frozen=True)
+class EncounterParams:
+    safe_distance_m: float = 3.0   # the paper's m
+    lookahead_s: float = 10.0      # the paper's t in Eq. (14)
+    rule17_tcpa_s: float = 5.0     # stand-on acts when the close approach is this near in time
+
+    def __post_init__(self) -> None:
+        if not (self.safe_distance_m > 0 and self.lookahead_s >= 0 and self.rule17_tcpa_s >= 0):
+            raise ValueError("safe distance must be positive and times non-negative")
+
+
+@dataclass
+class Encounter:
+    other: str
+    type: EncounterType
+    action: Action
+    t_start_s: float
+    ref_heading_deg: float      # own heading when the encounter started
+    ref_speed_mps: float        # own speed when the encounter started
+    range_m: float = math.inf
+    cpa_m: float = math.inf
+    tcpa_s: float = 0.0
+    avoid_heading_deg: float | None = None   # the heading chosen to give way, held while it clears
+
+
+@dataclass(frozen=True)
+class TargetGeometry:
+    target: Target
+    range_m: float
+    cpa_m: float
+    tcpa_s: float
+    closing_mps: float
+
+
+def target_geometry(own: OwnShip, target: Target) -> TargetGeometry:
+    rx = target.east_m - own.east_m
+    ry = target.north_m - own.north_m
+    ove, ovn = velocity_en(own.heading_deg, own.speed_mps)
+    tve, tvn = velocity_en(target.cog_deg, target.sog_mps)
+    vx, vy = tve - ove, tvn - ovn
+    rng = math.hypot(rx, ry)
+    cpa, tcpa = cpa_tcpa(rx, ry, vx, vy)
+    closing = -(rx * vx + ry * vy) / rng if rng > 0 else 0.0
+    return TargetGeometry(target, rng, cpa, tcpa, closing)
+
+
+class EncounterBook:
+    """Keeps the own ship's open encounters, one per target id."""
+
+    def __init__(self, params: EncounterParams) -> None:
+        self.params = params
+        self.open: dict[str, Encounter] = {}
+
+    def reset(self) -> None:
+        self.open.clear()
+
+    def trigger_range_m(self, own_speed_mps: float, closing_mps: float) -> float:
+        p = self.params
+        # Eq. (14): local avoidance while m <= x < m + v*t (and below m, too late not to act)
+        return p.safe_distance_m + max(own_speed_mps, closing_mps) * p.lookahead_s
+
+    def update(
+        self, own: OwnShip, targets: Sequence[Target]
+    ) -> tuple[list[tuple[Encounter, TargetGeometry]], list[EncounterEvent]]:
+        p = self.params
+        m = p.safe_distance_m
+        events: list[EncounterEvent] = []
+        active: list[tuple[Encounter, TargetGeometry]] = []
+        seen = set()
+        for target in targets:
+            seen.add(target.target_id)
+            geo = target_geometry(own, target)
+            enc = self.open.get(target.target_id)
+            if enc is None:
+                at_risk = geo.cpa_m < m and geo.tcpa_s > 0
+                if not (at_risk and geo.range_m < self.trigger_range_m(own.speed_mps, geo.closing_mps)):
+                    continue
+                kind = classify(
+                    own.east_m, own.north_m, own.heading_deg, own.speed_mps,
+                    target.east_m, target.north_m, target.cog_deg, target.sog_mps,
+                )
+                enc = Encounter(target.target_id, kind, planned_action(kind), own.t_s, own.heading_deg, own.speed_mps)
+                self.open[target.target_id] = enc
+                events.append(self._event(own.t_s, enc, geo, started=True))
+            elif geo.range_m > m and geo.tcpa_s <= 0:
+                events.append(self._event(own.t_s, enc, geo, started=False))
+                del self.open[target.target_id]
+                continue
+            enc.range_m, enc.cpa_m, enc.tcpa_s = geo.range_m, geo.cpa_m, geo.tcpa_s
+            if enc.action is Action.KEEP and geo.cpa_m < m and 0 < geo.tcpa_s <= p.rule17_tcpa_s:
+                enc.action = Action.RULE17
+                events.append(self._event(own.t_s, enc, geo, started=True))
+            active.append((enc, geo))
+        for gone in [k for k in self.open if k not in seen]:
+            enc = self.open.pop(gone)
+            events.append(
+                EncounterEvent(own.t_s, gone, str(enc.type), "target lost", False, math.nan, math.nan, math.nan)
+            )
+        return active, events
+
+    @staticmethod
+    def _event(t_s: float, enc: Encounter, geo: TargetGeometry, *, started: bool) -> EncounterEvent:
+        return EncounterEvent(
+            t_s, enc.other, str(enc.type), str(enc.action), started, geo.range_m, geo.cpa_m, geo.tcpa_s
+        )

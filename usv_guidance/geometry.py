@@ -1,0 +1,58 @@
+"""Angles and planar geometry in the nautical convention (0 = north, clockwise).
+
+The only implementations of angle wrapping, bearings and heading vectors in the
+package: everything else calls these.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def wrap_deg_360(angle_deg):
+    """Wrap an angle (scalar or array) to [0, 360)."""
+    wrapped = np.mod(angle_deg, 360.0)
+    # np.mod(-1e-17, 360) == 360.0 in floating point; fold it back to 0.
+    wrapped = np.where(wrapped >= 360.0, 0.0, wrapped)
+    return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
+
+
+def wrap_deg_180(angle_deg):
+    """Wrap an angle (scalar or array) to [-180, 180)."""
+    wrapped = np.mod(np.asarray(angle_deg, dtype=float) + 180.0, 360.0) - 180.0
+    return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
+
+
+def bearing_deg(d_east_m, d_north_m):
+    """Bearing of the vector (d_east, d_north), degrees in [0, 360), 0 = north."""
+    return wrap_deg_360(np.degrees(np.arctan2(d_east_m, d_north_m)))
+
+
+def heading_to_unit(heading_deg):
+    """Unit vector (east, north) of a heading: (sin h, cos h)."""
+    rad = np.radians(heading_deg)
+    return np.sin(rad), np.cos(rad)
+
+
+def velocity_en(heading_deg: float, speed_mps: float) -> tuple[float, float]:
+    """Velocity (east, north) in m/s of a vessel on ``heading_deg`` at ``speed_mps``."""
+    rad = math.radians(heading_deg)
+    return speed_mps * math.sin(rad), speed_mps * math.cos(rad)
+
+
+def slew(current: float, commanded: float, max_step: float) -> float:
+    """Move ``current`` toward ``commanded`` by at most ``max_step`` (scalars)."""
+    delta = commanded - current
+    if delta > max_step:
+        return current + max_step
+    if delta < -max_step:
+        return current - max_step
+    return commanded
+
+
+def slew_heading_deg(current_deg: float, commanded_deg: float, max_step_deg: float) -> float:
+    """Turn from ``current_deg`` toward ``commanded_deg`` the short way, by at most ``max_step_deg``."""
+    delta = wrap_deg_180(commanded_deg - current_deg)
+    return wrap_deg_360(current_deg + max(-max_step_deg, min(max_step_deg, delta)))

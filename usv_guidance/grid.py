@@ -1,0 +1,237 @@
+"""Occupancy grid of the static environment (paper Sec. 2.2).
+
+Cells are squares of ``cell_size_m``; cell ``(ix, iy)`` covers east
+``[origin_e + ix*c, origin_e + (ix+1)*c)`` and north likewise. ``occupied[ix, iy]``
+is the paper's binary "1 = obstacle" map.
+
+Obstacle distances come from one Euclidean distance transform of the map,
+computed once after the last change (scipy's feature transform gives, for each
+cell, the nearest occupied cell); a query is then an index lookup plus the exact
+distance from the point to that cell's square. No query ever scans the list of
+obstacles.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+from scipy import ndimage
+
+
+class OccupancyGrid:
+    """Binary occupancy grid with fast obstacle-distance and segment queries."""
+
+    def __init__(
+        self,
+        width: int,
+        height: int,
+        cell_size_m: float = 1.0,
+        origin_m: tuple[float, float] = (0.0, 0.0),
+    ) -> None:
+        if width < 1 or height < 1:
+            raise ValueError("grid width and height must be at least one cell")
+        if not cell_size_m > 0:
+            raise ValueError("cell_size_m must be positive")
+        self.width = int(width)
+        self.height = int(height)
+        self.cell_size_m = float(cell_size_m)
+        self.origin_m = (float(origin_m[0]), float(origin_m[1]))
+        self.occupied = np.zeros((self.width, self.height), dtype=bool)
+        self._nearest: tuple[np.ndarray, np.ndarray] | None = None
+
+    # --- frames --------------------------------------------------------------
+    @property
+    def size_m(self) -> tuple[float, float]:
+        return self.width * self.cell_size_m, self.height * self.cell_size_m
+
+    def world2cellf(self, east_m, north_m):
+        """Continuous cell coordinates (cells) of world points (vectorised)."""
+        return (
+            (np.asarray(east_m, dtype=float) - self.origin_m[0]) / self.cell_size_m,
+            (np.asarray(north_m, dtype=float) - self.origin_m[1]) / self.cell_size_m,
+        )
+
+    def world2cell(self, east_m: float, north_m: float) -> tuple[int, int]:
+        """Index of the cell that contains a world point (may lie outside the grid)."""
+        fx, fy = self.world2cellf(east_m, north_m)
+        return int(math.floor(fx)), int(math.floor(fy))
+
+    def cell2world(self, ix, iy):
+        """World coordinates of the centre of cell(s) ``(ix, iy)``."""
+        return (
+            self.origin_m[0] + (np.asarray(ix, dtype=float) + 0.5) * self.cell_size_m,
+            self.origin_m[1] + (np.asarray(iy, dtype=float) + 0.5) * self.cell_size_m,
+        )
+
+    def in_bounds_cell(self, ix, iy):
+        return (ix >= 0) & (ix < self.width) & (iy >= 0) & (iy < self.height)
+
+    def contains(self, east_m, north_m):
+        """True where a world point lies on the grid (vectorised)."""
+        fx, fy = self.world2cellf(east_m, north_m)
+        return (fx >= 0) & (fx < self.width) & (fy >= 0) & (fy < self.height)
+
+    def is_occupied(self, east_m, north_m):
+        """True where a world point lies in an occupied cell; off-grid points are free water."""
+        fx, fy = self.world2cellf(east_m, north_m)
+        ix = np.floor(fx).astype(int)
+        iy = np.floor(fy).astype(int)
+        inside = self.in_bounds_cell(ix, iy)
+        hit = self.occupied[np.clip(ix, 0, self.width - 1), np.clip(iy, 0, self.height - 1)] & inside
+        return bool(hit) if np.ndim(hit) == 0 else hit
+
+    # --- marking ---------------------------------------------------------------
+    def _changed(self) -> None:
+        self._nearest = None
+
+    def mark_cells(self, cells: Iterable[Sequence[int]]) -> "OccupancyGrid":
+        """Mark cells ``[ix, iy]`` occupied; cells off the grid are an error."""
+        for ix, iy in cells:
+            if not self.in_bounds_cell(ix, iy):
+                raise ValueError(f"cell [{ix}, {iy}] is outside the {self.width} x {self.height} grid")
+            self.occupied[ix, iy] = True
+        self._changed()
+        return self
+
+    def _cell_centres(self):
+        ix, iy = np.meshgrid(np.arange(self.width), np.arange(self.height), indexing="ij")
+        return self.cell2world(ix, iy)
+
+    def mark_points(self, points_m: Iterable[Sequence[float]]) -> "OccupancyGrid":
+        """Mark the cells that contain world points (points off the grid are ignored)."""
+        for east, north in points_m:
+            ix, iy = self.world2cell(east, north)
+            if self.in_bounds_cell(ix, iy):
+                self.occupied[ix, iy] = True
+        self._changed()
+        return self
+
+    def mark_circle(self, centre_m: Sequence[float], radius_m: float) -> "OccupancyGrid":
+        """Mark every cell whose square intersects the disc (conservative for obstacles)."""
+        cx, cy = self.world2cellf(centre_m[0], centre_m[1])
+        r = radius_m / self.cell_size_m
+        ix, iy = np.meshgrid(np.arange(self.width), np.arange(self.height), indexing="ij")
+        # distance from the disc centre to the nearest point of each cell square
+        dx = np.maximum(np.maximum(ix - cx, 0.0), cx - (ix + 1))
+        dy = np.maximum(np.maximum(iy - cy, 0.0), cy - (iy + 1))
+        self.occupied |= dx * dx + dy * dy <= r * r
+        self._changed()
+        return self
+
+    def mark_polygon(self, vertices_m: Sequence[Sequence[float]], *, inside: bool = True) -> "OccupancyGrid":
+        """Mark cells whose centre lies inside (``inside=True``) or outside the polygon.
+
+        Cells that the polygon's edges cross are marked too when marking the inside,
+        so that a thin obstacle is never lost between cell centres.
+        """
+        from matplotlib.path import Path  # point-in-polygon, well tested
+
+        verts = np.asarray(vertices_m, dtype=float)
+        if verts.ndim != 2 or verts.shape[0] < 3 or verts.shape[1] != 2:
+            raise ValueError("a polygon needs at least three [east, north] vertices")
+        ce, cn = self._cell_centres()
+        centres_in = Path(verts).contains_points(np.column_stack([ce.ravel(), cn.ravel()]))
+        centres_in = centres_in.reshape(self.width, self.height)
+        if inside:
+            mask = centres_in
+            closed = np.vstack([verts, verts[:1]])
+            for a, b in zip(closed[:-1], closed[1:]):
+                n = max(2, int(math.ceil(np.hypot(*(b - a)) / (0.25 * self.cell_size_m))) + 1)
+                t = np.linspace(0.0, 1.0, n)[:, None]
+                pts = a + t * (b - a)
+                fx, fy = self.world2cellf(pts[:, 0], pts[:, 1])
+                ix, iy = np.floor(fx).astype(int), np.floor(fy).astype(int)
+                ok = self.in_bounds_cell(ix, iy)
+                mask[ix[ok], iy[ok]] = True
+        else:
+            mask = ~centres_in
+        self.occupied |= mask
+        self._changed()
+        return self
+
+    # --- queries ---------------------------------------------------------------
+    def _nearest_obstacle_cells(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._nearest is None:
+            if self.occupied.any():
+                _, idx = ndimage.distance_transform_edt(~self.occupied, return_indices=True)
+                self._nearest = (idx[0], idx[1])
+            else:
+                self._nearest = (np.empty(0, int), np.empty(0, int))
+        return self._nearest
+
+    def nearest_obstacle_point_cells(self, fx, fy):
+        """Nearest point (cell coordinates) of the occupied cell nearest to each query point's cell.
+
+        Returns ``(ox, oy)``; ``inf`` on an empty map. Points off the grid are measured
+        from the nearest edge cell.
+        """
+        fx = np.asarray(fx, dtype=float)
+        fy = np.asarray(fy, dtype=float)
+        nx, ny = self._nearest_obstacle_cells()
+        if nx.size == 0:
+            return np.full(np.shape(fx), np.inf), np.full(np.shape(fy), np.inf)
+        ix = np.clip(np.floor(fx).astype(int), 0, self.width - 1)
+        iy = np.clip(np.floor(fy).astype(int), 0, self.height - 1)
+        ox = nx[ix, iy]
+        oy = ny[ix, iy]
+        return np.clip(fx, ox, ox + 1), np.clip(fy, oy, oy + 1)
+
+    def obstacle_distance_cells(self, fx, fy):
+        """Distance in cells from continuous cell coordinates to the nearest obstacle.
+
+        Exact distance to the square of the occupied cell nearest to the point's own
+        cell (0 inside an obstacle, ``inf`` on an empty map).
+        """
+        ox, oy = self.nearest_obstacle_point_cells(fx, fy)
+        with np.errstate(invalid="ignore"):
+            return np.hypot(np.asarray(fx) - ox, np.asarray(fy) - oy)
+
+    def obstacle_distance_m(self, east_m, north_m):
+        """Distance in metres from world points to the nearest obstacle (see above)."""
+        fx, fy = self.world2cellf(east_m, north_m)
+        return self.obstacle_distance_cells(fx, fy) * self.cell_size_m
+
+    def segments_free_cells(self, fx0: float, fy0: float, fx1, fy1, *, allow_off_grid: bool = False):
+        """For segments from one start to many ends (cell coordinates): True where no occupied cell is touched.
+
+        Each segment is sampled at most half a cell apart; consecutive samples lie in
+        the same or adjacent cells, and for a diagonal step both side cells are
+        checked too, so a segment can never slip through an obstacle's corner.
+        With ``allow_off_grid`` False, a segment that leaves the grid is not free.
+        """
+        fx1 = np.atleast_1d(np.asarray(fx1, dtype=float))
+        fy1 = np.atleast_1d(np.asarray(fy1, dtype=float))
+        length = np.hypot(fx1 - fx0, fy1 - fy0)
+        n = max(2, int(math.ceil(float(length.max(initial=0.0)) / 0.5)) + 1)
+        t = np.linspace(0.0, 1.0, n)[None, :]
+        sx = fx0 + (fx1[:, None] - fx0) * t
+        sy = fy0 + (fy1[:, None] - fy0) * t
+        ix = np.floor(sx).astype(int)
+        iy = np.floor(sy).astype(int)
+        inside = (ix >= 0) & (ix < self.width) & (iy >= 0) & (iy < self.height)
+        cx = np.clip(ix, 0, self.width - 1)
+        cy = np.clip(iy, 0, self.height - 1)
+        occ = self.occupied
+        hit = occ[cx, cy] & inside
+        # side cells of each step between consecutive samples
+        ax, ay, bx, by = cx[:, :-1], cy[:, :-1], cx[:, 1:], cy[:, 1:]
+        side = (occ[ax, by] & inside[:, 1:]) | (occ[bx, ay] & inside[:, :-1])
+        blocked = hit.any(axis=1) | side.any(axis=1)
+        if not allow_off_grid:
+            blocked |= ~inside.all(axis=1)
+        return ~blocked
+
+    def segment_free(self, start_m: Sequence[float], end_m: Sequence[float], *, allow_off_grid: bool = False) -> bool:
+        fx0, fy0 = self.world2cellf(start_m[0], start_m[1])
+        fx1, fy1 = self.world2cellf(end_m[0], end_m[1])
+        return bool(self.segments_free_cells(float(fx0), float(fy0), fx1, fy1, allow_off_grid=allow_off_grid)[0])
+
+    def free_cells(self) -> np.ndarray:
+        return np.argwhere(~self.occupied)
+
+    def copy(self) -> "OccupancyGrid":
+        other = OccupancyGrid(self.width, self.height, self.cell_size_m, self.origin_m)
+        other.occupied = self.occupied.copy()
+        return other

@@ -1,0 +1,59 @@
+"""Kinematic vessel model, Eq. (1), with bounded turn rate and acceleration.
+
+Defaults describe a small survey USV (about 2 m hull) of the size the paper's
+20 x 20 m scenarios imply: it turns at up to 90 deg/s and changes speed by up to
+1 m/s each second. A real boat is described by its own ``VesselLimits``.
+
+One deliberate choice beyond the paper: the position advances with the heading
+and speed *after* this step's command has been applied (semi-implicit Euler),
+so that the move a planner predicts with :func:`step` is exactly the move the
+simulator makes. The paper's Eq. (1) uses the previous speed; with Delta t = 1 s
+and the paper's instantaneous grid moves the two agree.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from usv_guidance.geometry import slew, slew_heading_deg
+
+
+@dataclass(frozen=True)
+class VesselLimits:
+    max_turn_rate_deg_s: float = 90.0
+    max_accel_mps2: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (self.max_turn_rate_deg_s > 0 and self.max_accel_mps2 > 0):
+            raise ValueError("turn rate and acceleration limits must be positive")
+
+
+@dataclass(frozen=True)
+class KinematicState:
+    east_m: float
+    north_m: float
+    heading_deg: float
+    speed_mps: float
+
+
+def reachable_speed(speed_mps: float, commanded_mps: float, dt_s: float, limits: VesselLimits) -> float:
+    """Speed after one step toward ``commanded_mps`` under the acceleration limit (never negative)."""
+    return max(0.0, slew(speed_mps, commanded_mps, limits.max_accel_mps2 * dt_s))
+
+
+def step(
+    state: KinematicState,
+    commanded_heading_deg: float,
+    commanded_speed_mps: float,
+    dt_s: float,
+    limits: VesselLimits,
+) -> KinematicState:
+    """Advance one step of ``dt_s`` seconds toward the commanded heading and speed."""
+    heading = slew_heading_deg(state.heading_deg, commanded_heading_deg, limits.max_turn_rate_deg_s * dt_s)
+    speed = reachable_speed(state.speed_mps, commanded_speed_mps, dt_s, limits)
+    rad = math.radians(heading)
+    # Eq. (1), east = sin, north = cos in the nautical convention
+    east = state.east_m + speed * dt_s * math.sin(rad)
+    north = state.north_m + speed * dt_s * math.cos(rad)
+    return KinematicState(east, north, heading, speed)

@@ -1,0 +1,71 @@
+"""Small frozen messages passed between the parts (units in every field name)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class OwnShip:
+    """The own ship's state in the local frame."""
+
+    east_m: float
+    north_m: float
+    heading_deg: float
+    speed_mps: float
+    t_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class Target:
+    """Another vessel as a tracker reports it: position now, course and speed over ground."""
+
+    target_id: str
+    east_m: float
+    north_m: float
+    cog_deg: float
+    sog_mps: float
+    mmsi: int | None = None
+
+
+@dataclass(frozen=True)
+class EncounterEvent:
+    """An encounter started or ended; ``type`` and ``action`` are COLREGS words."""
+
+    t_s: float
+    other: str
+    type: str
+    action: str
+    started: bool
+    range_m: float
+    cpa_m: float
+    tcpa_s: float
+
+    def describe(self) -> str:
+        verb = "" if self.started else "ended: "
+        return (
+            f"{verb}{self.type} with {self.other}: {self.action} "
+            f"(range {self.range_m:.1f} m, CPA {self.cpa_m:.1f} m in {self.tcpa_s:.1f} s)"
+        )
+
+
+@dataclass(frozen=True)
+class Move:
+    """What a planner decided for the next control step.
+
+    ``mode`` is one of ``global`` (Eq. 14 = 0: following the goal / global path),
+    ``local`` (Eq. 14 = 1: avoiding another vessel), ``arrived``, ``stuck`` (the
+    planner cannot make progress and says so honestly) or ``blocked`` (no
+    collision-free move exists this step; the vessel holds position).
+    ``discrimination`` is the paper's v_status: true while escaping a local minimum.
+    """
+
+    target_east_m: float
+    target_north_m: float
+    heading_deg: float
+    speed_mps: float
+    mode: str
+    reason: str = ""
+    discrimination: bool = False
+    potential: float = float("nan")
+    events: tuple[EncounterEvent, ...] = field(default=())

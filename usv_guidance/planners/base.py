@@ -1,0 +1,200 @@
+"""The one planner interface, and the candidate machinery that grid planners share.
+
+A planner looks at a ring of candidate points around the own ship, ``R`` cells
+away (``R`` = the distance sailed in one step, at least 1.5 cells so that every
+candidate lies in another cell), in ``n_headings`` evenly spaced directions plus
+the current heading and the bearing to the goal. Potentials are evaluated only
+at those points ("only where the planner looks"). A candidate is feasible when
+the straight segment to it touches no occupied cell and stays on the grid.
+
+The chosen direction becomes a command that the vessel model can fly this step:
+speed is capped so the boat can stop at the goal and before the nearest rock
+(v <= sqrt(2 a d)), and the predicted one-step move (same kinematic model as the
+simulator, turn-rate limited) is checked again; when it is not free the speed is
+reduced, and then the nearest free heading in the reachable turn window is taken.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from usv_guidance.encounters import EncounterParams
+from usv_guidance.fields import FieldParams
+from usv_guidance.geometry import bearing_deg, wrap_deg_180, wrap_deg_360
+from usv_guidance.grid import OccupancyGrid
+from usv_guidance.kinematics import KinematicState, VesselLimits, reachable_speed, step
+from usv_guidance.messages import Move, OwnShip, Target
+
+ESCAPES = ("wavefront", "virtual")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Parameters shared by the planners, with documented defaults.
+
+    * ``fields``: Table 2 (xi, eta, rho0 in cells).
+    * ``encounters``: safe distance m, Eq. (14) look-ahead t, Rule 17 timing.
+    * ``limits``: the own ship's turn rate and acceleration.
+    * ``dt_s``: control step (the paper's Delta t, 1 s).
+    * ``n_headings``: directions on the candidate ring (32 = every 11.25 deg).
+    * ``escape``: LSDA-APF's local-minimum escape, ``wavefront`` (default, see
+      ``lsda_apf``) or ``virtual`` (the paper's Eq. 11 exactly as written).
+    * ``min_alteration_deg`` / ``max_alteration_deg``: a starboard alteration for a
+      give-way, head-on or overtaking encounter is at least 30 deg (Rule 8(b):
+      large enough to be readily apparent) and at most 120 deg from the course
+      held when the encounter started.
+    * ``escape_exit_fraction``: the wavefront escape ends once the potential has
+      fallen below this fraction of the potential at the trap.
+    """
+
+    fields: FieldParams = field(default_factory=FieldParams)
+    encounters: EncounterParams = field(default_factory=EncounterParams)
+    limits: VesselLimits = field(default_factory=VesselLimits)
+    dt_s: float = 1.0
+    n_headings: int = 32
+    escape: str = "wavefront"
+    min_alteration_deg: float = 30.0
+    max_alteration_deg: float = 120.0
+    escape_exit_fraction: float = 0.9
+
+    def __post_init__(self) -> None:
+        if self.escape not in ESCAPES:
+            raise ValueError(f"escape must be one of {', '.join(ESCAPES)}, not {self.escape!r}")
+        if self.dt_s <= 0 or self.n_headings < 4:
+            raise ValueError("dt_s must be positive and n_headings at least 4")
+
+
+@dataclass(frozen=True)
+class Ring:
+    """Candidate points (cell coordinates) and the headings that lead to them."""
+
+    headings_deg: np.ndarray
+    fx: np.ndarray
+    fy: np.ndarray
+    free: np.ndarray
+    radius_cells: float
+
+
+class Planner(ABC):
+    """Decides the next move of one vessel. One instance per vessel; ``reset`` between runs."""
+
+    name = "planner"
+
+    def __init__(self, grid: OccupancyGrid, config: PlannerConfig | None = None) -> None:
+        self.grid = grid
+        self.config = config or PlannerConfig()
+        base = np.arange(self.config.n_headings) * (360.0 / self.config.n_headings)
+        self._base_headings = base
+        self._base_sin = np.sin(np.radians(base))
+        self._base_cos = np.cos(np.radians(base))
+
+    def reset(self) -> None:
+        """Forget everything learnt during a run (encounters, traps)."""
+
+    @abstractmethod
+    def plan(
+        self,
+        own: OwnShip,
+        goal_m: tuple[float, float] | None,
+        cruise_speed_mps: float,
+        targets: Sequence[Target] = (),
+    ) -> Move:
+        """The next move toward ``goal_m`` at up to ``cruise_speed_mps``, given the other vessels."""
+
+    # --- shared helpers ---------------------------------------------------------
+    def arrival_radius_m(self) -> float:
+        """A vessel within half a cell of its goal has arrived."""
+        return 0.5 * self.grid.cell_size_m
+
+    def arrived(self, own: OwnShip, goal_m: tuple[float, float]) -> Move | None:
+        if math.hypot(goal_m[0] - own.east_m, goal_m[1] - own.north_m) <= self.arrival_radius_m():
+            return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "arrived", "within half a cell of the goal", potential=0.0)
+        return None
+
+    def ring(self, own: OwnShip, goal_m: tuple[float, float], cruise_speed_mps: float) -> Ring:
+        grid = self.grid
+        px, py = grid.world2cellf(own.east_m, own.north_m)
+        gx, gy = grid.world2cellf(goal_m[0], goal_m[1])
+        radius = max(cruise_speed_mps * self.config.dt_s / grid.cell_size_m, 1.5)
+        goal_bearing = float(bearing_deg(gx - px, gy - py))
+        headings = np.concatenate([self._base_headings, [own.heading_deg, goal_bearing]])
+        sin = np.concatenate([self._base_sin, [math.sin(math.radians(own.heading_deg)), math.sin(math.radians(goal_bearing))]])
+        cos = np.concatenate([self._base_cos, [math.cos(math.radians(own.heading_deg)), math.cos(math.radians(goal_bearing))]])
+        fx = px + radius * sin
+        fy = py + radius * cos
+        rho_goal = math.hypot(gx - px, gy - py)
+        if rho_goal <= radius:  # the goal itself is a candidate
+            fx[-1], fy[-1] = float(gx), float(gy)
+        free = grid.segments_free_cells(float(px), float(py), fx, fy)
+        return Ring(headings, fx, fy, free, radius)
+
+    @staticmethod
+    def pick_descent(ring: Ring, u_now: float, u_end: np.ndarray, own_heading_deg: float, mask=None) -> int | None:
+        """Steepest-descent candidate, preferring the smallest turn among near-best ones.
+
+        Among feasible candidates that lower the potential, those that achieve at least
+        90 % of the best decrease are "as good"; of those the one closest to the
+        present heading wins. That keeps the course steady (fewer inflection points,
+        Eq. 15's heading-change cost) without ever accepting an increase.
+        """
+        ok = ring.free & (u_end < u_now)
+        if mask is not None:
+            ok &= mask
+        if not ok.any():
+            return None
+        dec = np.where(ok, u_now - u_end, -np.inf)
+        good = ok & (dec >= 0.9 * dec.max())
+        turn = np.where(good, np.abs(wrap_deg_180(ring.headings_deg - own_heading_deg)), np.inf)
+        return int(np.argmin(turn))
+
+    def command(
+        self,
+        own: OwnShip,
+        heading_deg: float,
+        speed_mps: float,
+        goal_m: tuple[float, float] | None,
+        *,
+        mode: str,
+        reason: str,
+        discrimination: bool = False,
+        potential: float = math.nan,
+        events=(),
+    ) -> Move:
+        """Turn a desired heading and speed into a move the vessel can make safely this step."""
+        cfg = self.config
+        lim, dt = cfg.limits, cfg.dt_s
+        a = lim.max_accel_mps2
+        speed = speed_mps
+        if goal_m is not None:
+            d_goal = math.hypot(goal_m[0] - own.east_m, goal_m[1] - own.north_m)
+            speed = min(speed, d_goal / dt, math.sqrt(2.0 * a * d_goal))
+        d_clear = float(self.grid.obstacle_distance_m(own.east_m, own.north_m))
+        speed = min(speed, max(a * dt, math.sqrt(2.0 * a * d_clear)))
+        turn = abs(wrap_deg_180(heading_deg - own.heading_deg))
+        if turn > 90.0:  # turning hard: slow down to turn tight
+            speed = min(speed, max(a * dt, 0.5 * speed))
+        state = KinematicState(own.east_m, own.north_m, own.heading_deg, own.speed_mps)
+        for trial in (speed, 0.5 * speed, 0.0):
+            nxt = step(state, heading_deg, trial, dt, lim)
+            if self._move_free(own, nxt):
+                return Move(nxt.east_m, nxt.north_m, wrap_deg_360(heading_deg), trial, mode, reason,
+                            discrimination, potential, tuple(events))
+        # the desired heading cannot be flown this step: nearest free heading in the turn window
+        v_min = reachable_speed(own.speed_mps, 0.0, dt, lim)
+        max_turn = lim.max_turn_rate_deg_s * dt
+        for off in sorted(np.linspace(-max_turn, max_turn, 13), key=lambda o: abs(wrap_deg_180(own.heading_deg + o - heading_deg))):
+            h = wrap_deg_360(own.heading_deg + off)
+            nxt = step(state, h, 0.0, dt, lim)
+            if self._move_free(own, nxt):
+                return Move(nxt.east_m, nxt.north_m, h, 0.0, mode, reason + "; desired heading blocked",
+                            discrimination, potential, tuple(events))
+        return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "blocked",
+                    f"no collision-free move at {v_min:.1f} m/s", discrimination, potential, tuple(events))
+
+    def _move_free(self, own: OwnShip, nxt: KinematicState) -> bool:
+        return self.grid.segment_free((own.east_m, own.north_m), (nxt.east_m, nxt.north_m))

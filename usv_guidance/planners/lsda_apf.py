@@ -1,0 +1,265 @@
+"""LSDA-APF: local static and dynamic obstacle aware artificial potential field.
+
+Implements the Algorithm box of the paper (Sec. 3.2, Steps 1-6):
+
+1. potentials of the candidate points around the vessel by Eq. (10), with the
+   goal-weighted repulsion of Eq. (12) so the goal is the global minimum even
+   when it lies next to a rock;
+2. the next point is the feasible candidate that minimises Eq. (13);
+3. repeat until an obstacle's range (Step 4) or a vessel's safe range (Step 5);
+4. **discrimination mechanism**: when no candidate is lower than the present
+   point, v_status becomes true and the vessel escapes the local minimum;
+5. **COLREGS**: per Eq. (14) an encounter puts the vessel in local avoidance; the
+   rules (``colregs``, ``encounters``) decide who alters, and to which side;
+6. arrival at the goal ends the leg.
+
+Static obstacles: the map is one obstacle set whose nearest point gives rho_obs,
+so a wall repels like a rock (summing Eq. 12 over every occupied cell would
+make long walls repel more than small rocks, an artefact of the cell size).
+
+Escape from a local minimum (Step 4), two variants, chosen by ``escape``:
+
+* ``virtual`` -- the paper as written: Eq. (11) adds 1/2 xi rho(v_pre, goal)^2 to
+  the potential of the cell where the vessel is trapped, and the cell keeps it.
+  Repeated, this fills the basin cell by cell; on a U-shaped bay it works, but it
+  sails several times the shortest path.
+* ``wavefront`` (default, beyond the paper) -- the trap is handed to the global
+  planner: the vessel descends the grid's shortest-path distance to the goal
+  (Dijkstra, computed once per goal) until the potential has dropped below
+  ``escape_exit_fraction`` (0.9) of its value at the trap. Below that value the
+  trap's basin cannot be re-entered by descent, so the same trap never catches
+  the vessel twice. If the goal is unreachable on the grid the planner says so.
+
+Vessels enter the potential only in local avoidance: each target in an open
+encounter adds an Eq. (12)-shaped repulsion around its predicted position, with
+the safe distance m as its influence radius. The rules are constraints on the
+candidates: a give-way, head-on or overtaking vessel only considers headings
+30-120 deg to starboard of the course it held when the encounter began, and
+only those whose closest approach to every target in encounter is at least m
+(if none clears, the widest-clearing one at half speed: "starboard or slow");
+it then holds the chosen heading while it still clears. A stand-on vessel keeps
+course and speed, unless Rule 17 applies or the course runs into a rock.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from collections.abc import Sequence
+
+import numpy as np
+
+from usv_guidance.colregs import Action, cpa_tcpa
+from usv_guidance.encounters import EncounterBook
+from usv_guidance.fields import attractive_potential, goal_weighted_repulsive_potential, lsda_total_potential, virtual_potential
+from usv_guidance.geometry import velocity_en, wrap_deg_180
+from usv_guidance.grid import OccupancyGrid
+from usv_guidance.messages import Move, OwnShip, Target
+from usv_guidance.planners import register
+from usv_guidance.planners.astar import distance_field_cells
+from usv_guidance.planners.base import Planner, PlannerConfig, Ring
+
+
+@register("lsda-apf")
+class LsdaApf(Planner):
+    def __init__(self, grid: OccupancyGrid, config: PlannerConfig | None = None) -> None:
+        super().__init__(grid, config)
+        self.book = EncounterBook(self.config.encounters)
+        self._distance_fields: dict[tuple[int, int], np.ndarray] = {}
+        self.reset()
+
+    def reset(self) -> None:
+        self.book.reset()
+        self._goal: tuple[float, float] | None = None
+        self._virtual = np.zeros((self.grid.width, self.grid.height))
+        self._escaping = False
+        self._u_trap = math.inf
+        self._prev_m: tuple[float, float] | None = None
+
+    # --- potentials ---------------------------------------------------------
+    def static_potential(self, fx, fy, gx: float, gy: float):
+        """Eq. (10) without vessels at cell coordinates (fx, fy), for a goal at (gx, gy)."""
+        p = self.config.fields
+        rho_goal = np.hypot(np.asarray(fx) - gx, np.asarray(fy) - gy)
+        rho_obs = self.grid.obstacle_distance_cells(fx, fy)
+        u_att = attractive_potential(rho_goal, p.xi)
+        u_rep = goal_weighted_repulsive_potential(rho_obs, rho_goal, p.rho0_cells, p.eta)
+        ix = np.clip(np.floor(fx).astype(int), 0, self.grid.width - 1)
+        iy = np.clip(np.floor(fy).astype(int), 0, self.grid.height - 1)
+        return lsda_total_potential(u_att, u_rep, self._virtual[ix, iy])
+
+    def _vessel_potential(self, ring: Ring, gx: float, gy: float, active) -> np.ndarray:
+        """Eq. (12)-shaped repulsion of the vessels in encounter, at their predicted positions."""
+        c = self.grid.cell_size_m
+        dt = self.config.dt_s
+        rho0 = self.config.encounters.safe_distance_m / c
+        total = np.zeros_like(ring.fx)
+        rho_goal = np.hypot(ring.fx - gx, ring.fy - gy)
+        for _, geo in active:
+            t = geo.target
+            ve, vn = velocity_en(t.cog_deg, t.sog_mps)
+            tx, ty = self.grid.world2cellf(t.east_m + ve * dt, t.north_m + vn * dt)
+            rho = np.hypot(ring.fx - tx, ring.fy - ty)
+            total += goal_weighted_repulsive_potential(rho, rho_goal, rho0, self.config.fields.eta)
+        return total
+
+    def _distance_field(self, goal_cell: tuple[int, int]) -> np.ndarray:
+        field = self._distance_fields.get(goal_cell)
+        if field is None:
+            field = distance_field_cells(self.grid, goal_cell)
+            self._distance_fields[goal_cell] = field
+        return field
+
+    def _geodesic(self, fx, fy, goal_cell) -> np.ndarray:
+        field = self._distance_field(goal_cell)
+        ix = np.clip(np.floor(fx).astype(int), 0, self.grid.width - 1)
+        iy = np.clip(np.floor(fy).astype(int), 0, self.grid.height - 1)
+        return field[ix, iy] + np.hypot(fx - (ix + 0.5), fy - (iy + 0.5))
+
+    # --- the step -------------------------------------------------------------
+    def plan(
+        self,
+        own: OwnShip,
+        goal_m: tuple[float, float] | None,
+        cruise_speed_mps: float,
+        targets: Sequence[Target] = (),
+    ) -> Move:
+        if goal_m is None:
+            return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "arrived", "no goal")
+        if goal_m != self._goal:  # a new leg: forget the traps of the old one
+            self._goal = goal_m
+            self._virtual[:] = 0.0
+            self._escaping = False
+        done = self.arrived(own, goal_m)
+        active, events = self.book.update(own, targets)
+        if done is not None:
+            return replace(done, events=tuple(events))
+        try:
+            if active:
+                return self._local(own, goal_m, cruise_speed_mps, active, events)
+            return self._global(own, goal_m, cruise_speed_mps, events)
+        finally:
+            self._prev_m = (own.east_m, own.north_m)
+
+    def _global(self, own: OwnShip, goal_m, cruise: float, events) -> Move:
+        """Steps 2-4, 6: descend Eq. (13); on a local minimum, the discrimination mechanism."""
+        grid = self.grid
+        gx, gy = grid.world2cellf(*goal_m)
+        px, py = grid.world2cellf(own.east_m, own.north_m)
+        ring = self.ring(own, goal_m, cruise)
+        u_now = float(self.static_potential(px, py, gx, gy))
+        u_end = self.static_potential(ring.fx, ring.fy, gx, gy)
+        if ring.fx[-1] == gx and ring.fy[-1] == gy:
+            u_end[-1] = 0.0  # Eq. (12): the goal is the global minimum
+        goal_cell = grid.world2cell(*goal_m)
+
+        if self._escaping and u_now < self.config.escape_exit_fraction * self._u_trap:
+            self._escaping = False
+        if not self._escaping:
+            best = self.pick_descent(ring, u_now, u_end, own.heading_deg)
+            if best is not None:
+                return self.command(own, float(ring.headings_deg[best]), cruise, goal_m, mode="global",
+                                    reason="descending the potential", potential=u_now, events=events)
+            # Step 4: no lower candidate -> v_status = true
+            if self.config.escape == "virtual":
+                return self._virtual_escape(own, goal_m, cruise, ring, u_now, u_end, gx, gy, events)
+            here = grid.world2cell(own.east_m, own.north_m)
+            if not np.isfinite(self._distance_field(goal_cell)[np.clip(here[0], 0, grid.width - 1), np.clip(here[1], 0, grid.height - 1)]):
+                return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "stuck",
+                            "local minimum and the goal is unreachable on the grid", True, u_now, tuple(events))
+            self._escaping = True
+            self._u_trap = u_now
+        geo = np.where(ring.free, self._geodesic(ring.fx, ring.fy, goal_cell), np.inf)
+        best = int(np.argmin(geo))
+        if not np.isfinite(geo[best]):
+            return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "stuck",
+                        "local minimum with no free candidate", True, u_now, tuple(events))
+        return self.command(own, float(ring.headings_deg[best]), cruise, goal_m, mode="global",
+                            reason=f"escaping local minimum (U {u_now:.0f}, trap {self._u_trap:.0f})",
+                            discrimination=True, potential=u_now, events=events)
+
+    def _virtual_escape(self, own, goal_m, cruise, ring, u_now, u_end, gx, gy, events) -> Move:
+        """The paper's Step 4 as written: raise the trapped cell by Eq. (11) until a neighbour is lower."""
+        grid = self.grid
+        prev = self._prev_m or (own.east_m, own.north_m)
+        vx, vy = grid.world2cellf(*prev)
+        rho_prev = math.hypot(vx - gx, vy - gy)
+        here = grid.world2cell(own.east_m, own.north_m)
+        ix, iy = np.clip(here[0], 0, grid.width - 1), np.clip(here[1], 0, grid.height - 1)
+        for _ in range(64):
+            bump = float(virtual_potential(max(rho_prev, 0.5), self.config.fields.xi, True))
+            self._virtual[ix, iy] += bump
+            u_now += bump
+            best = self.pick_descent(ring, u_now, u_end, own.heading_deg)
+            if best is not None:
+                return self.command(own, float(ring.headings_deg[best]), cruise, goal_m, mode="global",
+                                    reason="virtual potential Eq. (11) lifted the trap", discrimination=True,
+                                    potential=u_now, events=events)
+        return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "stuck",
+                    "local minimum: no free candidate", True, u_now, tuple(events))
+
+    def _local(self, own: OwnShip, goal_m, cruise: float, active, events) -> Move:
+        """Step 5: COLREGS avoidance while any encounter is open (Eq. 14 = 1)."""
+        cfg = self.config
+        grid = self.grid
+        m = cfg.encounters.safe_distance_m
+        gx, gy = grid.world2cellf(*goal_m)
+        ring = self.ring(own, goal_m, cruise)
+        give_way = [(e, g) for e, g in active if e.action is not Action.KEEP]
+        summary = "; ".join(f"{e.type} with {e.other}: {e.action}" for e, _ in active)
+
+        if not give_way:  # stand-on (and overtaken): keep course and speed
+            enc = active[0][0]
+            keep = self.command(own, enc.ref_heading_deg, enc.ref_speed_mps, goal_m, mode="local", reason=summary,
+                                events=events)
+            if abs(wrap_deg_180(keep.heading_deg - enc.ref_heading_deg)) < 1e-6 and keep.speed_mps > 0:
+                return keep
+            # the held course runs into the static map: avoid the rock, still clear of the target
+
+        # headings allowed by the rules: to starboard of every give-way encounter's course
+        rel = [wrap_deg_180(ring.headings_deg - e.ref_heading_deg) for e, _ in give_way]
+        window = np.ones_like(ring.free)
+        for lo in (cfg.min_alteration_deg, 0.0):
+            window = np.ones_like(ring.free)
+            for r in rel:
+                window &= (r >= lo) & (r <= cfg.max_alteration_deg)
+            if (window & ring.free).any():
+                break
+        if not (window & ring.free).any():
+            window = np.ones_like(ring.free)
+
+        # closest approach to every vessel in encounter if we sail each candidate heading
+        speed = cruise
+        sin, cos = np.sin(np.radians(ring.headings_deg)), np.cos(np.radians(ring.headings_deg))
+        min_cpa = np.full(ring.fx.shape, np.inf)
+        for _, geo in active:
+            t = geo.target
+            tve, tvn = velocity_en(t.cog_deg, t.sog_mps)
+            cpa, _ = cpa_tcpa(t.east_m - own.east_m, t.north_m - own.north_m, tve - speed * sin, tvn - speed * cos)
+            min_cpa = np.minimum(min_cpa, cpa)
+        ok = ring.free & window & (min_cpa >= m)
+
+        for enc, _ in give_way:  # hold the alteration while it still clears
+            h = enc.avoid_heading_deg
+            if h is not None:
+                same = np.abs(wrap_deg_180(ring.headings_deg - h)) < 1e-6
+                if (ok & same).any():
+                    return self.command(own, h, speed, goal_m, mode="local", reason=summary, events=events)
+        if ok.any():
+            u = self.static_potential(ring.fx, ring.fy, gx, gy) + self._vessel_potential(ring, gx, gy, active)
+            best = int(np.argmin(np.where(ok, u, np.inf)))
+            reason = summary
+        else:  # nothing clears by m: the widest-clearing allowed heading, and slow down
+            pool = ring.free & window
+            if not pool.any():
+                pool = ring.free
+            if not pool.any():
+                return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "blocked",
+                            summary + "; no free heading", False, math.nan, tuple(events))
+            best = int(np.argmax(np.where(pool, min_cpa, -np.inf)))
+            speed = 0.5 * cruise
+            reason = summary + f"; no heading clears by {m:.1f} m: slow down"
+        heading = float(ring.headings_deg[best])
+        for enc, _ in give_way:
+            enc.avoid_heading_deg = heading
+        return self.command(own, heading, speed, goal_m, mode="local", reason=reason, events=events)

@@ -1,0 +1,329 @@
+"""Scenario files (TOML): schema, loading and validation.
+
+A scenario is data shared by the simulator, the evaluation tools, the SITL and
+the tests. Every key is checked; a key the loader does not know is refused so a
+typo never silently changes a run. Example and defaults::
+
+    name = "head-on"
+    dt_s = 1.0                 # control and simulation step
+    max_time_s = 600.0
+    safe_distance_m = 3.0      # the paper's m
+    collision_distance_m = 0.5 # vessel-vessel separation below this is a collision
+    lookahead_s = 10.0         # the paper's t in Eq. (14)
+    [grid]
+    cell_size_m = 1.0
+    width = 20                 # cells along east
+    height = 20                # cells along north
+    origin_m = [0.0, 0.0]      # local east/north of the south-west corner
+    obstacles = [[11, 12]]     # occupied cells [ix, iy]
+    obstacle_circles = [[5.0, 5.0, 1.5]]            # [east_m, north_m, radius_m]
+    obstacle_polygons = [[[1, 1], [3, 1], [2, 3]]]  # vertices [east_m, north_m]
+    geo_origin = [59.9, 10.7]  # optional lat, lon of local (0, 0)
+    [planner]                  # optional: LSDA-APF parameters (Table 2 defaults)
+    xi = 15.2
+    eta = 4.5
+    rho0_cells = 2.0
+    escape = "wavefront"       # or "virtual" (the paper's Eq. 11 as written)
+    [[vessel]]
+    name = "USV1"
+    start_m = [0.5, 0.5]
+    goal_m = [19.5, 19.5]      # required unless guidance = "straight"
+    speed_mps = 1.0            # or speed_kn (1 kn = 1852/3600 m/s)
+    heading_deg = 45.0         # default: toward the goal (north for a straight vessel without one)
+    guidance = "lsda-apf"      # "lsda-apf" | "apf" | "straight" | "mavlink" (SITL only)
+    mmsi = 257000001
+    max_turn_rate_deg_s = 90.0
+    max_accel_mps2 = 1.0
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from usv_guidance.errors import ScenarioError
+from usv_guidance.geometry import bearing_deg
+from usv_guidance.grid import OccupancyGrid
+
+KNOT_MPS = 1852.0 / 3600.0
+GUIDANCE_KINDS = ("lsda-apf", "apf", "straight", "mavlink")
+PLANNER_KEYS = {"xi", "eta", "rho0_cells", "escape", "n_headings", "rule17_tcpa_s", "min_alteration_deg",
+                "max_alteration_deg", "escape_exit_fraction"}
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    cell_size_m: float = 1.0
+    width: int = 20
+    height: int = 20
+    origin_m: tuple[float, float] = (0.0, 0.0)
+    obstacles: tuple[tuple[int, int], ...] = ()
+    obstacle_circles: tuple[tuple[float, float, float], ...] = ()
+    obstacle_polygons: tuple[tuple[tuple[float, float], ...], ...] = ()
+    geo_origin: tuple[float, float] | None = None
+
+    def build(self) -> OccupancyGrid:
+        grid = OccupancyGrid(self.width, self.height, self.cell_size_m, self.origin_m)
+        grid.mark_cells(self.obstacles)
+        for e, n, r in self.obstacle_circles:
+            grid.mark_circle((e, n), r)
+        for poly in self.obstacle_polygons:
+            grid.mark_polygon(poly)
+        return grid
+
+
+@dataclass(frozen=True)
+class VesselSpec:
+    name: str
+    start_m: tuple[float, float]
+    goal_m: tuple[float, float] | None
+    speed_mps: float
+    heading_deg: float
+    guidance: str
+    mmsi: int | None = None
+    max_turn_rate_deg_s: float = 90.0
+    max_accel_mps2: float = 1.0
+
+    @property
+    def guided(self) -> bool:
+        return self.guidance != "straight"
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    grid: GridSpec
+    vessels: tuple[VesselSpec, ...]
+    dt_s: float = 1.0
+    max_time_s: float = 600.0
+    safe_distance_m: float = 3.0
+    collision_distance_m: float = 0.5
+    lookahead_s: float = 10.0
+    planner: dict[str, Any] = field(default_factory=dict)
+    description: str = ""
+    source: str = "<scenario>"
+
+
+# --- reading helpers: each names the field it complains about -------------------
+class _Reader:
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, fld: str, message: str) -> ScenarioError:
+        return ScenarioError(message, source=self.source, field=fld)
+
+    def keys(self, table: dict, allowed: set[str], where: str) -> None:
+        for key in table:
+            if key not in allowed:
+                prefix = f"{where}." if where else ""
+                raise self.fail(f"{prefix}{key}", f"unknown key (known: {', '.join(sorted(allowed))})")
+
+    def number(self, table: dict, key: str, fld: str, default=None, *, positive=False, minimum=None):
+        if key not in table:
+            if default is None:
+                raise self.fail(fld, "is required")
+            return float(default)
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(fld, f"must be a number, not {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(fld, f"must be finite, not {value}")
+        if positive and value <= 0:
+            raise self.fail(fld, f"must be positive, not {value:g}")
+        if minimum is not None and value < minimum:
+            raise self.fail(fld, f"must be at least {minimum:g}, not {value:g}")
+        return value
+
+    def integer(self, table: dict, key: str, fld: str, default=None, *, minimum=None) -> int:
+        if key not in table:
+            if default is None:
+                raise self.fail(fld, "is required")
+            return int(default)
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(fld, f"must be a whole number, not {value!r}")
+        if minimum is not None and value < minimum:
+            raise self.fail(fld, f"must be at least {minimum}, not {value}")
+        return value
+
+    def pair(self, value, fld: str) -> tuple[float, float]:
+        if (not isinstance(value, list) or len(value) != 2
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
+            raise self.fail(fld, f"must be a pair of numbers [a, b], not {value!r}")
+        a, b = float(value[0]), float(value[1])
+        if not (math.isfinite(a) and math.isfinite(b)):
+            raise self.fail(fld, "must be finite")
+        return a, b
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file; every problem is a ``ScenarioError`` naming the field."""
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError("file not found", source=source) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"cannot read: {exc}", source=source) from exc
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"not valid TOML: {exc}", source=source) from exc
+    return parse_scenario(data, source=source)
+
+
+def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
+    r = _Reader(source)
+    r.keys(data, {"name", "description", "dt_s", "max_time_s", "safe_distance_m", "collision_distance_m",
+                  "lookahead_s", "grid", "vessel", "planner"}, "")
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str) or not name:
+        raise r.fail("name", "must be a non-empty string")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise r.fail("description", "must be a string")
+    dt_s = r.number(data, "dt_s", "dt_s", 1.0, positive=True)
+    max_time_s = r.number(data, "max_time_s", "max_time_s", 600.0, positive=True)
+    safe = r.number(data, "safe_distance_m", "safe_distance_m", 3.0, positive=True)
+    coll = r.number(data, "collision_distance_m", "collision_distance_m", 0.5, positive=True)
+    lookahead = r.number(data, "lookahead_s", "lookahead_s", 10.0, minimum=0.0)
+    if coll >= safe:
+        raise r.fail("collision_distance_m", f"must be smaller than safe_distance_m ({safe:g})")
+
+    grid_table = data.get("grid")
+    if not isinstance(grid_table, dict):
+        raise r.fail("grid", "a [grid] table is required")
+    grid = _parse_grid(r, grid_table)
+    occ = grid.build()
+
+    planner = data.get("planner", {})
+    if not isinstance(planner, dict):
+        raise r.fail("planner", "must be a table")
+    r.keys(planner, PLANNER_KEYS, "planner")
+    for key, value in planner.items():
+        if key == "escape":
+            if value not in ("wavefront", "virtual"):
+                raise r.fail("planner.escape", f"must be \"wavefront\" or \"virtual\", not {value!r}")
+        elif key == "n_headings":
+            r.integer(planner, key, "planner.n_headings", minimum=4)
+        else:
+            r.number(planner, key, f"planner.{key}", positive=key in {"xi", "rho0_cells", "escape_exit_fraction"},
+                     minimum=0.0)
+
+    vessel_tables = data.get("vessel")
+    if not isinstance(vessel_tables, list) or not vessel_tables:
+        raise r.fail("vessel", "at least one [[vessel]] is required")
+    vessels = []
+    names = set()
+    for i, vt in enumerate(vessel_tables):
+        v = _parse_vessel(r, vt, i, occ)
+        if v.name in names:
+            raise r.fail(f"vessel[{i}].name", f"duplicate vessel name {v.name!r}")
+        names.add(v.name)
+        vessels.append(v)
+    return Scenario(name, grid, tuple(vessels), dt_s, max_time_s, safe, coll, lookahead, dict(planner),
+                    description, source)
+
+
+def _parse_grid(r: _Reader, t: dict) -> GridSpec:
+    r.keys(t, {"cell_size_m", "width", "height", "origin_m", "obstacles", "obstacle_circles",
+               "obstacle_polygons", "geo_origin"}, "grid")
+    cell = r.number(t, "cell_size_m", "grid.cell_size_m", 1.0, positive=True)
+    width = r.integer(t, "width", "grid.width", minimum=1)
+    height = r.integer(t, "height", "grid.height", minimum=1)
+    origin = r.pair(t["origin_m"], "grid.origin_m") if "origin_m" in t else (0.0, 0.0)
+    obstacles = []
+    raw = t.get("obstacles", [])
+    if not isinstance(raw, list):
+        raise r.fail("grid.obstacles", "must be a list of [ix, iy] cells")
+    for j, cell_ix in enumerate(raw):
+        fld = f"grid.obstacles[{j}]"
+        if (not isinstance(cell_ix, list) or len(cell_ix) != 2
+                or any(isinstance(v, bool) or not isinstance(v, int) for v in cell_ix)):
+            raise r.fail(fld, f"must be a cell [ix, iy] of whole numbers, not {cell_ix!r}")
+        ix, iy = cell_ix
+        if not (0 <= ix < width and 0 <= iy < height):
+            raise r.fail(fld, f"cell [{ix}, {iy}] is outside the {width} x {height} grid")
+        obstacles.append((ix, iy))
+    circles = []
+    raw = t.get("obstacle_circles", [])
+    if not isinstance(raw, list):
+        raise r.fail("grid.obstacle_circles", "must be a list of [east_m, north_m, radius_m]")
+    for j, c in enumerate(raw):
+        fld = f"grid.obstacle_circles[{j}]"
+        if not isinstance(c, list) or len(c) != 3 or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in c):
+            raise r.fail(fld, f"must be [east_m, north_m, radius_m], not {c!r}")
+        if not c[2] > 0:
+            raise r.fail(fld, "radius must be positive")
+        circles.append((float(c[0]), float(c[1]), float(c[2])))
+    polygons = []
+    raw = t.get("obstacle_polygons", [])
+    if not isinstance(raw, list):
+        raise r.fail("grid.obstacle_polygons", "must be a list of polygons")
+    for j, poly in enumerate(raw):
+        fld = f"grid.obstacle_polygons[{j}]"
+        if not isinstance(poly, list) or len(poly) < 3:
+            raise r.fail(fld, "a polygon needs at least three [east_m, north_m] vertices")
+        polygons.append(tuple(r.pair(p, f"{fld}[{k}]") for k, p in enumerate(poly)))
+    geo = None
+    if "geo_origin" in t:
+        geo = r.pair(t["geo_origin"], "grid.geo_origin")
+        if not (-90 <= geo[0] <= 90 and -180 <= geo[1] <= 180):
+            raise r.fail("grid.geo_origin", f"lat must be in [-90, 90] and lon in [-180, 180], not {list(geo)}")
+    return GridSpec(cell, width, height, origin, tuple(obstacles), tuple(circles), tuple(polygons), geo)
+
+
+def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
+    where = f"vessel[{i}]"
+    if not isinstance(t, dict):
+        raise r.fail(where, "must be a table")
+    r.keys(t, {"name", "start_m", "goal_m", "speed_mps", "speed_kn", "heading_deg", "guidance", "mmsi",
+               "max_turn_rate_deg_s", "max_accel_mps2"}, where)
+    name = t.get("name", f"V{i + 1}")
+    if not isinstance(name, str) or not name:
+        raise r.fail(f"{where}.name", "must be a non-empty string")
+    guidance = t.get("guidance", "lsda-apf")
+    if guidance not in GUIDANCE_KINDS:
+        raise r.fail(f"{where}.guidance", f"must be one of {', '.join(GUIDANCE_KINDS)}, not {guidance!r}")
+    if "start_m" not in t:
+        raise r.fail(f"{where}.start_m", "is required")
+    start = r.pair(t["start_m"], f"{where}.start_m")
+    guided = guidance != "straight"
+    if guided and not occ.contains(*start):
+        raise r.fail(f"{where}.start_m", f"{list(start)} is outside the grid")
+    if occ.is_occupied(*start):
+        raise r.fail(f"{where}.start_m", f"{list(start)} is inside an obstacle")
+    goal = None
+    if "goal_m" in t:
+        goal = r.pair(t["goal_m"], f"{where}.goal_m")
+        if guided and not occ.contains(*goal):
+            raise r.fail(f"{where}.goal_m", f"{list(goal)} is outside the grid")
+        if guided and occ.is_occupied(*goal):
+            raise r.fail(f"{where}.goal_m", f"{list(goal)} is inside an obstacle")
+    elif guided:
+        raise r.fail(f"{where}.goal_m", f"is required for guidance = {guidance!r}")
+    if "speed_mps" in t and "speed_kn" in t:
+        raise r.fail(f"{where}.speed_kn", "give speed_mps or speed_kn, not both")
+    if "speed_kn" in t:
+        speed = r.number(t, "speed_kn", f"{where}.speed_kn", positive=True) * KNOT_MPS
+    else:
+        speed = r.number(t, "speed_mps", f"{where}.speed_mps", positive=True)
+    if "heading_deg" in t:
+        heading = r.number(t, "heading_deg", f"{where}.heading_deg") % 360.0
+    elif goal is not None:
+        heading = float(bearing_deg(goal[0] - start[0], goal[1] - start[1]))
+    else:
+        heading = 0.0
+    mmsi = None
+    if "mmsi" in t:
+        mmsi = r.integer(t, "mmsi", f"{where}.mmsi", minimum=0)
+        if mmsi > 999_999_999:
+            raise r.fail(f"{where}.mmsi", f"must have at most 9 digits, not {mmsi}")
+    turn = r.number(t, "max_turn_rate_deg_s", f"{where}.max_turn_rate_deg_s", 90.0, positive=True)
+    accel = r.number(t, "max_accel_mps2", f"{where}.max_accel_mps2", 1.0, positive=True)
+    return VesselSpec(name, start, goal, speed, heading, guidance, mmsi, turn, accel)

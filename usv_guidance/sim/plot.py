@@ -1,0 +1,80 @@
+"""Plots of a simulated run (matplotlib, Agg backend, PNG): who went where, who gave way.
+
+Drawn: the grid's obstacles, each vessel's track (dots every 5 s), start and
+goal, the safe-distance circles around both vessels at each pair's closest
+approach, and a marker with the COLREGS action where each encounter started.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+
+from usv_guidance.sim.world import SimResult  # noqa: E402
+
+_COLOURS = ["tab:green", "goldenrod", "tab:blue", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:cyan"]
+
+
+def plot_result(result: SimResult, out_png: str | Path, *, extra_paths: dict | None = None) -> Path:
+    """Write the run's plot to ``out_png``; ``extra_paths`` maps a label to an [[e, n], ...] polyline."""
+    scn = result.scenario
+    grid = scn.grid.build()
+    w_m, h_m = grid.size_m
+    ox, oy = grid.origin_m
+    aspect = h_m / w_m if w_m else 1.0
+    fig, ax = plt.subplots(figsize=(8, max(4.0, min(12.0, 8 * aspect)) + 0.6), dpi=110)
+    ax.imshow(grid.occupied.T, origin="lower", extent=(ox, ox + w_m, oy, oy + h_m), cmap="Greys", vmin=0, vmax=1.4,
+              interpolation="nearest")
+    if grid.width <= 60 and grid.height <= 60:
+        ax.set_xticks([ox + i * grid.cell_size_m for i in range(grid.width + 1)], minor=True)
+        ax.set_yticks([oy + i * grid.cell_size_m for i in range(grid.height + 1)], minor=True)
+        ax.grid(which="minor", color="0.9", linewidth=0.5)
+    m = scn.safe_distance_m
+    for k, run in enumerate(result.vessels):
+        colour = _COLOURS[k % len(_COLOURS)]
+        xs = [row[1] for row in run.track]
+        ys = [row[2] for row in run.track]
+        status = "arrived" if run.arrived else ("COLLIDED" if run.collided else ("GROUNDED" if run.grounded else run.last_mode))
+        ax.plot(xs, ys, "-", color=colour, lw=2, label=f"{run.spec.name} ({run.guidance_name}): {status}")
+        dots = [row for row in run.track if abs(row[0] / 5.0 - round(row[0] / 5.0)) < 1e-9]
+        ax.plot([r[1] for r in dots], [r[2] for r in dots], ".", color=colour, ms=5)
+        ax.plot(xs[0], ys[0], "o", color=colour, ms=8, mec="k")
+        if run.spec.goal_m is not None:
+            ax.plot(*run.spec.goal_m, "*", color=colour, ms=14, mec="k")
+        for ev in run.encounters:
+            if ev["event"] != "start":
+                continue
+            ax.plot(ev["east_m"], ev["north_m"], "D", color=colour, mec="k", ms=7)
+            ax.annotate(f"{ev['type']}\n{ev['action']}", (ev["east_m"], ev["north_m"]), textcoords="offset points",
+                        xytext=(6, -14), fontsize=7, color="k",
+                        bbox=dict(boxstyle="round,pad=0.2", fc="white", ec=colour, alpha=0.85))
+    for (i, j), (sep, t, pa, pb) in result.closest.items():
+        for p, k in ((pa, i), (pb, j)):
+            ax.add_patch(Circle(p, m / 2, fill=False, ls="--", color=_COLOURS[k % len(_COLOURS)], lw=1))
+        ax.plot([pa[0], pb[0]], [pa[1], pb[1]], ":", color="k", lw=1)
+        mid = ((pa[0] + pb[0]) / 2, (pa[1] + pb[1]) / 2)
+        ax.annotate(f"{sep:.1f} m at {t:.0f} s", mid, fontsize=7, xytext=(4, 4), textcoords="offset points")
+    for label, pts in (extra_paths or {}).items():
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "--", color="0.3", lw=1.5, label=label)
+    ax.set_xlim(ox, ox + w_m)
+    ax.set_ylim(oy, oy + h_m)
+    ax.set_aspect("equal")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    sep = result.min_separation_m
+    sep_txt = f"{sep:.2f} m" if math.isfinite(sep) else "n/a"
+    ax.set_title(f"{scn.name}: {result.collisions} collisions, min separation {sep_txt} "
+                 f"(safe {m:g} m; dashed circles of diameter m at closest approach)", fontsize=9)
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.9)
+    fig.tight_layout()
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    plt.close(fig)
+    return out

@@ -1,0 +1,234 @@
+"""In-process multi-vessel simulator: deterministic, simulated time, no sockets.
+
+Each vessel has its own planner (``lsda-apf``, ``apf`` or ``straight``) behind a
+``Guidance`` and sees every other vessel as a tracked target (present position,
+course and speed; perfect tracking). All vessels decide on the same snapshot,
+then all move by the kinematic model (Eq. 1, turn-rate and acceleration limits).
+
+Rules of the count (as the scenario schema states them):
+
+* a vessel inside an occupied cell has grounded (a collision) and stops;
+* a vessel within half a cell of its goal has arrived and stops there;
+* two vessels closer than ``collision_distance_m`` have collided and stop, unless
+  both are ``straight`` (scenery, never counted);
+* a ``straight`` vessel may sail off the grid and keep going; a guided one never
+  leaves it (``left_grid`` records it if it ever did).
+
+The run ends at ``max_time_s``, when every guided vessel is done, or when every
+guided vessel still under way has reported ``stuck`` or ``blocked`` for
+``STALL_TIMEOUT_S`` in a row (nothing will change: a classic APF trap).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from usv_guidance.cost import voyage_cost
+from usv_guidance.encounters import EncounterParams
+from usv_guidance.fields import FieldParams
+from usv_guidance.guidance import Guidance, Snapshot
+from usv_guidance.kinematics import KinematicState, VesselLimits, step
+from usv_guidance.messages import OwnShip, Target
+from usv_guidance.planners import make_planner
+from usv_guidance.planners.base import PlannerConfig
+from usv_guidance.scenario import Scenario, VesselSpec
+from usv_guidance.sim.metrics import inflection_points, path_length_m, total_turn_deg
+
+STALL_TIMEOUT_S = 30.0
+
+
+def planner_config(scn: Scenario, spec: VesselSpec) -> PlannerConfig:
+    """The planner parameters of one vessel: scenario ``[planner]`` keys over the defaults."""
+    p = scn.planner
+    fields = FieldParams(**{k: p[k] for k in ("xi", "eta", "rho0_cells") if k in p})
+    enc = EncounterParams(scn.safe_distance_m, scn.lookahead_s, p.get("rule17_tcpa_s", 0.5 * scn.lookahead_s))
+    extra = {k: p[k] for k in ("escape", "n_headings", "min_alteration_deg", "max_alteration_deg",
+                               "escape_exit_fraction") if k in p}
+    return PlannerConfig(fields=fields, encounters=enc, limits=VesselLimits(spec.max_turn_rate_deg_s, spec.max_accel_mps2),
+                         dt_s=scn.dt_s, **extra)
+
+
+@dataclass
+class VesselRun:
+    spec: VesselSpec
+    guidance_name: str
+    guidance: Guidance
+    limits: VesselLimits
+    state: KinematicState
+    track: list = field(default_factory=list)
+    encounters: list = field(default_factory=list)
+    arrived: bool = False
+    collided: bool = False
+    grounded: bool = False
+    left_grid: bool = False
+    time_s: float | None = None
+    min_separation_m: float = math.inf
+    stalled_s: float = 0.0
+    last_mode: str = ""
+    last_reason: str = ""
+
+    @property
+    def done(self) -> bool:
+        return self.arrived or self.collided or self.grounded or self.left_grid
+
+    @property
+    def guided(self) -> bool:
+        return self.guidance_name != "straight"
+
+    def as_target(self) -> Target:
+        s = self.state
+        return Target(self.spec.name, s.east_m, s.north_m, s.heading_deg, s.speed_mps, self.spec.mmsi)
+
+
+@dataclass
+class SimResult:
+    scenario: Scenario
+    vessels: list[VesselRun]
+    t_end_s: float
+    closest: dict = field(default_factory=dict)   # (i, j) -> (separation_m, t_s, pos_i, pos_j)
+
+    @property
+    def collisions(self) -> int:
+        return sum(1 for v in self.vessels if v.collided or v.grounded)
+
+    @property
+    def min_separation_m(self) -> float:
+        return min((c[0] for c in self.closest.values()), default=math.inf)
+
+    @property
+    def all_reached_goal(self) -> bool:
+        return all(v.arrived for v in self.vessels if v.guided)
+
+    def vessel(self, name: str) -> VesselRun:
+        return next(v for v in self.vessels if v.spec.name == name)
+
+    def to_json(self) -> dict:
+        def finite(x):
+            return None if x is None or not math.isfinite(x) else round(float(x), 4)
+
+        out = []
+        for v in self.vessels:
+            pts = [(row[1], row[2]) for row in v.track]
+            time_s = v.time_s if v.time_s is not None else self.t_end_s
+            length = path_length_m(pts)
+            turn = total_turn_deg(pts)
+            out.append({
+                "name": v.spec.name,
+                "guidance": v.guidance_name,
+                "mmsi": v.spec.mmsi,
+                "reached_goal": v.arrived,
+                "collided": v.collided,
+                "grounded": v.grounded,
+                "left_grid": v.left_grid,
+                "final_mode": v.last_mode,
+                "final_reason": v.last_reason,
+                "time_s": finite(time_s),
+                "path_length_m": finite(length),
+                "inflection_points": inflection_points(pts),
+                "min_separation_m": finite(v.min_separation_m),
+                "cost": {k: finite(val) for k, val in voyage_cost(length, turn, time_s).items()},
+                "encounters": v.encounters,
+                "track": [[round(x, 4) for x in row] for row in v.track],
+            })
+        return {
+            "scenario": self.scenario.name,
+            "source": self.scenario.source,
+            "t_end_s": self.t_end_s,
+            "collisions": self.collisions,
+            "min_separation_m": finite(self.min_separation_m),
+            "safe_distance_m": self.scenario.safe_distance_m,
+            "all_reached_goal": self.all_reached_goal,
+            "vessels": out,
+        }
+
+
+def _guidance_for(scn: Scenario, spec: VesselSpec, grid, planner_override: str | None) -> tuple[str, Guidance]:
+    name = spec.guidance
+    if name == "mavlink":
+        name = "lsda-apf"  # in-process stand-in for an externally guided boat
+    if planner_override and name != "straight":
+        name = planner_override
+    planner = make_planner(name, grid, planner_config(scn, spec))
+    waypoints = [spec.goal_m] if spec.goal_m is not None else []
+    return name, Guidance(planner, waypoints, spec.speed_mps)
+
+
+def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
+    """Run a scenario to the end; ``planner`` replaces the guidance of every non-straight vessel."""
+    grid = scn.grid.build()
+    runs = []
+    for spec in scn.vessels:
+        name, guidance = _guidance_for(scn, spec, grid, planner)
+        state = KinematicState(spec.start_m[0], spec.start_m[1], spec.heading_deg, spec.speed_mps)
+        run = VesselRun(spec, name, guidance, VesselLimits(spec.max_turn_rate_deg_s, spec.max_accel_mps2), state)
+        run.track.append([0.0, state.east_m, state.north_m, state.heading_deg, state.speed_mps])
+        runs.append(run)
+    pairs = [(i, j) for i in range(len(runs)) for j in range(i + 1, len(runs)) if runs[i].guided or runs[j].guided]
+    closest: dict = {}
+    dt = scn.dt_s
+    n_steps = int(math.floor(scn.max_time_s / dt + 1e-9))
+    t = 0.0
+    for k in range(1, n_steps + 1):
+        t_prev, t = t, k * dt
+        targets = [r.as_target() for r in runs]
+        commands = {}
+        for i, run in enumerate(runs):
+            if run.done:
+                continue
+            s = run.state
+            own = OwnShip(s.east_m, s.north_m, s.heading_deg, s.speed_mps, t_prev)
+            sp = run.guidance.step(Snapshot(own, tuple(tg for j, tg in enumerate(targets) if j != i)))
+            commands[i] = sp
+            run.last_mode, run.last_reason = sp.mode, sp.reason
+            for ev in sp.events:
+                run.encounters.append({
+                    "t_s": ev.t_s, "other": ev.other, "type": ev.type, "action": ev.action,
+                    "event": "start" if ev.started else "end",
+                    "range_m": round(ev.range_m, 3) if math.isfinite(ev.range_m) else None,
+                    "cpa_m": round(ev.cpa_m, 3) if math.isfinite(ev.cpa_m) else None,
+                    "east_m": round(s.east_m, 3), "north_m": round(s.north_m, 3),
+                })
+            run.stalled_s = run.stalled_s + dt if sp.mode in ("stuck", "blocked") else 0.0
+        for i, sp in commands.items():
+            run = runs[i]
+            if sp.mode == "arrived":
+                run.state = KinematicState(run.state.east_m, run.state.north_m, run.state.heading_deg, 0.0)
+            else:
+                run.state = step(run.state, sp.heading_deg, sp.speed_mps, dt, run.limits)
+        for i, run in enumerate(runs):
+            if i not in commands:
+                continue
+            s = run.state
+            if grid.is_occupied(s.east_m, s.north_m):
+                run.grounded = True
+            elif run.guided and not grid.contains(s.east_m, s.north_m):
+                run.left_grid = True
+            goal = run.spec.goal_m
+            if goal is not None and not run.done and math.hypot(goal[0] - s.east_m, goal[1] - s.north_m) <= 0.5 * grid.cell_size_m:
+                run.arrived = True
+            if run.done:
+                run.time_s = t
+                run.state = KinematicState(s.east_m, s.north_m, s.heading_deg, 0.0)
+            run.track.append([t, run.state.east_m, run.state.north_m, run.state.heading_deg, run.state.speed_mps])
+        for i, j in pairs:
+            a, b = runs[i].state, runs[j].state
+            sep = math.hypot(a.east_m - b.east_m, a.north_m - b.north_m)
+            runs[i].min_separation_m = min(runs[i].min_separation_m, sep)
+            runs[j].min_separation_m = min(runs[j].min_separation_m, sep)
+            if sep < closest.get((i, j), (math.inf,))[0]:
+                closest[(i, j)] = (sep, t, (a.east_m, a.north_m), (b.east_m, b.north_m))
+            if sep < scn.collision_distance_m:
+                for r in (runs[i], runs[j]):
+                    if not r.collided:
+                        r.collided = True
+                        r.time_s = t
+                        r.state = KinematicState(r.state.east_m, r.state.north_m, r.state.heading_deg, 0.0)
+        guided_open = [r for r in runs if r.guided and not r.done]
+        if any(r.guided for r in runs) and not guided_open:
+            break
+        if guided_open and all(r.stalled_s >= STALL_TIMEOUT_S for r in guided_open):
+            break
+    return SimResult(scn, runs, t, closest)
