@@ -17,7 +17,10 @@ Choices beyond the paper, as a seaman would expect them:
 * The encounter class and the own ship's course and speed are judged once, when
   the encounter starts, and kept until it ends: a give-way vessel stays give-way.
 * The encounter ends when the range has opened past m (range > m and the
-  closest approach has passed), as in the paper's Sec. 2.1.
+  closest approach has passed), as in the paper's Sec. 2.1, *and* the vessel is
+  "past and clear" (Rule 13(d)): resuming the course to its waypoint would not
+  bring the target under m again. Without that, an overtaking vessel that turns
+  back toward its goal becomes a crossing vessel at close quarters.
 * A stand-on vessel (crossing stand-on, overtaken) keeps course and speed; if the
   predicted closest approach is still under m within ``rule17_tcpa_s`` of it, the
   give-way vessel has not acted in time and the own ship acts by Rule 17:
@@ -58,6 +61,8 @@ class Encounter:
     cpa_m: float = math.inf
     tcpa_s: float = 0.0
     avoid_heading_deg: float | None = None   # the heading chosen to give way, held while it clears
+    target_ref_cog_deg: float = 0.0          # the target's course and speed when the encounter started
+    target_ref_sog_mps: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -97,8 +102,13 @@ class EncounterBook:
         return p.safe_distance_m + max(own_speed_mps, closing_mps) * p.lookahead_s
 
     def update(
-        self, own: OwnShip, targets: Sequence[Target]
+        self,
+        own: OwnShip,
+        targets: Sequence[Target],
+        resume_heading_deg: float | None = None,
+        resume_speed_mps: float | None = None,
     ) -> tuple[list[tuple[Encounter, TargetGeometry]], list[EncounterEvent]]:
+        """Open, update and close encounters; ``resume_*`` is the course back to the waypoint."""
         p = self.params
         m = p.safe_distance_m
         events: list[EncounterEvent] = []
@@ -116,10 +126,11 @@ class EncounterBook:
                     own.east_m, own.north_m, own.heading_deg, own.speed_mps,
                     target.east_m, target.north_m, target.cog_deg, target.sog_mps,
                 )
-                enc = Encounter(target.target_id, kind, planned_action(kind), own.t_s, own.heading_deg, own.speed_mps)
+                enc = Encounter(target.target_id, kind, planned_action(kind), own.t_s, own.heading_deg, own.speed_mps,
+                                target_ref_cog_deg=target.cog_deg, target_ref_sog_mps=target.sog_mps)
                 self.open[target.target_id] = enc
                 events.append(self._event(own.t_s, enc, geo, started=True))
-            elif geo.range_m > m and geo.tcpa_s <= 0:
+            elif geo.range_m > m and geo.tcpa_s <= 0 and self._clear_to_resume(own, target, enc, resume_heading_deg, resume_speed_mps):
                 events.append(self._event(own.t_s, enc, geo, started=False))
                 del self.open[target.target_id]
                 continue
@@ -134,6 +145,19 @@ class EncounterBook:
                 EncounterEvent(own.t_s, gone, str(enc.type), "target lost", False, math.nan, math.nan, math.nan)
             )
         return active, events
+
+    def _clear_to_resume(self, own: OwnShip, target: Target, enc: Encounter, heading_deg, speed_mps) -> bool:
+        """Would the own ship, back on its course to the waypoint, stay beyond m from the
+        target, whether the target holds its present course or goes back to the one it
+        held when the encounter began (it is likely resuming too)?"""
+        if heading_deg is None:
+            return True
+        resumed = OwnShip(own.east_m, own.north_m, heading_deg, own.speed_mps if speed_mps is None else speed_mps, own.t_s)
+        for cog, sog in ((target.cog_deg, target.sog_mps), (enc.target_ref_cog_deg, enc.target_ref_sog_mps)):
+            geo = target_geometry(resumed, Target(target.target_id, target.east_m, target.north_m, cog, sog))
+            if geo.tcpa_s > 0 and geo.cpa_m < self.params.safe_distance_m:
+                return False
+        return True
 
     @staticmethod
     def _event(t_s: float, enc: Encounter, geo: TargetGeometry, *, started: bool) -> EncounterEvent:

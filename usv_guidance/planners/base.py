@@ -1,17 +1,21 @@
 """The one planner interface, and the candidate machinery that grid planners share.
 
-A planner looks at a ring of candidate points around the own ship, ``R`` cells
-away (``R`` = the distance sailed in one step, at least 1.5 cells so that every
-candidate lies in another cell), in ``n_headings`` evenly spaced directions plus
+A planner looks at a ring of candidate points around the own ship,
+``ring_radius_cells`` (1.5) away -- the paper's "surrounding grids", every
+candidate in another cell -- in ``n_headings`` evenly spaced directions plus
 the current heading and the bearing to the goal. Potentials are evaluated only
 at those points ("only where the planner looks"). A candidate is feasible when
 the straight segment to it touches no occupied cell and stays on the grid.
+The vessel then sails the chosen direction at its own speed, which may take it
+several cells in one step; that move is checked cell by cell too.
 
 The chosen direction becomes a command that the vessel model can fly this step:
-speed is capped so the boat can stop at the goal and before the nearest rock
-(v <= sqrt(2 a d)), and the predicted one-step move (same kinematic model as the
-simulator, turn-rate limited) is checked again; when it is not free the speed is
-reduced, and then the nearest free heading in the reachable turn window is taken.
+speed is capped so the boat can stop at the goal, and the predicted one-step
+move (same kinematic model as the simulator, turn-rate limited) plus an
+emergency stop after it must be free; when it is not, the speed is reduced, and
+then the nearest safe heading in the reachable turn window is taken. Because
+every accepted command leaves a free stopping path, braking straight ahead is
+always possible: a guided vessel never grounds and never leaves the grid.
 """
 
 from __future__ import annotations
@@ -50,6 +54,7 @@ class PlannerConfig:
       held when the encounter started.
     * ``escape_exit_fraction``: the wavefront escape ends once the potential has
       fallen below this fraction of the potential at the trap.
+    * ``ring_radius_cells``: how far from the vessel the candidates lie (1.5 cells).
     """
 
     fields: FieldParams = field(default_factory=FieldParams)
@@ -61,12 +66,13 @@ class PlannerConfig:
     min_alteration_deg: float = 30.0
     max_alteration_deg: float = 120.0
     escape_exit_fraction: float = 0.9
+    ring_radius_cells: float = 1.5
 
     def __post_init__(self) -> None:
         if self.escape not in ESCAPES:
             raise ValueError(f"escape must be one of {', '.join(ESCAPES)}, not {self.escape!r}")
-        if self.dt_s <= 0 or self.n_headings < 4:
-            raise ValueError("dt_s must be positive and n_headings at least 4")
+        if self.dt_s <= 0 or self.n_headings < 4 or self.ring_radius_cells < 1.0:
+            raise ValueError("dt_s must be positive, n_headings at least 4 and ring_radius_cells at least 1")
 
 
 @dataclass(frozen=True)
@@ -120,7 +126,7 @@ class Planner(ABC):
         grid = self.grid
         px, py = grid.world2cellf(own.east_m, own.north_m)
         gx, gy = grid.world2cellf(goal_m[0], goal_m[1])
-        radius = max(cruise_speed_mps * self.config.dt_s / grid.cell_size_m, 1.5)
+        radius = self.config.ring_radius_cells
         goal_bearing = float(bearing_deg(gx - px, gy - py))
         headings = np.concatenate([self._base_headings, [own.heading_deg, goal_bearing]])
         sin = np.concatenate([self._base_sin, [math.sin(math.radians(own.heading_deg)), math.sin(math.radians(goal_bearing))]])
@@ -152,6 +158,13 @@ class Planner(ABC):
         turn = np.where(good, np.abs(wrap_deg_180(ring.headings_deg - own_heading_deg)), np.inf)
         return int(np.argmin(turn))
 
+    def stopping_distance_m(self, speed_mps: float) -> float:
+        """Distance sailed from now until stopped, if this step runs at ``speed_mps`` and
+        every later step brakes as hard as the acceleration limit allows."""
+        a_dt = self.config.limits.max_accel_mps2 * self.config.dt_s
+        n = int(speed_mps // a_dt) if a_dt > 0 else 0
+        return self.config.dt_s * ((n + 1) * speed_mps - a_dt * n * (n + 1) / 2.0)
+
     def command(
         self,
         own: OwnShip,
@@ -165,36 +178,46 @@ class Planner(ABC):
         potential: float = math.nan,
         events=(),
     ) -> Move:
-        """Turn a desired heading and speed into a move the vessel can make safely this step."""
+        """Turn a desired heading and speed into a move the vessel can make safely this step.
+
+        Safe means: this step's move *and* a straight emergency stop after it (braking at
+        the acceleration limit on the new heading) touch no occupied cell and stay on the
+        grid. If every command is refused, the vessel brakes straight ahead, which the
+        previous step's check has already proven free.
+        """
         cfg = self.config
         lim, dt = cfg.limits, cfg.dt_s
         a = lim.max_accel_mps2
         speed = speed_mps
-        if goal_m is not None:
+        if goal_m is not None:  # able to stop at the goal
             d_goal = math.hypot(goal_m[0] - own.east_m, goal_m[1] - own.north_m)
             speed = min(speed, d_goal / dt, math.sqrt(2.0 * a * d_goal))
-        d_clear = float(self.grid.obstacle_distance_m(own.east_m, own.north_m))
-        speed = min(speed, max(a * dt, math.sqrt(2.0 * a * d_clear)))
         turn = abs(wrap_deg_180(heading_deg - own.heading_deg))
         if turn > 90.0:  # turning hard: slow down to turn tight
             speed = min(speed, max(a * dt, 0.5 * speed))
         state = KinematicState(own.east_m, own.north_m, own.heading_deg, own.speed_mps)
         for trial in (speed, 0.5 * speed, 0.0):
             nxt = step(state, heading_deg, trial, dt, lim)
-            if self._move_free(own, nxt):
+            if self._stop_free(own, nxt):
                 return Move(nxt.east_m, nxt.north_m, wrap_deg_360(heading_deg), trial, mode, reason,
                             discrimination, potential, tuple(events))
-        # the desired heading cannot be flown this step: nearest free heading in the turn window
-        v_min = reachable_speed(own.speed_mps, 0.0, dt, lim)
+        # the desired heading cannot be flown this step: nearest safe heading in the turn window
         max_turn = lim.max_turn_rate_deg_s * dt
-        for off in sorted(np.linspace(-max_turn, max_turn, 13), key=lambda o: abs(wrap_deg_180(own.heading_deg + o - heading_deg))):
+        offsets = sorted(np.linspace(-max_turn, max_turn, 13),
+                         key=lambda o: abs(wrap_deg_180(own.heading_deg + o - heading_deg)))
+        for off in offsets:
             h = wrap_deg_360(own.heading_deg + off)
             nxt = step(state, h, 0.0, dt, lim)
-            if self._move_free(own, nxt):
-                return Move(nxt.east_m, nxt.north_m, h, 0.0, mode, reason + "; desired heading blocked",
+            if self._stop_free(own, nxt):
+                return Move(nxt.east_m, nxt.north_m, h, 0.0, mode, reason + "; desired heading blocked, braking",
                             discrimination, potential, tuple(events))
+        v_min = reachable_speed(own.speed_mps, 0.0, dt, lim)
         return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "blocked",
-                    f"no collision-free move at {v_min:.1f} m/s", discrimination, potential, tuple(events))
+                    f"no safe heading: braking straight ahead from {own.speed_mps:.1f} to {v_min:.1f} m/s",
+                    discrimination, potential, tuple(events))
 
-    def _move_free(self, own: OwnShip, nxt: KinematicState) -> bool:
-        return self.grid.segment_free((own.east_m, own.north_m), (nxt.east_m, nxt.north_m))
+    def _stop_free(self, own: OwnShip, nxt: KinematicState) -> bool:
+        length = self.stopping_distance_m(nxt.speed_mps)
+        rad = math.radians(nxt.heading_deg)
+        end = (own.east_m + length * math.sin(rad), own.north_m + length * math.cos(rad))
+        return self.grid.segment_free((own.east_m, own.north_m), end)

@@ -37,7 +37,9 @@ candidates: a give-way, head-on or overtaking vessel only considers headings
 30-120 deg to starboard of the course it held when the encounter began, and
 only those whose closest approach to every target in encounter is at least m
 (if none clears, the widest-clearing one at half speed: "starboard or slow");
-it then holds the chosen heading while it still clears. A stand-on vessel keeps
+it then holds the chosen heading while it still clears. Once the closest
+approach has passed, any heading that keeps every target beyond m will do, so
+the vessel works back toward its goal until it is past and clear. A stand-on vessel keeps
 course and speed, unless Rule 17 applies or the course runs into a rock.
 """
 
@@ -52,7 +54,7 @@ import numpy as np
 from usv_guidance.colregs import Action, cpa_tcpa
 from usv_guidance.encounters import EncounterBook
 from usv_guidance.fields import attractive_potential, goal_weighted_repulsive_potential, lsda_total_potential, virtual_potential
-from usv_guidance.geometry import velocity_en, wrap_deg_180
+from usv_guidance.geometry import bearing_deg, velocity_en, wrap_deg_180
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.messages import Move, OwnShip, Target
 from usv_guidance.planners import register
@@ -75,6 +77,7 @@ class LsdaApf(Planner):
         self._escaping = False
         self._u_trap = math.inf
         self._prev_m: tuple[float, float] | None = None
+        self._passed: set[str] = set()
 
     # --- potentials ---------------------------------------------------------
     def static_potential(self, fx, fy, gx: float, gy: float):
@@ -102,6 +105,36 @@ class LsdaApf(Planner):
             rho = np.hypot(ring.fx - tx, ring.fy - ty)
             total += goal_weighted_repulsive_potential(rho, rho_goal, rho0, self.config.fields.eta)
         return total
+
+    def _min_cpa(self, own: OwnShip, ring: Ring, speed_mps: float, targets) -> np.ndarray:
+        """Closest approach to the nearest of ``targets`` if the own ship sails each candidate heading."""
+        sin, cos = np.sin(np.radians(ring.headings_deg)), np.cos(np.radians(ring.headings_deg))
+        min_cpa = np.full(ring.fx.shape, np.inf)
+        for t in targets:
+            tve, tvn = velocity_en(t.cog_deg, t.sog_mps)
+            cpa, _ = cpa_tcpa(t.east_m - own.east_m, t.north_m - own.north_m, tve - speed_mps * sin, tvn - speed_mps * cos)
+            min_cpa = np.minimum(min_cpa, cpa)
+        return min_cpa
+
+    def _recently_passed(self, own: OwnShip, targets: Sequence[Target], events) -> list[Target]:
+        """Targets whose encounter has ended but which are still inside the Eq. (14) trigger range.
+
+        The own ship must not turn back across their track while it works back to its
+        goal; they are forgotten once the range has opened past the trigger range.
+        """
+        for ev in events:
+            if not ev.started:
+                self._passed.add(ev.other)
+        out = []
+        for t in targets:
+            if t.target_id not in self._passed:
+                continue
+            rng = math.hypot(t.east_m - own.east_m, t.north_m - own.north_m)
+            if rng < self.book.trigger_range_m(own.speed_mps, own.speed_mps + t.sog_mps):
+                out.append(t)
+            else:
+                self._passed.discard(t.target_id)
+        return out
 
     def _distance_field(self, goal_cell: tuple[int, int]) -> np.ndarray:
         field = self._distance_fields.get(goal_cell)
@@ -131,18 +164,25 @@ class LsdaApf(Planner):
             self._virtual[:] = 0.0
             self._escaping = False
         done = self.arrived(own, goal_m)
-        active, events = self.book.update(own, targets)
+        goal_bearing = float(bearing_deg(goal_m[0] - own.east_m, goal_m[1] - own.north_m))
+        active, events = self.book.update(own, targets, goal_bearing, cruise_speed_mps)
         if done is not None:
             return replace(done, events=tuple(events))
         try:
             if active:
                 return self._local(own, goal_m, cruise_speed_mps, active, events)
-            return self._global(own, goal_m, cruise_speed_mps, events)
+            return self._global(own, goal_m, cruise_speed_mps, events, self._recently_passed(own, targets, events))
         finally:
             self._prev_m = (own.east_m, own.north_m)
 
-    def _global(self, own: OwnShip, goal_m, cruise: float, events) -> Move:
-        """Steps 2-4, 6: descend Eq. (13); on a local minimum, the discrimination mechanism."""
+    def _global(self, own: OwnShip, goal_m, cruise: float, events, nearby=()) -> Move:
+        """Steps 2-4, 6: descend Eq. (13); on a local minimum, the discrimination mechanism.
+
+        ``nearby`` vessels (just passed, or stand-on targets when the held course is
+        blocked by rocks) constrain the choice: a candidate heading that would bring
+        one of them under m is not taken, so the vessel never turns back into a ship
+        it has just passed.
+        """
         grid = self.grid
         gx, gy = grid.world2cellf(*goal_m)
         px, py = grid.world2cellf(own.east_m, own.north_m)
@@ -155,8 +195,23 @@ class LsdaApf(Planner):
 
         if self._escaping and u_now < self.config.escape_exit_fraction * self._u_trap:
             self._escaping = False
+        clear = None
+        if nearby:
+            clear = self._min_cpa(own, ring, cruise, nearby) >= self.config.encounters.safe_distance_m
         if not self._escaping:
             best = self.pick_descent(ring, u_now, u_end, own.heading_deg)
+            if best is not None and clear is not None and not clear[best]:
+                safe = self.pick_descent(ring, u_now, u_end, own.heading_deg, mask=clear)
+                if safe is None:  # every way down would cut a nearby ship's track: best clear heading
+                    pool = ring.free & clear
+                    if pool.any():
+                        pick = int(np.argmin(np.where(pool, u_end, np.inf)))
+                        return self.command(own, float(ring.headings_deg[pick]), cruise, goal_m, mode="local",
+                                            reason="keeping clear of a nearby vessel", potential=u_now, events=events)
+                    return self.command(own, float(ring.headings_deg[best]), 0.5 * cruise, goal_m, mode="local",
+                                        reason="no heading keeps clear of a nearby vessel: slow down",
+                                        potential=u_now, events=events)
+                best = safe
             if best is not None:
                 return self.command(own, float(ring.headings_deg[best]), cruise, goal_m, mode="global",
                                     reason="descending the potential", potential=u_now, events=events)
@@ -169,7 +224,8 @@ class LsdaApf(Planner):
                             "local minimum and the goal is unreachable on the grid", True, u_now, tuple(events))
             self._escaping = True
             self._u_trap = u_now
-        geo = np.where(ring.free, self._geodesic(ring.fx, ring.fy, goal_cell), np.inf)
+        pool = ring.free if clear is None or not (ring.free & clear).any() else ring.free & clear
+        geo = np.where(pool, self._geodesic(ring.fx, ring.fy, goal_cell), np.inf)
         best = int(np.argmin(geo))
         if not np.isfinite(geo[best]):
             return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "stuck",
@@ -214,10 +270,16 @@ class LsdaApf(Planner):
                                 events=events)
             if abs(wrap_deg_180(keep.heading_deg - enc.ref_heading_deg)) < 1e-6 and keep.speed_mps > 0:
                 return keep
-            # the held course runs into the static map: avoid the rock, still clear of the target
+            # the held course runs into the static map: sail on by the potential (escaping a
+            # trap if need be), still keeping every target beyond m
+            move = self._global(own, goal_m, cruise, events, [g.target for _, g in active])
+            return replace(move, mode="local", reason=f"{summary}; course blocked by rocks: {move.reason}")
 
-        # headings allowed by the rules: to starboard of every give-way encounter's course
-        rel = [wrap_deg_180(ring.headings_deg - e.ref_heading_deg) for e, _ in give_way]
+        # headings allowed by the rules: to starboard of the course of every give-way
+        # encounter whose closest approach is still ahead; once it has passed, any
+        # heading that keeps the target beyond m will do (returning toward the goal)
+        approaching = [(e, g) for e, g in give_way if g.tcpa_s > 0]
+        rel = [wrap_deg_180(ring.headings_deg - e.ref_heading_deg) for e, _ in approaching]
         window = np.ones_like(ring.free)
         for lo in (cfg.min_alteration_deg, 0.0):
             window = np.ones_like(ring.free)
@@ -230,16 +292,10 @@ class LsdaApf(Planner):
 
         # closest approach to every vessel in encounter if we sail each candidate heading
         speed = cruise
-        sin, cos = np.sin(np.radians(ring.headings_deg)), np.cos(np.radians(ring.headings_deg))
-        min_cpa = np.full(ring.fx.shape, np.inf)
-        for _, geo in active:
-            t = geo.target
-            tve, tvn = velocity_en(t.cog_deg, t.sog_mps)
-            cpa, _ = cpa_tcpa(t.east_m - own.east_m, t.north_m - own.north_m, tve - speed * sin, tvn - speed * cos)
-            min_cpa = np.minimum(min_cpa, cpa)
+        min_cpa = self._min_cpa(own, ring, speed, [g.target for _, g in active])
         ok = ring.free & window & (min_cpa >= m)
 
-        for enc, _ in give_way:  # hold the alteration while it still clears
+        for enc, _ in approaching:  # hold the alteration while it still clears
             h = enc.avoid_heading_deg
             if h is not None:
                 same = np.abs(wrap_deg_180(ring.headings_deg - h)) < 1e-6
@@ -260,6 +316,6 @@ class LsdaApf(Planner):
             speed = 0.5 * cruise
             reason = summary + f"; no heading clears by {m:.1f} m: slow down"
         heading = float(ring.headings_deg[best])
-        for enc, _ in give_way:
+        for enc, _ in approaching:
             enc.avoid_heading_deg = heading
         return self.command(own, heading, speed, goal_m, mode="local", reason=reason, events=events)
