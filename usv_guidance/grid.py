@@ -196,9 +196,10 @@ class OccupancyGrid:
     def segments_free_cells(self, fx0: float, fy0: float, fx1, fy1, *, allow_off_grid: bool = False):
         """For segments from one start to many ends (cell coordinates): True where no occupied cell is touched.
 
-        Each segment is sampled at most half a cell apart; consecutive samples lie in
-        the same or adjacent cells, and for a diagonal step both side cells are
-        checked too, so a segment can never slip through an obstacle's corner.
+        Exact cell traversal, vectorised: each segment is sampled at most half a cell
+        apart, so consecutive samples lie in the same or adjacent cells; where a step
+        is diagonal, the side cell that the segment really crosses is found from
+        where it cuts the two cell borders (both when it runs through the corner).
         With ``allow_off_grid`` False, a segment that leaves the grid is not free.
         """
         fx1 = np.atleast_1d(np.asarray(fx1, dtype=float))
@@ -214,11 +215,26 @@ class OccupancyGrid:
         cx = np.clip(ix, 0, self.width - 1)
         cy = np.clip(iy, 0, self.height - 1)
         occ = self.occupied
-        hit = occ[cx, cy] & inside
-        # side cells of each step between consecutive samples
-        ax, ay, bx, by = cx[:, :-1], cy[:, :-1], cx[:, 1:], cy[:, 1:]
-        side = (occ[ax, by] & inside[:, 1:]) | (occ[bx, ay] & inside[:, :-1])
-        blocked = hit.any(axis=1) | side.any(axis=1)
+        blocked = (occ[cx, cy] & inside).any(axis=1)
+        # diagonal steps between consecutive samples: which side cell is crossed?
+        ax, ay, bx, by = ix[:, :-1], iy[:, :-1], ix[:, 1:], iy[:, 1:]
+        diag = (ax != bx) & (ay != by)
+        if diag.any():
+            px, py, qx, qy = sx[:, :-1], sy[:, :-1], sx[:, 1:], sy[:, 1:]
+            border_x = np.maximum(ax, bx).astype(float)
+            border_y = np.maximum(ay, by).astype(float)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tx = (border_x - px) / (qx - px)
+                ty = (border_y - py) / (qy - py)
+            x_first = diag & (tx <= ty + 1e-12)   # crosses the vertical border first: cell (bx, ay)
+            y_first = diag & (ty <= tx + 1e-12)   # crosses the horizontal border first: cell (ax, by)
+            for sel, gx, gy in ((x_first, bx, ay), (y_first, ax, by)):
+                ok = sel & (gx >= 0) & (gx < self.width) & (gy >= 0) & (gy < self.height)
+                hit = np.zeros_like(ok)
+                hit[ok] = occ[gx[ok], gy[ok]]
+                blocked |= hit.any(axis=1)
+                if not allow_off_grid:
+                    blocked |= (sel & ~ok).any(axis=1)
         if not allow_off_grid:
             blocked |= ~inside.all(axis=1)
         return ~blocked

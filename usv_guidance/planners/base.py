@@ -55,6 +55,10 @@ class PlannerConfig:
     * ``escape_exit_fraction``: the wavefront escape ends once the potential has
       fallen below this fraction of the potential at the trap.
     * ``ring_radius_cells``: how far from the vessel the candidates lie (1.5 cells).
+    * ``stall_steps``: a vessel whose potential has not reached a new low for this
+      many steps is trapped even if some candidate is lower (it is circling in a
+      basin: with a turn-rate-limited hull and a step longer or shorter than the
+      ring, strict descent can cycle).
     """
 
     fields: FieldParams = field(default_factory=FieldParams)
@@ -67,6 +71,7 @@ class PlannerConfig:
     max_alteration_deg: float = 120.0
     escape_exit_fraction: float = 0.9
     ring_radius_cells: float = 1.5
+    stall_steps: int = 8
 
     def __post_init__(self) -> None:
         if self.escape not in ESCAPES:
@@ -98,6 +103,7 @@ class Planner(ABC):
         self._base_headings = base
         self._base_sin = np.sin(np.radians(base))
         self._base_cos = np.cos(np.radians(base))
+        self.restart_progress()
 
     def reset(self) -> None:
         """Forget everything learnt during a run (encounters, traps)."""
@@ -138,6 +144,19 @@ class Planner(ABC):
             fx[-1], fy[-1] = float(gx), float(gy)
         free = grid.segments_free_cells(float(px), float(py), fx, fy)
         return Ring(headings, fx, fy, free, radius)
+
+    def progress(self, u_now: float) -> bool:
+        """Record the potential of this step; False when no new low was reached for ``stall_steps``."""
+        self._steps += 1
+        if u_now < self._u_best * (1.0 - 1e-3):
+            self._u_best = u_now
+            self._best_step = self._steps
+        return self._steps - self._best_step < self.config.stall_steps
+
+    def restart_progress(self) -> None:
+        self._u_best = math.inf
+        self._steps = 0
+        self._best_step = 0
 
     @staticmethod
     def pick_descent(ring: Ring, u_now: float, u_end: np.ndarray, own_heading_deg: float, mask=None) -> int | None:

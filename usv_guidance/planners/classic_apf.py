@@ -4,7 +4,8 @@ The baseline of Figs. 9a, 11a, 13a and 15a: attraction Eq. (4), repulsion Eq. (6
 from the nearest static obstacle and from every other vessel's present position
 (within rho0), steepest descent over the same candidate ring as LSDA-APF. There
 is no escape and no COLREGS: where no candidate is lower than the present point
-the vessel stops and reports ``stuck``, with the resultant force of Eq. (9).
+the vessel stops and reports ``stuck``, with the resultant force of Eq. (9);
+so it does when it circles in a basin without reaching a new low (``stall_steps``).
 """
 
 from __future__ import annotations
@@ -29,6 +30,10 @@ from usv_guidance.planners.base import Planner
 
 @register("apf")
 class ClassicApf(Planner):
+    def reset(self) -> None:
+        self._goal = None
+        self.restart_progress()
+
     def _vessels_cells(self, targets: Sequence[Target]) -> tuple[np.ndarray, np.ndarray]:
         if not targets:
             return np.empty(0), np.empty(0)
@@ -75,7 +80,11 @@ class ClassicApf(Planner):
         ring = self.ring(own, goal_m, cruise_speed_mps)
         u_now = float(self.potential(px, py, gx, gy, vx, vy))
         u_end = self.potential(ring.fx, ring.fy, gx, gy, vx, vy)
-        best = self.pick_descent(ring, u_now, u_end, own.heading_deg)
+        if goal_m != getattr(self, "_goal", None):
+            self._goal = goal_m
+            self.restart_progress()
+        moving_on = self.progress(u_now)
+        best = self.pick_descent(ring, u_now, u_end, own.heading_deg) if moving_on else None
         if best is None:
             f = self.force(float(px), float(py), float(gx), float(gy), vx, vy)
             return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "stuck",

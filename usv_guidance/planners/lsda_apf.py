@@ -46,6 +46,7 @@ course and speed, unless Rule 17 applies or the course runs into a rock.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import replace
 from collections.abc import Sequence
 
@@ -78,6 +79,8 @@ class LsdaApf(Planner):
         self._u_trap = math.inf
         self._prev_m: tuple[float, float] | None = None
         self._passed: set[str] = set()
+        self._recent_cells: deque = deque(maxlen=self.config.stall_steps)
+        self.restart_progress()
 
     # --- potentials ---------------------------------------------------------
     def static_potential(self, fx, fy, gx: float, gy: float):
@@ -163,6 +166,7 @@ class LsdaApf(Planner):
             self._goal = goal_m
             self._virtual[:] = 0.0
             self._escaping = False
+            self.restart_progress()
         done = self.arrived(own, goal_m)
         goal_bearing = float(bearing_deg(goal_m[0] - own.east_m, goal_m[1] - own.north_m))
         active, events = self.book.update(own, targets, goal_bearing, cruise_speed_mps)
@@ -170,6 +174,7 @@ class LsdaApf(Planner):
             return replace(done, events=tuple(events))
         try:
             if active:
+                self.restart_progress()
                 return self._local(own, goal_m, cruise_speed_mps, active, events)
             return self._global(own, goal_m, cruise_speed_mps, events, self._recently_passed(own, targets, events))
         finally:
@@ -195,11 +200,15 @@ class LsdaApf(Planner):
 
         if self._escaping and u_now < self.config.escape_exit_fraction * self._u_trap:
             self._escaping = False
+            self.restart_progress()
+        moving_on = self.progress(u_now) if not self._escaping else True
+        here = grid.world2cell(own.east_m, own.north_m)
+        self._recent_cells.append((min(max(here[0], 0), grid.width - 1), min(max(here[1], 0), grid.height - 1)))
         clear = None
         if nearby:
             clear = self._min_cpa(own, ring, cruise, nearby) >= self.config.encounters.safe_distance_m
         if not self._escaping:
-            best = self.pick_descent(ring, u_now, u_end, own.heading_deg)
+            best = self.pick_descent(ring, u_now, u_end, own.heading_deg) if moving_on else None
             if best is not None and clear is not None and not clear[best]:
                 safe = self.pick_descent(ring, u_now, u_end, own.heading_deg, mask=clear)
                 if safe is None:  # every way down would cut a nearby ship's track: best clear heading
@@ -215,15 +224,16 @@ class LsdaApf(Planner):
             if best is not None:
                 return self.command(own, float(ring.headings_deg[best]), cruise, goal_m, mode="global",
                                     reason="descending the potential", potential=u_now, events=events)
-            # Step 4: no lower candidate -> v_status = true
+            # Step 4: no lower candidate (or no new low for stall_steps) -> v_status = true
             if self.config.escape == "virtual":
-                return self._virtual_escape(own, goal_m, cruise, ring, u_now, u_end, gx, gy, events)
+                return self._virtual_escape(own, goal_m, cruise, ring, u_now, u_end, gx, gy, events,
+                                            circling=not moving_on)
             here = grid.world2cell(own.east_m, own.north_m)
             if not np.isfinite(self._distance_field(goal_cell)[np.clip(here[0], 0, grid.width - 1), np.clip(here[1], 0, grid.height - 1)]):
                 return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "stuck",
                             "local minimum and the goal is unreachable on the grid", True, u_now, tuple(events))
             self._escaping = True
-            self._u_trap = u_now
+            self._u_trap = min(u_now, self._u_best)
         pool = ring.free if clear is None or not (ring.free & clear).any() else ring.free & clear
         geo = np.where(pool, self._geodesic(ring.fx, ring.fy, goal_cell), np.inf)
         best = int(np.argmin(geo))
@@ -234,16 +244,25 @@ class LsdaApf(Planner):
                             reason=f"escaping local minimum (U {u_now:.0f}, trap {self._u_trap:.0f})",
                             discrimination=True, potential=u_now, events=events)
 
-    def _virtual_escape(self, own, goal_m, cruise, ring, u_now, u_end, gx, gy, events) -> Move:
-        """The paper's Step 4 as written: raise the trapped cell by Eq. (11) until a neighbour is lower."""
+    def _virtual_escape(self, own, goal_m, cruise, ring, u_now, u_end, gx, gy, events, circling=False) -> Move:
+        """The paper's Step 4 as written: raise the trapped cell by Eq. (11) until a neighbour is lower.
+
+        A vessel that circles (no new low for ``stall_steps``) was trapped in each cell of
+        the circle: each of those cells gets the Eq. (11) potential once as well.
+        """
         grid = self.grid
         prev = self._prev_m or (own.east_m, own.north_m)
         vx, vy = grid.world2cellf(*prev)
         rho_prev = math.hypot(vx - gx, vy - gy)
         here = grid.world2cell(own.east_m, own.north_m)
         ix, iy = np.clip(here[0], 0, grid.width - 1), np.clip(here[1], 0, grid.height - 1)
+        self.restart_progress()
+        bump = float(virtual_potential(max(rho_prev, 0.5), self.config.fields.xi, True))
+        if circling:
+            for cell in set(self._recent_cells) - {(ix, iy)}:
+                self._virtual[cell] += bump
+            u_end = self.static_potential(ring.fx, ring.fy, gx, gy)
         for _ in range(64):
-            bump = float(virtual_potential(max(rho_prev, 0.5), self.config.fields.xi, True))
             self._virtual[ix, iy] += bump
             u_now += bump
             best = self.pick_descent(ring, u_now, u_end, own.heading_deg)
