@@ -41,6 +41,8 @@ def create_parser() -> argparse.ArgumentParser:
     sim.add_argument("--planner", choices=["lsda-apf", "apf"], help="replace the guidance of every non-straight vessel")
     sim.add_argument("--json", type=Path, metavar="OUT.json", help="write the full result (tracks included) as JSON")
     sim.add_argument("--plot", type=Path, metavar="OUT.png", help="write a trajectory plot")
+    sim.add_argument("--astar", action="store_true",
+                     help="compare each guided vessel's track with the A* path on the same grid (Table 3)")
     sim.set_defaults(handler=cmd_simulate)
     return parser
 
@@ -52,6 +54,17 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     scn = load_scenario(args.scenario)
     result = simulate(scn, planner=args.planner)
     data = result.to_json()
+    astar_paths = {}
+    if args.astar:
+        from usv_guidance.sim.reference import astar_reference
+
+        grid = scn.grid.build()
+        for v, spec in zip(data["vessels"], scn.vessels):
+            if v["guidance"] != "straight" and spec.goal_m is not None:
+                ref = astar_reference(grid, spec.start_m, spec.goal_m)
+                v["astar"] = ref
+                if ref:
+                    astar_paths[f"A* for {spec.name}"] = ref["path_m"]
     sep = data["min_separation_m"]
     print(f"scenario {scn.name}: {len(scn.vessels)} vessels, {data['t_end_s']:.0f} s simulated, "
           f"{data['collisions']} collisions, min separation "
@@ -61,6 +74,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             "COLLIDED" if v["collided"] else "GROUNDED" if v["grounded"] else f"not arrived ({v['final_reason']})")
         print(f"  {v['name']:<10} {v['guidance']:<9} {status:<12} t={v['time_s']:.0f} s  "
               f"path {v['path_length_m']:.2f} m  inflections {v['inflection_points']}  cost {v['cost']['total']:.1f}")
+        if v.get("astar"):
+            a = v["astar"]
+            print(f"      A* on the same grid: path {a['path_length_m']:.2f} m  inflections {a['inflection_points']}")
+        if v["discrimination_steps"]:
+            print(f"      escaped a local minimum ({v['discrimination_steps']} steps with v_status true)")
         for e in v["encounters"]:
             if e["event"] == "start":
                 print(f"      t={e['t_s']:>5.0f} s  {e['type']} with {e['other']}: {e['action']}")
@@ -71,7 +89,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.plot:
         from usv_guidance.sim.plot import plot_result
 
-        print(f"wrote {plot_result(result, args.plot)}")
+        print(f"wrote {plot_result(result, args.plot, extra_paths=astar_paths)}")
     return 0
 
 

@@ -178,15 +178,34 @@ class OccupancyGrid:
         oy = ny[ix, iy]
         return np.clip(fx, ox, ox + 1), np.clip(fy, oy, oy + 1)
 
-    def obstacle_distance_cells(self, fx, fy):
-        """Distance in cells from continuous cell coordinates to the nearest obstacle.
+    def obstacle_distance_cells(self, fx, fy, exact_within_cells: int = 3):
+        """Distance in cells from continuous cell coordinates to the nearest obstacle square.
 
-        Exact distance to the square of the occupied cell nearest to the point's own
-        cell (0 inside an obstacle, ``inf`` on an empty map).
+        Exact wherever an obstacle lies within ``exact_within_cells`` (a scan of that
+        small window around each point); farther away it is the distance to the
+        occupied cell nearest to the point's own cell (the distance transform), an
+        upper bound. 0 inside an obstacle, ``inf`` on an empty map.
         """
+        fx = np.asarray(fx, dtype=float)
+        fy = np.asarray(fy, dtype=float)
         ox, oy = self.nearest_obstacle_point_cells(fx, fy)
         with np.errstate(invalid="ignore"):
-            return np.hypot(np.asarray(fx) - ox, np.asarray(fy) - oy)
+            far = np.hypot(fx - ox, fy - oy)
+        if not np.isfinite(far).any() or exact_within_cells <= 0:
+            return far
+        r = int(exact_within_cells)
+        offsets = np.arange(-r, r + 1)
+        ddx, ddy = np.meshgrid(offsets, offsets, indexing="ij")
+        px, py = np.atleast_1d(fx)[:, None], np.atleast_1d(fy)[:, None]
+        cx = np.floor(px).astype(int) + ddx.ravel()[None, :]
+        cy = np.floor(py).astype(int) + ddy.ravel()[None, :]
+        inside = (cx >= 0) & (cx < self.width) & (cy >= 0) & (cy < self.height)
+        occ = self.occupied[np.clip(cx, 0, self.width - 1), np.clip(cy, 0, self.height - 1)] & inside
+        dx = np.maximum(np.maximum(cx - px, 0.0), px - (cx + 1))
+        dy = np.maximum(np.maximum(cy - py, 0.0), py - (cy + 1))
+        near = np.where(occ, np.hypot(dx, dy), np.inf).min(axis=1)
+        result = np.minimum(near.reshape(np.shape(far)), far)
+        return float(result) if np.ndim(result) == 0 else result
 
     def obstacle_distance_m(self, east_m, north_m):
         """Distance in metres from world points to the nearest obstacle (see above)."""

@@ -104,6 +104,8 @@ class Planner(ABC):
         self._base_sin = np.sin(np.radians(base))
         self._base_cos = np.cos(np.radians(base))
         self.restart_progress()
+        # obstacle distances are exact out to beyond the influence radius rho0
+        self._exact_within = int(math.ceil(self.config.fields.rho0_cells)) + 1
 
     def reset(self) -> None:
         """Forget everything learnt during a run (encounters, traps)."""

@@ -45,7 +45,7 @@ class ClassicApf(Planner):
         fx = np.asarray(fx, dtype=float)
         fy = np.asarray(fy, dtype=float)
         u_att = attractive_potential(np.hypot(fx - gx, fy - gy), p.xi)
-        u_rep = repulsive_potential(self.grid.obstacle_distance_cells(fx, fy), p.rho0_cells, p.eta)
+        u_rep = repulsive_potential(self.grid.obstacle_distance_cells(fx, fy, self._exact_within), p.rho0_cells, p.eta)
         for x, y in zip(vx, vy):
             u_rep = u_rep + repulsive_potential(np.hypot(fx - x, fy - y), p.rho0_cells, p.eta)
         return classic_total_potential(u_rep, u_att)

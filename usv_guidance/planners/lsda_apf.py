@@ -87,7 +87,7 @@ class LsdaApf(Planner):
         """Eq. (10) without vessels at cell coordinates (fx, fy), for a goal at (gx, gy)."""
         p = self.config.fields
         rho_goal = np.hypot(np.asarray(fx) - gx, np.asarray(fy) - gy)
-        rho_obs = self.grid.obstacle_distance_cells(fx, fy)
+        rho_obs = self.grid.obstacle_distance_cells(fx, fy, self._exact_within)
         u_att = attractive_potential(rho_goal, p.xi)
         u_rep = goal_weighted_repulsive_potential(rho_obs, rho_goal, p.rho0_cells, p.eta)
         ix = np.clip(np.floor(fx).astype(int), 0, self.grid.width - 1)

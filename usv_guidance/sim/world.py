@@ -67,6 +67,7 @@ class VesselRun:
     time_s: float | None = None
     min_separation_m: float = math.inf
     stalled_s: float = 0.0
+    discrimination_steps: int = 0   # steps spent escaping a local minimum (v_status true)
     last_mode: str = ""
     last_reason: str = ""
 
@@ -129,6 +130,7 @@ class SimResult:
                 "path_length_m": finite(length),
                 "inflection_points": inflection_points(pts),
                 "min_separation_m": finite(v.min_separation_m),
+                "discrimination_steps": v.discrimination_steps,
                 "cost": {k: finite(val) for k, val in voyage_cost(length, turn, time_s).items()},
                 "encounters": v.encounters,
                 "track": [[round(x, 4) for x in row] for row in v.track],
@@ -192,6 +194,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
                     "east_m": round(s.east_m, 3), "north_m": round(s.north_m, 3),
                 })
             run.stalled_s = run.stalled_s + dt if sp.mode in ("stuck", "blocked") else 0.0
+            run.discrimination_steps += int(sp.discrimination)
         for i, sp in commands.items():
             run = runs[i]
             if sp.mode == "arrived":

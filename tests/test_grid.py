@@ -1,0 +1,100 @@
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from usv_guidance.grid import OccupancyGrid
+
+
+def test_world_cell_round_trip_with_origin_and_cell_size():
+    g = OccupancyGrid(10, 8, cell_size_m=2.5, origin_m=(100.0, -50.0))
+    for ix, iy in [(0, 0), (9, 7), (3, 5)]:
+        e, n = g.cell2world(ix, iy)
+        assert g.world2cell(float(e), float(n)) == (ix, iy)
+    assert g.world2cell(100.0, -50.0) == (0, 0)
+    assert g.world2cell(99.99, -50.0) == (-1, 0)
+    assert not g.contains(125.0, -50.0) and g.contains(124.99, -30.01)
+
+
+def test_mark_cells_off_grid_is_an_error():
+    with pytest.raises(ValueError, match="outside"):
+        OccupancyGrid(5, 5).mark_cells([[5, 0]])
+
+
+def test_circle_and_polygon_marking():
+    g = OccupancyGrid(20, 20).mark_circle((10.0, 10.0), 3.0)
+    assert g.is_occupied(10.0, 10.0) and g.is_occupied(12.9, 10.0)
+    assert not g.is_occupied(14.5, 10.0) and not g.is_occupied(10.0, 14.5)
+    p = OccupancyGrid(20, 20).mark_polygon([(2, 2), (8, 2), (8, 4), (2, 4)])
+    assert p.is_occupied(5.0, 3.0) and not p.is_occupied(5.0, 6.0)
+    outside = OccupancyGrid(20, 20).mark_polygon([(2, 2), (18, 2), (18, 18), (2, 18)], inside=False)
+    assert outside.is_occupied(1.0, 1.0) and not outside.is_occupied(10.0, 10.0)
+
+
+def test_thin_polygon_edge_is_not_lost_between_cell_centres():
+    g = OccupancyGrid(10, 10).mark_polygon([(2.1, 2.1), (8.9, 2.1), (8.9, 2.2)])
+    assert g.occupied[:, 2].sum() >= 6
+
+
+def _brute_distance(g, fx, fy):
+    best = math.inf
+    for ox, oy in np.argwhere(g.occupied):
+        dx = max(ox - fx, 0.0, fx - (ox + 1))
+        dy = max(oy - fy, 0.0, fy - (oy + 1))
+        best = min(best, math.hypot(dx, dy))
+    return best
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_obstacle_distance_exact_near_obstacles_and_an_upper_bound_beyond(seed):
+    rng = np.random.default_rng(seed)
+    g = OccupancyGrid(15, 12)
+    g.occupied[:] = rng.random((15, 12)) < 0.1
+    g.occupied[0, 0] = True
+    g._changed()
+    fx, fy = rng.uniform(0, 15, 25), rng.uniform(0, 12, 25)
+    fast = g.obstacle_distance_cells(fx, fy)
+    for k in range(25):
+        exact = _brute_distance(g, fx[k], fy[k])
+        assert fast[k] >= exact - 1e-9
+        if exact <= 3.0:
+            assert fast[k] == pytest.approx(exact, abs=1e-9)
+
+
+def test_empty_map_distance_is_infinite():
+    assert OccupancyGrid(4, 4).obstacle_distance_m(1.0, 1.0) == math.inf
+
+
+def _brute_segment_free(g, p, q):
+    for t in np.linspace(0.0, 1.0, 4001):
+        x, y = p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t
+        ix, iy = math.floor(x), math.floor(y)
+        if not (0 <= ix < g.width and 0 <= iy < g.height) or g.occupied[ix, iy]:
+            return False
+    return True
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_segment_test_agrees_with_dense_sampling(seed):
+    rng = np.random.default_rng(seed)
+    g = OccupancyGrid(12, 12)
+    g.occupied[:] = rng.random((12, 12)) < 0.2
+    g._changed()
+    p = rng.uniform(0.01, 11.99, 2)
+    qs = rng.uniform(0.01, 11.99, (8, 2))
+    fast = g.segments_free_cells(p[0], p[1], qs[:, 0], qs[:, 1])
+    for k in range(8):
+        assert bool(fast[k]) == _brute_segment_free(g, p, qs[k])
+
+
+def test_diagonal_between_two_rocks_is_blocked_and_beside_them_free():
+    g = OccupancyGrid(4, 4).mark_cells([[1, 2], [2, 1]])
+    assert not g.segment_free((1.5, 1.5), (2.5, 2.5))          # exactly through the shared corner
+    assert not g.segment_free((1.2, 1.5), (2.5, 2.8))          # clips cell (1, 2)
+    assert g.segment_free((0.5, 0.5), (1.5, 1.5))
+    assert not g.segment_free((0.5, 0.5), (4.5, 0.5))          # leaves the grid
+    assert g.segment_free((0.5, 0.5), (4.5, 0.5), allow_off_grid=True)
