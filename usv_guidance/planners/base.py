@@ -198,8 +198,11 @@ class Planner(ABC):
         discrimination: bool = False,
         potential: float = math.nan,
         events=(),
+        max_distance_m: float | None = None,
     ) -> Move:
         """Turn a desired heading and speed into a move the vessel can make safely this step.
+
+        ``max_distance_m`` caps this step's move (a point the vessel should not overshoot).
 
         Safe means: this step's move *and* a straight emergency stop after it (braking at
         the acceleration limit on the new heading) touch no occupied cell and stay on the
@@ -213,6 +216,8 @@ class Planner(ABC):
         if goal_m is not None:  # able to stop at the goal
             d_goal = math.hypot(goal_m[0] - own.east_m, goal_m[1] - own.north_m)
             speed = min(speed, d_goal / dt, math.sqrt(2.0 * a * d_goal))
+        if max_distance_m is not None:
+            speed = min(speed, max_distance_m / dt)
         turn = abs(wrap_deg_180(heading_deg - own.heading_deg))
         if turn > 90.0:  # turning hard: slow down to turn tight
             speed = min(speed, max(a * dt, 0.5 * speed))
@@ -220,6 +225,8 @@ class Planner(ABC):
         for trial in (speed, 0.5 * speed, 0.0):
             nxt = step(state, heading_deg, trial, dt, lim)
             if self._stop_free(own, nxt):
+                if nxt.speed_mps < 1e-9 and speed > 0:  # holding still is not progress: say so
+                    mode, reason = "blocked", reason + "; holding: no safe way ahead"
                 return Move(nxt.east_m, nxt.north_m, wrap_deg_360(heading_deg), trial, mode, reason,
                             discrimination, potential, tuple(events))
         # the desired heading cannot be flown this step: nearest safe heading in the turn window
@@ -230,12 +237,24 @@ class Planner(ABC):
             h = wrap_deg_360(own.heading_deg + off)
             nxt = step(state, h, 0.0, dt, lim)
             if self._stop_free(own, nxt):
+                if nxt.speed_mps < 1e-9:
+                    mode = "blocked"
                 return Move(nxt.east_m, nxt.north_m, h, 0.0, mode, reason + "; desired heading blocked, braking",
                             discrimination, potential, tuple(events))
         v_min = reachable_speed(own.speed_mps, 0.0, dt, lim)
         return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "blocked",
                     f"no safe heading: braking straight ahead from {own.speed_mps:.1f} to {v_min:.1f} m/s",
                     discrimination, potential, tuple(events))
+
+    def safe_initial_speed_mps(self, east_m: float, north_m: float, heading_deg: float, speed_mps: float) -> float:
+        """The largest speed up to ``speed_mps`` from which the vessel could still stop
+        on ``heading_deg`` without touching a rock (a run that starts under way)."""
+        own = OwnShip(east_m, north_m, heading_deg, speed_mps)
+        for k in range(20, -1, -1):
+            v = speed_mps * k / 20.0
+            if self._stop_free(own, KinematicState(east_m, north_m, heading_deg, v)):
+                return v
+        return 0.0
 
     def _stop_free(self, own: OwnShip, nxt: KinematicState) -> bool:
         length = self.stopping_distance_m(nxt.speed_mps)

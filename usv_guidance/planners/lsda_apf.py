@@ -237,12 +237,40 @@ class LsdaApf(Planner):
         pool = ring.free if clear is None or not (ring.free & clear).any() else ring.free & clear
         geo = np.where(pool, self._geodesic(ring.fx, ring.fy, goal_cell), np.inf)
         best = int(np.argmin(geo))
-        if not np.isfinite(geo[best]):
-            return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "stuck",
-                        "local minimum with no free candidate", True, u_now, tuple(events))
+        # the centres of the own and the neighbouring cells: a way on even where every ring
+        # point is cut off (a corridor narrower than the ring), since centre-to-centre moves
+        # of the distance field are always free
+        cx, cy, free_c = self._neighbour_centres(px, py)
+        geo_c = np.where(free_c, self._distance_field(goal_cell)[np.clip(np.floor(cx).astype(int), 0, grid.width - 1),
+                                                                np.clip(np.floor(cy).astype(int), 0, grid.height - 1)],
+                         np.inf)
+        k = int(np.argmin(geo_c))
+        reason = f"escaping local minimum (U {u_now:.0f}, trap {self._u_trap:.0f})"
+        if geo_c[k] < geo[best] - 0.5 or not np.isfinite(geo[best]):
+            if not np.isfinite(geo_c[k]):
+                return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "stuck",
+                            "local minimum with no free candidate", True, u_now, tuple(events))
+            d_cells = math.hypot(cx[k] - px, cy[k] - py)  # >= 0.05: see _neighbour_centres
+            heading = float(bearing_deg(cx[k] - px, cy[k] - py))
+            return self.command(own, heading, cruise, goal_m, mode="global", reason=reason + " via cell centres",
+                                discrimination=True, potential=u_now, events=events,
+                                max_distance_m=max(d_cells * grid.cell_size_m, 1e-3))
         return self.command(own, float(ring.headings_deg[best]), cruise, goal_m, mode="global",
-                            reason=f"escaping local minimum (U {u_now:.0f}, trap {self._u_trap:.0f})",
-                            discrimination=True, potential=u_now, events=events)
+                            reason=reason, discrimination=True, potential=u_now, events=events)
+
+    def _neighbour_centres(self, px: float, py: float):
+        """Centres (cells) of the 3 x 3 block around the own cell and whether each is reachable in a straight line."""
+        ix, iy = math.floor(px), math.floor(py)
+        offs = np.array([(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy])
+        cx = ix + 0.5 + offs[:, 0]
+        cy = iy + 0.5 + offs[:, 1]
+        own_centre_x, own_centre_y = ix + 0.5, iy + 0.5
+        # from the own cell's centre every free neighbour centre is free (diagonals need both sides)
+        free = self.grid.segments_free_cells(own_centre_x, own_centre_y, cx, cy)
+        at_centre = math.hypot(px - own_centre_x, py - own_centre_y) < 0.05
+        if not at_centre:  # first go to the own cell's centre (always free: inside the cell)
+            return np.array([own_centre_x]), np.array([own_centre_y]), np.array([True])
+        return cx, cy, free
 
     def _virtual_escape(self, own, goal_m, cruise, ring, u_now, u_end, gx, gy, events, circling=False) -> Move:
         """The paper's Step 4 as written: raise the trapped cell by Eq. (11) until a neighbour is lower.
@@ -312,6 +340,11 @@ class LsdaApf(Planner):
         # closest approach to every vessel in encounter if we sail each candidate heading
         speed = cruise
         min_cpa = self._min_cpa(own, ring, speed, [g.target for _, g in active])
+        # a target already passed may be resuming its own course: stay clear of that too
+        resuming = [replace(g.target, cog_deg=e.target_ref_cog_deg, sog_mps=e.target_ref_sog_mps)
+                    for e, g in active if g.tcpa_s <= 0]
+        if resuming:
+            min_cpa = np.minimum(min_cpa, self._min_cpa(own, ring, speed, resuming))
         ok = ring.free & window & (min_cpa >= m)
 
         for enc, _ in approaching:  # hold the alteration while it still clears

@@ -12,7 +12,9 @@ Rules of the count (as the scenario schema states them):
 * two vessels closer than ``collision_distance_m`` have collided and stop, unless
   both are ``straight`` (scenery, never counted);
 * a ``straight`` vessel may sail off the grid and keep going; a guided one never
-  leaves it (``left_grid`` records it if it ever did).
+  leaves it (``left_grid`` records it if it ever did);
+* every vessel starts under way at its speed on its heading; a guided vessel that
+  could not stop before a rock ahead at that speed starts as fast as it safely can.
 
 The run ends at ``max_time_s``, when every guided vessel is done, or when every
 guided vessel still under way has reported ``stuck`` or ``blocked`` for
@@ -164,7 +166,10 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     runs = []
     for spec in scn.vessels:
         name, guidance = _guidance_for(scn, spec, grid, planner)
-        state = KinematicState(spec.start_m[0], spec.start_m[1], spec.heading_deg, spec.speed_mps)
+        speed = spec.speed_mps
+        if name != "straight":  # under way at its speed, unless it could not stop before a rock ahead
+            speed = guidance.planner.safe_initial_speed_mps(spec.start_m[0], spec.start_m[1], spec.heading_deg, speed)
+        state = KinematicState(spec.start_m[0], spec.start_m[1], spec.heading_deg, speed)
         run = VesselRun(spec, name, guidance, VesselLimits(spec.max_turn_rate_deg_s, spec.max_accel_mps2), state)
         run.track.append([0.0, state.east_m, state.north_m, state.heading_deg, state.speed_mps])
         runs.append(run)

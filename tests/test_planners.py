@@ -1,0 +1,146 @@
+import math
+
+import numpy as np
+import pytest
+from helpers import track_never_touches_rocks
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from layouts import TRAPS
+
+from usv_guidance.errors import PlannerError
+from usv_guidance.grid import OccupancyGrid
+from usv_guidance.messages import OwnShip
+from usv_guidance.planners import make_planner, planner_names
+from usv_guidance.planners.astar import astar_path
+from usv_guidance.scenario import parse_scenario
+from usv_guidance.sim.reference import astar_reference
+from usv_guidance.sim.world import simulate
+
+
+def single(width, height, cells, start, goal, speed=1.0, cell=1.0, planner=None, max_time=600.0, params=None):
+    return parse_scenario({**({"planner": params} if params else {}),
+        "name": "t", "max_time_s": max_time,
+        "grid": {"cell_size_m": cell, "width": width, "height": height, "obstacles": [list(c) for c in cells]},
+        "vessel": [{"name": "USV", "start_m": list(start), "goal_m": list(goal), "speed_mps": speed,
+                    **({"guidance": planner} if planner else {})}],
+    })
+
+
+def test_registry_names_and_unknown_planner():
+    assert {"lsda-apf", "apf", "straight"} <= set(planner_names())
+    with pytest.raises(PlannerError, match="unknown planner 'rrt'"):
+        make_planner("rrt", OccupancyGrid(5, 5))
+
+
+def test_move_reports_heading_speed_and_mode():
+    grid = OccupancyGrid(20, 20)
+    move = make_planner("lsda-apf", grid).plan(OwnShip(2.5, 2.5, 0.0, 1.0), (2.5, 15.5), 1.0)
+    assert move.mode == "global" and move.heading_deg == pytest.approx(0.0)
+    assert move.speed_mps == pytest.approx(1.0)
+    assert move.target_north_m > 2.5 and move.target_east_m == pytest.approx(2.5)
+    arrived = make_planner("lsda-apf", grid).plan(OwnShip(2.5, 15.3, 0.0, 1.0), (2.5, 15.5), 1.0)
+    assert arrived.mode == "arrived" and arrived.speed_mps == 0.0
+
+
+# a goal in a notch (rocks on three sides, open toward the start), and one under a reef
+NOTCH = [(9, 10), (11, 10), (9, 11), (10, 11), (11, 11), (9, 9), (11, 9)]
+REEF = [(9, 11), (10, 11), (11, 11)]
+
+
+@pytest.mark.parametrize("eta", [4.5, 50.0, 500.0], ids=lambda e: f"eta{e}")
+@pytest.mark.parametrize("rocks", [NOTCH, REEF], ids=["notch", "reef"])
+def test_goal_next_to_rocks_is_reached_eq12(rocks, eta):
+    r = simulate(single(20, 20, rocks, (10.5, 1.5), (10.5, 10.5), params={"eta": eta}))
+    assert r.vessels[0].arrived and not r.vessels[0].grounded
+
+
+def test_goal_next_to_rocks_defeats_classic_repulsion():
+    # with a strong repulsion and no goal weighting, the rocks push the vessel off its
+    # goal for good (goals non-reachable with obstacles nearby, GNRON); Eq. (12) does not
+    r = simulate(single(20, 20, REEF, (10.5, 1.5), (10.5, 10.5), planner="apf", params={"eta": 50.0}))
+    assert not r.vessels[0].arrived and r.vessels[0].last_mode == "stuck"
+
+
+@pytest.mark.parametrize("cell", [0.5, 1.0, 2.0, 5.0], ids=lambda c: f"cell{c}m")
+@pytest.mark.parametrize("layout", list(TRAPS), ids=list(TRAPS))
+def test_traps_escaped_within_twice_astar(layout, cell):
+    scn = parse_scenario(TRAPS[layout](cell))
+    r = simulate(scn)
+    run = r.vessels[0]
+    grid = scn.grid.build()
+    assert run.arrived and not run.grounded
+    assert run.discrimination_steps > 0  # it really was trapped
+    assert track_never_touches_rocks(run, grid)
+    ref = astar_reference(grid, run.spec.start_m, run.spec.goal_m)
+    length = r.to_json()["vessels"][0]["path_length_m"]
+    assert length <= 2.0 * ref["path_length_m"], (length, ref["path_length_m"])
+
+
+@pytest.mark.parametrize("layout", list(TRAPS), ids=list(TRAPS))
+def test_paper_virtual_potential_escapes_but_sails_far(layout):
+    wave = simulate(parse_scenario(TRAPS[layout](1.0)))
+    paper = simulate(parse_scenario(TRAPS[layout](1.0, escape="virtual")))
+    assert paper.vessels[0].arrived and not paper.vessels[0].grounded
+    lw = wave.to_json()["vessels"][0]["path_length_m"]
+    lp = paper.to_json()["vessels"][0]["path_length_m"]
+    assert lp > 3.0 * lw  # filling the basin cell by cell is the slow way out
+
+
+@pytest.mark.parametrize("layout", list(TRAPS), ids=list(TRAPS))
+def test_classic_apf_stuck_in_every_trap(layout):
+    r = simulate(parse_scenario(TRAPS[layout](1.0)), planner="apf")
+    assert not r.vessels[0].arrived and r.vessels[0].last_mode == "stuck"
+
+
+def test_fast_vessel_advances_several_cells_but_never_crosses_a_rock():
+    # a thin wall with a gap, at 3 cells per step
+    wall = [(10, y) for y in range(0, 20) if y not in (9, 10)]
+    scn = single(20, 20, wall, (2.5, 3.5), (17.5, 16.5), speed=3.0)
+    r = simulate(scn)
+    run = r.vessels[0]
+    steps = np.diff(np.array([row[1:3] for row in run.track]), axis=0)
+    assert np.hypot(steps[:, 0], steps[:, 1]).max() > 2.0  # several cells in one step
+    assert run.arrived and track_never_touches_rocks(run, scn.grid.build())
+
+
+def test_goal_unreachable_is_reported_not_hidden():
+    box = [(x, 12) for x in range(8, 13)] + [(x, 16) for x in range(8, 13)] + [(8, y) for y in range(12, 17)] + \
+        [(12, y) for y in range(12, 17)]
+    r = simulate(single(20, 20, box, (10.5, 2.5), (10.5, 14.5)))
+    run = r.vessels[0]
+    assert not run.arrived and not run.grounded
+    assert run.last_mode == "stuck" and "unreachable" in run.last_reason
+
+
+@st.composite
+def obstacle_fields(draw):
+    seed = draw(st.integers(0, 2**32 - 1))
+    density = draw(st.floats(0.05, 0.25))
+    size = draw(st.integers(12, 30))
+    rng = np.random.default_rng(seed)
+    occ = rng.random((size, size)) < density
+    start, goal = (1, 1), (size - 2, size - 2)
+    occ[start] = occ[goal] = False
+    return occ, start, goal
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(obstacle_fields(), st.sampled_from([0.5, 1.0, 2.0]))
+def test_random_fields_never_ground_never_leave_and_are_honest(field, speed):
+    occ, start, goal = field
+    n = occ.shape[0]
+    grid = OccupancyGrid(n, n)
+    grid.occupied = occ.copy()
+    cells = [(int(x), int(y)) for x, y in np.argwhere(occ)]
+    scn = single(n, n, cells, (start[0] + 0.5, start[1] + 0.5), (goal[0] + 0.5, goal[1] + 0.5), speed=speed,
+                 max_time=20.0 * n / speed)
+    reachable = astar_path(grid, start, goal) is not None
+    r = simulate(scn)
+    run = r.vessels[0]
+    assert not run.grounded and not run.left_grid
+    assert track_never_touches_rocks(run, scn.grid.build())
+    if reachable:
+        assert run.arrived, (run.last_mode, run.last_reason)
+    else:
+        assert not run.arrived and run.last_mode in ("stuck", "blocked")
+        assert math.isfinite(run.track[-1][1])
