@@ -88,7 +88,22 @@ def test_segment_test_agrees_with_dense_sampling(seed):
     qs = rng.uniform(0.01, 11.99, (8, 2))
     fast = g.segments_free_cells(p[0], p[1], qs[:, 0], qs[:, 1])
     for k in range(8):
-        assert bool(fast[k]) == _brute_segment_free(g, p, qs[k])
+        expected = _brute_segment_free(g, p, qs[k])
+        assert bool(fast[k]) == expected
+        assert g.segment_free(p, qs[k]) == expected  # the scalar traversal agrees
+
+
+@pytest.mark.parametrize("p, q, free", [
+    ((0.5, 0.5), (2.5, 2.5), False),   # through the corner (2, 2), which the rock (1, 2) touches
+    ((0.5, 0.5), (3.5, 0.5), True),
+    ((2.5, 0.5), (2.5, 3.5), True),
+    ((3.5, 3.5), (0.5, 0.5), False),
+    ((0.2, 1.5), (1.0, 1.5), True),    # passes below the rock
+], ids=str)
+def test_scalar_and_vector_segment_tests_agree_on_corners(p, q, free):
+    g = OccupancyGrid(4, 4).mark_cells([[1, 2]])
+    assert g.segment_free(p, q) == free
+    assert bool(g.segments_free_cells(p[0], p[1], [q[0]], [q[1]])[0]) == free
 
 
 def test_diagonal_between_two_rocks_is_blocked_and_beside_them_free():

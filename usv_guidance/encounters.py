@@ -33,6 +33,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from usv_guidance.colregs import Action, EncounterType, classify, cpa_tcpa, planned_action
 from usv_guidance.geometry import velocity_en
 from usv_guidance.messages import EncounterEvent, OwnShip, Target
@@ -75,15 +77,31 @@ class TargetGeometry:
 
 
 def target_geometry(own: OwnShip, target: Target) -> TargetGeometry:
-    rx = target.east_m - own.east_m
-    ry = target.north_m - own.north_m
+    return targets_geometry(own, [target])[0]
+
+
+def _geometry_arrays(own: OwnShip, targets: Sequence[Target]):
+    te = np.fromiter((t.east_m for t in targets), float, len(targets))
+    tn = np.fromiter((t.north_m for t in targets), float, len(targets))
+    cog = np.radians(np.fromiter((t.cog_deg for t in targets), float, len(targets)))
+    sog = np.fromiter((t.sog_mps for t in targets), float, len(targets))
     ove, ovn = velocity_en(own.heading_deg, own.speed_mps)
-    tve, tvn = velocity_en(target.cog_deg, target.sog_mps)
-    vx, vy = tve - ove, tvn - ovn
-    rng = math.hypot(rx, ry)
+    rx, ry = te - own.east_m, tn - own.north_m
+    vx, vy = sog * np.sin(cog) - ove, sog * np.cos(cog) - ovn
+    rng = np.hypot(rx, ry)
     cpa, tcpa = cpa_tcpa(rx, ry, vx, vy)
-    closing = -(rx * vx + ry * vy) / rng if rng > 0 else 0.0
-    return TargetGeometry(target, rng, cpa, tcpa, closing)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        closing = np.where(rng > 0, -(rx * vx + ry * vy) / np.where(rng > 0, rng, 1.0), 0.0)
+    return rng, np.atleast_1d(cpa), np.atleast_1d(tcpa), closing
+
+
+def targets_geometry(own: OwnShip, targets: Sequence[Target]) -> list[TargetGeometry]:
+    """Range, closest approach and closing speed of every target at once (vectorised)."""
+    if not targets:
+        return []
+    rng, cpa, tcpa, closing = _geometry_arrays(own, targets)
+    return [TargetGeometry(t, float(r), float(c), float(tc), float(cl))
+            for t, r, c, tc, cl in zip(targets, rng, cpa, tcpa, closing)]
 
 
 class EncounterBook:
@@ -113,15 +131,27 @@ class EncounterBook:
         m = p.safe_distance_m
         events: list[EncounterEvent] = []
         active: list[tuple[Encounter, TargetGeometry]] = []
-        seen = set()
-        for target in targets:
-            seen.add(target.target_id)
-            geo = target_geometry(own, target)
+        seen = {t.target_id for t in targets}
+        # cheap pre-filter: a target beyond m + (own speed + its speed) * t cannot trigger
+        # Eq. (14) this step, whatever the geometry
+        e0, n0, v0, reach = own.east_m, own.north_m, own.speed_mps, p.lookahead_s
+        targets = [t for t in targets
+                   if t.target_id in self.open or math.hypot(t.east_m - e0, t.north_m - n0) < m + (v0 + t.sog_mps) * reach]
+        if targets:
+            rng, cpa, tcpa, closing = _geometry_arrays(own, targets)
+            trigger = m + np.maximum(own.speed_mps, closing) * p.lookahead_s
+            # only targets in an encounter, or about to open one, need a closer look
+            look = (cpa < m) & (tcpa > 0) & (rng < trigger)
+            if self.open:
+                look |= np.fromiter((t.target_id in self.open for t in targets), bool, len(targets))
+            candidates = [TargetGeometry(targets[i], float(rng[i]), float(cpa[i]), float(tcpa[i]), float(closing[i]))
+                          for i in np.flatnonzero(look)]
+        else:
+            candidates = []
+        for geo in candidates:
+            target = geo.target
             enc = self.open.get(target.target_id)
-            if enc is None:
-                at_risk = geo.cpa_m < m and geo.tcpa_s > 0
-                if not (at_risk and geo.range_m < self.trigger_range_m(own.speed_mps, geo.closing_mps)):
-                    continue
+            if enc is None:  # Eq. (14) says local avoidance, and there is a risk of collision
                 kind = classify(
                     own.east_m, own.north_m, own.heading_deg, own.speed_mps,
                     target.east_m, target.north_m, target.cog_deg, target.sog_mps,

@@ -13,6 +13,10 @@ import numpy as np
 
 def wrap_deg_360(angle_deg):
     """Wrap an angle (scalar or array) to [0, 360)."""
+    if isinstance(angle_deg, (int, float)):
+        wrapped = math.fmod(angle_deg, 360.0)
+        wrapped = wrapped + 360.0 if wrapped < 0 else wrapped
+        return 0.0 if wrapped >= 360.0 else wrapped
     wrapped = np.mod(angle_deg, 360.0)
     # np.mod(-1e-17, 360) == 360.0 in floating point; fold it back to 0.
     wrapped = np.where(wrapped >= 360.0, 0.0, wrapped)
@@ -21,12 +25,16 @@ def wrap_deg_360(angle_deg):
 
 def wrap_deg_180(angle_deg):
     """Wrap an angle (scalar or array) to [-180, 180)."""
+    if isinstance(angle_deg, (int, float)):
+        return wrap_deg_360(angle_deg + 180.0) - 180.0
     wrapped = np.mod(np.asarray(angle_deg, dtype=float) + 180.0, 360.0) - 180.0
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
 
 
 def bearing_deg(d_east_m, d_north_m):
     """Bearing of the vector (d_east, d_north), degrees in [0, 360), 0 = north."""
+    if isinstance(d_east_m, (int, float)) and isinstance(d_north_m, (int, float)):
+        return wrap_deg_360(math.degrees(math.atan2(d_east_m, d_north_m)))
     return wrap_deg_360(np.degrees(np.arctan2(d_east_m, d_north_m)))
 
 

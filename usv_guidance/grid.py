@@ -40,6 +40,8 @@ class OccupancyGrid:
         self.origin_m = (float(origin_m[0]), float(origin_m[1]))
         self.occupied = np.zeros((self.width, self.height), dtype=bool)
         self._nearest: tuple[np.ndarray, np.ndarray] | None = None
+        self._pad_cache: dict | None = None
+        self._pad_offsets: dict = {}
 
     # --- frames --------------------------------------------------------------
     @property
@@ -48,6 +50,8 @@ class OccupancyGrid:
 
     def world2cellf(self, east_m, north_m):
         """Continuous cell coordinates (cells) of world points (vectorised)."""
+        if isinstance(east_m, (int, float)) and isinstance(north_m, (int, float)):
+            return ((east_m - self.origin_m[0]) / self.cell_size_m, (north_m - self.origin_m[1]) / self.cell_size_m)
         return (
             (np.asarray(east_m, dtype=float) - self.origin_m[0]) / self.cell_size_m,
             (np.asarray(north_m, dtype=float) - self.origin_m[1]) / self.cell_size_m,
@@ -85,6 +89,7 @@ class OccupancyGrid:
     # --- marking ---------------------------------------------------------------
     def _changed(self) -> None:
         self._nearest = None
+        self._pad_cache = None
 
     def mark_cells(self, cells: Iterable[Sequence[int]]) -> "OccupancyGrid":
         """Mark cells ``[ix, iy]`` occupied; cells off the grid are an error."""
@@ -172,40 +177,59 @@ class OccupancyGrid:
         nx, ny = self._nearest_obstacle_cells()
         if nx.size == 0:
             return np.full(np.shape(fx), np.inf), np.full(np.shape(fy), np.inf)
-        ix = np.clip(np.floor(fx).astype(int), 0, self.width - 1)
-        iy = np.clip(np.floor(fy).astype(int), 0, self.height - 1)
+        ix = np.minimum(np.maximum(np.floor(fx).astype(int), 0), self.width - 1)
+        iy = np.minimum(np.maximum(np.floor(fy).astype(int), 0), self.height - 1)
         ox = nx[ix, iy]
         oy = ny[ix, iy]
-        return np.clip(fx, ox, ox + 1), np.clip(fy, oy, oy + 1)
+        return np.minimum(np.maximum(fx, ox), ox + 1), np.minimum(np.maximum(fy, oy), oy + 1)
+
+    def _padded(self, r: int) -> np.ndarray:
+        pad = self._pad_cache.get(r) if self._pad_cache is not None else None
+        if pad is None:
+            pad = np.pad(self.occupied, r, constant_values=False)
+            self._pad_cache = {**(self._pad_cache or {}), r: pad}
+            offs = np.arange(-r, r + 1)
+            ddx, ddy = np.meshgrid(offs, offs, indexing="ij")
+            self._pad_offsets[r] = (ddx.ravel()[None, :], ddy.ravel()[None, :])
+        return pad
 
     def obstacle_distance_cells(self, fx, fy, exact_within_cells: int = 3):
         """Distance in cells from continuous cell coordinates to the nearest obstacle square.
 
         Exact wherever an obstacle lies within ``exact_within_cells`` (a scan of that
-        small window around each point); farther away it is the distance to the
-        occupied cell nearest to the point's own cell (the distance transform), an
-        upper bound. 0 inside an obstacle, ``inf`` on an empty map.
+        small window around each point that the distance transform says may be that
+        close); farther away it is the distance to the occupied cell nearest to the
+        point's own cell (the distance transform), an upper bound. 0 inside an
+        obstacle, ``inf`` on an empty map.
         """
         fx = np.asarray(fx, dtype=float)
         fy = np.asarray(fy, dtype=float)
         ox, oy = self.nearest_obstacle_point_cells(fx, fy)
         with np.errstate(invalid="ignore"):
             far = np.hypot(fx - ox, fy - oy)
-        if not np.isfinite(far).any() or exact_within_cells <= 0:
-            return far
         r = int(exact_within_cells)
-        offsets = np.arange(-r, r + 1)
-        ddx, ddy = np.meshgrid(offsets, offsets, indexing="ij")
-        px, py = np.atleast_1d(fx)[:, None], np.atleast_1d(fy)[:, None]
-        cx = np.floor(px).astype(int) + ddx.ravel()[None, :]
-        cy = np.floor(py).astype(int) + ddy.ravel()[None, :]
-        inside = (cx >= 0) & (cx < self.width) & (cy >= 0) & (cy < self.height)
-        occ = self.occupied[np.clip(cx, 0, self.width - 1), np.clip(cy, 0, self.height - 1)] & inside
-        dx = np.maximum(np.maximum(cx - px, 0.0), px - (cx + 1))
-        dy = np.maximum(np.maximum(cy - py, 0.0), py - (cy + 1))
-        near = np.where(occ, np.hypot(dx, dy), np.inf).min(axis=1)
-        result = np.minimum(near.reshape(np.shape(far)), far)
-        return float(result) if np.ndim(result) == 0 else result
+        if r <= 0:
+            return far
+        # the upper bound overestimates by at most 1.5 sqrt(2) cells (three hops of at most
+        # half a cell diagonal between point, cell centres and squares): only points with
+        # far < r + 2.13 can have an obstacle within r
+        near_mask = np.atleast_1d(far < r + 1.5 * math.sqrt(2.0) + 1e-9)
+        if not near_mask.any():
+            return far
+        pad = self._padded(r)
+        ddx, ddy = self._pad_offsets[r]
+        px = np.atleast_1d(fx)[near_mask][:, None]
+        py = np.atleast_1d(fy)[near_mask][:, None]
+        cx = np.floor(px).astype(int) + ddx
+        cy = np.floor(py).astype(int) + ddy
+        # cells off the grid fall in the padding (never occupied); clip keeps far-off points legal
+        occ = pad[np.minimum(np.maximum(cx + r, 0), pad.shape[0] - 1), np.minimum(np.maximum(cy + r, 0), pad.shape[1] - 1)]
+        dx = np.maximum(np.abs(px - (cx + 0.5)) - 0.5, 0.0)
+        dy = np.maximum(np.abs(py - (cy + 0.5)) - 0.5, 0.0)
+        d2 = np.where(occ, dx * dx + dy * dy, np.inf).min(axis=1)
+        result = np.atleast_1d(far).copy()
+        result[near_mask] = np.minimum(np.sqrt(d2), result[near_mask])
+        return float(result[0]) if np.ndim(far) == 0 else result
 
     def obstacle_distance_m(self, east_m, north_m):
         """Distance in metres from world points to the nearest obstacle (see above)."""
@@ -259,9 +283,58 @@ class OccupancyGrid:
         return ~blocked
 
     def segment_free(self, start_m: Sequence[float], end_m: Sequence[float], *, allow_off_grid: bool = False) -> bool:
-        fx0, fy0 = self.world2cellf(start_m[0], start_m[1])
-        fx1, fy1 = self.world2cellf(end_m[0], end_m[1])
-        return bool(self.segments_free_cells(float(fx0), float(fy0), fx1, fy1, allow_off_grid=allow_off_grid)[0])
+        """One segment (world metres): True when it touches no occupied cell (and stays on the grid).
+
+        Exact cell-by-cell traversal (Amanatides & Woo); a segment through a cell corner
+        touches both side cells. Same answer as :meth:`segments_free_cells`.
+        """
+        c = self.cell_size_m
+        x0 = (start_m[0] - self.origin_m[0]) / c
+        y0 = (start_m[1] - self.origin_m[1]) / c
+        x1 = (end_m[0] - self.origin_m[0]) / c
+        y1 = (end_m[1] - self.origin_m[1]) / c
+        w, h = self.width, self.height
+        occ = self.occupied
+        ix, iy = math.floor(x0), math.floor(y0)
+        ex, ey = math.floor(x1), math.floor(y1)
+        dx, dy = x1 - x0, y1 - y0
+        sx = 1 if dx > 0 else -1
+        sy = 1 if dy > 0 else -1
+        tdx = abs(1.0 / dx) if dx else math.inf
+        tdy = abs(1.0 / dy) if dy else math.inf
+        tx = ((ix + 1 - x0) if dx > 0 else (x0 - ix)) * tdx if dx else math.inf
+        ty = ((iy + 1 - y0) if dy > 0 else (y0 - iy)) * tdy if dy else math.inf
+
+        def blocked(cx: int, cy: int) -> bool:
+            if 0 <= cx < w and 0 <= cy < h:
+                return bool(occ[cx, cy])
+            return not allow_off_grid
+
+        if blocked(ix, iy):
+            return False
+        for _ in range(abs(ex - ix) + abs(ey - iy) + 2):
+            if ix == ex and iy == ey:
+                return True
+            if abs(tx - ty) < 1e-12 and tx <= 1.0:  # through a corner: both side cells count
+                if blocked(ix + sx, iy) or blocked(ix, iy + sy):
+                    return False
+                ix += sx
+                iy += sy
+                tx += tdx
+                ty += tdy
+            elif tx < ty:
+                if tx > 1.0:
+                    return True
+                ix += sx
+                tx += tdx
+            else:
+                if ty > 1.0:
+                    return True
+                iy += sy
+                ty += tdy
+            if blocked(ix, iy):
+                return False
+        return True
 
     def free_cells(self) -> np.ndarray:
         return np.argwhere(~self.occupied)

@@ -89,6 +89,7 @@ class Ring:
     fy: np.ndarray
     free: np.ndarray
     radius_cells: float
+    clearance_cells: float   # distance from the vessel to the nearest rock (exact out to rho0 + 1)
 
 
 class Planner(ABC):
@@ -106,6 +107,7 @@ class Planner(ABC):
         self.restart_progress()
         # obstacle distances are exact out to beyond the influence radius rho0
         self._exact_within = int(math.ceil(self.config.fields.rho0_cells)) + 1
+        self._clearance_memo: tuple = (None, math.inf)
 
     def reset(self) -> None:
         """Forget everything learnt during a run (encounters, traps)."""
@@ -144,8 +146,19 @@ class Planner(ABC):
         rho_goal = math.hypot(gx - px, gy - py)
         if rho_goal <= radius:  # the goal itself is a candidate
             fx[-1], fy[-1] = float(gx), float(gy)
-        free = grid.segments_free_cells(float(px), float(py), fx, fy)
-        return Ring(headings, fx, fy, free, radius)
+        clearance = self.clearance_cells(float(px), float(py))
+        on_grid = (fx >= 0) & (fx < grid.width) & (fy >= 0) & (fy < grid.height)
+        if clearance > radius and on_grid.all():  # open water: every candidate segment is free
+            free = np.ones(fx.shape, dtype=bool)
+        else:
+            free = grid.segments_free_cells(float(px), float(py), fx, fy)
+        return Ring(headings, fx, fy, free, radius, clearance)
+
+    def clearance_cells(self, px: float, py: float) -> float:
+        """Distance (cells) from a point to the nearest rock; remembered for the last point asked."""
+        if self._clearance_memo[0] != (px, py):
+            self._clearance_memo = ((px, py), float(self.grid.obstacle_distance_cells(px, py, self._exact_within)))
+        return self._clearance_memo[1]
 
     def progress(self, u_now: float) -> bool:
         """Record the potential of this step; False when no new low was reached for ``stall_steps``."""
@@ -260,4 +273,8 @@ class Planner(ABC):
         length = self.stopping_distance_m(nxt.speed_mps)
         rad = math.radians(nxt.heading_deg)
         end = (own.east_m + length * math.sin(rad), own.north_m + length * math.cos(rad))
-        return self.grid.segment_free((own.east_m, own.north_m), end)
+        grid = self.grid
+        px, py = grid.world2cellf(own.east_m, own.north_m)
+        if length < self.clearance_cells(float(px), float(py)) * grid.cell_size_m and bool(grid.contains(*end)):
+            return True  # the whole stopping path lies in a disc free of rocks, on the grid
+        return grid.segment_free((own.east_m, own.north_m), end)

@@ -83,15 +83,23 @@ class LsdaApf(Planner):
         self.restart_progress()
 
     # --- potentials ---------------------------------------------------------
-    def static_potential(self, fx, fy, gx: float, gy: float):
-        """Eq. (10) without vessels at cell coordinates (fx, fy), for a goal at (gx, gy)."""
+    def static_potential(self, fx, fy, gx: float, gy: float, ring: Ring | None = None):
+        """Eq. (10) without vessels at cell coordinates (fx, fy), for a goal at (gx, gy).
+
+        With the ``ring`` the points belong to, points that lie beyond every rock's
+        influence (the vessel's clearance exceeds ring radius + rho0) skip the
+        obstacle-distance query.
+        """
         p = self.config.fields
         rho_goal = np.hypot(np.asarray(fx) - gx, np.asarray(fy) - gy)
-        rho_obs = self.grid.obstacle_distance_cells(fx, fy, self._exact_within)
+        if ring is not None and ring.clearance_cells > ring.radius_cells + p.rho0_cells:
+            rho_obs = np.full(np.shape(rho_goal), np.inf)
+        else:
+            rho_obs = self.grid.obstacle_distance_cells(fx, fy, self._exact_within)
         u_att = attractive_potential(rho_goal, p.xi)
         u_rep = goal_weighted_repulsive_potential(rho_obs, rho_goal, p.rho0_cells, p.eta)
-        ix = np.clip(np.floor(fx).astype(int), 0, self.grid.width - 1)
-        iy = np.clip(np.floor(fy).astype(int), 0, self.grid.height - 1)
+        ix = np.minimum(np.maximum(np.floor(fx).astype(int), 0), self.grid.width - 1)
+        iy = np.minimum(np.maximum(np.floor(fy).astype(int), 0), self.grid.height - 1)
         return lsda_total_potential(u_att, u_rep, self._virtual[ix, iy])
 
     def _vessel_potential(self, ring: Ring, gx: float, gy: float, active) -> np.ndarray:
@@ -192,8 +200,9 @@ class LsdaApf(Planner):
         gx, gy = grid.world2cellf(*goal_m)
         px, py = grid.world2cellf(own.east_m, own.north_m)
         ring = self.ring(own, goal_m, cruise)
-        u_now = float(self.static_potential(px, py, gx, gy))
-        u_end = self.static_potential(ring.fx, ring.fy, gx, gy)
+        # the present point and the ring in one evaluation
+        u_all = self.static_potential(np.append(ring.fx, px), np.append(ring.fy, py), gx, gy, ring)
+        u_now, u_end = float(u_all[-1]), u_all[:-1]
         if ring.fx[-1] == gx and ring.fy[-1] == gy:
             u_end[-1] = 0.0  # Eq. (12): the goal is the global minimum
         goal_cell = grid.world2cell(*goal_m)
@@ -354,7 +363,7 @@ class LsdaApf(Planner):
                 if (ok & same).any():
                     return self.command(own, h, speed, goal_m, mode="local", reason=summary, events=events)
         if ok.any():
-            u = self.static_potential(ring.fx, ring.fy, gx, gy) + self._vessel_potential(ring, gx, gy, active)
+            u = self.static_potential(ring.fx, ring.fy, gx, gy, ring) + self._vessel_potential(ring, gx, gy, active)
             best = int(np.argmin(np.where(ok, u, np.inf)))
             reason = summary
         else:  # nothing clears by m: the widest-clearing allowed heading, and slow down
