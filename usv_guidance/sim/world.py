@@ -9,8 +9,9 @@ Rules of the count (as the scenario schema states them):
 
 * a vessel inside an occupied cell has grounded (a collision) and stops;
 * a vessel within half a cell of its goal has arrived and stops there;
-* two vessels closer than ``collision_distance_m`` have collided and stop, unless
-  both are ``straight`` (scenery, never counted);
+* two vessels closer than ``collision_distance_m`` at any instant (straight-line
+  motion between samples, so fast vessels cannot pass through each other
+  unseen) have collided and stop, unless both are ``straight`` (scenery);
 * a ``straight`` vessel may sail off the grid and keep going; a guided one never
   leaves it (``left_grid`` records it if it ever did);
 * every vessel starts under way at its speed on its heading; a guided vessel that
@@ -28,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from usv_guidance.colregs import cpa_tcpa
 from usv_guidance.cost import voyage_cost
 from usv_guidance.encounters import EncounterParams
 from usv_guidance.fields import FieldParams
@@ -181,6 +183,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     for k in range(1, n_steps + 1):
         t_prev, t = t, k * dt
         targets = [r.as_target() for r in runs]
+        before = [(r.state.east_m, r.state.north_m) for r in runs]
         commands = {}
         for i, run in enumerate(runs):
             if run.done:
@@ -222,12 +225,22 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
                 run.state = KinematicState(s.east_m, s.north_m, s.heading_deg, 0.0)
             run.track.append([t, run.state.east_m, run.state.north_m, run.state.heading_deg, run.state.speed_mps])
         for i, j in pairs:
+            # closest approach within the step, both moving in straight lines between samples,
+            # so that two fast vessels cannot pass through each other between two samples
+            a0, b0 = before[i], before[j]
             a, b = runs[i].state, runs[j].state
-            sep = math.hypot(a.east_m - b.east_m, a.north_m - b.north_m)
+            rx, ry = b0[0] - a0[0], b0[1] - a0[1]
+            vx = ((b.east_m - b0[0]) - (a.east_m - a0[0])) / dt
+            vy = ((b.north_m - b0[1]) - (a.north_m - a0[1])) / dt
+            sep, tc = cpa_tcpa(rx, ry, vx, vy, horizon_s=dt)
+            tc = min(max(tc, 0.0), dt)
             runs[i].min_separation_m = min(runs[i].min_separation_m, sep)
             runs[j].min_separation_m = min(runs[j].min_separation_m, sep)
             if sep < closest.get((i, j), (math.inf,))[0]:
-                closest[(i, j)] = (sep, t, (a.east_m, a.north_m), (b.east_m, b.north_m))
+                f = tc / dt
+                pa = (a0[0] + (a.east_m - a0[0]) * f, a0[1] + (a.north_m - a0[1]) * f)
+                pb = (b0[0] + (b.east_m - b0[0]) * f, b0[1] + (b.north_m - b0[1]) * f)
+                closest[(i, j)] = (sep, t_prev + tc, pa, pb)
             if sep < scn.collision_distance_m:
                 for r in (runs[i], runs[j]):
                     if not r.collided:

@@ -1,0 +1,86 @@
+import json
+import math
+
+import pytest
+
+from usv_guidance.cost import CostWeights, voyage_cost
+from usv_guidance.grid import OccupancyGrid
+from usv_guidance.guidance import Guidance, Snapshot
+from usv_guidance.kinematics import KinematicState, VesselLimits, step
+from usv_guidance.messages import OwnShip
+from usv_guidance.planners import make_planner
+from usv_guidance.scenario import load_scenario, parse_scenario
+from usv_guidance.sim.metrics import inflection_points, path_length_m
+from usv_guidance.sim.world import simulate
+
+
+def test_inflection_points_merge_collinear_and_drop_stops():
+    pts = [(0, 0), (1, 1), (2, 2), (2, 2), (3, 2), (4, 2), (4, 3)]
+    assert inflection_points(pts) == 2
+    assert path_length_m(pts) == pytest.approx(2 * math.sqrt(2) + 3)
+    assert inflection_points([(0, 0), (5, 0)]) == 0
+
+
+def test_cost_eq15():
+    c = voyage_cost(100.0, 90.0, 50.0, CostWeights(alpha=1.0, beta=1.0, turn_cost_m_per_deg=0.01))
+    assert c["price_m"] == pytest.approx(100.9) and c["total"] == pytest.approx(150.9)
+    assert voyage_cost(100.0, 0.0, 50.0, CostWeights(alpha=2.0, beta=0.5))["total"] == pytest.approx(225.0)
+
+
+def test_simulation_is_deterministic(scenarios_dir):
+    a = simulate(load_scenario(scenarios_dir / "local_optimum.toml")).to_json()
+    b = simulate(load_scenario(scenarios_dir / "local_optimum.toml")).to_json()
+    assert json.dumps(a) == json.dumps(b)
+
+
+def test_guidance_sails_waypoints_in_order():
+    grid = OccupancyGrid(30, 30).mark_cells([(15, y) for y in range(5, 25)])
+    wps = [(5.5, 25.5), (25.5, 25.5), (25.5, 5.5)]
+    g = Guidance(make_planner("lsda-apf", grid), wps, 1.0)
+    state = KinematicState(5.5, 5.5, 0.0, 1.0)
+    reached = []
+    for t in range(400):
+        sp = g.step(Snapshot(OwnShip(state.east_m, state.north_m, state.heading_deg, state.speed_mps, float(t))))
+        if not reached or reached[-1] != sp.waypoint_index:
+            reached.append(sp.waypoint_index)
+        if sp.mode == "arrived":
+            break
+        state = step(state, sp.heading_deg, sp.speed_mps, 1.0, VesselLimits())
+    assert g.finished and reached == [0, 1, 2]
+    assert math.hypot(state.east_m - 25.5, state.north_m - 5.5) <= 0.5
+
+
+def test_many_vessels_with_scenery_ships():
+    # six guided boats cross a square; two straight ships pass through each other (scenery)
+    vessels = []
+    for k, (s, g) in enumerate([((2, 20), (38, 20)), ((38, 22), (2, 22)), ((20, 2), (20, 38)),
+                                ((22, 38), (22, 2)), ((3, 3), (37, 37)), ((37, 3), (3, 37))]):
+        vessels.append({"name": f"B{k}", "start_m": [s[0] + 0.5, s[1] + 0.5], "goal_m": [g[0] + 0.5, g[1] + 0.5],
+                        "speed_mps": 1.0})
+    vessels += [
+        {"name": "S1", "start_m": [-20.0, 10.0], "heading_deg": 90.0, "speed_mps": 1.5, "guidance": "straight"},
+        {"name": "S2", "start_m": [60.0, 10.0], "heading_deg": 270.0, "speed_mps": 1.5, "guidance": "straight"},
+    ]
+    scn = parse_scenario({"name": "crowd", "safe_distance_m": 3.0, "lookahead_s": 5.0, "max_time_s": 300.0,
+                          "grid": {"width": 41, "height": 41}, "vessel": vessels})
+    r = simulate(scn)
+    assert r.all_reached_goal
+    assert r.collisions == 0
+    assert not r.vessel("S1").collided and not r.vessel("S2").collided  # they met, but are scenery
+    assert r.vessel("S1").track[-1][1] > 40.0                           # and sailed on off the grid
+    guided = [v for v in r.vessels if v.guided]
+    assert min(v.min_separation_m for v in guided) >= scn.collision_distance_m
+    assert sum(len(v.encounters) for v in guided) > 0
+
+
+def test_collision_is_counted_when_a_ship_rams_a_boat():
+    # G (classic APF: no COLREGS, sees S only within rho0) is run down by a fast straight ship
+    scn = parse_scenario({"name": "ram", "max_time_s": 60.0, "grid": {"width": 30, "height": 10},
+                          "vessel": [{"name": "G", "start_m": [5.5, 5.5], "goal_m": [28.5, 5.5], "speed_mps": 0.3,
+                                      "guidance": "apf"},
+                                     {"name": "S", "start_m": [29.5, 5.5], "heading_deg": 270.0, "speed_mps": 3.0,
+                                      "guidance": "straight"}]})
+    r = simulate(scn)
+    assert r.vessel("G").collided and r.vessel("S").collided
+    assert r.collisions == 2 and r.min_separation_m < scn.collision_distance_m
+    assert not r.all_reached_goal
