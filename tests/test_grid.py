@@ -38,6 +38,13 @@ def test_thin_polygon_edge_is_not_lost_between_cell_centres():
     assert g.occupied[:, 2].sum() >= 6
 
 
+def _random_grid(seed, w, h, density):
+    rng = np.random.default_rng(seed)
+    occ = rng.random((w, h)) < density
+    occ[0, 0] = True
+    return rng, OccupancyGrid.from_array(occ)
+
+
 def _brute_distance(g, fx, fy):
     best = math.inf
     for ox, oy in np.argwhere(g.occupied):
@@ -50,11 +57,7 @@ def _brute_distance(g, fx, fy):
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 2**32 - 1))
 def test_obstacle_distance_exact_near_obstacles_and_an_upper_bound_beyond(seed):
-    rng = np.random.default_rng(seed)
-    g = OccupancyGrid(15, 12)
-    g.occupied[:] = rng.random((15, 12)) < 0.1
-    g.occupied[0, 0] = True
-    g._changed()
+    rng, g = _random_grid(seed, 15, 12, 0.1)
     fx, fy = rng.uniform(0, 15, 25), rng.uniform(0, 12, 25)
     fast = g.obstacle_distance_cells(fx, fy)
     for k in range(25):
@@ -80,10 +83,7 @@ def _brute_segment_free(g, p, q):
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**32 - 1))
 def test_segment_test_agrees_with_dense_sampling(seed):
-    rng = np.random.default_rng(seed)
-    g = OccupancyGrid(12, 12)
-    g.occupied[:] = rng.random((12, 12)) < 0.2
-    g._changed()
+    rng, g = _random_grid(seed, 12, 12, 0.2)
     p = rng.uniform(0.01, 11.99, 2)
     qs = rng.uniform(0.01, 11.99, (8, 2))
     fast = g.segments_free_cells(p[0], p[1], qs[:, 0], qs[:, 1])

@@ -129,8 +129,7 @@ def obstacle_fields(draw):
 def test_random_fields_never_ground_never_leave_and_are_honest(field, speed):
     occ, start, goal = field
     n = occ.shape[0]
-    grid = OccupancyGrid(n, n)
-    grid.occupied = occ.copy()
+    grid = OccupancyGrid.from_array(occ)
     cells = [(int(x), int(y)) for x, y in np.argwhere(occ)]
     scn = single(n, n, cells, (start[0] + 0.5, start[1] + 0.5), (goal[0] + 0.5, goal[1] + 0.5), speed=speed,
                  max_time=20.0 * n / speed)

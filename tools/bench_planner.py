@@ -40,10 +40,10 @@ def chart(size: int, seed: int) -> OccupancyGrid:
     while grid.occupied.sum() < 0.08 * water:
         c = rng.uniform(0, size * CELL_M, 2)
         grid.mark_circle(c, rng.uniform(1.0, max(1.5, size / 25)) * CELL_M)
-    grid.occupied[:4, :4] = False
-    grid.occupied[-4:, -4:] = False
-    grid.mark_cells([])
-    return grid
+    occ = grid.occupied.copy()
+    occ[:4, :4] = False
+    occ[-4:, -4:] = False
+    return OccupancyGrid.from_array(occ, CELL_M)
 
 
 def traffic(size: int, n: int, seed: int) -> list[list[float]]:

@@ -43,6 +43,16 @@ class OccupancyGrid:
         self._pad_cache: dict | None = None
         self._pad_offsets: dict = {}
 
+    @classmethod
+    def from_array(cls, occupied, cell_size_m: float = 1.0, origin_m: tuple[float, float] = (0.0, 0.0)) -> "OccupancyGrid":
+        """A grid from a boolean array indexed ``[ix, iy]`` (copied)."""
+        occ = np.asarray(occupied, dtype=bool)
+        if occ.ndim != 2:
+            raise ValueError("occupied must be a 2-D array indexed [ix, iy]")
+        grid = cls(occ.shape[0], occ.shape[1], cell_size_m, origin_m)
+        grid.occupied = occ.copy()
+        return grid
+
     # --- frames --------------------------------------------------------------
     @property
     def size_m(self) -> tuple[float, float]:
