@@ -44,6 +44,28 @@ def create_parser() -> argparse.ArgumentParser:
     sim.add_argument("--astar", action="store_true",
                      help="compare each guided vessel's track with the A* path on the same grid (Table 3)")
     sim.set_defaults(handler=cmd_simulate)
+
+    from usv_guidance.daemon.endpoints import FORMS
+
+    run = sub.add_parser(
+        "run",
+        help="run the guidance daemon beside an autopilot (MAVLink)",
+        description="Steer a boat through its mission with LSDA-APF: positions and AIS_VESSEL traffic in, "
+        "GUIDED velocity + heading setpoints out. Without --mission the mission is downloaded from the autopilot. "
+        "Stops the boat when positions stop coming (3 s) and fails over to a second link.",
+        epilog=f"Connection strings: {FORMS}.",
+    )
+    run.add_argument("--connect", action="append", required=True, metavar="URL",
+                     help="autopilot link, e.g. udpin:0.0.0.0:14550; give twice for primary + backup")
+    run.add_argument("--baud", type=int, default=57600, help="serial baud rate (default 57600)")
+    run.add_argument("--mission", type=Path, metavar="FILE",
+                     help="mission as a scenario file (.toml, its guidance = \"mavlink\" vessel); default: download")
+    run.add_argument("--config", type=Path, metavar="FILE.toml", help="daemon and planner parameters")
+    run.add_argument("--rate-hz", type=float, help="control rate (default 2)")
+    run.add_argument("--safe-distance-m", type=float, help="the safe distance m (default 50)")
+    run.add_argument("--arm", action="store_true", default=None, help="arm the boat and select GUIDED ourselves")
+    run.add_argument("--max-time-s", type=float, help="stop after this many wall-clock seconds")
+    run.set_defaults(handler=cmd_run)
     return parser
 
 
@@ -93,11 +115,31 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_run(args: argparse.Namespace) -> int:
+    from usv_guidance.daemon.config import ConfigError, load_config, mission_from_scenario
+    from usv_guidance.daemon.core import GuidanceDaemon
+    from usv_guidance.daemon.endpoints import parse_endpoint
+    from usv_guidance.daemon.runner import run
+
+    if len(args.connect) > 2:
+        raise ConfigError("at most two links: a primary and a backup", field="--connect")
+    endpoints = [parse_endpoint(u, args.baud) for u in args.connect]
+    config = load_config(args.config, rate_hz=args.rate_hz, safe_distance_m=args.safe_distance_m, arm=args.arm)
+    mission = None
+    if args.mission is not None:
+        if args.mission.suffix.lower() != ".toml":
+            raise ConfigError("only scenario files (.toml) are read as missions so far", source=str(args.mission))
+        mission = mission_from_scenario(args.mission)
+    daemon = GuidanceDaemon(config, n_links=len(endpoints), mission=mission)
+    return run(endpoints, daemon, max_wall_s=args.max_time_s)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = create_parser()
     args = parser.parse_args(argv)
-    logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
-                        format="%(levelname)s %(name)s: %(message)s")
+    default_level = logging.INFO if args.command == "run" else logging.WARNING
+    level = [default_level, logging.INFO, logging.DEBUG][min(args.verbose, 2)]
+    logging.basicConfig(level=min(level, default_level), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
         return args.handler(args)
     except UsvGuidanceError as exc:

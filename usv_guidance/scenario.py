@@ -28,12 +28,18 @@ typo never silently changes a run. Example and defaults::
     name = "USV1"
     start_m = [0.5, 0.5]
     goal_m = [19.5, 19.5]      # required unless guidance = "straight"
+    waypoints_m = [[5.0, 12.0]] # optional waypoints before the goal, in order
     speed_mps = 1.0            # or speed_kn (1 kn = 1852/3600 m/s)
     heading_deg = 45.0         # default: toward the goal (north for a straight vessel without one)
     guidance = "lsda-apf"      # "lsda-apf" | "apf" | "straight" | "mavlink" (SITL only)
     mmsi = 257000001
     max_turn_rate_deg_s = 90.0
     max_accel_mps2 = 1.0
+    length_m = 12.0            # optional hull size, sent in AIS by the SITL
+    beam_m = 4.0
+
+The SITL (``usv-sitl``) flies the vessel with ``guidance = "mavlink"`` from MAVLink
+commands; it needs ``grid.geo_origin``. Every other vessel is traffic.
 """
 
 from __future__ import annotations
@@ -86,10 +92,18 @@ class VesselSpec:
     mmsi: int | None = None
     max_turn_rate_deg_s: float = 90.0
     max_accel_mps2: float = 1.0
+    waypoints_m: tuple[tuple[float, float], ...] = ()
+    length_m: float | None = None
+    beam_m: float | None = None
 
     @property
     def guided(self) -> bool:
         return self.guidance != "straight"
+
+    @property
+    def route_m(self) -> list[tuple[float, float]]:
+        """Waypoints then the goal: the legs the vessel sails."""
+        return list(self.waypoints_m) + ([self.goal_m] if self.goal_m is not None else [])
 
 
 @dataclass(frozen=True)
@@ -282,8 +296,8 @@ def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
     where = f"vessel[{i}]"
     if not isinstance(t, dict):
         raise r.fail(where, "must be a table")
-    r.keys(t, {"name", "start_m", "goal_m", "speed_mps", "speed_kn", "heading_deg", "guidance", "mmsi",
-               "max_turn_rate_deg_s", "max_accel_mps2"}, where)
+    r.keys(t, {"name", "start_m", "goal_m", "waypoints_m", "speed_mps", "speed_kn", "heading_deg", "guidance",
+               "mmsi", "max_turn_rate_deg_s", "max_accel_mps2", "length_m", "beam_m"}, where)
     name = t.get("name", f"V{i + 1}")
     if not isinstance(name, str) or not name:
         raise r.fail(f"{where}.name", "must be a non-empty string")
@@ -307,6 +321,19 @@ def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
             raise r.fail(f"{where}.goal_m", f"{list(goal)} is inside an obstacle")
     elif guided:
         raise r.fail(f"{where}.goal_m", f"is required for guidance = {guidance!r}")
+    waypoints = []
+    raw = t.get("waypoints_m", [])
+    if not isinstance(raw, list):
+        raise r.fail(f"{where}.waypoints_m", "must be a list of [east_m, north_m]")
+    for k, w in enumerate(raw):
+        wp = r.pair(w, f"{where}.waypoints_m[{k}]")
+        if guided and not occ.contains(*wp):
+            raise r.fail(f"{where}.waypoints_m[{k}]", f"{list(wp)} is outside the grid")
+        if guided and occ.is_occupied(*wp):
+            raise r.fail(f"{where}.waypoints_m[{k}]", f"{list(wp)} is inside an obstacle")
+        waypoints.append(wp)
+    if waypoints and goal is None:
+        raise r.fail(f"{where}.goal_m", "is required when waypoints_m is given")
     if "speed_mps" in t and "speed_kn" in t:
         raise r.fail(f"{where}.speed_kn", "give speed_mps or speed_kn, not both")
     if "speed_kn" in t:
@@ -316,7 +343,8 @@ def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
     if "heading_deg" in t:
         heading = r.number(t, "heading_deg", f"{where}.heading_deg") % 360.0
     elif goal is not None:
-        heading = float(bearing_deg(goal[0] - start[0], goal[1] - start[1]))
+        first = waypoints[0] if waypoints else goal
+        heading = float(bearing_deg(first[0] - start[0], first[1] - start[1]))
     else:
         heading = 0.0
     mmsi = None
@@ -326,4 +354,6 @@ def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
             raise r.fail(f"{where}.mmsi", f"must have at most 9 digits, not {mmsi}")
     turn = r.number(t, "max_turn_rate_deg_s", f"{where}.max_turn_rate_deg_s", 90.0, positive=True)
     accel = r.number(t, "max_accel_mps2", f"{where}.max_accel_mps2", 1.0, positive=True)
-    return VesselSpec(name, start, goal, speed, heading, guidance, mmsi, turn, accel)
+    length = r.number(t, "length_m", f"{where}.length_m", positive=True) if "length_m" in t else None
+    beam = r.number(t, "beam_m", f"{where}.beam_m", positive=True) if "beam_m" in t else None
+    return VesselSpec(name, start, goal, speed, heading, guidance, mmsi, turn, accel, tuple(waypoints), length, beam)

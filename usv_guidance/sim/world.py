@@ -158,8 +158,7 @@ def _guidance_for(scn: Scenario, spec: VesselSpec, grid, planner_override: str |
     if planner_override and name != "straight":
         name = planner_override
     planner = make_planner(name, grid, planner_config(scn, spec))
-    waypoints = [spec.goal_m] if spec.goal_m is not None else []
-    return name, Guidance(planner, waypoints, spec.speed_mps)
+    return name, Guidance(planner, spec.route_m, spec.speed_mps)
 
 
 def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
@@ -218,7 +217,9 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
             elif run.guided and not grid.contains(s.east_m, s.north_m):
                 run.left_grid = True
             goal = run.spec.goal_m
-            if goal is not None and not run.done and math.hypot(goal[0] - s.east_m, goal[1] - s.north_m) <= 0.5 * grid.cell_size_m:
+            on_last_leg = run.guidance.index >= len(run.spec.route_m) - 1
+            if (goal is not None and not run.done and on_last_leg
+                    and math.hypot(goal[0] - s.east_m, goal[1] - s.north_m) <= 0.5 * grid.cell_size_m):
                 run.arrived = True
             if run.done:
                 run.time_s = t

@@ -1,0 +1,409 @@
+"""An ArduPilot-Rover-like autopilot (boat frame) as a pure state machine.
+
+``handle(msg, link, t_s)`` takes one MAVLink message and returns the replies as
+``(link, message)`` pairs (``link`` None = every link); ``step(t_s, dt_s)``
+advances the vehicle; ``telemetry(t_s)`` returns the streams that are due. Time
+is the simulated time; nothing here reads a clock or opens a socket.
+
+Behaviour, as ArduPilot Rover 4.x shows it to a ground station or a companion:
+
+* HEARTBEAT (MAV_TYPE_SURFACE_BOAT, MAV_AUTOPILOT_ARDUPILOTMEGA, custom modes
+  MANUAL 0, HOLD 4, AUTO 10, GUIDED 15), SYS_STATUS, GPS_RAW_INT,
+  GLOBAL_POSITION_INT (5 Hz), ATTITUDE, VFR_HUD, HOME_POSITION, MISSION_CURRENT,
+  MISSION_ITEM_REACHED; rates changeable by SET_MESSAGE_INTERVAL;
+* the mission protocol server (upload, download, clear, set current) for
+  mission type 0; mission item 0 is home, as ArduPilot keeps it;
+* COMMAND_LONG (and COMMAND_INT) with COMMAND_ACK: arm/disarm, DO_SET_MODE,
+  DO_CHANGE_SPEED, MISSION_START, SET_MESSAGE_INTERVAL, REQUEST_MESSAGE;
+* GUIDED: SET_POSITION_TARGET_GLOBAL_INT / _LOCAL_NED with velocity + yaw
+  (0x09E7) or velocity only, and SET_ATTITUDE_TARGET (yaw, thrust as a fraction
+  of cruise speed); with no fresh setpoint for 3 s the boat stops and says why;
+* AUTO sails the mission's NAV_WAYPOINTs at the cruise speed (WP_SPEED), each
+  reached within its acceptance radius (param2, default 2 m), then holds;
+* HOLD, MANUAL and disarmed: the boat stops.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from usv_guidance.daemon.mav import MODE_AUTO, MODE_GUIDED, MODE_HOLD, MODE_NAMES, mavlink
+from usv_guidance.geo import LocalFrame
+from usv_guidance.geometry import bearing_deg, wrap_deg_360
+from usv_guidance.kinematics import KinematicState, VesselLimits, step
+
+GUIDED_TIMEOUT_S = 3.0
+DEFAULT_ACCEPT_RADIUS_M = 2.0
+MISSION_RETRY_S = 1.5
+
+#: default stream intervals (s), by message name
+DEFAULT_INTERVALS = {
+    "HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "GPS_RAW_INT": 1.0, "GLOBAL_POSITION_INT": 0.2, "ATTITUDE": 0.25,
+    "VFR_HUD": 0.5, "HOME_POSITION": 5.0, "MISSION_CURRENT": 1.0,
+}
+STREAM_IDS = {
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT: "HEARTBEAT", mavlink.MAVLINK_MSG_ID_SYS_STATUS: "SYS_STATUS",
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: "GPS_RAW_INT", mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: "GLOBAL_POSITION_INT",
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: "ATTITUDE", mavlink.MAVLINK_MSG_ID_VFR_HUD: "VFR_HUD",
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: "HOME_POSITION", mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: "MISSION_CURRENT",
+}
+
+
+@dataclass(frozen=True)
+class Item:
+    """A stored mission item, exactly as MISSION_ITEM_INT carries it."""
+
+    seq: int
+    frame: int
+    command: int
+    current: int
+    autocontinue: int
+    param1: float
+    param2: float
+    param3: float
+    param4: float
+    x: int
+    y: int
+    z: float
+
+    def to_msg(self, mav, target_system: int, target_component: int):
+        return mav.mission_item_int_encode(target_system, target_component, self.seq, self.frame, self.command,
+                                           self.current, self.autocontinue, self.param1, self.param2, self.param3,
+                                           self.param4, self.x, self.y, self.z, mavlink.MAV_MISSION_TYPE_MISSION)
+
+
+class Autopilot:
+    def __init__(self, frame: LocalFrame, start_m: tuple[float, float], heading_deg: float, cruise_speed_mps: float,
+                 limits: VesselLimits, mav, *, route_m=(), system_id: int = 1, component_id: int = 1) -> None:
+        self.frame = frame
+        self.mav = mav
+        self.sysid, self.compid = system_id, component_id
+        self.limits = limits
+        self.state = KinematicState(start_m[0], start_m[1], heading_deg, 0.0)
+        self.cruise_speed_mps = cruise_speed_mps
+        self.armed = False
+        self.mode = MODE_HOLD
+        self.home_deg = frame.enu2geodetic(*start_m)
+        # a mission as a ground station would have uploaded it: home, the speed, the route
+        self.mission: list[Item] = [self._home_item()]
+        if route_m:
+            self.mission.append(Item(1, mavlink.MAV_FRAME_MISSION, mavlink.MAV_CMD_DO_CHANGE_SPEED, 0, 1,
+                                     1.0, float(cruise_speed_mps), -1.0, 0.0, 0, 0, 0.0))
+        for e, n in route_m:
+            lat, lon = frame.enu2geodetic(e, n)
+            self.mission.append(Item(len(self.mission), mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                     mavlink.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0, 0.0,
+                                     int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0))
+        self.current_seq = 1 if len(self.mission) > 1 else 0
+        self.intervals = dict(DEFAULT_INTERVALS)
+        self.next_due = {name: 0.0 for name in self.intervals}
+        self.guided_cmd: tuple[float, float, float] | None = None   # heading_deg, speed_mps, t_s
+        self.guided_timed_out = False
+        self._upload: dict | None = None
+        self.statustexts: list[tuple[float, str]] = []   # what the autopilot said
+        self.received_texts: list[tuple[float, int, str]] = []   # what companions and GCS said
+        self.mode_log: list[tuple[float, str]] = []
+        self.reached: list[tuple[float, int]] = []
+        self.setpoints = 0
+        self._pending: list = []
+        self._t_s = 0.0
+
+    # --- helpers ----------------------------------------------------------------
+    def _home_item(self) -> Item:
+        lat, lon = self.home_deg
+        return Item(0, mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0, 0.0,
+                    int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0)
+
+    def say(self, text: str, severity=mavlink.MAV_SEVERITY_INFO) -> None:
+        self.statustexts.append((self._t_s, text))
+        self._pending.append((None, self.mav.statustext_encode(severity, text.encode("ascii", "replace")[:50])))
+
+    def set_mode(self, mode: int) -> bool:
+        if mode not in MODE_NAMES:
+            return False
+        if mode != self.mode:
+            self.mode = mode
+            self.mode_log.append((self._t_s, MODE_NAMES[mode]))
+            if mode == MODE_GUIDED:
+                self.guided_cmd = None
+                self.guided_timed_out = False
+        return True
+
+    def _ack(self, command: int, result: int):
+        return self.mav.command_ack_encode(command, result)
+
+    # --- input ------------------------------------------------------------------
+    def handle(self, msg, link: int, t_s: float) -> list:
+        self._t_s = t_s
+        kind = msg.get_type()
+        out: list = []
+        if kind == "BAD_DATA":
+            return out
+        target = getattr(msg, "target_system", None)
+        if target not in (None, 0, self.sysid):
+            return out
+        if kind in ("COMMAND_LONG", "COMMAND_INT"):
+            out.append((link, self._command(msg, link, t_s)))
+        elif kind == "SET_MODE":
+            self.set_mode(int(msg.custom_mode))
+        elif kind in ("SET_POSITION_TARGET_GLOBAL_INT", "SET_POSITION_TARGET_LOCAL_NED"):
+            self._position_target(msg, t_s)
+        elif kind == "SET_ATTITUDE_TARGET":
+            self._attitude_target(msg, t_s)
+        elif kind.startswith("MISSION_"):
+            out.extend((link, m) for m in self._mission(msg, link, t_s))
+        elif kind == "STATUSTEXT":
+            text = msg.text if isinstance(msg.text, str) else msg.text.decode("ascii", "replace")
+            self.received_texts.append((t_s, msg.get_srcComponent(), text))
+            # route it on, as ArduPilot forwards a companion's words to the ground station
+            out.append((None, msg))
+        out.extend(self._pending)
+        self._pending.clear()
+        return out
+
+    def _command(self, msg, link: int, t_s: float):
+        c = msg.command
+        p1, p2 = msg.param1, msg.param2
+        A = mavlink
+        if c == A.MAV_CMD_COMPONENT_ARM_DISARM:
+            want = p1 >= 0.5
+            if want != self.armed:
+                self.armed = want
+                self.say("Armed" if want else "Disarmed")
+            return self._ack(c, A.MAV_RESULT_ACCEPTED)
+        if c == A.MAV_CMD_DO_SET_MODE:
+            ok = self.set_mode(int(p2)) if int(p1) & A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED else False
+            return self._ack(c, A.MAV_RESULT_ACCEPTED if ok else A.MAV_RESULT_DENIED)
+        if c == A.MAV_CMD_DO_CHANGE_SPEED:
+            if p2 > 0:
+                self.cruise_speed_mps = float(p2)
+                return self._ack(c, A.MAV_RESULT_ACCEPTED)
+            return self._ack(c, A.MAV_RESULT_DENIED)
+        if c == A.MAV_CMD_MISSION_START:
+            if not self.armed or len(self.mission) < 2:
+                return self._ack(c, A.MAV_RESULT_DENIED)
+            self.current_seq = 1
+            self.set_mode(MODE_AUTO)
+            return self._ack(c, A.MAV_RESULT_ACCEPTED)
+        if c == A.MAV_CMD_SET_MESSAGE_INTERVAL:
+            name = STREAM_IDS.get(int(p1))
+            if name is None:
+                return self._ack(c, A.MAV_RESULT_DENIED)
+            if p2 < 0:
+                self.intervals[name] = math.inf
+            elif p2 == 0:
+                self.intervals[name] = DEFAULT_INTERVALS[name]
+            else:
+                self.intervals[name] = p2 / 1e6
+            self.next_due[name] = t_s
+            return self._ack(c, A.MAV_RESULT_ACCEPTED)
+        if c == A.MAV_CMD_REQUEST_MESSAGE:
+            msg_id = int(p1)
+            if msg_id == A.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+                self._pending.append((link, self._autopilot_version()))
+            elif msg_id in STREAM_IDS:
+                self._pending.append((link, self._stream(STREAM_IDS[msg_id], t_s)))
+            else:
+                return self._ack(c, A.MAV_RESULT_UNSUPPORTED)
+            return self._ack(c, A.MAV_RESULT_ACCEPTED)
+        if c == A.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            self._pending.append((link, self._autopilot_version()))
+            return self._ack(c, A.MAV_RESULT_ACCEPTED)
+        return self._ack(c, A.MAV_RESULT_UNSUPPORTED)
+
+    def _autopilot_version(self):
+        caps = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET)
+        return self.mav.autopilot_version_encode(caps, 0x04050000, 0, 0, 0, bytes(8), bytes(8), bytes(8), 0, 0, 1,
+                                                 bytes(18))
+
+    def _position_target(self, msg, t_s: float) -> None:
+        if self.mode != MODE_GUIDED:
+            return
+        mask = msg.type_mask
+        uses_velocity = not (mask & 0b11000)  # vx and vy not ignored
+        if not uses_velocity:
+            return  # position targets are not what this SITL flies
+        vn, ve = float(msg.vx), float(msg.vy)
+        if not (math.isfinite(vn) and math.isfinite(ve)):
+            return
+        speed = math.hypot(vn, ve)
+        if not mask & 0x400 and math.isfinite(msg.yaw):  # yaw used
+            heading = wrap_deg_360(math.degrees(msg.yaw))
+        elif speed > 1e-3:
+            heading = float(bearing_deg(ve, vn))
+        else:
+            heading = self.state.heading_deg
+        self._guided(heading, speed, t_s)
+
+    def _attitude_target(self, msg, t_s: float) -> None:
+        if self.mode != MODE_GUIDED:
+            return
+        w, x, y, z = msg.q
+        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        thrust = max(0.0, min(1.0, float(msg.thrust)))
+        self._guided(wrap_deg_360(math.degrees(yaw)), thrust * self.cruise_speed_mps, t_s)
+
+    def _guided(self, heading_deg: float, speed_mps: float, t_s: float) -> None:
+        self.guided_cmd = (heading_deg, speed_mps, t_s)
+        self.setpoints += 1
+        if self.guided_timed_out:
+            self.guided_timed_out = False
+            self.say("guided: setpoints back")
+
+    # --- mission protocol ---------------------------------------------------------------
+    def _mission(self, msg, link: int, t_s: float) -> list:
+        kind = msg.get_type()
+        A = mavlink
+        mtype = getattr(msg, "mission_type", 0)
+        src_sys, src_comp = msg.get_srcSystem(), msg.get_srcComponent()
+        if kind == "MISSION_REQUEST_LIST":
+            count = len(self.mission) if mtype == A.MAV_MISSION_TYPE_MISSION else 0
+            return [self.mav.mission_count_encode(src_sys, src_comp, count, mtype)]
+        if kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
+            if mtype != A.MAV_MISSION_TYPE_MISSION or not 0 <= msg.seq < len(self.mission):
+                return [self.mav.mission_ack_encode(src_sys, src_comp, A.MAV_MISSION_INVALID_SEQUENCE, mtype)]
+            return [self.mission[msg.seq].to_msg(self.mav, src_sys, src_comp)]
+        if kind == "MISSION_CLEAR_ALL":
+            if mtype == A.MAV_MISSION_TYPE_MISSION:
+                self.mission = [self._home_item()]
+                self.current_seq = 0
+            return [self.mav.mission_ack_encode(src_sys, src_comp, A.MAV_MISSION_ACCEPTED, mtype)]
+        if kind == "MISSION_COUNT":
+            if mtype != A.MAV_MISSION_TYPE_MISSION:
+                return [self.mav.mission_ack_encode(src_sys, src_comp, A.MAV_MISSION_UNSUPPORTED, mtype)]
+            if msg.count == 0:
+                self.mission = [self._home_item()]
+                return [self.mav.mission_ack_encode(src_sys, src_comp, A.MAV_MISSION_ACCEPTED, mtype)]
+            self._upload = {"count": int(msg.count), "items": {}, "link": link, "peer": (src_sys, src_comp),
+                            "asked_s": t_s, "tries": 1}
+            return [self.mav.mission_request_int_encode(src_sys, src_comp, 0, mtype)]
+        if kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and self._upload is not None:
+            up = self._upload
+            if mtype != A.MAV_MISSION_TYPE_MISSION or not 0 <= msg.seq < up["count"]:
+                return []
+            if kind == "MISSION_ITEM_INT":
+                x, y = int(msg.x), int(msg.y)
+            else:
+                x, y = int(round(msg.x * 1e7)), int(round(msg.y * 1e7))
+            up["items"][msg.seq] = Item(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.param1,
+                                        msg.param2, msg.param3, msg.param4, x, y, msg.z)
+            up["asked_s"], up["tries"] = t_s, 1
+            if len(up["items"]) == up["count"]:
+                self.mission = [up["items"][s] for s in range(up["count"])]
+                self.current_seq = 1 if len(self.mission) > 1 else 0
+                self._upload = None
+                self.say(f"Mission received: {len(self.mission)} items")
+                return [self.mav.mission_ack_encode(src_sys, src_comp, A.MAV_MISSION_ACCEPTED, mtype)]
+            nxt = next(s for s in range(up["count"]) if s not in up["items"])
+            return [self.mav.mission_request_int_encode(src_sys, src_comp, nxt, mtype)]
+        if kind == "MISSION_SET_CURRENT" and 0 <= msg.seq < len(self.mission):
+            self.current_seq = int(msg.seq)
+            return [self.mav.mission_current_encode(self.current_seq)]
+        return []
+
+    def poll_upload(self, t_s: float) -> list:
+        """Ask again for a mission item that did not arrive in time."""
+        up = self._upload
+        if up is None or t_s - up["asked_s"] < MISSION_RETRY_S:
+            return []
+        up["tries"] += 1
+        up["asked_s"] = t_s
+        if up["tries"] > 5:
+            self._upload = None
+            self.say("Mission upload timed out", mavlink.MAV_SEVERITY_WARNING)
+            return []
+        nxt = next(s for s in range(up["count"]) if s not in up["items"])
+        return [(up["link"], self.mav.mission_request_int_encode(*up["peer"], nxt, mavlink.MAV_MISSION_TYPE_MISSION))]
+
+    # --- the vehicle ---------------------------------------------------------------
+    def step(self, t_s: float, dt_s: float) -> list:
+        self._t_s = t_s
+        heading, speed = self.state.heading_deg, 0.0
+        if self.armed and self.mode == MODE_GUIDED:
+            cmd = self.guided_cmd
+            if cmd is not None and t_s - cmd[2] <= GUIDED_TIMEOUT_S:
+                heading, speed = cmd[0], cmd[1]
+            elif cmd is not None and not self.guided_timed_out:
+                self.guided_timed_out = True
+                self.say(f"guided: no setpoint for {GUIDED_TIMEOUT_S:.0f} s: stopping", mavlink.MAV_SEVERITY_WARNING)
+        elif self.armed and self.mode == MODE_AUTO:
+            heading, speed = self._auto()
+        self.state = step(self.state, heading, speed, dt_s, self.limits)
+        out = list(self._pending)
+        self._pending.clear()
+        return out
+
+    def _auto(self) -> tuple[float, float]:
+        while 0 < self.current_seq < len(self.mission):
+            it = self.mission[self.current_seq]
+            if it.command == mavlink.MAV_CMD_DO_CHANGE_SPEED:
+                if it.param2 > 0:
+                    self.cruise_speed_mps = float(it.param2)
+                self.current_seq += 1
+                continue
+            if it.command != mavlink.MAV_CMD_NAV_WAYPOINT:
+                self.current_seq += 1  # nothing else means anything to this boat
+                continue
+            e, n = self.frame.geodetic2enu(it.x / 1e7, it.y / 1e7)
+            radius = it.param2 if it.param2 > 0 else DEFAULT_ACCEPT_RADIUS_M
+            d = math.hypot(e - self.state.east_m, n - self.state.north_m)
+            if d <= radius:
+                self.reached.append((self._t_s, it.seq))
+                self._pending.append((None, self.mav.mission_item_reached_encode(it.seq)))
+                self.current_seq += 1
+                if self.current_seq >= len(self.mission):
+                    self.say("Mission complete")
+                continue
+            speed = min(self.cruise_speed_mps, math.sqrt(2 * self.limits.max_accel_mps2 * d))
+            return float(bearing_deg(e - self.state.east_m, n - self.state.north_m)), speed
+        return self.state.heading_deg, 0.0
+
+    # --- telemetry --------------------------------------------------------------------
+    def telemetry(self, t_s: float) -> list:
+        out = []
+        for name, interval in self.intervals.items():
+            if math.isfinite(interval) and t_s >= self.next_due[name]:
+                self.next_due[name] = t_s + interval
+                out.append((None, self._stream(name, t_s)))
+        return out
+
+    def _stream(self, name: str, t_s: float):
+        mav, s = self.mav, self.state
+        ms = int(t_s * 1000) & 0xFFFFFFFF
+        lat, lon = self.frame.enu2geodetic(s.east_m, s.north_m)
+        lat7, lon7 = int(round(lat * 1e7)), int(round(lon * 1e7))
+        rad = math.radians(s.heading_deg)
+        vn, ve = s.speed_mps * math.cos(rad), s.speed_mps * math.sin(rad)
+        if name == "HEARTBEAT":
+            base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if self.armed else 0)
+            if self.mode == MODE_GUIDED:
+                base |= mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
+            if self.mode == MODE_AUTO:
+                base |= mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+            return mav.heartbeat_encode(mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, base,
+                                        self.mode, mavlink.MAV_STATE_ACTIVE if self.armed else mavlink.MAV_STATE_STANDBY)
+        if name == "GLOBAL_POSITION_INT":
+            return mav.global_position_int_encode(ms, lat7, lon7, 0, 0, int(round(vn * 100)), int(round(ve * 100)), 0,
+                                                  int(round(s.heading_deg * 100)) % 36000)
+        if name == "ATTITUDE":
+            yaw = math.atan2(math.sin(rad), math.cos(rad))
+            return mav.attitude_encode(ms, 0.0, 0.0, yaw, 0.0, 0.0, 0.0)
+        if name == "VFR_HUD":
+            throttle = int(round(100 * s.speed_mps / max(self.cruise_speed_mps, 0.1)))
+            return mav.vfr_hud_encode(s.speed_mps, s.speed_mps, int(round(s.heading_deg)) % 360, min(100, throttle), 0.0, 0.0)
+        if name == "GPS_RAW_INT":
+            return mav.gps_raw_int_encode(int(t_s * 1e6), mavlink.GPS_FIX_TYPE_3D_FIX, lat7, lon7, 0, 80, 120,
+                                          int(round(s.speed_mps * 100)), int(round(s.heading_deg * 100)) % 36000, 14)
+        if name == "SYS_STATUS":
+            sensors = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
+            return mav.sys_status_encode(sensors, sensors, sensors, 100, 12600, -1, 90, 0, 0, 0, 0, 0, 0)
+        if name == "HOME_POSITION":
+            hl, hn = self.home_deg
+            return mav.home_position_encode(int(round(hl * 1e7)), int(round(hn * 1e7)), 0, 0.0, 0.0, 0.0,
+                                            [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(t_s * 1e6))
+        if name == "MISSION_CURRENT":
+            return mav.mission_current_encode(self.current_seq)
+        raise KeyError(name)

@@ -1,0 +1,189 @@
+"""usv-sitl: the built-in SITL autopilot and traffic, over UDP, in scaled real time.
+
+    usv-sitl --scenario FILE.toml --out udpout:127.0.0.1:14550 [--out URL ...] [--speedup K] [--seed N]
+
+The scenario's vessel with ``guidance = "mavlink"`` is the boat; every other
+vessel is traffic, reported as AIS_VESSEL. Each ``--out`` gets the full stream
+and may send commands back. ``--record FILE.json`` writes the true tracks, what
+was said and the mission events when the SITL stops (SIGINT/SIGTERM or
+``--max-time-s``), for plots and for tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import select
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from usv_guidance.daemon.endpoints import FORMS, LinkError, parse_endpoint
+from usv_guidance.daemon.mav import encoder, mavlink
+from usv_guidance.daemon.transport import UdpTransport
+from usv_guidance.errors import ScenarioError, UsvGuidanceError
+from usv_guidance.geo import LocalFrame
+from usv_guidance.kinematics import VesselLimits
+from usv_guidance.messages import Target
+from usv_guidance.scenario import load_scenario
+from sitl_bridge.autopilot import Autopilot
+from sitl_bridge.traffic import Traffic
+
+log = logging.getLogger("sitl_bridge")
+PHYSICS_DT_S = 0.1
+
+
+class Sitl:
+    """The whole simulated world: the boat's autopilot and the traffic, in simulated time."""
+
+    def __init__(self, scenario_path: str | Path, seed: int = 0, position_noise_m: float = 3.0) -> None:
+        scn = load_scenario(scenario_path)
+        boats = [v for v in scn.vessels if v.guidance == "mavlink"]
+        if len(boats) != 1:
+            raise ScenarioError(f"needs exactly one vessel with guidance = \"mavlink\", found {len(boats)}",
+                                source=scn.source, field="vessel")
+        if scn.grid.geo_origin is None:
+            raise ScenarioError("the SITL needs grid.geo_origin (lat, lon of local 0, 0)", source=scn.source,
+                                field="grid.geo_origin")
+        for i, v in enumerate(scn.vessels):
+            if v.guidance != "mavlink" and v.mmsi is None:
+                raise ScenarioError("traffic needs an mmsi for its AIS reports", source=scn.source,
+                                    field=f"vessel[{i}].mmsi")
+        self.scenario = scn
+        self.boat_spec = boats[0]
+        self.frame = LocalFrame(*scn.grid.geo_origin)
+        self.grid = scn.grid.build()
+        self.mav = encoder(1, 1)
+        b = self.boat_spec
+        self.autopilot = Autopilot(self.frame, b.start_m, b.heading_deg, b.speed_mps,
+                                   VesselLimits(b.max_turn_rate_deg_s, b.max_accel_mps2), self.mav, route_m=b.route_m)
+        self.traffic = Traffic(scn, self.grid, np.random.default_rng(seed), self.frame, position_noise_m)
+        self.t_s = 0.0
+        self.boat_track: list = []
+        self.grounded = False
+
+    def boat_target(self) -> Target:
+        s = self.autopilot.state
+        return Target(self.boat_spec.name, s.east_m, s.north_m, s.heading_deg, s.speed_mps, self.boat_spec.mmsi)
+
+    def advance(self) -> list:
+        """One physics step of ``PHYSICS_DT_S``; returns what the autopilot sends."""
+        out = self.autopilot.step(self.t_s, PHYSICS_DT_S)
+        self.traffic.step(self.t_s, PHYSICS_DT_S, self.boat_target())
+        self.t_s += PHYSICS_DT_S
+        s = self.autopilot.state
+        if not self.grounded and bool(self.grid.is_occupied(s.east_m, s.north_m)):
+            self.grounded = True
+            self.autopilot.say("GROUNDED", mavlink.MAV_SEVERITY_CRITICAL)
+        if int(round(self.t_s / PHYSICS_DT_S)) % 5 == 0:  # record at 2 Hz
+            self.boat_track.append([round(self.t_s, 3), round(s.east_m, 3), round(s.north_m, 3),
+                                    round(s.heading_deg, 2), round(s.speed_mps, 3)])
+            self.traffic.record(self.t_s)
+        out.extend(self.autopilot.telemetry(self.t_s))
+        out.extend((None, m) for m in self.traffic.reports_due(self.t_s, self.mav))
+        out.extend(self.autopilot.poll_upload(self.t_s))
+        return out
+
+    def record(self) -> dict:
+        ap = self.autopilot
+        scn = self.scenario
+        vessels = [{"name": self.boat_spec.name, "guidance": "mavlink", "mmsi": self.boat_spec.mmsi,
+                    "start_m": list(self.boat_spec.start_m), "route_m": [list(w) for w in self.boat_spec.route_m],
+                    "track": self.boat_track, "grounded": self.grounded}]
+        for ship in self.traffic.ships:
+            vessels.append({"name": ship.spec.name, "guidance": ship.spec.guidance, "mmsi": ship.spec.mmsi,
+                            "start_m": list(ship.spec.start_m), "route_m": [list(w) for w in ship.spec.route_m],
+                            "track": ship.track})
+        return {"scenario": scn.name, "source": scn.source, "geo_origin": list(scn.grid.geo_origin),
+                "safe_distance_m": scn.safe_distance_m, "t_end_s": round(self.t_s, 3),
+                "mission": [[it.seq, it.command, it.x / 1e7, it.y / 1e7] for it in ap.mission],
+                "reached": ap.reached, "modes": ap.mode_log, "autopilot_said": ap.statustexts,
+                "received_texts": ap.received_texts, "guided_setpoints": ap.setpoints, "vessels": vessels}
+
+
+def create_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="usv-sitl", description=__doc__.splitlines()[0],
+                                epilog=f"Connection strings: {FORMS}.")
+    p.add_argument("--scenario", required=True, type=Path, help="scenario file (.toml) with a guidance = \"mavlink\" vessel")
+    p.add_argument("--out", action="append", required=True, metavar="URL",
+                   help="where to send the stream, e.g. udpout:127.0.0.1:14550 (repeatable)")
+    p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second (default 1)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the AIS timing and noise (default 0)")
+    p.add_argument("--ais-noise-m", type=float, default=3.0, help="AIS position noise, 1 sigma (default 3 m)")
+    p.add_argument("--max-time-s", type=float, default=None, help="stop after this much simulated time")
+    p.add_argument("--record", type=Path, metavar="FILE.json", help="write true tracks and events when stopping")
+    p.add_argument("-v", "--verbose", action="count", default=0)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = create_parser().parse_args(argv)
+    logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
+                        format="%(levelname)s sitl: %(message)s")
+    try:
+        if not args.speedup > 0:
+            raise UsvGuidanceError("--speedup must be positive")
+        sitl = Sitl(args.scenario, args.seed, args.ais_noise_m)
+        endpoints = [parse_endpoint(u) for u in args.out]
+        links = []
+        for ep in endpoints:
+            if ep.kind not in ("udpin", "udpout"):
+                raise LinkError(f"{ep}: the SITL speaks UDP only", field="--out")
+            links.append(UdpTransport(ep))
+    except UsvGuidanceError as exc:
+        print(f"usv-sitl: error: {exc}", file=sys.stderr)
+        return 2
+    stop = {"now": False}
+
+    def on_signal(*_):
+        stop["now"] = True
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+    log.info("SITL up: %s, speedup %g, outputs %s", sitl.scenario.name, args.speedup, ", ".join(args.out))
+    wall0 = time.monotonic()
+    mav = sitl.mav
+
+    def send(pairs, skip=None, forwarded=False):
+        for link, msg in pairs:
+            data = bytes(msg.get_msgbuf()) if forwarded else msg.pack(mav)
+            for i, tr in enumerate(links):
+                if (link is None and i != skip) or link == i:
+                    tr.send(data)
+
+    try:
+        while not stop["now"]:
+            if args.max_time_s is not None and sitl.t_s >= args.max_time_s:
+                break
+            target_t = (time.monotonic() - wall0) * args.speedup
+            steps = 0
+            while sitl.t_s + PHYSICS_DT_S <= target_t and steps < 200:
+                send(sitl.advance())
+                steps += 1
+            for i, tr in enumerate(links):
+                for msg in tr.recv():
+                    replies = sitl.autopilot.handle(msg, i, sitl.t_s)
+                    # a routed message (e.g. a companion's STATUSTEXT) goes to the other links only
+                    for link, m in replies:
+                        if m is msg:
+                            send([(link, m)], skip=i, forwarded=True)
+                        else:
+                            send([(link, m)])
+            wait = max(0.0, (sitl.t_s + PHYSICS_DT_S - target_t) / args.speedup)
+            select.select([tr.fileno() for tr in links], [], [], min(wait, 0.01))
+    finally:
+        for tr in links:
+            tr.close()
+        if args.record:
+            args.record.parent.mkdir(parents=True, exist_ok=True)
+            args.record.write_text(json.dumps(sitl.record(), allow_nan=False))
+            log.info("wrote %s", args.record)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,106 @@
+"""The other vessels of a scenario, and their AIS_VESSEL reports.
+
+Traffic sails by the scenario's guidance (``straight`` or a planner) and sees
+the MAVLink boat as a target. AIS reports come at irregular intervals as class A
+transponders underway send them (uniform 2-10 s, seeded) with Gaussian position
+noise (``position_noise_m``, 3 m by default).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from usv_guidance.daemon.mav import mavlink
+from usv_guidance.geo import LocalFrame
+from usv_guidance.guidance import Guidance, Snapshot
+from usv_guidance.kinematics import KinematicState, VesselLimits, step
+from usv_guidance.messages import OwnShip, Target
+from usv_guidance.scenario import Scenario, VesselSpec
+from usv_guidance.sim.world import _guidance_for
+
+
+@dataclass
+class Ship:
+    spec: VesselSpec
+    guidance: Guidance
+    limits: VesselLimits
+    state: KinematicState
+    next_report_s: float = 0.0
+    track: list = field(default_factory=list)
+    done: bool = False
+
+    def as_target(self) -> Target:
+        s = self.state
+        return Target(self.spec.name, s.east_m, s.north_m, s.heading_deg, s.speed_mps, self.spec.mmsi)
+
+
+class Traffic:
+    def __init__(self, scenario: Scenario, grid, rng: np.random.Generator, frame: LocalFrame,
+                 position_noise_m: float = 3.0, interval_s: tuple[float, float] = (2.0, 10.0)) -> None:
+        self.frame = frame
+        self.rng = rng
+        self.noise_m = position_noise_m
+        self.interval_s = interval_s
+        self.ships: list[Ship] = []
+        for spec in scenario.vessels:
+            if spec.guidance == "mavlink":
+                continue
+            _, guidance = _guidance_for(scenario, spec, grid, None)
+            state = KinematicState(spec.start_m[0], spec.start_m[1], spec.heading_deg, spec.speed_mps)
+            ship = Ship(spec, guidance, VesselLimits(spec.max_turn_rate_deg_s, spec.max_accel_mps2), state,
+                        next_report_s=float(rng.uniform(0.0, interval_s[0])))
+            self.ships.append(ship)
+
+    def step(self, t_s: float, dt_s: float, boat: Target) -> None:
+        targets = [s.as_target() for s in self.ships] + [boat]
+        for i, ship in enumerate(self.ships):
+            if ship.done:
+                continue
+            s = ship.state
+            own = OwnShip(s.east_m, s.north_m, s.heading_deg, s.speed_mps, t_s)
+            sp = ship.guidance.step(Snapshot(own, tuple(t for j, t in enumerate(targets) if j != i)))
+            if sp.mode == "arrived":
+                ship.done = True
+                ship.state = KinematicState(s.east_m, s.north_m, s.heading_deg, 0.0)
+            else:
+                ship.state = step(s, sp.heading_deg, sp.speed_mps, dt_s, ship.limits)
+
+    def record(self, t_s: float) -> None:
+        for ship in self.ships:
+            s = ship.state
+            ship.track.append([round(t_s, 3), round(s.east_m, 3), round(s.north_m, 3), round(s.heading_deg, 2),
+                               round(s.speed_mps, 3)])
+
+    def reports_due(self, t_s: float, mav) -> list:
+        """AIS_VESSEL messages of every ship whose next report is due."""
+        out = []
+        for ship in self.ships:
+            if t_s < ship.next_report_s or ship.spec.mmsi is None:
+                continue
+            ship.next_report_s = t_s + float(self.rng.uniform(*self.interval_s))
+            out.append(self.ais_vessel(ship, mav))
+        return out
+
+    def ais_vessel(self, ship: Ship, mav):
+        s = ship.state
+        e = s.east_m + float(self.rng.normal(0.0, self.noise_m))
+        n = s.north_m + float(self.rng.normal(0.0, self.noise_m))
+        lat, lon = self.frame.enu2geodetic(e, n)
+        length = ship.spec.length_m or 20.0
+        beam = ship.spec.beam_m or 6.0
+        flags = (mavlink.AIS_FLAGS_POSITION_ACCURACY | mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY
+                 | mavlink.AIS_FLAGS_VALID_DIMENSIONS | mavlink.AIS_FLAGS_VALID_NAME)
+        bow = int(round(length * 0.6))
+        return mav.ais_vessel_encode(
+            ship.spec.mmsi, int(round(lat * 1e7)), int(round(lon * 1e7)),
+            int(round(s.heading_deg * 100)) % 36000, int(round(s.heading_deg * 100)) % 36000,
+            min(65534, int(round(s.speed_mps * 100))), 0, mavlink.AIS_NAV_STATUS_UNDER_WAY, mavlink.AIS_TYPE_CARGO,
+            bow, int(round(length)) - bow, int(round(beam / 2)), int(round(beam)) - int(round(beam / 2)),
+            b"", ship.spec.name.encode("ascii", "replace")[:20], 0, flags)
+
+
+def closest_ship_range_m(ships: list[Ship], east_m: float, north_m: float) -> float:
+    return min((math.hypot(s.state.east_m - east_m, s.state.north_m - north_m) for s in ships), default=math.inf)

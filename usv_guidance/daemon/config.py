@@ -1,0 +1,78 @@
+"""Daemon configuration: a TOML file of ``DaemonConfig`` keys, command-line flags win.
+
+Example (every key optional; defaults in ``core.DaemonConfig``)::
+
+    safe_distance_m = 50.0
+    lookahead_s = 60.0
+    rate_hz = 2.0
+    cruise_speed_mps = 2.0
+    max_turn_rate_deg_s = 20.0
+    max_accel_mps2 = 0.5
+    xi = 15.2
+    eta = 4.5
+    rho0_cells = 2.0
+    escape = "wavefront"
+
+A mission given as a scenario file (``--mission FILE.toml``) contributes its
+``guidance = "mavlink"`` vessel's route, the grid (the chart: rocks the planner
+knows) and ``grid.geo_origin`` as the local frame's origin.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from pathlib import Path
+
+from usv_guidance.daemon.core import DaemonConfig, MissionSpec
+from usv_guidance.errors import UsvGuidanceError
+from usv_guidance.geo import LocalFrame
+from usv_guidance.scenario import load_scenario
+
+
+class ConfigError(UsvGuidanceError):
+    """A daemon configuration file or flag is wrong."""
+
+
+def load_config(path: Path | None, **overrides) -> DaemonConfig:
+    fields = {f.name: f for f in dataclasses.fields(DaemonConfig)}
+    values: dict = {}
+    if path is not None:
+        try:
+            data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise ConfigError("file not found", source=str(path)) from None
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+            raise ConfigError(f"cannot read: {exc}", source=str(path)) from exc
+        for key, value in data.items():
+            if key not in fields:
+                raise ConfigError(f"unknown key (known: {', '.join(sorted(fields))})", source=str(path), field=key)
+            want = fields[key].type
+            if "bool" in str(want):
+                ok = isinstance(value, bool)
+            elif "str" in str(want):
+                ok = isinstance(value, str)
+            else:
+                ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+            if not ok:
+                raise ConfigError(f"has the wrong type: {value!r}", source=str(path), field=key)
+            values[key] = value
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    try:
+        return DaemonConfig(**values)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(str(exc), source=str(path) if path else "flags") from exc
+
+
+def mission_from_scenario(path: Path) -> MissionSpec:
+    scn = load_scenario(path)
+    boats = [v for v in scn.vessels if v.guidance == "mavlink"]
+    if len(boats) != 1:
+        raise ConfigError(f"needs exactly one vessel with guidance = \"mavlink\", found {len(boats)}",
+                          source=str(path), field="vessel")
+    if scn.grid.geo_origin is None:
+        raise ConfigError("a mission needs grid.geo_origin", source=str(path), field="grid.geo_origin")
+    frame = LocalFrame(*scn.grid.geo_origin)
+    wps = tuple(frame.enu2geodetic(e, n) for e, n in boats[0].route_m)
+    return MissionSpec(scn.grid.geo_origin, wps, boats[0].speed_mps, scn.grid.build(), str(path))

@@ -1,0 +1,334 @@
+"""The guidance daemon's logic: MAVLink messages in, MAVLink messages out, no sockets.
+
+``on_message(msg, link, wall_s)`` takes every message from every link;
+``tick(wall_s)`` returns what to send now as ``(link, message)`` pairs. The wall
+clock (monotonic seconds) is passed in, never read, so tests drive it by hand.
+The daemon's own clock is the autopilot's (``links.AutopilotClock``).
+
+What it does each control period (``rate_hz``, in autopilot time):
+
+1. with no fresh GLOBAL_POSITION_INT for ``failsafe_s`` (3 s): a zero-speed
+   setpoint and a STATUSTEXT saying why; it resumes when positions return;
+2. otherwise own ship (projected into the mission's local frame) + the tracked,
+   predicted AIS targets -> ``Guidance.step`` -> a velocity + yaw setpoint to the
+   autopilot it found by heartbeat, on the active link only;
+3. a STATUSTEXT for each encounter that starts or ends ("head-on with
+   257000001: alter to starboard"), and one log line per decision at debug level.
+
+It never dies on a message: anything that cannot be used is counted by reason
+(``counters``) and ignored.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from usv_guidance.daemon import inbound, outbound
+from usv_guidance.daemon.links import AutopilotClock, LinkHealth
+from usv_guidance.daemon.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
+from usv_guidance.daemon.mission_client import MissionDownload, waypoints_from_items
+from usv_guidance.encounters import EncounterParams
+from usv_guidance.fields import FieldParams
+from usv_guidance.geo import LocalFrame
+from usv_guidance.grid import OccupancyGrid
+from usv_guidance.guidance import Guidance, Snapshot
+from usv_guidance.kinematics import VesselLimits
+from usv_guidance.messages import OwnShip
+from usv_guidance.planners import make_planner
+from usv_guidance.planners.base import PlannerConfig
+from usv_guidance.tracking import Report, Tracker, TrackerParams
+
+log = logging.getLogger("usv_guidance.daemon")
+
+
+@dataclass(frozen=True)
+class DaemonConfig:
+    """Daemon parameters; defaults sized for a real boat of a few metres."""
+
+    safe_distance_m: float = 50.0       # the paper's m
+    lookahead_s: float = 60.0           # Eq. (14)'s t
+    rate_hz: float = 2.0                # control rate, autopilot time
+    cruise_speed_mps: float = 2.0       # when the mission sets no speed
+    cell_size_m: float | None = None    # default: the mission's extent / 200, at least 2 m
+    margin_m: float = 300.0             # water around the mission on the grid
+    failsafe_s: float = 3.0             # no position this long -> stop
+    failover_s: float = 2.0             # primary heartbeats silent this long -> backup link
+    arm: bool = False                   # arm and set GUIDED ourselves
+    max_turn_rate_deg_s: float = 20.0
+    max_accel_mps2: float = 0.5
+    xi: float = 15.2
+    eta: float = 4.5
+    rho0_cells: float = 2.0
+    escape: str = "wavefront"
+    track_timeout_s: float = 60.0
+    planner: str = "lsda-apf"
+
+    def __post_init__(self) -> None:
+        if not (self.safe_distance_m > 0 and self.rate_hz > 0 and self.cruise_speed_mps > 0
+                and self.failsafe_s > 0 and self.failover_s > 0):
+            raise ValueError("safe distance, rate, cruise speed and timeouts must be positive")
+
+
+@dataclass(frozen=True)
+class MissionSpec:
+    """A mission in geodetic terms plus, optionally, the chart as an occupancy grid in its local frame."""
+
+    origin_deg: tuple[float, float]
+    waypoints_deg: tuple[tuple[float, float], ...]
+    speed_mps: float | None = None
+    grid: OccupancyGrid | None = field(default=None, compare=False)
+    source: str = "autopilot"
+
+
+class GuidanceDaemon:
+    def __init__(self, config: DaemonConfig | None = None, n_links: int = 1, mission: MissionSpec | None = None):
+        self.config = config or DaemonConfig()
+        self.mav = encoder(255, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
+        self.clock = AutopilotClock()
+        self.links = LinkHealth(n_links, self.config.failover_s)
+        self.counters: Counter = Counter()
+        self.tracker = Tracker(TrackerParams(timeout_s=self.config.track_timeout_s))
+        self.mission = mission
+        self.autopilot: inbound.AutopilotBeat | None = None
+        self.frame: LocalFrame | None = None
+        self.guidance: Guidance | None = None
+        self.download: MissionDownload | None = None
+        self.fix: inbound.OwnFix | None = None
+        self._heading_deg = 0.0
+        self.failsafe_active = False
+        self.finished = False
+        self.setpoints_sent = 0
+        self.statustexts: list[str] = []
+        self._outbox: list[tuple[int | None, object]] = []
+        self._last_control_ap = -math.inf
+        self._last_heartbeat_wall = -math.inf
+        self._last_mode_cmd_ap = -math.inf
+        self._waiting_logged = False
+        self._last_setpoint: tuple[float, float] | None = None
+
+    # --- input ------------------------------------------------------------------
+    def on_message(self, msg, link: int, wall_s: float) -> None:
+        try:
+            self._dispatch(msg, link, wall_s)
+        except inbound.Rejected as r:
+            self.counters[f"{msg.get_type()}:{r.reason}"] += 1
+        except Exception:  # a bug or a message we cannot read: count it, keep steering
+            self.counters["handler-error"] += 1
+            log.debug("handler error on %s", getattr(msg, "get_type", lambda: "?")(), exc_info=True)
+
+    def _from_autopilot(self, msg) -> bool:
+        ap = self.autopilot
+        return ap is not None and msg.get_srcSystem() == ap.system and msg.get_srcComponent() == ap.component
+
+    def _dispatch(self, msg, link: int, wall_s: float) -> None:
+        kind = msg.get_type()
+        if kind == "BAD_DATA":
+            self.counters["bad-data"] += 1
+            return
+        if kind == "HEARTBEAT":
+            beat = inbound.autopilot_beat(msg)
+            if beat is None:
+                return
+            if self.autopilot is None:
+                log.info("autopilot found: system %d component %d (MAV_TYPE %d) on link %d",
+                         beat.system, beat.component, beat.vehicle_type, link)
+                self.mav.srcSystem = beat.system  # a companion shares its vehicle's system id
+            elif (beat.system, beat.component) != (self.autopilot.system, self.autopilot.component):
+                self.counters["heartbeat-other-system"] += 1
+                return
+            if self.autopilot and beat.custom_mode != self.autopilot.custom_mode:
+                log.info("autopilot mode %s", MODE_NAMES.get(beat.custom_mode, beat.custom_mode))
+            self.autopilot = beat
+            self.links.heartbeat(link, self.clock.now_s(wall_s))
+            return
+        if not self._from_autopilot(msg):
+            self.counters["not-from-autopilot"] += 1
+            return
+        boot_ms = getattr(msg, "time_boot_ms", None)
+        if isinstance(boot_ms, int):
+            self.clock.observe(boot_ms, wall_s)
+        if kind == "GLOBAL_POSITION_INT":
+            fix = inbound.own_fix(msg)
+            if self.fix is not None and fix.time_boot_ms <= self.fix.time_boot_ms:
+                self.counters["GLOBAL_POSITION_INT:duplicate"] += 1
+                return
+            self.fix = fix
+            if fix.heading_deg is not None:
+                self._heading_deg = fix.heading_deg
+            elif fix.cog_deg is not None:
+                self._heading_deg = fix.cog_deg
+        elif kind == "AIS_VESSEL":
+            obs = inbound.ais_vessel(msg)
+            if self.frame is None:
+                self.counters["AIS_VESSEL:no-frame-yet"] += 1
+                return
+            e, n = self.frame.geodetic2enu(obs.lat_deg, obs.lon_deg)
+            t = self.clock.now_s(wall_s) - obs.tslc_s
+            outcome = self.tracker.update(Report(str(obs.mmsi), t, e, n, obs.cog_deg, obs.sog_mps, obs.mmsi,
+                                                 obs.length_m, obs.beam_m))
+            self.counters[f"AIS_VESSEL:{outcome}"] += 1
+        elif kind in ("MISSION_COUNT", "MISSION_ITEM_INT") and self.download is not None:
+            for out in self.download.on_message(self.mav, msg, self.clock.now_s(wall_s)):
+                self._outbox.append((None, out))
+        elif kind == "COMMAND_ACK":
+            log.info("command %d: result %d", msg.command, msg.result)
+        elif kind == "STATUSTEXT":
+            log.info("autopilot says: %s", msg.text)
+
+    # --- output -----------------------------------------------------------------
+    def say(self, text: str, severity: str = "info") -> None:
+        """STATUSTEXT to the autopilot (and so to the ground station) plus a log line."""
+        log.log(logging.WARNING if severity in ("warning", "critical") else logging.INFO, "%s", text)
+        self.statustexts.append(text)
+        self._outbox.append((None, outbound.statustext(self.mav, text, severity)))
+
+    def tick(self, wall_s: float) -> list[tuple[int, object]]:
+        out: list[tuple[int, object]] = []
+        try:
+            self._tick(wall_s, out)
+        except Exception:
+            self.counters["tick-error"] += 1
+            log.exception("guidance step failed; holding")
+        active = self.links.active
+        out.extend((active if link is None else link, msg) for link, msg in self._outbox)
+        self._outbox.clear()
+        return out
+
+    def _tick(self, wall_s: float, out: list) -> None:
+        if wall_s - self._last_heartbeat_wall >= 1.0:
+            self._last_heartbeat_wall = wall_s
+            for link in range(len(self.links.last_beat_ap)):
+                out.append((link, outbound.heartbeat(self.mav)))
+        if self.autopilot is None:
+            return
+        ap_now = self.clock.now_s(wall_s)
+        active, changed = self.links.choose(ap_now)
+        if changed:
+            which = "primary" if active == 0 else f"backup {active}"
+            self.say(f"link: switched to {which}", "warning")
+        if self.mission is None:
+            self._mission_download(ap_now)
+            return
+        if self.guidance is None:
+            if self.fix is None:
+                return
+            self._build_guidance()
+        if ap_now - self._last_control_ap >= 1.0 / self.config.rate_hz:
+            self._last_control_ap = ap_now
+            self._control(ap_now)
+
+    def _mission_download(self, ap_now: float) -> None:
+        ap = self.autopilot
+        if self.download is None or self.download.failed:
+            if self.download is not None:
+                log.warning("mission download failed; retrying")
+            self.download = MissionDownload(ap.system, ap.component)
+            self._outbox.extend((None, m) for m in self.download.start(self.mav, ap_now))
+            return
+        self._outbox.extend((None, m) for m in self.download.poll(self.mav, ap_now))
+        if self.download.done:
+            home, wps, speed = waypoints_from_items(self.download.ordered())
+            if not wps:
+                log.warning("the autopilot's mission has no waypoints; asking again in a while")
+                self.download = None
+                return
+            origin = home if home and not (home[0] == 0 and home[1] == 0) else wps[0]
+            self.mission = MissionSpec(origin, tuple(wps), speed)
+            self.say(f"mission: {len(wps)} waypoints from the autopilot")
+
+    def _build_guidance(self) -> None:
+        cfg = self.config
+        m = self.mission
+        self.frame = LocalFrame(*m.origin_deg)
+        wps_m = [self.frame.geodetic2enu(lat, lon) for lat, lon in m.waypoints_deg]
+        grid = m.grid
+        if grid is None:
+            own = self.frame.geodetic2enu(self.fix.lat_deg, self.fix.lon_deg)
+            pts = np.array(wps_m + [own, (0.0, 0.0)])
+            lo, hi = pts.min(axis=0) - cfg.margin_m, pts.max(axis=0) + cfg.margin_m
+            extent = float((hi - lo).max())
+            cell = cfg.cell_size_m or max(2.0, min(extent / 200.0, cfg.safe_distance_m / 2.0))
+            w, h = (int(math.ceil(v / cell)) for v in hi - lo)
+            grid = OccupancyGrid(w, h, cell, (float(lo[0]), float(lo[1])))
+        planner_cfg = PlannerConfig(
+            fields=FieldParams(cfg.xi, cfg.eta, cfg.rho0_cells),
+            encounters=EncounterParams(cfg.safe_distance_m, cfg.lookahead_s, 0.5 * cfg.lookahead_s),
+            limits=VesselLimits(cfg.max_turn_rate_deg_s, cfg.max_accel_mps2),
+            dt_s=1.0 / cfg.rate_hz, escape=cfg.escape)
+        speed = m.speed_mps or cfg.cruise_speed_mps
+        self.guidance = Guidance(make_planner(cfg.planner, grid, planner_cfg), wps_m, speed)
+        log.info("guidance ready: %d waypoints, %.1f m/s, grid %d x %d cells of %.1f m, origin %.6f, %.6f",
+                 len(wps_m), speed, grid.width, grid.height, grid.cell_size_m, *m.origin_deg)
+
+    def _control(self, ap_now: float) -> None:
+        ap = self.autopilot
+        cfg = self.config
+        if not (ap.armed and ap.custom_mode == MODE_GUIDED):
+            if cfg.arm and not self.finished and ap_now - self._last_mode_cmd_ap >= 2.0:
+                self._last_mode_cmd_ap = ap_now
+                if not ap.armed:
+                    self._outbox.append((None, outbound.command_long(
+                        self.mav, ap.system, ap.component, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)))
+                self._outbox.append((None, outbound.command_long(
+                    self.mav, ap.system, ap.component, mavlink.MAV_CMD_DO_SET_MODE,
+                    mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_GUIDED)))
+                log.info("asking the autopilot to arm and switch to GUIDED")
+            elif not cfg.arm and not self._waiting_logged:
+                self._waiting_logged = True
+                log.info("waiting for the operator to arm and select GUIDED")
+            return
+        self._waiting_logged = False
+        fix_age = ap_now - self.fix.time_boot_ms / 1000.0 if self.fix else math.inf
+        if fix_age > cfg.failsafe_s:
+            if not self.failsafe_active:
+                self.failsafe_active = True
+                self.say(f"failsafe: no position for {cfg.failsafe_s:.0f} s: stopping", "critical")
+            self._send_setpoint(ap_now, self._heading_deg, 0.0)
+            return
+        if self.failsafe_active:
+            self.failsafe_active = False
+            self.say("position back: resuming")
+        fix = self.fix
+        e, n = self.frame.geodetic2enu(fix.lat_deg, fix.lon_deg)
+        # dead-reckon the fix to now (it is up to one report interval old)
+        dt = max(0.0, ap_now - fix.time_boot_ms / 1000.0)
+        if fix.cog_deg is not None:
+            e += fix.speed_mps * dt * math.sin(math.radians(fix.cog_deg))
+            n += fix.speed_mps * dt * math.cos(math.radians(fix.cog_deg))
+        own = OwnShip(e, n, self._heading_deg, fix.speed_mps, ap_now)
+        targets = tuple(self.tracker.targets(ap_now))
+        sp = self.guidance.step(Snapshot(own, targets))
+        for ev in sp.events:
+            self.say(f"{ev.type} with {ev.other}: {ev.action}" if ev.started else f"clear of {ev.other} ({ev.type})",
+                     "notice")
+        log.debug("t=%.1f own (%.0f, %.0f) hdg %.0f %.1f m/s, %d targets -> %s %.0f deg %.2f m/s: %s",
+                  ap_now, e, n, own.heading_deg, own.speed_mps, len(targets), sp.mode, sp.heading_deg,
+                  sp.speed_mps, sp.reason)
+        if self.guidance.finished:
+            if not self.finished:
+                self.finished = True
+                self.say("mission complete: holding")
+                if cfg.arm:
+                    self._outbox.append((None, outbound.command_long(
+                        self.mav, ap.system, ap.component, mavlink.MAV_CMD_DO_SET_MODE,
+                        mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_HOLD)))
+            self._send_setpoint(ap_now, self._heading_deg, 0.0)
+            return
+        self._send_setpoint(ap_now, sp.heading_deg, sp.speed_mps)
+
+    def _send_setpoint(self, ap_now: float, heading_deg: float, speed_mps: float) -> None:
+        ap = self.autopilot
+        self._last_setpoint = (heading_deg, speed_mps)
+        self.setpoints_sent += 1
+        self._outbox.append((None, outbound.velocity_setpoint(self.mav, int(ap_now * 1000), ap.system, ap.component,
+                                                              heading_deg, speed_mps)))
+
+    @property
+    def last_setpoint(self) -> tuple[float, float] | None:
+        """(heading_deg, speed_mps) of the last setpoint sent."""
+        return self._last_setpoint

@@ -1,0 +1,40 @@
+"""pymavlink, always in MAVLink 2 (AIS_VESSEL, id 301, does not exist in MAVLink 1).
+
+Import ``mavutil`` and ``mavlink`` from here, never from pymavlink directly, so
+that the protocol version is set before pymavlink loads its dialect.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MAVLINK20", "1")
+os.environ.setdefault("MAVLINK_DIALECT", "ardupilotmega")
+
+from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
+
+# ArduPilot Rover custom modes (boat frame)
+MODE_MANUAL = 0
+MODE_HOLD = 4
+MODE_AUTO = 10
+MODE_GUIDED = 15
+MODE_NAMES = {MODE_MANUAL: "MANUAL", MODE_HOLD: "HOLD", MODE_AUTO: "AUTO", MODE_GUIDED: "GUIDED"}
+
+#: SET_POSITION_TARGET_* type masks as ArduPilot Rover takes them
+MASK_VELOCITY_YAW = 0x09E7       # use vx, vy and yaw: heading from yaw, speed from |v|
+MASK_VELOCITY_ONLY = 0x0DE7      # use vx, vy: heading from the velocity
+
+
+def encoder(source_system: int, source_component: int) -> "mavlink.MAVLink":
+    """A MAVLink 2 encoder/decoder not bound to any file (for tests and for parsing bytes)."""
+    mav = mavlink.MAVLink(None, srcSystem=source_system, srcComponent=source_component)
+    mav.robust_parsing = True
+    return mav
+
+
+def pack(mav: "mavlink.MAVLink", msg) -> bytes:
+    return msg.pack(mav)
+
+
+__all__ = ["mavutil", "mavlink", "encoder", "pack"]

@@ -1,0 +1,135 @@
+"""The sockets: one ``Transport`` per connection string.
+
+UDP is handled here rather than by pymavlink's ``mavudp`` for one reason: pymavlink's
+``udpin`` answers whoever sent the last datagram, so a stray or hostile sender on
+the port would receive the setpoints. Here each source address has its own
+parser (garbage from one cannot corrupt another's framing), and replies go to
+the address the autopilot's heartbeats come from. TCP and serial links use
+pymavlink's connection classes.
+"""
+
+from __future__ import annotations
+
+import socket
+
+from usv_guidance.daemon.endpoints import Endpoint, LinkError
+from usv_guidance.daemon.mav import encoder, mavlink, mavutil
+
+
+class Transport:
+    def recv(self) -> list:
+        raise NotImplementedError
+
+    def send(self, data: bytes) -> None:
+        raise NotImplementedError
+
+    def fileno(self) -> int:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+
+class UdpTransport(Transport):
+    def __init__(self, ep: Endpoint) -> None:
+        self.ep = ep
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setblocking(False)
+        self.peer: tuple[str, int] | None = None
+        try:
+            if ep.kind == "udpin":
+                self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                self.sock.bind((ep.host, ep.port))
+            else:
+                self.peer = (ep.host, ep.port)
+        except OSError as exc:
+            raise LinkError(f"cannot open {ep}: {exc.strerror or exc}", field="--connect") from exc
+        self._parsers: dict = {}
+        self._fallback_peer: tuple[str, int] | None = None
+        self.bad_datagrams = 0
+
+    def _parser(self, addr):
+        p = self._parsers.get(addr)
+        if p is None:
+            if len(self._parsers) > 64:  # many senders: forget the quiet ones
+                self._parsers.clear()
+            p = self._parsers[addr] = encoder(0, 0)
+        return p
+
+    def recv(self) -> list:
+        out = []
+        for _ in range(256):
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:  # e.g. ICMP port unreachable from a peer that went away
+                break
+            try:
+                msgs = self._parser(addr).parse_buffer(data) or []
+            except Exception:
+                self.bad_datagrams += 1
+                continue
+            for m in msgs:
+                if m.get_type() == "HEARTBEAT" and self.ep.kind == "udpin" and m.type not in (
+                        mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER):
+                    self.peer = addr
+                elif m.get_type() != "BAD_DATA" and self._fallback_peer is None:
+                    self._fallback_peer = addr
+            out.extend(msgs)
+        return out
+
+    def send(self, data: bytes) -> None:
+        peer = self.peer or self._fallback_peer
+        if peer is None:
+            return  # nobody to talk to yet
+        try:
+            self.sock.sendto(data, peer)
+        except OSError:
+            pass  # the peer is gone; the failsafes deal with a silent link
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class PymavlinkTransport(Transport):
+    def __init__(self, ep: Endpoint) -> None:
+        try:
+            self.conn = mavutil.mavlink_connection(ep.url, baud=ep.baud, autoreconnect=True,
+                                                   source_component=mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
+        except Exception as exc:
+            raise LinkError(f"cannot open {ep}: {exc}", field="--connect") from exc
+        self.conn.mav.robust_parsing = True
+
+    def recv(self) -> list:
+        out = []
+        for _ in range(256):
+            try:
+                m = self.conn.recv_match(blocking=False)
+            except Exception:
+                break
+            if m is None:
+                break
+            out.append(m)
+        return out
+
+    def send(self, data: bytes) -> None:
+        try:
+            self.conn.write(data)
+        except Exception:
+            pass
+
+    def fileno(self) -> int:
+        return self.conn.fd if getattr(self.conn, "fd", None) is not None else -1
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+def open_transport(ep: Endpoint) -> Transport:
+    if ep.kind in ("udpin", "udpout"):
+        return UdpTransport(ep)
+    return PymavlinkTransport(ep)

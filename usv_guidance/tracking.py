@@ -1,0 +1,194 @@
+"""Target tracking: one constant-velocity Kalman filter per vessel (filterpy).
+
+State ``x = [east_m, north_m, ve_mps, vn_mps]`` in the local frame. A report
+gives a position and, when valid, course and speed over ground; both update the
+filter (position-only reports update the position). Times come from the caller
+(the daemon's autopilot clock, the simulator's clock): nothing here reads a clock.
+
+Choices, as a seaman would expect them:
+
+* process noise: white acceleration of ``accel_noise_mps2`` (0.05 m/s^2, a ship
+  that changes speed or course gently between AIS reports);
+* measurement noise: ``pos_sigma_m`` (10 m, AIS/GNSS) and ``vel_sigma_mps``
+  (0.5 m/s, SOG/COG at sea);
+* gating: a report whose position lies more than ``gate_sigma`` (5) standard
+  deviations from the prediction is rejected and counted as an outlier; after
+  ``max_outliers`` (3) rejections in a row the track is restarted from the new
+  report (the old one was wrong, or the target jumped);
+* expiry: a track with no report for ``timeout_s`` (60 s: six missed class A
+  reports at 10 s) is dropped.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+
+from usv_guidance.geometry import bearing_deg
+from usv_guidance.messages import Target
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    accel_noise_mps2: float = 0.05
+    pos_sigma_m: float = 10.0
+    vel_sigma_mps: float = 0.5
+    gate_sigma: float = 5.0
+    max_outliers: int = 3
+    timeout_s: float = 60.0
+
+
+@dataclass(frozen=True)
+class Report:
+    """One observation of a vessel in the local frame; ``cog_deg``/``sog_mps`` None when unknown."""
+
+    target_id: str
+    t_s: float
+    east_m: float
+    north_m: float
+    cog_deg: float | None = None
+    sog_mps: float | None = None
+    mmsi: int | None = None
+    length_m: float | None = None
+    beam_m: float | None = None
+
+
+@dataclass
+class Track:
+    target_id: str
+    kf: KalmanFilter
+    t_s: float
+    last_report_s: float
+    mmsi: int | None = None
+    length_m: float | None = None
+    beam_m: float | None = None
+    outliers_in_row: int = 0
+    updates: int = 1
+
+
+@dataclass
+class TrackerStats:
+    reports: int = 0
+    outliers: int = 0
+    restarts: int = 0
+    expired: int = 0
+    stale_reports: int = 0
+    created: int = 0
+    by_reason: dict = field(default_factory=dict)
+
+
+class Tracker:
+    def __init__(self, params: TrackerParams | None = None) -> None:
+        self.params = params or TrackerParams()
+        self.tracks: dict[str, Track] = {}
+        self.stats = TrackerStats()
+
+    # --- filter construction ------------------------------------------------------
+    def _new_filter(self, r: Report) -> KalmanFilter:
+        p = self.params
+        kf = KalmanFilter(dim_x=4, dim_z=4)
+        ve, vn = _velocity(r)
+        kf.x = np.array([r.east_m, r.north_m, ve or 0.0, vn or 0.0])
+        vel_var = p.vel_sigma_mps**2 if ve is not None else 25.0  # unknown speed: +-5 m/s
+        kf.P = np.diag([p.pos_sigma_m**2, p.pos_sigma_m**2, vel_var, vel_var])
+        kf.H = np.eye(4)
+        kf.R = np.diag([p.pos_sigma_m**2, p.pos_sigma_m**2, p.vel_sigma_mps**2, p.vel_sigma_mps**2])
+        return kf
+
+    def _predict(self, track: Track, t_s: float) -> None:
+        dt = t_s - track.t_s
+        if dt <= 0:
+            return
+        q = self.params.accel_noise_mps2**2
+        kf = track.kf
+        kf.F = np.array([[1, 0, dt, 0], [0, 1, 0, dt], [0, 0, 1, 0], [0, 0, 0, 1]], dtype=float)
+        # white-acceleration process noise, Q = G G' q with G = [dt^2/2, dt]
+        g2, g3, g4 = dt * dt, dt**3 / 2.0, dt**4 / 4.0
+        kf.Q = q * np.array([[g4, 0, g3, 0], [0, g4, 0, g3], [g3, 0, g2, 0], [0, g3, 0, g2]])
+        kf.predict()  # x = F x, P = F P F' + Q
+        track.t_s = t_s
+
+    # --- public -------------------------------------------------------------------
+    def update(self, r: Report) -> str:
+        """Fold one report in; returns what happened: created | updated | outlier | restarted | stale."""
+        self.stats.reports += 1
+        if not all(math.isfinite(v) for v in (r.t_s, r.east_m, r.north_m)):
+            return self._count("non-finite")
+        track = self.tracks.get(r.target_id)
+        if track is None:
+            self.tracks[r.target_id] = Track(r.target_id, self._new_filter(r), r.t_s, r.t_s, r.mmsi, r.length_m, r.beam_m)
+            self.stats.created += 1
+            return "created"
+        if r.t_s < track.last_report_s:  # older than what we have: out of order, ignore
+            self.stats.stale_reports += 1
+            return self._count("stale")
+        self._predict(track, r.t_s)
+        kf = track.kf
+        ve, vn = _velocity(r)
+        if ve is None:
+            H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
+            R = np.diag([self.params.pos_sigma_m**2] * 2)
+            z = np.array([r.east_m, r.north_m])
+        else:
+            H, R = kf.H, kf.R
+            z = np.array([r.east_m, r.north_m, ve, vn])
+        # gate on position: Mahalanobis distance of the innovation
+        S = kf.P[:2, :2] + np.diag([self.params.pos_sigma_m**2] * 2)
+        nu = z[:2] - kf.x[:2]
+        d2 = float(nu @ np.linalg.solve(S, nu))
+        if d2 > self.params.gate_sigma**2:
+            track.outliers_in_row += 1
+            self.stats.outliers += 1
+            if track.outliers_in_row >= self.params.max_outliers:
+                self.tracks[r.target_id] = Track(r.target_id, self._new_filter(r), r.t_s, r.t_s,
+                                                 r.mmsi or track.mmsi, r.length_m or track.length_m,
+                                                 r.beam_m or track.beam_m)
+                self.stats.restarts += 1
+                return "restarted"
+            return "outlier"
+        kf.update(z, R=R, H=H)  # x = x + K (z - H x)
+        track.outliers_in_row = 0
+        track.last_report_s = r.t_s
+        track.updates += 1
+        track.mmsi = r.mmsi or track.mmsi
+        track.length_m = r.length_m or track.length_m
+        track.beam_m = r.beam_m or track.beam_m
+        return "updated"
+
+    def set_static(self, target_id: str, *, length_m: float | None = None, beam_m: float | None = None) -> None:
+        """Dimensions from a static report (no position): kept for the track if it exists."""
+        track = self.tracks.get(target_id)
+        if track is not None:
+            track.length_m = length_m or track.length_m
+            track.beam_m = beam_m or track.beam_m
+
+    def targets(self, t_s: float) -> list[Target]:
+        """Every live track predicted to ``t_s``; tracks silent for longer than the timeout are dropped."""
+        out = []
+        for tid in list(self.tracks):
+            track = self.tracks[tid]
+            if t_s - track.last_report_s > self.params.timeout_s:
+                del self.tracks[tid]
+                self.stats.expired += 1
+                continue
+            dt = max(0.0, t_s - track.t_s)
+            x = track.kf.x
+            e, n = x[0] + x[2] * dt, x[1] + x[3] * dt  # predicted without touching the filter
+            sog = math.hypot(x[2], x[3])
+            cog = float(bearing_deg(float(x[2]), float(x[3]))) if sog > 1e-6 else 0.0
+            out.append(Target(tid, float(e), float(n), cog, float(sog), track.mmsi))
+        return out
+
+    def _count(self, reason: str) -> str:
+        self.stats.by_reason[reason] = self.stats.by_reason.get(reason, 0) + 1
+        return reason
+
+
+def _velocity(r: Report) -> tuple[float | None, float | None]:
+    if r.cog_deg is None or r.sog_mps is None or not (math.isfinite(r.cog_deg) and math.isfinite(r.sog_mps)):
+        return None, None
+    rad = math.radians(r.cog_deg)
+    return r.sog_mps * math.sin(rad), r.sog_mps * math.cos(rad)
