@@ -66,6 +66,18 @@ def create_parser() -> argparse.ArgumentParser:
     run.add_argument("--arm", action="store_true", default=None, help="arm the boat and select GUIDED ourselves")
     run.add_argument("--max-time-s", type=float, help="stop after this many wall-clock seconds")
     run.set_defaults(handler=cmd_run)
+
+    demo = sub.add_parser(
+        "demo",
+        help="sail the built-in mission: SITL + daemon over UDP, summary, plot and .tlog",
+        description="Start the SITL autopilot and the guidance daemon as two processes on 127.0.0.1, sail the "
+        "built-in harbour mission (a head-on ferry, a crossing cargo ship, two islets) faster than real time, and "
+        "write demo.png, demo.tlog, record.json and summary.json.",
+    )
+    demo.add_argument("--out-dir", type=Path, default=Path("demo_out"), help="where to write (default ./demo_out)")
+    demo.add_argument("--speedup", type=float, default=20.0, help="simulated seconds per wall second (default 20)")
+    demo.add_argument("--scenario", type=Path, help="another scenario with a guidance = \"mavlink\" vessel")
+    demo.set_defaults(handler=cmd_demo)
     return parser
 
 
@@ -132,6 +144,25 @@ def cmd_run(args: argparse.Namespace) -> int:
         mission = mission_from_scenario(args.mission)
     daemon = GuidanceDaemon(config, n_links=len(endpoints), mission=mission)
     return run(endpoints, daemon, max_wall_s=args.max_time_s)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from usv_guidance.demo import run_demo
+
+    if not args.speedup > 0:
+        raise UsvGuidanceError("--speedup must be positive")
+    s = run_demo(args.out_dir, speedup=args.speedup, scenario=args.scenario)
+    print(f"ended: {s['ended_because']} after {s['t_end_s']:.0f} s simulated; "
+          f"{'ARRIVED' if s['arrived'] else 'NOT arrived'} ({s['distance_to_goal_m']:.0f} m from the last waypoint)"
+          f"{'; GROUNDED' if s['grounded'] else ''}")
+    for ship in s["ships"]:
+        ok = "ok" if ship["min_separation_m"] >= s["safe_distance_m"] else "UNDER THE SAFE DISTANCE"
+        print(f"  closest approach to {ship['name']} ({ship['mmsi']}): {ship['min_separation_m']:.0f} m "
+              f"at {ship['t_s']:.0f} s ({ok}, safe {s['safe_distance_m']:g} m)")
+    for e in s["encounters"]:
+        print(f"  t={e['t_s']:>5.0f} s  {e['text']}")
+    print(f"wrote {s.get('plot', '(no plot)')}, {s['tlog']}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -85,6 +85,18 @@ class MissionSpec:
     source: str = "autopilot"
 
 
+_SHORT_ACTIONS = {"alter to starboard": "starboard", "keep course and speed": "stand on",
+                  "rule 17: alter to starboard": "rule 17: starboard", "slow down": "slow down"}
+
+
+def _encounter_text(ev) -> str:
+    """A STATUSTEXT for an encounter event, within MAVLink's 50 characters."""
+    if not ev.started:
+        return f"clear of {ev.other} ({ev.type})"[:50]
+    text = f"{ev.type} with {ev.other}: {ev.action}"
+    return text if len(text) <= 50 else f"{ev.type} with {ev.other}: {_SHORT_ACTIONS.get(ev.action, ev.action)}"[:50]
+
+
 class GuidanceDaemon:
     def __init__(self, config: DaemonConfig | None = None, n_links: int = 1, mission: MissionSpec | None = None):
         self.config = config or DaemonConfig()
@@ -110,6 +122,7 @@ class GuidanceDaemon:
         self._last_mode_cmd_ap = -math.inf
         self._waiting_logged = False
         self._last_setpoint: tuple[float, float] | None = None
+        self._fresh_fix = False
 
     # --- input ------------------------------------------------------------------
     def on_message(self, msg, link: int, wall_s: float) -> None:
@@ -158,6 +171,7 @@ class GuidanceDaemon:
                 self.counters["GLOBAL_POSITION_INT:duplicate"] += 1
                 return
             self.fix = fix
+            self._fresh_fix = True
             if fix.heading_deg is not None:
                 self._heading_deg = fix.heading_deg
             elif fix.cog_deg is not None:
@@ -218,8 +232,12 @@ class GuidanceDaemon:
             if self.fix is None:
                 return
             self._build_guidance()
-        if ap_now - self._last_control_ap >= 1.0 / self.config.rate_hz:
+        # a fresh position is acted on at once (low latency), otherwise once a period (failsafes)
+        period = 1.0 / self.config.rate_hz
+        since = ap_now - self._last_control_ap
+        if (self._fresh_fix and since >= 0.9 * period) or since >= period:
             self._last_control_ap = ap_now
+            self._fresh_fix = False
             self._control(ap_now)
 
     def _mission_download(self, ap_now: float) -> None:
@@ -259,7 +277,7 @@ class GuidanceDaemon:
             fields=FieldParams(cfg.xi, cfg.eta, cfg.rho0_cells),
             encounters=EncounterParams(cfg.safe_distance_m, cfg.lookahead_s, 0.5 * cfg.lookahead_s),
             limits=VesselLimits(cfg.max_turn_rate_deg_s, cfg.max_accel_mps2),
-            dt_s=1.0 / cfg.rate_hz, escape=cfg.escape)
+            dt_s=1.0 / cfg.rate_hz, escape=cfg.escape, latency_s=1.0 / cfg.rate_hz)
         speed = m.speed_mps or cfg.cruise_speed_mps
         self.guidance = Guidance(make_planner(cfg.planner, grid, planner_cfg), wps_m, speed)
         log.info("guidance ready: %d waypoints, %.1f m/s, grid %d x %d cells of %.1f m, origin %.6f, %.6f",
@@ -304,8 +322,7 @@ class GuidanceDaemon:
         targets = tuple(self.tracker.targets(ap_now))
         sp = self.guidance.step(Snapshot(own, targets))
         for ev in sp.events:
-            self.say(f"{ev.type} with {ev.other}: {ev.action}" if ev.started else f"clear of {ev.other} ({ev.type})",
-                     "notice")
+            self.say(_encounter_text(ev), "notice")
         log.debug("t=%.1f own (%.0f, %.0f) hdg %.0f %.1f m/s, %d targets -> %s %.0f deg %.2f m/s: %s",
                   ap_now, e, n, own.heading_deg, own.speed_mps, len(targets), sp.mode, sp.heading_deg,
                   sp.speed_mps, sp.reason)

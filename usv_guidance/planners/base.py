@@ -55,6 +55,9 @@ class PlannerConfig:
     * ``escape_exit_fraction``: the wavefront escape ends once the potential has
       fallen below this fraction of the potential at the trap.
     * ``ring_radius_cells``: how far from the vessel the candidates lie (1.5 cells).
+    * ``latency_s``: how late a command may take effect (0 in the simulator, where
+      it acts at once; the daemon sets one control period): the stopping path
+      checked for every command is longer by ``speed * latency_s``.
     * ``stall_steps``: a vessel whose potential has not reached a new low for this
       many steps is trapped even if some candidate is lower (it is circling in a
       basin: with a turn-rate-limited hull and a step longer or shorter than the
@@ -72,11 +75,12 @@ class PlannerConfig:
     escape_exit_fraction: float = 0.9
     ring_radius_cells: float = 1.5
     stall_steps: int = 8
+    latency_s: float = 0.0
 
     def __post_init__(self) -> None:
         if self.escape not in ESCAPES:
             raise ValueError(f"escape must be one of {', '.join(ESCAPES)}, not {self.escape!r}")
-        if self.dt_s <= 0 or self.n_headings < 4 or self.ring_radius_cells < 1.0:
+        if self.dt_s <= 0 or self.n_headings < 4 or self.ring_radius_cells < 1.0 or self.latency_s < 0:
             raise ValueError("dt_s must be positive, n_headings at least 4 and ring_radius_cells at least 1")
 
 
@@ -270,7 +274,7 @@ class Planner(ABC):
         return 0.0
 
     def _stop_free(self, own: OwnShip, nxt: KinematicState) -> bool:
-        length = self.stopping_distance_m(nxt.speed_mps)
+        length = self.stopping_distance_m(nxt.speed_mps) + max(own.speed_mps, nxt.speed_mps) * self.config.latency_s
         rad = math.radians(nxt.heading_deg)
         end = (own.east_m + length * math.sin(rad), own.north_m + length * math.cos(rad))
         grid = self.grid

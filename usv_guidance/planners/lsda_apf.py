@@ -37,7 +37,8 @@ candidates: a give-way, head-on or overtaking vessel only considers headings
 30-120 deg to starboard of the course it held when the encounter began, and
 only those whose closest approach to every target in encounter is at least m
 (if none clears, the widest-clearing one at half speed: "starboard or slow");
-it then holds the chosen heading while it still clears. Once the closest
+among those it prefers headings that stay clear of rocks until the closest
+approach has passed. It then holds the chosen heading while it still clears. Once the closest
 approach has passed, any heading that keeps every target beyond m will do, so
 the vessel works back toward its goal until it is past and clear. A stand-on vessel keeps
 course and speed, unless Rule 17 applies or the course runs into a rock.
@@ -355,6 +356,18 @@ class LsdaApf(Planner):
         if resuming:
             min_cpa = np.minimum(min_cpa, self._min_cpa(own, ring, speed, resuming))
         ok = ring.free & window & (min_cpa >= m)
+        if ok.any():
+            # an alteration must not lead into danger: the heading must stay clear of rocks
+            # until the closest approach has passed (at most the look-ahead time)
+            t_ahead = min(max((g.tcpa_s for _, g in active), default=0.0), cfg.encounters.lookahead_s)
+            reach_cells = speed * t_ahead / grid.cell_size_m
+            if reach_cells > ring.radius_cells:
+                px, py = grid.world2cellf(own.east_m, own.north_m)
+                hx = px + reach_cells * np.sin(np.radians(ring.headings_deg))
+                hy = py + reach_cells * np.cos(np.radians(ring.headings_deg))
+                long_free = grid.segments_free_cells(float(px), float(py), hx, hy)
+                if (ok & long_free).any():
+                    ok &= long_free
 
         for enc, _ in approaching:  # hold the alteration while it still clears
             h = enc.avoid_heading_deg

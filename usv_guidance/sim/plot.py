@@ -8,6 +8,7 @@ approach, and a marker with the COLREGS action where each encounter started.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -21,10 +22,37 @@ from usv_guidance.sim.world import SimResult  # noqa: E402
 _COLOURS = ["tab:green", "goldenrod", "tab:blue", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:cyan"]
 
 
+@dataclass(frozen=True)
+class TrackView:
+    """What the plot needs of one vessel: a label, the track rows [t, e, n, ...], start, goal, encounters."""
+
+    label: str
+    track: list
+    goal_m: tuple[float, float] | None = None
+    encounters: tuple = ()
+    waypoints_m: tuple = ()
+
+
 def plot_result(result: SimResult, out_png: str | Path, *, extra_paths: dict | None = None) -> Path:
     """Write the run's plot to ``out_png``; ``extra_paths`` maps a label to an [[e, n], ...] polyline."""
-    scn = result.scenario
-    grid = scn.grid.build()
+    views = []
+    for run in result.vessels:
+        status = "arrived" if run.arrived else ("COLLIDED" if run.collided else ("GROUNDED" if run.grounded else (
+            "under way" if not run.guided else run.last_mode)))
+        views.append(TrackView(f"{run.spec.name} ({run.guidance_name}): {status}", run.track, run.spec.goal_m,
+                               tuple(run.encounters), tuple(run.spec.waypoints_m)))
+    closest = [(i, j, sep, t, pa, pb) for (i, j), (sep, t, pa, pb) in result.closest.items()]
+    sep = result.min_separation_m
+    sep_txt = f"{sep:.2f} m" if math.isfinite(sep) else "n/a"
+    title = (f"{result.scenario.name}: {result.collisions} collisions, min separation {sep_txt} "
+             f"(safe {result.scenario.safe_distance_m:g} m; dashed circles of diameter m at closest approach)")
+    return plot_tracks(result.scenario.grid.build(), views, closest, result.scenario.safe_distance_m, title, out_png,
+                       extra_paths=extra_paths)
+
+
+def plot_tracks(grid, views: list[TrackView], closest, safe_distance_m: float, title: str, out_png: str | Path,
+                *, extra_paths: dict | None = None) -> Path:
+    """The drawing itself: obstacles, tracks, closest approaches ``(i, j, sep, t, pa, pb)``, encounters."""
     w_m, h_m = grid.size_m
     ox, oy = grid.origin_m
     aspect = h_m / w_m if w_m else 1.0
@@ -35,26 +63,31 @@ def plot_result(result: SimResult, out_png: str | Path, *, extra_paths: dict | N
         ax.set_xticks([ox + i * grid.cell_size_m for i in range(grid.width + 1)], minor=True)
         ax.set_yticks([oy + i * grid.cell_size_m for i in range(grid.height + 1)], minor=True)
         ax.grid(which="minor", color="0.9", linewidth=0.5)
-    m = scn.safe_distance_m
-    for k, run in enumerate(result.vessels):
+    m = safe_distance_m
+    t_end = max((v.track[-1][0] for v in views if v.track), default=0.0)
+    dot_s = 5.0 if t_end <= 300 else 60.0  # a dot every 5 s (a minute on long runs)
+    for k, v in enumerate(views):
         colour = _COLOURS[k % len(_COLOURS)]
-        xs = [row[1] for row in run.track]
-        ys = [row[2] for row in run.track]
-        status = "arrived" if run.arrived else ("COLLIDED" if run.collided else ("GROUNDED" if run.grounded else run.last_mode))
-        ax.plot(xs, ys, "-", color=colour, lw=2, label=f"{run.spec.name} ({run.guidance_name}): {status}")
-        dots = [row for row in run.track if abs(row[0] / 5.0 - round(row[0] / 5.0)) < 1e-9]
+        xs = [row[1] for row in v.track]
+        ys = [row[2] for row in v.track]
+        if not xs:
+            continue
+        ax.plot(xs, ys, "-", color=colour, lw=2, label=v.label)
+        dots = [row for row in v.track if abs(row[0] / dot_s - round(row[0] / dot_s)) < 1e-6]
         ax.plot([r[1] for r in dots], [r[2] for r in dots], ".", color=colour, ms=5)
         ax.plot(xs[0], ys[0], "o", color=colour, ms=8, mec="k")
-        if run.spec.goal_m is not None:
-            ax.plot(*run.spec.goal_m, "*", color=colour, ms=14, mec="k")
-        for ev in run.encounters:
+        for wp in v.waypoints_m:
+            ax.plot(*wp, "P", color=colour, ms=9, mec="k")
+        if v.goal_m is not None:
+            ax.plot(*v.goal_m, "*", color=colour, ms=14, mec="k")
+        for ev in v.encounters:
             if ev["event"] != "start":
                 continue
             ax.plot(ev["east_m"], ev["north_m"], "D", color=colour, mec="k", ms=7)
             ax.annotate(f"{ev['type']}\n{ev['action']}", (ev["east_m"], ev["north_m"]), textcoords="offset points",
                         xytext=(6, -14), fontsize=7, color="k",
                         bbox=dict(boxstyle="round,pad=0.2", fc="white", ec=colour, alpha=0.85))
-    for (i, j), (sep, t, pa, pb) in result.closest.items():
+    for i, j, sep, t, pa, pb in closest:
         for p, k in ((pa, i), (pb, j)):
             ax.add_patch(Circle(p, m / 2, fill=False, ls="--", color=_COLOURS[k % len(_COLOURS)], lw=1))
         ax.plot([pa[0], pb[0]], [pa[1], pb[1]], ":", color="k", lw=1)
@@ -67,10 +100,7 @@ def plot_result(result: SimResult, out_png: str | Path, *, extra_paths: dict | N
     ax.set_aspect("equal")
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
-    sep = result.min_separation_m
-    sep_txt = f"{sep:.2f} m" if math.isfinite(sep) else "n/a"
-    ax.set_title(f"{scn.name}: {result.collisions} collisions, min separation {sep_txt} "
-                 f"(safe {m:g} m; dashed circles of diameter m at closest approach)", fontsize=9)
+    ax.set_title(title, fontsize=9)
     ax.legend(loc="upper left", fontsize=7, framealpha=0.9)
     fig.tight_layout()
     out = Path(out_png)

@@ -1,0 +1,165 @@
+"""``usv-guidance demo``: the SITL and the daemon as two processes over UDP loopback.
+
+Starts ``usv-sitl`` with the built-in harbour scenario (``data/demo_harbour.toml``:
+a three-leg route, a ferry head-on, a cargo ship crossing from starboard, two
+islets), starts ``usv-guidance run --arm`` against it, listens to the SITL's
+stream as a ground station would and writes it as a ``.tlog`` (MAVExplorer and
+QGroundControl replay it), waits until the daemon reports the mission complete,
+stops both, and prints a summary from the SITL's true tracks: arrival, the
+closest approach to each ship, and the encounters the daemon announced. Writes a
+trajectory plot.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from importlib import resources
+from pathlib import Path
+
+from usv_guidance.colregs import cpa_tcpa
+from usv_guidance.errors import UsvGuidanceError
+from usv_guidance.scenario import load_scenario
+
+
+def demo_scenario_path() -> Path:
+    return Path(str(resources.files("usv_guidance") / "data" / "demo_harbour.toml"))
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def closest_approach(track_a: list, track_b: list) -> tuple[float, float, tuple, tuple]:
+    """Closest approach of two tracks sampled at the same times, straight lines between samples."""
+    best = (math.inf, 0.0, (0.0, 0.0), (0.0, 0.0))
+    for (a0, a1), (b0, b1) in zip(zip(track_a, track_a[1:]), zip(track_b, track_b[1:])):
+        dt = a1[0] - a0[0]
+        if dt <= 0:
+            continue
+        rx, ry = b0[1] - a0[1], b0[2] - a0[2]
+        vx = ((b1[1] - b0[1]) - (a1[1] - a0[1])) / dt
+        vy = ((b1[2] - b0[2]) - (a1[2] - a0[2])) / dt
+        sep, tc = cpa_tcpa(rx, ry, vx, vy, horizon_s=dt)
+        if sep < best[0]:
+            f = min(max(tc, 0.0), dt) / dt
+            pa = (a0[1] + (a1[1] - a0[1]) * f, a0[2] + (a1[2] - a0[2]) * f)
+            pb = (b0[1] + (b1[1] - b0[1]) * f, b0[2] + (b1[2] - b0[2]) * f)
+            best = (sep, a0[0] + f * dt, pa, pb)
+    return best
+
+
+def summarize(record: dict) -> dict:
+    boat = record["vessels"][0]
+    route = boat["route_m"]
+    end = boat["track"][-1] if boat["track"] else [0.0, *boat["start_m"]]
+    dist_goal = math.hypot(end[1] - route[-1][0], end[2] - route[-1][1]) if route else math.inf
+    said = [t for t in record["received_texts"] if t[1] == 191]
+    complete = next((t for t, _, text in said if text.startswith("mission complete")), None)
+    ships = []
+    for ship in record["vessels"][1:]:
+        sep, t, pa, pb = closest_approach(boat["track"], ship["track"])
+        ships.append({"name": ship["name"], "mmsi": ship["mmsi"], "min_separation_m": sep, "t_s": t,
+                      "boat_m": pa, "ship_m": pb})
+    encounters = [{"t_s": t, "text": text} for t, _, text in said if " with " in text]
+    return {"arrived": complete is not None and dist_goal <= 25.0, "mission_complete_t_s": complete,
+            "distance_to_goal_m": dist_goal, "grounded": boat.get("grounded", False), "ships": ships,
+            "min_separation_m": min((s["min_separation_m"] for s in ships), default=math.inf),
+            "safe_distance_m": record["safe_distance_m"], "encounters": encounters,
+            "t_end_s": record["t_end_s"], "guided_setpoints": record["guided_setpoints"]}
+
+
+def plot_record(record: dict, scenario_path: Path, summary: dict, out_png: Path) -> Path:
+    from usv_guidance.sim.plot import TrackView, plot_tracks
+
+    scn = load_scenario(scenario_path)
+    boat = record["vessels"][0]
+    views = []
+    encs = []
+    for e in summary["encounters"]:
+        row = min(boat["track"], key=lambda r: abs(r[0] - e["t_s"]))
+        kind, _, action = e["text"].partition(": ")
+        encs.append({"event": "start", "east_m": row[1], "north_m": row[2], "type": kind, "action": action})
+    for k, v in enumerate(record["vessels"]):
+        route = [tuple(w) for w in v["route_m"]]
+        label = f"{v['name']} ({'daemon + SITL' if k == 0 else v['guidance']})"
+        views.append(TrackView(label, v["track"], route[-1] if route else None, tuple(encs) if k == 0 else (),
+                               tuple(route[:-1])))
+    closest = [(0, k + 1, s["min_separation_m"], s["t_s"], s["boat_m"], s["ship_m"]) for k, s in enumerate(summary["ships"])]
+    title = (f"{record['scenario']} over MAVLink: {'arrived' if summary['arrived'] else 'NOT arrived'}, "
+             f"min separation {summary['min_separation_m']:.0f} m (safe {summary['safe_distance_m']:g} m)")
+    return plot_tracks(scn.grid.build(), views, closest, summary["safe_distance_m"], title, out_png)
+
+
+def run_demo(out_dir: Path, speedup: float = 20.0, timeout_s: float | None = None, scenario: Path | None = None,
+             plot: bool = True, echo=print) -> dict:
+    from usv_guidance.daemon.mav import mavutil
+
+    scenario = scenario or demo_scenario_path()
+    scn = load_scenario(scenario)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    record_path, tlog_path = out_dir / "record.json", out_dir / "demo.tlog"
+    log_sitl, log_daemon = out_dir / "sitl.log", out_dir / "daemon.log"
+    for p in (record_path, tlog_path):
+        if p.exists():
+            p.unlink()
+    p_daemon, p_gcs = free_udp_port(), free_udp_port()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{p_gcs}")
+    gcs.setup_logfile(str(tlog_path), mode="wb")
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    sitl_cmd = [sys.executable, "-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", str(speedup),
+                "--out", f"udpout:127.0.0.1:{p_daemon}", "--out", f"udpout:127.0.0.1:{p_gcs}",
+                "--record", str(record_path), "--max-time-s", str(scn.max_time_s), "-v"]
+    daemon_cmd = [sys.executable, "-m", "usv_guidance.cli", "run", "--connect", f"udpin:127.0.0.1:{p_daemon}",
+                  "--mission", str(scenario), "--arm", "--safe-distance-m", str(scn.safe_distance_m)]
+    echo(f"starting the SITL (x{speedup:g}) and the daemon on 127.0.0.1:{p_daemon}; ground-station stream on "
+         f"127.0.0.1:{p_gcs} -> {tlog_path}")
+    with open(log_daemon, "w") as ld, open(log_sitl, "w") as ls:
+        daemon = subprocess.Popen(daemon_cmd, stdout=ld, stderr=subprocess.STDOUT, env=env)
+        time.sleep(0.3)
+        sitl = subprocess.Popen(sitl_cmd, stdout=ls, stderr=subprocess.STDOUT, env=env)
+        limit = timeout_s if timeout_s is not None else scn.max_time_s / speedup + 30.0
+        t0 = time.monotonic()
+        done_reason = "timeout"
+        try:
+            while time.monotonic() - t0 < limit:
+                msg = gcs.recv_match(blocking=True, timeout=0.2)
+                if sitl.poll() is not None:
+                    done_reason = "the SITL stopped"
+                    break
+                if daemon.poll() is not None:
+                    done_reason = "the daemon stopped"
+                    break
+                if msg is not None and msg.get_type() == "STATUSTEXT":
+                    echo(f"  [{msg.get_srcComponent():>3}] {msg.text}")
+                    if msg.text.startswith("mission complete"):
+                        done_reason = "mission complete"
+                        break
+        finally:
+            for proc in (sitl, daemon):
+                if proc.poll() is None:
+                    proc.send_signal(signal.SIGINT)
+            for proc in (sitl, daemon):
+                try:
+                    proc.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+            gcs.close()
+    if not record_path.exists():
+        raise UsvGuidanceError(f"the SITL wrote no record; see {log_sitl}")
+    record = json.loads(record_path.read_text())
+    summary = summarize(record)
+    summary["ended_because"] = done_reason
+    if plot:
+        summary["plot"] = str(plot_record(record, scenario, summary, out_dir / "demo.png"))
+    summary["tlog"] = str(tlog_path)
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
+    return summary
