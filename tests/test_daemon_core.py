@@ -1,0 +1,227 @@
+"""The daemon's logic fed with pymavlink-encoded messages: no sockets, a hand-driven clock."""
+
+import math
+
+import pytest
+from mavhelpers import AP, FRAME, GCS, ORIGIN, ais, heartbeat, position, wire
+
+from usv_guidance.daemon.core import DaemonConfig, GuidanceDaemon, MissionSpec
+from usv_guidance.daemon.mav import MODE_GUIDED, MODE_HOLD, mavlink
+from usv_guidance.geometry import wrap_deg_180
+
+
+def mission(*route_m, speed=3.0):
+    return MissionSpec(ORIGIN, tuple(FRAME.enu2geodetic(e, n) for e, n in route_m), speed)
+
+
+def setpoints(out):
+    return [(link, m) for link, m in out if m.get_type() == "SET_POSITION_TARGET_GLOBAL_INT"]
+
+
+def texts(out):
+    return [m.text.decode() if isinstance(m.text, bytes) else m.text for _, m in out if m.get_type() == "STATUSTEXT"]
+
+
+def heading_speed(msg):
+    return math.degrees(math.atan2(msg.vy, msg.vx)) % 360.0, math.hypot(msg.vx, msg.vy)
+
+
+class Driver:
+    """Feeds a daemon at 1 s of autopilot time per wall second; positions at 5 Hz."""
+
+    def __init__(self, daemon, pos=(0.0, 0.0), heading=0.0, speed=3.0):
+        self.d = daemon
+        self.t = 0.0
+        self.pos, self.heading, self.speed = list(pos), heading, speed
+        self.out = []
+
+    def run(self, seconds, *, positions=True, beats=True, targets=(), link=0):
+        steps = int(round(seconds / 0.2))
+        for _ in range(steps):
+            self.t += 0.2
+            if beats and abs(self.t - round(self.t)) < 1e-6:
+                self.d.on_message(heartbeat(), link, self.t)
+            if positions:
+                self.d.on_message(position(self.t, *self.pos, self.heading, self.speed), link, self.t)
+            for tgt in targets:
+                self.d.on_message(tgt(self.t), link, self.t)
+            self.out.extend(self.d.tick(self.t))
+        return self.out
+
+
+def test_finds_the_autopilot_and_addresses_setpoints_to_it():
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0), mission=mission((0, 500)))
+    out = Driver(d).run(4.0)
+    sps = setpoints(out)
+    assert d.autopilot.system == 1 and d.autopilot.component == 1
+    assert len(sps) >= 5
+    for _, m in sps:
+        assert (m.target_system, m.target_component) == (1, 1)
+        assert m.type_mask == 0x09E7
+        sent = wire(m, d.mav)  # as it goes on the wire: from the vehicle's system, onboard-computer component
+        assert sent.get_srcSystem() == 1 and sent.get_srcComponent() == mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
+    heading, speed = heading_speed(sps[-1][1])
+    assert abs(wrap_deg_180(heading - 0.0)) < 2.0 and speed == pytest.approx(3.0, abs=0.1)
+    assert sps[-1][1].yaw == pytest.approx(0.0, abs=0.05)
+    hb = [m for _, m in out if m.get_type() == "HEARTBEAT"]
+    assert hb and hb[0].type == mavlink.MAV_TYPE_ONBOARD_CONTROLLER
+
+
+def test_waits_for_guided_unless_asked_to_arm():
+    d = GuidanceDaemon(DaemonConfig(), mission=mission((0, 500)))
+    drv = Driver(d)
+    for _ in range(10):
+        drv.t += 0.2
+        d.on_message(heartbeat(armed=False, mode=MODE_HOLD), 0, drv.t)
+        d.on_message(position(drv.t, 0, 0, 0, 0), 0, drv.t)
+        drv.out.extend(d.tick(drv.t))
+    assert not setpoints(drv.out)
+    assert not [m for _, m in drv.out if m.get_type() == "COMMAND_LONG"]
+    d2 = GuidanceDaemon(DaemonConfig(arm=True), mission=mission((0, 500)))
+    out = []
+    for k in range(10):
+        t = 0.2 * (k + 1)
+        d2.on_message(heartbeat(armed=False, mode=MODE_HOLD), 0, t)
+        d2.on_message(position(t, 0, 0, 0, 0), 0, t)
+        out.extend(d2.tick(t))
+    cmds = [m for _, m in out if m.get_type() == "COMMAND_LONG"]
+    assert {c.command for c in cmds} == {mavlink.MAV_CMD_COMPONENT_ARM_DISARM, mavlink.MAV_CMD_DO_SET_MODE}
+    assert any(c.param2 == MODE_GUIDED for c in cmds if c.command == mavlink.MAV_CMD_DO_SET_MODE)
+
+
+def test_head_on_ship_from_ais_makes_it_alter_to_starboard_and_say_so():
+    d = GuidanceDaemon(DaemonConfig(safe_distance_m=50.0, lookahead_s=60.0), mission=mission((0, 2000)))
+    drv = Driver(d)
+    ship = {"n": 700.0}
+
+    def ferry(t):  # reciprocal course, 4 m/s, reporting every 2 s
+        ship["n"] = 700.0 - 4.0 * t
+        return ais(257000001, 5.0, ship["n"], 180.0, 4.0) if abs(t % 2.0) < 1e-6 else None
+
+    out = []
+    for _ in range(int(40 / 0.2)):
+        drv.t += 0.2
+        if abs(drv.t - round(drv.t)) < 1e-6:
+            d.on_message(heartbeat(), 0, drv.t)
+        d.on_message(position(drv.t, *drv.pos, drv.heading, 3.0), 0, drv.t)
+        msg = ferry(round(drv.t, 6))
+        if msg is not None:
+            d.on_message(msg, 0, drv.t)
+        new = d.tick(drv.t)
+        out.extend(new)
+        for _, m in setpoints(new):  # the boat follows its setpoints (a perfect autopilot)
+            drv.heading, _ = heading_speed(m)
+        drv.pos[0] += 3.0 * 0.2 * math.sin(math.radians(drv.heading))
+        drv.pos[1] += 3.0 * 0.2 * math.cos(math.radians(drv.heading))
+    said = texts(out)
+    assert "head-on with 257000001: alter to starboard" in said
+    headings = [heading_speed(m)[0] for _, m in setpoints(out)]
+    assert max(wrap_deg_180(h) for h in headings) >= 30.0    # a clear alteration to starboard
+    assert min(wrap_deg_180(h) for h in headings) > -5.0     # never to port
+    assert d.counters["AIS_VESSEL:updated"] > 5
+
+
+def test_failsafe_stops_within_3_s_and_resumes():
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0, failsafe_s=3.0), mission=mission((0, 2000)))
+    drv = Driver(d)
+    drv.run(3.0)
+    n_before = len(drv.out)
+    drv.run(4.0, positions=False)  # heartbeats go on, positions stop
+    silent = drv.out[n_before:]
+    stop_t = None
+    for k, (_, m) in enumerate(silent):
+        if m.get_type() == "SET_POSITION_TARGET_GLOBAL_INT" and heading_speed(m)[1] == 0.0:
+            stop_t = m.time_boot_ms / 1000.0
+            break
+    assert stop_t is not None and stop_t - 3.0 <= 3.0 + 0.5 + 1e-6
+    assert any(t.startswith("failsafe: no position") for t in texts(silent))
+    n_mid = len(drv.out)
+    drv.run(2.0)
+    back = drv.out[n_mid:]
+    assert "position back: resuming" in texts(back)
+    assert heading_speed(setpoints(back)[-1][1])[1] > 1.0
+
+
+@pytest.mark.parametrize("bad", ["nan-speed", "lat-95", "no-fix", "ais-lat-91", "ais-bad-mmsi", "ais-nan-velocity"])
+def test_bad_values_are_counted_never_crash(bad):
+    d = GuidanceDaemon(DaemonConfig(), mission=mission((0, 2000)))
+    drv = Driver(d)
+    drv.run(2.0)
+    if bad == "nan-speed":
+        m = position(2.2, 0, 0, 0, 3.0)
+        m.vx = float("nan")
+    elif bad == "lat-95":
+        m = position(2.2, 0, 0, 0, 3.0)
+        m.lat = 950000000
+    elif bad == "no-fix":
+        m = position(2.2, 0, 0, 0, 3.0)
+        m.lat = m.lon = 0
+    elif bad == "ais-lat-91":
+        m = ais(257000009, 0, 100, 0, 1, lat7=910000000)
+    elif bad == "ais-bad-mmsi":
+        m = ais(0, 0, 100, 0, 1)
+    else:
+        m = ais(257000009, 0, 100, 0, 1)
+        m.velocity = float("nan")
+    before = sum(d.counters.values())
+    d.on_message(m, 0, 2.2)
+    assert sum(d.counters.values()) == before + 1
+    drv.run(2.0)  # and it keeps steering
+    assert heading_speed(setpoints(drv.out)[-1][1])[1] > 1.0
+
+
+def test_ignores_messages_from_other_systems():
+    d = GuidanceDaemon(DaemonConfig(), mission=mission((0, 2000)))
+    drv = Driver(d)
+    drv.run(1.0)
+    before = d.counters["not-from-autopilot"]
+    d.on_message(position(1.1, 900, 900, 90, 9.0, mav=GCS), 0, 1.1)  # a position from a ground station
+    assert d.counters["not-from-autopilot"] == before + 1
+    assert d.fix.lat_deg == pytest.approx(FRAME.enu2geodetic(0, 0)[0], abs=1e-6)
+
+
+def test_failover_to_backup_and_back_never_both():
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0, failover_s=2.0), n_links=2, mission=mission((0, 2000)))
+    t = 0.0
+    log = []
+    for k in range(int(12 / 0.2)):
+        t += 0.2
+        primary_alive = not (4.0 <= t < 8.0)
+        whole = abs(t - round(t)) < 1e-6
+        for link in ([0, 1] if primary_alive else [1]):
+            if whole:
+                d.on_message(heartbeat(), link, t)
+            d.on_message(position(t, 0, 0, 0, 3.0), link, t)
+        for link, m in d.tick(t):
+            if m.get_type() == "SET_POSITION_TARGET_GLOBAL_INT":
+                log.append((round(t, 1), link, m.time_boot_ms))
+    by_time = {}
+    for tt, link, stamp in log:
+        by_time.setdefault(stamp, set()).add(link)
+    assert all(len(links) == 1 for links in by_time.values())  # never the same setpoint on both
+    assert {link for tt, link, _ in log if tt < 4.0} == {0}
+    switched = min(tt for tt, link, _ in log if link == 1)
+    assert 4.0 < switched <= 4.0 + 2.0 + 1.0    # within 3 s of the primary going silent
+    assert all(link == 1 for tt, link, _ in log if switched <= tt < 8.0)
+    assert all(link == 0 for tt, link, _ in log if tt >= 9.0)   # back on the primary
+
+
+def test_mission_downloaded_from_the_autopilot():
+    from sitl_bridge.autopilot import Autopilot
+    from usv_guidance.kinematics import VesselLimits
+
+    ap = Autopilot(FRAME, (0.0, 0.0), 0.0, 2.5, VesselLimits(), AP, route_m=[(0, 200), (200, 200), (200, 400)])
+    d = GuidanceDaemon(DaemonConfig())
+    t = 0.0
+    for _ in range(40):
+        t += 0.2
+        d.on_message(heartbeat(), 0, t)
+        d.on_message(position(t, 0, 0, 0, 0), 0, t)
+        for _, m in d.tick(t):
+            if m.get_type().startswith("MISSION_"):
+                for _, reply in ap.handle(wire(m, d.mav), 0, t):
+                    d.on_message(wire(reply), 0, t)
+    assert d.mission is not None and len(d.mission.waypoints_deg) == 3
+    assert d.mission.speed_mps == pytest.approx(2.5)
+    e, n = FRAME.geodetic2enu(*d.mission.waypoints_deg[-1])
+    assert (e, n) == pytest.approx((200.0, 400.0), abs=0.05)
