@@ -17,6 +17,7 @@ import math
 import os
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import time
@@ -113,7 +114,7 @@ def run_demo(out_dir: Path, speedup: float = 20.0, timeout_s: float | None = Non
             p.unlink()
     p_daemon, p_gcs = free_udp_port(), free_udp_port()
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{p_gcs}")
-    gcs.setup_logfile(str(tlog_path), mode="wb")
+    tlog = open(tlog_path, "wb")  # .tlog: 8-byte big-endian microseconds, then the raw frame
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     sitl_cmd = [sys.executable, "-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", str(speedup),
                 "--out", f"udpout:127.0.0.1:{p_daemon}", "--out", f"udpout:127.0.0.1:{p_gcs}",
@@ -132,6 +133,8 @@ def run_demo(out_dir: Path, speedup: float = 20.0, timeout_s: float | None = Non
         try:
             while time.monotonic() - t0 < limit:
                 msg = gcs.recv_match(blocking=True, timeout=0.2)
+                if msg is not None and msg.get_type() != "BAD_DATA":
+                    tlog.write(struct.pack(">Q", int(time.time() * 1e6)) + bytes(msg.get_msgbuf()))
                 if sitl.poll() is not None:
                     done_reason = "the SITL stopped"
                     break
@@ -152,6 +155,7 @@ def run_demo(out_dir: Path, speedup: float = 20.0, timeout_s: float | None = Non
                     proc.wait(timeout=10)
                 except subprocess.TimeoutExpired:
                     proc.kill()
+            tlog.close()
             gcs.close()
     if not record_path.exists():
         raise UsvGuidanceError(f"the SITL wrote no record; see {log_sitl}")

@@ -3,14 +3,20 @@
 UDP is handled here rather than by pymavlink's ``mavudp`` for one reason: pymavlink's
 ``udpin`` answers whoever sent the last datagram, so a stray or hostile sender on
 the port would receive the setpoints. Here each source address has its own
-parser (garbage from one cannot corrupt another's framing), and replies go to
-the address the autopilot's heartbeats come from. TCP and serial links use
-pymavlink's connection classes.
+parser (garbage from one cannot corrupt another's framing), replies go to the
+address the autopilot's heartbeats come from, and once that address is known,
+messages from any other address are dropped (``foreign``) -- unless the
+autopilot has been silent for ``PEER_TIMEOUT_S`` and a vehicle heartbeat comes
+from a new address (the autopilot restarted on another port). TCP and serial
+links use pymavlink's connection classes.
 """
 
 from __future__ import annotations
 
 import socket
+import time
+
+PEER_TIMEOUT_S = 3.0
 
 from usv_guidance.daemon.endpoints import Endpoint, LinkError
 from usv_guidance.daemon.mav import encoder, mavlink, mavutil
@@ -46,7 +52,9 @@ class UdpTransport(Transport):
             raise LinkError(f"cannot open {ep}: {exc.strerror or exc}", field="--connect") from exc
         self._parsers: dict = {}
         self._fallback_peer: tuple[str, int] | None = None
+        self._peer_seen = -1e9
         self.bad_datagrams = 0
+        self.foreign = 0
 
     def _parser(self, addr):
         p = self._parsers.get(addr)
@@ -70,13 +78,22 @@ class UdpTransport(Transport):
             except Exception:
                 self.bad_datagrams += 1
                 continue
+            now = time.monotonic()
             for m in msgs:
-                if m.get_type() == "HEARTBEAT" and self.ep.kind == "udpin" and m.type not in (
-                        mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER):
+                kind = m.get_type()
+                vehicle_beat = kind == "HEARTBEAT" and m.type not in (
+                    mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER)
+                if self.ep.kind == "udpin" and vehicle_beat and (
+                        self.peer is None or addr == self.peer or now - self._peer_seen > PEER_TIMEOUT_S):
                     self.peer = addr
-                elif m.get_type() != "BAD_DATA" and self._fallback_peer is None:
+                if self.peer is not None and addr != self.peer:
+                    self.foreign += 1
+                    continue
+                if addr == self.peer and kind != "BAD_DATA":
+                    self._peer_seen = now
+                if kind != "BAD_DATA" and self._fallback_peer is None:
                     self._fallback_peer = addr
-            out.extend(msgs)
+                out.append(m)
         return out
 
     def send(self, data: bytes) -> None:

@@ -1,0 +1,133 @@
+"""Processes and a ground station for the end-to-end tests (127.0.0.1 only)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from usv_guidance.daemon.mav import mavlink, mavutil
+
+LONG_RUN = """
+name = "long-run"
+safe_distance_m = 50.0
+collision_distance_m = 10.0
+[grid]
+cell_size_m = 10.0
+width = 200
+height = 200
+origin_m = [-1000.0, -1000.0]
+geo_origin = [59.9, 10.7]
+[[vessel]]
+name = "USV"
+start_m = [0.0, -900.0]
+waypoints_m = [[0.0, 0.0]]
+goal_m = [0.0, 900.0]
+speed_mps = 3.0
+guidance = "mavlink"
+max_turn_rate_deg_s = 20.0
+max_accel_mps2 = 0.5
+"""
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Proc:
+    def __init__(self, args: list[str], log: Path) -> None:
+        self.log_path = log
+        self._log = open(log, "w")
+        self.p = subprocess.Popen([sys.executable, *args], stdout=self._log, stderr=subprocess.STDOUT,
+                                  env={**os.environ, "PYTHONUNBUFFERED": "1"})
+
+    def alive(self) -> bool:
+        return self.p.poll() is None
+
+    def stop(self) -> int:
+        if self.p.poll() is None:
+            self.p.send_signal(signal.SIGINT)
+            try:
+                self.p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                self.p.wait()
+        self._log.close()
+        return self.p.returncode
+
+    def output(self) -> str:
+        self._log.flush()
+        return self.log_path.read_text()
+
+
+def sitl(tmp: Path, scenario: Path, outs: list[int], speedup: float = 10.0, record: Path | None = None) -> Proc:
+    args = ["-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", str(speedup), "-v"]
+    for port in outs:
+        args += ["--out", f"udpout:127.0.0.1:{port}"]
+    if record:
+        args += ["--record", str(record)]
+    return Proc(args, tmp / f"sitl-{outs[0]}.log")
+
+
+def daemon(tmp: Path, ports: list[int], mission: Path | None = None, *extra: str) -> Proc:
+    args = ["-m", "usv_guidance.cli", "run", "--arm"]
+    for port in ports:
+        args += ["--connect", f"udpin:127.0.0.1:{port}"]
+    if mission:
+        args += ["--mission", str(mission)]
+    return Proc([*args, *extra], tmp / f"daemon-{ports[0]}.log")
+
+
+class Gcs:
+    """A ground station on the SITL's stream: collects messages, knows the simulated time."""
+
+    def __init__(self, port: int) -> None:
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190)
+        self.t_s = 0.0
+        self.texts: list[tuple[float, int, str]] = []
+        self.speed_mps = 0.0
+        self.position_count = 0
+
+    def pump(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            m = self.conn.recv_match(blocking=True, timeout=0.05)
+            if m is None:
+                continue
+            kind = m.get_type()
+            if hasattr(m, "time_boot_ms") and m.get_srcComponent() == 1:
+                self.t_s = max(self.t_s, m.time_boot_ms / 1000.0)
+            if kind == "STATUSTEXT":
+                self.texts.append((self.t_s, m.get_srcComponent(), m.text))
+            elif kind == "VFR_HUD":
+                self.speed_mps = m.groundspeed
+            elif kind == "GLOBAL_POSITION_INT":
+                self.position_count += 1
+
+    def wait_for(self, predicate, timeout_s: float) -> bool:
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            self.pump(0.1)
+            if predicate():
+                return True
+        return False
+
+    def said(self, prefix: str, since_s: float = -1.0):
+        return next((t for t, _, text in self.texts if text.startswith(prefix) and t >= since_s), None)
+
+    def command(self, cmd: int, *params: float) -> None:
+        p = list(params) + [0.0] * (7 - len(params))
+        self.conn.mav.command_long_send(1, 1, cmd, 0, *p)
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+def set_position_stream(gcs: Gcs, on: bool) -> None:
+    gcs.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0 if on else -1)

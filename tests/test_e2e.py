@@ -1,0 +1,177 @@
+"""End to end: the SITL and the daemon as separate processes over UDP on 127.0.0.1."""
+
+import random
+import socket
+import threading
+
+import pytest
+from e2e import LONG_RUN, Gcs, daemon, free_port, set_position_stream, sitl
+
+from usv_guidance.daemon.mav import encoder, mavlink
+from usv_guidance.demo import demo_scenario_path, run_demo
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture
+def long_run(tmp_path):
+    path = tmp_path / "long.toml"
+    path.write_text(LONG_RUN)
+    return path
+
+
+def test_demo_mission_with_a_crossing_and_a_head_on_ship(tmp_path):
+    s = run_demo(tmp_path / "demo", speedup=20.0, echo=lambda *_: None)
+    assert s["ended_because"] == "mission complete", s
+    assert s["arrived"] and not s["grounded"]
+    assert {ship["name"] for ship in s["ships"]} == {"ferry", "cargo"}
+    for ship in s["ships"]:  # never under the safe distance, from the SITL's true tracks
+        assert ship["min_separation_m"] >= s["safe_distance_m"], ship
+    said = [e["text"] for e in s["encounters"]]
+    assert "head-on with 257000001: alter to starboard" in said
+    assert any(t.startswith("crossing-give-way with 257000002") for t in said)
+    assert (tmp_path / "demo" / "demo.png").stat().st_size > 10_000
+    tlog = (tmp_path / "demo" / "demo.tlog").read_bytes()
+    assert len(tlog) > 10_000
+    from usv_guidance.daemon.mav import mavutil
+
+    replay = mavutil.mavlink_connection(str(tmp_path / "demo" / "demo.tlog"))
+    kinds = set()
+    while (m := replay.recv_match()) is not None:
+        kinds.add(m.get_type())
+    assert {"HEARTBEAT", "GLOBAL_POSITION_INT", "AIS_VESSEL", "STATUSTEXT"} <= kinds
+    assert demo_scenario_path().exists()
+
+
+def start(tmp_path, scenario, *, two_links=False):
+    p_d, p_b, p_g = free_port(), free_port(), free_port()
+    ports = [p_d, p_b] if two_links else [p_d]
+    gcs = Gcs(p_g)
+    d = daemon(tmp_path, ports, scenario)
+    s = sitl(tmp_path, scenario, [*ports, p_g], speedup=10.0)
+    return gcs, d, s, ports
+
+
+def test_failsafe_stops_within_3_s_and_resumes(tmp_path, long_run):
+    gcs, d, s, _ = start(tmp_path, long_run)
+    try:
+        assert gcs.wait_for(lambda: gcs.speed_mps > 2.5, 20), d.output()
+        t_cut = gcs.t_s
+        set_position_stream(gcs, False)
+        assert gcs.wait_for(lambda: gcs.said("failsafe: no position", t_cut) is not None, 10), gcs.texts
+        t_stop = gcs.said("failsafe: no position", t_cut)
+        assert t_stop - t_cut <= 3.0 + 0.5 + 0.5   # 3 s, one control period, and the GCS's view of the clock
+        assert gcs.wait_for(lambda: gcs.speed_mps < 0.05, 5)   # the boat really stopped
+        set_position_stream(gcs, True)
+        assert gcs.wait_for(lambda: gcs.said("position back: resuming", t_cut) is not None, 10)
+        assert gcs.wait_for(lambda: gcs.speed_mps > 2.0, 10)
+        assert d.alive() and s.alive()
+    finally:
+        s.stop(), d.stop(), gcs.close()
+
+
+class Relay(threading.Thread):
+    """A UDP link that can be cut: SITL <-> relay port <-> daemon port."""
+
+    def __init__(self, listen_port: int, daemon_port: int) -> None:
+        super().__init__(daemon=True)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", listen_port))
+        self.sock.settimeout(0.05)
+        self.daemon_addr = ("127.0.0.1", daemon_port)
+        self.sitl_addr = None
+        self.cut = False
+        self.running = True
+
+    def run(self) -> None:
+        while self.running:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except socket.timeout:
+                continue
+            except OSError:
+                continue
+            if self.cut:
+                continue
+            if addr == self.daemon_addr:
+                if self.sitl_addr:
+                    self.sock.sendto(data, self.sitl_addr)
+            else:
+                self.sitl_addr = addr
+                self.sock.sendto(data, self.daemon_addr)
+
+    def stop(self) -> None:
+        self.running = False
+        self.join(1)
+        self.sock.close()
+
+
+def test_failover_to_the_backup_link_within_3_s(tmp_path, long_run):
+    p_primary, p_backup, p_relay, p_g = free_port(), free_port(), free_port(), free_port()
+    relay = Relay(p_relay, p_primary)
+    relay.start()
+    gcs = Gcs(p_g)
+    d = daemon(tmp_path, [p_primary, p_backup], long_run)
+    s = sitl(tmp_path, long_run, [p_relay, p_backup, p_g], speedup=10.0)
+    try:
+        assert gcs.wait_for(lambda: gcs.speed_mps > 2.5, 20), d.output()
+        t_cut = gcs.t_s
+        relay.cut = True
+        assert gcs.wait_for(lambda: gcs.said("link: switched to backup", t_cut) is not None, 10), gcs.texts
+        assert gcs.said("link: switched to backup", t_cut) - t_cut <= 3.0
+        gcs.pump(2.0)  # 20 s simulated on the backup alone
+        assert gcs.said("guided: no setpoint") is None     # setpoints never stopped
+        assert gcs.speed_mps > 2.5
+        relay.cut = False
+        t_back = gcs.t_s
+        assert gcs.wait_for(lambda: gcs.said("link: switched to primary", t_back) is not None, 10)
+    finally:
+        s.stop(), d.stop(), gcs.close(), relay.stop()
+
+
+def fuzz_datagrams(rng: random.Random):
+    mav = encoder(1, 1)  # even frames that claim to be the autopilot's
+    good = [mav.heartbeat_encode(11, 3, 0, 0, 0), mav.global_position_int_encode(0, 0, 0, 0, 0, 0, 0, 0, 0),
+            mav.ais_vessel_encode(1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, b"", b"", 0, 0)]
+    while True:
+        kind = rng.randrange(4)
+        if kind == 0:
+            yield bytes(rng.randrange(256) for _ in range(rng.randrange(1, 300)))
+        elif kind == 1:
+            frame = rng.choice(good).pack(mav)
+            yield frame[: rng.randrange(1, len(frame))]
+        elif kind == 2:
+            frame = bytearray(rng.choice(good).pack(mav))
+            for _ in range(rng.randrange(1, 5)):
+                frame[rng.randrange(len(frame))] = rng.randrange(256)
+            yield bytes(frame)
+        else:
+            lat = rng.randrange(-900000000, 900000000)
+            yield mav.global_position_int_encode(rng.randrange(2**32), lat, rng.randrange(-1800000000, 1800000000), 0, 0,
+                                                 rng.randrange(-3000, 3000), rng.randrange(-3000, 3000), 0,
+                                                 rng.randrange(65536)).pack(mav)
+
+
+def test_fuzzed_socket_keeps_steering(tmp_path, long_run):
+    gcs, d, s, ports = start(tmp_path, long_run)
+    rng = random.Random(1234)
+    try:
+        assert gcs.wait_for(lambda: gcs.speed_mps > 2.5, 20), d.output()
+        fuzzer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sent = 0
+        end_t = gcs.t_s + 30.0
+        for datagram in fuzz_datagrams(rng):
+            fuzzer.sendto(datagram, ("127.0.0.1", ports[0]))
+            sent += 1
+            if sent % 50 == 0:
+                gcs.pump(0.02)
+                if gcs.t_s >= end_t:
+                    break
+        fuzzer.close()
+        assert sent > 1000
+        assert d.alive()
+        gcs.pump(1.0)
+        assert gcs.said("guided: no setpoint") is None   # it kept steering all along
+        assert gcs.speed_mps > 2.5
+    finally:
+        s.stop(), d.stop(), gcs.close()

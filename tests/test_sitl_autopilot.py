@@ -1,0 +1,149 @@
+"""The SITL autopilot's MAVLink behaviour, message by message (no sockets)."""
+
+import math
+
+import pytest
+from mavhelpers import FRAME, GCS, wire
+
+from sitl_bridge.autopilot import Autopilot
+from usv_guidance.daemon.mav import MODE_AUTO, MODE_GUIDED, MODE_HOLD, encoder, mavlink
+from usv_guidance.kinematics import VesselLimits
+
+A = mavlink
+
+
+@pytest.fixture
+def ap():
+    return Autopilot(FRAME, (0.0, 0.0), 0.0, 2.0, VesselLimits(90.0, 1.0), encoder(1, 1),
+                     route_m=[(0.0, 20.0), (20.0, 20.0)])
+
+
+def send(ap, msg, t=0.0):
+    return [m for _, m in ap.handle(wire(msg, GCS), 0, t)]
+
+
+def command(ap, cmd, *params, t=0.0):
+    p = list(params) + [0.0] * (7 - len(params))
+    out = send(ap, GCS.command_long_encode(1, 1, cmd, 0, *p), t)
+    acks = [m for m in out if m.get_type() == "COMMAND_ACK"]
+    assert len(acks) == 1 and acks[0].command == cmd
+    return acks[0].result, out
+
+
+def run(ap, seconds, t0=0.0, dt=0.1):
+    out, t = [], t0
+    for _ in range(int(round(seconds / dt))):
+        out.extend(m for _, m in ap.step(t, dt))
+        t += dt
+    return out, t
+
+
+def test_heartbeat_is_an_ardupilot_boat(ap):
+    hb = ap._stream("HEARTBEAT", 0.0)
+    assert (hb.type, hb.autopilot, hb.custom_mode) == (A.MAV_TYPE_SURFACE_BOAT, A.MAV_AUTOPILOT_ARDUPILOTMEGA, MODE_HOLD)
+    assert not hb.base_mode & A.MAV_MODE_FLAG_SAFETY_ARMED
+    assert command(ap, A.MAV_CMD_COMPONENT_ARM_DISARM, 1)[0] == A.MAV_RESULT_ACCEPTED
+    assert ap._stream("HEARTBEAT", 0.0).base_mode & A.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def test_modes_and_unknown_commands(ap):
+    assert command(ap, A.MAV_CMD_DO_SET_MODE, A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_GUIDED)[0] == A.MAV_RESULT_ACCEPTED
+    assert ap.mode == MODE_GUIDED
+    assert command(ap, A.MAV_CMD_DO_SET_MODE, A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 99)[0] == A.MAV_RESULT_DENIED
+    assert command(ap, A.MAV_CMD_NAV_TAKEOFF)[0] == A.MAV_RESULT_UNSUPPORTED
+    assert command(ap, A.MAV_CMD_DO_CHANGE_SPEED, 1, 4.5)[0] == A.MAV_RESULT_ACCEPTED
+    assert ap.cruise_speed_mps == 4.5
+
+
+def test_telemetry_streams_and_message_interval(ap):
+    names = {m.get_type() for _, m in ap.telemetry(0.0)}
+    assert names >= {"HEARTBEAT", "SYS_STATUS", "GPS_RAW_INT", "GLOBAL_POSITION_INT", "ATTITUDE", "VFR_HUD",
+                     "HOME_POSITION", "MISSION_CURRENT"}
+    gpi = [m for t in [0.2 * k for k in range(1, 11)] for _, m in ap.telemetry(t)
+           if m.get_type() == "GLOBAL_POSITION_INT"]
+    assert len(gpi) == 10  # 5 Hz
+    assert command(ap, A.MAV_CMD_SET_MESSAGE_INTERVAL, A.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, -1)[0] == A.MAV_RESULT_ACCEPTED
+    assert not [m for _, m in ap.telemetry(5.0) if m.get_type() == "GLOBAL_POSITION_INT"]
+    result, out = command(ap, A.MAV_CMD_REQUEST_MESSAGE, A.MAVLINK_MSG_ID_HOME_POSITION)
+    assert result == A.MAV_RESULT_ACCEPTED and [m for m in out if m.get_type() == "HOME_POSITION"]
+
+
+def test_mission_upload_then_download_is_identical(ap):
+    lat, lon = FRAME.enu2geodetic(50.0, 80.0)
+    items = [GCS.mission_item_int_encode(1, 1, s, A.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, A.MAV_CMD_NAV_WAYPOINT, 0, 1,
+                                         0.0, 3.0 + s, 0.0, float("nan"), int(lat * 1e7) + s, int(lon * 1e7), 0.0)
+             for s in range(3)]
+    out = send(ap, GCS.mission_count_encode(1, 1, 3, 0))
+    for k in range(3):
+        assert [m.seq for m in out if m.get_type() == "MISSION_REQUEST_INT"] == [k]
+        out = send(ap, items[k])
+    assert [m.type for m in out if m.get_type() == "MISSION_ACK"] == [A.MAV_MISSION_ACCEPTED]
+    out = send(ap, GCS.mission_request_list_encode(1, 1, 0))
+    assert out[0].get_type() == "MISSION_COUNT" and out[0].count == 3
+    for k in range(3):
+        got = send(ap, GCS.mission_request_int_encode(1, 1, k, 0))[0]
+        assert (got.seq, got.command, got.x, got.y, got.param2) == (k, A.MAV_CMD_NAV_WAYPOINT, items[k].x, items[k].y,
+                                                                    items[k].param2)
+    out = send(ap, GCS.mission_clear_all_encode(1, 1, 0))
+    assert out[0].type == A.MAV_MISSION_ACCEPTED and len(ap.mission) == 1
+
+
+def guided(ap):
+    command(ap, A.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    command(ap, A.MAV_CMD_DO_SET_MODE, A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_GUIDED)
+
+
+@pytest.mark.parametrize("kind, expected_heading, expected_speed", [
+    ("velocity+yaw", 90.0, 1.5),    # yaw wins over the velocity's direction
+    ("velocity-only", 45.0, 1.5),
+    ("attitude", 270.0, 1.0),       # thrust 0.5 of cruise 2.0
+], ids=str)
+def test_guided_setpoints_as_rover_takes_them(ap, kind, expected_heading, expected_speed):
+    guided(ap)
+    t = 0.0
+    for _ in range(40):
+        if kind == "velocity+yaw":
+            v = 1.5 / math.sqrt(2)
+            msg = GCS.set_position_target_global_int_encode(0, 1, 1, A.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0x09E7, 0, 0,
+                                                            0, v, v, 0, 0, 0, 0, math.radians(90.0), 0)
+        elif kind == "velocity-only":
+            v = 1.5 / math.sqrt(2)
+            msg = GCS.set_position_target_local_ned_encode(0, 1, 1, A.MAV_FRAME_LOCAL_NED, 0x0DE7, 0, 0, 0, v, v, 0,
+                                                           0, 0, 0, 0, 0)
+        else:
+            yaw = math.radians(270.0)
+            q = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+            msg = GCS.set_attitude_target_encode(0, 1, 1, 0b00000111, q, 0, 0, 0, 0.5)
+        send(ap, msg, t)
+        _, t = run(ap, 0.5, t)
+    assert ap.state.heading_deg == pytest.approx(expected_heading, abs=0.5)
+    assert ap.state.speed_mps == pytest.approx(expected_speed, abs=0.01)
+
+
+def test_guided_timeout_stops_the_boat_and_says_why(ap):
+    guided(ap)
+    send(ap, GCS.set_position_target_global_int_encode(0, 1, 1, 6, 0x09E7, 0, 0, 0, 2.0, 0, 0, 0, 0, 0, 0.0, 0), 0.0)
+    out, t = run(ap, 2.5)
+    assert ap.state.speed_mps == pytest.approx(2.0)
+    out, t = run(ap, 3.0, t)
+    texts = [m.text for m in out if m.get_type() == "STATUSTEXT"]
+    assert any("no setpoint for 3 s" in x for x in texts)
+    assert ap.state.speed_mps == pytest.approx(0.0)
+
+
+def test_auto_sails_the_mission_and_reports_each_waypoint(ap):
+    command(ap, A.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert command(ap, A.MAV_CMD_MISSION_START)[0] == A.MAV_RESULT_ACCEPTED
+    assert ap.mode == MODE_AUTO
+    out, t = run(ap, 60.0)
+    reached = [m.seq for m in out if m.get_type() == "MISSION_ITEM_REACHED"]
+    assert reached == [2, 3]   # item 1 is the DO_CHANGE_SPEED
+    assert math.hypot(ap.state.east_m - 20.0, ap.state.north_m - 20.0) <= 2.0
+    assert ap.state.speed_mps == pytest.approx(0.0, abs=0.6)
+
+
+def test_statustext_from_a_companion_is_routed_on(ap):
+    comp = encoder(1, A.MAV_COMP_ID_ONBOARD_COMPUTER)
+    out = ap.handle(wire(comp.statustext_encode(6, b"head-on with 257000001: alter to starboard"), comp), 0, 1.0)
+    assert [(link, m.get_type()) for link, m in out] == [(None, "STATUSTEXT")]
+    assert ap.received_texts[-1][2] == "head-on with 257000001: alter to starboard"
