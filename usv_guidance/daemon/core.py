@@ -232,10 +232,11 @@ class GuidanceDaemon:
             if self.fix is None:
                 return
             self._build_guidance()
-        # a fresh position is acted on at once (low latency), otherwise once a period (failsafes)
+        # a fresh position is acted on at once (low latency; at most 5x the rate when positions
+        # bunch up), otherwise once a period (so the failsafes run without positions)
         period = 1.0 / self.config.rate_hz
         since = ap_now - self._last_control_ap
-        if (self._fresh_fix and since >= 0.9 * period) or since >= period:
+        if (self._fresh_fix and since >= 0.2 * period) or since >= period:
             self._last_control_ap = ap_now
             self._fresh_fix = False
             self._control(ap_now)
@@ -302,10 +303,12 @@ class GuidanceDaemon:
             return
         self._waiting_logged = False
         fix_age = ap_now - self.fix.time_boot_ms / 1000.0 if self.fix else math.inf
-        if fix_age > cfg.failsafe_s:
+        beat_age = ap_now - max(self.links.last_beat_ap)
+        if fix_age > cfg.failsafe_s or beat_age > cfg.failsafe_s:
             if not self.failsafe_active:
                 self.failsafe_active = True
-                self.say(f"failsafe: no position for {cfg.failsafe_s:.0f} s: stopping", "critical")
+                what = "position" if fix_age > cfg.failsafe_s else "autopilot heartbeat"
+                self.say(f"failsafe: no {what} for {cfg.failsafe_s:.0f} s: stopping", "critical")
             self._send_setpoint(ap_now, self._heading_deg, 0.0)
             return
         if self.failsafe_active:
@@ -342,7 +345,7 @@ class GuidanceDaemon:
         ap = self.autopilot
         self._last_setpoint = (heading_deg, speed_mps)
         self.setpoints_sent += 1
-        self._outbox.append((None, outbound.velocity_setpoint(self.mav, int(ap_now * 1000), ap.system, ap.component,
+        self._outbox.append((None, outbound.velocity_setpoint(self.mav, int(round(ap_now * 1000)), ap.system, ap.component,
                                                               heading_deg, speed_mps)))
 
     @property

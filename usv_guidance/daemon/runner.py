@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import logging
 import select
 import threading
@@ -20,13 +21,24 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     log.info("listening on %s", ", ".join(str(ep) for ep in endpoints))
     stop = stop or threading.Event()
     t0 = time.monotonic()
+    latencies_ms: list[float] = []  # a position received -> its setpoint sent, inside this process
+    frozen = False
     try:
         while not stop.is_set():
+            if not frozen and daemon.guidance is not None:
+                # everything built so far lives for the whole run: keep it out of the garbage
+                # collector's full scans, which would otherwise stall a control step now and then
+                gc.collect()
+                gc.freeze()
+                frozen = True
             now = time.monotonic()
             if max_wall_s is not None and now - t0 > max_wall_s:
                 break
+            got_position = None
             for i, tr in enumerate(transports):
                 for msg in tr.recv():
+                    if got_position is None and msg.get_type() == "GLOBAL_POSITION_INT":
+                        got_position = time.monotonic()
                     daemon.on_message(msg, i, now)
             for i, msg in daemon.tick(time.monotonic()):
                 try:
@@ -35,6 +47,9 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                     daemon.counters["pack-error"] += 1
                     continue
                 transports[i].send(data)
+                if got_position is not None and msg.get_type() == "SET_POSITION_TARGET_GLOBAL_INT":
+                    latencies_ms.append((time.monotonic() - got_position) * 1000.0)
+                    got_position = None
             fds = [tr.fileno() for tr in transports if tr.fileno() >= 0]
             if fds:
                 select.select(fds, [], [], 0.005)
@@ -47,4 +62,8 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
             tr.close()
         if daemon.counters:
             log.info("ignored or counted: %s", dict(daemon.counters))
+        if latencies_ms:
+            a = sorted(latencies_ms)
+            log.info("position-to-setpoint inside the daemon: p50 %.2f ms, p99 %.2f ms, max %.2f ms over %d",
+                     a[len(a) // 2], a[min(len(a) - 1, int(0.99 * len(a)))], a[-1], len(a))
     return 0

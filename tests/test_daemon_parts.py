@@ -1,0 +1,109 @@
+"""Connection strings, configuration, the local frame and the Kalman tracker."""
+
+import math
+
+import numpy as np
+import pytest
+
+from usv_guidance.cli import main
+from usv_guidance.daemon.config import ConfigError, load_config
+from usv_guidance.daemon.endpoints import LinkError, parse_endpoint
+from usv_guidance.geo import LocalFrame
+from usv_guidance.tracking import Report, Tracker, TrackerParams
+
+
+@pytest.mark.parametrize("text, kind, host, port", [
+    ("udpin:0.0.0.0:14550", "udpin", "0.0.0.0", 14550),
+    ("udpout:127.0.0.1:14551", "udpout", "127.0.0.1", 14551),
+    ("tcp:127.0.0.1:5760", "tcp", "127.0.0.1", 5760),
+    ("udp:127.0.0.1:14550", "udpin", "127.0.0.1", 14550),
+], ids=str)
+def test_connection_strings(text, kind, host, port):
+    ep = parse_endpoint(text)
+    assert (ep.kind, ep.host, ep.port) == (kind, host, port)
+    assert parse_endpoint(ep.url) == ep
+
+
+def test_serial_and_bad_connection_strings():
+    ep = parse_endpoint("/dev/ttyUSB0", baud=115200)
+    assert (ep.kind, ep.device, ep.baud, ep.url) == ("serial", "/dev/ttyUSB0", 115200, "/dev/ttyUSB0")
+    for bad, words in [("udpin:14550", "expected udpin:HOST:PORT"), ("udpin:h:abc", "not a number"),
+                       ("udpin:h:70000", "out of range"), ("http://x", "not a connection string"), ("", "empty")]:
+        with pytest.raises(LinkError, match=words):
+            parse_endpoint(bad)
+
+
+def test_run_refuses_bad_input_with_one_line(tmp_path, capsys):
+    assert main(["run", "--connect", "udpin:nowhere"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--connect" in err and "udpin:HOST:PORT" in err
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("safe_distance = 30\n")
+    assert main(["run", "--connect", "udpin:127.0.0.1:14999", "--config", str(cfg)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{cfg}: safe_distance: unknown key" in err
+    assert main(["run", "--connect", "udpin:127.0.0.1:14999", "--mission", str(tmp_path / "none.toml")]) == 2
+    assert "file not found" in capsys.readouterr().err
+
+
+def test_config_file_then_flags_win(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("safe_distance_m = 30.0\nrate_hz = 5\nescape = \"virtual\"\n")
+    c = load_config(cfg, safe_distance_m=80.0, rate_hz=None)
+    assert (c.safe_distance_m, c.rate_hz, c.escape) == (80.0, 5, "virtual")
+    cfg.write_text("rate_hz = \"fast\"\n")
+    with pytest.raises(ConfigError, match="rate_hz: has the wrong type"):
+        load_config(cfg)
+
+
+def test_local_frame_round_trip_and_scale():
+    f = LocalFrame(59.9, 10.7)
+    assert f.geodetic2enu(59.9, 10.7) == pytest.approx((0.0, 0.0), abs=1e-6)
+    from pyproj import Geod
+
+    # distances from the origin are geodesic distances (azimuthal equidistant)
+    for lat, lon in [(59.9 + 1 / 60, 10.7), (59.93, 10.76), (59.88, 10.65)]:
+        az, _, dist = Geod(ellps="WGS84").inv(10.7, 59.9, lon, lat)
+        e, n = f.geodetic2enu(lat, lon)
+        assert math.hypot(e, n) == pytest.approx(dist, abs=1e-3)
+        assert math.degrees(math.atan2(e, n)) % 360 == pytest.approx(az % 360, abs=1e-6)
+    rng = np.random.default_rng(3)
+    for e, n in rng.uniform(-5000, 5000, (20, 2)):
+        lat, lon = f.enu2geodetic(e, n)
+        assert f.geodetic2enu(lat, lon) == pytest.approx((e, n), abs=1e-6)
+    with pytest.raises(Exception, match="valid lat, lon"):
+        LocalFrame(95.0, 0.0)
+
+
+def test_tracker_smooths_noise_and_predicts():
+    rng = np.random.default_rng(5)
+    tr = Tracker(TrackerParams(pos_sigma_m=5.0))
+    for k in range(30):  # a ship at 4 m/s due east, reports every 5 s with 5 m noise
+        t = 5.0 * k
+        tr.update(Report("A", t, 4.0 * t + rng.normal(0, 5), 100 + rng.normal(0, 5), 90.0, 4.0))
+    (tgt,) = tr.targets(150.0)
+    assert tgt.east_m == pytest.approx(600.0, abs=8.0) and tgt.north_m == pytest.approx(100.0, abs=8.0)
+    assert tgt.cog_deg == pytest.approx(90.0, abs=3.0) and tgt.sog_mps == pytest.approx(4.0, abs=0.3)
+
+
+def test_tracker_gates_outliers_restarts_and_expires():
+    tr = Tracker(TrackerParams(timeout_s=60.0, max_outliers=3))
+    for k in range(5):
+        tr.update(Report("A", 2.0 * k, 0.0, 2.0 * k, 0.0, 1.0))
+    assert tr.update(Report("A", 10.0, 5000.0, 10.0, 0.0, 1.0)) == "outlier"
+    (tgt,) = tr.targets(10.0)
+    assert abs(tgt.east_m) < 10
+    assert tr.update(Report("A", 12.0, 5000.0, 12.0, 0.0, 1.0)) == "outlier"
+    assert tr.update(Report("A", 14.0, 5000.0, 14.0, 0.0, 1.0)) == "restarted"  # the old track was wrong
+    assert tr.targets(14.0)[0].east_m == pytest.approx(5000.0)
+    assert tr.update(Report("A", 13.0, 5000.0, 13.0)) == "stale"
+    assert tr.update(Report("B", 14.0, math.nan, 0.0)) == "non-finite"
+    assert tr.targets(14.0 + 61.0) == [] and tr.stats.expired == 1
+
+
+def test_tracker_position_only_reports():
+    tr = Tracker()
+    for k in range(10):
+        tr.update(Report("A", 10.0 * k, 0.0, 30.0 * k))  # no COG/SOG: velocity learnt from positions
+    (tgt,) = tr.targets(90.0)
+    assert tgt.sog_mps == pytest.approx(3.0, abs=0.3) and tgt.cog_deg == pytest.approx(0.0, abs=5.0)
