@@ -155,24 +155,31 @@ def main(argv: list[str] | None = None) -> int:
                 if (link is None and i != skip) or link == i:
                     tr.send(data)
 
+    def receive():
+        for i, tr in enumerate(links):
+            for msg in tr.recv():
+                replies = sitl.autopilot.handle(msg, i, sitl.t_s)
+                # a routed message (e.g. a companion's STATUSTEXT) goes to the other links only
+                for link, m in replies:
+                    if m is msg:
+                        send([(link, m)], skip=i, forwarded=True)
+                    else:
+                        send([(link, m)])
+
     try:
         while not stop["now"]:
             if args.max_time_s is not None and sitl.t_s >= args.max_time_s:
                 break
             target_t = (time.monotonic() - wall0) * args.speedup
             steps = 0
-            while sitl.t_s + PHYSICS_DT_S <= target_t and steps < 200:
+            # catching up after a stall, the inputs are read between physics steps, so that a
+            # setpoint sent in time is never missed (and the guided timeout never fires falsely)
+            while True:
+                receive()
+                if not (sitl.t_s + PHYSICS_DT_S <= target_t and steps < 200):
+                    break
                 send(sitl.advance())
                 steps += 1
-            for i, tr in enumerate(links):
-                for msg in tr.recv():
-                    replies = sitl.autopilot.handle(msg, i, sitl.t_s)
-                    # a routed message (e.g. a companion's STATUSTEXT) goes to the other links only
-                    for link, m in replies:
-                        if m is msg:
-                            send([(link, m)], skip=i, forwarded=True)
-                        else:
-                            send([(link, m)])
             wait = max(0.0, (sitl.t_s + PHYSICS_DT_S - target_t) / args.speedup)
             select.select([tr.fileno() for tr in links], [], [], min(wait, 0.01))
     finally:

@@ -59,13 +59,31 @@ def create_parser() -> argparse.ArgumentParser:
                      help="autopilot link, e.g. udpin:0.0.0.0:14550; give twice for primary + backup")
     run.add_argument("--baud", type=int, default=57600, help="serial baud rate (default 57600)")
     run.add_argument("--mission", type=Path, metavar="FILE",
-                     help="mission as a scenario file (.toml, its guidance = \"mavlink\" vessel); default: download")
+                     help="a QGroundControl mission (.plan or QGC WPL 110; its fences become the chart) or a "
+                     "scenario (.toml); default: download the autopilot's mission")
+    run.add_argument("--fence-margin-m", type=float, help="water kept from mission fences (default: the safe distance)")
     run.add_argument("--config", type=Path, metavar="FILE.toml", help="daemon and planner parameters")
     run.add_argument("--rate-hz", type=float, help="control rate (default 2)")
     run.add_argument("--safe-distance-m", type=float, help="the safe distance m (default 50)")
     run.add_argument("--arm", action="store_true", default=None, help="arm the boat and select GUIDED ourselves")
     run.add_argument("--max-time-s", type=float, help="stop after this many wall-clock seconds")
     run.set_defaults(handler=cmd_run)
+
+    mis = sub.add_parser(
+        "mission",
+        help="read a QGroundControl mission (.plan or QGC WPL 110): summary, JSON, plot, global path",
+        description="Read a mission file, say what the boat will make of it (waypoints, speeds, holds, fences, "
+        "warnings for commands a boat ignores), plan the global path around the fences (A*, line of sight) and "
+        "optionally save it again as a .plan. Exit 2 with one line on a bad file.",
+    )
+    mis.add_argument("file", type=Path, help="a .plan (JSON) or QGC WPL 110 waypoint file")
+    mis.add_argument("--json", action="store_true", help="print JSON instead of the summary")
+    mis.add_argument("--plot", type=Path, metavar="OUT.png", help="draw the mission, the fences and the global path")
+    mis.add_argument("--margin-m", type=float, default=50.0, help="water kept from every fence (default 50 m)")
+    mis.add_argument("--cell-size-m", type=float, help="chart cell size (default: from the mission's scale)")
+    mis.add_argument("--speed-mps", type=float, default=2.0, help="speed where the file sets none (default 2)")
+    mis.add_argument("--save", type=Path, metavar="OUT.plan", help="write the mission as a QGroundControl .plan")
+    mis.set_defaults(handler=cmd_mission)
 
     demo = sub.add_parser(
         "demo",
@@ -75,7 +93,7 @@ def create_parser() -> argparse.ArgumentParser:
         "write demo.png, demo.tlog, record.json and summary.json.",
     )
     demo.add_argument("--out-dir", type=Path, default=Path("demo_out"), help="where to write (default ./demo_out)")
-    demo.add_argument("--speedup", type=float, default=20.0, help="simulated seconds per wall second (default 20)")
+    demo.add_argument("--speedup", type=float, default=10.0, help="simulated seconds per wall second (default 10)")
     demo.add_argument("--scenario", type=Path, help="another scenario with a guidance = \"mavlink\" vessel")
     demo.set_defaults(handler=cmd_demo)
     return parser
@@ -128,7 +146,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from usv_guidance.daemon.config import ConfigError, load_config, mission_from_scenario
+    from usv_guidance.daemon.config import ConfigError, load_config, mission_from_file
     from usv_guidance.daemon.core import GuidanceDaemon
     from usv_guidance.daemon.endpoints import parse_endpoint
     from usv_guidance.daemon.runner import run
@@ -136,14 +154,41 @@ def cmd_run(args: argparse.Namespace) -> int:
     if len(args.connect) > 2:
         raise ConfigError("at most two links: a primary and a backup", field="--connect")
     endpoints = [parse_endpoint(u, args.baud) for u in args.connect]
-    config = load_config(args.config, rate_hz=args.rate_hz, safe_distance_m=args.safe_distance_m, arm=args.arm)
-    mission = None
-    if args.mission is not None:
-        if args.mission.suffix.lower() != ".toml":
-            raise ConfigError("only scenario files (.toml) are read as missions so far", source=str(args.mission))
-        mission = mission_from_scenario(args.mission)
+    config = load_config(args.config, rate_hz=args.rate_hz, safe_distance_m=args.safe_distance_m, arm=args.arm,
+                         fence_margin_m=args.fence_margin_m)
+    mission = mission_from_file(args.mission, config) if args.mission is not None else None
     daemon = GuidanceDaemon(config, n_links=len(endpoints), mission=mission)
     return run(endpoints, daemon, max_wall_s=args.max_time_s)
+
+
+def cmd_mission(args: argparse.Namespace) -> int:
+    from usv_guidance.mission import load_mission, save_plan
+    from usv_guidance.mission.chart import build_chart
+    from usv_guidance.mission.global_path import plan_global_path
+    from usv_guidance.mission.report import mission_json, mission_text
+
+    m = load_mission(args.file)
+    route, route_warnings = m.route(args.speed_mps)
+    chart = path = None
+    if route or not m.fences.empty:
+        chart = build_chart(m, margin_m=args.margin_m, cell_size_m=args.cell_size_m, default_speed_mps=args.speed_mps)
+        if route:
+            path = plan_global_path(chart)
+    data = mission_json(m, route_warnings, chart, path, args.speed_mps)
+    if args.json:
+        print(json.dumps(data, indent=1, allow_nan=False, default=str))
+    else:
+        print(mission_text(data))
+    if args.save:
+        print(f"wrote {save_plan(m, args.save)}", file=sys.stderr if args.json else sys.stdout)
+    if args.plot:
+        if chart is None:
+            raise UsvGuidanceError("nothing to plot: no waypoints and no fences", source=str(args.file))
+        from usv_guidance.mission.plot import plot_mission
+
+        out = plot_mission(chart, path, args.plot, title=f"{args.file.name}: {len(route)} waypoints")
+        print(f"wrote {out}", file=sys.stderr if args.json else sys.stdout)
+    return 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

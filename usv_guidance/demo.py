@@ -1,8 +1,10 @@
 """``usv-guidance demo``: the SITL and the daemon as two processes over UDP loopback.
 
 Starts ``usv-sitl`` with the built-in harbour scenario (``data/demo_harbour.toml``:
-a three-leg route, a ferry head-on, a cargo ship crossing from starboard, two
-islets), starts ``usv-guidance run --arm`` against it, listens to the SITL's
+a harbour entrance between breakwaters, a three-leg route, a ferry head-on, a
+cargo ship crossing from starboard, two islets), starts ``usv-guidance run --arm``
+against it with the operator's plan (``data/demo_harbour.plan``, the same route
+with the breakwaters and islets as exclusion fences, kept 20 m clear), listens to the SITL's
 stream as a ground station would and writes it as a ``.tlog`` (MAVExplorer and
 QGroundControl replay it), waits until the daemon reports the mission complete,
 stops both, and prints a summary from the SITL's true tracks: arrival, the
@@ -100,8 +102,8 @@ def plot_record(record: dict, scenario_path: Path, summary: dict, out_png: Path)
     return plot_tracks(scn.grid.build(), views, closest, summary["safe_distance_m"], title, out_png)
 
 
-def run_demo(out_dir: Path, speedup: float = 20.0, timeout_s: float | None = None, scenario: Path | None = None,
-             plot: bool = True, echo=print) -> dict:
+def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = None, scenario: Path | None = None,
+             plot: bool = True, echo=print, fence_margin_m: float = 20.0) -> dict:
     from usv_guidance.daemon.mav import mavutil
 
     scenario = scenario or demo_scenario_path()
@@ -119,8 +121,11 @@ def run_demo(out_dir: Path, speedup: float = 20.0, timeout_s: float | None = Non
     sitl_cmd = [sys.executable, "-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", str(speedup),
                 "--out", f"udpout:127.0.0.1:{p_daemon}", "--out", f"udpout:127.0.0.1:{p_gcs}",
                 "--record", str(record_path), "--max-time-s", str(scn.max_time_s), "-v"]
+    plan = scenario.with_suffix(".plan")
+    mission = plan if plan.exists() else scenario  # the operator's QGC plan, rocks as exclusion fences
     daemon_cmd = [sys.executable, "-m", "usv_guidance.cli", "run", "--connect", f"udpin:127.0.0.1:{p_daemon}",
-                  "--mission", str(scenario), "--arm", "--safe-distance-m", str(scn.safe_distance_m)]
+                  "--mission", str(mission), "--arm", "--safe-distance-m", str(scn.safe_distance_m),
+                  "--fence-margin-m", str(fence_margin_m)]
     echo(f"starting the SITL (x{speedup:g}) and the daemon on 127.0.0.1:{p_daemon}; ground-station stream on "
          f"127.0.0.1:{p_gcs} -> {tlog_path}")
     with open(log_daemon, "w") as ld, open(log_sitl, "w") as ls:

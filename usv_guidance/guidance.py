@@ -1,10 +1,12 @@
 """Guidance: Snapshot -> Setpoint. The one object that runs unchanged in the
 daemon, the simulator and the tests.
 
-It owns the mission progress (a list of waypoints in the local frame) and one
+It owns the mission progress (a list of waypoints in the local frame, each with
+an optional speed for the leg to it and an optional hold once there) and one
 planner; each ``step`` hands the planner the current leg's waypoint and returns
-the setpoint to send. Intermediate waypoints count as reached within the
-planner's arrival radius (half a cell), like the final one.
+the setpoint to send. Waypoints count as reached within the planner's arrival
+radius (half a cell). A hold (NAV_LOITER_TIME) keeps the boat stopped there for
+its seconds of ``own.t_s``; an infinite hold (LOITER_UNLIM, RTL) ends the mission.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ class Snapshot:
 class Setpoint:
     heading_deg: float
     speed_mps: float
-    mode: str                      # global | local | arrived | stuck | blocked
+    mode: str                      # global | local | hold | arrived | stuck | blocked
     reason: str
     target_east_m: float
     target_north_m: float
@@ -38,13 +40,20 @@ class Setpoint:
 
 
 class Guidance:
-    def __init__(self, planner: Planner, waypoints_m: Sequence[tuple[float, float]], cruise_speed_mps: float) -> None:
+    def __init__(self, planner: Planner, waypoints_m: Sequence[tuple[float, float]], cruise_speed_mps: float,
+                 speeds_mps: Sequence[float | None] | None = None, holds_s: Sequence[float | None] | None = None) -> None:
         if cruise_speed_mps <= 0:
             raise ValueError("cruise_speed_mps must be positive")
         self.planner = planner
         self.waypoints_m = [tuple(map(float, w)) for w in waypoints_m]
         self.cruise_speed_mps = float(cruise_speed_mps)
+        n = len(self.waypoints_m)
+        self.speeds_mps = list(speeds_mps) if speeds_mps is not None else [None] * n
+        self.holds_s = list(holds_s) if holds_s is not None else [None] * n
+        if len(self.speeds_mps) != n or len(self.holds_s) != n:
+            raise ValueError("speeds_mps and holds_s must have one entry per waypoint")
         self.index = 0
+        self._hold_until: float | None = None
 
     @property
     def goal_m(self) -> tuple[float, float] | None:
@@ -60,14 +69,28 @@ class Guidance:
 
     def step(self, snapshot: Snapshot) -> Setpoint:
         events: list[EncounterEvent] = []
+        own = snapshot.own
         while True:
-            move = self.planner.plan(snapshot.own, self.goal_m, self.cruise_speed_mps, snapshot.targets)
-            events.extend(move.events)
-            last = self.index >= len(self.waypoints_m) - 1
-            if move.mode == "arrived" and self.waypoints_m and not last:
+            if self._hold_until is not None:  # holding at the waypoint just reached
+                if own.t_s < self._hold_until:
+                    goal = self.waypoints_m[self.index]
+                    return Setpoint(own.heading_deg, 0.0, "hold", f"holding until t={self._hold_until:.0f} s",
+                                    goal[0], goal[1], self.index, False, tuple(events))
+                self._hold_until = None
                 self.index += 1
                 continue
-            if move.mode == "arrived" and self.waypoints_m:
+            speed = self.speeds_mps[self.index] if self.index < len(self.waypoints_m) else None
+            move = self.planner.plan(own, self.goal_m, speed or self.cruise_speed_mps, snapshot.targets)
+            events.extend(move.events)
+            if move.mode == "arrived" and self.waypoints_m and self.index < len(self.waypoints_m):
+                hold = self.holds_s[self.index]
+                last = self.index >= len(self.waypoints_m) - 1
+                if hold is not None and hold != float("inf") and hold > 0:
+                    self._hold_until = own.t_s + hold
+                    continue
+                if not last and hold != float("inf"):
+                    self.index += 1
+                    continue
                 self.index = len(self.waypoints_m)
             return Setpoint(move.heading_deg, move.speed_mps, move.mode, move.reason, move.target_east_m,
                             move.target_north_m, min(self.index, max(len(self.waypoints_m) - 1, 0)),

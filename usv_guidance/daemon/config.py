@@ -21,6 +21,7 @@ knows) and ``grid.geo_origin`` as the local frame's origin.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import tomllib
 from pathlib import Path
@@ -29,6 +30,9 @@ from usv_guidance.daemon.core import DaemonConfig, MissionSpec
 from usv_guidance.errors import UsvGuidanceError
 from usv_guidance.geo import LocalFrame
 from usv_guidance.scenario import load_scenario
+
+
+log = logging.getLogger("usv_guidance.daemon")
 
 
 class ConfigError(UsvGuidanceError):
@@ -63,6 +67,37 @@ def load_config(path: Path | None, **overrides) -> DaemonConfig:
         return DaemonConfig(**values)
     except (TypeError, ValueError) as exc:
         raise ConfigError(str(exc), source=str(path) if path else "flags") from exc
+
+
+def mission_from_file(path: Path, config: DaemonConfig) -> MissionSpec:
+    """A mission from a scenario (.toml) or a QGroundControl file (.plan or QGC WPL 110).
+
+    For a QGroundControl file the fences become the chart (inflated by
+    ``fence_margin_m``, default the safe distance) and the global path around them
+    (A*, line of sight) gives the waypoints the planner sails, with the speeds and
+    holds of the route points they lead to.
+    """
+    if Path(path).suffix.lower() == ".toml":
+        return mission_from_scenario(path)
+    from usv_guidance.mission import load_mission
+    from usv_guidance.mission.chart import build_chart
+    from usv_guidance.mission.global_path import plan_global_path
+
+    m = load_mission(path)
+    route, warnings = m.route(config.cruise_speed_mps)
+    if not route:
+        raise ConfigError("the mission has no waypoint a boat can sail", source=str(path), field="mission.items")
+    margin = config.fence_margin_m if config.fence_margin_m is not None else config.safe_distance_m
+    chart = build_chart(m, margin_m=margin, cell_size_m=config.cell_size_m, default_speed_mps=config.cruise_speed_mps)
+    gp = plan_global_path(chart)
+    wps = tuple(chart.frame.enu2geodetic(e, n) for e, n in gp.points_m)
+    last_of_leg = {k: i for i, k in enumerate(gp.route_index)}
+    holds = tuple(route[k].hold_s if last_of_leg[k] == i else None for i, k in enumerate(gp.route_index))
+    speeds = tuple(route[k].speed_mps for k in gp.route_index)
+    for w in m.warnings + warnings:
+        log.warning("%s: %s", path, w)
+    return MissionSpec((chart.frame.lat0_deg, chart.frame.lon0_deg), wps, route[0].speed_mps, chart.grid, str(path),
+                       speeds, holds)
 
 
 def mission_from_scenario(path: Path) -> MissionSpec:

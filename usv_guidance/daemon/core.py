@@ -67,6 +67,7 @@ class DaemonConfig:
     escape: str = "wavefront"
     track_timeout_s: float = 60.0
     planner: str = "lsda-apf"
+    fence_margin_m: float | None = None  # water kept from mission fences; default: the safe distance
 
     def __post_init__(self) -> None:
         if not (self.safe_distance_m > 0 and self.rate_hz > 0 and self.cruise_speed_mps > 0
@@ -83,6 +84,8 @@ class MissionSpec:
     speed_mps: float | None = None
     grid: OccupancyGrid | None = field(default=None, compare=False)
     source: str = "autopilot"
+    speeds_mps: tuple[float | None, ...] | None = None   # per waypoint, the leg's speed
+    holds_s: tuple[float | None, ...] | None = None      # per waypoint, how long to hold there
 
 
 _SHORT_ACTIONS = {"alter to starboard": "starboard", "keep course and speed": "stand on",
@@ -123,6 +126,7 @@ class GuidanceDaemon:
         self._waiting_logged = False
         self._last_setpoint: tuple[float, float] | None = None
         self._fresh_fix = False
+        self.last_mode = ""
 
     # --- input ------------------------------------------------------------------
     def on_message(self, msg, link: int, wall_s: float) -> None:
@@ -280,7 +284,9 @@ class GuidanceDaemon:
             limits=VesselLimits(cfg.max_turn_rate_deg_s, cfg.max_accel_mps2),
             dt_s=1.0 / cfg.rate_hz, escape=cfg.escape, latency_s=1.0 / cfg.rate_hz)
         speed = m.speed_mps or cfg.cruise_speed_mps
-        self.guidance = Guidance(make_planner(cfg.planner, grid, planner_cfg), wps_m, speed)
+        planner = make_planner(cfg.planner, grid, planner_cfg)
+        planner.prepare(wps_m)
+        self.guidance = Guidance(planner, wps_m, speed, m.speeds_mps, m.holds_s)
         log.info("guidance ready: %d waypoints, %.1f m/s, grid %d x %d cells of %.1f m, origin %.6f, %.6f",
                  len(wps_m), speed, grid.width, grid.height, grid.cell_size_m, *m.origin_deg)
 
@@ -324,6 +330,7 @@ class GuidanceDaemon:
         own = OwnShip(e, n, self._heading_deg, fix.speed_mps, ap_now)
         targets = tuple(self.tracker.targets(ap_now))
         sp = self.guidance.step(Snapshot(own, targets))
+        self.last_mode = f"{sp.mode}: {sp.reason}"
         for ev in sp.events:
             self.say(_encounter_text(ev), "notice")
         log.debug("t=%.1f own (%.0f, %.0f) hdg %.0f %.1f m/s, %d targets -> %s %.0f deg %.2f m/s: %s",

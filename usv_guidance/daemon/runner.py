@@ -40,7 +40,12 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                     if got_position is None and msg.get_type() == "GLOBAL_POSITION_INT":
                         got_position = time.monotonic()
                     daemon.on_message(msg, i, now)
-            for i, msg in daemon.tick(time.monotonic()):
+            t_tick = time.monotonic()
+            outgoing = daemon.tick(t_tick)
+            took = time.monotonic() - t_tick
+            if took > 0.05:
+                log.warning("slow step: %.0f ms (mode %s)", took * 1000, daemon.last_mode)
+            for i, msg in outgoing:
                 try:
                     data = msg.pack(daemon.mav)
                 except Exception:

@@ -116,6 +116,9 @@ class Planner(ABC):
     def reset(self) -> None:
         """Forget everything learnt during a run (encounters, traps)."""
 
+    def prepare(self, goals_m) -> None:
+        """Do now, before the first step, the per-goal work a planner would otherwise do mid-passage."""
+
     @abstractmethod
     def plan(
         self,

@@ -83,6 +83,14 @@ class LsdaApf(Planner):
         self._recent_cells: deque = deque(maxlen=self.config.stall_steps)
         self.restart_progress()
 
+    def prepare(self, goals_m) -> None:
+        """Build the escape's distance field of every goal now: a Dijkstra over a large chart takes
+        a noticeable fraction of a second, which must not stall a control step at sea."""
+        for goal in goals_m:
+            cell = self.grid.world2cell(*goal)
+            if self.grid.in_bounds_cell(*cell):
+                self._distance_field(cell)
+
     # --- potentials ---------------------------------------------------------
     def static_potential(self, fx, fy, gx: float, gy: float, ring: Ring | None = None):
         """Eq. (10) without vessels at cell coordinates (fx, fy), for a goal at (gx, gy).

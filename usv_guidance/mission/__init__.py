@@ -1,0 +1,35 @@
+"""Missions: QGroundControl ``.plan`` and ``QGC WPL 110`` files in, ``.plan`` out; fences
+as obstacles on the planner's grid; the global path between waypoints (Step 3)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from usv_guidance.mission.model import Circle, Fences, Item, Mission, MissionError, RoutePoint
+from usv_guidance.mission.qgc_plan import load_plan, parse_plan, save_plan
+from usv_guidance.mission.wpl import load_wpl, parse_wpl
+
+
+def load_mission(path: str | Path) -> Mission:
+    """A ``.plan`` (JSON) or a ``QGC WPL 110`` file, told apart by its content, not its name."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise MissionError("file not found", source=str(path)) from None
+    except IsADirectoryError:
+        raise MissionError("is a folder, not a mission file", source=str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MissionError(f"cannot read: {exc}", source=str(path)) from exc
+    head = text.lstrip()[:20]
+    if head.startswith("{"):
+        return parse_plan(text, str(path))
+    if head.startswith("QGC WPL") or head.startswith("RALLY"):
+        return parse_wpl(text, str(path))
+    if not head:
+        raise MissionError("the file is empty", source=str(path))
+    raise MissionError("neither a QGroundControl .plan (JSON) nor a QGC WPL 110 file", source=str(path), field="line 1")
+
+
+__all__ = ["Circle", "Fences", "Item", "Mission", "MissionError", "RoutePoint", "load_mission", "load_plan",
+           "load_wpl", "parse_plan", "parse_wpl", "save_plan"]

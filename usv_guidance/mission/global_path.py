@@ -1,0 +1,60 @@
+"""The global path (the paper's Step 3): A* between consecutive route points on the
+inflated chart, simplified by line of sight to few legs. LSDA-APF then sails those
+legs as sub-goals and handles by Eq. (14) what the chart did not know.
+
+A route point inside an exclusion zone (or within its margin), or one that
+cannot be reached from the previous one, is an error that names the point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from usv_guidance.mission.chart import Chart
+from usv_guidance.mission.model import MissionError
+from usv_guidance.planners.astar import astar_path, polyline_from_cells, simplify_line_of_sight
+from usv_guidance.sim.metrics import path_length_m
+
+
+@dataclass(frozen=True)
+class GlobalPath:
+    points_m: tuple[tuple[float, float], ...]        # sub-goals, route points included, in order
+    route_index: tuple[int, ...]                     # for each point, the route point it leads to
+    legs_m: tuple[tuple[tuple[float, float], ...], ...]  # the full A* polyline of each leg
+
+    @property
+    def length_m(self) -> float:
+        return sum(path_length_m(leg) for leg in self.legs_m)
+
+
+def plan_global_path(chart: Chart, start_m: tuple[float, float] | None = None) -> GlobalPath:
+    grid, raw = chart.grid, chart.raw
+    src = chart.source
+    for k, (p, rp) in enumerate(zip(chart.route_m, chart.route)):
+        if bool(raw.is_occupied(*p)):
+            raise MissionError("lies inside an exclusion zone (or outside the inclusion fence)", source=src,
+                               field=rp.label)
+        if bool(grid.is_occupied(*p)):
+            raise MissionError(f"lies within {chart.margin_m:g} m of a fence; move it or give a smaller margin",
+                               source=src, field=rp.label)
+    start = start_m if start_m is not None else chart.home_m
+    if bool(grid.is_occupied(*start)):
+        raise MissionError(f"the start ({start[0]:.0f}, {start[1]:.0f}) m lies inside a fence or its margin",
+                           source=src, field="home")
+    points: list[tuple[float, float]] = []
+    index: list[int] = []
+    legs = []
+    prev = start
+    for k, (p, rp) in enumerate(zip(chart.route_m, chart.route)):
+        cells = astar_path(grid, grid.world2cell(*prev), grid.world2cell(*p))
+        if cells is None:
+            raise MissionError("cannot be reached from the previous point without crossing a fence", source=src,
+                               field=rp.label)
+        full = polyline_from_cells(grid, cells, prev, p)
+        legs.append(tuple(map(tuple, full)))
+        simple = simplify_line_of_sight(grid, full)
+        for q in simple[1:]:
+            points.append((float(q[0]), float(q[1])))
+            index.append(k)
+        prev = p
+    return GlobalPath(tuple(points), tuple(index), tuple(legs))

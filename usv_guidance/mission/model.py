@@ -1,0 +1,152 @@
+"""The mission model: what an operator planned, in geodetic terms, and what a boat makes of it.
+
+``Mission`` keeps every item as the file had it (so a saved ``.plan`` round-trips),
+the fences and rally points. ``Mission.route()`` is the boat's reading of the items:
+
+* NAV_WAYPOINT (16) -> a waypoint; param2, when set, is its acceptance radius;
+* DO_CHANGE_SPEED (178) -> param2 is the speed from there on (param2 <= 0 keeps it);
+* NAV_RETURN_TO_LAUNCH (20) -> go home and hold (the route ends there; a file
+  without a home says so in a warning: the autopilot's home is where it was armed);
+* NAV_LOITER_TIME (19) -> hold at that point for param1 seconds; NAV_LOITER_UNLIM (17)
+  and NAV_LOITER_TURNS (18) -> hold there until the operator ends it (the route ends);
+* DO_JUMP (177) -> back to the item whose jump id is param1, param2 more times (a
+  negative count means forever; repeats are bounded to ``max_repeats`` with a warning);
+* takeoff, land, camera, mount and anything else -> skipped, one warning each.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from usv_guidance.errors import UsvGuidanceError
+from usv_guidance.mission import commands as C
+
+
+class MissionError(UsvGuidanceError):
+    """A mission file is malformed or describes something a boat cannot do."""
+
+
+@dataclass(frozen=True)
+class Item:
+    """A mission item as MAVLink carries it (lat/lon in degrees; NaN where a param is unset)."""
+
+    command: int
+    frame: int = 3
+    params: tuple[float, float, float, float] = (0.0, 0.0, 0.0, math.nan)
+    lat_deg: float = 0.0
+    lon_deg: float = 0.0
+    alt_m: float = 0.0
+    autocontinue: bool = True
+    jump_id: int | None = None
+
+    def same_as(self, other: "Item") -> bool:
+        def eq(a, b):
+            return (math.isnan(a) and math.isnan(b)) or a == b
+
+        return (self.command == other.command and self.frame == other.frame and self.autocontinue == other.autocontinue
+                and all(eq(a, b) for a, b in zip(self.params, other.params))
+                and eq(self.lat_deg, other.lat_deg) and eq(self.lon_deg, other.lon_deg) and eq(self.alt_m, other.alt_m))
+
+
+@dataclass(frozen=True)
+class Circle:
+    lat_deg: float
+    lon_deg: float
+    radius_m: float
+
+
+@dataclass(frozen=True)
+class Fences:
+    inclusion_polygons: tuple[tuple[tuple[float, float], ...], ...] = ()
+    exclusion_polygons: tuple[tuple[tuple[float, float], ...], ...] = ()
+    inclusion_circles: tuple[Circle, ...] = ()
+    exclusion_circles: tuple[Circle, ...] = ()
+
+    @property
+    def empty(self) -> bool:
+        return not (self.inclusion_polygons or self.exclusion_polygons or self.inclusion_circles
+                    or self.exclusion_circles)
+
+
+@dataclass(frozen=True)
+class RoutePoint:
+    """One place the boat sails to, with the speed it sails the leg at."""
+
+    lat_deg: float
+    lon_deg: float
+    speed_mps: float
+    label: str                       # "item 3 (NAV_WAYPOINT)", "home (RTL)"
+    acceptance_m: float | None = None
+    hold_s: float | None = None      # None: pass through; inf: hold until told otherwise
+
+
+@dataclass
+class Mission:
+    source: str
+    home: tuple[float, float, float] | None
+    items: list[Item]
+    cruise_speed_mps: float | None = None
+    fences: Fences = field(default_factory=Fences)
+    rally: list[tuple[float, float, float]] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+    def same_as(self, other: "Mission") -> bool:
+        """Equal in everything a mission means (not in the source name or warnings)."""
+        return (self.home == other.home and self.cruise_speed_mps == other.cruise_speed_mps
+                and len(self.items) == len(other.items)
+                and all(a.same_as(b) for a, b in zip(self.items, other.items))
+                and self.fences == other.fences and self.rally == other.rally)
+
+    def route(self, default_speed_mps: float = 2.0, max_repeats: int = 10) -> tuple[list[RoutePoint], list[str]]:
+        """The boat's reading of the items (see the module docstring), and its warnings."""
+        speed = self.cruise_speed_mps or default_speed_mps
+        out: list[RoutePoint] = []
+        warnings: list[str] = []
+        jumps_left: dict[int, int] = {}
+        by_jump_id = {it.jump_id: k for k, it in enumerate(self.items) if it.jump_id is not None}
+        k = 0
+        steps = 0
+        while k < len(self.items):
+            steps += 1
+            if steps > 100_000:
+                raise MissionError("DO_JUMPs do not end", source=self.source, field="items")
+            it = self.items[k]
+            label = f"item {k + 1} ({C.name(it.command)})"
+            if it.command == C.DO_CHANGE_SPEED:
+                if it.params[1] > 0:
+                    speed = float(it.params[1])
+            elif it.command in C.NAV_WITH_POSITION:
+                accept = it.params[1] if it.command == C.NAV_WAYPOINT and it.params[1] > 0 else None
+                hold = None
+                if it.command == C.NAV_LOITER_TIME:
+                    hold = max(0.0, float(it.params[0]))
+                elif it.command in (C.NAV_LOITER_UNLIM, C.NAV_LOITER_TURNS):
+                    hold = math.inf
+                out.append(RoutePoint(it.lat_deg, it.lon_deg, speed, label, accept, hold))
+                if hold == math.inf:
+                    break
+            elif it.command == C.NAV_RETURN_TO_LAUNCH:
+                if self.home is None:
+                    warnings.append(f"{label}: the file has no home; the boat returns to where it was armed")
+                    break
+                out.append(RoutePoint(self.home[0], self.home[1], speed, f"home ({label})", None, math.inf))
+                break
+            elif it.command == C.DO_JUMP:
+                target = int(it.params[0])
+                if k not in jumps_left:
+                    count = int(it.params[1])
+                    if count < 0 or count > max_repeats:
+                        warnings.append(f"{label}: repeat count {count} bounded to {max_repeats}")
+                        count = max_repeats
+                    jumps_left[k] = count
+                dest = by_jump_id.get(target, target - 1 if 0 < target <= len(self.items) else None)
+                if dest is None:
+                    raise MissionError(f"jumps to item {target}, which does not exist", source=self.source,
+                                       field=label)
+                if jumps_left[k] > 0:
+                    jumps_left[k] -= 1
+                    k = dest
+                    continue
+            k += 1
+        return out, warnings

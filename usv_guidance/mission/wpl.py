@@ -1,0 +1,116 @@
+"""``QGC WPL 110`` text files (QGroundControl and Mission Planner waypoint files): reader.
+
+One item per line, tab separated (any whitespace is accepted):
+``seq current frame command p1 p2 p3 p4 lat lon alt autocontinue``; CRLF or LF,
+with or without a final newline. Row 0 is home when it is a NAV_WAYPOINT (as
+QGroundControl and ArduPilot write it); otherwise (a TAKEOFF, say) the file has
+no home row and row 0 is the first item. Fence rows as ArduPilot writes them
+(5001/5002 polygon vertices, param1 = the polygon's vertex count; 5003/5004
+circles, param1 = radius) become fences, rally rows (5100) rally points.
+
+Written by hand rather than with pymavlink's ``mavwp`` loader: the core does not
+import pymavlink, and every error here names the line and the field.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from usv_guidance.mission import commands as C
+from usv_guidance.mission.model import Circle, Fences, Item, Mission, MissionError
+
+HEADER = "QGC WPL 110"
+FIELDS = ("seq", "current", "frame", "command", "param1", "param2", "param3", "param4", "latitude", "longitude",
+          "altitude", "autocontinue")
+
+
+def parse_wpl(text: str, source: str) -> Mission:
+    lines = text.splitlines()
+    if not lines or not text.strip():
+        raise MissionError("the file is empty", source=source)
+    first = lines[0].strip()
+    if first.startswith("RALLY"):
+        raise MissionError("a MAVProxy rally file (RALLY lines), not a QGC WPL mission", source=source, field="line 1")
+    if first != HEADER:
+        raise MissionError(f"not a waypoint file: line 1 must be {HEADER!r}, not {first[:40]!r}", source=source,
+                           field="line 1")
+    rows = []
+    for n, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        parts = line.split()
+        if len(parts) != 12:
+            raise MissionError(f"needs 12 fields, has {len(parts)}", source=source, field=f"line {n}")
+        vals = []
+        for name, p in zip(FIELDS, parts):
+            try:
+                v = float(p)
+            except ValueError:
+                raise MissionError(f"{name} {p!r} is not a number", source=source, field=f"line {n}") from None
+            if not math.isfinite(v):
+                raise MissionError(f"{name} must be finite, not {p}", source=source, field=f"line {n}")
+            vals.append(v)
+        rows.append((n, vals))
+    if not rows:
+        raise MissionError("no mission items", source=source, field="line 2")
+    home = None
+    warnings: list[str] = []
+    items: list[Item] = []
+    incl_p, excl_p, incl_c, excl_c, rally = [], [], [], [], []
+    pending: list[tuple[float, float]] = []
+    pending_kind = None
+    pending_count = 0
+    for idx, (n, v) in enumerate(rows):
+        seq, current, frame, command, p1, p2, p3, p4, lat, lon, alt, auto = v
+        command = int(command)
+        if command in C.NAV_WITH_POSITION or command in (C.FENCE_POLYGON_VERTEX_INCLUSION,
+                                                          C.FENCE_POLYGON_VERTEX_EXCLUSION, C.FENCE_CIRCLE_INCLUSION,
+                                                          C.FENCE_CIRCLE_EXCLUSION, C.RALLY_POINT):
+            if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+                raise MissionError(f"latitude/longitude {lat}, {lon} out of range", source=source, field=f"line {n}")
+        if idx == 0 and command == C.NAV_WAYPOINT:
+            home = None if lat == 0 and lon == 0 else (lat, lon, alt)
+            continue
+        if command in (C.FENCE_POLYGON_VERTEX_INCLUSION, C.FENCE_POLYGON_VERTEX_EXCLUSION):
+            if pending_kind != command or len(pending) >= pending_count:
+                if pending:
+                    raise MissionError("fence polygon ends before all its vertices", source=source, field=f"line {n}")
+                pending_kind, pending_count = command, int(p1)
+                if pending_count < 3:
+                    raise MissionError(f"a fence polygon needs at least 3 vertices, param1 says {pending_count}",
+                                       source=source, field=f"line {n}")
+            pending.append((lat, lon))
+            if len(pending) == pending_count:
+                (incl_p if command == C.FENCE_POLYGON_VERTEX_INCLUSION else excl_p).append(tuple(pending))
+                pending, pending_kind = [], None
+            continue
+        if pending:
+            raise MissionError("fence polygon ends before all its vertices", source=source, field=f"line {n}")
+        if command in (C.FENCE_CIRCLE_INCLUSION, C.FENCE_CIRCLE_EXCLUSION):
+            if not p1 > 0:
+                raise MissionError("fence circle radius (param1) must be positive", source=source, field=f"line {n}")
+            (incl_c if command == C.FENCE_CIRCLE_INCLUSION else excl_c).append(Circle(lat, lon, p1))
+            continue
+        if command == C.RALLY_POINT:
+            rally.append((lat, lon, alt))
+            continue
+        items.append(Item(command, int(frame), (p1, p2, p3, p4), lat, lon, alt, bool(auto), len(items) + 1))
+    if pending:
+        raise MissionError("the file ends inside a fence polygon", source=source, field=f"line {rows[-1][0]}")
+    for k, it in enumerate(items):
+        if it.command not in C.MEANINGFUL:
+            warnings.append(f"item {k + 1}: {C.name(it.command)} has no meaning on a boat: skipped")
+    return Mission(source, home, items, None, Fences(tuple(incl_p), tuple(excl_p), tuple(incl_c), tuple(excl_c)),
+                   rally, warnings)
+
+
+def load_wpl(path: str | Path) -> Mission:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise MissionError("file not found", source=str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MissionError(f"cannot read: {exc}", source=str(path)) from exc
+    return parse_wpl(text, str(path))
