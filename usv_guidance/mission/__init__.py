@@ -11,7 +11,8 @@ from usv_guidance.mission.wpl import load_wpl, parse_wpl
 
 
 def load_mission(path: str | Path) -> Mission:
-    """A ``.plan`` (JSON) or a ``QGC WPL 110`` file, told apart by its content, not its name."""
+    """A ``.plan`` (JSON) or a ``QGC WPL 110`` file, told apart by content (a ``.plan`` name
+    is always read as JSON, so that a broken one says what is wrong with its JSON)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8-sig")
@@ -22,7 +23,7 @@ def load_mission(path: str | Path) -> Mission:
     except (OSError, UnicodeDecodeError) as exc:
         raise MissionError(f"cannot read: {exc}", source=str(path)) from exc
     head = text.lstrip()[:20]
-    if head.startswith("{"):
+    if head.startswith("{") or path.suffix.lower() == ".plan":
         return parse_plan(text, str(path))
     if head.startswith("QGC WPL") or head.startswith("RALLY"):
         return parse_wpl(text, str(path))
