@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,9 @@ from usv_guidance.planners import PlannerConfig, make_planner
 
 ROOT = Path(__file__).resolve().parent.parent
 TESTDATA = ROOT.parent / "shared" / "testdata" / "missions"
-pytestmark = pytest.mark.skipif(not TESTDATA.exists(), reason="../shared/testdata is not beside the checkout")
+# in CI the shared test data must be there: a missing copy fails instead of skipping
+needs_testdata = pytest.mark.skipif(not TESTDATA.exists() and not os.environ.get("CI"),
+                                    reason="../shared/testdata is not beside the checkout")
 
 # file -> (items after home, route points a boat sails, home?, inclusion polys, exclusion polys, warnings about)
 LOADABLE = {
@@ -44,10 +47,12 @@ REFUSED = {
 }
 
 
+@needs_testdata
 def test_every_shared_mission_file_is_covered():
     assert {p.name for p in TESTDATA.iterdir()} == set(LOADABLE) | set(REFUSED)
 
 
+@needs_testdata
 @pytest.mark.parametrize("name", sorted(LOADABLE))
 def test_loads_with_the_right_items_fences_and_warnings(name):
     n_items, n_route, has_home, n_in, n_out, warn_words = LOADABLE[name]
@@ -64,6 +69,7 @@ def test_loads_with_the_right_items_fences_and_warnings(name):
         assert "\n" not in w
 
 
+@needs_testdata
 def test_ardurover_commands_mean_what_a_boat_does():
     m = load_mission(TESTDATA / "qgc_ArduPilotSITL-ArduRover.plan")
     route, _ = m.route()
@@ -74,12 +80,14 @@ def test_ardurover_commands_mean_what_a_boat_does():
     assert m.items[1].frame == 0 and m.items[0].frame == 3                          # frames as written
 
 
+@needs_testdata
 def test_rover1_speeds_follow_do_change_speed():
     route, _ = load_mission(TESTDATA / "ardupilot_rover1.txt").route()
     # rows 1, 5 and 11 are DO_CHANGE_SPEED 5, 1 and 5 m/s
     assert [p.speed_mps for p in route] == [5.0] * 3 + [1.0] * 5 + [5.0] * 8
 
 
+@needs_testdata
 @pytest.mark.parametrize("name", sorted(REFUSED))
 def test_refused_with_one_clear_line(name, capsys):
     with pytest.raises(MissionError) as err:
@@ -90,6 +98,7 @@ def test_refused_with_one_clear_line(name, capsys):
     assert out.count("\n") == 1 and REFUSED[name] in out
 
 
+@needs_testdata
 @pytest.mark.parametrize("name", sorted(LOADABLE))
 def test_round_trip_load_save_load_is_identical(name, tmp_path):
     m = load_mission(TESTDATA / name)

@@ -1,0 +1,243 @@
+"""Where NMEA AIS comes from: UDP (port 10110 by custom), TCP (dAISy, AIS-catcher,
+OpenCPN forwarding), a recording replayed with its timing, or a serial port.
+
+    udp://0.0.0.0:10110      listen for datagrams (one or more sentences each)
+    tcp://host:port          connect; reconnect every ``RECONNECT_S`` when the peer goes away
+    file://path.nmea         replay: with NMEA 4.0 tag-block times (``c:``, Unix seconds) as
+                             recorded, otherwise one line every 0.1 s; ``replay_speed`` scales both
+    serial:///dev/ttyUSB0    a receiver on a serial port, 38400 baud (AIS's rate) unless ``?baud=N``
+
+Every source is polled without blocking (``poll(wall_s) -> [line, ...]``) and has a
+``fileno()`` for select() where it has one. A source that fails is reported and
+retried; it never stops the daemon.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+import socket
+from dataclasses import dataclass
+from pathlib import Path
+
+from usv_guidance.daemon.endpoints import LinkError
+
+log = logging.getLogger("usv_guidance.daemon")
+RECONNECT_S = 2.0
+FILE_LINE_INTERVAL_S = 0.1
+FORMS = "udp://HOST:PORT, tcp://HOST:PORT, file://PATH or serial://DEVICE[?baud=N]"
+
+
+@dataclass(frozen=True)
+class AisSourceSpec:
+    kind: str
+    host: str = ""
+    port: int = 0
+    path: str = ""
+    baud: int = 38400
+
+    def __str__(self) -> str:
+        if self.kind in ("udp", "tcp"):
+            return f"{self.kind}://{self.host}:{self.port}"
+        return f"{self.kind}://{self.path}"
+
+
+def parse_ais_source(text: str) -> AisSourceSpec:
+    m = re.fullmatch(r"(udp|tcp)://([^:/]+):(\d+)", text.strip())
+    if m:
+        port = int(m.group(3))
+        if not 0 < port < 65536:
+            raise LinkError(f"{text!r}: port {port} is out of range", field="--ais")
+        return AisSourceSpec(m.group(1), m.group(2), port)
+    if text.startswith("file://"):
+        path = text[len("file://"):]
+        if not path:
+            raise LinkError(f"{text!r}: file:// needs a path", field="--ais")
+        return AisSourceSpec("file", path=path)
+    if text.startswith("serial://"):
+        rest = text[len("serial://"):]
+        dev, _, query = rest.partition("?")
+        baud = 38400
+        if query:
+            qm = re.fullmatch(r"baud=(\d+)", query)
+            if not qm:
+                raise LinkError(f"{text!r}: expected ?baud=N", field="--ais")
+            baud = int(qm.group(1))
+        if not dev:
+            raise LinkError(f"{text!r}: serial:// needs a device", field="--ais")
+        return AisSourceSpec("serial", path=dev, baud=baud)
+    raise LinkError(f"{text!r} is not an AIS source; use {FORMS}", field="--ais")
+
+
+class _Lines:
+    """Bytes in, complete lines out (CR, LF or CRLF)."""
+
+    def __init__(self) -> None:
+        self.buf = b""
+
+    def push(self, data: bytes) -> list[bytes]:
+        self.buf += data
+        parts = re.split(rb"\r\n|\r|\n", self.buf)
+        self.buf = parts.pop()
+        if len(self.buf) > 4096:  # a "line" this long is garbage
+            self.buf = b""
+        return [p for p in parts if p]
+
+
+class UdpAisSource:
+    def __init__(self, spec: AisSourceSpec) -> None:
+        self.spec = spec
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            self.sock.bind((spec.host, spec.port))
+        except OSError as exc:
+            raise LinkError(f"cannot listen on {spec}: {exc.strerror or exc}", field="--ais") from exc
+        self.sock.setblocking(False)
+
+    def poll(self, wall_s: float) -> list[bytes]:
+        out = []
+        for _ in range(512):
+            try:
+                data, _ = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:
+                break
+            lines = _Lines()
+            out.extend(lines.push(data + b"\n"))
+        return out
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class TcpAisSource:
+    def __init__(self, spec: AisSourceSpec) -> None:
+        self.spec = spec
+        self.sock: socket.socket | None = None
+        self.lines = _Lines()
+        self._next_try = 0.0
+        self.connected = False
+
+    def _connect(self, wall_s: float) -> None:
+        self._next_try = wall_s + RECONNECT_S
+        try:
+            sock = socket.create_connection((self.spec.host, self.spec.port), timeout=0.5)
+        except OSError as exc:
+            log.warning("AIS %s: cannot connect (%s); retrying in %.0f s", self.spec, exc.strerror or exc, RECONNECT_S)
+            return
+        sock.setblocking(False)
+        self.sock, self.connected = sock, True
+        self.lines = _Lines()
+        log.info("AIS %s: connected", self.spec)
+
+    def poll(self, wall_s: float) -> list[bytes]:
+        if self.sock is None:
+            if wall_s >= self._next_try:
+                self._connect(wall_s)
+            return []
+        out = []
+        for _ in range(256):
+            try:
+                data = self.sock.recv(65536)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:
+                data = b""
+            if not data:  # the peer went away
+                log.warning("AIS %s: connection lost; reconnecting", self.spec)
+                self.sock.close()
+                self.sock, self.connected = None, False
+                self._next_try = wall_s + RECONNECT_S
+                break
+            out.extend(self.lines.push(data))
+        return out
+
+    def fileno(self) -> int:
+        return self.sock.fileno() if self.sock is not None else -1
+
+    def close(self) -> None:
+        if self.sock is not None:
+            self.sock.close()
+
+
+_TAG_TIME = re.compile(rb"^\\[^\\]*\bc:(\d+(?:\.\d+)?)")
+
+
+class FileAisSource:
+    def __init__(self, spec: AisSourceSpec, replay_speed: float = 1.0) -> None:
+        self.spec = spec
+        try:
+            raw = Path(spec.path).read_bytes()
+        except OSError as exc:
+            raise LinkError(f"cannot read {spec.path}: {exc.strerror or exc}", field="--ais") from exc
+        self.lines = [ln for ln in re.split(rb"\r\n|\r|\n", raw) if ln.strip()]
+        self.speed = replay_speed if replay_speed > 0 else 1.0
+        # when each line is due, in recorded seconds: its tag-block time, else 0.1 s after the previous
+        self.times: list[float] = []
+        t = 0.0
+        for line in self.lines:
+            m = _TAG_TIME.match(line)
+            t = float(m.group(1)) if m else t + FILE_LINE_INTERVAL_S
+            self.times.append(t)
+        self.k = 0
+        self._t0_wall: float | None = None
+
+    def poll(self, wall_s: float) -> list[bytes]:
+        if self._t0_wall is None:
+            self._t0_wall = wall_s
+        out = []
+        while self.k < len(self.lines) and self._t0_wall + (self.times[self.k] - self.times[0]) / self.speed <= wall_s:
+            out.append(self.lines[self.k])
+            self.k += 1
+        return out
+
+    @property
+    def finished(self) -> bool:
+        return self.k >= len(self.lines)
+
+    def fileno(self) -> int:
+        return -1
+
+    def close(self) -> None:
+        pass
+
+
+class SerialAisSource:
+    def __init__(self, spec: AisSourceSpec) -> None:
+        import serial  # pyserial
+
+        self.spec = spec
+        try:
+            self.port = serial.Serial(spec.path, spec.baud, timeout=0)
+        except (serial.SerialException, OSError) as exc:
+            raise LinkError(f"cannot open {spec.path}: {exc}", field="--ais") from exc
+        self.lines = _Lines()
+
+    def poll(self, wall_s: float) -> list[bytes]:
+        try:
+            data = self.port.read(4096)
+        except Exception as exc:
+            log.warning("AIS %s: read failed (%s)", self.spec, exc)
+            return []
+        return self.lines.push(data) if data else []
+
+    def fileno(self) -> int:
+        return self.port.fileno()
+
+    def close(self) -> None:
+        self.port.close()
+
+
+def open_ais_source(spec: AisSourceSpec, replay_speed: float = 1.0):
+    if spec.kind == "udp":
+        return UdpAisSource(spec)
+    if spec.kind == "tcp":
+        return TcpAisSource(spec)
+    if spec.kind == "file":
+        return FileAisSource(spec, replay_speed)
+    return SerialAisSource(spec)
