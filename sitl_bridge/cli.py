@@ -16,6 +16,7 @@ import json
 import logging
 import select
 import signal
+import socket
 import sys
 import time
 from pathlib import Path
@@ -63,6 +64,9 @@ class Sitl:
                                    VesselLimits(b.max_turn_rate_deg_s, b.max_accel_mps2), self.mav, route_m=b.route_m)
         self.traffic = Traffic(scn, self.grid, np.random.default_rng(seed), self.frame, position_noise_m)
         self.t_s = 0.0
+        self.send_ais_vessel = True
+        self.nmea_out = False
+        self.nmea_lines: list[str] = []
         self.boat_track: list = []
         self.grounded = False
 
@@ -84,7 +88,11 @@ class Sitl:
                                     round(s.heading_deg, 2), round(s.speed_mps, 3)])
             self.traffic.record(self.t_s)
         out.extend(self.autopilot.telemetry(self.t_s))
-        out.extend((None, m) for m in self.traffic.reports_due(self.t_s, self.mav))
+        for ship, lat, lon in self.traffic.due(self.t_s):
+            if self.send_ais_vessel:
+                out.append((None, self.traffic.ais_vessel(ship, self.mav, lat, lon)))
+            if self.nmea_out:
+                self.nmea_lines.extend(self.traffic.nmea(ship, lat, lon))
         out.extend(self.autopilot.poll_upload(self.t_s))
         return out
 
@@ -114,6 +122,10 @@ def create_parser() -> argparse.ArgumentParser:
     p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second (default 1)")
     p.add_argument("--seed", type=int, default=0, help="seed of the AIS timing and noise (default 0)")
     p.add_argument("--ais-noise-m", type=float, default=3.0, help="AIS position noise, 1 sigma (default 3 m)")
+    p.add_argument("--ais-nmea", action="append", default=[], metavar="URL",
+                   help="also send the traffic as NMEA !AIVDM sentences over UDP, e.g. udpout:127.0.0.1:10110 "
+                   "(repeatable; OpenCPN and usv-guidance run --ais take them)")
+    p.add_argument("--no-ais-vessel", action="store_true", help="do not send traffic as MAVLink AIS_VESSEL")
     p.add_argument("--max-time-s", type=float, default=None, help="stop after this much simulated time")
     p.add_argument("--record", type=Path, metavar="FILE.json", help="write true tracks and events when stopping")
     p.add_argument("-v", "--verbose", action="count", default=0)
@@ -129,6 +141,14 @@ def main(argv: list[str] | None = None) -> int:
             raise UsvGuidanceError("--speedup must be positive")
         sitl = Sitl(args.scenario, args.seed, args.ais_noise_m)
         endpoints = [parse_endpoint(u) for u in args.out]
+        nmea_targets = []
+        for url in args.ais_nmea:
+            ep = parse_endpoint(url)
+            if ep.kind != "udpout":
+                raise LinkError(f"{url}: NMEA goes out as udpout:HOST:PORT", field="--ais-nmea")
+            nmea_targets.append((ep.host, ep.port))
+        sitl.nmea_out = bool(nmea_targets)
+        sitl.send_ais_vessel = not args.no_ais_vessel
         links = []
         for ep in endpoints:
             if ep.kind not in ("udpin", "udpout"):
@@ -147,6 +167,18 @@ def main(argv: list[str] | None = None) -> int:
     log.info("SITL up: %s, speedup %g, outputs %s", sitl.scenario.name, args.speedup, ", ".join(args.out))
     wall0 = time.monotonic()
     mav = sitl.mav
+    nmea_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM) if nmea_targets else None
+
+    def send_nmea():
+        if nmea_sock is None or not sitl.nmea_lines:
+            return
+        data = ("\r\n".join(sitl.nmea_lines) + "\r\n").encode("ascii")
+        sitl.nmea_lines.clear()
+        for addr in nmea_targets:
+            try:
+                nmea_sock.sendto(data, addr)
+            except OSError:
+                pass
 
     def send(pairs, skip=None, forwarded=False):
         for link, msg in pairs:
@@ -179,6 +211,7 @@ def main(argv: list[str] | None = None) -> int:
                 if not (sitl.t_s + PHYSICS_DT_S <= target_t and steps < 200):
                     break
                 send(sitl.advance())
+                send_nmea()
                 steps += 1
             wait = max(0.0, (sitl.t_s + PHYSICS_DT_S - target_t) / args.speedup)
             select.select([tr.fileno() for tr in links], [], [], min(wait, 0.01))

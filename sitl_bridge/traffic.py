@@ -3,7 +3,9 @@
 Traffic sails by the scenario's guidance (``straight`` or a planner) and sees
 the MAVLink boat as a target. AIS reports come at irregular intervals as class A
 transponders underway send them (uniform 2-10 s, seeded) with Gaussian position
-noise (``position_noise_m``, 3 m by default).
+noise (``position_noise_m``, 3 m by default), as MAVLink AIS_VESSEL and/or as NMEA
+``!AIVDM`` sentences (types 1 and 5), so that OpenCPN or the daemon's ``--ais`` can
+take them.
 """
 
 from __future__ import annotations
@@ -12,13 +14,14 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from pyais import encode_dict
 
 from usv_guidance.daemon.mav import mavlink
 from usv_guidance.geo import LocalFrame
 from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.kinematics import KinematicState, VesselLimits, step
 from usv_guidance.messages import OwnShip, Target
-from usv_guidance.scenario import Scenario, VesselSpec
+from usv_guidance.scenario import KNOT_MPS, Scenario, VesselSpec
 from usv_guidance.sim.world import _guidance_for
 
 
@@ -74,21 +77,22 @@ class Traffic:
             ship.track.append([round(t_s, 3), round(s.east_m, 3), round(s.north_m, 3), round(s.heading_deg, 2),
                                round(s.speed_mps, 3)])
 
-    def reports_due(self, t_s: float, mav) -> list:
-        """AIS_VESSEL messages of every ship whose next report is due."""
+    def due(self, t_s: float) -> list[tuple[Ship, float, float]]:
+        """Ships whose next AIS report is due, each with its reported (noisy) position (lat, lon)."""
         out = []
         for ship in self.ships:
             if t_s < ship.next_report_s or ship.spec.mmsi is None:
                 continue
             ship.next_report_s = t_s + float(self.rng.uniform(*self.interval_s))
-            out.append(self.ais_vessel(ship, mav))
+            s = ship.state
+            e = s.east_m + float(self.rng.normal(0.0, self.noise_m))
+            n = s.north_m + float(self.rng.normal(0.0, self.noise_m))
+            ship.reports = getattr(ship, "reports", 0) + 1
+            out.append((ship, *self.frame.enu2geodetic(e, n)))
         return out
 
-    def ais_vessel(self, ship: Ship, mav):
+    def ais_vessel(self, ship: Ship, mav, lat: float, lon: float):
         s = ship.state
-        e = s.east_m + float(self.rng.normal(0.0, self.noise_m))
-        n = s.north_m + float(self.rng.normal(0.0, self.noise_m))
-        lat, lon = self.frame.enu2geodetic(e, n)
         length = ship.spec.length_m or 20.0
         beam = ship.spec.beam_m or 6.0
         flags = (mavlink.AIS_FLAGS_POSITION_ACCURACY | mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY
@@ -100,6 +104,23 @@ class Traffic:
             min(65534, int(round(s.speed_mps * 100))), 0, mavlink.AIS_NAV_STATUS_UNDER_WAY, mavlink.AIS_TYPE_CARGO,
             bow, int(round(length)) - bow, int(round(beam / 2)), int(round(beam)) - int(round(beam / 2)),
             b"", ship.spec.name.encode("ascii", "replace")[:20], 0, flags)
+
+    def nmea(self, ship: Ship, lat: float, lon: float) -> list[str]:
+        """The same report as NMEA ``!AIVDM`` sentences (pyais): type 1 each time, type 5 (name,
+        dimensions) with the first report and every tenth after, as a class A transponder does."""
+        s = ship.state
+        out = encode_dict({"type": 1, "mmsi": ship.spec.mmsi, "status": 0, "lat": lat, "lon": lon,
+                           "speed": round(s.speed_mps / KNOT_MPS, 1), "course": round(s.heading_deg, 1) % 360,
+                           "heading": int(round(s.heading_deg)) % 360, "accuracy": 1}, radio_channel="A", talker_id="AI", sentence_type="VDM")
+        if ship.reports % 10 == 1:
+            length = ship.spec.length_m or 20.0
+            beam = ship.spec.beam_m or 6.0
+            bow = int(round(length * 0.6))
+            out += encode_dict({"type": 5, "mmsi": ship.spec.mmsi, "shipname": ship.spec.name.upper()[:20],
+                                "to_bow": bow, "to_stern": int(round(length)) - bow, "to_port": int(round(beam / 2)),
+                                "to_starboard": int(round(beam)) - int(round(beam / 2)), "ship_type": 70},
+                               radio_channel="A", talker_id="AI", sentence_type="VDM", seq_id=ship.reports % 10)
+        return out
 
 
 def closest_ship_range_m(ships: list[Ship], east_m: float, north_m: float) -> float:

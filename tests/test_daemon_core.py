@@ -225,3 +225,38 @@ def test_mission_downloaded_from_the_autopilot():
     assert d.mission.speed_mps == pytest.approx(2.5)
     e, n = FRAME.geodetic2enu(*d.mission.waypoints_deg[-1])
     assert (e, n) == pytest.approx((200.0, 400.0), abs=0.05)
+
+
+def test_nmea_and_ais_vessel_reports_of_one_mmsi_make_one_track_sized_by_its_static_report():
+    from pyais import encode_dict
+
+    d = GuidanceDaemon(DaemonConfig(), mission=mission((0, 2000)))
+    drv = Driver(d)
+    drv.run(2.0)
+    d.on_message(ais(257000001, 100.0, 800.0, 180.0, 4.0), 0, drv.t)
+    lat, lon = FRAME.enu2geodetic(100.0, 795.0)
+    line = encode_dict({"type": 1, "mmsi": 257000001, "lat": lat, "lon": lon, "speed": 4.0 / 0.514444,
+                        "course": 180.0, "heading": 180}, talker_id="AI", sentence_type="VDM")[0]
+    for part in encode_dict({"type": 5, "mmsi": 257000001, "shipname": "FERRY", "to_bow": 60, "to_stern": 20,
+                             "to_port": 8, "to_starboard": 8}, talker_id="AI", sentence_type="VDM", seq_id=1):
+        d.on_ais_line(part, drv.t + 0.5)
+    d.on_ais_line(line, drv.t + 1.0)
+    targets = d.tracker.targets(drv.t + 1.0)
+    assert [t.target_id for t in targets] == ["257000001"]
+    assert d.counters["NMEA:updated"] == 1 and d.counters["AIS_VESSEL:created"] == 1
+    assert targets[0].radius_m == pytest.approx(40.0)   # half of the 80 m length widens the safe distance
+    d.on_ais_line("!AIVDO,1,1,,,B>qc:003wk?8mP=18D3Q3wgTiT;T,0*13", drv.t + 1.2)
+    assert d.ais.dropped["own-ship"] == 1 and len(d.tracker.tracks) == 1
+
+
+def test_a_large_ship_is_given_more_room():
+    from usv_guidance.encounters import EncounterBook, EncounterParams
+    from usv_guidance.messages import OwnShip, Target
+
+    own = OwnShip(0, 0, 0, 3.0)
+    small = Target("S", 70.0, 400.0, 180.0, 4.0)             # passes 70 m abeam: clear of m = 50
+    big = Target("B", 70.0, 400.0, 180.0, 4.0, radius_m=45.0)  # a 90 m ship on the same track: not clear
+    book = EncounterBook(EncounterParams(50.0, 60.0))
+    assert book.update(own, [small]) == ([], [])
+    active, events = book.update(own, [big])
+    assert active and events[0].type == "head-on"

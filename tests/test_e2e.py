@@ -175,3 +175,54 @@ def test_fuzzed_socket_keeps_steering(tmp_path, long_run):
         assert gcs.speed_mps > 2.5
     finally:
         s.stop(), d.stop(), gcs.close()
+
+
+def test_traffic_only_as_nmea_over_udp_is_avoided_as_with_ais_vessel(tmp_path):
+    s = run_demo(tmp_path / "nmea", speedup=20.0, echo=lambda *_: None, ais_nmea=True)
+    assert s["ended_because"] == "mission complete" and s["arrived"]
+    for ship in s["ships"]:
+        assert ship["min_separation_m"] >= s["safe_distance_m"], ship
+    said = [e["text"] for e in s["encounters"]]
+    assert "head-on with 257000001: alter to starboard" in said
+    assert any(t.startswith("crossing-give-way with 257000002") for t in said)
+    log = (tmp_path / "nmea" / "daemon.log").read_text()
+    assert "NMEA:updated" in log and "AIS_VESSEL:" not in log   # the tracks came from NMEA alone
+
+
+def test_fuzzed_nmea_source_keeps_the_daemon_steering(tmp_path, long_run):
+    from pyais import encode_dict
+
+    p_d, p_g, p_ais = free_port(), free_port(), free_port()
+    gcs = Gcs(p_g)
+    d = daemon(tmp_path, [p_d], long_run, "--ais", f"udp://127.0.0.1:{p_ais}")
+    s = sitl(tmp_path, long_run, [p_d, p_g], speedup=10.0)
+    rng = random.Random(99)
+    good = encode_dict({"type": 1, "mmsi": 257000001, "lat": 59.9, "lon": 10.7, "speed": 5.0}, talker_id="AI",
+                       sentence_type="VDM")
+    good += encode_dict({"type": 5, "mmsi": 257000001, "shipname": "X"}, talker_id="AI", sentence_type="VDM",
+                        seq_id=2)
+    try:
+        assert gcs.wait_for(lambda: gcs.speed_mps > 2.5, 20), d.output()
+        fuzzer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        end_t = gcs.t_s + 30.0
+        sent = 0
+        while gcs.t_s < end_t:
+            if rng.random() < 0.5:
+                data = bytes(rng.randrange(256) for _ in range(rng.randrange(1, 200)))
+            else:
+                line = list(rng.choice(good))
+                for _ in range(rng.randrange(0, 5)):
+                    line[rng.randrange(len(line))] = chr(rng.randrange(32, 127))
+                data = "".join(line)[: rng.randrange(1, len(line) + 1)].encode()
+            fuzzer.sendto(data, ("127.0.0.1", p_ais))
+            sent += 1
+            if sent % 50 == 0:
+                gcs.pump(0.02)
+        fuzzer.close()
+        assert sent > 1000 and d.alive()
+        gcs.pump(1.0)
+        assert gcs.said("guided: no setpoint") is None
+        assert gcs.speed_mps > 2.5
+    finally:
+        s.stop(), d.stop(), gcs.close()
+    assert "AIS NMEA dropped" in d.output()

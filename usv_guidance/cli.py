@@ -66,6 +66,10 @@ def create_parser() -> argparse.ArgumentParser:
     run.add_argument("--rate-hz", type=float, help="control rate (default 2)")
     run.add_argument("--safe-distance-m", type=float, help="the safe distance m (default 50)")
     run.add_argument("--arm", action="store_true", default=None, help="arm the boat and select GUIDED ourselves")
+    run.add_argument("--ais", action="append", default=[], metavar="SOURCE",
+                     help="NMEA AIS receiver: udp://0.0.0.0:10110, tcp://HOST:PORT, file://REC.nmea or "
+                     "serial:///dev/ttyUSB0[?baud=38400] (repeatable)")
+    run.add_argument("--ais-replay-speed", type=float, default=1.0, help="speed of file:// replays (default 1)")
     run.add_argument("--max-time-s", type=float, help="stop after this many wall-clock seconds")
     run.set_defaults(handler=cmd_run)
 
@@ -85,6 +89,18 @@ def create_parser() -> argparse.ArgumentParser:
     mis.add_argument("--save", type=Path, metavar="OUT.plan", help="write the mission as a QGroundControl .plan")
     mis.set_defaults(handler=cmd_mission)
 
+    ais = sub.add_parser(
+        "ais",
+        help="decode NMEA AIS (!AIVDM) from a file or a live source and list the vessels",
+        description="Decode AIS sentences with pyais and list each vessel (MMSI, name, last position, COG, SOG, "
+        "age, dimensions), with the count of dropped sentences by reason. A file is read whole; a live source "
+        "(udp://, tcp://, serial://) is listened to for --seconds.",
+    )
+    ais.add_argument("source", help="FILE, file://FILE, udp://HOST:PORT, tcp://HOST:PORT or serial://DEVICE")
+    ais.add_argument("--json", action="store_true", help="print JSON")
+    ais.add_argument("--seconds", type=float, default=10.0, help="how long to listen to a live source (default 10)")
+    ais.set_defaults(handler=cmd_ais)
+
     demo = sub.add_parser(
         "demo",
         help="sail the built-in mission: SITL + daemon over UDP, summary, plot and .tlog",
@@ -95,6 +111,8 @@ def create_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out-dir", type=Path, default=Path("demo_out"), help="where to write (default ./demo_out)")
     demo.add_argument("--speedup", type=float, default=10.0, help="simulated seconds per wall second (default 10)")
     demo.add_argument("--scenario", type=Path, help="another scenario with a guidance = \"mavlink\" vessel")
+    demo.add_argument("--ais-nmea", action="store_true",
+                      help="send the traffic as NMEA !AIVDM over UDP to the daemon's --ais, not as AIS_VESSEL")
     demo.set_defaults(handler=cmd_demo)
     return parser
 
@@ -157,8 +175,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = load_config(args.config, rate_hz=args.rate_hz, safe_distance_m=args.safe_distance_m, arm=args.arm,
                          fence_margin_m=args.fence_margin_m)
     mission = mission_from_file(args.mission, config) if args.mission is not None else None
+    from usv_guidance.daemon.ais_sources import open_ais_source, parse_ais_source
+
+    ais = [open_ais_source(parse_ais_source(s), args.ais_replay_speed) for s in args.ais]
     daemon = GuidanceDaemon(config, n_links=len(endpoints), mission=mission)
-    return run(endpoints, daemon, max_wall_s=args.max_time_s)
+    return run(endpoints, daemon, max_wall_s=args.max_time_s, ais_sources=ais)
 
 
 def cmd_mission(args: argparse.Namespace) -> int:
@@ -191,12 +212,73 @@ def cmd_mission(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_ais(args: argparse.Namespace) -> int:
+    import time
+
+    from usv_guidance.ais import AisDecoder, AisPosition, AisStatic
+    from usv_guidance.daemon.ais_sources import open_ais_source, parse_ais_source
+
+    decoder = AisDecoder()
+    vessels: dict[int, dict] = {}
+    src = args.source
+    t0 = time.monotonic()
+    if "://" not in src or src.startswith("file://"):
+        path = Path(src[len("file://"):] if src.startswith("file://") else src)
+        try:
+            lines = path.read_bytes().splitlines()
+        except FileNotFoundError:
+            raise UsvGuidanceError("file not found", source=str(path)) from None
+        except OSError as exc:
+            raise UsvGuidanceError(f"cannot read: {exc.strerror or exc}", source=str(path)) from exc
+        feed = [(line, 0.0) for line in lines]
+    else:
+        source = open_ais_source(parse_ais_source(src))
+        feed = []
+        end = t0 + args.seconds
+        while time.monotonic() < end:
+            now = time.monotonic()
+            feed.extend((line, now - t0) for line in source.poll(now))
+            time.sleep(0.02)
+        source.close()
+    t_end = max((t for _, t in feed), default=0.0)
+    for line, t in feed:
+        for r in decoder.feed(line):
+            v = vessels.setdefault(r.mmsi, {"mmsi": r.mmsi, "name": None, "lat": None, "lon": None, "cog_deg": None,
+                                            "sog_mps": None, "length_m": None, "beam_m": None, "age_s": None,
+                                            "positions": 0})
+            if isinstance(r, AisPosition):
+                v.update(lat=r.lat_deg, lon=r.lon_deg, cog_deg=r.cog_deg, sog_mps=r.sog_mps, _t=t)
+                v["positions"] += 1
+            elif isinstance(r, AisStatic):
+                v.update({k: val for k, val in (("name", r.name), ("length_m", r.length_m), ("beam_m", r.beam_m))
+                          if val is not None})
+    decoder.flush()
+    for v in vessels.values():
+        if "_t" in v:
+            v["age_s"] = round(t_end - v.pop("_t"), 1)
+    listing = sorted(vessels.values(), key=lambda v: v["mmsi"])
+    if args.json:
+        print(json.dumps({"vessels": listing, "decoded": dict(decoder.counts), "dropped": dict(decoder.dropped)},
+                         indent=1))
+        return 0
+    print(f"{len(listing)} vessels from {src}")
+    print(f"  {'MMSI':>9}  {'name':<20} {'lat':>10} {'lon':>11} {'COG':>5} {'SOG m/s':>7} {'age s':>6}  size")
+    for v in listing:
+        fmt = (lambda x, f: f.format(x) if x is not None else "-")
+        size = f"{v['length_m']:.0f} x {v['beam_m']:.0f} m" if v["length_m"] and v["beam_m"] else "-"
+        print(f"  {v['mmsi']:>9}  {(v['name'] or '-'):<20} {fmt(v['lat'], '{:.5f}'):>10} {fmt(v['lon'], '{:.5f}'):>11} "
+              f"{fmt(v['cog_deg'], '{:.0f}'):>5} {fmt(v['sog_mps'], '{:.1f}'):>7} {fmt(v['age_s'], '{:.0f}'):>6}  {size}")
+    print(f"decoded: {dict(decoder.counts)}")
+    print(f"dropped: {dict(decoder.dropped) or 'none'}")
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     from usv_guidance.demo import run_demo
 
     if not args.speedup > 0:
         raise UsvGuidanceError("--speedup must be positive")
-    s = run_demo(args.out_dir, speedup=args.speedup, scenario=args.scenario)
+    s = run_demo(args.out_dir, speedup=args.speedup, scenario=args.scenario, ais_nmea=args.ais_nmea)
     print(f"ended: {s['ended_because']} after {s['t_end_s']:.0f} s simulated; "
           f"{'ARRIVED' if s['arrived'] else 'NOT arrived'} ({s['distance_to_goal_m']:.0f} m from the last waypoint)"
           f"{'; GROUNDED' if s['grounded'] else ''}")

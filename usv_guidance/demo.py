@@ -103,7 +103,9 @@ def plot_record(record: dict, scenario_path: Path, summary: dict, out_png: Path)
 
 
 def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = None, scenario: Path | None = None,
-             plot: bool = True, echo=print, fence_margin_m: float = 20.0) -> dict:
+             plot: bool = True, echo=print, fence_margin_m: float = 20.0, ais_nmea: bool = False) -> dict:
+    """Run the demo; with ``ais_nmea`` the traffic goes only as NMEA over UDP (no AIS_VESSEL),
+    to the daemon's ``--ais udp://`` source, as from a receiver beside the autopilot."""
     from usv_guidance.daemon.mav import mavutil
 
     scenario = scenario or demo_scenario_path()
@@ -126,6 +128,10 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     daemon_cmd = [sys.executable, "-m", "usv_guidance.cli", "run", "--connect", f"udpin:127.0.0.1:{p_daemon}",
                   "--mission", str(mission), "--arm", "--safe-distance-m", str(scn.safe_distance_m),
                   "--fence-margin-m", str(fence_margin_m)]
+    if ais_nmea:
+        p_ais = free_udp_port()
+        sitl_cmd += ["--no-ais-vessel", "--ais-nmea", f"udpout:127.0.0.1:{p_ais}"]
+        daemon_cmd += ["--ais", f"udp://127.0.0.1:{p_ais}"]
     echo(f"starting the SITL (x{speedup:g}) and the daemon on 127.0.0.1:{p_daemon}; ground-station stream on "
          f"127.0.0.1:{p_gcs} -> {tlog_path}")
     with open(log_daemon, "w") as ld, open(log_sitl, "w") as ls:

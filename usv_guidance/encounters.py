@@ -21,6 +21,8 @@ Choices beyond the paper, as a seaman would expect them:
   "past and clear" (Rule 13(d)): resuming the course to its waypoint would not
   bring the target under m again. Without that, an overtaking vessel that turns
   back toward its goal becomes a crossing vessel at close quarters.
+* A target's known size (AIS dimensions) widens its safety domain: ranges and
+  closest approaches are measured to its hull's edge (``Target.radius_m``).
 * A stand-on vessel (crossing stand-on, overtaken) keeps course and speed; if the
   predicted closest approach is still under m within ``rule17_tcpa_s`` of it, the
   give-way vessel has not acted in time and the own ship acts by Rule 17:
@@ -92,7 +94,9 @@ def _geometry_arrays(own: OwnShip, targets: Sequence[Target]):
     cpa, tcpa = cpa_tcpa(rx, ry, vx, vy)
     with np.errstate(invalid="ignore", divide="ignore"):
         closing = np.where(rng > 0, -(rx * vx + ry * vy) / np.where(rng > 0, rng, 1.0), 0.0)
-    return rng, np.atleast_1d(cpa), np.atleast_1d(tcpa), closing
+    # a target's hull widens its safety domain: ranges are measured to its edge
+    radius = np.fromiter((t.radius_m for t in targets), float, len(targets))
+    return rng - radius, np.atleast_1d(cpa) - radius, np.atleast_1d(tcpa), closing
 
 
 def targets_geometry(own: OwnShip, targets: Sequence[Target]) -> list[TargetGeometry]:

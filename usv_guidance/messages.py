@@ -26,6 +26,7 @@ class Target:
     cog_deg: float
     sog_mps: float
     mmsi: int | None = None
+    radius_m: float = 0.0   # half the hull's larger dimension, when known: added to the safe distance
 
 
 @dataclass(frozen=True)

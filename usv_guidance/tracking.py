@@ -179,7 +179,8 @@ class Tracker:
             e, n = x[0] + x[2] * dt, x[1] + x[3] * dt  # predicted without touching the filter
             sog = math.hypot(x[2], x[3])
             cog = float(bearing_deg(float(x[2]), float(x[3]))) if sog > 1e-6 else 0.0
-            out.append(Target(tid, float(e), float(n), cog, float(sog), track.mmsi))
+            size = max(track.length_m or 0.0, track.beam_m or 0.0)
+            out.append(Target(tid, float(e), float(n), cog, float(sog), track.mmsi, 0.5 * size))
         return out
 
     def _count(self, reason: str) -> str:

@@ -127,6 +127,10 @@ class GuidanceDaemon:
         self._last_setpoint: tuple[float, float] | None = None
         self._fresh_fix = False
         self.last_mode = ""
+        from usv_guidance.ais import AisDecoder
+
+        self.ais = AisDecoder()
+        self._ais_static: dict[int, tuple[float | None, float | None]] = {}
 
     # --- input ------------------------------------------------------------------
     def on_message(self, msg, link: int, wall_s: float) -> None:
@@ -197,6 +201,31 @@ class GuidanceDaemon:
             log.info("command %d: result %d", msg.command, msg.result)
         elif kind == "STATUSTEXT":
             log.info("autopilot says: %s", msg.text)
+
+    def on_ais_line(self, line, wall_s: float) -> None:
+        """One NMEA line from an AIS receiver (``!AIVDM``): same tracker as AIS_VESSEL, keyed by MMSI."""
+        from usv_guidance.ais import AisPosition, AisStatic
+
+        try:
+            reports = self.ais.feed(line)
+        except Exception:
+            self.counters["nmea-handler-error"] += 1
+            log.debug("NMEA handler error", exc_info=True)
+            return
+        for r in reports:
+            if isinstance(r, AisStatic):
+                self._ais_static[r.mmsi] = (r.length_m, r.beam_m)
+                self.tracker.set_static(str(r.mmsi), length_m=r.length_m, beam_m=r.beam_m)
+                self.counters["NMEA:static"] += 1
+            elif isinstance(r, AisPosition):
+                if self.frame is None:
+                    self.counters["NMEA:no-frame-yet"] += 1
+                    continue
+                e, n = self.frame.geodetic2enu(r.lat_deg, r.lon_deg)
+                length, beam = self._ais_static.get(r.mmsi, (None, None))
+                outcome = self.tracker.update(Report(str(r.mmsi), self.clock.now_s(wall_s), e, n, r.cog_deg,
+                                                     r.sog_mps, r.mmsi, length, beam))
+                self.counters[f"NMEA:{outcome}"] += 1
 
     # --- output -----------------------------------------------------------------
     def say(self, text: str, severity: str = "info") -> None:

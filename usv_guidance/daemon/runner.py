@@ -16,7 +16,7 @@ log = logging.getLogger("usv_guidance.daemon")
 
 
 def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Event | None = None,
-        max_wall_s: float | None = None) -> int:
+        max_wall_s: float | None = None, ais_sources=()) -> int:
     transports = [open_transport(ep) for ep in endpoints]
     log.info("listening on %s", ", ".join(str(ep) for ep in endpoints))
     stop = stop or threading.Event()
@@ -40,6 +40,14 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                     if got_position is None and msg.get_type() == "GLOBAL_POSITION_INT":
                         got_position = time.monotonic()
                     daemon.on_message(msg, i, now)
+            for src in ais_sources:
+                try:
+                    lines = src.poll(now)
+                except Exception:
+                    daemon.counters["ais-source-error"] += 1
+                    lines = []
+                for line in lines:
+                    daemon.on_ais_line(line, now)
             t_tick = time.monotonic()
             outgoing = daemon.tick(t_tick)
             took = time.monotonic() - t_tick
@@ -55,7 +63,7 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                 if got_position is not None and msg.get_type() == "SET_POSITION_TARGET_GLOBAL_INT":
                     latencies_ms.append((time.monotonic() - got_position) * 1000.0)
                     got_position = None
-            fds = [tr.fileno() for tr in transports if tr.fileno() >= 0]
+            fds = [x.fileno() for x in (*transports, *ais_sources) if x.fileno() >= 0]
             if fds:
                 select.select(fds, [], [], 0.005)
             else:
@@ -63,8 +71,10 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     except KeyboardInterrupt:
         pass
     finally:
-        for tr in transports:
+        for tr in (*transports, *ais_sources):
             tr.close()
+        if daemon.ais.dropped:
+            log.info("AIS NMEA dropped: %s", dict(daemon.ais.dropped))
         if daemon.counters:
             log.info("ignored or counted: %s", dict(daemon.counters))
         if latencies_ms:

@@ -133,7 +133,7 @@ class LsdaApf(Planner):
         for t in targets:
             tve, tvn = velocity_en(t.cog_deg, t.sog_mps)
             cpa, _ = cpa_tcpa(t.east_m - own.east_m, t.north_m - own.north_m, tve - speed_mps * sin, tvn - speed_mps * cos)
-            min_cpa = np.minimum(min_cpa, cpa)
+            min_cpa = np.minimum(min_cpa, cpa - t.radius_m)  # to the edge of its hull
         return min_cpa
 
     def _recently_passed(self, own: OwnShip, targets: Sequence[Target], events) -> list[Target]:

@@ -1,0 +1,79 @@
+"""AIS sources: file replay with its timing, UDP datagrams, TCP that reconnects."""
+
+import socket
+import threading
+import time
+
+import pytest
+
+from usv_guidance.daemon.ais_sources import (
+    FileAisSource,
+    LinkError,
+    TcpAisSource,
+    UdpAisSource,
+    parse_ais_source,
+)
+from usv_guidance.demo import free_udp_port
+
+
+def test_source_strings():
+    assert str(parse_ais_source("udp://0.0.0.0:10110")) == "udp://0.0.0.0:10110"
+    assert parse_ais_source("serial:///dev/ttyUSB0?baud=4800").baud == 4800
+    assert parse_ais_source("file:///tmp/x.nmea").path == "/tmp/x.nmea"
+    for bad in ("udp://host", "http://x:1", "serial://", "udp://h:70000"):
+        with pytest.raises(LinkError):
+            parse_ais_source(bad)
+
+
+def test_file_replay_keeps_the_recorded_timing(tmp_path):
+    p = tmp_path / "rec.nmea"
+    p.write_text("\\c:1000*00\\!A\n\\c:1002*00\\!B\n\\c:1010*00\\!C\n!D\n")
+    src = FileAisSource(parse_ais_source(f"file://{p}"), replay_speed=2.0)
+    assert src.poll(100.0) == [b"\\c:1000*00\\!A"]
+    assert src.poll(100.9) == []
+    assert src.poll(101.0) == [b"\\c:1002*00\\!B"]          # 2 s recorded = 1 s at x2
+    assert src.poll(105.0) == [b"\\c:1010*00\\!C"]
+    assert src.poll(105.06) == [b"!D"]                    # untagged: 0.1 s after the previous
+    assert src.finished
+
+
+def test_udp_source_splits_datagrams_into_lines():
+    port = free_udp_port()
+    src = UdpAisSource(parse_ais_source(f"udp://127.0.0.1:{port}"))
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.sendto(b"!AIVDM,1\r\n!AIVDM,2\r\n", ("127.0.0.1", port))
+        s.sendto(b"!AIVDM,3", ("127.0.0.1", port))
+    time.sleep(0.05)
+    assert src.poll(0.0) == [b"!AIVDM,1", b"!AIVDM,2", b"!AIVDM,3"]
+    src.close()
+
+
+def test_tcp_source_reconnects_when_the_peer_goes_away():
+    server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    server.bind(("127.0.0.1", 0))
+    server.listen(2)
+    port = server.getsockname()[1]
+    served = []
+
+    def serve():
+        for k in range(2):
+            conn, _ = server.accept()
+            conn.sendall(f"!AIVDM,line{k}\r\n".encode())
+            time.sleep(0.1)
+            conn.close()
+            served.append(k)
+
+    th = threading.Thread(target=serve, daemon=True)
+    th.start()
+    src = TcpAisSource(parse_ais_source(f"tcp://127.0.0.1:{port}"))
+    got = []
+    t = 0.0
+    deadline = time.monotonic() + 10
+    while len(got) < 2 and time.monotonic() < deadline:
+        got += src.poll(t)
+        t += 0.5
+        time.sleep(0.05)
+    assert got == [b"!AIVDM,line0", b"!AIVDM,line1"]
+    src.close()
+    server.close()
