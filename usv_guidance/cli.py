@@ -101,6 +101,27 @@ def create_parser() -> argparse.ArgumentParser:
     ais.add_argument("--seconds", type=float, default=10.0, help="how long to listen to a live source (default 10)")
     ais.set_defaults(handler=cmd_ais)
 
+    ev = sub.add_parser(
+        "evaluate",
+        help="run a suite of scenarios (paper, imazu, random or a folder) and report metrics and COLREGS compliance",
+        description="Run every scenario of a suite in the simulator, in parallel, and report collisions, near "
+        "misses, minimum separation, arrival, time, path efficiency, inflection points, cost (Eq. 15) and the "
+        "COLREGS compliance of each encounter. Writes results.csv, results.json, summary plots and (unless "
+        "--no-plots) a plot per scenario to --out. Exit 0 when the suite ran, whatever its outcome.",
+    )
+    ev.add_argument("suite", help="paper | imazu | random | a folder of scenario files (.toml)")
+    ev.add_argument("--planner", choices=["lsda-apf", "apf"], help="replace the guidance of every guided vessel")
+    ev.add_argument("--workers", type=int, default=None, help="processes on this machine (default: one per core)")
+    ev.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster, e.g. tcp://10.0.0.5:8786")
+    ev.add_argument("--out", type=Path, help="where to write (default ./eval_out/SUITE)")
+    ev.add_argument("--seed", type=int, default=1, help="random suite: the seed (default 1)")
+    ev.add_argument("--count", type=int, default=100, help="random suite: how many scenarios (default 100)")
+    ev.add_argument("--kind", default="mixed", help="random suite: mixed (default), head-on, crossing-starboard, "
+                    "crossing-port, overtaking or overtaken")
+    ev.add_argument("--obstacles", action="store_true", help="random suite: add islets off the own track")
+    ev.add_argument("--no-plots", action="store_true", help="no plot per scenario (the summary plots are written)")
+    ev.set_defaults(handler=cmd_evaluate)
+
     demo = sub.add_parser(
         "demo",
         help="sail the built-in mission: SITL + daemon over UDP, summary, plot and .tlog",
@@ -270,6 +291,77 @@ def cmd_ais(args: argparse.Namespace) -> int:
               f"{fmt(v['cog_deg'], '{:.0f}'):>5} {fmt(v['sog_mps'], '{:.1f}'):>7} {fmt(v['age_s'], '{:.0f}'):>6}  {size}")
     print(f"decoded: {dict(decoder.counts)}")
     print(f"dropped: {dict(decoder.dropped) or 'none'}")
+    return 0
+
+
+def suite_specs(args: argparse.Namespace) -> list[dict]:
+    import tomllib
+    from importlib import resources
+
+    from usv_guidance.eval.imazu import imazu_scenarios
+    from usv_guidance.eval.random_suite import TYPES, random_scenarios
+    from usv_guidance.scenario import ScenarioError, parse_scenario
+
+    if args.suite == "imazu":
+        return imazu_scenarios()
+    if args.suite == "random":
+        if args.kind != "mixed" and args.kind not in TYPES:
+            raise UsvGuidanceError(f"--kind must be mixed or one of {', '.join(TYPES)}, not {args.kind!r}")
+        if args.count < 1:
+            raise UsvGuidanceError("--count must be at least 1")
+        return random_scenarios(args.count, args.seed, args.kind, args.obstacles)
+    folder = Path(str(resources.files("usv_guidance") / "data" / "scenarios")) if args.suite == "paper" else Path(args.suite)
+    if not folder.is_dir():
+        raise UsvGuidanceError("not paper, imazu, random or a folder of scenario files", source=str(folder))
+    specs = []
+    for path in sorted(folder.glob("*.toml")):
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise ScenarioError(f"not valid TOML: {exc}", source=str(path)) from exc
+        parse_scenario(data, source=str(path))  # refuse a bad file now, naming it
+        data.setdefault("name", path.stem)
+        specs.append(data)
+    if not specs:
+        raise UsvGuidanceError("holds no scenario files (.toml)", source=str(folder))
+    return specs
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    import os
+    import time
+
+    from usv_guidance.eval.report import rows_of, summary, table, write
+    from usv_guidance.eval.runner import run_suite
+
+    specs = suite_specs(args)
+    out = args.out or Path("eval_out") / (args.suite if args.suite in ("paper", "imazu", "random") else Path(args.suite).name)
+    workers = args.workers or os.cpu_count() or 1
+    plot_dir = None
+    if not args.no_plots:
+        plot_dir = out / "scenarios"
+        plot_dir.mkdir(parents=True, exist_ok=True)
+    where = f"the Dask cluster at {args.scheduler}" if args.scheduler else f"{workers} worker process(es)"
+    print(f"evaluating {len(specs)} scenarios of {args.suite} on {where}", file=sys.stderr)
+    t0 = time.monotonic()
+    try:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(specs), unit="run", file=sys.stderr, disable=None)
+        results = run_suite(specs, planner=args.planner, workers=workers, scheduler=args.scheduler,
+                            plot_dir=str(plot_dir) if plot_dir else None,
+                            progress=lambda done, total: bar.update(1))
+        bar.close()
+    except OSError as exc:
+        raise UsvGuidanceError(f"cannot reach the scheduler: {exc}", source=args.scheduler) from exc
+    wall = time.monotonic() - t0
+    rows = rows_of(results)
+    s = summary(rows)
+    s["wall_time_s"] = round(wall, 3)
+    print(table(rows, s))
+    print(f"collision rate {s['collision_rate']:.3f}; wall time {wall:.1f} s")
+    written = write(out, results, s)
+    print(f"wrote {', '.join(str(p) for p in written)}")
     return 0
 
 

@@ -53,7 +53,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from usv_guidance.colregs import Action, cpa_tcpa
+from usv_guidance.colregs import Action, EncounterType, cpa_tcpa, relative_bearing_deg
 from usv_guidance.encounters import EncounterBook
 from usv_guidance.fields import attractive_potential, goal_weighted_repulsive_potential, lsda_total_potential, virtual_potential
 from usv_guidance.geometry import bearing_deg, velocity_en, wrap_deg_180
@@ -344,7 +344,13 @@ class LsdaApf(Planner):
         # encounter whose closest approach is still ahead; once it has passed, any
         # heading that keeps the target beyond m will do (returning toward the goal)
         approaching = [(e, g) for e, g in give_way if g.tcpa_s > 0]
-        rel = [wrap_deg_180(ring.headings_deg - e.ref_heading_deg) for e, _ in approaching]
+        # Rule 17(c) forbids turning to port for a vessel on the own port side; for one on the
+        # starboard side (a ship overtaking from the starboard quarter, say) a starboard turn
+        # would run into her, so that encounter leaves the side free and the widest CPA decides
+        bound = [e for e, g in approaching
+                 if not (e.action is Action.RULE17 and 0.0 < relative_bearing_deg(
+                     own.east_m, own.north_m, own.heading_deg, g.target.east_m, g.target.north_m) < 180.0)]
+        rel = [wrap_deg_180(ring.headings_deg - e.ref_heading_deg) for e in bound]
         window = np.ones_like(ring.free)
         for lo in (cfg.min_alteration_deg, 0.0):
             window = np.ones_like(ring.free)
@@ -395,8 +401,11 @@ class LsdaApf(Planner):
                 return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "blocked",
                             summary + "; no free heading", False, math.nan, tuple(events))
             best = int(np.argmax(np.where(pool, min_cpa, -np.inf)))
-            speed = 0.5 * cruise
-            reason = summary + f"; no heading clears by {m:.1f} m: slow down"
+            if any(e.type is EncounterType.OVERTAKEN for e, _ in active):
+                reason = summary + f"; no heading clears by {m:.1f} m: widest-clearing heading at full speed"
+            else:  # slowing gives the target time to pass ahead ("starboard or slow")
+                speed = 0.5 * cruise
+                reason = summary + f"; no heading clears by {m:.1f} m: slow down"
         heading = float(ring.headings_deg[best])
         for enc, _ in approaching:
             enc.avoid_heading_deg = heading

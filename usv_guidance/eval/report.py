@@ -1,0 +1,122 @@
+"""Reports of a suite: the table on the terminal, results.csv, results.json, summary plots."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections import defaultdict
+from pathlib import Path
+
+CSV_FIELDS = ["scenario", "vessel", "planner", "targets", "collided", "grounded", "near_miss", "min_separation_m",
+              "t_min_separation_s", "reached_goal", "time_s", "path_length_m", "straight_length_m", "path_efficiency",
+              "inflection_points", "cost", "encounter_count", "compliant", "description"]
+
+
+def rows_of(results: list[dict]) -> list[dict]:
+    return [row for r in results for row in r["rows"]]
+
+
+def summary(rows: list[dict]) -> dict:
+    n = len(rows)
+    enc = [e for r in rows for e in r["encounters"]]
+    by_type: dict = defaultdict(lambda: {"encounters": 0, "compliant": 0, "runs_ok": 0, "runs": 0})
+    for r in rows:
+        kinds = {e["type"] for e in r["encounters"]} or {"none"}
+        ok = r["reached_goal"] and not r["collided"]
+        for k in kinds:
+            by_type[k]["runs"] += 1
+            by_type[k]["runs_ok"] += int(ok)
+    for e in enc:
+        by_type[e["type"]]["encounters"] += 1
+        by_type[e["type"]]["compliant"] += int(e["compliant"])
+    seps = [r["min_separation_m"] for r in rows if r["min_separation_m"] is not None]
+    return {
+        "runs": n, "collisions": sum(r["collided"] for r in rows), "collision_rate": (sum(r["collided"] for r in rows) / n) if n else 0.0,
+        "near_misses": sum(r["near_miss"] for r in rows), "reached_goal": sum(r["reached_goal"] for r in rows),
+        "encounters": len(enc), "compliant": sum(e["compliant"] for e in enc),
+        "min_separation_m": min(seps) if seps else None, "by_type": dict(by_type),
+    }
+
+
+def table(rows: list[dict], s: dict) -> str:
+    lines = [f"{'scenario':<22} {'tgt':>3} {'result':<10} {'min sep m':>9} {'eff':>5} {'time s':>7} {'COLREGS':>8}"]
+    for r in rows:
+        res = "COLLISION" if r["collided"] else ("arrived" if r["reached_goal"] else "NOT ARRIVED")
+        if r["near_miss"] and not r["collided"]:
+            res += "*"
+        sep = f"{r['min_separation_m']:.0f}" if r["min_separation_m"] is not None else "-"
+        eff = f"{r['path_efficiency']:.2f}" if r["path_efficiency"] else "-"
+        colregs = f"{r['compliant']}/{r['encounter_count']}"
+        lines.append(f"{r['scenario']:<22} {r['targets']:>3} {res:<10} {sep:>9} {eff:>5} {r['time_s'] or 0:>7.0f} "
+                     f"{colregs:>8}")
+    lines.append(f"{s['runs']} runs: {s['collisions']} collisions (rate {s['collision_rate']:.3f}), "
+                 f"{s['near_misses']} near misses (* under the safe distance), {s['reached_goal']} reached the goal, "
+                 f"{s['compliant']}/{s['encounters']} encounters COLREGS-compliant")
+    return "\n".join(lines)
+
+
+def write(out: Path, results: list[dict], s: dict) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    rows = rows_of(results)
+    with open(out / "results.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+    (out / "results.json").write_text(json.dumps({"summary": s, "runs": rows}, indent=1, default=_json))
+    return [out / "results.csv", out / "results.json", *plots(out, rows, s)]
+
+
+def _json(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return str(x)
+
+
+def plots(out: Path, rows: list[dict], s: dict) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    kinds = sorted(s["by_type"])
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
+    rate = [s["by_type"][k]["runs_ok"] / max(1, s["by_type"][k]["runs"]) for k in kinds]
+    comp = [s["by_type"][k]["compliant"] / max(1, s["by_type"][k]["encounters"]) if s["by_type"][k]["encounters"]
+            else float("nan") for k in kinds]
+    x = range(len(kinds))
+    ax.bar([i - 0.2 for i in x], rate, 0.4, label="runs arrived without collision")
+    ax.bar([i + 0.2 for i in x], comp, 0.4, label="encounters COLREGS-compliant")
+    ax.set_xticks(list(x), kinds, rotation=20, fontsize=8)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("fraction")
+    ax.set_title("success and compliance by encounter type", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "success_by_type.png")
+    plt.close(fig)
+    paths.append(out / "success_by_type.png")
+    seps = [r["min_separation_m"] for r in rows if r["min_separation_m"] is not None]
+    safe = rows[0]["safe_distance_m"] if rows else 0.0
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
+    ax.hist(seps, bins=30, color="tab:blue")
+    ax.axvline(safe, color="tab:red", ls="--", label=f"safe distance {safe:.0f} m")
+    ax.set_xlabel("minimum separation [m]")
+    ax.set_ylabel("runs")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "min_separation.png")
+    plt.close(fig)
+    paths.append(out / "min_separation.png")
+    effs = [r["path_efficiency"] for r in rows if r["path_efficiency"]]
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
+    ax.hist(effs, bins=30, color="tab:green")
+    ax.set_xlabel("path length / straight-line length")
+    ax.set_ylabel("runs")
+    fig.tight_layout()
+    fig.savefig(out / "path_efficiency.png")
+    plt.close(fig)
+    paths.append(out / "path_efficiency.png")
+    return paths
