@@ -1,0 +1,109 @@
+"""Evaluation suites: paper and Imazu in full, 200 random encounters, Dask equals local."""
+
+import csv
+import json
+
+import pytest
+
+from usv_guidance.cli import main
+from usv_guidance.eval.imazu import cases, imazu_scenarios
+from usv_guidance.eval.random_suite import random_scenarios
+from usv_guidance.eval.runner import run_suite
+from usv_guidance.scenario import parse_scenario
+
+
+def load(out):
+    return json.loads((out / "results.json").read_text())
+
+
+def test_imazu_table_has_the_22_published_cases_with_their_repeats():
+    c = cases()
+    assert sorted(c) == list(range(1, 23))
+    assert c[5] == c[8] and c[15] == c[22]
+    assert [len(c[k]) for k in (1, 5, 13)] == [1, 2, 3]
+    for spec in imazu_scenarios():
+        scn = parse_scenario(spec)
+        own = scn.vessels[0]
+        for t in scn.vessels[1:]:  # holding course and speed, every ship reaches (0, 0) with the own ship
+            import math
+
+            t_own = abs(own.start_m[1]) / own.speed_mps
+            ve = t.speed_mps * math.sin(math.radians(t.heading_deg))
+            vn = t.speed_mps * math.cos(math.radians(t.heading_deg))
+            at = (t.start_m[0] + ve * t_own, t.start_m[1] + vn * t_own)
+            assert math.hypot(*at) < 60.0, (scn.name, t.name, at)
+
+
+@pytest.mark.parametrize("suite", ["paper", "imazu"])
+def test_paper_and_imazu_suites_no_collision_every_own_ship_arrives(suite, tmp_path, capsys):
+    out = tmp_path / suite
+    assert main(["evaluate", suite, "--out", str(out), "--workers", "2", "--no-plots"]) == 0
+    data = load(out)
+    s = data["summary"]
+    assert s["collisions"] == 0 and s["runs"] == len(data["runs"]) > 0
+    assert all(r["reached_goal"] for r in data["runs"])
+    assert s["encounters"] > 0
+    for r in data["runs"]:
+        for e in r["encounters"]:   # compliance is reported for every encounter
+            assert isinstance(e["compliant"], bool) and e["detail"]
+    with open(out / "results.csv") as fh:
+        assert len(list(csv.DictReader(fh))) == len(data["runs"])
+    for name in ("success_by_type.png", "min_separation.png", "path_efficiency.png"):
+        assert (out / name).read_bytes()[:4] == b"\x89PNG"
+    assert "collision rate 0.000" in capsys.readouterr().out
+
+
+def test_random_200_seed_1_no_collision_in_single_target_encounters(tmp_path, capsys):
+    out = tmp_path / "random"
+    assert main(["evaluate", "random", "--count", "200", "--seed", "1", "--out", str(out), "--workers", "2",
+                 "--no-plots"]) == 0
+    printed = capsys.readouterr().out
+    assert "collision rate" in printed
+    runs = load(out)["runs"]
+    assert len(runs) == 200
+    single = [r for r in runs if r["targets"] == 1]
+    assert len(single) > 20
+    assert sum(r["collided"] for r in single) == 0
+    assert all(r["reached_goal"] for r in single)
+
+
+def test_random_suites_are_reproducible_and_put_targets_on_collision_courses():
+    a, b = random_scenarios(20, seed=7), random_scenarios(20, seed=7)
+    assert a == b and a != random_scenarios(20, seed=8)
+    for kind in ("head-on", "crossing-starboard", "crossing-port", "overtaking", "overtaken"):
+        specs = random_scenarios(5, seed=3, kind=kind)
+        for spec in specs:
+            own = spec["vessel"][0]
+            (t,) = spec["vessel"][1:]
+            import math
+
+            # both holding course and speed, the closest approach is under the collision distance
+            v = own["speed_mps"]
+            best = min(math.hypot(t["start_m"][0] + t["speed_mps"] * s * math.sin(math.radians(t["heading_deg"])),
+                                  t["start_m"][1] + t["speed_mps"] * s * math.cos(math.radians(t["heading_deg"]))
+                                  - (own["start_m"][1] + v * s)) for s in range(0, 2000, 2))
+            assert best < spec["collision_distance_m"]
+
+
+def test_scenario_plots_and_a_folder_suite(tmp_path):
+    folder = tmp_path / "suite"
+    folder.mkdir()
+    from conftest import SCENARIOS
+
+    for name in ("crossing", "head_on"):
+        (folder / f"{name}.toml").write_text((SCENARIOS / f"{name}.toml").read_text())
+    out = tmp_path / "out"
+    assert main(["evaluate", str(folder), "--out", str(out), "--workers", "1"]) == 0
+    assert {p.name for p in (out / "scenarios").iterdir()} == {"crossing.png", "head-on.png"}
+    (folder / "bad.toml").write_text("name = 'x'\nwat = 1\n")
+    assert main(["evaluate", str(folder), "--out", str(out)]) == 2
+
+
+def test_dask_cluster_gives_the_local_results_result_for_result():
+    distributed = pytest.importorskip("dask.distributed")
+    specs = random_scenarios(6, seed=11)
+    local = run_suite(specs, workers=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  host="127.0.0.1") as cluster:
+        remote = run_suite(specs, scheduler=cluster.scheduler_address)
+    assert json.dumps(remote, sort_keys=True, default=str) == json.dumps(local, sort_keys=True, default=str)
