@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 from usv_guidance.daemon.mav import mavlink, mavutil
+from usv_guidance.demo import free_udp_port as free_port  # noqa: F401  (the tests import it from here)
 
 LONG_RUN = """
 name = "long-run"
@@ -32,12 +32,6 @@ guidance = "mavlink"
 max_turn_rate_deg_s = 20.0
 max_accel_mps2 = 0.5
 """
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class Proc:

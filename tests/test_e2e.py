@@ -7,7 +7,7 @@ import threading
 import pytest
 from e2e import LONG_RUN, Gcs, daemon, free_port, set_position_stream, sitl
 
-from usv_guidance.daemon.mav import encoder, mavlink
+from usv_guidance.daemon.mav import encoder
 from usv_guidance.demo import demo_scenario_path, run_demo
 
 pytestmark = pytest.mark.slow

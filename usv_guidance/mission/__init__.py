@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from usv_guidance.mission.model import Circle, Fences, Item, Mission, MissionError, RoutePoint
+from usv_guidance.mission.model import Circle, Fences, Item, Mission, MissionError, RoutePoint, read_mission_text
 from usv_guidance.mission.qgc_plan import load_plan, parse_plan, save_plan
 from usv_guidance.mission.wpl import load_wpl, parse_wpl
 
@@ -14,14 +14,7 @@ def load_mission(path: str | Path) -> Mission:
     """A ``.plan`` (JSON) or a ``QGC WPL 110`` file, told apart by content (a ``.plan`` name
     is always read as JSON, so that a broken one says what is wrong with its JSON)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise MissionError("file not found", source=str(path)) from None
-    except IsADirectoryError:
-        raise MissionError("is a folder, not a mission file", source=str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MissionError(f"cannot read: {exc}", source=str(path)) from exc
+    text = read_mission_text(path)
     head = text.lstrip()[:20]
     if head.startswith("{") or path.suffix.lower() == ".plan":
         return parse_plan(text, str(path))

@@ -27,6 +27,27 @@ class MissionError(UsvGuidanceError):
     """A mission file is malformed or describes something a boat cannot do."""
 
 
+def read_mission_text(path) -> str:
+    """A mission file's text; a missing or unreadable file is a MissionError naming it."""
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        return path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise MissionError("file not found", source=str(path)) from None
+    except IsADirectoryError:
+        raise MissionError("is a folder, not a mission file", source=str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MissionError(f"cannot read: {exc}", source=str(path)) from exc
+
+
+def skipped_command_warnings(items) -> list[str]:
+    """One warning for each item a boat does not act on (takeoff, camera, mount...)."""
+    return [f"item {k + 1}: {C.name(it.command)} has no meaning on a boat: skipped"
+            for k, it in enumerate(items) if it.command not in C.MEANINGFUL]
+
+
 @dataclass(frozen=True)
 class Item:
     """A mission item as MAVLink carries it (lat/lon in degrees; NaN where a param is unset)."""

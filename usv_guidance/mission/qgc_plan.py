@@ -20,7 +20,7 @@ import math
 from pathlib import Path
 
 from usv_guidance.mission import commands as C
-from usv_guidance.mission.model import Circle, Fences, Item, Mission, MissionError
+from usv_guidance.mission.model import read_mission_text, skipped_command_warnings, Circle, Fences, Item, Mission, MissionError
 
 SUPPORTED_MISSION_VERSIONS = (1, 2)
 
@@ -180,22 +180,12 @@ def parse_plan(text: str, source: str) -> Mission:
     for k, p in enumerate(raw_rally.get("points", []) if isinstance(raw_rally, dict) else []):
         lat, lon = _latlon(p[0], p[1], source, f"rallyPoints.points[{k}]")
         rally.append((lat, lon, float(p[2]) if len(p) > 2 and p[2] is not None else 0.0))
-    m = Mission(source, home, items, cruise, _fences(data.get("geoFence"), source), rally, warnings)
-    for k, it in enumerate(items):
-        if it.command not in C.MEANINGFUL:
-            warnings.append(f"item {k + 1}: {C.name(it.command)} has no meaning on a boat: skipped")
-    return m
+    warnings.extend(skipped_command_warnings(items))
+    return Mission(source, home, items, cruise, _fences(data.get("geoFence"), source), rally, warnings)
 
 
 def load_plan(path: str | Path) -> Mission:
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise MissionError("file not found", source=str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MissionError(f"cannot read: {exc}", source=str(path)) from exc
-    return parse_plan(text, str(path))
+    return parse_plan(read_mission_text(path), str(path))
 
 
 def _nullable(v: float):

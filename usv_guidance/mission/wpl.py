@@ -18,7 +18,7 @@ import math
 from pathlib import Path
 
 from usv_guidance.mission import commands as C
-from usv_guidance.mission.model import Circle, Fences, Item, Mission, MissionError
+from usv_guidance.mission.model import read_mission_text, skipped_command_warnings, Circle, Fences, Item, Mission, MissionError
 
 HEADER = "QGC WPL 110"
 FIELDS = ("seq", "current", "frame", "command", "param1", "param2", "param3", "param4", "latitude", "longitude",
@@ -98,19 +98,10 @@ def parse_wpl(text: str, source: str) -> Mission:
         items.append(Item(command, int(frame), (p1, p2, p3, p4), lat, lon, alt, bool(auto), len(items) + 1))
     if pending:
         raise MissionError("the file ends inside a fence polygon", source=source, field=f"line {rows[-1][0]}")
-    for k, it in enumerate(items):
-        if it.command not in C.MEANINGFUL:
-            warnings.append(f"item {k + 1}: {C.name(it.command)} has no meaning on a boat: skipped")
+    warnings.extend(skipped_command_warnings(items))
     return Mission(source, home, items, None, Fences(tuple(incl_p), tuple(excl_p), tuple(incl_c), tuple(excl_c)),
                    rally, warnings)
 
 
 def load_wpl(path: str | Path) -> Mission:
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise MissionError("file not found", source=str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MissionError(f"cannot read: {exc}", source=str(path)) from exc
-    return parse_wpl(text, str(path))
+    return parse_wpl(read_mission_text(path), str(path))

@@ -27,7 +27,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from usv_guidance.colregs import cpa_tcpa
 from usv_guidance.cost import voyage_cost
