@@ -1,7 +1,7 @@
 """The Imazu problem (Imazu 1987; 22 cases as tabulated by Sawada et al. 2021, J. Mar.
 Sci. Technol.): the standard encounter set, as scenarios.
 
-Positions in NM with x = north, y = east; headings in degrees clockwise from north;
+The table is ``data/imazu_cases.txt``, with this note. Positions in NM with x = north, y = east; headings in degrees clockwise from north;
 speed 3.0 = the own ship's speed. The own ship starts at (-6, 0) heading 0 for its
 goal at (6, 0); holding course and speed, every ship reaches (0, 0) at the same
 moment as the own ship (the 2.1 ships, overtaken, start 4.2 NM out). Published
@@ -21,31 +21,11 @@ from dataclasses import dataclass
 
 NM_M = 1852.0
 
-#: case: [(x_nm, y_nm, heading_deg, speed_units)], the table exactly as published
-TABLE = """
-1  (6,0) 180 3.0
-2  (0,6) -90 3.0
-3  (-4.2,0) 0 2.1
-4  (-4.243,-4.243) 45 3.0
-5  (6,0) 180 3.0 | (0,6) -90 3.0
-6  (-5.909,1.042) -10 3.0 | (-4.243,4.243) -45 3.0
-7  (-4.2,0) 0 2.1 | (-4.243,4.243) -45 3.0
-8  (6,0) 180 3.0 | (0,6) -90 3.0
-9  (-5.196,3) -30 3.0 | (0,6) -90 3.0
-10 (0,6) -90 3.0 | (-5.796,-1.553) 15 3.0
-11 (0,-6) 90 3.0 | (-5.196,3) -30 3.0
-12 (-4.243,4.243) -45 3.0 | (-5.909,1.042) -10 3.0
-13 (6,0) 180 3.0 | (-5.909,-1.042) 10 3.0 | (-4.243,-4.243) 45 3.0
-14 (-5.909,1.042) -10 3.0 | (-4.243,4.243) -45 3.0 | (0,6) -90 3.0
-15 (-4.2,0) 0 2.1 | (-4.243,4.243) -45 3.0 | (0,6) -90 3.0
-16 (-2.970,-2.970) 45 2.1 | (0,-6) 90 3.0 | (0,6) -90 3.0
-17 (-4.2,0) 0 2.1 | (-5.909,-1.042) 10 3.0 | (-4.243,4.243) -45 3.0
-18 (4.243,4.243) -135 3.0 | (-5.796,1.553) -15 3.0 | (-5.196,3) -30 3.0
-19 (-5.796,-1.553) 15 3.0 | (-5.796,1.553) -15 3.0 | (4.243,4.243) -135 3.0
-20 (-4.2,0) 0 2.1 | (-5.796,1.553) -15 3.0 | (0,6) -90 3.0
-21 (-5.796,1.553) -15 3.0 | (-5.796,-1.553) 15 3.0 | (0,6) -90 3.0
-22 (-4.2,0) 0 2.1 | (-4.243,4.243) -45 3.0 | (0,6) -90 3.0
-"""
+def _table() -> str:
+    from importlib import resources
+
+    return (resources.files("usv_guidance") / "data" / "imazu_cases.txt").read_text(encoding="utf-8")
+
 
 
 @dataclass(frozen=True)
@@ -63,7 +43,9 @@ class ImazuScale:
 
 def cases() -> dict[int, list[tuple[float, float, float, float]]]:
     out = {}
-    for line in TABLE.strip().splitlines():
+    for line in _table().splitlines():
+        if not line.strip() or line.startswith("#"):
+            continue
         num, rest = line.split(None, 1)
         ships = []
         for part in rest.split("|"):
