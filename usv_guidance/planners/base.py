@@ -108,6 +108,10 @@ class Planner(ABC):
         self._base_headings = base
         self._base_sin = np.sin(np.radians(base))
         self._base_cos = np.cos(np.radians(base))
+        # the ring's arrays: the fixed directions, then two slots (present heading, bearing to goal)
+        self._ring_headings = np.concatenate([base, [0.0, 0.0]])
+        self._ring_sin = np.concatenate([self._base_sin, [0.0, 0.0]])
+        self._ring_cos = np.concatenate([self._base_cos, [0.0, 0.0]])
         self.restart_progress()
         # obstacle distances are exact out to beyond the influence radius rho0
         self._exact_within = int(math.ceil(self.config.fields.rho0_cells)) + 1
@@ -145,17 +149,21 @@ class Planner(ABC):
         gx, gy = grid.world2cellf(goal_m[0], goal_m[1])
         radius = self.config.ring_radius_cells
         goal_bearing = float(bearing_deg(gx - px, gy - py))
-        headings = np.concatenate([self._base_headings, [own.heading_deg, goal_bearing]])
-        sin = np.concatenate([self._base_sin, [math.sin(math.radians(own.heading_deg)), math.sin(math.radians(goal_bearing))]])
-        cos = np.concatenate([self._base_cos, [math.cos(math.radians(own.heading_deg)), math.cos(math.radians(goal_bearing))]])
+        n = len(self._base_headings)
+        headings = self._ring_headings.copy()
+        sin, cos = self._ring_sin.copy(), self._ring_cos.copy()
+        headings[n], headings[n + 1] = own.heading_deg, goal_bearing
+        for k, h in ((n, own.heading_deg), (n + 1, goal_bearing)):
+            rad = math.radians(h)
+            sin[k], cos[k] = math.sin(rad), math.cos(rad)
         fx = px + radius * sin
         fy = py + radius * cos
         rho_goal = math.hypot(gx - px, gy - py)
         if rho_goal <= radius:  # the goal itself is a candidate
             fx[-1], fy[-1] = float(gx), float(gy)
         clearance = self.clearance_cells(float(px), float(py))
-        on_grid = (fx >= 0) & (fx < grid.width) & (fy >= 0) & (fy < grid.height)
-        if clearance > radius and on_grid.all():  # open water: every candidate segment is free
+        on_grid = radius <= px < grid.width - radius and radius <= py < grid.height - radius
+        if clearance > radius and on_grid:  # open water: every candidate segment is free
             free = np.ones(fx.shape, dtype=bool)
         else:
             free = grid.segments_free_cells(float(px), float(py), fx, fy)
