@@ -71,13 +71,28 @@ def test_empty_map_distance_is_infinite():
     assert OccupancyGrid(4, 4).obstacle_distance_m(1.0, 1.0) == math.inf
 
 
+def _segment_hits_square(p, q, x0, y0) -> bool:
+    """Exact: does the segment p-q pass through the square [x0, x0+1] x [y0, y0+1]? (Liang-Barsky)"""
+    t0, t1 = 0.0, 1.0
+    d = (q[0] - p[0], q[1] - p[1])
+    for pk, qk in ((-d[0], p[0] - x0), (d[0], x0 + 1 - p[0]), (-d[1], p[1] - y0), (d[1], y0 + 1 - p[1])):
+        if pk == 0:
+            if qk < 0:
+                return False
+        else:
+            r = qk / pk
+            if pk < 0:
+                t0 = max(t0, r)
+            else:
+                t1 = min(t1, r)
+    return t0 <= t1
+
+
 def _brute_segment_free(g, p, q):
-    for t in np.linspace(0.0, 1.0, 4001):
-        x, y = p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t
-        ix, iy = math.floor(x), math.floor(y)
-        if not (0 <= ix < g.width and 0 <= iy < g.height) or g.occupied[ix, iy]:
-            return False
-    return True
+    """The oracle: test the segment against every occupied square exactly."""
+    if not all(0 <= v < n for v, n in ((p[0], g.width), (q[0], g.width), (p[1], g.height), (q[1], g.height))):
+        return False
+    return not any(_segment_hits_square(p, q, ox, oy) for ox, oy in np.argwhere(g.occupied))
 
 
 @settings(max_examples=60, deadline=None)

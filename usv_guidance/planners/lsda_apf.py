@@ -127,14 +127,19 @@ class LsdaApf(Planner):
         return total
 
     def _min_cpa(self, own: OwnShip, ring: Ring, speed_mps: float, targets) -> np.ndarray:
-        """Closest approach to the nearest of ``targets`` if the own ship sails each candidate heading."""
-        sin, cos = np.sin(np.radians(ring.headings_deg)), np.cos(np.radians(ring.headings_deg))
-        min_cpa = np.full(ring.fx.shape, np.inf)
-        for t in targets:
-            tve, tvn = velocity_en(t.cog_deg, t.sog_mps)
-            cpa, _ = cpa_tcpa(t.east_m - own.east_m, t.north_m - own.north_m, tve - speed_mps * sin, tvn - speed_mps * cos)
-            min_cpa = np.minimum(min_cpa, cpa - t.radius_m)  # to the edge of its hull
-        return min_cpa
+        """Closest approach to the nearest of ``targets`` (to the edge of its hull) if the own ship
+        sails each candidate heading: every target and heading at once."""
+        if not targets:
+            return np.full(ring.fx.shape, np.inf)
+        rad = np.radians(ring.headings_deg)[None, :]
+        t_cog = np.radians(np.fromiter((t.cog_deg for t in targets), float, len(targets)))[:, None]
+        t_sog = np.fromiter((t.sog_mps for t in targets), float, len(targets))[:, None]
+        rx = np.fromiter((t.east_m for t in targets), float, len(targets))[:, None] - own.east_m
+        ry = np.fromiter((t.north_m for t in targets), float, len(targets))[:, None] - own.north_m
+        radius = np.fromiter((t.radius_m for t in targets), float, len(targets))[:, None]
+        cpa, _ = cpa_tcpa(rx, ry, t_sog * np.sin(t_cog) - speed_mps * np.sin(rad),
+                          t_sog * np.cos(t_cog) - speed_mps * np.cos(rad))
+        return (cpa - radius).min(axis=0)
 
     def _recently_passed(self, own: OwnShip, targets: Sequence[Target], events) -> list[Target]:
         """Targets whose encounter has ended but which are still inside the Eq. (14) trigger range.
