@@ -10,7 +10,6 @@ take them.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,6 +31,7 @@ class Ship:
     limits: VesselLimits
     state: KinematicState
     next_report_s: float = 0.0
+    reports: int = 0
     track: list = field(default_factory=list)
     done: bool = False
 
@@ -87,7 +87,7 @@ class Traffic:
             s = ship.state
             e = s.east_m + float(self.rng.normal(0.0, self.noise_m))
             n = s.north_m + float(self.rng.normal(0.0, self.noise_m))
-            ship.reports = getattr(ship, "reports", 0) + 1
+            ship.reports += 1
             out.append((ship, *self.frame.enu2geodetic(e, n)))
         return out
 
@@ -121,7 +121,3 @@ class Traffic:
                                 "to_starboard": int(round(beam)) - int(round(beam / 2)), "ship_type": 70},
                                radio_channel="A", talker_id="AI", sentence_type="VDM", seq_id=ship.reports % 10)
         return out
-
-
-def closest_ship_range_m(ships: list[Ship], east_m: float, north_m: float) -> float:
-    return min((math.hypot(s.state.east_m - east_m, s.state.north_m - north_m) for s in ships), default=math.inf)

@@ -55,7 +55,6 @@ class AisStatic:
 
 def _strip_metadata(line: str) -> str:
     """Cut receiver metadata after the checksum: ``...,0*7A,d-109,...`` -> ``...,0*7A``."""
-    star = line.rfind("*", 0, len(line))
     bang = max(line.rfind("!"), 0)
     star = line.find("*", bang)
     if star != -1 and len(line) > star + 3 and line[star + 3] == ",":
