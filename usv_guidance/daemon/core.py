@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from usv_guidance.ais import AisDecoder, AisPosition, AisStatic
 from usv_guidance.daemon import inbound, outbound
 from usv_guidance.daemon.links import AutopilotClock, LinkHealth
 from usv_guidance.daemon.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
@@ -127,8 +128,6 @@ class GuidanceDaemon:
         self._last_setpoint: tuple[float, float] | None = None
         self._fresh_fix = False
         self.last_mode = ""
-        from usv_guidance.ais import AisDecoder
-
         self.ais = AisDecoder()
         self._ais_static: dict[int, tuple[float | None, float | None]] = {}
 
@@ -185,15 +184,8 @@ class GuidanceDaemon:
             elif fix.cog_deg is not None:
                 self._heading_deg = fix.cog_deg
         elif kind == "AIS_VESSEL":
-            obs = inbound.ais_vessel(msg)
-            if self.frame is None:
-                self.counters["AIS_VESSEL:no-frame-yet"] += 1
-                return
-            e, n = self.frame.geodetic2enu(obs.lat_deg, obs.lon_deg)
-            t = self.clock.now_s(wall_s) - obs.tslc_s
-            outcome = self.tracker.update(Report(str(obs.mmsi), t, e, n, obs.cog_deg, obs.sog_mps, obs.mmsi,
-                                                 obs.length_m, obs.beam_m))
-            self.counters[f"AIS_VESSEL:{outcome}"] += 1
+            position, static, tslc_s = inbound.ais_vessel(msg)
+            self._track_ais(position, static, self.clock.now_s(wall_s) - tslc_s, "AIS_VESSEL")
         elif kind in ("MISSION_COUNT", "MISSION_ITEM_INT") and self.download is not None:
             for out in self.download.on_message(self.mav, msg, self.clock.now_s(wall_s)):
                 self._outbox.append((None, out))
@@ -204,28 +196,36 @@ class GuidanceDaemon:
 
     def on_ais_line(self, line, wall_s: float) -> None:
         """One NMEA line from an AIS receiver (``!AIVDM``): same tracker as AIS_VESSEL, keyed by MMSI."""
-        from usv_guidance.ais import AisPosition, AisStatic
-
         try:
             reports = self.ais.feed(line)
         except Exception:
             self.counters["nmea-handler-error"] += 1
             log.debug("NMEA handler error", exc_info=True)
             return
+        t = self.clock.now_s(wall_s)
         for r in reports:
             if isinstance(r, AisStatic):
-                self._ais_static[r.mmsi] = (r.length_m, r.beam_m)
-                self.tracker.set_static(str(r.mmsi), length_m=r.length_m, beam_m=r.beam_m)
-                self.counters["NMEA:static"] += 1
+                self._track_ais(None, r, t, "NMEA")
             elif isinstance(r, AisPosition):
-                if self.frame is None:
-                    self.counters["NMEA:no-frame-yet"] += 1
-                    continue
-                e, n = self.frame.geodetic2enu(r.lat_deg, r.lon_deg)
-                length, beam = self._ais_static.get(r.mmsi, (None, None))
-                outcome = self.tracker.update(Report(str(r.mmsi), self.clock.now_s(wall_s), e, n, r.cog_deg,
-                                                     r.sog_mps, r.mmsi, length, beam))
-                self.counters[f"NMEA:{outcome}"] += 1
+                self._track_ais(r, None, t, "NMEA")
+
+    def _track_ais(self, position, static, t_s: float, source: str) -> None:
+        """One tracker for every AIS source: a report of an MMSI updates that MMSI's track."""
+        if static is not None:
+            self._ais_static[static.mmsi] = (static.length_m, static.beam_m)
+            self.tracker.set_static(str(static.mmsi), length_m=static.length_m, beam_m=static.beam_m)
+            if position is None:
+                self.counters[f"{source}:static"] += 1
+        if position is None:
+            return
+        if self.frame is None:
+            self.counters[f"{source}:no-frame-yet"] += 1
+            return
+        e, n = self.frame.geodetic2enu(position.lat_deg, position.lon_deg)
+        length, beam = self._ais_static.get(position.mmsi, (None, None))
+        outcome = self.tracker.update(Report(str(position.mmsi), t_s, e, n, position.cog_deg, position.sog_mps,
+                                             position.mmsi, length, beam))
+        self.counters[f"{source}:{outcome}"] += 1
 
     # --- output -----------------------------------------------------------------
     def say(self, text: str, severity: str = "info") -> None:

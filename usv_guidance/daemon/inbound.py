@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from usv_guidance.ais import AisPosition, AisStatic
 from usv_guidance.daemon.mav import mavlink
 
 KNOWN_AUTOPILOT_TYPES = {mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_TYPE_GROUND_ROVER}
@@ -36,20 +37,6 @@ class OwnFix:
     heading_deg: float | None     # None when the autopilot does not know it
     speed_mps: float
     cog_deg: float | None
-
-
-@dataclass(frozen=True)
-class AisObservation:
-    mmsi: int
-    lat_deg: float
-    lon_deg: float
-    cog_deg: float | None
-    sog_mps: float | None
-    heading_deg: float | None
-    tslc_s: float
-    length_m: float | None
-    beam_m: float | None
-    name: str
 
 
 @dataclass(frozen=True)
@@ -83,8 +70,9 @@ def own_fix(msg) -> OwnFix:
     return OwnFix(int(msg.time_boot_ms), lat, lon, heading, speed, cog)
 
 
-def ais_vessel(msg) -> AisObservation:
-    """AIS_VESSEL -> AisObservation (raises Rejected)."""
+def ais_vessel(msg) -> tuple[AisPosition, AisStatic | None, float]:
+    """AIS_VESSEL -> (position, static data or None, seconds since that report), as the NMEA
+    decoder gives them, so that both sources feed the tracker the same way (raises Rejected)."""
     if not _finite(msg.lat, msg.lon, msg.COG, msg.heading, msg.velocity, msg.tslc, msg.MMSI):
         raise Rejected("non-finite")
     if not 0 < msg.MMSI <= 999_999_999:
@@ -100,13 +88,13 @@ def ais_vessel(msg) -> AisObservation:
     if sog is not None and sog > 60.0:
         raise Rejected("speed-out-of-range")
     heading = msg.heading / 100.0 if 0 <= msg.heading < 36000 else None
-    length = beam = None
+    static = None
     if flags & mavlink.AIS_FLAGS_VALID_DIMENSIONS:
-        length = float(msg.dimension_bow + msg.dimension_stern) or None
-        beam = float(msg.dimension_port + msg.dimension_starboard) or None
-    name = msg.name.decode("ascii", "replace") if isinstance(msg.name, bytes) else str(msg.name)
-    return AisObservation(int(msg.MMSI), lat, lon, cog, sog, heading, float(msg.tslc), length, beam,
-                          name.strip("\x00 @"))
+        name = msg.name.decode("ascii", "replace") if isinstance(msg.name, bytes) else str(msg.name)
+        static = AisStatic(int(msg.MMSI), name.strip("\x00 @") or None,
+                           float(msg.dimension_bow + msg.dimension_stern) or None,
+                           float(msg.dimension_port + msg.dimension_starboard) or None, int(msg.type) or None, 0)
+    return AisPosition(int(msg.MMSI), lat, lon, cog, sog, heading, 0), static, float(msg.tslc)
 
 
 def autopilot_beat(msg) -> AutopilotBeat | None:
