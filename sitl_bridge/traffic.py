@@ -21,7 +21,7 @@ from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.kinematics import KinematicState, VesselLimits, step
 from usv_guidance.messages import OwnShip, Target
 from usv_guidance.scenario import KNOT_MPS, Scenario, VesselSpec
-from usv_guidance.sim.world import _guidance_for
+from usv_guidance.sim.world import guidance_for
 
 
 @dataclass
@@ -51,7 +51,7 @@ class Traffic:
         for spec in scenario.vessels:
             if spec.guidance == "mavlink":
                 continue
-            _, guidance = _guidance_for(scenario, spec, grid, None)
+            _, guidance = guidance_for(scenario, spec, grid, None)
             state = KinematicState(spec.start_m[0], spec.start_m[1], spec.heading_deg, spec.speed_mps)
             ship = Ship(spec, guidance, VesselLimits(spec.max_turn_rate_deg_s, spec.max_accel_mps2), state,
                         next_report_s=float(rng.uniform(0.0, interval_s[0])))

@@ -26,7 +26,7 @@ import time
 from importlib import resources
 from pathlib import Path
 
-from usv_guidance.colregs import cpa_tcpa
+from usv_guidance.sim.metrics import step_closest_approach
 from usv_guidance.errors import UsvGuidanceError
 from usv_guidance.scenario import load_scenario
 
@@ -42,21 +42,15 @@ def free_udp_port() -> int:
 
 
 def closest_approach(track_a: list, track_b: list) -> tuple[float, float, tuple, tuple]:
-    """Closest approach of two tracks sampled at the same times, straight lines between samples."""
+    """Closest approach of two tracks ``[t, e, n, ...]`` sampled at the same times, straight lines between."""
     best = (math.inf, 0.0, (0.0, 0.0), (0.0, 0.0))
     for (a0, a1), (b0, b1) in zip(zip(track_a, track_a[1:]), zip(track_b, track_b[1:])):
         dt = a1[0] - a0[0]
         if dt <= 0:
             continue
-        rx, ry = b0[1] - a0[1], b0[2] - a0[2]
-        vx = ((b1[1] - b0[1]) - (a1[1] - a0[1])) / dt
-        vy = ((b1[2] - b0[2]) - (a1[2] - a0[2])) / dt
-        sep, tc = cpa_tcpa(rx, ry, vx, vy, horizon_s=dt)
+        sep, tc, pa, pb = step_closest_approach(a0[1:3], a1[1:3], b0[1:3], b1[1:3], dt)
         if sep < best[0]:
-            f = min(max(tc, 0.0), dt) / dt
-            pa = (a0[1] + (a1[1] - a0[1]) * f, a0[2] + (a1[2] - a0[2]) * f)
-            pb = (b0[1] + (b1[1] - b0[1]) * f, b0[2] + (b1[2] - b0[2]) * f)
-            best = (sep, a0[0] + f * dt, pa, pb)
+            best = (sep, a0[0] + tc, pa, pb)
     return best
 
 

@@ -75,10 +75,9 @@ def _json(x):
 
 
 def plots(out: Path, rows: list[dict], s: dict) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from usv_guidance.sim.plot import save_png  # sets the Agg backend
 
     paths = []
     kinds = sorted(s["by_type"])
@@ -94,10 +93,7 @@ def plots(out: Path, rows: list[dict], s: dict) -> list[Path]:
     ax.set_ylabel("fraction")
     ax.set_title("success and compliance by encounter type", fontsize=9)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "success_by_type.png")
-    plt.close(fig)
-    paths.append(out / "success_by_type.png")
+    paths.append(save_png(fig, out / "success_by_type.png"))
     seps = [r["min_separation_m"] for r in rows if r["min_separation_m"] is not None]
     safe = rows[0]["safe_distance_m"] if rows else 0.0
     fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
@@ -106,17 +102,11 @@ def plots(out: Path, rows: list[dict], s: dict) -> list[Path]:
     ax.set_xlabel("minimum separation [m]")
     ax.set_ylabel("runs")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "min_separation.png")
-    plt.close(fig)
-    paths.append(out / "min_separation.png")
+    paths.append(save_png(fig, out / "min_separation.png"))
     effs = [r["path_efficiency"] for r in rows if r["path_efficiency"]]
     fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
     ax.hist(effs, bins=30, color="tab:green")
     ax.set_xlabel("path length / straight-line length")
     ax.set_ylabel("runs")
-    fig.tight_layout()
-    fig.savefig(out / "path_efficiency.png")
-    plt.close(fig)
-    paths.append(out / "path_efficiency.png")
+    paths.append(save_png(fig, out / "path_efficiency.png"))
     return paths

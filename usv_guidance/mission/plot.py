@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from usv_guidance.mission.chart import Chart  # noqa: E402
+from usv_guidance.sim.plot import save_png  # noqa: E402
 
 
 def plot_mission(chart: Chart, path, out_png: str | Path, *, title: str = "", tracks: dict | None = None) -> Path:
@@ -38,9 +39,4 @@ def plot_mission(chart: Chart, path, out_png: str | Path, *, title: str = "", tr
     ax.set_ylabel("north of home [m]")
     ax.set_title(title + f"  (dark: fences; grey: {chart.margin_m:g} m margin)", fontsize=9)
     ax.legend(loc="upper left", fontsize=7)
-    fig.tight_layout()
-    out = Path(out_png)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+    return save_png(fig, out_png)

@@ -102,6 +102,11 @@ def plot_tracks(grid, views: list[TrackView], closest, safe_distance_m: float, t
     ax.set_ylabel("north [m]")
     ax.set_title(title, fontsize=9)
     ax.legend(loc="upper left", fontsize=7, framealpha=0.9)
+    return save_png(fig, out_png)
+
+
+def save_png(fig, out_png: str | Path) -> Path:
+    """Lay out, write (making the folder) and close a figure; every plot of the package ends here."""
     fig.tight_layout()
     out = Path(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -28,7 +28,6 @@ import math
 from dataclasses import dataclass, field
 
 
-from usv_guidance.colregs import cpa_tcpa
 from usv_guidance.cost import voyage_cost
 from usv_guidance.encounters import EncounterParams
 from usv_guidance.fields import FieldParams
@@ -38,7 +37,7 @@ from usv_guidance.messages import OwnShip, Target
 from usv_guidance.planners import make_planner
 from usv_guidance.planners.base import PlannerConfig
 from usv_guidance.scenario import Scenario, VesselSpec
-from usv_guidance.sim.metrics import inflection_points, path_length_m, total_turn_deg
+from usv_guidance.sim.metrics import inflection_points, path_length_m, step_closest_approach, total_turn_deg
 
 STALL_TIMEOUT_S = 30.0
 
@@ -150,7 +149,8 @@ class SimResult:
         }
 
 
-def _guidance_for(scn: Scenario, spec: VesselSpec, grid, planner_override: str | None) -> tuple[str, Guidance]:
+def guidance_for(scn: Scenario, spec: VesselSpec, grid, planner_override: str | None) -> tuple[str, Guidance]:
+    """The planner name and the Guidance a scenario vessel sails by (the SITL's traffic uses it too)."""
     name = spec.guidance
     if name == "mavlink":
         name = "lsda-apf"  # in-process stand-in for an externally guided boat
@@ -165,7 +165,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     grid = scn.grid.build()
     runs = []
     for spec in scn.vessels:
-        name, guidance = _guidance_for(scn, spec, grid, planner)
+        name, guidance = guidance_for(scn, spec, grid, planner)
         speed = spec.speed_mps
         if name != "straight":  # under way at its speed, unless it could not stop before a rock ahead
             speed = guidance.planner.safe_initial_speed_mps(spec.start_m[0], spec.start_m[1], spec.heading_deg, speed)
@@ -225,21 +225,12 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
                 run.state = KinematicState(s.east_m, s.north_m, s.heading_deg, 0.0)
             run.track.append([t, run.state.east_m, run.state.north_m, run.state.heading_deg, run.state.speed_mps])
         for i, j in pairs:
-            # closest approach within the step, both moving in straight lines between samples,
-            # so that two fast vessels cannot pass through each other between two samples
-            a0, b0 = before[i], before[j]
             a, b = runs[i].state, runs[j].state
-            rx, ry = b0[0] - a0[0], b0[1] - a0[1]
-            vx = ((b.east_m - b0[0]) - (a.east_m - a0[0])) / dt
-            vy = ((b.north_m - b0[1]) - (a.north_m - a0[1])) / dt
-            sep, tc = cpa_tcpa(rx, ry, vx, vy, horizon_s=dt)
-            tc = min(max(tc, 0.0), dt)
+            sep, tc, pa, pb = step_closest_approach(before[i], (a.east_m, a.north_m), before[j],
+                                                    (b.east_m, b.north_m), dt)
             runs[i].min_separation_m = min(runs[i].min_separation_m, sep)
             runs[j].min_separation_m = min(runs[j].min_separation_m, sep)
             if sep < closest.get((i, j), (math.inf,))[0]:
-                f = tc / dt
-                pa = (a0[0] + (a.east_m - a0[0]) * f, a0[1] + (a.north_m - a0[1]) * f)
-                pb = (b0[0] + (b.east_m - b0[0]) * f, b0[1] + (b.north_m - b0[1]) * f)
                 closest[(i, j)] = (sep, t_prev + tc, pa, pb)
             if sep < scn.collision_distance_m:
                 for r in (runs[i], runs[j]):
