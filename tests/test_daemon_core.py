@@ -256,7 +256,10 @@ def test_a_large_ship_is_given_more_room():
     own = OwnShip(0, 0, 0, 3.0)
     small = Target("S", 70.0, 400.0, 180.0, 4.0)             # passes 70 m abeam: clear of m = 50
     big = Target("B", 70.0, 400.0, 180.0, 4.0, radius_m=45.0)  # a 90 m ship on the same track: not clear
-    book = EncounterBook(EncounterParams(50.0, 60.0))
-    assert book.update(own, [small]) == ([], [])
-    active, events = book.update(own, [big])
+    from usv_guidance.timing import derive_timing
+
+    book = EncounterBook(EncounterParams(50.0))
+    timing = derive_timing(50.0, 3.0, 20.0, ring_m=7.5, horizon_s=60.0)
+    assert book.update(own, [small], timing) == ([], [])
+    active, events = book.update(own, [big], timing)
     assert active and events[0].type == "head-on"

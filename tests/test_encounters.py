@@ -3,58 +3,124 @@ import pytest
 from usv_guidance.colregs import Action, EncounterType
 from usv_guidance.encounters import EncounterBook, EncounterParams
 from usv_guidance.messages import OwnShip, Target
+from usv_guidance.timing import derive_timing
 
 
-def book(m=3.0, t=3.0):
-    return EncounterBook(EncounterParams(safe_distance_m=m, lookahead_s=t, rule17_tcpa_s=2.0))
+def book(m=3.0):
+    return EncounterBook(EncounterParams(safe_distance_m=m))
+
+
+def timing(t=3.0, may=2.5, must=1.5):
+    # a 1 m/s boat, 90 deg/s: horizon and Rule 17 times given explicitly
+    return derive_timing(3.0, 1.0, 90.0, ring_m=1.5, horizon_s=t, rule17_may_s=may, rule17_must_s=must)
 
 
 def test_eq14_trigger_range_and_risk():
     b = book()
     own = OwnShip(0, 0, 0, 1.0)
     # on a collision course but beyond m + v*t (3 + 2*3 = 9 m with closing 2 m/s): global
-    active, events = b.update(own, [Target("T", 0, 12, 180, 1.0)])
+    active, events = b.update(own, [Target("T", 0, 12, 180, 1.0)], timing())
     assert active == [] and events == []
-    active, events = b.update(own, [Target("T", 0, 8.5, 180, 1.0)])
+    active, events = b.update(own, [Target("T", 0, 8.5, 180, 1.0)], timing())
     assert [e.type for e in events] == ["head-on"] and active[0][0].action is Action.STARBOARD
     # no risk (passes 6 m abeam): never an encounter, however close
     b2 = book()
-    assert b2.update(own, [Target("T", 6, 4, 180, 1.0)]) == ([], [])
+    assert b2.update(own, [Target("T", 6, 4, 180, 1.0)], timing()) == ([], [])
 
 
-def test_release_when_range_opens_past_m_and_clear_to_resume():
+def test_release_only_after_past_and_clear_has_held_for_clear_s():
     b = book()
-    b.update(OwnShip(0, 0, 0, 1.0), [Target("T", 0, 8, 180, 1.0)])
-    # passed port to port, 4 m apart and opening, resuming north is clear
-    active, events = b.update(OwnShip(2, 5, 0, 1.0, 3.0), [Target("T", -2, 3, 180, 1.0)], 0.0, 1.0)
-    assert active == [] and len(events) == 1 and not events[0].started
+    tm = timing()
+    b.update(OwnShip(0, 0, 0, 1.0), [Target("T", 0, 8, 180, 1.0)], tm)
+    # passed port to port, 4 m apart and opening, resuming north is clear: not yet for clear_s
+    active, events = b.update(OwnShip(2, 5, 0, 1.0, 3.0), [Target("T", -2, 3, 180, 1.0)], tm, 0.0, 1.0)
+    assert active and events == []
+    t_end = 3.0 + tm.clear_s
+    active, events = b.update(OwnShip(2, 6, 0, 1.0, t_end), [Target("T", -2, 2, 180, 1.0)], tm, 0.0, 1.0)
+    assert active == [] and [e.kind for e in events] == ["end"]
 
 
 def test_not_released_while_resuming_would_cut_the_targets_track():
     b = book()
-    b.update(OwnShip(0, 0, 0, 2.0), [Target("T", 0, 6, 0, 0.5)])  # overtaking
+    b.update(OwnShip(0, 0, 0, 2.0), [Target("T", 0, 6, 0, 0.5)], timing())  # overtaking
     # now 4 m to starboard of the target and level with it, opening slowly; the goal lies
     # across the target's bow: resuming toward it would bring the target under m
-    active, events = b.update(OwnShip(4, 6, 30, 2.0, 2.0), [Target("T", 0, 7, 0, 0.5)], 300.0, 2.0)
+    active, events = b.update(OwnShip(4, 6, 30, 2.0, 2.0), [Target("T", 0, 7, 0, 0.5)], timing(), 300.0, 2.0)
     assert active and active[0][0].type is EncounterType.OVERTAKING
 
 
-def test_stand_on_escalates_to_rule17_when_close_and_give_way_does_not_act():
+def test_reopened_meeting_keeps_its_class_rule_13d():
+    """An overtaking vessel that turns back toward her goal does not become a crossing vessel."""
     b = book()
+    tm = timing()
+    b.update(OwnShip(0, 0, 0, 2.0), [Target("T", 0, 6, 0, 0.5)], tm)
+    assert b.open["T"].type is EncounterType.OVERTAKING
+    # past and clear: ahead and to starboard, opening; held for clear_s
+    for t in (5.0, 5.0 + tm.clear_s):
+        b.update(OwnShip(6, 14, 0, 2.0, t), [Target("T", 0, 8.5, 0, 0.5)], tm, 0.0, 2.0)
+    assert "T" not in b.open
+    # the own ship now turns back across her bow at close range: a risk again, same meeting
+    active, events = b.update(OwnShip(6, 14, 250, 2.0, 8.0), [Target("T", 0, 9, 0, 0.5)], tm)
+    assert [e.kind for e in events] == ["reopen"]
+    assert active[0][0].type is EncounterType.OVERTAKING and b.reopenings == 1
+
+
+def test_rule17_stages_may_when_not_acting_then_must():
+    b = book()
+    tm = timing(t=20.0, may=8.0, must=4.0)
     own = OwnShip(0, 0, 0, 1.0)
-    active, _ = b.update(own, [Target("T", -4, 4, 90, 1.0)])   # from port, collision at (0, 4): stand on
+    active, _ = b.update(own, [Target("T", -10, 10, 90, 1.0)], tm)   # from port, collision at (0, 10): stand on
     assert active[0][0].action is Action.KEEP
-    # 2.5 s later nobody has acted and the collision is 1.5 s away: Rule 17
-    active, events = b.update(OwnShip(0, 2.5, 0, 1.0, 2.5), [Target("T", -1.5, 4, 90, 1.0)])
-    assert active[0][0].action is Action.RULE17
-    assert events[-1].action == str(Action.RULE17)
+    # 3 s later she holds course and speed and the collision is 7 s away: (a)(ii)
+    active, events = b.update(OwnShip(0, 3, 0, 1.0, 3.0), [Target("T", -7, 10, 90, 1.0)], tm)
+    assert active[0][0].action is Action.RULE17_MAY and events[-1].kind == "rule17"
+    # 5.7 m apart, 4 s to go: (b), whatever she does
+    active, events = b.update(OwnShip(0, 6, 0, 1.0, 6.0), [Target("T", -4, 10, 90, 1.0)], tm)
+    assert active[0][0].action is Action.RULE17_MUST
+
+
+def test_rule17_may_waits_while_the_give_way_vessel_acts():
+    from usv_guidance.encounters import target_geometry
+
+    b = book()
+    tm = timing(t=20.0, may=8.0, must=4.0)
+    b.update(OwnShip(0, 0, 0, 1.0), [Target("T", -10, 10, 90, 1.0)], tm)
+    # she has turned 10 deg to starboard (acting); the CPA is still under m, 7 s to go
+    own, turned = OwnShip(0, 3, 0, 1.0, 3.0), Target("T", -7, 10, 100, 1.0)
+    geo = target_geometry(own, turned)
+    assert geo.cpa_m < 3.0 and geo.tcpa_s < 8.0
+    active, events = b.update(own, [turned], tm)
+    assert active[0][0].action is Action.KEEP and events == []
+
+
+def test_no_flicker_at_the_safe_distance():
+    """A target whose predicted CPA hovers about m opens one encounter, not one per crossing of m."""
+    b = book()
+    tm = timing(t=20.0)
+    starts = 0
+    for k in range(40):
+        cpa_side = 3.0 + (0.2 if k % 2 else -0.2)     # just over and just under m, alternately
+        own = OwnShip(0, 0.5 * k, 0, 1.0, float(k))
+        active, events = b.update(own, [Target("T", cpa_side, 30.0 - 0.5 * k, 180, 1.0)], tm)
+        starts += sum(e.kind in ("start", "reopen") for e in events)
+    assert starts == 1
 
 
 def test_lost_target_ends_the_encounter():
     b = book()
-    b.update(OwnShip(0, 0, 0, 1.0), [Target("T", 0, 8, 180, 1.0)])
-    active, events = b.update(OwnShip(0, 1, 0, 1.0, 1.0), [])
+    b.update(OwnShip(0, 0, 0, 1.0), [Target("T", 0, 8, 180, 1.0)], timing())
+    active, events = b.update(OwnShip(0, 1, 0, 1.0, 1.0), [], timing())
     assert active == [] and events[0].action == "target lost"
+
+
+def test_goal_under_a_targets_track_is_a_risk():
+    """The own ship stops at her waypoint: a ship that will pass over it is an encounter."""
+    b = book()
+    own = OwnShip(0, 0, 0, 1.0)
+    crossing_goal = Target("T", -12, 4, 90, 1.0)  # crosses (0, 4) in 12 s; we stop there in 4 s
+    active, events = b.update(own, [crossing_goal], timing(t=20.0), goal_m=(0.0, 4.0))
+    assert active and events[0].kind == "start"
+    assert book().update(own, [crossing_goal], timing(t=20.0)) == ([], [])  # sailing on, she passes astern
 
 
 def test_params_validated():

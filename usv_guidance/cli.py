@@ -118,6 +118,10 @@ def create_parser() -> argparse.ArgumentParser:
     ev.add_argument("--kind", default="mixed", help="random suite: mixed (default), head-on, crossing-starboard, "
                     "crossing-port, overtaking or overtaken")
     ev.add_argument("--obstacles", action="store_true", help="random suite: add islets off the own track")
+    ev.add_argument("--scale", choices=["ship", "usv", "model"], default="ship",
+                    help="imazu and random suites: ship (1 NM = 1852 m, 5 m/s, default), usv (2 m/s, 30 m safe "
+                    "distance, 15 deg/s) or model (the paper's 1 m cells and knots); the planner derives every time "
+                    "threshold from the vessel at each")
     ev.add_argument("--no-plots", action="store_true", help="no plot per scenario (the summary plots are written)")
     ev.set_defaults(handler=cmd_evaluate)
 
@@ -301,14 +305,16 @@ def suite_specs(args: argparse.Namespace) -> list[dict]:
     from usv_guidance.eval.random_suite import TYPES, random_scenarios
     from usv_guidance.scenario import ScenarioError, parse_scenario
 
+    from usv_guidance.eval.scales import SCALES
+
     if args.suite == "imazu":
-        return imazu_scenarios()
+        return imazu_scenarios(SCALES[args.scale])
     if args.suite == "random":
         if args.kind != "mixed" and args.kind not in TYPES:
             raise UsvGuidanceError(f"--kind must be mixed or one of {', '.join(TYPES)}, not {args.kind!r}")
         if args.count < 1:
             raise UsvGuidanceError("--count must be at least 1")
-        return random_scenarios(args.count, args.seed, args.kind, args.obstacles)
+        return random_scenarios(args.count, args.seed, args.kind, args.obstacles, SCALES[args.scale])
     folder = Path(str(resources.files("usv_guidance") / "data" / "scenarios")) if args.suite == "paper" else Path(args.suite)
     if not folder.is_dir():
         raise UsvGuidanceError("not paper, imazu, random or a folder of scenario files", source=str(folder))

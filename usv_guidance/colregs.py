@@ -16,7 +16,9 @@ Sector limits (degrees of relative bearing, 0 = dead ahead, clockwise):
 
 Actions: head-on, overtaking and give-way alter course to starboard (give-way may
 slow instead when no starboard heading clears); stand-on and overtaken keep
-course and speed until Rule 17 applies.
+course and speed until Rule 17 applies: (a)(ii) they may act once the give-way
+vessel is plainly not acting, (b) they must act once she alone can no longer
+avoid collision (``encounters`` and ``timing`` say when).
 """
 
 from __future__ import annotations
@@ -46,7 +48,8 @@ class Action(str, Enum):
     STARBOARD = "alter to starboard"
     SLOW = "slow down"
     KEEP = "keep course and speed"
-    RULE17 = "rule 17: alter to starboard"
+    RULE17_MAY = "rule 17(a)(ii): give-way not acting, may act"
+    RULE17_MUST = "rule 17(b): must act"
 
     def __str__(self) -> str:
         return self.value
@@ -91,9 +94,14 @@ def classify(
     return EncounterType.CROSSING_STAND_ON
 
 
+def is_stand_on(kind: EncounterType) -> bool:
+    """The other vessel is to keep out of the way (Rules 13 and 15): the own ship stands on (Rule 17)."""
+    return kind in (EncounterType.CROSSING_STAND_ON, EncounterType.OVERTAKEN)
+
+
 def planned_action(kind: EncounterType) -> Action:
     """The first action the rules ask of the own ship for an encounter class."""
-    if kind in (EncounterType.CROSSING_STAND_ON, EncounterType.OVERTAKEN):
+    if is_stand_on(kind):
         return Action.KEEP
     return Action.STARBOARD
 

@@ -1,32 +1,38 @@
-"""Encounter life cycle: when avoidance starts (Eq. 14), what it is, when it ends.
+"""The encounter state machine: when avoidance starts (Eq. 14), what the meeting is, when it ends.
 
-For each target the own ship is in one of two states of Eq. (14):
+One encounter per target per meeting. Its life cycle::
 
-* **global** (Target = 0): range x >= m + v*t, or no risk of collision;
-* **local avoidance** (Target = 1): range x < m + v*t *and* the predicted closest
-  approach (both vessels holding course and speed) is under the safe distance m
-  and still ahead (TCPA > 0).
+    (none) --risk--> open --past and clear for clear_s--> closed --risk again within
+                      |                                           the horizon--> re-opened
+                      +-- stand-on only: keep --> rule 17(a)(ii) --> rule 17(b)
 
-Choices beyond the paper, as a seaman would expect them:
-
-* v in ``m + v*t`` is the larger of the own speed and the closing speed, so a fast
-  target closing on a slow own ship is met as early as a fast own ship would be;
-  t is ``lookahead_s`` (default 10 s).
-* The risk test (CPA < m) keeps the boat from manoeuvring for a ship that will
-  pass clear anyway.
-* The encounter class and the own ship's course and speed are judged once, when
-  the encounter starts, and kept until it ends: a give-way vessel stays give-way.
-* The encounter ends when the range has opened past m (range > m and the
-  closest approach has passed), as in the paper's Sec. 2.1, *and* the vessel is
-  "past and clear" (Rule 13(d)): resuming the course to its waypoint would not
-  bring the target under m again. Without that, an overtaking vessel that turns
-  back toward its goal becomes a crossing vessel at close quarters.
-* A target's known size (AIS dimensions) widens its safety domain: ranges and
-  closest approaches are measured to its hull's edge (``Target.radius_m``).
-* A stand-on vessel (crossing stand-on, overtaken) keeps course and speed; if the
-  predicted closest approach is still under m within ``rule17_tcpa_s`` of it, the
-  give-way vessel has not acted in time and the own ship acts by Rule 17:
-  alter to starboard (Rule 17(c): never to port for a vessel on her own port side).
+* **Opening** (Eq. 14 = 1): range x < m + v*t, where v is the larger of the own speed
+  and the closing speed (a fast target closing on a slow own ship is met as early as a
+  fast own ship would be) and t is the horizon of ``timing`` (3 manoeuvre times unless
+  overridden), *and* a risk of collision exists: the predicted closest approach (both
+  holding course and speed; the own ship stopping at its waypoint if it lies within the
+  horizon) is under m and still ahead. A ship that will pass clear is no encounter.
+* **The class is fixed when the risk first exists** and kept, with the own course and
+  speed of that moment, until the encounter ends (Rule 13(d) for overtaking; the same for
+  crossing and head-on): a give-way vessel stays give-way, an overtaking one overtaking.
+* **Closing** needs "past and clear", held for ``clear_s`` seconds: the closest approach
+  has passed, the range exceeds ``CLEAR_RANGE_FACTOR`` x m, and resuming the course to the
+  waypoint would keep the target beyond ``CLEAR_CPA_FACTOR`` x m, whether it holds its
+  present course or goes back to the one it held when the meeting began. The factors
+  above 1 are the hysteresis against the opening test (CPA < m): no flicker at m.
+* **Re-opening**: a risk with the same target before she has left Eq. (14)'s reach
+  (``m + (v + v_target) * t``) after the close is the same meeting: the encounter re-opens with its class (an overtaking vessel that turns
+  back toward its goal does not become a crossing vessel). Re-openings are counted.
+* **Rule 17 stages** of a stand-on vessel (crossing stand-on, overtaken), with the closest
+  approach still under m: (a)(ii) once the give-way vessel has been watched for
+  ``give_way_grace_s`` and has held her course and speed (``NOT_ACTING_*``) and the
+  closest approach is within ``rule17_may_s``; (b) within ``rule17_must_s`` (in time, or
+  in range: ``m + v_close * rule17_must_s``) if she is still not acting, and with the
+  closest approach within ``FINAL_FRACTION`` of it whatever she does -- a give-way vessel that is plainly
+  manoeuvring may still avoid the collision alone until then. A stage once reached is
+  kept until the encounter ends.
+* A target's known size (AIS dimensions) widens its safety domain: ranges and closest
+  approaches are measured to its hull's edge (``Target.radius_m``).
 """
 
 from __future__ import annotations
@@ -37,19 +43,30 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usv_guidance.colregs import Action, EncounterType, classify, cpa_tcpa, planned_action
-from usv_guidance.geometry import velocity_en
+from usv_guidance.colregs import Action, EncounterType, classify, cpa_tcpa, is_stand_on, planned_action
+from usv_guidance.geometry import velocity_en, wrap_deg_180
 from usv_guidance.messages import EncounterEvent, OwnShip, Target
+from usv_guidance.timing import Timing
+
+CLEAR_RANGE_FACTOR = 1.2
+CLEAR_CPA_FACTOR = 1.1
+NOT_ACTING_COURSE_DEG = 5.0        # a give-way vessel whose course changed by less has not altered
+NOT_ACTING_SPEED_FRACTION = 0.1    # ... nor changed speed by more than this fraction
+FINAL_FRACTION = 0.5               # Rule 17(b) whatever the give-way vessel does, this far into the must time
 
 
 @dataclass(frozen=True)
 class EncounterParams:
-    safe_distance_m: float = 3.0   # the paper's m
-    lookahead_s: float = 10.0      # the paper's t in Eq. (14)
-    rule17_tcpa_s: float = 5.0     # stand-on acts when the close approach is this near in time
+    """The safe distance m and optional overrides of the derived times (``timing``)."""
+
+    safe_distance_m: float = 3.0            # the paper's m
+    lookahead_s: float | None = None        # Eq. (14)'s t; None: 3 manoeuvre times
+    rule17_may_tcpa_s: float | None = None  # Rule 17(a)(ii); None: 2 manoeuvre times
+    rule17_must_tcpa_s: float | None = None  # Rule 17(b); None: 1.25 manoeuvre times
 
     def __post_init__(self) -> None:
-        if not (self.safe_distance_m > 0 and self.lookahead_s >= 0 and self.rule17_tcpa_s >= 0):
+        times = (self.lookahead_s, self.rule17_may_tcpa_s, self.rule17_must_tcpa_s)
+        if not (self.safe_distance_m > 0 and all(t is None or t >= 0 for t in times)):
             raise ValueError("safe distance must be positive and times non-negative")
 
 
@@ -64,9 +81,18 @@ class Encounter:
     range_m: float = math.inf
     cpa_m: float = math.inf
     tcpa_s: float = 0.0
-    avoid_heading_deg: float | None = None   # the heading chosen to give way, held while it clears
     target_ref_cog_deg: float = 0.0          # the target's course and speed when the encounter started
     target_ref_sog_mps: float = 0.0
+    clear_since_s: float | None = None       # past and clear since then
+    reopenings: int = 0
+
+    @property
+    def stand_on(self) -> bool:
+        return is_stand_on(self.type)
+
+    @property
+    def passed(self) -> bool:
+        return self.tcpa_s <= 0
 
 
 @dataclass(frozen=True)
@@ -78,25 +104,42 @@ class TargetGeometry:
     closing_mps: float
 
 
-def target_geometry(own: OwnShip, target: Target) -> TargetGeometry:
-    return targets_geometry(own, [target])[0]
+def closest_approach_stopping(rx, ry, tvx, tvy, ovx, ovy, t_stop_s):
+    """Closest approach (distance, signed time) to a target at relative position (rx, ry) with
+    velocity (tvx, tvy), when the own ship sails (ovx, ovy) for ``t_stop_s`` and then lies
+    stopped (at its waypoint). Vectorised; ``t_stop_s = inf`` is plain constant velocity."""
+    vx, vy = tvx - ovx, tvy - ovy
+    cpa1, t1 = cpa_tcpa(rx, ry, vx, vy, t_stop_s)
+    if not np.isfinite(t_stop_s):
+        return np.atleast_1d(cpa1), np.atleast_1d(t1)
+    # after the stop the own ship is a fixed point: the target's own motion decides
+    sx, sy = rx + vx * t_stop_s, ry + vy * t_stop_s
+    cpa2, t2 = cpa_tcpa(sx, sy, tvx, tvy)
+    cpa1, t1, cpa2, t2 = map(np.atleast_1d, (cpa1, t1, cpa2, t2))
+    second = (cpa2 < cpa1) & (t2 > 0)
+    return np.where(second, cpa2, cpa1), np.where(second, t_stop_s + t2, np.minimum(t1, t_stop_s))
 
 
-def _geometry_arrays(own: OwnShip, targets: Sequence[Target]):
+def _geometry_arrays(own: OwnShip, targets: Sequence[Target], t_stop_s: float = math.inf):
     te = np.fromiter((t.east_m for t in targets), float, len(targets))
     tn = np.fromiter((t.north_m for t in targets), float, len(targets))
     cog = np.radians(np.fromiter((t.cog_deg for t in targets), float, len(targets)))
     sog = np.fromiter((t.sog_mps for t in targets), float, len(targets))
     ove, ovn = velocity_en(own.heading_deg, own.speed_mps)
     rx, ry = te - own.east_m, tn - own.north_m
-    vx, vy = sog * np.sin(cog) - ove, sog * np.cos(cog) - ovn
+    tvx, tvy = sog * np.sin(cog), sog * np.cos(cog)
+    vx, vy = tvx - ove, tvy - ovn
     rng = np.hypot(rx, ry)
-    cpa, tcpa = cpa_tcpa(rx, ry, vx, vy)
+    cpa, tcpa = closest_approach_stopping(rx, ry, tvx, tvy, ove, ovn, t_stop_s)
     with np.errstate(invalid="ignore", divide="ignore"):
         closing = np.where(rng > 0, -(rx * vx + ry * vy) / np.where(rng > 0, rng, 1.0), 0.0)
     # a target's hull widens its safety domain: ranges are measured to its edge
     radius = np.fromiter((t.radius_m for t in targets), float, len(targets))
-    return rng - radius, np.atleast_1d(cpa) - radius, np.atleast_1d(tcpa), closing
+    return rng - radius, cpa - radius, tcpa, closing
+
+
+def target_geometry(own: OwnShip, target: Target) -> TargetGeometry:
+    return targets_geometry(own, [target])[0]
 
 
 def targets_geometry(own: OwnShip, targets: Sequence[Target]) -> list[TargetGeometry]:
@@ -108,93 +151,154 @@ def targets_geometry(own: OwnShip, targets: Sequence[Target]) -> list[TargetGeom
             for t, r, c, tc, cl in zip(targets, rng, cpa, tcpa, closing)]
 
 
+def trigger_range_m(safe_distance_m: float, own_speed_mps: float, closing_mps: float, horizon_s: float) -> float:
+    # Eq. (14): local avoidance while m <= x < m + v*t (and below m, too late not to act)
+    return safe_distance_m + max(own_speed_mps, closing_mps) * horizon_s
+
+
 class EncounterBook:
-    """Keeps the own ship's open encounters, one per target id."""
+    """Keeps the own ship's encounters, one per target per meeting (see the module docstring)."""
 
     def __init__(self, params: EncounterParams) -> None:
         self.params = params
         self.open: dict[str, Encounter] = {}
+        self.closed: dict[str, tuple[Encounter, float]] = {}   # target id -> (encounter, t closed)
+        self.reopenings = 0
 
     def reset(self) -> None:
         self.open.clear()
-
-    def trigger_range_m(self, own_speed_mps: float, closing_mps: float) -> float:
-        p = self.params
-        # Eq. (14): local avoidance while m <= x < m + v*t (and below m, too late not to act)
-        return p.safe_distance_m + max(own_speed_mps, closing_mps) * p.lookahead_s
+        self.closed.clear()
+        self.reopenings = 0
 
     def update(
         self,
         own: OwnShip,
         targets: Sequence[Target],
+        timing: Timing,
         resume_heading_deg: float | None = None,
         resume_speed_mps: float | None = None,
+        goal_m: tuple[float, float] | None = None,
     ) -> tuple[list[tuple[Encounter, TargetGeometry]], list[EncounterEvent]]:
-        """Open, update and close encounters; ``resume_*`` is the course back to the waypoint."""
-        p = self.params
-        m = p.safe_distance_m
+        """Open, update, escalate and close encounters; ``resume_*`` is the course back to the
+        waypoint ``goal_m`` (where the own ship will stop)."""
+        m = self.params.safe_distance_m
+        horizon = timing.horizon_s
         events: list[EncounterEvent] = []
         active: list[tuple[Encounter, TargetGeometry]] = []
         seen = {t.target_id for t in targets}
+        t_stop = math.inf
+        if goal_m is not None and own.speed_mps > 1e-6:
+            t_stop = math.hypot(goal_m[0] - own.east_m, goal_m[1] - own.north_m) / own.speed_mps
+            if t_stop > horizon:
+                t_stop = math.inf
         # cheap pre-filter: a target beyond m + (own speed + its speed) * t cannot trigger
         # Eq. (14) this step, whatever the geometry
-        e0, n0, v0, reach = own.east_m, own.north_m, own.speed_mps, p.lookahead_s
+        e0, n0, v0 = own.east_m, own.north_m, own.speed_mps
         targets = [t for t in targets
-                   if t.target_id in self.open or math.hypot(t.east_m - e0, t.north_m - n0) < m + (v0 + t.sog_mps) * reach]
+                   if t.target_id in self.open or math.hypot(t.east_m - e0, t.north_m - n0) < m + (v0 + t.sog_mps) * horizon]
+        candidates: list[TargetGeometry] = []
         if targets:
-            rng, cpa, tcpa, closing = _geometry_arrays(own, targets)
-            trigger = m + np.maximum(own.speed_mps, closing) * p.lookahead_s
+            rng, cpa, tcpa, closing = _geometry_arrays(own, targets, t_stop)
+            trigger = m + np.maximum(own.speed_mps, closing) * horizon
             # only targets in an encounter, or about to open one, need a closer look
             look = (cpa < m) & (tcpa > 0) & (rng < trigger)
             if self.open:
                 look |= np.fromiter((t.target_id in self.open for t in targets), bool, len(targets))
             candidates = [TargetGeometry(targets[i], float(rng[i]), float(cpa[i]), float(tcpa[i]), float(closing[i]))
                           for i in np.flatnonzero(look)]
-        else:
-            candidates = []
         for geo in candidates:
             target = geo.target
             enc = self.open.get(target.target_id)
-            if enc is None:  # Eq. (14) says local avoidance, and there is a risk of collision
-                kind = classify(
-                    own.east_m, own.north_m, own.heading_deg, own.speed_mps,
-                    target.east_m, target.north_m, target.cog_deg, target.sog_mps,
-                )
-                enc = Encounter(target.target_id, kind, planned_action(kind), own.t_s, own.heading_deg, own.speed_mps,
-                                target_ref_cog_deg=target.cog_deg, target_ref_sog_mps=target.sog_mps)
-                self.open[target.target_id] = enc
-                events.append(self._event(own.t_s, enc, geo, started=True))
-            elif geo.range_m > m and geo.tcpa_s <= 0 and self._clear_to_resume(own, target, enc, resume_heading_deg, resume_speed_mps):
-                events.append(self._event(own.t_s, enc, geo, started=False))
-                del self.open[target.target_id]
-                continue
+            if enc is None:
+                enc = self._open(own, target, geo, horizon, events)
             enc.range_m, enc.cpa_m, enc.tcpa_s = geo.range_m, geo.cpa_m, geo.tcpa_s
-            if enc.action is Action.KEEP and geo.cpa_m < m and 0 < geo.tcpa_s <= p.rule17_tcpa_s:
-                enc.action = Action.RULE17
-                events.append(self._event(own.t_s, enc, geo, started=True))
+            if self._past_and_clear(own, target, enc, geo, resume_heading_deg, resume_speed_mps):
+                if enc.clear_since_s is None:
+                    enc.clear_since_s = own.t_s
+                if own.t_s - enc.clear_since_s >= timing.clear_s - 1e-9:
+                    events.append(self._event(own.t_s, enc, geo, "end"))
+                    del self.open[target.target_id]
+                    self.closed[target.target_id] = (enc, own.t_s)
+                    continue
+            else:
+                enc.clear_since_s = None
+            self._rule17(own, target, enc, geo, timing, events)
             active.append((enc, geo))
         for gone in [k for k in self.open if k not in seen]:
             enc = self.open.pop(gone)
-            events.append(
-                EncounterEvent(own.t_s, gone, str(enc.type), "target lost", False, math.nan, math.nan, math.nan)
-            )
+            events.append(EncounterEvent(own.t_s, gone, str(enc.type), "target lost", "end", math.nan, math.nan, math.nan))
+        # a closed meeting is over once the target is out of Eq. (14)'s reach even on a collision
+        # course (Rule 13(d): "finally past and clear"), or no longer tracked
+        where = {t.target_id: t for t in targets}
+        for old in list(self.closed):
+            t = where.get(old)
+            if t is None or math.hypot(t.east_m - e0, t.north_m - n0) > trigger_range_m(m, v0, v0 + t.sog_mps, horizon):
+                del self.closed[old]
         return active, events
 
-    def _clear_to_resume(self, own: OwnShip, target: Target, enc: Encounter, heading_deg, speed_mps) -> bool:
-        """Would the own ship, back on its course to the waypoint, stay beyond m from the
-        target, whether the target holds its present course or goes back to the one it
-        held when the encounter began (it is likely resuming too)?"""
+    def _open(self, own: OwnShip, target: Target, geo: TargetGeometry, horizon_s: float, events) -> Encounter:
+        previous = self.closed.pop(target.target_id, None)
+        if previous is not None:  # the same meeting again: same class, counted
+            enc = previous[0]
+            enc.reopenings += 1
+            enc.clear_since_s = None
+            self.reopenings += 1
+            self.open[target.target_id] = enc
+            events.append(self._event(own.t_s, enc, geo, "reopen"))
+            return enc
+        kind = classify(own.east_m, own.north_m, own.heading_deg, own.speed_mps,
+                        target.east_m, target.north_m, target.cog_deg, target.sog_mps)
+        enc = Encounter(target.target_id, kind, planned_action(kind), own.t_s, own.heading_deg, own.speed_mps,
+                        target_ref_cog_deg=target.cog_deg, target_ref_sog_mps=target.sog_mps)
+        self.open[target.target_id] = enc
+        events.append(self._event(own.t_s, enc, geo, "start"))
+        return enc
+
+    def _rule17(self, own: OwnShip, target: Target, enc: Encounter, geo: TargetGeometry, timing: Timing, events) -> None:
+        """Escalate a stand-on vessel through Rule 17's stages (never back)."""
+        if not enc.stand_on or enc.action is Action.RULE17_MUST or enc.passed:
+            return
+        m = self.params.safe_distance_m
+        if geo.cpa_m >= m:
+            return
+        watched = own.t_s - enc.t_start_s >= timing.give_way_grace_s - 1e-9
+        idle = watched and not_acting(target, enc)
+
+        def within(t_s: float) -> bool:
+            return geo.tcpa_s <= t_s or geo.range_m <= trigger_range_m(m, 0.0, geo.closing_mps, t_s)
+
+        if geo.tcpa_s <= FINAL_FRACTION * timing.rule17_must_s or (idle and within(timing.rule17_must_s)):
+            enc.action = Action.RULE17_MUST
+            events.append(self._event(own.t_s, enc, geo, "rule17"))
+        elif enc.action is Action.KEEP and idle and geo.tcpa_s <= timing.rule17_may_s:
+            enc.action = Action.RULE17_MAY
+            events.append(self._event(own.t_s, enc, geo, "rule17"))
+
+    def _past_and_clear(self, own: OwnShip, target: Target, enc: Encounter, geo: TargetGeometry,
+                        heading_deg, speed_mps) -> bool:
+        """Passed, opening beyond the range margin, and resuming the course to the waypoint keeps
+        the target beyond the CPA margin, whether it holds its present course or goes back to
+        the one it held when the encounter began (it is likely resuming too)."""
+        m = self.params.safe_distance_m
+        if geo.tcpa_s > 0 or geo.range_m <= CLEAR_RANGE_FACTOR * m:
+            return False
         if heading_deg is None:
             return True
         resumed = OwnShip(own.east_m, own.north_m, heading_deg, own.speed_mps if speed_mps is None else speed_mps, own.t_s)
         for cog, sog in ((target.cog_deg, target.sog_mps), (enc.target_ref_cog_deg, enc.target_ref_sog_mps)):
-            geo = target_geometry(resumed, Target(target.target_id, target.east_m, target.north_m, cog, sog))
-            if geo.tcpa_s > 0 and geo.cpa_m < self.params.safe_distance_m:
+            g = target_geometry(resumed, Target(target.target_id, target.east_m, target.north_m, cog, sog,
+                                                radius_m=target.radius_m))
+            if g.tcpa_s > 0 and g.cpa_m < CLEAR_CPA_FACTOR * m:
                 return False
         return True
 
     @staticmethod
-    def _event(t_s: float, enc: Encounter, geo: TargetGeometry, *, started: bool) -> EncounterEvent:
-        return EncounterEvent(
-            t_s, enc.other, str(enc.type), str(enc.action), started, geo.range_m, geo.cpa_m, geo.tcpa_s
-        )
+    def _event(t_s: float, enc: Encounter, geo: TargetGeometry, kind: str) -> EncounterEvent:
+        return EncounterEvent(t_s, enc.other, str(enc.type), str(enc.action), kind, geo.range_m, geo.cpa_m, geo.tcpa_s)
+
+
+def not_acting(target: Target, enc: Encounter) -> bool:
+    """The other vessel holds the course and speed she had when the encounter began."""
+    course = abs(wrap_deg_180(target.cog_deg - enc.target_ref_cog_deg))
+    speed = abs(target.sog_mps - enc.target_ref_sog_mps)
+    return course < NOT_ACTING_COURSE_DEG and speed <= NOT_ACTING_SPEED_FRACTION * max(enc.target_ref_sog_mps, 0.1)

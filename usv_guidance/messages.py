@@ -31,19 +31,25 @@ class Target:
 
 @dataclass(frozen=True)
 class EncounterEvent:
-    """An encounter started or ended; ``type`` and ``action`` are COLREGS words."""
+    """An encounter started, re-opened, escalated (Rule 17) or ended; ``type`` and ``action``
+    are COLREGS words. ``kind`` is ``start``, ``reopen`` (the same meeting again: its class
+    is kept), ``rule17`` (a stand-on vessel's stage changed) or ``end``."""
 
     t_s: float
     other: str
     type: str
     action: str
-    started: bool
+    kind: str
     range_m: float
     cpa_m: float
     tcpa_s: float
 
+    @property
+    def started(self) -> bool:
+        return self.kind != "end"
+
     def describe(self) -> str:
-        verb = "" if self.started else "ended: "
+        verb = {"end": "ended: ", "reopen": "re-opened: ", "rule17": ""}.get(self.kind, "")
         return (
             f"{verb}{self.type} with {self.other}: {self.action} "
             f"(range {self.range_m:.1f} m, CPA {self.cpa_m:.1f} m in {self.tcpa_s:.1f} s)"
@@ -70,3 +76,6 @@ class Move:
     discrimination: bool = False
     potential: float = float("nan")
     events: tuple[EncounterEvent, ...] = field(default=())
+    rule: str = ""                   # the rule or behaviour that decided a local move
+    rule_target: str = ""            # the vessel it is about
+    predicted_cpa_m: float = float("nan")   # closest approach to the nearest vessel, as decided

@@ -9,7 +9,7 @@ typo never silently changes a run. Example and defaults::
     max_time_s = 600.0
     safe_distance_m = 3.0      # the paper's m
     collision_distance_m = 0.5 # vessel-vessel separation below this is a collision
-    lookahead_s = 10.0         # the paper's t in Eq. (14)
+    lookahead_s = 60.0         # optional: Eq. (14)'s t; default derived from the vessel (timing.py)
     [grid]
     cell_size_m = 1.0
     width = 20                 # cells along east
@@ -24,6 +24,9 @@ typo never silently changes a run. Example and defaults::
     eta = 4.5
     rho0_cells = 2.0
     escape = "wavefront"       # or "virtual" (the paper's Eq. 11 as written)
+    rule17_may_tcpa_s = 40.0   # optional overrides of the derived Rule 17 times and stall time
+    rule17_must_tcpa_s = 25.0
+    stall_s = 20.0
     [[vessel]]
     name = "USV1"
     start_m = [0.5, 0.5]
@@ -56,8 +59,8 @@ from usv_guidance.grid import OccupancyGrid
 
 KNOT_MPS = 1852.0 / 3600.0
 GUIDANCE_KINDS = ("lsda-apf", "apf", "straight", "mavlink")
-PLANNER_KEYS = {"xi", "eta", "rho0_cells", "escape", "n_headings", "rule17_tcpa_s", "min_alteration_deg",
-                "max_alteration_deg", "escape_exit_fraction"}
+PLANNER_KEYS = {"xi", "eta", "rho0_cells", "escape", "n_headings", "rule17_may_tcpa_s", "rule17_must_tcpa_s",
+                "escape_exit_fraction", "stall_s"}
 
 
 @dataclass(frozen=True)
@@ -115,7 +118,7 @@ class Scenario:
     max_time_s: float = 600.0
     safe_distance_m: float = 3.0
     collision_distance_m: float = 0.5
-    lookahead_s: float = 10.0
+    lookahead_s: float | None = None   # None: derived per vessel (usv_guidance.timing)
     planner: dict[str, Any] = field(default_factory=dict)
     description: str = ""
     source: str = "<scenario>"
@@ -205,7 +208,7 @@ def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
     max_time_s = r.number(data, "max_time_s", "max_time_s", 600.0, positive=True)
     safe = r.number(data, "safe_distance_m", "safe_distance_m", 3.0, positive=True)
     coll = r.number(data, "collision_distance_m", "collision_distance_m", 0.5, positive=True)
-    lookahead = r.number(data, "lookahead_s", "lookahead_s", 10.0, minimum=0.0)
+    lookahead = r.number(data, "lookahead_s", "lookahead_s", 0.0, minimum=0.0) if "lookahead_s" in data else None
     if coll >= safe:
         raise r.fail("collision_distance_m", f"must be smaller than safe_distance_m ({safe:g})")
 

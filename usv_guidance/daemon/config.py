@@ -3,7 +3,7 @@
 Example (every key optional; defaults in ``core.DaemonConfig``)::
 
     safe_distance_m = 50.0
-    lookahead_s = 60.0
+    lookahead_s = 90.0         # Eq. (14)'s t; by default derived from the boat (usv_guidance.timing)
     rate_hz = 2.0
     cruise_speed_mps = 2.0
     max_turn_rate_deg_s = 20.0

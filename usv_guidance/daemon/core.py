@@ -52,7 +52,7 @@ class DaemonConfig:
     """Daemon parameters; defaults sized for a real boat of a few metres."""
 
     safe_distance_m: float = 50.0       # the paper's m
-    lookahead_s: float = 60.0           # Eq. (14)'s t
+    lookahead_s: float | None = None    # Eq. (14)'s t; default derived from the boat (usv_guidance.timing)
     rate_hz: float = 2.0                # control rate, autopilot time
     cruise_speed_mps: float = 2.0       # when the mission sets no speed
     cell_size_m: float | None = None    # default: the mission's extent / 200, at least 2 m
@@ -90,7 +90,8 @@ class MissionSpec:
 
 
 _SHORT_ACTIONS = {"alter to starboard": "starboard", "keep course and speed": "stand on",
-                  "rule 17: alter to starboard": "rule 17: starboard", "slow down": "slow down"}
+                  "rule 17(a)(ii): give-way not acting, may act": "rule 17a: may act",
+                  "rule 17(b): must act": "rule 17b: must act", "slow down": "slow down"}
 
 
 def _encounter_text(ev) -> str:
@@ -309,7 +310,7 @@ class GuidanceDaemon:
             grid = OccupancyGrid(w, h, cell, (float(lo[0]), float(lo[1])))
         planner_cfg = PlannerConfig(
             fields=FieldParams(cfg.xi, cfg.eta, cfg.rho0_cells),
-            encounters=EncounterParams(cfg.safe_distance_m, cfg.lookahead_s, 0.5 * cfg.lookahead_s),
+            encounters=EncounterParams(cfg.safe_distance_m, cfg.lookahead_s),
             limits=VesselLimits(cfg.max_turn_rate_deg_s, cfg.max_accel_mps2),
             dt_s=1.0 / cfg.rate_hz, escape=cfg.escape, latency_s=1.0 / cfg.rate_hz)
         speed = m.speed_mps or cfg.cruise_speed_mps
@@ -318,6 +319,8 @@ class GuidanceDaemon:
         self.guidance = Guidance(planner, wps_m, speed, m.speeds_mps, m.holds_s)
         log.info("guidance ready: %d waypoints, %.1f m/s, grid %d x %d cells of %.1f m, origin %.6f, %.6f",
                  len(wps_m), speed, grid.width, grid.height, grid.cell_size_m, *m.origin_deg)
+        log.info("COLREGS timing at %.1f m/s, safe distance %.0f m: %s", speed, cfg.safe_distance_m,
+                 planner.timing(speed).describe())
 
     def _control(self, ap_now: float) -> None:
         ap = self.autopilot

@@ -9,36 +9,22 @@ copies repeat case 5 as case 8 and case 15 as case 22; they are kept, so that th
 numbering matches the literature. Targets hold course and speed (``straight``): the
 own ship copes alone, Rule 17 included when it is the stand-on vessel.
 
-Scale (``ImazuScale``): 1 NM = 1852 m, own speed 5 m/s (about 10 kn), safe distance
-0.5 NM, collision distance 0.1 NM, Eq. (14) look-ahead 600 s, 100 m cells, a control
-step of 10 s (ships move 50 m in it), turn rate 3 deg/s and 0.1 m/s^2 for a ship.
+Scales (``scales``): ship (1 NM = 1852 m, 5 m/s), usv (a 60 m "NM", 2 m/s) and model (the
+paper's 1 m cells and knots). Safe distance 0.5 NM, collision distance 0.1 NM; no horizon is
+written into the scenarios: the planner derives its own.
 """
 
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 
-NM_M = 1852.0
+from usv_guidance.eval.scales import SCALES, Scale
 
 def _table() -> str:
     from importlib import resources
 
     return (resources.files("usv_guidance") / "data" / "imazu_cases.txt").read_text(encoding="utf-8")
 
-
-
-@dataclass(frozen=True)
-class ImazuScale:
-    nm_m: float = NM_M
-    own_speed_mps: float = 5.0
-    safe_distance_nm: float = 0.5
-    collision_distance_nm: float = 0.1
-    lookahead_s: float = 600.0
-    cell_size_m: float = 100.0
-    dt_s: float = 10.0
-    max_turn_rate_deg_s: float = 3.0
-    max_accel_mps2: float = 0.1
 
 
 def cases() -> dict[int, list[tuple[float, float, float, float]]]:
@@ -55,7 +41,7 @@ def cases() -> dict[int, list[tuple[float, float, float, float]]]:
     return out
 
 
-def imazu_scenarios(scale: ImazuScale = ImazuScale(), planner: str = "lsda-apf") -> list[dict]:
+def imazu_scenarios(scale: Scale = SCALES["ship"], planner: str = "lsda-apf") -> list[dict]:
     """The 22 cases as scenario dicts (``scenario.parse_scenario`` takes them)."""
     nm, v = scale.nm_m, scale.own_speed_mps
     half = 7.5 * nm
@@ -68,9 +54,9 @@ def imazu_scenarios(scale: ImazuScale = ImazuScale(), planner: str = "lsda-apf")
         for k, (x, y, heading, speed) in enumerate(ships, start=1):
             vessels.append({"name": f"T{k}", "start_m": [y * nm, x * nm], "heading_deg": heading % 360.0,
                             "speed_mps": v * speed / 3.0, "guidance": "straight"})
-        out.append({"name": f"imazu-{num:02d}", "dt_s": scale.dt_s, "max_time_s": 3.0 * 12 * nm / v,
+        out.append({"name": f"imazu-{num:02d}", "description": f"Imazu case {num} at {scale.name} scale", "dt_s": scale.dt_s, "max_time_s": 3.0 * 12 * nm / v,
                     "safe_distance_m": scale.safe_distance_nm * nm,
-                    "collision_distance_m": scale.collision_distance_nm * nm, "lookahead_s": scale.lookahead_s,
+                    "collision_distance_m": scale.collision_distance_nm * nm,
                     "grid": {"cell_size_m": scale.cell_size_m, "width": cells, "height": cells,
                              "origin_m": [-half, -half]},
                     "vessel": vessels})

@@ -1,6 +1,6 @@
-"""Random encounters, reproducible from a seed.
+"""Random encounters, reproducible from a seed, at any scale.
 
-The own ship sails north at ``own_speed_mps`` from (0, -R) to (0, R). Each target is
+The own ship sails north at the scale's speed from (0, -R) to (0, R). Each target is
 placed so that if nobody acts it would pass within the collision distance: a meeting
 time T and point P on the own ship's track are drawn, a course and speed by the
 encounter type, and the target starts at P - its velocity x T. Ranges:
@@ -10,10 +10,17 @@ encounter type, and the target starts at P - its velocity x T. Ranges:
 * crossing from port (the own ship stands on): course 20-160 deg, 0.6-1.2 x own;
 * overtaking (the own ship overtakes): course -15..15 deg, 0.3-0.6 x own;
 * overtaken: course -15..15 deg, 1.4-1.8 x own;
-* T: 600-1400 s; the miss distance at P: up to a third of the collision distance.
+* the miss distance at P: up to a third of the collision distance.
 
-``mixed`` draws 1-4 targets of random types, meeting 200 s or more apart. Static
-obstacles (``obstacles``): 0-6 round islets of 100-300 m placed off the own track.
+Times and distances are the ship-scale figures stretched to the scale (``Scale.time_factor``
+and the scale's "NM"): at ship scale the own ship sails 1800 s, T is 600-1400 s and
+targets meet 200-400 s apart. ``mixed`` draws 1-4 targets of random types. A quarter of
+the head-on, crossing and overtaken-by-own targets (``COOPERATING_FRACTION``) run LSDA-APF
+themselves, bound for the point their straight course would reach after 2 T: two
+rule-following vessels must not mirror each other into a collision. Static obstacles
+(``obstacles``): 0-6 round islets of 0.054-0.16 NM, placed off the own track and at least
+the safe distance clear of every vessel's straight track over the run (never a ship on
+an islet).
 """
 
 from __future__ import annotations
@@ -22,56 +29,82 @@ import math
 
 import numpy as np
 
-from usv_guidance.eval.imazu import ImazuScale
+from usv_guidance.eval.scales import NM_M, SCALES, Scale
 
 TYPES = ("head-on", "crossing-starboard", "crossing-port", "overtaking", "overtaken")
 _COURSE = {"head-on": (170, 190), "crossing-starboard": (200, 340), "crossing-port": (20, 160),
            "overtaking": (-15, 15), "overtaken": (-15, 15)}
 _SPEED = {"head-on": (0.6, 1.2), "crossing-starboard": (0.6, 1.2), "crossing-port": (0.6, 1.2),
           "overtaking": (0.3, 0.6), "overtaken": (1.4, 1.8)}
+COOPERATING_FRACTION = 0.25
+_COOPERATIVE_TYPES = ("head-on", "crossing-starboard", "crossing-port", "overtaking")
+
+
+def _segment_distance(p, a, b) -> float:
+    ab = (b[0] - a[0], b[1] - a[1])
+    L2 = ab[0] ** 2 + ab[1] ** 2
+    u = 0.0 if L2 == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / L2))
+    return math.hypot(p[0] - a[0] - u * ab[0], p[1] - a[1] - u * ab[1])
 
 
 def random_scenarios(count: int, seed: int = 1, kind: str = "mixed", obstacles: bool = False,
-                     scale: ImazuScale = ImazuScale(), planner: str = "lsda-apf") -> list[dict]:
+                     scale: Scale = SCALES["ship"], planner: str = "lsda-apf") -> list[dict]:
     if kind != "mixed" and kind not in TYPES:
         raise ValueError(f"kind must be mixed or one of {', '.join(TYPES)}")
     rng = np.random.default_rng(seed)
     v = scale.own_speed_mps
     nm = scale.nm_m
-    R = 1800.0 * v * 0.5  # the own ship sails 1800 s
+    k_t = scale.time_factor
+    R = 1800.0 * k_t * v * 0.5  # the own ship sails 1800 ship-seconds
     half = R + 4.0 * nm
     cells = int(round(2 * half / scale.cell_size_m))
     coll = scale.collision_distance_nm * nm
+    safe = scale.safe_distance_nm * nm
+    max_time = 3.0 * 2 * R / v
+    limits = {"max_turn_rate_deg_s": scale.max_turn_rate_deg_s, "max_accel_mps2": scale.max_accel_mps2}
     out = []
     for i in range(count):
         n_targets = int(rng.integers(1, 5)) if kind == "mixed" else 1
         vessels = [{"name": "OWN", "start_m": [0.0, -R], "goal_m": [0.0, R], "speed_mps": v, "heading_deg": 0.0,
-                    "guidance": planner, "max_turn_rate_deg_s": scale.max_turn_rate_deg_s,
-                    "max_accel_mps2": scale.max_accel_mps2}]
+                    "guidance": planner, **limits}]
+        tracks = [((0.0, -R), (0.0, R))]
         types = []
-        t_meet = float(rng.uniform(600, 1400))
+        t_meet = float(rng.uniform(600, 1400)) * k_t
         for k in range(n_targets):
             typ = TYPES[int(rng.integers(len(TYPES)))] if kind == "mixed" else kind
-            types.append(typ)
             if k:
-                t_meet = float(min(1700.0, t_meet + rng.uniform(200, 400)))
+                t_meet = float(min(1700.0 * k_t, t_meet + rng.uniform(200, 400) * k_t))
             course = float(rng.uniform(*_COURSE[typ])) % 360.0
             speed = v * float(rng.uniform(*_SPEED[typ]))
+            cooperating = typ in _COOPERATIVE_TYPES and bool(rng.random() < COOPERATING_FRACTION)
             px = float(rng.uniform(-coll / 3, coll / 3))
             py = -R + v * t_meet
             rad = math.radians(course)
             start = [px - speed * t_meet * math.sin(rad), py - speed * t_meet * math.cos(rad)]
-            vessels.append({"name": f"T{k + 1}", "start_m": start, "heading_deg": course, "speed_mps": speed,
-                            "guidance": "straight"})
+            end = [px + speed * t_meet * math.sin(rad), py + speed * t_meet * math.cos(rad)]
+            ship = {"name": f"T{k + 1}", "start_m": start, "heading_deg": course, "speed_mps": speed,
+                    "guidance": "straight"}
+            inside = all(abs(c) < half - 2 * safe for c in (*start, *end))
+            if cooperating and inside:
+                ship.update(guidance=planner, goal_m=end, **limits)
+                typ += " (cooperating)"
+            far = (start[0] + speed * max_time * math.sin(rad), start[1] + speed * max_time * math.cos(rad))
+            tracks.append((tuple(start), end if ship["guidance"] != "straight" else far))
+            types.append(typ)
+            vessels.append(ship)
         circles = []
         if obstacles:
             for _ in range(int(rng.integers(0, 7))):
-                r = float(rng.uniform(100, 300))
-                side = 1.0 if rng.random() < 0.5 else -1.0
-                circles.append([side * float(rng.uniform(r + 600.0, 3000.0)), float(rng.uniform(-R, R)), r])
+                r = float(rng.uniform(100, 300)) * nm / NM_M
+                for _try in range(20):  # never on a vessel's track
+                    side = 1.0 if rng.random() < 0.5 else -1.0
+                    c = (side * float(rng.uniform(r + 600.0 * nm / NM_M, 3000.0 * nm / NM_M)), float(rng.uniform(-R, R)))
+                    if all(_segment_distance(c, a, b) > r + 2.0 * safe for a, b in tracks):
+                        circles.append([c[0], c[1], r])
+                        break
         out.append({"name": f"random-{seed}-{i:04d}", "description": "types: " + ", ".join(types),
-                    "dt_s": scale.dt_s, "max_time_s": 3.0 * 2 * R / v, "safe_distance_m": scale.safe_distance_nm * nm,
-                    "collision_distance_m": coll, "lookahead_s": scale.lookahead_s,
+                    "dt_s": scale.dt_s, "max_time_s": max_time, "safe_distance_m": safe,
+                    "collision_distance_m": coll,
                     "grid": {"cell_size_m": scale.cell_size_m, "width": cells, "height": cells,
                              "origin_m": [-half, -half], "obstacle_circles": circles},
                     "vessel": vessels})

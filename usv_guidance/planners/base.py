@@ -33,6 +33,7 @@ from usv_guidance.geometry import bearing_deg, wrap_deg_180, wrap_deg_360
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.kinematics import KinematicState, VesselLimits, reachable_speed, step
 from usv_guidance.messages import Move, OwnShip, Target
+from usv_guidance.timing import Timing, derive_timing, steps_for
 
 ESCAPES = ("wavefront", "virtual")
 
@@ -42,7 +43,7 @@ class PlannerConfig:
     """Parameters shared by the planners, with documented defaults.
 
     * ``fields``: Table 2 (xi, eta, rho0 in cells).
-    * ``encounters``: safe distance m, Eq. (14) look-ahead t, Rule 17 timing.
+    * ``encounters``: safe distance m and optional overrides of the derived times.
     * ``limits``: the own ship's turn rate and acceleration.
     * ``dt_s``: control step (the paper's Delta t, 1 s).
     * ``n_headings``: directions on the candidate ring (32 = every 11.25 deg).
@@ -58,10 +59,15 @@ class PlannerConfig:
     * ``latency_s``: how late a command may take effect (0 in the simulator, where
       it acts at once; the daemon sets one control period): the stopping path
       checked for every command is longer by ``speed * latency_s``.
-    * ``stall_steps``: a vessel whose potential has not reached a new low for this
-      many steps is trapped even if some candidate is lower (it is circling in a
-      basin: with a turn-rate-limited hull and a step longer or shorter than the
-      ring, strict descent can cycle).
+    * ``stall_s``: a vessel whose potential has not reached a new low for this
+      long is trapped even if some candidate is lower (it is circling in a basin:
+      with a turn-rate-limited hull and a step longer or shorter than the ring,
+      strict descent can cycle). ``None`` derives it from the vessel (``timing``:
+      one full circle at the turn rate plus eight rings of sailing).
+
+    Every other time threshold (Eq. 14's horizon, Rule 17's stages, the end of an
+    encounter) is derived in ``timing`` from the safe distance, the cruise speed and
+    the turn rate; ``encounters`` holds the optional overrides.
     """
 
     fields: FieldParams = field(default_factory=FieldParams)
@@ -70,11 +76,9 @@ class PlannerConfig:
     dt_s: float = 1.0
     n_headings: int = 32
     escape: str = "wavefront"
-    min_alteration_deg: float = 30.0
-    max_alteration_deg: float = 120.0
     escape_exit_fraction: float = 0.9
     ring_radius_cells: float = 1.5
-    stall_steps: int = 8
+    stall_s: float | None = None
     latency_s: float = 0.0
 
     def __post_init__(self) -> None:
@@ -112,6 +116,7 @@ class Planner(ABC):
         self._ring_headings = np.concatenate([base, [0.0, 0.0]])
         self._ring_sin = np.concatenate([self._base_sin, [0.0, 0.0]])
         self._ring_cos = np.concatenate([self._base_cos, [0.0, 0.0]])
+        self._timing_memo: tuple = (None, None)
         self.restart_progress()
         # obstacle distances are exact out to beyond the influence radius rho0
         self._exact_within = int(math.ceil(self.config.fields.rho0_cells)) + 1
@@ -119,6 +124,21 @@ class Planner(ABC):
 
     def reset(self) -> None:
         """Forget everything learnt during a run (encounters, traps)."""
+
+    def timing(self, cruise_speed_mps: float) -> Timing:
+        """The decision layer's time thresholds at this cruise speed (``usv_guidance.timing``)."""
+        if self._timing_memo[0] != cruise_speed_mps:
+            cfg = self.config
+            enc = cfg.encounters
+            t = derive_timing(enc.safe_distance_m, cruise_speed_mps, cfg.limits.max_turn_rate_deg_s,
+                              ring_m=cfg.ring_radius_cells * self.grid.cell_size_m, horizon_s=enc.lookahead_s,
+                              rule17_may_s=enc.rule17_may_tcpa_s, rule17_must_s=enc.rule17_must_tcpa_s,
+                              stall_s=cfg.stall_s)
+            self._timing_memo = (cruise_speed_mps, t)
+        return self._timing_memo[1]
+
+    def stall_steps(self, cruise_speed_mps: float) -> int:
+        return steps_for(self.timing(cruise_speed_mps).stall_s, self.config.dt_s)
 
     def prepare(self, goals_m) -> None:
         """Do now, before the first step, the per-goal work a planner would otherwise do mid-passage."""
@@ -175,13 +195,13 @@ class Planner(ABC):
             self._clearance_memo = ((px, py), float(self.grid.obstacle_distance_cells(px, py, self._exact_within)))
         return self._clearance_memo[1]
 
-    def progress(self, u_now: float) -> bool:
+    def progress(self, u_now: float, stall_steps: int) -> bool:
         """Record the potential of this step; False when no new low was reached for ``stall_steps``."""
         self._steps += 1
         if u_now < self._u_best * (1.0 - 1e-3):
             self._u_best = u_now
             self._best_step = self._steps
-        return self._steps - self._best_step < self.config.stall_steps
+        return self._steps - self._best_step < stall_steps
 
     def restart_progress(self) -> None:
         self._u_best = math.inf

@@ -5,7 +5,7 @@ from the nearest static obstacle and from every other vessel's present position
 (within rho0), steepest descent over the same candidate ring as LSDA-APF. There
 is no escape and no COLREGS: where no candidate is lower than the present point
 the vessel stops and reports ``stuck``, with the resultant force of Eq. (9);
-so it does when it circles in a basin without reaching a new low (``stall_steps``).
+so it does when it circles in a basin without reaching a new low (``stall_s``).
 """
 
 from __future__ import annotations
@@ -83,7 +83,7 @@ class ClassicApf(Planner):
         if goal_m != getattr(self, "_goal", None):
             self._goal = goal_m
             self.restart_progress()
-        moving_on = self.progress(u_now)
+        moving_on = self.progress(u_now, self.stall_steps(cruise_speed_mps))
         best = self.pick_descent(ring, u_now, u_end, own.heading_deg) if moving_on else None
         if best is None:
             f = self.force(float(px), float(py), float(gx), float(gy), vx, vy)

@@ -30,18 +30,15 @@ Escape from a local minimum (Step 4), two variants, chosen by ``escape``:
   trap's basin cannot be re-entered by descent, so the same trap never catches
   the vessel twice. If the goal is unreachable on the grid the planner says so.
 
-Vessels enter the potential only in local avoidance: each target in an open
-encounter adds an Eq. (12)-shaped repulsion around its predicted position, with
-the safe distance m as its influence radius. The rules are constraints on the
-candidates: a give-way, head-on or overtaking vessel only considers headings
-30-120 deg to starboard of the course it held when the encounter began, and
-only those whose closest approach to every target in encounter is at least m
-(if none clears, the widest-clearing one at half speed: "starboard or slow");
-among those it prefers headings that stay clear of rocks until the closest
-approach has passed. It then holds the chosen heading while it still clears. Once the closest
-approach has passed, any heading that keeps every target beyond m will do, so
-the vessel works back toward its goal until it is past and clear. A stand-on vessel keeps
-course and speed, unless Rule 17 applies or the course runs into a rock.
+Vessels enter only in local avoidance (Step 5), and not as potentials: while an
+encounter is open, one decision is taken against every nearby vessel by the
+behaviours of ``usv_guidance.behaviours`` -- a rule module per encounter class
+(Rules 8, 13-17), collision risk and grounding over a predicted horizon, and the
+wish of this global mode (the descent's heading) as the waypoint behaviour --
+combined by one arbiter, a scenario search over course offsets and speed factors
+(SB-MPC, Johansen et al. 2016). The encounter state machine (``encounters``) and
+every time threshold (``timing``) are scale-free. Once an encounter has ended, the
+global mode keeps the vessel from turning back across a ship it has just passed.
 """
 
 from __future__ import annotations
@@ -53,15 +50,22 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from usv_guidance.colregs import Action, EncounterType, cpa_tcpa, relative_bearing_deg
-from usv_guidance.encounters import EncounterBook
+from usv_guidance.behaviours.arbiter import decide
+from usv_guidance.behaviours.prediction import make_candidates, predict
+from usv_guidance.behaviours.situation import Situation
+from usv_guidance.colregs import cpa_tcpa
+from usv_guidance.encounters import EncounterBook, trigger_range_m
 from usv_guidance.fields import attractive_potential, goal_weighted_repulsive_potential, lsda_total_potential, virtual_potential
-from usv_guidance.geometry import bearing_deg, velocity_en, wrap_deg_180
+from usv_guidance.geometry import bearing_deg
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.messages import Move, OwnShip, Target
 from usv_guidance.planners import register
 from usv_guidance.planners.astar import distance_field_cells
 from usv_guidance.planners.base import Planner, PlannerConfig, Ring
+
+
+# course offsets (deg, + = starboard) from the course held when the oldest open encounter began
+CANDIDATE_OFFSETS_DEG = (-90, -75, -60, -45, -30, -15, 0, 15, 30, 45, 60, 75, 90, 120, 150, 180, -120, -150)
 
 
 @register("lsda-apf")
@@ -80,7 +84,8 @@ class LsdaApf(Planner):
         self._u_trap = math.inf
         self._prev_m: tuple[float, float] | None = None
         self._passed: set[str] = set()
-        self._recent_cells: deque = deque(maxlen=self.config.stall_steps)
+        self._recent_cells: deque = deque(maxlen=64)
+        self._decision: tuple[float, float] | None = None   # the arbiter's last (course, speed factor)
         self.restart_progress()
 
     def prepare(self, goals_m) -> None:
@@ -111,21 +116,6 @@ class LsdaApf(Planner):
         iy = np.minimum(np.maximum(np.floor(fy).astype(int), 0), self.grid.height - 1)
         return lsda_total_potential(u_att, u_rep, self._virtual[ix, iy])
 
-    def _vessel_potential(self, ring: Ring, gx: float, gy: float, active) -> np.ndarray:
-        """Eq. (12)-shaped repulsion of the vessels in encounter, at their predicted positions."""
-        c = self.grid.cell_size_m
-        dt = self.config.dt_s
-        rho0 = self.config.encounters.safe_distance_m / c
-        total = np.zeros_like(ring.fx)
-        rho_goal = np.hypot(ring.fx - gx, ring.fy - gy)
-        for _, geo in active:
-            t = geo.target
-            ve, vn = velocity_en(t.cog_deg, t.sog_mps)
-            tx, ty = self.grid.world2cellf(t.east_m + ve * dt, t.north_m + vn * dt)
-            rho = np.hypot(ring.fx - tx, ring.fy - ty)
-            total += goal_weighted_repulsive_potential(rho, rho_goal, rho0, self.config.fields.eta)
-        return total
-
     def _min_cpa(self, own: OwnShip, ring: Ring, speed_mps: float, targets) -> np.ndarray:
         """Closest approach to the nearest of ``targets`` (to the edge of its hull) if the own ship
         sails each candidate heading: every target and heading at once."""
@@ -141,7 +131,7 @@ class LsdaApf(Planner):
                           t_sog * np.cos(t_cog) - speed_mps * np.cos(rad))
         return (cpa - radius).min(axis=0)
 
-    def _recently_passed(self, own: OwnShip, targets: Sequence[Target], events) -> list[Target]:
+    def _recently_passed(self, own: OwnShip, targets: Sequence[Target], events, timing) -> list[Target]:
         """Targets whose encounter has ended but which are still inside the Eq. (14) trigger range.
 
         The own ship must not turn back across their track while it works back to its
@@ -155,7 +145,8 @@ class LsdaApf(Planner):
             if t.target_id not in self._passed:
                 continue
             rng = math.hypot(t.east_m - own.east_m, t.north_m - own.north_m)
-            if rng < self.book.trigger_range_m(own.speed_mps, own.speed_mps + t.sog_mps):
+            if rng < trigger_range_m(self.config.encounters.safe_distance_m, own.speed_mps, own.speed_mps + t.sog_mps,
+                                     timing.horizon_s):
                 out.append(t)
             else:
                 self._passed.discard(t.target_id)
@@ -191,14 +182,15 @@ class LsdaApf(Planner):
             self.restart_progress()
         done = self.arrived(own, goal_m)
         goal_bearing = float(bearing_deg(goal_m[0] - own.east_m, goal_m[1] - own.north_m))
-        active, events = self.book.update(own, targets, goal_bearing, cruise_speed_mps)
+        timing = self.timing(cruise_speed_mps)
+        active, events = self.book.update(own, targets, timing, goal_bearing, cruise_speed_mps, goal_m)
         if done is not None:
             return replace(done, events=tuple(events))
         try:
             if active:
-                self.restart_progress()
-                return self._local(own, goal_m, cruise_speed_mps, active, events)
-            return self._global(own, goal_m, cruise_speed_mps, events, self._recently_passed(own, targets, events))
+                return self._local(own, goal_m, cruise_speed_mps, targets, active, events)
+            self._decision = None
+            return self._global(own, goal_m, cruise_speed_mps, events, self._recently_passed(own, targets, events, timing))
         finally:
             self._prev_m = (own.east_m, own.north_m)
 
@@ -224,9 +216,12 @@ class LsdaApf(Planner):
         if self._escaping and u_now < self.config.escape_exit_fraction * self._u_trap:
             self._escaping = False
             self.restart_progress()
-        moving_on = self.progress(u_now) if not self._escaping else True
+        stall = self.stall_steps(cruise)
+        moving_on = self.progress(u_now, stall) if not self._escaping else True
         here = grid.world2cell(own.east_m, own.north_m)
         self._recent_cells.append((min(max(here[0], 0), grid.width - 1), min(max(here[1], 0), grid.height - 1)))
+        while len(self._recent_cells) > stall:
+            self._recent_cells.popleft()
         clear = None
         if nearby:
             clear = self._min_cpa(own, ring, cruise, nearby) >= self.config.encounters.safe_distance_m
@@ -247,7 +242,7 @@ class LsdaApf(Planner):
             if best is not None:
                 return self.command(own, float(ring.headings_deg[best]), cruise, goal_m, mode="global",
                                     reason="descending the potential", potential=u_now, events=events)
-            # Step 4: no lower candidate (or no new low for stall_steps) -> v_status = true
+            # Step 4: no lower candidate (or no new low for stall_s) -> v_status = true
             if self.config.escape == "virtual":
                 return self._virtual_escape(own, goal_m, cruise, ring, u_now, u_end, gx, gy, events,
                                             circling=not moving_on)
@@ -298,7 +293,7 @@ class LsdaApf(Planner):
     def _virtual_escape(self, own, goal_m, cruise, ring, u_now, u_end, gx, gy, events, circling=False) -> Move:
         """The paper's Step 4 as written: raise the trapped cell by Eq. (11) until a neighbour is lower.
 
-        A vessel that circles (no new low for ``stall_steps``) was trapped in each cell of
+        A vessel that circles (no new low for ``stall_s``) was trapped in each cell of
         the circle: each of those cells gets the Eq. (11) potential once as well.
         """
         grid = self.grid
@@ -324,94 +319,48 @@ class LsdaApf(Planner):
         return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "stuck",
                     "local minimum: no free candidate", True, u_now, tuple(events))
 
-    def _local(self, own: OwnShip, goal_m, cruise: float, active, events) -> Move:
-        """Step 5: COLREGS avoidance while any encounter is open (Eq. 14 = 1)."""
+    def _local(self, own: OwnShip, goal_m, cruise: float, targets: Sequence[Target], active, events) -> Move:
+        """Step 5: COLREGS avoidance while any encounter is open (Eq. 14 = 1).
+
+        The global mode (descent or trap escape, Steps 2-4) still runs and gives the
+        heading it would steer without traffic: the waypoint behaviour's reference. One decision against every nearby target: the arbiter (``behaviours.arbiter``) scores
+        candidate courses (offsets from the course held when the oldest open encounter began,
+        plus the nominal, the present and the last decided course) at full, half and no speed
+        by their predicted outcome, and ``command`` makes the winner safe to fly this step.
+        """
         cfg = self.config
-        grid = self.grid
+        timing = self.timing(cruise)
         m = cfg.encounters.safe_distance_m
-        gx, gy = grid.world2cellf(*goal_m)
-        ring = self.ring(own, goal_m, cruise)
-        give_way = [(e, g) for e, g in active if e.action is not Action.KEEP]
+        horizon = timing.prediction_s
+        # the global behaviour's wish: Eq. (13)'s descent, or the escape from a trap (Step 4)
+        wish = self._global(own, goal_m, cruise, ())
+        nominal = wish.heading_deg
+        oldest = min((e for e, _ in active), key=lambda e: e.t_start_s)
+        extra = [nominal, own.heading_deg] + ([self._decision[0]] if self._decision else [])
+        factors = [1.0, 0.5, 0.0]
+        for enc, _ in active:  # a stand-on vessel's exact course and speed are always a candidate
+            if enc.stand_on:
+                extra.append(enc.ref_heading_deg)
+                factors.append(min(enc.ref_speed_mps / cruise, 1.0))
+        cand = make_candidates(oldest.ref_heading_deg, CANDIDATE_OFFSETS_DEG, extra, sorted(set(factors)), cruise)
+        reach = m + max(own.speed_mps, cruise) * horizon
+        near = [t for t in targets
+                if math.hypot(t.east_m - own.east_m, t.north_m - own.north_m) < reach + t.sog_mps * horizon]
+        index = {t.target_id: k for k, t in enumerate(near)}
+        d_goal = math.hypot(goal_m[0] - own.east_m, goal_m[1] - own.north_m)
+        # an alteration must not lead into danger: clear of rocks until the closest approaches have
+        # passed, and for one manoeuvre time at least (room to make the next decision)
+        t_rocks = min(horizon, max(max((g.tcpa_s for _, g in active), default=0.0), timing.manoeuvre_s))
+        pred = predict(own, cand, cfg.limits, near, horizon, self.grid, max_travel_m=d_goal, ground_within_s=t_rocks)
+        situation = Situation(own, cand, pred, tuple(near),
+                              tuple((e, g, index[e.other]) for e, g in active if e.other in index),
+                              m, timing, nominal, cruise, self._decision)
+        d = decide(situation)
+        self._decision = (d.heading_deg, d.speed_factor)
         summary = "; ".join(f"{e.type} with {e.other}: {e.action}" for e, _ in active)
-
-        if not give_way:  # stand-on (and overtaken): keep course and speed
-            enc = active[0][0]
-            keep = self.command(own, enc.ref_heading_deg, enc.ref_speed_mps, goal_m, mode="local", reason=summary,
-                                events=events)
-            if abs(wrap_deg_180(keep.heading_deg - enc.ref_heading_deg)) < 1e-6 and keep.speed_mps > 0:
-                return keep
-            # the held course runs into the static map: sail on by the potential (escaping a
-            # trap if need be), still keeping every target beyond m
-            move = self._global(own, goal_m, cruise, events, [g.target for _, g in active])
-            return replace(move, mode="local", reason=f"{summary}; course blocked by rocks: {move.reason}")
-
-        # headings allowed by the rules: to starboard of the course of every give-way
-        # encounter whose closest approach is still ahead; once it has passed, any
-        # heading that keeps the target beyond m will do (returning toward the goal)
-        approaching = [(e, g) for e, g in give_way if g.tcpa_s > 0]
-        # Rule 17(c) forbids turning to port for a vessel on the own port side; for one on the
-        # starboard side (a ship overtaking from the starboard quarter, say) a starboard turn
-        # would run into her, so that encounter leaves the side free and the widest CPA decides
-        bound = [e for e, g in approaching
-                 if not (e.action is Action.RULE17 and 0.0 < relative_bearing_deg(
-                     own.east_m, own.north_m, own.heading_deg, g.target.east_m, g.target.north_m) < 180.0)]
-        rel = [wrap_deg_180(ring.headings_deg - e.ref_heading_deg) for e in bound]
-        window = np.ones_like(ring.free)
-        for lo in (cfg.min_alteration_deg, 0.0):
-            window = np.ones_like(ring.free)
-            for r in rel:
-                window &= (r >= lo) & (r <= cfg.max_alteration_deg)
-            if (window & ring.free).any():
-                break
-        if not (window & ring.free).any():
-            window = np.ones_like(ring.free)
-
-        # closest approach to every vessel in encounter if we sail each candidate heading
-        speed = cruise
-        min_cpa = self._min_cpa(own, ring, speed, [g.target for _, g in active])
-        # a target already passed may be resuming its own course: stay clear of that too
-        resuming = [replace(g.target, cog_deg=e.target_ref_cog_deg, sog_mps=e.target_ref_sog_mps)
-                    for e, g in active if g.tcpa_s <= 0]
-        if resuming:
-            min_cpa = np.minimum(min_cpa, self._min_cpa(own, ring, speed, resuming))
-        ok = ring.free & window & (min_cpa >= m)
-        if ok.any():
-            # an alteration must not lead into danger: the heading must stay clear of rocks
-            # until the closest approach has passed (at most the look-ahead time)
-            t_ahead = min(max((g.tcpa_s for _, g in active), default=0.0), cfg.encounters.lookahead_s)
-            reach_cells = speed * t_ahead / grid.cell_size_m
-            if reach_cells > ring.radius_cells:
-                px, py = grid.world2cellf(own.east_m, own.north_m)
-                hx = px + reach_cells * np.sin(np.radians(ring.headings_deg))
-                hy = py + reach_cells * np.cos(np.radians(ring.headings_deg))
-                long_free = grid.segments_free_cells(float(px), float(py), hx, hy)
-                if (ok & long_free).any():
-                    ok &= long_free
-
-        for enc, _ in approaching:  # hold the alteration while it still clears
-            h = enc.avoid_heading_deg
-            if h is not None:
-                same = np.abs(wrap_deg_180(ring.headings_deg - h)) < 1e-6
-                if (ok & same).any():
-                    return self.command(own, h, speed, goal_m, mode="local", reason=summary, events=events)
-        if ok.any():
-            u = self.static_potential(ring.fx, ring.fy, gx, gy, ring) + self._vessel_potential(ring, gx, gy, active)
-            best = int(np.argmin(np.where(ok, u, np.inf)))
-            reason = summary
-        else:  # nothing clears by m: the widest-clearing allowed heading, and slow down
-            pool = ring.free & window
-            if not pool.any():
-                pool = ring.free
-            if not pool.any():
-                return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "blocked",
-                            summary + "; no free heading", False, math.nan, tuple(events))
-            best = int(np.argmax(np.where(pool, min_cpa, -np.inf)))
-            if any(e.type is EncounterType.OVERTAKEN for e, _ in active):
-                reason = summary + f"; no heading clears by {m:.1f} m: widest-clearing heading at full speed"
-            else:  # slowing gives the target time to pass ahead ("starboard or slow")
-                speed = 0.5 * cruise
-                reason = summary + f"; no heading clears by {m:.1f} m: slow down"
-        heading = float(ring.headings_deg[best])
-        for enc, _ in approaching:
-            enc.avoid_heading_deg = heading
-        return self.command(own, heading, speed, goal_m, mode="local", reason=reason, events=events)
+        why = d.rule if not d.target_id else f"{d.rule} ({d.target_id})"
+        reason = (f"{summary} -> course {d.heading_deg:.0f} at {d.speed_factor:.0%} speed by {why}; "
+                  f"predicted CPA {d.cpa_m:.1f} m to {d.cpa_target_id}")
+        move = self.command(own, d.heading_deg, d.speed_mps, goal_m, mode="local", reason=reason, events=events,
+                            discrimination=wish.discrimination)
+        return replace(move, rule=d.rule, rule_target=d.target_id, predicted_cpa_m=d.cpa_m)

@@ -46,9 +46,8 @@ def planner_config(scn: Scenario, spec: VesselSpec) -> PlannerConfig:
     """The planner parameters of one vessel: scenario ``[planner]`` keys over the defaults."""
     p = scn.planner
     fields = FieldParams(**{k: p[k] for k in ("xi", "eta", "rho0_cells") if k in p})
-    enc = EncounterParams(scn.safe_distance_m, scn.lookahead_s, p.get("rule17_tcpa_s", 0.5 * scn.lookahead_s))
-    extra = {k: p[k] for k in ("escape", "n_headings", "min_alteration_deg", "max_alteration_deg",
-                               "escape_exit_fraction") if k in p}
+    enc = EncounterParams(scn.safe_distance_m, scn.lookahead_s, p.get("rule17_may_tcpa_s"), p.get("rule17_must_tcpa_s"))
+    extra = {k: p[k] for k in ("escape", "n_headings", "escape_exit_fraction", "stall_s") if k in p}
     return PlannerConfig(fields=fields, encounters=enc, limits=VesselLimits(spec.max_turn_rate_deg_s, spec.max_accel_mps2),
                          dt_s=scn.dt_s, **extra)
 
@@ -194,7 +193,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
             for ev in sp.events:
                 run.encounters.append({
                     "t_s": ev.t_s, "other": ev.other, "type": ev.type, "action": ev.action,
-                    "event": "start" if ev.started else "end",
+                    "event": ev.kind,
                     "range_m": round(ev.range_m, 3) if math.isfinite(ev.range_m) else None,
                     "cpa_m": round(ev.cpa_m, 3) if math.isfinite(ev.cpa_m) else None,
                     "east_m": round(s.east_m, 3), "north_m": round(s.north_m, 3),

@@ -1,0 +1,92 @@
+"""The helm: one decision against all targets, from the behaviours' objective functions.
+
+Every behaviour scores every candidate manoeuvre (a course and a speed, ``prediction``);
+the arbiter adds the scores and takes the cheapest candidate -- the least-bad lawful
+manoeuvre when the rules pull different ways. The terms, each documented in its module:
+
+=====================  =========================================================
+``collision risk``     ``safety``: the closest approach to every nearby target >= m
+``grounding``          ``safety``: the path stays off the rocks and on the chart
+``rule 13/14/15/17``   ``overtaking``, ``head_on``, ``give_way``, ``stand_on``: one
+                       per open encounter whose closest approach is still ahead
+``rule 8``             ``steadiness``: hold a decision, no series of small changes
+``waypoint``           ``waypoint``: stay near what the global mode would steer
+=====================  =========================================================
+
+The decision carries why: the term that most separates it from simply following the
+waypoint, the encounter it serves, and the predicted closest approach.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from usv_guidance.behaviours import give_way, head_on, overtaking, safety, stand_on, steadiness, waypoint
+from usv_guidance.behaviours.situation import Situation
+from usv_guidance.colregs import EncounterType
+from usv_guidance.geometry import wrap_deg_180
+
+RULES: dict[EncounterType, tuple[str, Callable]] = {
+    EncounterType.HEAD_ON: ("rule 14", head_on.cost),
+    EncounterType.OVERTAKING: ("rule 13", overtaking.cost),
+    EncounterType.CROSSING_GIVE_WAY: ("rule 15", give_way.cost),
+    EncounterType.CROSSING_STAND_ON: ("rule 17", stand_on.cost),
+    EncounterType.OVERTAKEN: ("rule 17", stand_on.cost),
+}
+
+
+@dataclass(frozen=True)
+class Decision:
+    heading_deg: float
+    speed_mps: float
+    speed_factor: float
+    rule: str                # the term that made the difference ("waypoint" when none did)
+    target_id: str           # the vessel it is about ("" when none)
+    cpa_m: float             # predicted closest approach to the nearest target, with this decision
+    cpa_target_id: str
+    terms: dict              # name -> cost of the chosen candidate
+
+
+def terms_of(s: Situation) -> dict[str, np.ndarray]:
+    """Every behaviour's objective over the candidates, by name (rules per encounter)."""
+    terms = {
+        "collision risk": safety.collision_risk(s),
+        "grounding": safety.grounding(s),
+        "rule 8": steadiness.change_of_decision(s),
+        "waypoint": waypoint.deviation(s),
+    }
+    for enc, geo, i in s.encounters:
+        if geo.tcpa_s <= 0:   # the closest approach has passed: safety alone keeps her clear
+            continue
+        name, rule = RULES[enc.type]
+        key = f"{name}:{enc.other}"
+        terms[key] = terms.get(key, 0.0) + rule(s, enc, i)
+    return terms
+
+
+def decide(s: Situation) -> Decision:
+    terms = terms_of(s)
+    total = sum(terms.values())
+    best = int(np.argmin(total))
+    # the reference: follow the waypoint at cruise speed
+    nominal = np.abs(wrap_deg_180(s.cand.headings_deg - s.nominal_heading_deg)) + 1000.0 * (1.0 - s.cand.speed_factors)
+    ref = int(np.argmin(nominal))
+    rule, target = "waypoint", ""
+    if best != ref:
+        gains = {k: float(v[ref] - v[best]) for k, v in terms.items() if k != "waypoint"}
+        key = max(gains, key=gains.get)
+        if gains[key] > 0:
+            rule, _, target = key.partition(":")
+    if not target and rule == "collision risk" and s.targets:
+        target = s.targets[int(np.argmin(s.pred.cpa_m[best]))].target_id
+    cpa, cpa_target = math.inf, ""
+    if s.targets:
+        j = int(np.argmin(s.pred.cpa_m[best]))
+        cpa, cpa_target = float(s.pred.cpa_m[best, j]), s.targets[j].target_id
+    return Decision(float(s.cand.headings_deg[best]), float(s.cand.speeds_mps[best]),
+                    float(s.cand.speed_factors[best]), rule, target, cpa, cpa_target,
+                    {k: float(v[best]) for k, v in terms.items()})

@@ -1,0 +1,122 @@
+"""Candidate manoeuvres and their predicted outcomes: the scenarios of a scenario-based MPC.
+
+A candidate is a course and a speed (SB-MPC's "control behaviour": Johansen et al. 2016).
+Each is simulated over the horizon with the vessel's own limits -- it turns toward the
+course at its full turn rate and changes speed at its acceleration limit -- against
+every target sailing straight at its present course and speed. The own ship stops at
+its waypoint (the planner never overshoots one), so its predicted travel is capped at
+the distance to it. The result, per candidate and target, is the closest approach
+within the horizon and its time, and per candidate the time at which the path would
+first touch a rock or leave the chart.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from usv_guidance.geometry import wrap_deg_180
+from usv_guidance.grid import OccupancyGrid
+from usv_guidance.kinematics import VesselLimits
+from usv_guidance.messages import OwnShip, Target
+
+MIN_SAMPLES = 40
+MAX_SAMPLES = 240
+
+
+@dataclass(frozen=True)
+class Candidates:
+    headings_deg: np.ndarray    # [C] absolute courses, nautical
+    speed_factors: np.ndarray   # [C] fractions of the cruise speed
+    speeds_mps: np.ndarray      # [C]
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """What each candidate leads to over ``horizon_s`` (C candidates, N targets)."""
+
+    times_s: np.ndarray         # [K]
+    east_m: np.ndarray          # [C, K]
+    north_m: np.ndarray         # [C, K]
+    cpa_m: np.ndarray           # [C, N], to the edge of each target's hull
+    tcpa_s: np.ndarray          # [C, N]
+    rel_east_at_cpa_m: np.ndarray   # [C, N] own minus target at the closest approach
+    rel_north_at_cpa_m: np.ndarray  # [C, N]
+    t_ground_s: np.ndarray      # [C], inf when the path stays in free water
+    horizon_s: float
+
+
+def make_candidates(base_deg: float, offsets_deg: Sequence[float], extra_deg: Sequence[float],
+                    speed_factors: Sequence[float], cruise_mps: float) -> Candidates:
+    """Every course ``base + offset`` and each ``extra`` course, at every speed factor."""
+    heads: list[float] = []
+    for h in [base_deg + o for o in offsets_deg] + list(extra_deg):
+        h = h % 360.0
+        if all(abs(wrap_deg_180(h - k)) > 0.5 for k in heads):
+            heads.append(h)
+    hh, ff = np.meshgrid(np.array(heads), np.array(speed_factors, dtype=float), indexing="ij")
+    return Candidates(hh.ravel(), ff.ravel(), ff.ravel() * cruise_mps)
+
+
+def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Sequence[Target], horizon_s: float,
+            grid: OccupancyGrid | None, *, max_travel_m: float = math.inf, ground_within_s: float | None = None) -> Prediction:
+    """Simulate every candidate against every target (vectorised over both)."""
+    v_max = max(float(cand.speeds_mps.max(initial=0.0)), own.speed_mps, 1e-6)
+    k = MIN_SAMPLES
+    if grid is not None:  # sample at most half a cell apart, so a rock cannot slip between samples
+        k = int(min(MAX_SAMPLES, max(MIN_SAMPLES, math.ceil(v_max * horizon_s / (0.5 * grid.cell_size_m)))))
+    dt = horizon_s / k
+    t = dt * np.arange(1, k + 1)                                            # [K]
+    # heading: the turn toward the candidate at the full rate, the short way (180 deg: to starboard)
+    delta = wrap_deg_180(cand.headings_deg - own.heading_deg)
+    delta = np.where(delta <= -179.5, 180.0, delta)[:, None]                # [C, 1]
+    t_mid = t - 0.5 * dt
+    turned = np.sign(delta) * np.minimum(limits.max_turn_rate_deg_s * t_mid[None, :], np.abs(delta))
+    heading = np.radians(own.heading_deg + turned)                          # [C, K]
+    # speed: slews toward the candidate's at the acceleration limit
+    dv = cand.speeds_mps[:, None] - own.speed_mps
+    speed = own.speed_mps + np.sign(dv) * np.minimum(limits.max_accel_mps2 * t_mid[None, :], np.abs(dv))
+    step = speed * dt
+    travel = np.cumsum(step, axis=1)
+    if math.isfinite(max_travel_m):  # stopped at the waypoint
+        step = np.clip(max_travel_m - (travel - step), 0.0, step)
+    east = own.east_m + np.cumsum(step * np.sin(heading), axis=1)
+    north = own.north_m + np.cumsum(step * np.cos(heading), axis=1)
+
+    n = len(targets)
+    if n:
+        te = np.fromiter((x.east_m for x in targets), float, n)[:, None]
+        tn = np.fromiter((x.north_m for x in targets), float, n)[:, None]
+        cog = np.radians(np.fromiter((x.cog_deg for x in targets), float, n))[:, None]
+        sog = np.fromiter((x.sog_mps for x in targets), float, n)[:, None]
+        radius = np.fromiter((x.radius_m for x in targets), float, n)
+        pe = te + sog * np.sin(cog) * t[None, :]                            # [N, K]
+        pn = tn + sog * np.cos(cog) * t[None, :]
+        de = east[:, None, :] - pe[None, :, :]                              # [C, N, K]
+        dn = north[:, None, :] - pn[None, :, :]
+        dist = np.hypot(de, dn)
+        kmin = np.argmin(dist, axis=2)                                      # [C, N]
+        idx = kmin[..., None]
+        cpa = np.take_along_axis(dist, idx, axis=2)[..., 0]
+        now = np.hypot(own.east_m - te[:, 0], own.north_m - tn[:, 0])       # [N]
+        # the present range counts too: a target already at its closest has tcpa 0
+        at_now = now[None, :] <= cpa
+        cpa = np.where(at_now, now[None, :], cpa) - radius[None, :]
+        tcpa = np.where(at_now, 0.0, t[kmin])
+        rel_e = np.where(at_now, (own.east_m - te[:, 0])[None, :], np.take_along_axis(de, idx, axis=2)[..., 0])
+        rel_n = np.where(at_now, (own.north_m - tn[:, 0])[None, :], np.take_along_axis(dn, idx, axis=2)[..., 0])
+    else:
+        cpa = tcpa = rel_e = rel_n = np.zeros((len(cand.headings_deg), 0))
+
+    t_ground = np.full(len(cand.headings_deg), np.inf)
+    if grid is not None:
+        within = horizon_s if ground_within_s is None else min(horizon_s, ground_within_s)
+        kk = max(1, int(math.ceil(within / dt)))
+        e, nn = east[:, :kk], north[:, :kk]
+        bad = grid.is_occupied(e, nn) | ~grid.contains(e, nn)
+        hit = bad.any(axis=1)
+        t_ground[hit] = t[np.argmax(bad[hit], axis=1)]
+    return Prediction(t, east, north, cpa, tcpa, rel_e, rel_n, t_ground, horizon_s)

@@ -1,0 +1,59 @@
+"""The safety behaviours: keep the predicted closest approach to every target at least m, and
+keep off the rocks. These weigh every nearby target, in an encounter or not.
+
+* Collision risk, per target: ``W_RISK * w * max(0, 1 - CPA / (MARGIN m))^2 * u``, where
+  u = 1 / (1 + TCPA / horizon) makes a near approach soon worse than one later, and
+  ``MARGIN`` (1.25) asks for a quarter of m to spare so that small errors of the
+  straight-line prediction do not bring the vessel under m. A closest approach under a
+  third of m adds ``W_COLLISION * u``. ``w`` is 1, and 2 once Rule 17(b) says that the own
+  ship alone must avoid the collision; it is 0 for the one candidate that keeps the course
+  and speed of a stand-on vessel still bound to keep them (Rule 17(a)(i): the other vessel
+  is to act) -- a stand-on vessel that leaves her course for any reason answers for it.
+* Grounding: a candidate whose predicted path touches a rock or leaves the chart before the
+  closest approaches have passed costs ``W_GROUND * (1 + 1 - t_hit / horizon)``. The
+  global behaviour's own course is exempt: it is no straight line but a descent of Eq. (13)
+  around the rocks (or the escape from a trap), whose every step the planner proves free.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from usv_guidance.behaviours.situation import Situation
+from usv_guidance.colregs import Action
+
+W_RISK = 100.0
+W_COLLISION = 500.0
+W_GROUND = 200.0
+MARGIN = 1.25
+
+
+def risk_weights(s: Situation) -> np.ndarray:
+    """[C, N] weight of each target's risk for each candidate."""
+    from usv_guidance.behaviours.stand_on import keeps
+
+    w = np.ones((len(s.cand.headings_deg), len(s.targets)))
+    for enc, _, i in s.encounters:
+        if enc.stand_on and enc.action is Action.KEEP:
+            w[keeps(s, enc), i] = 0.0
+        elif enc.action is Action.RULE17_MUST:
+            w[:, i] = 2.0
+    return w
+
+
+def collision_risk(s: Situation) -> np.ndarray:
+    m = s.safe_distance_m
+    if not s.targets:
+        return np.zeros(len(s.cand.headings_deg))
+    cpa, tcpa = s.pred.cpa_m, s.pred.tcpa_s
+    urgency = 1.0 / (1.0 + np.maximum(tcpa, 0.0) / s.pred.horizon_s)
+    shortfall = np.clip(1.0 - cpa / (MARGIN * m), 0.0, None)
+    w = risk_weights(s)
+    cost = W_RISK * w * shortfall ** 2 * urgency + W_COLLISION * w * (cpa < m / 3.0) * urgency
+    return cost.sum(axis=1)
+
+
+def grounding(s: Situation) -> np.ndarray:
+    t_hit = s.pred.t_ground_s
+    cost = np.where(np.isfinite(t_hit), W_GROUND * (2.0 - np.minimum(t_hit, s.pred.horizon_s) / s.pred.horizon_s), 0.0)
+    return np.where(s.follows_waypoint(), 0.0, cost)

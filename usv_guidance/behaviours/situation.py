@@ -1,0 +1,61 @@
+"""What every behaviour sees at one decision: the candidates, their predicted outcomes, the
+encounters, the safe distance and the timing. Behaviours read it and never change it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from usv_guidance.behaviours.prediction import Candidates, Prediction
+from usv_guidance.encounters import Encounter, TargetGeometry
+from usv_guidance.geometry import wrap_deg_180
+from usv_guidance.messages import OwnShip, Target
+from usv_guidance.timing import Timing
+
+
+@dataclass(frozen=True)
+class Situation:
+    own: OwnShip
+    cand: Candidates
+    pred: Prediction
+    targets: tuple[Target, ...]                                  # in the order of ``pred``'s target axis
+    encounters: tuple[tuple[Encounter, TargetGeometry, int], ...]  # each with its index in ``targets``
+    safe_distance_m: float
+    timing: Timing
+    nominal_heading_deg: float     # what the global (LSDA-APF) behaviour would steer without traffic
+    cruise_mps: float
+    previous: tuple[float, float] | None = None   # (heading_deg, speed factor) decided last step
+
+    def follows_waypoint(self) -> np.ndarray:
+        """True for the candidates that steer the global behaviour's course at full speed."""
+        return (np.abs(wrap_deg_180(self.cand.headings_deg - self.nominal_heading_deg)) < 0.5) & (self.cand.speed_factors >= 1.0)
+
+    def alteration_deg(self, enc: Encounter) -> np.ndarray:
+        """Each candidate's course relative to the course held when ``enc`` began (+ = starboard)."""
+        return wrap_deg_180(self.cand.headings_deg - enc.ref_heading_deg)
+
+    def target_on_port_side(self, index: int) -> bool:
+        t = self.targets[index]
+        from usv_guidance.colregs import relative_bearing_deg
+
+        rel = relative_bearing_deg(self.own.east_m, self.own.north_m, self.own.heading_deg, t.east_m, t.north_m)
+        return rel > 180.0
+
+    def ahead_of_target(self, index: int) -> np.ndarray:
+        """True where the own ship passes the target ahead of her bow (at the closest approach)."""
+        t = self.targets[index]
+        rad = np.radians(t.cog_deg)
+        along = self.pred.rel_east_at_cpa_m[:, index] * np.sin(rad) + self.pred.rel_north_at_cpa_m[:, index] * np.cos(rad)
+        return along > 0
+
+    def target_to_starboard_at_cpa(self, index: int) -> np.ndarray:
+        """True where the target lies on the own ship's starboard hand at the closest approach."""
+        rad = np.radians(self.cand.headings_deg)
+        # target minus own, crossed with the own heading: positive when the target is to starboard
+        ex, ny = -self.pred.rel_east_at_cpa_m[:, index], -self.pred.rel_north_at_cpa_m[:, index]
+        return (ex * np.cos(rad) - ny * np.sin(rad)) > 0
+
+    def closeness(self, index: int, scale: float = 3.0) -> np.ndarray:
+        """1 at a zero closest approach, falling to 0 at ``scale`` x m: how much a side matters."""
+        return np.clip(1.0 - self.pred.cpa_m[:, index] / (scale * self.safe_distance_m), 0.0, 1.0)

@@ -1,0 +1,40 @@
+"""Rule 17: the stand-on vessel (crossing with the other on her port side, or being overtaken).
+
+* (a)(i) keep course and speed: any course more than ``KEEP_COURSE_DEG`` off the one held
+  when the encounter began, or any other speed, costs ``W_KEEP`` -- more than any risk the
+  give-way vessel is expected to remove (that risk is not counted: ``safety``).
+* (a)(ii) once the give-way vessel is plainly not acting, the own ship may act, but not by
+  a course to port for a vessel on her own port side (Rule 17(c)): ``W_PORT``.
+* (b) once collision cannot be avoided by the give-way vessel alone, the own ship must act
+  as best aids avoidance: the port turn is still discouraged, lightly (``W_PORT_MUST``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from usv_guidance.behaviours import give_way
+from usv_guidance.behaviours.situation import Situation
+from usv_guidance.colregs import Action
+from usv_guidance.encounters import Encounter
+
+W_KEEP = 60.0
+W_PORT = 30.0
+W_PORT_MUST = 6.0
+KEEP_COURSE_DEG = 1.0
+
+
+def keeps(s: Situation, enc: Encounter) -> np.ndarray:
+    """True for the candidates that hold the course and speed of the encounter's start."""
+    on_course = np.abs(s.alteration_deg(enc)) <= KEEP_COURSE_DEG
+    same_speed = np.abs(s.cand.speeds_mps - enc.ref_speed_mps) <= 0.05 * max(enc.ref_speed_mps, 0.1)
+    return on_course & same_speed
+
+
+def cost(s: Situation, enc: Encounter, index: int) -> np.ndarray:
+    if enc.action is Action.KEEP:
+        return W_KEEP * ~keeps(s, enc)
+    if not s.target_on_port_side(index):
+        return np.zeros(len(s.cand.headings_deg))
+    weight = W_PORT if enc.action is Action.RULE17_MAY else W_PORT_MUST
+    return give_way.not_to_port(s, enc, weight)
