@@ -10,7 +10,7 @@ from pathlib import Path
 
 CSV_FIELDS = ["scenario", "vessel", "planner", "targets", "collided", "grounded", "near_miss", "min_separation_m",
               "t_min_separation_s", "reached_goal", "time_s", "path_length_m", "straight_length_m", "path_efficiency",
-              "inflection_points", "cost", "encounter_count", "compliant", "description"]
+              "inflection_points", "cost", "encounter_count", "compliant", "reopenings", "description"]
 
 
 def rows_of(results: list[dict]) -> list[dict]:
@@ -31,11 +31,18 @@ def summary(rows: list[dict]) -> dict:
         by_type[e["type"]]["encounters"] += 1
         by_type[e["type"]]["compliant"] += int(e["compliant"])
     seps = [r["min_separation_m"] for r in rows if r["min_separation_m"] is not None]
+    from usv_guidance.eval.judge import RULES
+
+    by_rule = {rule: {"judged": sum(rule in e.get("rules", {}) for e in enc),
+                      "passed": sum(bool(e.get("rules", {}).get(rule)) for e in enc)} for rule in RULES}
     return {
         "runs": n, "collisions": sum(r["collided"] for r in rows), "collision_rate": (sum(r["collided"] for r in rows) / n) if n else 0.0,
         "near_misses": sum(r["near_miss"] for r in rows), "reached_goal": sum(r["reached_goal"] for r in rows),
         "encounters": len(enc), "compliant": sum(e["compliant"] for e in enc),
-        "min_separation_m": min(seps) if seps else None, "by_type": dict(by_type),
+        "min_separation_m": min(seps) if seps else None, "by_type": dict(by_type), "by_rule": by_rule,
+        "close_quarters": sum(bool(e.get("close_quarters")) for e in enc),
+        "reopenings": sum(r.get("reopenings", 0) for r in rows),
+        "not_arrived": [r["scenario"] + ":" + r["vessel"] for r in rows if not r["reached_goal"]],
     }
 
 
@@ -52,7 +59,9 @@ def table(rows: list[dict], s: dict) -> str:
                      f"{colregs:>8}")
     lines.append(f"{s['runs']} runs: {s['collisions']} collisions (rate {s['collision_rate']:.3f}), "
                  f"{s['near_misses']} near misses (* under the safe distance), {s['reached_goal']} reached the goal, "
-                 f"{s['compliant']}/{s['encounters']} encounters COLREGS-compliant")
+                 f"{s['compliant']}/{s['encounters']} encounters COLREGS-compliant (judged from the tracks)")
+    lines.append("by rule: " + ", ".join(f"{k} {v['passed']}/{v['judged']}" for k, v in s["by_rule"].items())
+                 + f"; {s['close_quarters']} met at close quarters; {s['reopenings']} re-opened encounters")
     return "\n".join(lines)
 
 

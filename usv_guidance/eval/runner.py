@@ -13,7 +13,7 @@ import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from usv_guidance.eval.compliance import encounter_compliance
+from usv_guidance.eval.judge import judge_run
 from usv_guidance.scenario import parse_scenario
 from usv_guidance.sim.world import simulate
 
@@ -23,6 +23,7 @@ def run_one(spec: dict, planner: str | None = None, plot_dir: str | None = None)
     scn = parse_scenario(spec, source=spec.get("name", "<scenario>"))
     result = simulate(scn, planner=planner)
     data = result.to_json()
+    judged = judge_run(data, scn)
     rows = []
     idx = {v.spec.name: i for i, v in enumerate(result.vessels)}
     for v in data["vessels"]:
@@ -40,7 +41,7 @@ def run_one(spec: dict, planner: str | None = None, plot_dir: str | None = None)
         start = result.vessels[i].spec.start_m
         goal = result.vessels[i].spec.goal_m
         straight = math.hypot(goal[0] - start[0], goal[1] - start[1]) if goal else float("nan")
-        verdicts = encounter_compliance(v, t_cpa)
+        verdicts = [x.to_dict() for x in judged[v["name"]]]
         rows.append({
             "scenario": scn.name, "description": scn.description, "vessel": v["name"], "planner": v["guidance"],
             "targets": len(result.vessels) - 1, "collided": v["collided"] or v["grounded"],
@@ -52,6 +53,8 @@ def run_one(spec: dict, planner: str | None = None, plot_dir: str | None = None)
             "inflection_points": v["inflection_points"], "cost": v["cost"]["total"],
             "safe_distance_m": scn.safe_distance_m, "encounters": verdicts,
             "compliant": sum(1 for e in verdicts if e["compliant"]), "encounter_count": len(verdicts),
+            "reopenings": sum(1 for e in v["encounters"] if e["event"] == "reopen"),
+            "planner_encounters": sum(1 for e in v["encounters"] if e["event"] == "start"),
         })
     if plot_dir:
         from usv_guidance.sim.plot import plot_result

@@ -1,0 +1,212 @@
+"""An independent COLREGS judge: meetings found and scored from the true tracks alone.
+
+It never reads the planner's labels. It follows the protocol-based idea of Woerner (MIT,
+2016-2019: each rule is a protocol with measurable conditions, scored per encounter),
+simplified to one pass/fail per rule and a meeting compliant when every rule that applies
+passes:
+
+* **Meeting.** From the tracks of two vessels ([t, east, north, heading, speed] rows), at
+  each sample the judge computes range, closest approach and its time, both holding course
+  and speed. A meeting begins at the first sample with a risk of collision inside the
+  judge's horizon: closest approach under m, still ahead, and range under
+  ``m + max(v, v_close) * T`` with ``T`` three manoeuvre times of the judged vessel
+  (``timing.manoeuvre_time_s``). It ends when the range has opened past the same distance
+  after the closest approach. Its class is the COLREGS geometry at the start
+  (``colregs.classify``, the sector definitions of Rules 13-15).
+* **Safe distance**: the smallest range in the meeting is at least m.
+* **Rule 8 and 16** (give-way, head-on, overtaking): an action -- a course change of 5 deg or
+  a speed change of a tenth -- starts while the range is still at least ``EARLY_FRACTION``
+  (0.5) of ``m + v_close * T``, the range at which the closest approach is one horizon
+  away at the closing speed of the start ("early"); before the closest approach the
+  course alters by at least ``APPARENT_DEG`` (30) or the speed falls to half ("readily
+  apparent"), and it gets there within one manoeuvre time of its start ("not a succession
+  of small alterations").
+* **Rules 13-15** (correct side): before the closest approach no course more than
+  ``PORT_TOLERANCE_DEG`` (5) to port of the course at the start; a crossing give-way vessel
+  does not pass ahead of the other's bow within 2 m; in a head-on meeting the other vessel
+  passes on the own port side.
+* **Rule 17** (stand-on, overtaken): course within 5 deg and speed within a tenth of the
+  start until Rule 17 allows an action -- the other vessel has held her course and speed and
+  the closest approach is within two manoeuvre times (a)(ii), or within 1.25 (b), in time
+  or in range at the closing speed -- and no
+  turn to port for a vessel on the own port side before (b).
+
+A meeting that opens with the closest approach already within one manoeuvre time (a ship
+that appeared at close quarters) is judged on the safe distance alone: no rule of conduct
+can be met in time. Such meetings are counted as ``close_quarters``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from usv_guidance.colregs import EncounterType, classify, cpa_tcpa, relative_bearing_deg
+from usv_guidance.geometry import wrap_deg_180
+from usv_guidance.timing import HORIZON_MANOEUVRES, RULE17_MAY_MANOEUVRES, RULE17_MUST_MANOEUVRES, manoeuvre_time_s
+
+EARLY_FRACTION = 0.5
+APPARENT_DEG = 30.0
+PORT_TOLERANCE_DEG = 5.0
+ACTION_DEG = 5.0
+ACTION_SPEED_FRACTION = 0.1
+RULES = ("safe distance", "rule 8/16", "rules 13-15", "rule 17")
+
+
+@dataclass
+class Verdict:
+    other: str
+    type: str
+    t_start_s: float
+    t_cpa_s: float
+    min_range_m: float
+    rules: dict = field(default_factory=dict)    # rule -> (passed, detail)
+    close_quarters: bool = False
+
+    @property
+    def compliant(self) -> bool:
+        return all(ok for ok, _ in self.rules.values())
+
+    @property
+    def detail(self) -> str:
+        bad = [f"{k}: {d}" for k, (ok, d) in self.rules.items() if not ok]
+        return "; ".join(bad) if bad else "; ".join(d for _, d in self.rules.values() if d)
+
+    def to_dict(self) -> dict:
+        return {"t_s": self.t_start_s, "other": self.other, "type": self.type, "compliant": self.compliant,
+                "detail": self.detail, "min_range_m": round(self.min_range_m, 3), "t_cpa_s": self.t_cpa_s,
+                "close_quarters": self.close_quarters,
+                "rules": {k: bool(ok) for k, (ok, _) in self.rules.items()}}
+
+
+def _resample(track: list, times: np.ndarray) -> np.ndarray:
+    """Rows at ``times``: the track's own sample, or its last one (a vessel that has stopped)."""
+    arr = np.asarray(track, dtype=float)
+    idx = np.clip(np.searchsorted(arr[:, 0], times + 1e-9) - 1, 0, len(arr) - 1)
+    out = arr[idx].copy()
+    ended = times > arr[-1, 0] + 1e-9
+    out[ended, 4] = 0.0
+    return out
+
+
+def judge_pair(own_track: list, other_track: list, other: str, *, safe_distance_m: float, speed_mps: float,
+               turn_rate_deg_s: float) -> list[Verdict]:
+    """Every meeting of the own vessel with one other vessel, judged."""
+    m = safe_distance_m
+    t_m = manoeuvre_time_s(m, speed_mps, turn_rate_deg_s)
+    horizon = HORIZON_MANOEUVRES * t_m
+    times = np.asarray([r[0] for r in own_track], dtype=float)
+    a, b = _resample(own_track, times), _resample(other_track, times)
+    ah, bh = np.radians(a[:, 3]), np.radians(b[:, 3])
+    ave, avn = a[:, 4] * np.sin(ah), a[:, 4] * np.cos(ah)
+    bve, bvn = b[:, 4] * np.sin(bh), b[:, 4] * np.cos(bh)
+    rx, ry = b[:, 1] - a[:, 1], b[:, 2] - a[:, 2]
+    vx, vy = bve - ave, bvn - avn
+    rng = np.hypot(rx, ry)
+    cpa, tcpa = cpa_tcpa(rx, ry, vx, vy)
+    cpa, tcpa = np.atleast_1d(cpa), np.atleast_1d(tcpa)
+    closing = np.where(rng > 0, -(rx * vx + ry * vy) / np.where(rng > 0, rng, 1.0), 0.0)
+    reach = m + np.maximum(a[:, 4], closing) * horizon
+    risk = (cpa < m) & (tcpa > 0) & (rng < reach)
+    verdicts = []
+    k = 0
+    n = len(times)
+    while k < n:
+        if not risk[k]:
+            k += 1
+            continue
+        start = k
+        reach0 = reach[start]
+        # the meeting lasts until the range opens past the horizon distance after the closest approach
+        j = start + int(np.argmin(rng[start:]))
+        end = j
+        while end < n - 1 and not (rng[end] > reach0 and end > j):
+            end += 1
+        early_range = m + max(closing[start], 0.0) * horizon   # where the closest approach is one horizon away
+        verdicts.append(_score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m, t_m))
+        k = end + 1
+    return verdicts
+
+
+def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m, t_m) -> Verdict:
+    kind = classify(a[start, 1], a[start, 2], a[start, 3], a[start, 4], b[start, 1], b[start, 2], b[start, 3], b[start, 4])
+    v = Verdict(other, str(kind), float(times[start]), float(times[j]), float(rng[start:end + 1].min()))
+    v.rules["safe distance"] = (v.min_range_m >= m, f"closest {v.min_range_m:.1f} m (safe {m:.1f} m)")
+    if tcpa[start] <= t_m:
+        v.close_quarters = True
+        return v
+    h0, s0 = a[start, 3], a[start, 4]
+    seg = slice(start, j + 1)
+    turn = wrap_deg_180(a[seg, 3] - h0)
+    speed = a[seg, 4]
+    acted = (np.abs(turn) >= ACTION_DEG) | (np.abs(speed - s0) >= ACTION_SPEED_FRACTION * max(s0, 1e-6))
+    first = int(np.argmax(acted)) if acted.any() else None
+    if kind in (EncounterType.CROSSING_STAND_ON, EncounterType.OVERTAKEN):
+        # Rule 17: when may she act? the other has held course and speed, and the CPA is near
+        bk0, bs0 = b[start, 3], b[start, 4]
+        other_held = np.cumprod((np.abs(wrap_deg_180(b[seg, 3] - bk0)) < ACTION_DEG)
+                                & (np.abs(b[seg, 4] - bs0) <= ACTION_SPEED_FRACTION * max(bs0, 0.1))).astype(bool)
+        def within(n_manoeuvres: float) -> np.ndarray:  # in time, or in range at the closing speed
+            t = n_manoeuvres * t_m
+            return (tcpa[seg] <= t) | (rng[seg] <= m + np.maximum(closing[seg], 0.0) * t)
+
+        must = within(RULE17_MUST_MANOEUVRES)
+        may = (other_held & within(RULE17_MAY_MANOEUVRES)) | must
+        t_may = int(np.argmax(may)) if may.any() else len(turn)
+        t_must = int(np.argmax(must)) if must.any() else len(turn)
+        kept = first is None or first >= t_may
+        detail = "kept course and speed" if first is None else (
+            f"acted at {times[start + first]:.0f} s" + ("" if kept else " before Rule 17 allowed it"))
+        port_side = relative_bearing_deg(a[start, 1], a[start, 2], h0, b[start, 1], b[start, 2]) > 180.0
+        port_turn = port_side and bool((turn[t_may:t_must] < -PORT_TOLERANCE_DEG).any())
+        if port_turn:
+            detail += "; turned to port for a vessel on the port side"
+        v.rules["rule 17"] = (kept and not port_turn, detail)
+        return v
+    # give-way, head-on, overtaking
+    apparent = bool((turn >= APPARENT_DEG).any() or (speed <= 0.5 * s0).any())
+    early = first is not None and rng[start + first] >= min(EARLY_FRACTION * early_range, rng[start])
+    single = False
+    if first is not None:
+        window = (times[seg] - times[start + first]) <= t_m
+        single = bool(((turn >= APPARENT_DEG) & window).any() or ((speed <= 0.5 * s0) & window).any())
+    if first is None:
+        d8 = "did not act"
+    else:
+        d8 = (f"acted at range {rng[start + first]:.0f} m ({'early' if early else 'late'}), "
+              f"altered {turn.max():.0f} deg" + ("" if single or not apparent else " in small steps"))
+    v.rules["rule 8/16"] = (apparent and early and single, d8)
+    port = bool((turn < -PORT_TOLERANCE_DEG).any())
+    side_ok, d13 = not port, "turned to port" if port else "kept to starboard"
+    rel_e, rel_n = a[j, 1] - b[j, 1], a[j, 2] - b[j, 2]
+    if kind is EncounterType.CROSSING_GIVE_WAY:
+        brad = math.radians(b[j, 3])
+        ahead = rel_e * math.sin(brad) + rel_n * math.cos(brad) > 0 and rng[j] < 2 * m
+        if ahead:
+            side_ok, d13 = False, d13 + "; crossed ahead of her bow"
+    if kind is EncounterType.HEAD_ON:
+        port_pass = relative_bearing_deg(a[j, 1], a[j, 2], a[j, 3], b[j, 1], b[j, 2]) > 180.0
+        if not port_pass:
+            side_ok, d13 = False, d13 + "; passed starboard to starboard"
+    v.rules["rules 13-15"] = (side_ok, d13)
+    return v
+
+
+def judge_run(result_json: dict, scenario) -> dict[str, list[Verdict]]:
+    """Meetings of every guided vessel of a ``SimResult.to_json()`` with every other vessel."""
+    specs = {s.name: s for s in scenario.vessels}
+    tracks = {v["name"]: v["track"] for v in result_json["vessels"]}
+    out: dict[str, list[Verdict]] = {}
+    for v in result_json["vessels"]:
+        if v["guidance"] == "straight":
+            continue
+        spec = specs[v["name"]]
+        verdicts = []
+        for name, track in tracks.items():
+            if name != v["name"]:
+                verdicts += judge_pair(v["track"], track, name, safe_distance_m=scenario.safe_distance_m,
+                                       speed_mps=spec.speed_mps, turn_rate_deg_s=spec.max_turn_rate_deg_s)
+        out[v["name"]] = sorted(verdicts, key=lambda x: x.t_start_s)
+    return out
