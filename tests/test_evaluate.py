@@ -59,7 +59,7 @@ def test_random_200_seed_1_no_collision_in_single_target_encounters(tmp_path, ca
                  "--no-plots"]) == 0
     printed = capsys.readouterr().out
     assert "collision rate" in printed
-    runs = load(out)["runs"]
+    runs = [r for r in load(out)["runs"] if r["vessel"] == "OWN"]   # cooperating targets have rows too
     assert len(runs) == 200
     single = [r for r in runs if r["targets"] == 1]
     assert len(single) > 20

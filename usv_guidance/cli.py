@@ -174,8 +174,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         if v["discrimination_steps"]:
             print(f"      escaped a local minimum ({v['discrimination_steps']} steps with v_status true)")
         for e in v["encounters"]:
-            if e["event"] == "start":
+            if e["event"] in ("start", "rule17"):
                 print(f"      t={e['t_s']:>5.0f} s  {e['type']} with {e['other']}: {e['action']}")
+        reopened = sum(e["event"] == "reopen" for e in v["encounters"])
+        if reopened:
+            print(f"      {reopened} encounter(s) re-opened (same meeting, class kept)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(data, indent=1, allow_nan=False))

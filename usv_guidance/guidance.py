@@ -37,6 +37,9 @@ class Setpoint:
     waypoint_index: int
     discrimination: bool = False
     events: tuple[EncounterEvent, ...] = field(default=())
+    rule: str = ""                          # the rule or behaviour that decided (local mode)
+    rule_target: str = ""                   # the vessel it is about
+    predicted_cpa_m: float = float("nan")   # closest approach to the nearest vessel, as decided
 
 
 class Guidance:
@@ -94,4 +97,4 @@ class Guidance:
                 self.index = len(self.waypoints_m)
             return Setpoint(move.heading_deg, move.speed_mps, move.mode, move.reason, move.target_east_m,
                             move.target_north_m, min(self.index, max(len(self.waypoints_m) - 1, 0)),
-                            move.discrimination, tuple(events))
+                            move.discrimination, tuple(events), move.rule, move.rule_target, move.predicted_cpa_m)

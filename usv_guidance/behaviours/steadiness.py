@@ -2,7 +2,10 @@
 alterations of course and/or speed should be avoided". Holding a decision is cheaper than
 changing it: ``W_CHANGE * (|course - last course| / 90 deg + |speed factor - last factor|)``,
 and a course change that is not readily apparent (under ``APPARENT_DEG`` from the last course
-while some encounter is open and the speed is kept) costs ``W_SMALL`` more.
+while some encounter is open and the speed is kept) costs ``W_SMALL`` more. ``W_CHANGE`` is
+kept below the waypoint behaviour's ``W_COURSE``: a held decision resists small gains, but
+never outweighs a growing deviation from the way to the goal (a vessel must not sail on
+past her goal because turning back is a change).
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ import numpy as np
 from usv_guidance.behaviours.situation import Situation
 from usv_guidance.geometry import wrap_deg_180
 
-W_CHANGE = 1.5
+W_CHANGE = 0.5
 W_SMALL = 3.0
 APPARENT_DEG = 30.0
 

@@ -1,0 +1,85 @@
+"""The independent COLREGS judge on hand-made tracks: it must tell right from wrong."""
+
+import math
+
+import pytest
+
+from usv_guidance.eval.judge import judge_pair
+
+M = 500.0     # safe distance: a manoeuvre time of 120 s, a horizon of 360 s
+V = 5.0       # both ships, m/s
+TURN = 3.0    # deg/s
+
+
+def straight(e, n, heading, speed, t0, t1, dt=10.0):
+    rows, t = [], t0
+    while t <= t1 + 1e-9:
+        rows.append([t, e, n, heading, speed])
+        rad = math.radians(heading)
+        e, n, t = e + speed * dt * math.sin(rad), n + speed * dt * math.cos(rad), t + dt
+    return rows
+
+
+def manoeuvre(start, heading0, t_turn, new_heading, t_end, speed=V, dt=10.0, t_back=None):
+    """Own track: heading0 until t_turn, then new_heading (turning at TURN deg/s), optionally back."""
+    rows, (e, n), h, t = [], start, heading0, 0.0
+    while t <= t_end + 1e-9:
+        rows.append([t, e, n, h, speed])
+        want = heading0 if t < t_turn or (t_back is not None and t >= t_back) else new_heading
+        d = (want - h + 180) % 360 - 180
+        h = (h + max(-TURN * dt, min(TURN * dt, d))) % 360
+        rad = math.radians(h)
+        e, n, t = e + speed * dt * math.sin(rad), n + speed * dt * math.cos(rad), t + dt
+    return rows
+
+
+def judge(own, other):
+    return judge_pair(own, other, "T", safe_distance_m=M, speed_mps=V, turn_rate_deg_s=TURN)
+
+
+# a ship from starboard on a collision course: she crosses (0, 3000) at t = 600 s, as we would
+CROSSER = straight(3000.0, 3000.0, 270.0, V, 0.0, 1500.0)
+
+
+def test_early_substantial_starboard_alteration_is_compliant():
+    (v,) = judge(manoeuvre((0.0, 0.0), 0.0, 200.0, 60.0, 1500.0, t_back=700.0), CROSSER)
+    assert v.type == "crossing-give-way"
+    assert v.compliant, v.detail
+
+
+def test_port_turn_in_a_crossing_is_not_compliant():
+    (v,) = judge(manoeuvre((0.0, 0.0), 0.0, 200.0, 300.0, 1500.0), CROSSER)
+    assert not v.rules["rules 13-15"][0] and "port" in v.detail
+
+
+def test_late_give_way_is_judged_late():
+    # holds on until the range is about a quarter of where the meeting began
+    (v,) = judge(manoeuvre((0.0, 0.0), 0.0, 420.0, 90.0, 1500.0), CROSSER)
+    assert not v.rules["rule 8/16"][0] and "late" in v.detail
+
+
+def test_series_of_small_alterations_is_not_readily_apparent():
+    (v,) = judge(manoeuvre((0.0, 0.0), 0.0, 200.0, 20.0, 1500.0), CROSSER)
+    assert not v.rules["rule 8/16"][0]
+
+
+def test_stand_on_that_keeps_course_and_speed_is_compliant_and_one_that_turns_early_is_not():
+    from_port = straight(-3000.0, 3000.0, 90.0, V, 0.0, 1500.0)
+    (kept,) = judge(straight(0.0, 0.0, 0.0, V, 0.0, 1500.0), from_port)
+    assert kept.type == "crossing-stand-on"
+    assert kept.rules["rule 17"][0] and not kept.rules["safe distance"][0]   # she never gave way
+    (early,) = judge(manoeuvre((0.0, 0.0), 0.0, 200.0, 60.0, 1500.0), from_port)
+    assert not early.rules["rule 17"][0] and "before Rule 17" in early.detail
+
+
+def test_head_on_passing_starboard_to_starboard_is_not_compliant():
+    reciprocal = straight(0.0, 6000.0, 180.0, V, 0.0, 1500.0)
+    (good,) = judge(manoeuvre((0.0, 0.0), 0.0, 200.0, 40.0, 1500.0, t_back=500.0), reciprocal)
+    assert good.type == "head-on" and good.compliant, good.detail
+    (bad,) = judge(manoeuvre((0.0, 0.0), 0.0, 200.0, 320.0, 1500.0, t_back=500.0), reciprocal)
+    assert not bad.compliant and "starboard to starboard" in bad.detail
+
+
+@pytest.mark.parametrize("offset_m", [0.0, 50.0])
+def test_one_meeting_per_pair_however_long(offset_m):
+    assert len(judge(straight(0.0, 0.0, 0.0, V, 0.0, 3000.0), straight(offset_m, 6000.0, 180.0, V, 0.0, 3000.0))) == 1

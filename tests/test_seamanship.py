@@ -1,0 +1,115 @@
+"""Seamanship at every scale with default thresholds: the regressions of issue 9."""
+
+import math
+
+import pytest
+
+from usv_guidance.eval.imazu import imazu_scenarios
+from usv_guidance.eval.judge import judge_run
+from usv_guidance.eval.scales import SCALES
+from usv_guidance.scenario import parse_scenario
+from usv_guidance.sim.world import simulate
+from usv_guidance.timing import derive_timing
+
+
+def test_timing_is_derived_from_the_vessel_and_scales_with_it():
+    ship = derive_timing(926.0, 5.0, 3.0, ring_m=150.0)
+    usv = derive_timing(30.0, 2.0, 15.0, ring_m=7.5)
+    assert ship.horizon_s == pytest.approx(3 * (20.0 + 926.0 / 5.0))
+    assert usv.horizon_s == pytest.approx(3 * (4.0 + 15.0))
+    for t in (ship, usv):
+        assert t.rule17_must_s < t.rule17_may_s < t.horizon_s
+    # an override is honoured, and Rule 17 keeps its proportion to it
+    short = derive_timing(30.0, 2.0, 15.0, ring_m=7.5, horizon_s=30.0)
+    assert short.horizon_s == 30.0 and short.rule17_may_s == pytest.approx(20.0)
+
+
+def two_ships(scale, second: str, second_heading: float, offset=(0.0, 0.0)):
+    """The own ship north from (0, -6 NM); a second LSDA-APF vessel meeting her at (0, 0)."""
+    nm, v = scale.nm_m, scale.own_speed_mps
+    lim = {"max_turn_rate_deg_s": scale.max_turn_rate_deg_s, "max_accel_mps2": scale.max_accel_mps2}
+    rad = math.radians(second_heading)
+    speed = 0.5 * v if second == "slow" else v
+    t_meet = 6 * nm / v
+    start = [offset[0] - speed * t_meet * math.sin(rad), offset[1] - speed * t_meet * math.cos(rad)]
+    goal = [start[0] + 2 * speed * t_meet * math.sin(rad), start[1] + 2 * speed * t_meet * math.cos(rad)]
+    half = 8.0 * nm
+    return parse_scenario({
+        "name": f"{scale.name}-{second}", "dt_s": scale.dt_s, "max_time_s": 6 * 12 * nm / v,
+        "safe_distance_m": 0.5 * nm, "collision_distance_m": 0.1 * nm,
+        "grid": {"cell_size_m": scale.cell_size_m, "width": int(2 * half / scale.cell_size_m),
+                 "height": int(2 * half / scale.cell_size_m), "origin_m": [-half, -half]},
+        "vessel": [{"name": "A", "start_m": [0.0, -6 * nm], "goal_m": [0.0, 6 * nm], "speed_mps": v, "heading_deg": 0.0,
+                    "guidance": "lsda-apf", **lim},
+                   {"name": "B", "start_m": start, "goal_m": goal, "speed_mps": speed, "heading_deg": second_heading,
+                    "guidance": "lsda-apf", **lim}]})
+
+
+@pytest.mark.parametrize("scale", ["ship", "usv", "model"])
+@pytest.mark.parametrize("kind,heading", [("head-on", 180.0), ("crossing", 270.0), ("slow", 0.0)],
+                         ids=["head-on", "crossing", "overtaking"])
+def test_two_cooperating_vessels_never_mirror_each_other(scale, kind, heading):
+    sc = SCALES[scale]
+    offset = (0.0, 1.0 * sc.nm_m) if kind == "slow" else (0.0, 0.0)   # the slow one is ahead of the meeting
+    scn = two_ships(sc, kind, heading, offset)
+    r = simulate(scn)
+    assert r.collisions == 0 and r.all_reached_goal
+    assert r.min_separation_m >= scn.safe_distance_m, r.min_separation_m
+
+
+@pytest.mark.parametrize("case", [13, 16])
+def test_imazu_stand_on_cases_at_usv_scale_use_rule_17_and_stay_clear(case):
+    spec = imazu_scenarios(SCALES["usv"])[case - 1]
+    scn = parse_scenario(spec)
+    r = simulate(scn)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    assert own.min_separation_m >= scn.safe_distance_m
+    stages = [e["action"] for e in own.encounters if e["event"] == "rule17"]
+    assert stages and all(a.startswith("rule 17") for a in stages)
+    verdicts = judge_run(r.to_json(), scn)["OWN"]
+    assert verdicts and all(v.rules["safe distance"][0] for v in verdicts)
+
+
+def test_rule_13d_a_slow_ship_ahead_stays_an_overtaking_encounter():
+    """The geometry of random-7-0302: one slow ship ahead. The own ship overtakes her and is
+    never made a crossing vessel by its own turn back to the goal, and it arrives."""
+    v = 5.0
+    scn = parse_scenario({
+        "name": "slow-ahead", "dt_s": 10.0, "max_time_s": 8000.0, "safe_distance_m": 926.0,
+        "collision_distance_m": 185.0,
+        "grid": {"cell_size_m": 100.0, "width": 260, "height": 260, "origin_m": [-13000.0, -13000.0]},
+        "vessel": [{"name": "OWN", "start_m": [0.0, -4500.0], "goal_m": [0.0, 4500.0], "speed_mps": v,
+                    "heading_deg": 0.0, "max_turn_rate_deg_s": 3.0, "max_accel_mps2": 0.1},
+                   {"name": "SLOW", "start_m": [40.0, -2500.0], "heading_deg": 2.0, "speed_mps": 0.45 * v,
+                    "guidance": "straight"}]})
+    r = simulate(scn)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    kinds = {e["type"] for e in own.encounters if e["other"] == "SLOW"}
+    assert kinds == {"overtaking"}
+    assert own.min_separation_m >= scn.safe_distance_m
+
+
+@pytest.mark.parametrize("scale", ["ship", "usv", pytest.param("model", marks=pytest.mark.xfail(
+    strict=True, reason="known: at model scale the own ship comes 2.7 m from a ship crossing its goal (safe 3 m)"))])
+def test_a_ship_passing_over_the_goal_is_let_by_before_arriving(scale):
+    sc = SCALES[scale]
+    nm, v = sc.nm_m, sc.own_speed_mps
+    t_goal = 3 * nm / v        # the own ship would be at the goal then; the ship crosses it later
+    crossing = 1.2 * t_goal
+    ship_v = v
+    half = 6.0 * nm
+    scn = parse_scenario({
+        "name": "over-the-goal", "dt_s": sc.dt_s, "max_time_s": 20 * nm / v, "safe_distance_m": 0.5 * nm,
+        "collision_distance_m": 0.1 * nm,
+        "grid": {"cell_size_m": sc.cell_size_m, "width": int(2 * half / sc.cell_size_m),
+                 "height": int(2 * half / sc.cell_size_m), "origin_m": [-half, -half]},
+        "vessel": [{"name": "OWN", "start_m": [0.0, -3 * nm], "goal_m": [0.0, 0.0], "speed_mps": v, "heading_deg": 0.0,
+                    "max_turn_rate_deg_s": sc.max_turn_rate_deg_s, "max_accel_mps2": sc.max_accel_mps2},
+                   {"name": "SHIP", "start_m": [-ship_v * crossing, 0.0], "heading_deg": 90.0, "speed_mps": ship_v,
+                    "guidance": "straight"}]})
+    r = simulate(scn)
+    own = r.vessel("OWN")
+    assert own.arrived and not own.collided
+    assert own.min_separation_m >= scn.safe_distance_m, own.min_separation_m
