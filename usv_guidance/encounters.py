@@ -84,7 +84,6 @@ class Encounter:
     target_ref_cog_deg: float = 0.0          # the target's course and speed when the encounter started
     target_ref_sog_mps: float = 0.0
     clear_since_s: float | None = None       # past and clear since then
-    reopenings: int = 0
 
     @property
     def stand_on(self) -> bool:
@@ -151,9 +150,10 @@ def targets_geometry(own: OwnShip, targets: Sequence[Target]) -> list[TargetGeom
             for t, r, c, tc, cl in zip(targets, rng, cpa, tcpa, closing)]
 
 
-def trigger_range_m(safe_distance_m: float, own_speed_mps: float, closing_mps: float, horizon_s: float) -> float:
+def trigger_range_m(safe_distance_m, own_speed_mps, closing_mps, horizon_s):
+    """Eq. (14)'s m + v*t with v the larger of the own and the closing speed (vectorised)."""
     # Eq. (14): local avoidance while m <= x < m + v*t (and below m, too late not to act)
-    return safe_distance_m + max(own_speed_mps, closing_mps) * horizon_s
+    return safe_distance_m + np.maximum(own_speed_mps, closing_mps) * horizon_s
 
 
 class EncounterBook:
@@ -195,11 +195,12 @@ class EncounterBook:
         # Eq. (14) this step, whatever the geometry
         e0, n0, v0 = own.east_m, own.north_m, own.speed_mps
         targets = [t for t in targets
-                   if t.target_id in self.open or math.hypot(t.east_m - e0, t.north_m - n0) < m + (v0 + t.sog_mps) * horizon]
+                   if t.target_id in self.open
+                   or math.hypot(t.east_m - e0, t.north_m - n0) < trigger_range_m(m, v0, v0 + t.sog_mps, horizon)]
         candidates: list[TargetGeometry] = []
         if targets:
             rng, cpa, tcpa, closing = _geometry_arrays(own, targets, t_stop)
-            trigger = m + np.maximum(own.speed_mps, closing) * horizon
+            trigger = trigger_range_m(m, own.speed_mps, closing, horizon)
             # only targets in an encounter, or about to open one, need a closer look
             look = (cpa < m) & (tcpa > 0) & (rng < trigger)
             if self.open:
@@ -240,7 +241,6 @@ class EncounterBook:
         previous = self.closed.pop(target.target_id, None)
         if previous is not None:  # the same meeting again: same class, counted
             enc = previous[0]
-            enc.reopenings += 1
             enc.clear_since_s = None
             self.reopenings += 1
             self.open[target.target_id] = enc

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from usv_guidance.behaviours.situation import Situation
+from usv_guidance.behaviours.stand_on import keeps
 from usv_guidance.colregs import Action
 
 W_RISK = 100.0
@@ -30,8 +31,6 @@ MARGIN = 1.25
 
 def risk_weights(s: Situation) -> np.ndarray:
     """[C, N] weight of each target's risk for each candidate."""
-    from usv_guidance.behaviours.stand_on import keeps
-
     w = np.ones((len(s.cand.headings_deg), len(s.targets)))
     for enc, _, i in s.encounters:
         if enc.stand_on and enc.action is Action.KEEP:

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_guidance.behaviours.prediction import Candidates, Prediction
+from usv_guidance.colregs import relative_bearing_deg
 from usv_guidance.encounters import Encounter, TargetGeometry
 from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.messages import OwnShip, Target
@@ -37,8 +38,6 @@ class Situation:
 
     def target_on_port_side(self, index: int) -> bool:
         t = self.targets[index]
-        from usv_guidance.colregs import relative_bearing_deg
-
         rel = relative_bearing_deg(self.own.east_m, self.own.north_m, self.own.heading_deg, t.east_m, t.north_m)
         return rel > 180.0
 

@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from usv_guidance.colregs import EncounterType, classify, cpa_tcpa, relative_bearing_deg
+from usv_guidance.encounters import trigger_range_m
 from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.timing import HORIZON_MANOEUVRES, RULE17_MAY_MANOEUVRES, RULE17_MUST_MANOEUVRES, manoeuvre_time_s
 
@@ -108,7 +109,7 @@ def judge_pair(own_track: list, other_track: list, other: str, *, safe_distance_
     cpa, tcpa = cpa_tcpa(rx, ry, vx, vy)
     cpa, tcpa = np.atleast_1d(cpa), np.atleast_1d(tcpa)
     closing = np.where(rng > 0, -(rx * vx + ry * vy) / np.where(rng > 0, rng, 1.0), 0.0)
-    reach = m + np.maximum(a[:, 4], closing) * horizon
+    reach = trigger_range_m(m, a[:, 4], closing, horizon)
     risk = (cpa < m) & (tcpa > 0) & (rng < reach)
     verdicts = []
     k = 0
@@ -150,7 +151,7 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
                                 & (np.abs(b[seg, 4] - bs0) <= ACTION_SPEED_FRACTION * max(bs0, 0.1))).astype(bool)
         def within(n_manoeuvres: float) -> np.ndarray:  # in time, or in range at the closing speed
             t = n_manoeuvres * t_m
-            return (tcpa[seg] <= t) | (rng[seg] <= m + np.maximum(closing[seg], 0.0) * t)
+            return (tcpa[seg] <= t) | (rng[seg] <= trigger_range_m(m, 0.0, closing[seg], t))
 
         must = within(RULE17_MUST_MANOEUVRES)
         may = (other_held & within(RULE17_MAY_MANOEUVRES)) | must

@@ -84,7 +84,7 @@ class LsdaApf(Planner):
         self._u_trap = math.inf
         self._prev_m: tuple[float, float] | None = None
         self._passed: set[str] = set()
-        self._recent_cells: deque = deque(maxlen=64)
+        self._recent_cells: deque = deque()   # the cells of the last stall_s, trimmed in _global
         self._decision: tuple[float, float] | None = None   # the arbiter's last (course, speed factor)
         self.restart_progress()
 
