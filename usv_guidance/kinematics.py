@@ -16,7 +16,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from usv_guidance.geometry import slew, slew_heading_deg
+import numpy as np
+
+from usv_guidance.geometry import slew, slew_heading_deg, wrap_deg_180
 
 
 @dataclass(frozen=True)
@@ -57,3 +59,29 @@ def step(
     east = state.east_m + speed * dt_s * math.sin(rad)
     north = state.north_m + speed * dt_s * math.cos(rad)
     return KinematicState(east, north, heading, speed)
+
+
+def predict_tracks(state: KinematicState, headings_deg, speeds_mps, limits: VesselLimits, horizon_s: float,
+                   samples: int, max_travel_m: float = math.inf):
+    """Positions over ``horizon_s`` (``samples`` evenly spaced times) of the vessel commanded to
+    each of the courses and speeds (arrays of C): it turns the short way at its full rate (a
+    reversal to starboard) and changes speed at its acceleration limit, travelling at most
+    ``max_travel_m`` (it stops at a waypoint). Returns times [K], east [C, K], north [C, K]."""
+    headings_deg = np.asarray(headings_deg, dtype=float)
+    speeds_mps = np.asarray(speeds_mps, dtype=float)
+    dt = horizon_s / samples
+    t = dt * np.arange(1, samples + 1)
+    t_mid = t - 0.5 * dt
+    delta = wrap_deg_180(headings_deg - state.heading_deg)
+    delta = np.where(np.asarray(delta) <= -179.5, 180.0, delta).reshape(-1, 1)
+    turned = np.sign(delta) * np.minimum(limits.max_turn_rate_deg_s * t_mid[None, :], np.abs(delta))
+    heading = np.radians(state.heading_deg + turned)
+    dv = speeds_mps.reshape(-1, 1) - state.speed_mps
+    speed = state.speed_mps + np.sign(dv) * np.minimum(limits.max_accel_mps2 * t_mid[None, :], np.abs(dv))
+    step = speed * dt
+    if math.isfinite(max_travel_m):
+        travel = np.cumsum(step, axis=1)
+        step = np.clip(max_travel_m - (travel - step), 0.0, step)
+    east = state.east_m + np.cumsum(step * np.sin(heading), axis=1)
+    north = state.north_m + np.cumsum(step * np.cos(heading), axis=1)
+    return t, east, north

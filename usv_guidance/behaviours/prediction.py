@@ -20,7 +20,7 @@ import numpy as np
 
 from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.grid import OccupancyGrid
-from usv_guidance.kinematics import VesselLimits
+from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks
 from usv_guidance.messages import OwnShip, Target
 
 MIN_SAMPLES = 40
@@ -69,22 +69,8 @@ def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Seque
     if grid is not None:  # sample at most half a cell apart, so a rock cannot slip between samples
         k = int(min(MAX_SAMPLES, max(MIN_SAMPLES, math.ceil(v_max * horizon_s / (0.5 * grid.cell_size_m)))))
     dt = horizon_s / k
-    t = dt * np.arange(1, k + 1)                                            # [K]
-    # heading: the turn toward the candidate at the full rate, the short way (180 deg: to starboard)
-    delta = wrap_deg_180(cand.headings_deg - own.heading_deg)
-    delta = np.where(delta <= -179.5, 180.0, delta)[:, None]                # [C, 1]
-    t_mid = t - 0.5 * dt
-    turned = np.sign(delta) * np.minimum(limits.max_turn_rate_deg_s * t_mid[None, :], np.abs(delta))
-    heading = np.radians(own.heading_deg + turned)                          # [C, K]
-    # speed: slews toward the candidate's at the acceleration limit
-    dv = cand.speeds_mps[:, None] - own.speed_mps
-    speed = own.speed_mps + np.sign(dv) * np.minimum(limits.max_accel_mps2 * t_mid[None, :], np.abs(dv))
-    step = speed * dt
-    travel = np.cumsum(step, axis=1)
-    if math.isfinite(max_travel_m):  # stopped at the waypoint
-        step = np.clip(max_travel_m - (travel - step), 0.0, step)
-    east = own.east_m + np.cumsum(step * np.sin(heading), axis=1)
-    north = own.north_m + np.cumsum(step * np.cos(heading), axis=1)
+    state = KinematicState(own.east_m, own.north_m, own.heading_deg, own.speed_mps)
+    t, east, north = predict_tracks(state, cand.headings_deg, cand.speeds_mps, limits, horizon_s, k, max_travel_m)
 
     n = len(targets)
     if n:
