@@ -2,6 +2,7 @@ import pytest
 
 from usv_guidance.colregs import Action, EncounterType
 from usv_guidance.encounters import EncounterBook, EncounterParams
+from usv_guidance.kinematics import VesselLimits
 from usv_guidance.messages import OwnShip, Target
 from usv_guidance.timing import derive_timing
 
@@ -59,10 +60,29 @@ def test_reopened_meeting_keeps_its_class_rule_13d():
     for t in (5.0, 5.0 + tm.clear_s):
         b.update(OwnShip(6, 14, 0, 2.0, t), [Target("T", 0, 8.5, 0, 0.5)], tm, 0.0, 2.0)
     assert "T" not in b.open
-    # the own ship now turns back across her bow at close range: a risk again, same meeting
-    active, events = b.update(OwnShip(6, 14, 250, 2.0, 8.0), [Target("T", 0, 9, 0, 0.5)], tm)
+    # her goal now lies across the target's bow: the way back brings her under m, same meeting
+    active, events = b.update(OwnShip(6, 14, 250, 2.0, 8.0), [Target("T", 0, 9, 0, 0.5)], tm, 250.0, 2.0,
+                              limits=VesselLimits(90.0, 1.0))
     assert [e.kind for e in events] == ["reopen"]
     assert active[0][0].type is EncounterType.OVERTAKING and b.reopenings == 1
+
+
+def test_a_bow_sweeping_across_her_during_the_turn_back_does_not_reopen():
+    """Mid-turn, the straight line of the present heading passes under m; the turn itself clears.
+    A closed meeting re-opens for the way back to the waypoint, not for the sweep of the bow."""
+    from usv_guidance.encounters import Encounter, target_geometry
+
+    lim = VesselLimits(30.0, 1.0)
+    own, tgt = OwnShip(5, 6, 270, 1.0, 20.0), Target("T", 0, 0, 0, 1.0)
+    geo = target_geometry(own, tgt)
+    assert geo.cpa_m < 3.0 and geo.tcpa_s > 0          # straight on at 270 she would be under m
+    for resume_deg, reopens in ((45.0, False), (250.0, True)):
+        b = book()
+        b.closed["T"] = (Encounter("T", EncounterType.CROSSING_GIVE_WAY, Action.STARBOARD, 0.0, 0.0, 1.0,
+                                   target_ref_cog_deg=0.0, target_ref_sog_mps=1.0), 15.0)
+        active, events = b.update(own, [tgt], timing(t=20.0), resume_deg, 1.0, limits=lim)
+        assert ([e.kind for e in events] == ["reopen"]) is reopens, (resume_deg, events)
+        assert b.reopenings == int(reopens)
 
 
 def test_rule17_stages_may_when_not_acting_then_must():

@@ -17,11 +17,14 @@ One encounter per target per meeting. Its life cycle::
   crossing and head-on): a give-way vessel stays give-way, an overtaking one overtaking.
 * **Closing** needs "past and clear", held for ``clear_s`` seconds: the closest approach
   has passed, the range exceeds ``CLEAR_RANGE_FACTOR`` x m, and resuming the course to the
-  waypoint would keep the target beyond ``CLEAR_CPA_FACTOR`` x m, whether it holds its
+  waypoint -- the turn the hull would really make, at its turn rate -- would keep the target
+  beyond ``CLEAR_CPA_FACTOR`` x m over the prediction horizon, whether it holds its
   present course or goes back to the one it held when the meeting began. The factors
   above 1 are the hysteresis against the opening test (CPA < m): no flicker at m.
 * **Re-opening**: a risk with the same target before she has left Eq. (14)'s reach
-  (``m + (v + v_target) * t``) after the close is the same meeting: the encounter re-opens with its class (an overtaking vessel that turns
+  (``m + (v + v_target) * t``) after the close is the same meeting; it counts only if the
+  way back to the waypoint, flown as the hull turns, would bring her under m (the close
+  asked for 1.1 m: hysteresis), not because the bow sweeps across her during the turn: the encounter re-opens with its class (an overtaking vessel that turns
   back toward its goal does not become a crossing vessel). Re-openings are counted.
 * **Rule 17 stages** of a stand-on vessel (crossing stand-on, overtaken), with the closest
   approach still under m: (a)(ii) once the give-way vessel has been watched for
@@ -45,6 +48,7 @@ import numpy as np
 
 from usv_guidance.colregs import Action, EncounterType, classify, cpa_tcpa, is_stand_on, planned_action
 from usv_guidance.geometry import velocity_en, wrap_deg_180
+from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks
 from usv_guidance.messages import EncounterEvent, OwnShip, Target
 from usv_guidance.timing import Timing
 
@@ -52,6 +56,7 @@ CLEAR_RANGE_FACTOR = 1.2
 CLEAR_CPA_FACTOR = 1.1
 NOT_ACTING_COURSE_DEG = 5.0        # a give-way vessel whose course changed by less has not altered
 NOT_ACTING_SPEED_FRACTION = 0.1    # ... nor changed speed by more than this fraction
+RESUME_SAMPLES = 60               # samples of the resume turn over the prediction horizon
 FINAL_FRACTION = 0.5               # Rule 17(b) whatever the give-way vessel does, this far into the must time
 
 
@@ -178,9 +183,11 @@ class EncounterBook:
         resume_heading_deg: float | None = None,
         resume_speed_mps: float | None = None,
         goal_m: tuple[float, float] | None = None,
+        limits: VesselLimits | None = None,
     ) -> tuple[list[tuple[Encounter, TargetGeometry]], list[EncounterEvent]]:
         """Open, update, escalate and close encounters; ``resume_*`` is the course back to the
-        waypoint ``goal_m`` (where the own ship will stop)."""
+        waypoint ``goal_m`` (where the own ship will stop); ``limits`` let the resume be judged
+        as the hull would fly it, turning at its rate (without them: an instant turn)."""
         m = self.params.safe_distance_m
         horizon = timing.horizon_s
         events: list[EncounterEvent] = []
@@ -211,9 +218,16 @@ class EncounterBook:
             target = geo.target
             enc = self.open.get(target.target_id)
             if enc is None:
+                closed = self.closed.get(target.target_id)
+                # a closed meeting re-opens only if the way back to the waypoint, flown as the
+                # hull turns, would bring her under m (under the closing margin: hysteresis)
+                if closed is not None and self._resume_clear(own, target, closed[0], resume_heading_deg,
+                                                             resume_speed_mps, limits, timing.prediction_s, 1.0):
+                    continue
                 enc = self._open(own, target, geo, horizon, events)
             enc.range_m, enc.cpa_m, enc.tcpa_s = geo.range_m, geo.cpa_m, geo.tcpa_s
-            if self._past_and_clear(own, target, enc, geo, resume_heading_deg, resume_speed_mps):
+            if self._past_and_clear(own, target, enc, geo, resume_heading_deg, resume_speed_mps, limits,
+                                    timing.prediction_s):
                 if enc.clear_since_s is None:
                     enc.clear_since_s = own.t_s
                 if own.t_s - enc.clear_since_s >= timing.clear_s - 1e-9:
@@ -275,20 +289,37 @@ class EncounterBook:
             events.append(self._event(own.t_s, enc, geo, "rule17"))
 
     def _past_and_clear(self, own: OwnShip, target: Target, enc: Encounter, geo: TargetGeometry,
-                        heading_deg, speed_mps) -> bool:
+                        heading_deg, speed_mps, limits: VesselLimits | None = None, horizon_s: float = 0.0) -> bool:
         """Passed, opening beyond the range margin, and resuming the course to the waypoint keeps
         the target beyond the CPA margin, whether it holds its present course or goes back to
-        the one it held when the encounter began (it is likely resuming too)."""
-        m = self.params.safe_distance_m
-        if geo.tcpa_s > 0 or geo.range_m <= CLEAR_RANGE_FACTOR * m:
+        the one it held when the encounter began (it is likely resuming too). With the hull's
+        ``limits`` the resume is the turn it would really make, sampled over ``horizon_s``."""
+        if geo.tcpa_s > 0 or geo.range_m <= CLEAR_RANGE_FACTOR * self.params.safe_distance_m:
             return False
+        return self._resume_clear(own, target, enc, heading_deg, speed_mps, limits, horizon_s, CLEAR_CPA_FACTOR)
+
+    def _resume_clear(self, own: OwnShip, target: Target, enc: Encounter, heading_deg, speed_mps,
+                      limits: VesselLimits | None, horizon_s: float, factor: float) -> bool:
+        """Resuming the course to the waypoint keeps the target beyond ``factor`` x m, whether she
+        holds her course or goes back to the one of the meeting's start."""
+        m = factor * self.params.safe_distance_m
         if heading_deg is None:
             return True
-        resumed = OwnShip(own.east_m, own.north_m, heading_deg, own.speed_mps if speed_mps is None else speed_mps, own.t_s)
+        speed = own.speed_mps if speed_mps is None else speed_mps
+        if limits is not None and horizon_s > 0:
+            state = KinematicState(own.east_m, own.north_m, own.heading_deg, own.speed_mps)
+            t, east, north = predict_tracks(state, [heading_deg], [speed], limits, horizon_s, RESUME_SAMPLES)
+            for cog, sog in ((target.cog_deg, target.sog_mps), (enc.target_ref_cog_deg, enc.target_ref_sog_mps)):
+                ve, vn = velocity_en(cog, sog)
+                d = np.hypot(east[0] - (target.east_m + ve * t), north[0] - (target.north_m + vn * t))
+                if d.min() - target.radius_m < m:
+                    return False
+            return True
+        resumed = OwnShip(own.east_m, own.north_m, heading_deg, speed, own.t_s)
         for cog, sog in ((target.cog_deg, target.sog_mps), (enc.target_ref_cog_deg, enc.target_ref_sog_mps)):
             g = target_geometry(resumed, Target(target.target_id, target.east_m, target.north_m, cog, sog,
                                                 radius_m=target.radius_m))
-            if g.tcpa_s > 0 and g.cpa_m < CLEAR_CPA_FACTOR * m:
+            if g.tcpa_s > 0 and g.cpa_m < m:
                 return False
         return True
 

@@ -183,7 +183,8 @@ class LsdaApf(Planner):
         done = self.arrived(own, goal_m)
         goal_bearing = float(bearing_deg(goal_m[0] - own.east_m, goal_m[1] - own.north_m))
         timing = self.timing(cruise_speed_mps)
-        active, events = self.book.update(own, targets, timing, goal_bearing, cruise_speed_mps, goal_m)
+        active, events = self.book.update(own, targets, timing, goal_bearing, cruise_speed_mps, goal_m,
+                                          self.config.limits)
         if done is not None:
             return replace(done, events=tuple(events))
         try:
