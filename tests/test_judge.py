@@ -83,3 +83,23 @@ def test_head_on_passing_starboard_to_starboard_is_not_compliant():
 @pytest.mark.parametrize("offset_m", [0.0, 50.0])
 def test_one_meeting_per_pair_however_long(offset_m):
     assert len(judge(straight(0.0, 0.0, 0.0, V, 0.0, 3000.0), straight(offset_m, 6000.0, 180.0, V, 0.0, 3000.0))) == 1
+
+
+def test_an_overtaking_vessel_may_pass_on_either_side():
+    slow_ahead = straight(0.0, 1500.0, 0.0, 0.4 * V, 0.0, 1500.0)
+    (v,) = judge(manoeuvre((0.0, 0.0), 0.0, 60.0, 330.0, 1500.0, t_back=600.0), slow_ahead)
+    assert v.type == "overtaking" and v.rules["rules 13-15"][0], v.detail
+
+
+def test_a_stand_on_vessel_giving_way_to_a_third_has_not_broken_rule_17():
+    from usv_guidance.eval.judge import _yield_to_give_way
+
+    from_port = straight(-3000.0, 3000.0, 90.0, V, 0.0, 1500.0)
+    own = manoeuvre((0.0, 0.0), 0.0, 200.0, 60.0, 1500.0)
+    (stand_on,) = judge(own, from_port)
+    assert not stand_on.rules["rule 17"][0]
+    (give_way,) = judge(own, CROSSER)                 # the crosser from starboard: she must keep clear of it
+    assert give_way.type == "crossing-give-way"
+    judged = _yield_to_give_way([give_way, stand_on])
+    assert all(v.rules.get("rule 17", (True,))[0] for v in judged)
+    assert "comes first" in stand_on.rules["rule 17"][1]

@@ -91,8 +91,7 @@ def test_rule_13d_a_slow_ship_ahead_stays_an_overtaking_encounter():
     assert own.min_separation_m >= scn.safe_distance_m
 
 
-@pytest.mark.parametrize("scale", ["ship", "usv", pytest.param("model", marks=pytest.mark.xfail(
-    strict=True, reason="known: at model scale the own ship comes 2.7 m from a ship crossing its goal (safe 3 m)"))])
+@pytest.mark.parametrize("scale", ["ship", "usv", "model"])
 def test_a_ship_passing_over_the_goal_is_let_by_before_arriving(scale):
     sc = SCALES[scale]
     nm, v = sc.nm_m, sc.own_speed_mps

@@ -11,7 +11,10 @@ One encounter per target per meeting. Its life cycle::
   fast own ship would be) and t is the horizon of ``timing`` (3 manoeuvre times unless
   overridden), *and* a risk of collision exists: the predicted closest approach (both
   holding course and speed; the own ship stopping at its waypoint if it lies within the
-  horizon) is under m and still ahead. A ship that will pass clear is no encounter.
+  horizon) is under m and still ahead -- on her present course and speed, or on the
+  course back to her waypoint at her cruise speed, which she is about to take (a boat
+  slowed down for one ship must not speed up into the next). A ship that will pass clear
+  is no encounter.
 * **The class is fixed when the risk first exists** and kept, with the own course and
   speed of that moment, until the encounter ends (Rule 13(d) for overtaking; the same for
   crossing and head-on): a give-way vessel stays give-way, an overtaking one overtaking.
@@ -155,6 +158,14 @@ def targets_geometry(own: OwnShip, targets: Sequence[Target]) -> list[TargetGeom
             for t, r, c, tc, cl in zip(targets, rng, cpa, tcpa, closing)]
 
 
+def _stop_time_s(own: OwnShip, goal_m, horizon_s: float) -> float:
+    """When the own ship, at her speed, stops at her waypoint; inf beyond the horizon."""
+    if goal_m is None or own.speed_mps <= 1e-6:
+        return math.inf
+    t = math.hypot(goal_m[0] - own.east_m, goal_m[1] - own.north_m) / own.speed_mps
+    return t if t <= horizon_s else math.inf
+
+
 def trigger_range_m(safe_distance_m, own_speed_mps, closing_mps, horizon_s):
     """Eq. (14)'s m + v*t with v the larger of the own and the closing speed (vectorised)."""
     # Eq. (14): local avoidance while m <= x < m + v*t (and below m, too late not to act)
@@ -193,23 +204,29 @@ class EncounterBook:
         events: list[EncounterEvent] = []
         active: list[tuple[Encounter, TargetGeometry]] = []
         seen = {t.target_id for t in targets}
-        t_stop = math.inf
-        if goal_m is not None and own.speed_mps > 1e-6:
-            t_stop = math.hypot(goal_m[0] - own.east_m, goal_m[1] - own.north_m) / own.speed_mps
-            if t_stop > horizon:
-                t_stop = math.inf
+        # the motion the own ship is about to make: back on the course to her waypoint
+        planned = None
+        if resume_heading_deg is not None:
+            planned = OwnShip(own.east_m, own.north_m, resume_heading_deg,
+                              own.speed_mps if resume_speed_mps is None else resume_speed_mps, own.t_s)
         # cheap pre-filter: a target beyond m + (own speed + its speed) * t cannot trigger
         # Eq. (14) this step, whatever the geometry
-        e0, n0, v0 = own.east_m, own.north_m, own.speed_mps
+        e0, n0 = own.east_m, own.north_m
+        v0 = max(own.speed_mps, planned.speed_mps if planned else 0.0)
         targets = [t for t in targets
                    if t.target_id in self.open
                    or math.hypot(t.east_m - e0, t.north_m - n0) < trigger_range_m(m, v0, v0 + t.sog_mps, horizon)]
         candidates: list[TargetGeometry] = []
         if targets:
-            rng, cpa, tcpa, closing = _geometry_arrays(own, targets, t_stop)
-            trigger = trigger_range_m(m, own.speed_mps, closing, horizon)
+            rng, cpa, tcpa, closing = _geometry_arrays(own, targets, _stop_time_s(own, goal_m, horizon))
+            look = (cpa < m) & (tcpa > 0) & (rng < trigger_range_m(m, own.speed_mps, closing, horizon))
+            if planned is not None:  # a risk on the course she is about to take is a risk too
+                p_rng, p_cpa, p_tcpa, p_closing = _geometry_arrays(planned, targets, _stop_time_s(planned, goal_m, horizon))
+                ahead = (p_cpa < m) & (p_tcpa > 0) & (p_rng < trigger_range_m(m, planned.speed_mps, p_closing, horizon))
+                use = ahead & ~look
+                cpa, tcpa, closing = np.where(use, p_cpa, cpa), np.where(use, p_tcpa, tcpa), np.where(use, p_closing, closing)
+                look |= ahead
             # only targets in an encounter, or about to open one, need a closer look
-            look = (cpa < m) & (tcpa > 0) & (rng < trigger)
             if self.open:
                 look |= np.fromiter((t.target_id in self.open for t in targets), bool, len(targets))
             candidates = [TargetGeometry(targets[i], float(rng[i]), float(cpa[i]), float(tcpa[i]), float(closing[i]))

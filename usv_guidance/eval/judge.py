@@ -21,15 +21,18 @@ passes:
   course alters by at least ``APPARENT_DEG`` (30) or the speed falls to half ("readily
   apparent"), and it gets there within one manoeuvre time of its start ("not a succession
   of small alterations").
-* **Rules 13-15** (correct side): before the closest approach no course more than
-  ``PORT_TOLERANCE_DEG`` (5) to port of the course at the start; a crossing give-way vessel
+* **Rules 13-15** (correct side): in a crossing or head-on meeting, before the closest
+  approach no course more than ``PORT_TOLERANCE_DEG`` (5) to port of the course at the start
+  (Rule 13 lets an overtaking vessel pass on either side); a crossing give-way vessel
   does not pass ahead of the other's bow within 2 m; in a head-on meeting the other vessel
   passes on the own port side.
 * **Rule 17** (stand-on, overtaken): course within 5 deg and speed within a tenth of the
   start until Rule 17 allows an action -- the other vessel has held her course and speed and
   the closest approach is within two manoeuvre times (a)(ii), or within 1.25 (b), in time
-  or in range at the closing speed -- and no
-  turn to port for a vessel on the own port side before (b).
+  or in range at the closing speed -- and no turn to port for a vessel on the own port side
+  before (b). With several vessels about, a stand-on vessel that alters while she is keeping
+  out of the way of a third vessel (that meeting begun, its closest approach ahead) has not
+  broken Rule 17: that duty comes first.
 
 A meeting that opens with the closest approach already within one manoeuvre time (a ship
 that appeared at close quarters) is judged on the safe distance alone: no rule of conduct
@@ -65,6 +68,7 @@ class Verdict:
     min_range_m: float
     rules: dict = field(default_factory=dict)    # rule -> (passed, detail)
     close_quarters: bool = False
+    t_action_s: float | None = None              # when the judged vessel first altered course or speed
 
     @property
     def compliant(self) -> bool:
@@ -144,6 +148,7 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
     speed = a[seg, 4]
     acted = (np.abs(turn) >= ACTION_DEG) | (np.abs(speed - s0) >= ACTION_SPEED_FRACTION * max(s0, 1e-6))
     first = int(np.argmax(acted)) if acted.any() else None
+    v.t_action_s = None if first is None else float(times[start + first])
     if kind in (EncounterType.CROSSING_STAND_ON, EncounterType.OVERTAKEN):
         # Rule 17: when may she act? the other has held course and speed, and the CPA is near
         bk0, bs0 = b[start, 3], b[start, 4]
@@ -179,8 +184,10 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
         d8 = (f"acted at range {rng[start + first]:.0f} m ({'early' if early else 'late'}), "
               f"altered {turn.max():.0f} deg" + ("" if single or not apparent else " in small steps"))
     v.rules["rule 8/16"] = (apparent and early and single, d8)
-    port = bool((turn < -PORT_TOLERANCE_DEG).any())
-    side_ok, d13 = not port, "turned to port" if port else "kept to starboard"
+    # Rule 13 lets an overtaking vessel pass on either side; Rules 14 and 15 do not
+    port = kind is not EncounterType.OVERTAKING and bool((turn < -PORT_TOLERANCE_DEG).any())
+    side_ok, d13 = not port, "turned to port" if port else (
+        "passed on either side (Rule 13)" if kind is EncounterType.OVERTAKING else "kept to starboard")
     rel_e, rel_n = a[j, 1] - b[j, 1], a[j, 2] - b[j, 2]
     if kind is EncounterType.CROSSING_GIVE_WAY:
         brad = math.radians(b[j, 3])
@@ -209,5 +216,22 @@ def judge_run(result_json: dict, scenario) -> dict[str, list[Verdict]]:
             if name != v["name"]:
                 verdicts += judge_pair(v["track"], track, name, safe_distance_m=scenario.safe_distance_m,
                                        speed_mps=spec.speed_mps, turn_rate_deg_s=spec.max_turn_rate_deg_s)
-        out[v["name"]] = sorted(verdicts, key=lambda x: x.t_start_s)
+        out[v["name"]] = _yield_to_give_way(sorted(verdicts, key=lambda x: x.t_start_s))
     return out
+
+
+def _yield_to_give_way(verdicts: list[Verdict]) -> list[Verdict]:
+    """With several vessels about, the duty to keep out of the way of one outranks the duty
+    to keep course and speed for another: a stand-on vessel that first altered while she was
+    giving way to a third vessel (that meeting begun, its closest approach not yet passed)
+    has not broken Rule 17. Her safe distance and her side are still judged."""
+    duties = [x for x in verdicts if x.type not in (str(EncounterType.CROSSING_STAND_ON), str(EncounterType.OVERTAKEN))]
+    for x in verdicts:
+        ok, detail = x.rules.get("rule 17", (True, ""))
+        if ok or x.t_action_s is None or "before Rule 17" not in detail:
+            continue
+        duty = next((d for d in duties if d.t_start_s <= x.t_action_s <= d.t_cpa_s), None)
+        if duty is not None:
+            x.rules["rule 17"] = (True, f"acted at {x.t_action_s:.0f} s to keep out of the way of {duty.other} "
+                                        f"({duty.type}): that duty comes first")
+    return verdicts
