@@ -13,6 +13,9 @@ manoeuvre when the rules pull different ways. The terms, each documented in its 
 ``waypoint``           ``waypoint``: stay near what the global mode would steer
 =====================  =========================================================
 
+Rule terms are not applied to a vessel lying stopped (under 5 % of the own cruise speed):
+she is kept clear of like a rock, and passed on whichever side is best.
+
 The decision carries why: the term that most separates it from simply following the
 waypoint, the encounter it serves, and the predicted closest approach.
 """
@@ -29,6 +32,8 @@ from usv_guidance.behaviours import give_way, head_on, overtaking, safety, stand
 from usv_guidance.behaviours.situation import Situation
 from usv_guidance.colregs import EncounterType
 from usv_guidance.geometry import wrap_deg_180
+
+NOT_UNDER_WAY_FRACTION = 0.05   # a vessel slower than this fraction of the own cruise speed lies stopped
 
 RULES: dict[EncounterType, tuple[str, Callable]] = {
     EncounterType.HEAD_ON: ("rule 14", head_on.cost),
@@ -62,6 +67,8 @@ def terms_of(s: Situation) -> dict[str, np.ndarray]:
     for enc, geo, i in s.encounters:
         if geo.tcpa_s <= 0:   # the closest approach has passed: safety alone keeps her clear
             continue
+        if s.targets[i].sog_mps < NOT_UNDER_WAY_FRACTION * s.cruise_mps:
+            continue          # she lies stopped: an obstacle to keep clear of, no side to keep
         name, rule = RULES[enc.type]
         key = f"{name}:{enc.other}"
         terms[key] = terms.get(key, 0.0) + rule(s, enc, i)

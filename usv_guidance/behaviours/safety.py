@@ -4,8 +4,9 @@ keep off the rocks. These weigh every nearby target, in an encounter or not.
 * Collision risk, per target: ``W_RISK * w * max(0, 1 - CPA / (MARGIN m))^2 * u``, where
   u = 1 / (1 + TCPA / horizon) makes a near approach soon worse than one later, and
   ``MARGIN`` (1.25) asks for a quarter of m to spare so that small errors of the
-  straight-line prediction do not bring the vessel under m. A closest approach under a
-  third of m adds ``W_COLLISION * u``. ``w`` is 1, and 2 once Rule 17(b) says that the own
+  straight-line prediction do not bring the vessel under m. A closest approach under m
+  adds ``W_UNDER * u``, more than any rule term can weigh (the safe distance comes before
+  the side to pass on), and one under a third of m ``W_COLLISION * u`` on top. ``w`` is 1, and 2 once Rule 17(b) says that the own
   ship alone must avoid the collision; it is 0 for the one candidate that keeps the course
   and speed of a stand-on vessel still bound to keep them (Rule 17(a)(i): the other vessel
   is to act) -- a stand-on vessel that leaves her course for any reason answers for it.
@@ -24,6 +25,7 @@ from usv_guidance.behaviours.stand_on import keeps
 from usv_guidance.colregs import Action
 
 W_RISK = 100.0
+W_UNDER = 200.0
 W_COLLISION = 500.0
 W_GROUND = 200.0
 MARGIN = 1.25
@@ -48,7 +50,7 @@ def collision_risk(s: Situation) -> np.ndarray:
     urgency = 1.0 / (1.0 + np.maximum(tcpa, 0.0) / s.pred.horizon_s)
     shortfall = np.clip(1.0 - cpa / (MARGIN * m), 0.0, None)
     w = risk_weights(s)
-    cost = W_RISK * w * shortfall ** 2 * urgency + W_COLLISION * w * (cpa < m / 3.0) * urgency
+    cost = w * urgency * (W_RISK * shortfall ** 2 + W_UNDER * (cpa < m) + W_COLLISION * (cpa < m / 3.0))
     return cost.sum(axis=1)
 
 

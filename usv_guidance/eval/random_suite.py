@@ -17,7 +17,8 @@ and the scale's "NM"): at ship scale the own ship sails 1800 s, T is 600-1400 s 
 targets meet 200-400 s apart. ``mixed`` draws 1-4 targets of random types. A quarter of
 the head-on, crossing and overtaken-by-own targets (``COOPERATING_FRACTION``) run LSDA-APF
 themselves, bound for the point their straight course would reach after 2 T: two
-rule-following vessels must not mirror each other into a collision. Static obstacles
+rule-following vessels must not mirror each other into a collision (one that would start
+within twice the safe distance of another vessel sails straight instead). Static obstacles
 (``obstacles``): 0-6 round islets of 0.054-0.16 NM, placed off the own track and at least
 the safe distance clear of every vessel's straight track over the run (never a ship on
 an islet).
@@ -92,6 +93,19 @@ def random_scenarios(count: int, seed: int = 1, kind: str = "mixed", obstacles: 
             tracks.append((tuple(start), end if ship["guidance"] != "straight" else far))
             types.append(typ)
             vessels.append(ship)
+        # a cooperating ship that would start within twice the safe distance of another vessel
+        # starts at close quarters: she sails straight instead (as scenery, she cannot collide)
+        for k, ship in enumerate(vessels[1:], start=1):
+            if ship["guidance"] != "straight" and any(
+                    math.dist(ship["start_m"], other["start_m"]) < 2.0 * safe
+                    for j, other in enumerate(vessels) if j != k):
+                for key in ("goal_m", "max_turn_rate_deg_s", "max_accel_mps2"):
+                    ship.pop(key)
+                ship["guidance"] = "straight"
+                types[k - 1] = types[k - 1].replace(" (cooperating)", "")
+                tracks[k] = (tuple(ship["start_m"]), (
+                    ship["start_m"][0] + ship["speed_mps"] * max_time * math.sin(math.radians(ship["heading_deg"])),
+                    ship["start_m"][1] + ship["speed_mps"] * max_time * math.cos(math.radians(ship["heading_deg"]))))
         circles = []
         if obstacles:
             for _ in range(int(rng.integers(0, 7))):
