@@ -18,7 +18,8 @@ targets meet 200-400 s apart. ``mixed`` draws 1-4 targets of random types. A qua
 the head-on, crossing and overtaken-by-own targets (``COOPERATING_FRACTION``) run LSDA-APF
 themselves, bound for the point their straight course would reach after 2 T: two
 rule-following vessels must not mirror each other into a collision (one that would start
-within twice the safe distance of another vessel sails straight instead). Static obstacles
+within twice the safe distance of another vessel, or be bound that near another's goal,
+sails straight instead). Static obstacles
 (``obstacles``): 0-6 round islets of 0.054-0.16 NM, placed off the own track and at least
 the safe distance clear of every vessel's straight track over the run (never a ship on
 an islet).
@@ -94,10 +95,12 @@ def random_scenarios(count: int, seed: int = 1, kind: str = "mixed", obstacles: 
             types.append(typ)
             vessels.append(ship)
         # a cooperating ship that would start within twice the safe distance of another vessel
-        # starts at close quarters: she sails straight instead (as scenery, she cannot collide)
+        # starts at close quarters, and one bound for a point that close to another vessel's goal
+        # would lie there for ever: she sails straight instead (as scenery)
         for k, ship in enumerate(vessels[1:], start=1):
             if ship["guidance"] != "straight" and any(
                     math.dist(ship["start_m"], other["start_m"]) < 2.0 * safe
+                    or ("goal_m" in other and math.dist(ship["goal_m"], other["goal_m"]) < 2.0 * safe)
                     for j, other in enumerate(vessels) if j != k):
                 for key in ("goal_m", "max_turn_rate_deg_s", "max_accel_mps2"):
                     ship.pop(key)
