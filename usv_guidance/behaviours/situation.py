@@ -27,6 +27,7 @@ class Situation:
     nominal_heading_deg: float     # what the global (LSDA-APF) behaviour would steer without traffic
     cruise_mps: float
     previous: tuple[float, float] | None = None   # (heading_deg, speed factor) decided last step
+    goal_m: tuple[float, float] | None = None     # the waypoint of this leg
 
     def follows_waypoint(self) -> np.ndarray:
         """True for the candidates that steer the global behaviour's course at full speed."""

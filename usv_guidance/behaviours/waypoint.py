@@ -4,6 +4,12 @@ Without traffic the vessel steers what the potential field descends to (``nomina
 cruise speed. Among manoeuvres, the one closer to that wins:
 ``W_COURSE * |course - nominal| / 90 deg + W_SPEED * (1 - speed factor)``: a 90 deg
 deviation costs as much as half a stop -- a seaman alters course before he stops.
+
+Within the horizon's reach of the waypoint (distance d0 < cruise speed x horizon) speed no
+longer measures progress; the distance left does. The speed term becomes
+``W_SPEED * d_end / d0`` with d_end the predicted distance to the waypoint at the end of the
+horizon: stopping costs as much as before, sailing away costs more than stopping. A boat
+whose goal traffic is about to pass over waits near it instead of sailing past it.
 """
 
 from __future__ import annotations
@@ -19,4 +25,9 @@ W_SPEED = 2.0
 
 def deviation(s: Situation) -> np.ndarray:
     course = np.abs(wrap_deg_180(s.cand.headings_deg - s.nominal_heading_deg)) / 90.0
-    return W_COURSE * course + W_SPEED * (1.0 - s.cand.speed_factors)
+    speed = 1.0 - s.cand.speed_factors
+    if s.goal_m is not None:
+        d0 = float(np.hypot(s.goal_m[0] - s.own.east_m, s.goal_m[1] - s.own.north_m))
+        if 0.0 < d0 < s.cruise_mps * s.pred.horizon_s:
+            speed = np.hypot(s.goal_m[0] - s.pred.east_m[:, -1], s.goal_m[1] - s.pred.north_m[:, -1]) / d0
+    return W_COURSE * course + W_SPEED * speed

@@ -355,7 +355,7 @@ class LsdaApf(Planner):
         pred = predict(own, cand, cfg.limits, near, horizon, self.grid, max_travel_m=d_goal, ground_within_s=t_rocks)
         situation = Situation(own, cand, pred, tuple(near),
                               tuple((e, g, index[e.other]) for e, g in active if e.other in index),
-                              m, timing, nominal, cruise, self._decision)
+                              m, timing, nominal, cruise, self._decision, goal_m)
         d = decide(situation)
         self._decision = (d.heading_deg, d.speed_factor)
         summary = "; ".join(f"{e.type} with {e.other}: {e.action}" for e, _ in active)
