@@ -103,3 +103,18 @@ def test_a_stand_on_vessel_giving_way_to_a_third_has_not_broken_rule_17():
     judged = _yield_to_give_way([give_way, stand_on])
     assert all(v.rules.get("rule 17", (True,))[0] for v in judged)
     assert "comes first" in stand_on.rules["rule 17"][1]
+
+
+def test_rule_17_for_one_stand_on_meeting_licenses_the_action_for_another():
+    from usv_guidance.eval.judge import _yield_to_give_way
+
+    from_port = straight(-3000.0, 3000.0, 90.0, V, 0.0, 1500.0)
+    own = manoeuvre((0.0, 0.0), 0.0, 200.0, 60.0, 1500.0)
+    (early,) = judge(own, from_port)
+    assert not early.rules["rule 17"][0]
+    licence = type(early)("T9", "overtaken", 0.0, 900.0, 5000.0, t_allowed_s=150.0)
+    (judged, _) = _yield_to_give_way([early, licence])
+    assert judged.rules["rule 17"][0] and "let her act for T9" in judged.rules["rule 17"][1]
+    late = type(early)("T9", "overtaken", 0.0, 900.0, 5000.0, t_allowed_s=400.0)   # not yet allowed at 200 s
+    (early2,) = judge(own, from_port)
+    assert not _yield_to_give_way([early2, late])[0].rules["rule 17"][0]

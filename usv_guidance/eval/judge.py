@@ -31,8 +31,9 @@ passes:
   the closest approach is within two manoeuvre times (a)(ii), or within 1.25 (b), in time
   or in range at the closing speed -- and no turn to port for a vessel on the own port side
   before (b). With several vessels about, a stand-on vessel that alters while she is keeping
-  out of the way of a third vessel (that meeting begun, its closest approach ahead) has not
-  broken Rule 17: that duty comes first.
+  out of the way of a third vessel (that meeting begun, its closest approach ahead), or
+  while Rule 17 already lets her act for a third vessel, has not broken Rule 17: one course
+  cannot be kept for one ship and changed for another.
 
 A meeting that opens with the closest approach already within one manoeuvre time (a ship
 that appeared at close quarters) is judged on the safe distance alone: no rule of conduct
@@ -69,6 +70,7 @@ class Verdict:
     rules: dict = field(default_factory=dict)    # rule -> (passed, detail)
     close_quarters: bool = False
     t_action_s: float | None = None              # when the judged vessel first altered course or speed
+    t_allowed_s: float | None = None             # stand-on: when Rule 17 first let her act
 
     @property
     def compliant(self) -> bool:
@@ -161,6 +163,7 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
         must = within(RULE17_MUST_MANOEUVRES)
         may = (other_held & within(RULE17_MAY_MANOEUVRES)) | must
         t_may = int(np.argmax(may)) if may.any() else len(turn)
+        v.t_allowed_s = float(times[start + t_may]) if may.any() else None
         t_must = int(np.argmax(must)) if must.any() else len(turn)
         kept = first is None or first >= t_may
         detail = "kept course and speed" if first is None else (
@@ -221,17 +224,25 @@ def judge_run(result_json: dict, scenario) -> dict[str, list[Verdict]]:
 
 
 def _yield_to_give_way(verdicts: list[Verdict]) -> list[Verdict]:
-    """With several vessels about, the duty to keep out of the way of one outranks the duty
-    to keep course and speed for another: a stand-on vessel that first altered while she was
-    giving way to a third vessel (that meeting begun, its closest approach not yet passed)
-    has not broken Rule 17. Her safe distance and her side are still judged."""
-    duties = [x for x in verdicts if x.type not in (str(EncounterType.CROSSING_STAND_ON), str(EncounterType.OVERTAKEN))]
+    """With several vessels about, one vessel's course cannot be kept for one and changed for
+    another. A stand-on vessel that first altered while she was giving way to a third vessel
+    (that meeting begun, its closest approach not yet passed), or while Rule 17 already let
+    her act for a third vessel to which she also stood on, has not broken Rule 17 for this
+    one. Her safe distance and her side are still judged."""
+    stand_on = (str(EncounterType.CROSSING_STAND_ON), str(EncounterType.OVERTAKEN))
+
+    def reason(d: Verdict, t: float) -> str | None:
+        if d.type not in stand_on and d.t_start_s <= t <= d.t_cpa_s:
+            return f"to keep out of the way of {d.other} ({d.type}): that duty comes first"
+        if d.type in stand_on and d.t_allowed_s is not None and d.t_allowed_s <= t <= d.t_cpa_s:
+            return f"when Rule 17 let her act for {d.other}"
+        return None
+
     for x in verdicts:
         ok, detail = x.rules.get("rule 17", (True, ""))
         if ok or x.t_action_s is None or "before Rule 17" not in detail:
             continue
-        duty = next((d for d in duties if d.t_start_s <= x.t_action_s <= d.t_cpa_s), None)
-        if duty is not None:
-            x.rules["rule 17"] = (True, f"acted at {x.t_action_s:.0f} s to keep out of the way of {duty.other} "
-                                        f"({duty.type}): that duty comes first")
+        why = next((r for d in verdicts if d is not x and (r := reason(d, x.t_action_s))), None)
+        if why is not None:
+            x.rules["rule 17"] = (True, f"acted at {x.t_action_s:.0f} s {why}")
     return verdicts
