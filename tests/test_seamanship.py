@@ -112,3 +112,17 @@ def test_a_ship_passing_over_the_goal_is_let_by_before_arriving(scale):
     own = r.vessel("OWN")
     assert own.arrived and not own.collided
     assert own.min_separation_m >= scn.safe_distance_m, own.min_separation_m
+
+
+@pytest.mark.parametrize("scale", ["ship", "usv", "model"])
+def test_imazu_22_at_every_scale_with_default_thresholds(scale):
+    """Issue 9's first acceptance line: no collision, nobody under the safe distance, all 22
+    arrive, and the independent judge finds at least 95 % of the meetings compliant."""
+    from usv_guidance.eval.report import rows_of, summary
+    from usv_guidance.eval.runner import run_suite
+
+    specs = imazu_scenarios(SCALES[scale])
+    assert all("lookahead_s" not in s and "planner" not in s for s in specs)   # the defaults are tested
+    s = summary(rows_of(run_suite(specs, workers=2)))
+    assert s["runs"] == 22 and s["collisions"] == 0 and s["near_misses"] == 0 and s["reached_goal"] == 22
+    assert s["encounters"] >= 22 and s["compliant"] >= 0.95 * s["encounters"], s["by_rule"]
