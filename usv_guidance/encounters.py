@@ -24,6 +24,10 @@ One encounter per target per meeting. Its life cycle::
   beyond ``CLEAR_CPA_FACTOR`` x m over the prediction horizon, whether it holds its
   present course or goes back to the one it held when the meeting began. The factors
   above 1 are the hysteresis against the opening test (CPA < m): no flicker at m.
+  A head-on or crossing give-way vessel, which Rules 14 and 15 keep off port turns until
+  the other is past, is past only once the other is also abaft her beam (``abaft_beam``):
+  turning back toward the goal while she is still forward of the beam is how a boat
+  breaks them.
 * **Re-opening**: a risk with the same target before she has left Eq. (14)'s reach
   (``m + (v + v_target) * t``) after the close is the same meeting; it counts only if the
   way back to the waypoint, flown as the hull turns, would bring her under m (the close
@@ -36,7 +40,10 @@ One encounter per target per meeting. Its life cycle::
   in range: ``m + v_close * rule17_must_s``) if she is still not acting, and with the
   closest approach within ``FINAL_FRACTION`` of it whatever she does -- a give-way vessel that is plainly
   manoeuvring may still avoid the collision alone until then. A stage once reached is
-  kept until the encounter ends.
+  kept until the encounter ends. (b) also holds from the moment the hull's own best full
+  alteration, which once opened the closest approach to m, can no longer open it to 1.25 m
+  (``LAST_MOMENT_MARGIN``), to this vessel alone or to all the vessels on collision courses
+  together (two ships closing from both quarters).
 * A target's known size (AIS dimensions) widens its safety domain: ranges and closest
   approaches are measured to its hull's edge (``Target.radius_m``).
 """
@@ -49,11 +56,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usv_guidance.colregs import Action, EncounterType, classify, cpa_tcpa, is_stand_on, planned_action
+from usv_guidance.colregs import (Action, EncounterType, classify, cpa_tcpa, is_stand_on, planned_action,
+                                  relative_bearing_deg)
 from usv_guidance.geometry import velocity_en, wrap_deg_180
-from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks
+from usv_guidance.kinematics import KinematicState, VesselLimits, escape_cpa_m, joint_escape_m, predict_tracks
 from usv_guidance.messages import EncounterEvent, OwnShip, Target
-from usv_guidance.timing import Timing
+from usv_guidance.timing import LAST_MOMENT_MARGIN, Timing
 
 CLEAR_RANGE_FACTOR = 1.2
 CLEAR_CPA_FACTOR = 1.1
@@ -92,6 +100,7 @@ class Encounter:
     target_ref_cog_deg: float = 0.0          # the target's course and speed when the encounter started
     target_ref_sog_mps: float = 0.0
     clear_since_s: float | None = None       # past and clear since then
+    could_escape: bool = False               # the own ship's best alteration has opened m at some time
 
     @property
     def stand_on(self) -> bool:
@@ -180,11 +189,13 @@ class EncounterBook:
         self.open: dict[str, Encounter] = {}
         self.closed: dict[str, tuple[Encounter, float]] = {}   # target id -> (encounter, t closed)
         self.reopenings = 0
+        self._joint_could_escape: frozenset = frozenset()  # the vessels one alteration has cleared together
 
     def reset(self) -> None:
         self.open.clear()
         self.closed.clear()
         self.reopenings = 0
+        self._joint_could_escape = frozenset()
 
     def update(
         self,
@@ -254,8 +265,9 @@ class EncounterBook:
                     continue
             else:
                 enc.clear_since_s = None
-            self._rule17(own, target, enc, geo, timing, events)
+            self._rule17(own, target, enc, geo, timing, events, limits)
             active.append((enc, geo))
+        self._joint_last_moment(own, active, limits, timing, events)
         for gone in [k for k in self.open if k not in seen]:
             enc = self.open.pop(gone)
             events.append(EncounterEvent(own.t_s, gone, str(enc.type), "target lost", "end", math.nan, math.nan, math.nan))
@@ -285,7 +297,8 @@ class EncounterBook:
         events.append(self._event(own.t_s, enc, geo, "start"))
         return enc
 
-    def _rule17(self, own: OwnShip, target: Target, enc: Encounter, geo: TargetGeometry, timing: Timing, events) -> None:
+    def _rule17(self, own: OwnShip, target: Target, enc: Encounter, geo: TargetGeometry, timing: Timing, events,
+                limits: VesselLimits | None = None) -> None:
         """Escalate a stand-on vessel through Rule 17's stages (never back)."""
         if not enc.stand_on or enc.action is Action.RULE17_MUST or enc.passed:
             return
@@ -298,12 +311,52 @@ class EncounterBook:
         def within(t_s: float) -> bool:
             return geo.tcpa_s <= t_s or geo.range_m <= trigger_range_m(m, 0.0, geo.closing_mps, t_s)
 
-        if geo.tcpa_s <= FINAL_FRACTION * timing.rule17_must_s or (idle and within(timing.rule17_must_s)):
+        if (geo.tcpa_s <= FINAL_FRACTION * timing.rule17_must_s or (idle and within(timing.rule17_must_s))
+                or self._last_moment(own, target, enc, limits, timing)):
             enc.action = Action.RULE17_MUST
             events.append(self._event(own.t_s, enc, geo, "rule17"))
         elif enc.action is Action.KEEP and idle and geo.tcpa_s <= timing.rule17_may_s:
             enc.action = Action.RULE17_MAY
             events.append(self._event(own.t_s, enc, geo, "rule17"))
+
+    def _last_moment(self, own: OwnShip, target: Target, enc: Encounter, limits: VesselLimits | None,
+                     timing: Timing) -> bool:
+        """Rule 17(b) by the hull's own ability: the best full alteration begun now no longer
+        opens the closest approach to ``LAST_MOMENT_MARGIN`` x m (``kinematics.escape_cpa_m``),
+        where it once opened at least m. A vessel that never could (slow, or met late) has no
+        such moment to keep: the give-way vessel is the one able to act, and Rule 17(b) waits
+        for its time thresholds."""
+        if limits is None:
+            return False
+        m = self.params.safe_distance_m
+        state = KinematicState(own.east_m, own.north_m, own.heading_deg, own.speed_mps)
+        best = float(escape_cpa_m(state, limits, target.east_m, target.north_m, target.cog_deg, target.sog_mps,
+                                  timing.prediction_s, target.radius_m)[0])
+        enc.could_escape = enc.could_escape or best >= m
+        return enc.could_escape and best < LAST_MOMENT_MARGIN * m
+
+    def _joint_last_moment(self, own: OwnShip, active, limits: VesselLimits | None, timing: Timing, events) -> None:
+        """Rule 17(b) for several vessels at once: with two or more on collision courses, the
+        best full alteration must clear them all together (``kinematics.joint_escape_m``); once
+        it no longer opens ``LAST_MOMENT_MARGIN`` x m, every stand-on meeting among them must act."""
+        m = self.params.safe_distance_m
+        risky = [(enc, geo) for enc, geo in active if geo.cpa_m < m and geo.tcpa_s > 0]
+        waiting = [(enc, geo) for enc, geo in risky
+                   if enc.stand_on and not enc.passed and enc.action is not Action.RULE17_MUST]
+        if limits is None or len(risky) < 2 or not waiting:
+            self._joint_could_escape = frozenset()
+            return
+        ts = [geo.target for _, geo in risky]
+        ids = frozenset(t.target_id for t in ts)
+        state = KinematicState(own.east_m, own.north_m, own.heading_deg, own.speed_mps)
+        best = joint_escape_m(state, limits, [t.east_m for t in ts], [t.north_m for t in ts], [t.cog_deg for t in ts],
+                              [t.sog_mps for t in ts], timing.prediction_s, [t.radius_m for t in ts])
+        if best >= m:
+            self._joint_could_escape = ids
+        if ids == self._joint_could_escape and best < LAST_MOMENT_MARGIN * m:
+            for enc, geo in waiting:
+                enc.action = Action.RULE17_MUST
+                events.append(self._event(own.t_s, enc, geo, "rule17"))
 
     def _past_and_clear(self, own: OwnShip, target: Target, enc: Encounter, geo: TargetGeometry,
                         heading_deg, speed_mps, limits: VesselLimits | None = None, horizon_s: float = 0.0) -> bool:
@@ -312,6 +365,9 @@ class EncounterBook:
         the one it held when the encounter began (it is likely resuming too). With the hull's
         ``limits`` the resume is the turn it would really make, sampled over ``horizon_s``."""
         if geo.tcpa_s > 0 or geo.range_m <= CLEAR_RANGE_FACTOR * self.params.safe_distance_m:
+            return False
+        # Rules 14 and 15 forbid the port turn until she is past: abaft the own beam
+        if enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY) and not abaft_beam(own, target):
             return False
         return self._resume_clear(own, target, enc, heading_deg, speed_mps, limits, horizon_s, CLEAR_CPA_FACTOR)
 
@@ -343,6 +399,12 @@ class EncounterBook:
     @staticmethod
     def _event(t_s: float, enc: Encounter, geo: TargetGeometry, kind: str) -> EncounterEvent:
         return EncounterEvent(t_s, enc.other, str(enc.type), str(enc.action), kind, geo.range_m, geo.cpa_m, geo.tcpa_s)
+
+
+def abaft_beam(own: OwnShip, target: Target) -> bool:
+    """The target bears more than 90 deg from the own bow: the passing has happened."""
+    rel = relative_bearing_deg(own.east_m, own.north_m, own.heading_deg, target.east_m, target.north_m)
+    return 90.0 < rel < 270.0
 
 
 def not_acting(target: Target, enc: Encounter) -> bool:

@@ -85,3 +85,44 @@ def predict_tracks(state: KinematicState, headings_deg, speeds_mps, limits: Vess
     east = state.east_m + np.cumsum(step * np.sin(heading), axis=1)
     north = state.north_m + np.cumsum(step * np.cos(heading), axis=1)
     return t, east, north
+
+
+ESCAPE_ALTERATIONS_DEG = (-150.0, -120.0, -90.0, -60.0, -30.0, 30.0, 60.0, 90.0, 120.0, 150.0, 180.0)
+ESCAPE_SAMPLES = 60
+
+
+def escape_ranges_m(state: KinematicState, limits: VesselLimits, east_m, north_m, cog_deg, sog_mps,
+                    horizon_s: float, radius_m=0.0) -> np.ndarray:
+    """[C, N]: the smallest range (to each hull's edge) over ``horizon_s`` to each of N targets,
+    for each full alteration of ``ESCAPE_ALTERATIONS_DEG`` begun now.
+
+    The vessel turns at its full rate to each alteration off its heading and holds its speed;
+    each target (arrays of N) holds her course and speed."""
+    east_m, north_m, cog_deg, sog_mps, radius_m = (np.atleast_1d(np.asarray(x, dtype=float))
+                                                   for x in (east_m, north_m, cog_deg, sog_mps, radius_m))
+    heads = state.heading_deg + np.asarray(ESCAPE_ALTERATIONS_DEG)
+    t, east, north = predict_tracks(state, heads, np.full(len(heads), state.speed_mps), limits, horizon_s,
+                                    ESCAPE_SAMPLES)
+    cog = np.radians(cog_deg)[:, None]
+    pe = east_m[:, None] + sog_mps[:, None] * np.sin(cog) * t[None, :]        # [N, K]
+    pn = north_m[:, None] + sog_mps[:, None] * np.cos(cog) * t[None, :]
+    dist = np.hypot(east[:, None, :] - pe[None], north[:, None, :] - pn[None])  # [C, N, K]
+    now = np.hypot(state.east_m - east_m, state.north_m - north_m)
+    return np.minimum(dist.min(axis=2), now[None, :]) - radius_m[None, :]
+
+
+def escape_cpa_m(state: KinematicState, limits: VesselLimits, east_m, north_m, cog_deg, sog_mps,
+                 horizon_s: float, radius_m=0.0) -> np.ndarray:
+    """The widest closest approach that one full alteration, begun now, can open to each target
+    (the largest over the alterations of ``escape_ranges_m``). When it falls under the safe
+    distance, no manoeuvre of this vessel alone can keep her clear: it is Rule 17(b)'s last
+    moment, measured, not estimated."""
+    return escape_ranges_m(state, limits, east_m, north_m, cog_deg, sog_mps, horizon_s, radius_m).max(axis=0)
+
+
+def joint_escape_m(state: KinematicState, limits: VesselLimits, east_m, north_m, cog_deg, sog_mps,
+                   horizon_s: float, radius_m=0.0) -> float:
+    """The widest closest approach one full alteration can open to *all* the targets at once:
+    two ships closing from both quarters can leave no escape while each alone still does."""
+    return float(escape_ranges_m(state, limits, east_m, north_m, cog_deg, sog_mps, horizon_s, radius_m)
+                 .min(axis=1).max())

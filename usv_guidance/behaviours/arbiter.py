@@ -16,6 +16,12 @@ manoeuvre when the rules pull different ways. The terms, each documented in its 
 Rule terms are not applied to a vessel lying stopped (under 5 % of the own cruise speed):
 she is kept clear of like a rock, and passed on whichever side is best.
 
+While Rule 17(b) holds for one vessel (the own ship alone must avoid her, now), the side
+rules of meetings whose closest approach comes later are suspended: the own ship takes
+"such action as will best aid to avoid collision" with the vessel at hand, and the
+immediate danger comes first (Rule 2(b)). Those later vessels are still kept clear of by
+the safety behaviour, and their rules return once the danger has passed.
+
 The decision carries why: the term that most separates it from simply following the
 waypoint, the encounter it serves, and the predicted closest approach.
 """
@@ -30,7 +36,7 @@ import numpy as np
 
 from usv_guidance.behaviours import give_way, head_on, overtaking, safety, stand_on, steadiness, waypoint
 from usv_guidance.behaviours.situation import Situation
-from usv_guidance.colregs import EncounterType
+from usv_guidance.colregs import Action, EncounterType
 from usv_guidance.geometry import wrap_deg_180
 
 NOT_UNDER_WAY_FRACTION = 0.05   # a vessel slower than this fraction of the own cruise speed lies stopped
@@ -64,8 +70,12 @@ def terms_of(s: Situation) -> dict[str, np.ndarray]:
         "rule 8": steadiness.change_of_decision(s),
         "waypoint": waypoint.deviation(s),
     }
+    emergency = min((geo.tcpa_s for enc, geo, _ in s.encounters
+                     if enc.action is Action.RULE17_MUST and geo.tcpa_s > 0), default=math.inf)
     for enc, geo, i in s.encounters:
         if geo.tcpa_s <= 0:   # the closest approach has passed: safety alone keeps her clear
+            continue
+        if geo.tcpa_s > emergency:   # Rule 2(b): the vessel that must be avoided now comes first
             continue
         if s.targets[i].sog_mps < NOT_UNDER_WAY_FRACTION * s.cruise_mps:
             continue          # she lies stopped: an obstacle to keep clear of, no side to keep

@@ -6,7 +6,10 @@ keep off the rocks. These weigh every nearby target, in an encounter or not.
   ``MARGIN`` (1.25) asks for a quarter of m to spare so that small errors of the
   straight-line prediction do not bring the vessel under m. A closest approach under m
   adds ``W_UNDER * u``, more than any rule term can weigh (the safe distance comes before
-  the side to pass on), and one under a third of m ``W_COLLISION * u`` on top. ``w`` is 1, and 2 once Rule 17(b) says that the own
+  the side to pass on), and one under a third of m ``W_COLLISION * u`` on top. Under m the
+  depth counts too, undiscounted: ``W_DEPTH * (1 - CPA / m)``. When every manoeuvre
+  passes under m (a target that closed unseen, or one that broke the rules late), the one
+  that passes widest wins -- urgency alone would prefer a closer approach that comes later. ``w`` is 1, and 2 once Rule 17(b) says that the own
   ship alone must avoid the collision; it is 0 for the one candidate that keeps the course
   and speed of a stand-on vessel still bound to keep them (Rule 17(a)(i): the other vessel
   is to act) -- a stand-on vessel that leaves her course for any reason answers for it.
@@ -27,6 +30,7 @@ from usv_guidance.colregs import Action
 W_RISK = 100.0
 W_UNDER = 200.0
 W_COLLISION = 500.0
+W_DEPTH = 400.0
 W_GROUND = 200.0
 MARGIN = 1.25
 
@@ -50,7 +54,9 @@ def collision_risk(s: Situation) -> np.ndarray:
     urgency = 1.0 / (1.0 + np.maximum(tcpa, 0.0) / s.pred.horizon_s)
     shortfall = np.clip(1.0 - cpa / (MARGIN * m), 0.0, None)
     w = risk_weights(s)
-    cost = w * urgency * (W_RISK * shortfall ** 2 + W_UNDER * (cpa < m) + W_COLLISION * (cpa < m / 3.0))
+    depth = np.clip(1.0 - cpa / m, 0.0, None)
+    cost = w * (urgency * (W_RISK * shortfall ** 2 + W_UNDER * (cpa < m) + W_COLLISION * (cpa < m / 3.0))
+                + W_DEPTH * depth)
     return cost.sum(axis=1)
 
 

@@ -18,22 +18,28 @@ passes:
   a speed change of a tenth -- starts while the range is still at least ``EARLY_FRACTION``
   (0.5) of ``m + v_close * T``, the range at which the closest approach is one horizon
   away at the closing speed of the start ("early"); before the closest approach the
-  course alters by at least ``APPARENT_DEG`` (30) or the speed falls to half ("readily
+  course alters by at least ``APPARENT_DEG`` (30, to either side: the side is judged under
+  Rules 13-15) or the speed falls to half ("readily
   apparent"), and it gets there within one manoeuvre time of its start ("not a succession
   of small alterations").
 * **Rules 13-15** (correct side): in a crossing or head-on meeting, before the closest
-  approach no course more than ``PORT_TOLERANCE_DEG`` (5) to port of the course at the start
+  approach -- or before the other vessel is abaft the beam with the range opening, when
+  that comes first: the passing has happened -- no course more than
+  ``PORT_TOLERANCE_DEG`` (5) to port of the course at the start
   (Rule 13 lets an overtaking vessel pass on either side); a crossing give-way vessel
   does not pass ahead of the other's bow within 2 m; in a head-on meeting the other vessel
   passes on the own port side.
 * **Rule 17** (stand-on, overtaken): course within 5 deg and speed within a tenth of the
   start until Rule 17 allows an action -- the other vessel has held her course and speed and
   the closest approach is within two manoeuvre times (a)(ii), or within 1.25 (b), in time
-  or in range at the closing speed -- and no turn to port for a vessel on the own port side
+  or in range at the closing speed, or (b) once the best full alteration at the judged
+  vessel's turn rate, which had opened it to m, could no longer open the closest approach to 1.25 m
+  (``kinematics.escape_cpa_m``, from her true state) -- and no turn to port for a vessel on the own port side
   before (b). With several vessels about, a stand-on vessel that alters while she is keeping
   out of the way of a third vessel (that meeting begun, its closest approach ahead), or
   while Rule 17 already lets her act for a third vessel, has not broken Rule 17: one course
-  cannot be kept for one ship and changed for another.
+  cannot be kept for one ship and changed for another. Nor has one that acted when her
+  best full alteration could no longer clear all the vessels of the open meetings together.
 
 A meeting that opens with the closest approach already within one manoeuvre time (a ship
 that appeared at close quarters) is judged on the safe distance alone: no rule of conduct
@@ -50,7 +56,8 @@ import numpy as np
 from usv_guidance.colregs import EncounterType, classify, cpa_tcpa, relative_bearing_deg
 from usv_guidance.encounters import trigger_range_m
 from usv_guidance.geometry import wrap_deg_180
-from usv_guidance.timing import HORIZON_MANOEUVRES, RULE17_MAY_MANOEUVRES, RULE17_MUST_MANOEUVRES, manoeuvre_time_s
+from usv_guidance.kinematics import KinematicState, VesselLimits, escape_cpa_m, joint_escape_m
+from usv_guidance.timing import LAST_MOMENT_MARGIN, HORIZON_MANOEUVRES, RULE17_MAY_MANOEUVRES, RULE17_MUST_MANOEUVRES, manoeuvre_time_s
 
 EARLY_FRACTION = 0.5
 APPARENT_DEG = 30.0
@@ -99,7 +106,7 @@ def _resample(track: list, times: np.ndarray) -> np.ndarray:
 
 
 def judge_pair(own_track: list, other_track: list, other: str, *, safe_distance_m: float, speed_mps: float,
-               turn_rate_deg_s: float) -> list[Verdict]:
+               turn_rate_deg_s: float, accel_mps2: float = 1.0) -> list[Verdict]:
     """Every meeting of the own vessel with one other vessel, judged."""
     m = safe_distance_m
     t_m = manoeuvre_time_s(m, speed_mps, turn_rate_deg_s)
@@ -132,12 +139,13 @@ def judge_pair(own_track: list, other_track: list, other: str, *, safe_distance_
         while end < n - 1 and not (rng[end] > reach0 and end > j):
             end += 1
         early_range = m + max(closing[start], 0.0) * horizon   # where the closest approach is one horizon away
-        verdicts.append(_score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m, t_m))
+        limits = VesselLimits(turn_rate_deg_s, accel_mps2)
+        verdicts.append(_score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m, t_m, limits))
         k = end + 1
     return verdicts
 
 
-def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m, t_m) -> Verdict:
+def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m, t_m, limits) -> Verdict:
     kind = classify(a[start, 1], a[start, 2], a[start, 3], a[start, 4], b[start, 1], b[start, 2], b[start, 3], b[start, 4])
     v = Verdict(other, str(kind), float(times[start]), float(times[j]), float(rng[start:end + 1].min()))
     v.rules["safe distance"] = (v.min_range_m >= m, f"closest {v.min_range_m:.1f} m (safe {m:.1f} m)")
@@ -160,7 +168,7 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
             t = n_manoeuvres * t_m
             return (tcpa[seg] <= t) | (rng[seg] <= trigger_range_m(m, 0.0, closing[seg], t))
 
-        must = within(RULE17_MUST_MANOEUVRES)
+        must = within(RULE17_MUST_MANOEUVRES) | _last_moment(a[seg], b[seg], m, t_m, limits)
         may = (other_held & within(RULE17_MAY_MANOEUVRES)) | must
         t_may = int(np.argmax(may)) if may.any() else len(turn)
         v.t_allowed_s = float(times[start + t_may]) if may.any() else None
@@ -175,20 +183,27 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
         v.rules["rule 17"] = (kept and not port_turn, detail)
         return v
     # give-way, head-on, overtaking
-    apparent = bool((turn >= APPARENT_DEG).any() or (speed <= 0.5 * s0).any())
+    # Rule 8 asks for an apparent alteration to either side; the side is Rules 13-15's business
+    size = np.abs(turn)
+    apparent = bool((size >= APPARENT_DEG).any() or (speed <= 0.5 * s0).any())
     early = first is not None and rng[start + first] >= min(EARLY_FRACTION * early_range, rng[start])
     single = False
     if first is not None:
         window = (times[seg] - times[start + first]) <= t_m
-        single = bool(((turn >= APPARENT_DEG) & window).any() or ((speed <= 0.5 * s0) & window).any())
+        single = bool(((size >= APPARENT_DEG) & window).any() or ((speed <= 0.5 * s0) & window).any())
     if first is None:
         d8 = "did not act"
     else:
         d8 = (f"acted at range {rng[start + first]:.0f} m ({'early' if early else 'late'}), "
-              f"altered {turn.max():.0f} deg" + ("" if single or not apparent else " in small steps"))
+              f"altered {size.max():.0f} deg" + ("" if single or not apparent else " in small steps"))
     v.rules["rule 8/16"] = (apparent and early and single, d8)
-    # Rule 13 lets an overtaking vessel pass on either side; Rules 14 and 15 do not
-    port = kind is not EncounterType.OVERTAKING and bool((turn < -PORT_TOLERANCE_DEG).any())
+    # Rule 13 lets an overtaking vessel pass on either side; Rules 14 and 15 do not, until the
+    # other vessel is past: the closest approach, or earlier once she is abaft the own beam with
+    # the range opening (the passing has happened; Rule 8(d)'s "past and clear")
+    rel = np.asarray(relative_bearing_deg(a[seg, 1], a[seg, 2], a[seg, 3], b[seg, 1], b[seg, 2]))
+    past = (rel > 90.0) & (rel < 270.0) & (closing[seg] < 0) & (rng[seg] > m)
+    side_end = int(np.argmax(past)) if past.any() else len(turn)
+    port = kind is not EncounterType.OVERTAKING and bool((turn[:side_end] < -PORT_TOLERANCE_DEG).any())
     side_ok, d13 = not port, "turned to port" if port else (
         "passed on either side (Rule 13)" if kind is EncounterType.OVERTAKING else "kept to starboard")
     rel_e, rel_n = a[j, 1] - b[j, 1], a[j, 2] - b[j, 2]
@@ -205,6 +220,21 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
     return v
 
 
+def _last_moment(a: np.ndarray, b: np.ndarray, m: float, t_m: float, limits: VesselLimits) -> np.ndarray:
+    """Per sample: the best full alteration from the judged vessel's true state no longer opens
+    the closest approach to ``LAST_MOMENT_MARGIN`` x m within three manoeuvre times."""
+    out = np.zeros(len(a), dtype=bool)
+    could = False   # her own action has opened m at some sample: only then is there a last moment
+    for k in range(len(a)):
+        state = KinematicState(a[k, 1], a[k, 2], a[k, 3], a[k, 4])
+        best = escape_cpa_m(state, limits, b[k, 1], b[k, 2], b[k, 3], b[k, 4], HORIZON_MANOEUVRES * t_m)[0]
+        could = could or best >= m
+        if could and best < LAST_MOMENT_MARGIN * m:
+            out[k:] = True
+            break
+    return out
+
+
 def judge_run(result_json: dict, scenario) -> dict[str, list[Verdict]]:
     """Meetings of every guided vessel of a ``SimResult.to_json()`` with every other vessel."""
     specs = {s.name: s for s in scenario.vessels}
@@ -218,9 +248,43 @@ def judge_run(result_json: dict, scenario) -> dict[str, list[Verdict]]:
         for name, track in tracks.items():
             if name != v["name"]:
                 verdicts += judge_pair(v["track"], track, name, safe_distance_m=scenario.safe_distance_m,
-                                       speed_mps=spec.speed_mps, turn_rate_deg_s=spec.max_turn_rate_deg_s)
-        out[v["name"]] = _yield_to_give_way(sorted(verdicts, key=lambda x: x.t_start_s))
+                                       speed_mps=spec.speed_mps, turn_rate_deg_s=spec.max_turn_rate_deg_s,
+                                       accel_mps2=spec.max_accel_mps2)
+        verdicts = _yield_to_give_way(sorted(verdicts, key=lambda x: x.t_start_s))
+        limits = VesselLimits(spec.max_turn_rate_deg_s, spec.max_accel_mps2)
+        t_m = manoeuvre_time_s(scenario.safe_distance_m, spec.speed_mps, spec.max_turn_rate_deg_s)
+        out[v["name"]] = _joint_last_moment(verdicts, v["track"], tracks, scenario.safe_distance_m, t_m, limits)
     return out
+
+
+def _joint_last_moment(verdicts: list[Verdict], own_track: list, tracks: dict, m: float, t_m: float,
+                       limits: VesselLimits) -> list[Verdict]:
+    """Rule 17(b) for several vessels together: a stand-on vessel that acted when her best full
+    alteration could no longer clear all the vessels of the meetings then open
+    (``kinematics.joint_escape_m``, from the true states of the sample before the action)
+    acted when she had to."""
+    times = np.asarray([r[0] for r in own_track], dtype=float)
+    for x in verdicts:
+        ok, detail = x.rules.get("rule 17", (True, ""))
+        if ok or x.t_action_s is None or "before Rule 17" not in detail:
+            continue
+        k = max(0, int(np.searchsorted(times, x.t_action_s - 1e-9)) - 1)
+        t = times[k]
+        others = [d for d in verdicts if d.t_start_s <= t <= d.t_cpa_s]
+        if len(others) < 2 or x not in others:
+            continue
+        k0 = int(np.searchsorted(times, max(d.t_start_s for d in others) - 1e-9))
+        span = times[k0:k + 1]
+        a = _resample(own_track, span)
+        rows = [_resample(tracks[d.other], span) for d in others]
+        best = np.array([joint_escape_m(KinematicState(a[i, 1], a[i, 2], a[i, 3], a[i, 4]), limits,
+                                        [r[i, 1] for r in rows], [r[i, 2] for r in rows], [r[i, 3] for r in rows],
+                                        [r[i, 4] for r in rows], HORIZON_MANOEUVRES * t_m) for i in range(len(span))])
+        if len(best) and (best >= m).any() and best[-1] < LAST_MOMENT_MARGIN * m:
+            names = ", ".join(d.other for d in others)
+            x.rules["rule 17"] = (True, f"acted at {x.t_action_s:.0f} s when no alteration could clear {names} "
+                                        "together (Rule 17(b))")
+    return verdicts
 
 
 def _yield_to_give_way(verdicts: list[Verdict]) -> list[Verdict]:

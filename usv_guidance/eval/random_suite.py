@@ -19,7 +19,8 @@ the head-on, crossing and overtaken-by-own targets (``COOPERATING_FRACTION``) ru
 themselves, bound for the point their straight course would reach after 2 T: two
 rule-following vessels must not mirror each other into a collision (one that would start
 within twice the safe distance of another vessel, or be bound that near another's goal,
-sails straight instead). Static obstacles
+sails straight instead). The run lasts three times the longest straight passage of a
+guided vessel (the own ship's, or a slow cooperating ship's). Static obstacles
 (``obstacles``): 0-6 round islets of 0.054-0.16 NM, placed off the own track and at least
 the safe distance clear of every vessel's straight track over the run (never a ship on
 an islet).
@@ -90,8 +91,6 @@ def random_scenarios(count: int, seed: int = 1, kind: str = "mixed", obstacles: 
             if cooperating and inside:
                 ship.update(guidance=planner, goal_m=end, **limits)
                 typ += " (cooperating)"
-            far = (start[0] + speed * max_time * math.sin(rad), start[1] + speed * max_time * math.cos(rad))
-            tracks.append((tuple(start), end if ship["guidance"] != "straight" else far))
             types.append(typ)
             vessels.append(ship)
         # a cooperating ship that would start within twice the safe distance of another vessel
@@ -106,9 +105,16 @@ def random_scenarios(count: int, seed: int = 1, kind: str = "mixed", obstacles: 
                     ship.pop(key)
                 ship["guidance"] = "straight"
                 types[k - 1] = types[k - 1].replace(" (cooperating)", "")
-                tracks[k] = (tuple(ship["start_m"]), (
-                    ship["start_m"][0] + ship["speed_mps"] * max_time * math.sin(math.radians(ship["heading_deg"])),
-                    ship["start_m"][1] + ship["speed_mps"] * max_time * math.cos(math.radians(ship["heading_deg"]))))
+        # every guided vessel gets three times its straight passage, as the own ship does
+        run_time = max([max_time] + [3.0 * math.dist(x["start_m"], x["goal_m"]) / x["speed_mps"]
+                                     for x in vessels[1:] if "goal_m" in x])
+        for ship in vessels[1:]:
+            if "goal_m" in ship:
+                tracks.append((tuple(ship["start_m"]), tuple(ship["goal_m"])))
+            else:
+                rad = math.radians(ship["heading_deg"])
+                tracks.append((tuple(ship["start_m"]), (ship["start_m"][0] + ship["speed_mps"] * run_time * math.sin(rad),
+                                                        ship["start_m"][1] + ship["speed_mps"] * run_time * math.cos(rad))))
         circles = []
         if obstacles:
             for _ in range(int(rng.integers(0, 7))):
@@ -120,7 +126,7 @@ def random_scenarios(count: int, seed: int = 1, kind: str = "mixed", obstacles: 
                         circles.append([c[0], c[1], r])
                         break
         out.append({"name": f"random-{seed}-{i:04d}", "description": "types: " + ", ".join(types),
-                    "dt_s": scale.dt_s, "max_time_s": max_time, "safe_distance_m": safe,
+                    "dt_s": scale.dt_s, "max_time_s": run_time, "safe_distance_m": safe,
                     "collision_distance_m": coll,
                     "grid": {"cell_size_m": scale.cell_size_m, "width": cells, "height": cells,
                              "origin_m": [-half, -half], "obstacle_circles": circles},

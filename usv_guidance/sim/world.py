@@ -8,7 +8,9 @@ then all move by the kinematic model (Eq. 1, turn-rate and acceleration limits).
 Rules of the count (as the scenario schema states them):
 
 * a vessel inside an occupied cell has grounded (a collision) and stops;
-* a vessel within half a cell of its goal has arrived and stops there;
+* a vessel within half a cell of its goal has arrived and stops there; its run is over
+  (it has berthed): from then on ``straight`` scenery, which cannot see it, is not checked
+  against it, while guided vessels still keep clear of it and any contact with them counts;
 * two vessels closer than ``collision_distance_m`` at any instant (straight-line
   motion between samples, so fast vessels cannot pass through each other
   unseen) have collided and stop, unless both are ``straight`` (scenery);
@@ -224,6 +226,8 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
                 run.state = KinematicState(s.east_m, s.north_m, s.heading_deg, 0.0)
             run.track.append([t, run.state.east_m, run.state.north_m, run.state.heading_deg, run.state.speed_mps])
         for i, j in pairs:
+            if (runs[i].arrived and not runs[j].guided) or (runs[j].arrived and not runs[i].guided):
+                continue   # a berthed vessel and blind scenery: neither run is still at sea together
             a, b = runs[i].state, runs[j].state
             sep, tc, pa, pb = step_closest_approach(before[i], (a.east_m, a.north_m), before[j],
                                                     (b.east_m, b.north_m), dt)
