@@ -146,3 +146,37 @@ def test_goal_under_a_targets_track_is_a_risk():
 def test_params_validated():
     with pytest.raises(ValueError):
         EncounterParams(safe_distance_m=0)
+
+
+def test_head_on_is_not_past_while_she_is_still_forward_of_the_beam():
+    """Rules 14 and 15 hold off the port turn until the other vessel is past: abaft the beam."""
+    b = book()
+    tm = timing()
+    b.update(OwnShip(0, 0, 0, 1.0), [Target("T", 0, 8, 180, 1.0)], tm)
+    # altered hard to starboard (heading 90); she is on the starboard bow, 4.1 m off and the
+    # range opening -- but she is forward of the beam: turning back north is no pass yet
+    for t in (3.0, 3.0 + tm.clear_s, 3.0 + 2 * tm.clear_s):
+        active, events = b.update(OwnShip(4, 3, 90, 1.0, t), [Target("T", 5, -1, 180, 1.0)], tm, 0.0, 1.0)
+        assert active and events == []
+    # once she bears abaft the beam (and resuming is clear) the meeting ends after clear_s
+    for t in (10.0, 10.0 + tm.clear_s):
+        active, events = b.update(OwnShip(8, 3, 90, 1.0, t), [Target("T", 5, -3, 180, 1.0)], tm, 0.0, 1.0)
+    assert active == [] and [e.kind for e in events] == ["end"]
+
+
+def test_rule17b_at_the_last_moment_of_the_own_hull_not_before_and_never_for_a_boat_that_could_not():
+    limits = VesselLimits(90.0, 1.0)
+    tm = derive_timing(3.0, 1.0, 90.0, ring_m=1.5)
+    # a ship 6.5 m astern closing at 0.55 m/s: the time thresholds are far off (tcpa ~ 12 s)
+    b = book()
+    own = OwnShip(0, 0, 0, 1.0)
+    b.update(own, [Target("T", 0.1, -6.5, 0, 1.55)], tm, limits=limits)
+    assert b.open["T"].action is Action.KEEP
+    # 5.6 m astern: the best full alteration opens only ~3.7 m (< 1.25 m): she must act now
+    b.update(OwnShip(0, 1, 0, 1.0, 1.0), [Target("T", 0.1, -4.6, 0, 1.55)], tm, limits=limits)
+    assert b.open["T"].action is Action.RULE17_MUST
+    # a boat too slow to ever open m by her own turn keeps course: the overtaker must act
+    slow = book()
+    slow.update(OwnShip(0, 0, 0, 0.3), [Target("T", 0.1, -5.0, 0, 1.55)], tm, limits=limits)
+    slow.update(OwnShip(0, 0.3, 0, 0.3, 1.0), [Target("T", 0.1, -3.45, 0, 1.55)], tm, limits=limits)
+    assert slow.open["T"].action is Action.KEEP

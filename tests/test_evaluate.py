@@ -8,6 +8,7 @@ import pytest
 from usv_guidance.cli import main
 from usv_guidance.eval.imazu import cases, imazu_scenarios
 from usv_guidance.eval.random_suite import random_scenarios
+from usv_guidance.eval.scales import SCALES
 from usv_guidance.eval.runner import run_suite
 from usv_guidance.scenario import parse_scenario
 
@@ -83,6 +84,16 @@ def test_random_suites_are_reproducible_and_put_targets_on_collision_courses():
                                   t["start_m"][1] + t["speed_mps"] * s * math.cos(math.radians(t["heading_deg"]))
                                   - (own["start_m"][1] + v * s)) for s in range(0, 2000, 2))
             assert best < spec["collision_distance_m"]
+
+
+def test_every_guided_vessel_of_a_random_run_has_three_times_its_straight_passage():
+    import math
+
+    specs = random_scenarios(200, seed=5, scale=SCALES["model"])
+    guided = [(spec, v) for spec in specs for v in spec["vessel"] if "goal_m" in v]
+    assert sum(1 for _, v in guided if v["name"] != "OWN") >= 20        # cooperating ships among them
+    for spec, v in guided:
+        assert spec["max_time_s"] >= 3.0 * math.dist(v["start_m"], v["goal_m"]) / v["speed_mps"] - 1e-9
 
 
 def test_scenario_plots_and_a_folder_suite(tmp_path):

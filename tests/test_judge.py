@@ -118,3 +118,59 @@ def test_rule_17_for_one_stand_on_meeting_licenses_the_action_for_another():
     late = type(early)("T9", "overtaken", 0.0, 900.0, 5000.0, t_allowed_s=400.0)   # not yet allowed at 200 s
     (early2,) = judge(own, from_port)
     assert not _yield_to_give_way([early2, late])[0].rules["rule 17"][0]
+
+
+def legs(start, plan, t_end, speed=V, dt=10.0):
+    """Own track through [(t, heading), ...]: each heading from its time on, turning at TURN."""
+    rows, (e, n), h, t = [], start, plan[0][1], 0.0
+    while t <= t_end + 1e-9:
+        rows.append([t, e, n, h, speed])
+        want = [hd for tt, hd in plan if tt <= t][-1]
+        d = (want - h + 180) % 360 - 180
+        h = (h + max(-TURN * dt, min(TURN * dt, d))) % 360
+        rad = math.radians(h)
+        e, n, t = e + speed * dt * math.sin(rad), n + speed * dt * math.cos(rad), t + dt
+    return rows
+
+
+def test_an_overtaking_vessel_passing_to_port_alters_apparently():
+    """Rule 8 asks for a readily apparent alteration to either side; the side is Rule 13's."""
+    slow_ahead = straight(0.0, 1500.0, 0.0, 0.4 * V, 0.0, 1500.0)
+    (v,) = judge(legs((0.0, 0.0), [(0.0, 0.0), (60.0, 320.0), (600.0, 0.0)], 1500.0), slow_ahead)
+    assert v.rules["rule 8/16"][0] and v.rules["rules 13-15"][0], v.detail
+
+
+HEAD_ON = straight(0.0, 6000.0, 180.0, V, 0.0, 1500.0)   # meets the own ship at (0, 3000) at 600 s
+
+
+def test_head_on_turning_back_to_port_once_she_is_abaft_the_beam_is_compliant():
+    (v,) = judge(legs((0.0, 0.0), [(0.0, 0.0), (250.0, 60.0), (750.0, 300.0)], 1500.0), HEAD_ON)
+    assert v.type == "head-on" and v.compliant, v.detail
+
+
+def test_head_on_turning_back_to_port_while_she_is_ahead_is_not():
+    (v,) = judge(legs((0.0, 0.0), [(0.0, 0.0), (250.0, 60.0), (450.0, 300.0)], 1500.0), HEAD_ON)
+    assert v.type == "head-on" and not v.rules["rules 13-15"][0], v.detail
+
+
+def test_stand_on_acting_when_two_converging_ships_leave_no_joint_escape_has_not_broken_rule_17():
+    """Two ships overtaking from both quarters: each alone could still be escaped, together they
+    cannot -- Rule 17(b) for the pair licenses the action the single meetings would not."""
+    from usv_guidance.eval.judge import Verdict as verdict
+    from usv_guidance.eval.judge import _joint_last_moment
+    from usv_guidance.kinematics import VesselLimits
+
+    m, v, turn = 3.0, 1.0, 90.0
+    t_m = 60.0 / turn + m / v
+    own = [[0.0, 0.0, 0.0, 0.0, v], [1.0, 0.0, 1.0, 0.0, v], [2.0, 0.5, 1.87, 30.0, v]]  # acts at 2 s
+    p = straight(-4.62, -9.52, 10.7, 1.77, 0.0, 3.0, dt=1.0)    # from the port quarter
+    s = straight(6.86, -8.68, 346.1, 1.53, 0.0, 3.0, dt=1.0)    # from the starboard quarter
+    early = verdict("P", "overtaken", 0.0, 9.0, 1.0, t_action_s=2.0)
+    early.rules["rule 17"] = (False, "acted at 2 s before Rule 17 allowed it")
+    other = verdict("S", "overtaken", 0.0, 9.0, 1.0, t_action_s=2.0)
+    other.rules["rule 17"] = (False, "acted at 2 s before Rule 17 allowed it")
+    judged = _joint_last_moment([early, other], own, {"P": p, "S": s}, m, t_m, VesselLimits(turn, 1.0))
+    assert all(x.rules["rule 17"][0] for x in judged), [x.rules for x in judged]
+    alone = _joint_last_moment([verdict("P", "overtaken", 0.0, 9.0, 1.0, t_action_s=2.0)], own, {"P": p}, m, t_m,
+                               VesselLimits(turn, 1.0))
+    assert alone[0].rules == {}          # one meeting: nothing to license jointly

@@ -26,3 +26,29 @@ def test_limits_must_be_positive():
     with pytest.raises(ValueError):
         VesselLimits(max_turn_rate_deg_s=0.0)
     assert math.isfinite(VesselLimits().max_accel_mps2)
+
+
+def test_escape_is_never_wider_than_the_present_range_and_a_far_target_is_escaped_by_turning_away():
+    from usv_guidance.kinematics import escape_cpa_m
+
+    own = KinematicState(0.0, 0.0, 0.0, 1.0)
+    lim = VesselLimits(90.0, 1.0)
+    # a rock-still target 10 m astern: sailing on away from it keeps it at 10 m
+    assert escape_cpa_m(own, lim, 0.0, -10.0, 0.0, 0.0, 10.0)[0] == pytest.approx(10.0)
+    # one 10 m ahead is closed a little by any turn at 90 deg/s (the arc carries the boat on)
+    assert 8.0 < escape_cpa_m(own, lim, 0.0, 10.0, 0.0, 0.0, 10.0)[0] < 10.0
+    # a fast ship dead astern, 6 m off, overtaking at twice the speed: no turn keeps her off 6 m
+    best = escape_cpa_m(own, lim, 0.0, -6.0, 0.0, 2.0, 20.0)[0]
+    assert 0.0 < best < 6.0
+
+
+def test_two_ships_from_both_quarters_can_leave_no_joint_escape_where_each_alone_leaves_one():
+    from usv_guidance.kinematics import escape_cpa_m, joint_escape_m
+
+    own = KinematicState(0.0, -14.6, 0.0, 1.03)
+    lim = VesselLimits(90.0, 1.0)
+    args = ([-3.3, 4.9], [-21.4, -20.8], [10.7, 346.1], [1.77, 1.53], 10.8)
+    single = escape_cpa_m(own, lim, *args)
+    joint = joint_escape_m(own, lim, *args)
+    assert (single >= 3.0).all() and joint < 3.0
+    assert joint <= single.min()

@@ -126,3 +126,37 @@ def test_imazu_22_at_every_scale_with_default_thresholds(scale):
     s = summary(rows_of(run_suite(specs, workers=2)))
     assert s["runs"] == 22 and s["collisions"] == 0 and s["near_misses"] == 0 and s["reached_goal"] == 22
     assert s["encounters"] >= 22 and s["compliant"] >= 0.95 * s["encounters"], s["by_rule"]
+
+
+def overtaken_at_close_quarters(scale):
+    """The geometry of random-1-0305 (model scale), in units of the safe distance: a ship that
+    does not give way comes up from 1.9 m astern at 1.55 x the own speed, aimed at her."""
+    sc = SCALES[scale]
+    m, v = 0.5 * sc.nm_m, sc.own_speed_mps
+    half = 12.0 * m
+    lim = {"max_turn_rate_deg_s": sc.max_turn_rate_deg_s, "max_accel_mps2": sc.max_accel_mps2}
+    return parse_scenario({
+        "name": f"{scale}-overtaken-close", "dt_s": sc.dt_s, "max_time_s": 30 * m / v, "safe_distance_m": m,
+        "collision_distance_m": 0.2 * m,
+        "grid": {"cell_size_m": sc.cell_size_m, "width": int(2 * half / sc.cell_size_m),
+                 "height": int(2 * half / sc.cell_size_m), "origin_m": [-half, -half]},
+        "vessel": [{"name": "OWN", "start_m": [0.0, -5 * m], "goal_m": [0.0, 5 * m], "speed_mps": v,
+                    "heading_deg": 0.0, **lim},
+                   {"name": "FAST", "start_m": [0.17 * m, -6.88 * m], "heading_deg": 357.6, "speed_mps": 1.55 * v,
+                    "guidance": "straight"}]})
+
+
+@pytest.mark.parametrize("scale", ["ship", "usv", "model"])
+def test_overtaken_by_a_ship_that_does_not_give_way_acts_at_the_measured_last_moment(scale):
+    """Rule 17(b) by the hull's own ability: the time thresholds come too late for a ship
+    closing slowly from astern (turning away makes her close faster). The own ship acts
+    while its best alteration can still open m, and passes at least m off."""
+    scn = overtaken_at_close_quarters(scale)
+    r = simulate(scn)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    assert own.min_separation_m >= scn.safe_distance_m, own.min_separation_m
+    must = [e for e in own.encounters if e["event"] == "rule17" and "(b)" in e["action"]]
+    assert must and must[0]["t_s"] <= 2 * scn.dt_s     # from the first steps: there is no time to wait
+    (verdict,) = judge_run(r.to_json(), scn)["OWN"]
+    assert verdict.compliant, verdict.detail

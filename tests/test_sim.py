@@ -84,3 +84,22 @@ def test_collision_is_counted_when_a_ship_rams_a_boat():
     assert r.vessel("G").collided and r.vessel("S").collided
     assert r.collisions == 2 and r.min_separation_m < scn.collision_distance_m
     assert not r.all_reached_goal
+
+
+def test_a_berthed_vessel_is_not_run_down_by_blind_scenery():
+    """A vessel that has arrived has finished its run: a straight ship (which cannot see) that
+    later sails over the berth is not a collision of that run. The same ship meeting the
+    vessel under way is one (``test_collision_is_counted_when_a_ship_rams_a_boat``)."""
+    scn = parse_scenario({"name": "berth", "max_time_s": 120.0, "grid": {"width": 40, "height": 60},
+                          "vessel": [{"name": "G", "start_m": [5.5, 40.5], "goal_m": [10.5, 40.5], "speed_mps": 1.0,
+                                      "heading_deg": 90.0},
+                                     {"name": "S", "start_m": [10.5, 0.5], "heading_deg": 0.0, "speed_mps": 0.5,
+                                      "guidance": "straight"},
+                                     # still at sea, so the run goes on after G has berthed
+                                     {"name": "H", "start_m": [35.5, 2.5], "goal_m": [35.5, 57.5], "speed_mps": 0.5,
+                                      "heading_deg": 0.0}]})
+    r = simulate(scn)
+    g = r.vessel("G")
+    assert g.arrived and g.time_s < 10.0      # berthed long before S comes by at about 80 s
+    assert not g.collided and r.collisions == 0
+    assert r.vessel("S").track[-1][2] > 42.0   # S did sail through the berth
