@@ -6,8 +6,9 @@ course at its full turn rate and changes speed at its acceleration limit -- agai
 every target sailing straight at its present course and speed. The own ship stops at
 its waypoint (the planner never overshoots one), so its predicted travel is capped at
 the distance to it. The result, per candidate and target, is the closest approach
-within the horizon and its time, and per candidate the time at which the path would
-first touch a rock or leave the chart.
+within the horizon and its time, how deep and how long it stays inside the safe distance
+(the intrusion), and per candidate the time at which the path would first touch a rock or
+leave the chart.
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ class Prediction:
     rel_north_at_cpa_m: np.ndarray  # [C, N]
     t_ground_s: np.ndarray      # [C], inf when the path stays in free water
     horizon_s: float
+    intrusion: np.ndarray | None = None   # [C, N] mean over the horizon of max(0, 1 - range / m)
 
 
 def make_candidates(base_deg: float, offsets_deg: Sequence[float], extra_deg: Sequence[float],
@@ -62,7 +64,8 @@ def make_candidates(base_deg: float, offsets_deg: Sequence[float], extra_deg: Se
 
 
 def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Sequence[Target], horizon_s: float,
-            grid: OccupancyGrid | None, *, max_travel_m: float = math.inf, ground_within_s: float | None = None) -> Prediction:
+            grid: OccupancyGrid | None, *, max_travel_m: float = math.inf, ground_within_s: float | None = None,
+            safe_distance_m: float | None = None) -> Prediction:
     """Simulate every candidate against every target (vectorised over both)."""
     v_max = max(float(cand.speeds_mps.max(initial=0.0)), own.speed_mps, 1e-6)
     k = MIN_SAMPLES
@@ -94,8 +97,12 @@ def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Seque
         tcpa = np.where(at_now, 0.0, t[kmin])
         rel_e = np.where(at_now, (own.east_m - te[:, 0])[None, :], np.take_along_axis(de, idx, axis=2)[..., 0])
         rel_n = np.where(at_now, (own.north_m - tn[:, 0])[None, :], np.take_along_axis(dn, idx, axis=2)[..., 0])
+        intrusion = None
+        if safe_distance_m:   # how deep, and how long, each candidate stays inside the safe distance
+            intrusion = np.clip(1.0 - (dist - radius[None, :, None]) / safe_distance_m, 0.0, None).mean(axis=2)
     else:
         cpa = tcpa = rel_e = rel_n = np.zeros((len(cand.headings_deg), 0))
+        intrusion = None
 
     t_ground = np.full(len(cand.headings_deg), np.inf)
     if grid is not None:
@@ -105,4 +112,4 @@ def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Seque
         bad = grid.is_occupied(e, nn) | ~grid.contains(e, nn)
         hit = bad.any(axis=1)
         t_ground[hit] = t[np.argmax(bad[hit], axis=1)]
-    return Prediction(t, east, north, cpa, tcpa, rel_e, rel_n, t_ground, horizon_s)
+    return Prediction(t, east, north, cpa, tcpa, rel_e, rel_n, t_ground, horizon_s, intrusion)

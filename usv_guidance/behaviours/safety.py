@@ -9,7 +9,10 @@ keep off the rocks. These weigh every nearby target, in an encounter or not.
   the side to pass on), and one under a third of m ``W_COLLISION * u`` on top. Under m the
   depth counts too, undiscounted: ``W_DEPTH * (1 - CPA / m)``. When every manoeuvre
   passes under m (a target that closed unseen, or one that broke the rules late), the one
-  that passes widest wins -- urgency alone would prefer a closer approach that comes later. ``w`` is 1, and 2 once Rule 17(b) says that the own
+  that passes widest wins -- urgency alone would prefer a closer approach that comes later.
+  Inside m already, every manoeuvre's closest approach is the present range; what tells
+  them apart is how fast each opens it: the intrusion (the mean over the horizon of
+  ``max(0, 1 - range / m)``) costs ``W_INTRUSION`` x it. ``w`` is 1, and 2 once Rule 17(b) says that the own
   ship alone must avoid the collision; it is 0 for the one candidate that keeps the course
   and speed of a stand-on vessel still bound to keep them (Rule 17(a)(i): the other vessel
   is to act) -- a stand-on vessel that leaves her course for any reason answers for it.
@@ -31,6 +34,7 @@ W_RISK = 100.0
 W_UNDER = 200.0
 W_COLLISION = 500.0
 W_DEPTH = 400.0
+W_INTRUSION = 400.0
 W_GROUND = 200.0
 MARGIN = 1.25
 
@@ -38,8 +42,9 @@ MARGIN = 1.25
 def risk_weights(s: Situation) -> np.ndarray:
     """[C, N] weight of each target's risk for each candidate."""
     w = np.ones((len(s.cand.headings_deg), len(s.targets)))
+    bound = not s.giving_way()    # a vessel giving way to a third keeps no course for anyone
     for enc, _, i in s.encounters:
-        if enc.stand_on and enc.action is Action.KEEP:
+        if enc.stand_on and enc.action is Action.KEEP and bound:
             w[keeps(s, enc), i] = 0.0
         elif enc.action is Action.RULE17_MUST:
             w[:, i] = 2.0
@@ -55,8 +60,9 @@ def collision_risk(s: Situation) -> np.ndarray:
     shortfall = np.clip(1.0 - cpa / (MARGIN * m), 0.0, None)
     w = risk_weights(s)
     depth = np.clip(1.0 - cpa / m, 0.0, None)
+    intrusion = s.pred.intrusion if s.pred.intrusion is not None else 0.0
     cost = w * (urgency * (W_RISK * shortfall ** 2 + W_UNDER * (cpa < m) + W_COLLISION * (cpa < m / 3.0))
-                + W_DEPTH * depth)
+                + W_DEPTH * depth + W_INTRUSION * intrusion)
     return cost.sum(axis=1)
 
 

@@ -29,6 +29,12 @@ class Situation:
     previous: tuple[float, float] | None = None   # (heading_deg, speed factor) decided last step
     goal_m: tuple[float, float] | None = None     # the waypoint of this leg
 
+    def giving_way(self) -> bool:
+        """The own ship is keeping out of the way of some vessel (a give-way, head-on or
+        overtaking meeting whose closest approach is still ahead): then it cannot also keep
+        its course and speed for a vessel it stands on for -- that duty comes second."""
+        return any(not enc.stand_on and geo.tcpa_s > 0 for enc, geo, _ in self.encounters)
+
     def follows_waypoint(self) -> np.ndarray:
         """True for the candidates that steer the global behaviour's course at full speed."""
         return (np.abs(wrap_deg_180(self.cand.headings_deg - self.nominal_heading_deg)) < 0.5) & (self.cand.speed_factors >= 1.0)

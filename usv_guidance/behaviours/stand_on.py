@@ -2,7 +2,10 @@
 
 * (a)(i) keep course and speed: any course more than ``KEEP_COURSE_DEG`` off the one held
   when the encounter began, or any other speed, costs ``W_KEEP`` -- more than any risk the
-  give-way vessel is expected to remove (that risk is not counted: ``safety``).
+  give-way vessel is expected to remove (that risk is not counted: ``safety``). Not while
+  the own ship is keeping out of the way of a third vessel (``Situation.giving_way``): one
+  course cannot be kept for one ship and changed for another, and the give-way duty comes
+  first; the own ship then acts as under (a)(ii).
 * (a)(ii) once the give-way vessel is plainly not acting, the own ship may act, but not by
   a course to port for a vessel on her own port side (Rule 17(c)): ``W_PORT``.
 * (b) once collision cannot be avoided by the give-way vessel alone, the own ship must act
@@ -32,7 +35,7 @@ def keeps(s: Situation, enc: Encounter) -> np.ndarray:
 
 
 def cost(s: Situation, enc: Encounter, index: int) -> np.ndarray:
-    if enc.action is Action.KEEP:
+    if enc.action is Action.KEEP and not s.giving_way():
         return W_KEEP * ~keeps(s, enc)
     if not s.target_on_port_side(index):
         return np.zeros(len(s.cand.headings_deg))

@@ -261,9 +261,15 @@ class Planner(ABC):
         lim, dt = cfg.limits, cfg.dt_s
         a = lim.max_accel_mps2
         speed = speed_mps
-        if goal_m is not None:  # able to stop at the goal
+        if goal_m is not None:  # able to stop at the goal, and to turn onto it
             d_goal = math.hypot(goal_m[0] - own.east_m, goal_m[1] - own.north_m)
             speed = min(speed, d_goal / dt, math.sqrt(2.0 * a * d_goal))
+            # a goal inside the turning circle (d < 2 R sin(beta), R = v / r) is orbited for
+            # ever: near it, slow down until the circle no longer encloses it
+            beta = math.radians(abs(wrap_deg_180(bearing_deg(goal_m[0] - own.east_m, goal_m[1] - own.north_m)
+                                                 - own.heading_deg)))
+            if d_goal > 0 and math.sin(beta) > 1e-6:
+                speed = min(speed, math.radians(lim.max_turn_rate_deg_s) * d_goal / (2.0 * math.sin(beta)))
         if max_distance_m is not None:
             speed = min(speed, max_distance_m / dt)
         turn = abs(wrap_deg_180(heading_deg - own.heading_deg))

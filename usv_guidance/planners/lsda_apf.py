@@ -352,7 +352,8 @@ class LsdaApf(Planner):
         # an alteration must not lead into danger: clear of rocks until the closest approaches have
         # passed, and for one manoeuvre time at least (room to make the next decision)
         t_rocks = min(horizon, max(max((g.tcpa_s for _, g in active), default=0.0), timing.manoeuvre_s))
-        pred = predict(own, cand, cfg.limits, near, horizon, self.grid, max_travel_m=d_goal, ground_within_s=t_rocks)
+        pred = predict(own, cand, cfg.limits, near, horizon, self.grid, max_travel_m=d_goal, ground_within_s=t_rocks,
+                       safe_distance_m=m)
         situation = Situation(own, cand, pred, tuple(near),
                               tuple((e, g, index[e.other]) for e, g in active if e.other in index),
                               m, timing, nominal, cruise, self._decision, goal_m)
