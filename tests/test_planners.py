@@ -143,3 +143,18 @@ def test_random_fields_never_ground_never_leave_and_are_honest(field, speed):
     else:
         assert not run.arrived and run.last_mode in ("stuck", "blocked")
         assert math.isfinite(run.track[-1][1])
+
+
+@pytest.mark.parametrize("bearing_deg", [270.0, 300.0, 330.0])
+def test_a_goal_inside_the_turning_circle_is_reached_not_orbited(bearing_deg):
+    """A 2 m/s USV turning at 15 deg/s has a 7.6 m turning radius; a goal 8 m off its beam
+    lies inside that circle. It slows until the circle no longer encloses the goal, and
+    arrives (half a 5 m cell) instead of circling it."""
+    rad = math.radians(bearing_deg)
+    goal = [100.0 + 8.0 * math.sin(rad), 100.0 + 8.0 * math.cos(rad)]
+    scn = parse_scenario({"name": "orbit", "dt_s": 1.0, "max_time_s": 120.0,
+                          "grid": {"cell_size_m": 5.0, "width": 40, "height": 40},
+                          "vessel": [{"name": "USV", "start_m": [100.0, 100.0], "goal_m": goal, "speed_mps": 2.0,
+                                      "heading_deg": 0.0, "max_turn_rate_deg_s": 15.0, "max_accel_mps2": 0.5}]})
+    usv = simulate(scn).vessel("USV")
+    assert usv.arrived and usv.time_s < 40.0, (usv.time_s, usv.track[-1])

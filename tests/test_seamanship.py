@@ -160,3 +160,32 @@ def test_overtaken_by_a_ship_that_does_not_give_way_acts_at_the_measured_last_mo
     assert must and must[0]["t_s"] <= 2 * scn.dt_s     # from the first steps: there is no time to wait
     (verdict,) = judge_run(r.to_json(), scn)["OWN"]
     assert verdict.compliant, verdict.detail
+
+
+@pytest.mark.parametrize("scale", ["ship", "usv", "model"])
+def test_a_vessel_found_inside_the_safe_distance_opens_it_at_once(scale):
+    """A ship half the safe distance off the beam, converging at 10 deg (she appeared there, or
+    both got there by a mistake): every manoeuvre's closest approach is the present range, so
+    only the intrusion tells them apart -- the own ship must open the range within one horizon,
+    not sail on beside her."""
+    sc = SCALES[scale]
+    m, v = 0.5 * sc.nm_m, sc.own_speed_mps
+    half = 12.0 * m
+    scn = parse_scenario({
+        "name": f"{scale}-alongside", "dt_s": sc.dt_s, "max_time_s": 40 * m / v, "safe_distance_m": m,
+        "collision_distance_m": 0.2 * m,
+        "grid": {"cell_size_m": sc.cell_size_m, "width": int(2 * half / sc.cell_size_m),
+                 "height": int(2 * half / sc.cell_size_m), "origin_m": [-half, -half]},
+        "vessel": [{"name": "OWN", "start_m": [0.0, -8 * m], "goal_m": [0.0, 8 * m], "speed_mps": v,
+                    "heading_deg": 0.0, "max_turn_rate_deg_s": sc.max_turn_rate_deg_s,
+                    "max_accel_mps2": sc.max_accel_mps2},
+                   {"name": "BESIDE", "start_m": [0.5 * m, -8 * m], "heading_deg": 350.0, "speed_mps": v,
+                    "guidance": "straight"}]})
+    r = simulate(scn)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    t_m = derive_timing(m, v, sc.max_turn_rate_deg_s, ring_m=sc.cell_size_m).manoeuvre_s
+    late = [row for row in own.track if row[0] >= 3 * t_m]     # within one horizon
+    other = {round(row[0], 6): row for row in r.vessel("BESIDE").track}
+    assert all(math.hypot(row[1] - other[round(row[0], 6)][1], row[2] - other[round(row[0], 6)][2]) >= m
+               for row in late if round(row[0], 6) in other)
