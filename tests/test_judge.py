@@ -174,3 +174,19 @@ def test_stand_on_acting_when_two_converging_ships_leave_no_joint_escape_has_not
     alone = _joint_last_moment([verdict("P", "overtaken", 0.0, 9.0, 1.0, t_action_s=2.0)], own, {"P": p}, m, t_m,
                                VesselLimits(turn, 1.0))
     assert alone[0].rules == {}          # one meeting: nothing to license jointly
+
+
+def test_a_port_turn_forced_by_rule_17b_for_a_nearer_ship_breaks_no_later_side_rule():
+    from usv_guidance.eval.judge import Verdict, _yield_to_give_way
+
+    def crossing():
+        v = Verdict("X", "crossing-give-way", 100.0, 600.0, 900.0, t_action_s=300.0, t_port_s=300.0)
+        v.rules["rules 13-15"] = (False, "turned to port")
+        return v
+
+    emergency = Verdict("E", "overtaken", 0.0, 400.0, 800.0, t_allowed_s=250.0, t_must_s=250.0)
+    (x, _) = _yield_to_give_way([crossing(), emergency])
+    assert x.rules["rules 13-15"][0] and "Rule 2(b)" in x.rules["rules 13-15"][1]
+    not_yet = Verdict("E", "overtaken", 0.0, 400.0, 800.0, t_allowed_s=250.0, t_must_s=350.0)
+    (y, _) = _yield_to_give_way([crossing(), not_yet])
+    assert not y.rules["rules 13-15"][0]          # 17(b) came after the port turn: no excuse

@@ -40,6 +40,8 @@ passes:
   while Rule 17 already lets her act for a third vessel, has not broken Rule 17: one course
   cannot be kept for one ship and changed for another. Nor has one that acted when her
   best full alteration could no longer clear all the vessels of the open meetings together.
+  A port turn made while Rule 17(b) held for a vessel met sooner breaks no side rule of a
+  meeting whose closest approach comes later (Rule 2(b): the immediate danger first).
 
 A meeting that opens with the closest approach already within one manoeuvre time (a ship
 that appeared at close quarters) is judged on the safe distance alone: no rule of conduct
@@ -78,6 +80,8 @@ class Verdict:
     close_quarters: bool = False
     t_action_s: float | None = None              # when the judged vessel first altered course or speed
     t_allowed_s: float | None = None             # stand-on: when Rule 17 first let her act
+    t_must_s: float | None = None                # stand-on: when Rule 17(b) began to hold
+    t_port_s: float | None = None                # crossing or head-on: when she first turned to port
 
     @property
     def compliant(self) -> bool:
@@ -173,6 +177,7 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
         t_may = int(np.argmax(may)) if may.any() else len(turn)
         v.t_allowed_s = float(times[start + t_may]) if may.any() else None
         t_must = int(np.argmax(must)) if must.any() else len(turn)
+        v.t_must_s = float(times[start + t_must]) if must.any() else None
         kept = first is None or first >= t_may
         detail = "kept course and speed" if first is None else (
             f"acted at {times[start + first]:.0f} s" + ("" if kept else " before Rule 17 allowed it"))
@@ -203,7 +208,10 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
     rel = np.asarray(relative_bearing_deg(a[seg, 1], a[seg, 2], a[seg, 3], b[seg, 1], b[seg, 2]))
     past = (rel > 90.0) & (rel < 270.0) & (closing[seg] < 0) & (rng[seg] > m)
     side_end = int(np.argmax(past)) if past.any() else len(turn)
-    port = kind is not EncounterType.OVERTAKING and bool((turn[:side_end] < -PORT_TOLERANCE_DEG).any())
+    to_port = turn[:side_end] < -PORT_TOLERANCE_DEG
+    port = kind is not EncounterType.OVERTAKING and bool(to_port.any())
+    if port:
+        v.t_port_s = float(times[start + int(np.argmax(to_port))])
     side_ok, d13 = not port, "turned to port" if port else (
         "passed on either side (Rule 13)" if kind is EncounterType.OVERTAKING else "kept to starboard")
     rel_e, rel_n = a[j, 1] - b[j, 1], a[j, 2] - b[j, 2]
@@ -292,7 +300,8 @@ def _yield_to_give_way(verdicts: list[Verdict]) -> list[Verdict]:
     another. A stand-on vessel that first altered while she was giving way to a third vessel
     (that meeting begun, its closest approach not yet passed), or while Rule 17 already let
     her act for a third vessel to which she also stood on, has not broken Rule 17 for this
-    one. Her safe distance and her side are still judged."""
+    one. Her safe distance and her side are still judged. And a port turn made while Rule
+    17(b) held for a vessel met sooner is no breach of a later meeting's side rule (Rule 2(b))."""
     stand_on = (str(EncounterType.CROSSING_STAND_ON), str(EncounterType.OVERTAKEN))
 
     def reason(d: Verdict, t: float) -> str | None:
@@ -309,4 +318,16 @@ def _yield_to_give_way(verdicts: list[Verdict]) -> list[Verdict]:
         why = next((r for d in verdicts if d is not x and (r := reason(d, x.t_action_s))), None)
         if why is not None:
             x.rules["rule 17"] = (True, f"acted at {x.t_action_s:.0f} s {why}")
+    # Rule 2(b): a port turn made while Rule 17(b) held for a vessel met sooner (the own ship
+    # alone had to avoid her, then) broke no side rule of a meeting whose closest approach
+    # came later; whether she still passed the right way is judged as before
+    for x in verdicts:
+        ok, detail = x.rules.get("rules 13-15", (True, ""))
+        if ok or x.t_port_s is None or detail != "turned to port":
+            continue
+        d = next((d for d in verdicts if d is not x and d.type in stand_on and d.t_must_s is not None
+                  and d.t_must_s <= x.t_port_s <= d.t_cpa_s and d.t_cpa_s <= x.t_cpa_s), None)
+        if d is not None:
+            x.rules["rules 13-15"] = (True, f"turned to port at {x.t_port_s:.0f} s when Rule 17(b) made her "
+                                            f"avoid {d.other} first (Rule 2(b))")
     return verdicts
