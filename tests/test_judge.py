@@ -190,3 +190,15 @@ def test_a_port_turn_forced_by_rule_17b_for_a_nearer_ship_breaks_no_later_side_r
     not_yet = Verdict("E", "overtaken", 0.0, 400.0, 800.0, t_allowed_s=250.0, t_must_s=350.0)
     (y, _) = _yield_to_give_way([crossing(), not_yet])
     assert not y.rules["rules 13-15"][0]          # 17(b) came after the port turn: no excuse
+
+
+def test_a_stand_on_vessel_caught_mid_turn_keeps_the_course_her_turn_ends_on():
+    """She was turning back to her course (60 -> 0 deg) when the meeting began at 110 s with
+    her bow sweeping through 30 deg: 0 deg is the course she keeps, not 30."""
+    own = legs((0.0, 0.0), [(0.0, 60.0), (100.0, 0.0)], 1500.0)
+    # a crosser from port, aimed at the own ship's track after the turn; she gives way at 150 s
+    t0, e0, n0 = 120.0, own[12][1], own[12][2]
+    crosser = legs((e0 - 5.0 * (t0 + 250.0), n0 + 5.0 * 250.0), [(0.0, 90.0), (150.0, 180.0)], 1500.0)
+    (v,) = judge(own, crosser)
+    assert v.type == "crossing-stand-on" and v.t_start_s == 110.0
+    assert v.rules["rule 17"][0], v.detail

@@ -42,6 +42,9 @@ passes:
   best full alteration could no longer clear all the vessels of the open meetings together.
   A port turn made while Rule 17(b) held for a vessel met sooner breaks no side rule of a
   meeting whose closest approach comes later (Rule 2(b): the immediate danger first).
+  A stand-on vessel caught by the start of a meeting in the middle of a turn (she was
+  resuming her course, say) keeps the course that turn ends on: she cannot be bound to a
+  heading she was only sweeping through.
 
 A meeting that opens with the closest approach already within one manoeuvre time (a ship
 that appeared at close quarters) is judged on the safe distance alone: no rule of conduct
@@ -66,6 +69,7 @@ APPARENT_DEG = 30.0
 PORT_TOLERANCE_DEG = 5.0
 ACTION_DEG = 5.0
 ACTION_SPEED_FRACTION = 0.1
+SETTLED_DEG = 0.5          # a heading changing less than this between samples is steady
 RULES = ("safe distance", "rule 8/16", "rules 13-15", "rule 17")
 
 
@@ -156,14 +160,20 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
     if tcpa[start] <= t_m:
         v.close_quarters = True
         return v
-    h0, s0 = a[start, 3], a[start, 4]
+    stand_on = kind in (EncounterType.CROSSING_STAND_ON, EncounterType.OVERTAKEN)
+    ref = start
+    if stand_on:   # a turn already under way when the meeting began is her course: let it finish
+        while ref < j and start > 0 and abs(wrap_deg_180(a[ref, 3] - a[ref - 1, 3])) >= SETTLED_DEG:
+            ref += 1
+    h0, s0 = a[ref, 3], a[ref, 4]
     seg = slice(start, j + 1)
     turn = wrap_deg_180(a[seg, 3] - h0)
     speed = a[seg, 4]
     acted = (np.abs(turn) >= ACTION_DEG) | (np.abs(speed - s0) >= ACTION_SPEED_FRACTION * max(s0, 1e-6))
+    acted[:ref - start] = False
     first = int(np.argmax(acted)) if acted.any() else None
     v.t_action_s = None if first is None else float(times[start + first])
-    if kind in (EncounterType.CROSSING_STAND_ON, EncounterType.OVERTAKEN):
+    if stand_on:
         # Rule 17: when may she act? the other has held course and speed, and the CPA is near
         bk0, bs0 = b[start, 3], b[start, 4]
         other_held = np.cumprod((np.abs(wrap_deg_180(b[seg, 3] - bk0)) < ACTION_DEG)
@@ -182,7 +192,7 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
         detail = "kept course and speed" if first is None else (
             f"acted at {times[start + first]:.0f} s" + ("" if kept else " before Rule 17 allowed it"))
         port_side = relative_bearing_deg(a[start, 1], a[start, 2], h0, b[start, 1], b[start, 2]) > 180.0
-        port_turn = port_side and bool((turn[t_may:t_must] < -PORT_TOLERANCE_DEG).any())
+        port_turn = port_side and bool((turn[max(t_may, ref - start):t_must] < -PORT_TOLERANCE_DEG).any())
         if port_turn:
             detail += "; turned to port for a vessel on the port side"
         v.rules["rule 17"] = (kept and not port_turn, detail)
