@@ -42,9 +42,10 @@ passes:
   best full alteration could no longer clear all the vessels of the open meetings together.
   A port turn made while Rule 17(b) held for a vessel met sooner breaks no side rule of a
   meeting whose closest approach comes later (Rule 2(b): the immediate danger first).
-  A vessel caught by the start of a meeting in the middle of a turn (she was resuming her
-  course, say) is judged from the course that turn ends on: she cannot be bound to a
-  heading she was only sweeping through.
+  A stand-on vessel caught by the start of a meeting in the middle of a turn (she was
+  resuming her course, say) keeps the course that turn ends on: she cannot be bound to a
+  heading she was only sweeping through. (A give-way vessel's turn under way at the start
+  is her action, early.)
 
 A meeting that opens with the closest approach already within one manoeuvre time (a ship
 that appeared at close quarters) is judged on the safe distance alone: no rule of conduct
@@ -161,9 +162,10 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
         v.close_quarters = True
         return v
     stand_on = kind in (EncounterType.CROSSING_STAND_ON, EncounterType.OVERTAKEN)
-    ref = start    # a turn already under way when the meeting began is her course: let it finish
-    while ref < j and start > 0 and abs(wrap_deg_180(a[ref, 3] - a[ref - 1, 3])) >= SETTLED_DEG:
-        ref += 1
+    ref = start
+    if stand_on:   # a turn already under way when the meeting began is her course: let it finish
+        while ref < j and start > 0 and abs(wrap_deg_180(a[ref, 3] - a[ref - 1, 3])) >= SETTLED_DEG:
+            ref += 1
     h0, s0 = a[ref, 3], a[ref, 4]
     seg = slice(start, j + 1)
     turn = wrap_deg_180(a[seg, 3] - h0)
@@ -199,7 +201,6 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
     # give-way, head-on, overtaking
     # Rule 8 asks for an apparent alteration to either side; the side is Rules 13-15's business
     size = np.abs(turn)
-    size[:ref - start] = 0.0     # the turn she was finishing is not her action
     apparent = bool((size >= APPARENT_DEG).any() or (speed <= 0.5 * s0).any())
     early = first is not None and rng[start + first] >= min(EARLY_FRACTION * early_range, rng[start])
     single = False
@@ -219,7 +220,6 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
     past = (rel > 90.0) & (rel < 270.0) & (closing[seg] < 0) & (rng[seg] > m)
     side_end = int(np.argmax(past)) if past.any() else len(turn)
     to_port = turn[:side_end] < -PORT_TOLERANCE_DEG
-    to_port[:ref - start] = False
     port = kind is not EncounterType.OVERTAKING and bool(to_port.any())
     if port:
         v.t_port_s = float(times[start + int(np.argmax(to_port))])
