@@ -118,6 +118,7 @@ class TargetGeometry:
     cpa_m: float
     tcpa_s: float
     closing_mps: float
+    planned: bool = False      # the risk is on the course back to the waypoint, not the present one
 
 
 def closest_approach_stopping(rx, ry, tvx, tvy, ovx, ovy, t_stop_s):
@@ -240,7 +241,9 @@ class EncounterBook:
             # only targets in an encounter, or about to open one, need a closer look
             if self.open:
                 look |= np.fromiter((t.target_id in self.open for t in targets), bool, len(targets))
-            candidates = [TargetGeometry(targets[i], float(rng[i]), float(cpa[i]), float(tcpa[i]), float(closing[i]))
+            on_plan = use if planned is not None else np.zeros(len(targets), dtype=bool)
+            candidates = [TargetGeometry(targets[i], float(rng[i]), float(cpa[i]), float(tcpa[i]), float(closing[i]),
+                                         bool(on_plan[i]))
                           for i in np.flatnonzero(look)]
         for geo in candidates:
             target = geo.target
@@ -252,7 +255,7 @@ class EncounterBook:
                 if closed is not None and self._resume_clear(own, target, closed[0], resume_heading_deg,
                                                              resume_speed_mps, limits, timing.prediction_s, 1.0):
                     continue
-                enc = self._open(own, target, geo, horizon, events)
+                enc = self._open(own, target, geo, horizon, events, planned)
             enc.range_m, enc.cpa_m, enc.tcpa_s = geo.range_m, geo.cpa_m, geo.tcpa_s
             if self._past_and_clear(own, target, enc, geo, resume_heading_deg, resume_speed_mps, limits,
                                     timing.prediction_s):
@@ -280,7 +283,8 @@ class EncounterBook:
                 del self.closed[old]
         return active, events
 
-    def _open(self, own: OwnShip, target: Target, geo: TargetGeometry, horizon_s: float, events) -> Encounter:
+    def _open(self, own: OwnShip, target: Target, geo: TargetGeometry, horizon_s: float, events,
+              planned: OwnShip | None = None) -> Encounter:
         previous = self.closed.pop(target.target_id, None)
         if previous is not None:  # the same meeting again: same class, counted
             enc = previous[0]
@@ -289,9 +293,13 @@ class EncounterBook:
             self.open[target.target_id] = enc
             events.append(self._event(own.t_s, enc, geo, "reopen"))
             return enc
-        kind = classify(own.east_m, own.north_m, own.heading_deg, own.speed_mps,
+        # the course and speed she is on: the way back to her waypoint when the risk lies
+        # there (she is about to take it; the meeting is classed from it, and a stand-on
+        # vessel keeps it, not the heading she happens to be sweeping through on her way back)
+        ref = planned if geo.planned and planned is not None else own
+        kind = classify(own.east_m, own.north_m, ref.heading_deg, ref.speed_mps,
                         target.east_m, target.north_m, target.cog_deg, target.sog_mps)
-        enc = Encounter(target.target_id, kind, planned_action(kind), own.t_s, own.heading_deg, own.speed_mps,
+        enc = Encounter(target.target_id, kind, planned_action(kind), own.t_s, ref.heading_deg, ref.speed_mps,
                         target_ref_cog_deg=target.cog_deg, target_ref_sog_mps=target.sog_mps)
         self.open[target.target_id] = enc
         events.append(self._event(own.t_s, enc, geo, "start"))
