@@ -180,3 +180,19 @@ def test_rule17b_at_the_last_moment_of_the_own_hull_not_before_and_never_for_a_b
     slow.update(OwnShip(0, 0, 0, 0.3), [Target("T", 0.1, -5.0, 0, 1.55)], tm, limits=limits)
     slow.update(OwnShip(0, 0.3, 0, 0.3, 1.0), [Target("T", 0.1, -3.45, 0, 1.55)], tm, limits=limits)
     assert slow.open["T"].action is Action.KEEP
+
+
+def test_a_meeting_met_on_the_way_back_is_kept_on_that_course():
+    """Risk only on the course back to the waypoint (north): the meeting is classed from that
+    course, and a stand-on vessel keeps it -- not the 60 deg she is still steering."""
+    b = book()
+    tm = timing(t=6.0, may=4.0, must=2.5)
+    own = OwnShip(0, 0, 60, 1.0)
+    active, events = b.update(own, [Target("T", -6, 6, 90, 1.0)], tm, 0.0, 1.0)
+    (enc, geo), = active
+    assert enc.type is EncounterType.CROSSING_STAND_ON and enc.action is Action.KEEP
+    assert enc.ref_heading_deg == 0.0 and enc.ref_speed_mps == 1.0
+    # met on the present course (north) with the way back elsewhere: she keeps the present one
+    b2 = book()
+    (enc2, _), = b2.update(OwnShip(0, 0, 0, 1.0), [Target("T", -6, 6, 90, 1.0)], tm, 45.0, 1.0)[0]
+    assert enc2.ref_heading_deg == 0.0
