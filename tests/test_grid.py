@@ -67,6 +67,40 @@ def test_obstacle_distance_exact_near_obstacles_and_an_upper_bound_beyond(seed):
             assert fast[k] == pytest.approx(exact, abs=1e-9)
 
 
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.01, 0.03, 0.1]), st.integers(1, 4))
+def test_clearance_is_a_proven_free_radius_exact_near_obstacles(seed, density, r):
+    """Sparse rocks on a bigger chart put most points beyond the exact window, where the
+    far-field distance overestimates (issue 11 measured up to 1.27 cells): the clearance
+    must never exceed the true distance, and must equal it within ``r`` cells."""
+    rng, g = _random_grid(seed, 40, 30, density)
+    fx, fy = rng.uniform(0, 40, 30), rng.uniform(0, 30, 30)
+    safe = g.obstacle_clearance_cells(fx, fy, r)
+    for k in range(30):
+        exact = _brute_distance(g, fx[k], fy[k])
+        assert safe[k] <= exact + 1e-9
+        if exact <= r:
+            assert safe[k] == pytest.approx(exact, abs=1e-9)
+        else:
+            assert safe[k] >= r - 1e-9
+
+
+def test_far_field_distance_can_overestimate_and_clearance_corrects_it():
+    """One rock and a point whose cell centre is nearer another part of the map than the
+    point itself is: the raw far-field value exceeds the truth, the clearance does not."""
+    worst, worst_clear = 0.0, -1.0
+    for seed in range(200):
+        rng, g = _random_grid(seed, 40, 30, 0.01)
+        fx, fy = rng.uniform(0, 40, 40), rng.uniform(0, 30, 40)
+        raw, safe = g.obstacle_distance_cells(fx, fy, 1), g.obstacle_clearance_cells(fx, fy, 1)
+        for k in range(40):
+            exact = _brute_distance(g, fx[k], fy[k])
+            worst = max(worst, raw[k] - exact)
+            worst_clear = max(worst_clear, safe[k] - exact)
+    assert worst > 0.05            # the defect is real ...
+    assert worst_clear <= 1e-9     # ... and the clearance never has it
+
+
 def test_empty_map_distance_is_infinite():
     assert OccupancyGrid(4, 4).obstacle_distance_m(1.0, 1.0) == math.inf
 

@@ -19,6 +19,8 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 from scipy import ndimage
 
+FAR_OVERESTIMATE_CELLS = 1.5 * math.sqrt(2.0)   # the most the far-field distance can overestimate
+
 
 class OccupancyGrid:
     """Binary occupancy grid with fast obstacle-distance and segment queries."""
@@ -240,6 +242,24 @@ class OccupancyGrid:
         result = np.atleast_1d(far).copy()
         result[near_mask] = np.minimum(np.sqrt(d2), result[near_mask])
         return float(result[0]) if np.ndim(far) == 0 else result
+
+    def obstacle_clearance_cells(self, fx, fy, exact_within_cells: int = 3):
+        """A radius (cells) around each point that is proven free of obstacles: exact where an
+        obstacle lies within ``exact_within_cells``, and beyond that never more than the
+        true distance.
+
+        Farther out, ``obstacle_distance_cells`` is the distance to the occupied cell whose
+        centre is nearest the point's own cell centre, which can exceed the true distance
+        by up to ``FAR_OVERESTIMATE_CELLS``. With p the point, c its cell centre
+        (|p - c| <= sqrt(2)/2), q the true nearest obstacle point at distance D on a square
+        with centre s (|q - s| <= sqrt(2)/2), and o the centre the distance transform picks
+        (|c - o| <= |c - s|): far <= |p - o| <= |p - c| + |c - s| <= D + 1.5 sqrt(2).
+        So ``max(r, far - 1.5 sqrt(2))`` is a lower bound; there, no obstacle lies within r.
+        This is what a test of "is this disc free?" must use."""
+        d = np.asarray(self.obstacle_distance_cells(fx, fy, exact_within_cells), dtype=float)
+        r = float(max(int(exact_within_cells), 0))
+        safe = np.where(d > r, np.maximum(r, d - FAR_OVERESTIMATE_CELLS), d)
+        return float(safe) if np.ndim(safe) == 0 else safe
 
     def obstacle_distance_m(self, east_m, north_m):
         """Distance in metres from world points to the nearest obstacle (see above)."""

@@ -97,7 +97,7 @@ class Ring:
     fy: np.ndarray
     free: np.ndarray
     radius_cells: float
-    clearance_cells: float   # distance from the vessel to the nearest rock (exact out to rho0 + 1)
+    clearance_cells: float   # a rock-free radius around the vessel (exact out to rho0 + 1, a lower bound beyond)
 
 
 class Planner(ABC):
@@ -190,9 +190,11 @@ class Planner(ABC):
         return Ring(headings, fx, fy, free, radius, clearance)
 
     def clearance_cells(self, px: float, py: float) -> float:
-        """Distance (cells) from a point to the nearest rock; remembered for the last point asked."""
+        """A radius (cells) around a point proven free of rocks -- exact near them, never more than
+        the true distance (``OccupancyGrid.obstacle_clearance_cells``): the open-water ring, the
+        repulsion skip and the emergency-stop disc all trust it. Remembered for the last point."""
         if self._clearance_memo[0] != (px, py):
-            self._clearance_memo = ((px, py), float(self.grid.obstacle_distance_cells(px, py, self._exact_within)))
+            self._clearance_memo = ((px, py), float(self.grid.obstacle_clearance_cells(px, py, self._exact_within)))
         return self._clearance_memo[1]
 
     def progress(self, u_now: float, stall_steps: int) -> bool:
