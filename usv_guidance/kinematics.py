@@ -87,6 +87,15 @@ def predict_tracks(state: KinematicState, headings_deg, speeds_mps, limits: Vess
     return t, east, north
 
 
+def straight_positions(east_m, north_m, cog_deg, sog_mps, t_s):
+    """[N, K] positions at times ``t_s`` [K] of N vessels holding their course and speed."""
+    cog = np.radians(np.asarray(cog_deg, dtype=float))[:, None]
+    sog = np.asarray(sog_mps, dtype=float)[:, None]
+    t = np.asarray(t_s, dtype=float)[None, :]
+    return (np.asarray(east_m, dtype=float)[:, None] + sog * np.sin(cog) * t,
+            np.asarray(north_m, dtype=float)[:, None] + sog * np.cos(cog) * t)
+
+
 ESCAPE_ALTERATIONS_DEG = (-150.0, -120.0, -90.0, -60.0, -30.0, 30.0, 60.0, 90.0, 120.0, 150.0, 180.0)
 ESCAPE_SAMPLES = 60
 
@@ -103,9 +112,7 @@ def escape_ranges_m(state: KinematicState, limits: VesselLimits, east_m, north_m
     heads = state.heading_deg + np.asarray(ESCAPE_ALTERATIONS_DEG)
     t, east, north = predict_tracks(state, heads, np.full(len(heads), state.speed_mps), limits, horizon_s,
                                     ESCAPE_SAMPLES)
-    cog = np.radians(cog_deg)[:, None]
-    pe = east_m[:, None] + sog_mps[:, None] * np.sin(cog) * t[None, :]        # [N, K]
-    pn = north_m[:, None] + sog_mps[:, None] * np.cos(cog) * t[None, :]
+    pe, pn = straight_positions(east_m, north_m, cog_deg, sog_mps, t)          # [N, K]
     dist = np.hypot(east[:, None, :] - pe[None], north[:, None, :] - pn[None])  # [C, N, K]
     now = np.hypot(state.east_m - east_m, state.north_m - north_m)
     return np.minimum(dist.min(axis=2), now[None, :]) - radius_m[None, :]

@@ -21,7 +21,7 @@ import numpy as np
 
 from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.grid import OccupancyGrid
-from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks
+from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks, straight_positions
 from usv_guidance.messages import OwnShip, Target
 
 MIN_SAMPLES = 40
@@ -79,11 +79,9 @@ def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Seque
     if n:
         te = np.fromiter((x.east_m for x in targets), float, n)[:, None]
         tn = np.fromiter((x.north_m for x in targets), float, n)[:, None]
-        cog = np.radians(np.fromiter((x.cog_deg for x in targets), float, n))[:, None]
-        sog = np.fromiter((x.sog_mps for x in targets), float, n)[:, None]
         radius = np.fromiter((x.radius_m for x in targets), float, n)
-        pe = te + sog * np.sin(cog) * t[None, :]                            # [N, K]
-        pn = tn + sog * np.cos(cog) * t[None, :]
+        pe, pn = straight_positions(te[:, 0], tn[:, 0], [x.cog_deg for x in targets],
+                                    [x.sog_mps for x in targets], t)           # [N, K]
         de = east[:, None, :] - pe[None, :, :]                              # [C, N, K]
         dn = north[:, None, :] - pn[None, :, :]
         dist = np.hypot(de, dn)
