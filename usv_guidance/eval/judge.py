@@ -133,6 +133,7 @@ def judge_pair(own_track: list, other_track: list, other: str, *, safe_distance_
     closing = np.where(rng > 0, -(rx * vx + ry * vy) / np.where(rng > 0, rng, 1.0), 0.0)
     reach = trigger_range_m(m, a[:, 4], closing, horizon)
     risk = (cpa < m) & (tcpa > 0) & (rng < reach)
+    limits = VesselLimits(turn_rate_deg_s, accel_mps2)
     verdicts = []
     k = 0
     n = len(times)
@@ -148,7 +149,6 @@ def judge_pair(own_track: list, other_track: list, other: str, *, safe_distance_
         while end < n - 1 and not (rng[end] > reach0 and end > j):
             end += 1
         early_range = m + max(closing[start], 0.0) * horizon   # where the closest approach is one horizon away
-        limits = VesselLimits(turn_rate_deg_s, accel_mps2)
         verdicts.append(_score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m, t_m, limits))
         k = end + 1
     return verdicts
