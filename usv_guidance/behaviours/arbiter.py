@@ -73,15 +73,28 @@ def terms_of(s: Situation) -> dict[str, np.ndarray]:
     emergency = min((geo.tcpa_s for enc, geo, _ in s.encounters
                      if enc.action is Action.RULE17_MUST and geo.tcpa_s > 0), default=math.inf)
     for enc, geo, i in s.encounters:
-        if geo.tcpa_s <= 0:   # the closest approach has passed: safety alone keeps her clear
-            continue
+        ahead = None
+        if geo.tcpa_s <= 0:   # the closest approach has passed: safety alone keeps her clear ...
+            if enc.type not in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY):
+                continue
+            # ... in a head-on or crossing meeting she gives way in, only on the candidates
+            # that keep opening the range: one that would bring her closer again still keeps
+            # Rules 14/15's side (Rule 8(d): "until the other vessel is finally past and
+            # clear"). Without this the side rules lapse at the closest approach, a course to
+            # port re-closes the range, and they return: a zigzag to port across the passing.
+            # (An overtaking vessel past the other may cross ahead of her far off: Rule 13's
+            # side is free and the safety behaviour keeps the distance.)
+            ahead = s.pred.tcpa_s[:, i] > 0
+            if not ahead.any():
+                continue
         if geo.tcpa_s > emergency:   # Rule 2(b): the vessel that must be avoided now comes first
             continue
         if s.targets[i].sog_mps < NOT_UNDER_WAY_FRACTION * s.cruise_mps:
             continue          # she lies stopped: an obstacle to keep clear of, no side to keep
         name, rule = RULES[enc.type]
         key = f"{name}:{enc.other}"
-        terms[key] = terms.get(key, 0.0) + rule(s, enc, i)
+        c = rule(s, enc, i)
+        terms[key] = terms.get(key, 0.0) + (c if ahead is None else c * ahead)
     return terms
 
 

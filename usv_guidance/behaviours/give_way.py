@@ -15,13 +15,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from usv_guidance.behaviours.situation import Situation
+from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
 from usv_guidance.encounters import Encounter
 
 W_PORT = 30.0
 W_AHEAD = 20.0
 W_SMALL = 5.0
-PORT_TOLERANCE_DEG = 5.0
 MIN_ALTERATION_DEG = 30.0
 
 

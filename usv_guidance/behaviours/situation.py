@@ -8,11 +8,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_guidance.behaviours.prediction import Candidates, Prediction
-from usv_guidance.colregs import relative_bearing_deg
+from usv_guidance.colregs import Action, EncounterType, relative_bearing_deg
 from usv_guidance.encounters import Encounter, TargetGeometry
 from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.messages import OwnShip, Target
 from usv_guidance.timing import Timing
+
+KEEP_COURSE_DEG = 1.0      # a stand-on vessel's course is "kept" within this
+PORT_TOLERANCE_DEG = 5.0   # a course more than this to port of a meeting's start is a port turn
 
 
 @dataclass(frozen=True)
@@ -32,8 +35,42 @@ class Situation:
     def giving_way(self) -> bool:
         """The own ship is keeping out of the way of some vessel (a give-way, head-on or
         overtaking meeting whose closest approach is still ahead): then it cannot also keep
-        its course and speed for a vessel it stands on for -- that duty comes second."""
-        return any(not enc.stand_on and geo.tcpa_s > 0 for enc, geo, _ in self.encounters)
+        its course and speed for a vessel it stands on for -- that duty comes second.
+
+        Only where the two duties conflict: holding the course and speed of a stand-on
+        meeting would bring her toward the vessel she gives way to (that closest approach
+        ahead) under the safe distance, or onto a course to port of the one she held when a
+        head-on or crossing meeting began (Rules 14/15). A stand-on course that keeps her
+        clear of the give-way ship is kept: a risk found only on the course back to the
+        waypoint is no reason to turn away from the course she stands on with. And a vessel
+        just past her closest approach with the ship she gave way to is not free to take up
+        a stand-on course that re-closes it to port (she would alternate between the two
+        duties step by step). With no stand-on course to keep, any give-way meeting whose
+        closest approach is ahead counts."""
+        keep = np.zeros(len(self.cand.headings_deg), dtype=bool)
+        for enc, _, _ in self.encounters:
+            if enc.stand_on and enc.action is Action.KEEP:
+                keep |= self.keeps(enc)
+        for enc, geo, i in self.encounters:
+            if enc.stand_on:
+                continue
+            if not keep.any():
+                if geo.tcpa_s > 0:
+                    return True
+                continue
+            ahead = self.pred.tcpa_s[keep, i] > 0
+            breaks = self.pred.cpa_m[keep, i] < self.safe_distance_m
+            if enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY):
+                breaks = breaks | (self.alteration_deg(enc)[keep] < -PORT_TOLERANCE_DEG)
+            if bool((ahead & breaks).any()):
+                return True
+        return False
+
+    def keeps(self, enc: Encounter) -> np.ndarray:
+        """True for the candidates that hold the course and speed of ``enc``'s start (Rule 17(a)(i))."""
+        on_course = np.abs(self.alteration_deg(enc)) <= KEEP_COURSE_DEG
+        same_speed = np.abs(self.cand.speeds_mps - enc.ref_speed_mps) <= 0.05 * max(enc.ref_speed_mps, 0.1)
+        return on_course & same_speed
 
     def follows_waypoint(self) -> np.ndarray:
         """True for the candidates that steer the global behaviour's course at full speed."""

@@ -1,6 +1,6 @@
 """Rule 17: the stand-on vessel (crossing with the other on her port side, or being overtaken).
 
-* (a)(i) keep course and speed: any course more than ``KEEP_COURSE_DEG`` off the one held
+* (a)(i) keep course and speed: any course more than ``situation.KEEP_COURSE_DEG`` off the one held
   when the encounter began, or any other speed, costs ``W_KEEP`` -- more than any risk the
   give-way vessel is expected to remove (that risk is not counted: ``safety``). Not while
   the own ship is keeping out of the way of a third vessel (``Situation.giving_way``): one
@@ -24,14 +24,11 @@ from usv_guidance.encounters import Encounter
 W_KEEP = 60.0
 W_PORT = 30.0
 W_PORT_MUST = 6.0
-KEEP_COURSE_DEG = 1.0
 
 
 def keeps(s: Situation, enc: Encounter) -> np.ndarray:
     """True for the candidates that hold the course and speed of the encounter's start."""
-    on_course = np.abs(s.alteration_deg(enc)) <= KEEP_COURSE_DEG
-    same_speed = np.abs(s.cand.speeds_mps - enc.ref_speed_mps) <= 0.05 * max(enc.ref_speed_mps, 0.1)
-    return on_course & same_speed
+    return s.keeps(enc)
 
 
 def cost(s: Situation, enc: Encounter, index: int) -> np.ndarray:
