@@ -6,7 +6,9 @@ import pytest
 
 from usv_guidance.eval.imazu import imazu_scenarios
 from usv_guidance.eval.judge import judge_run
+from usv_guidance.eval.random_suite import random_scenarios
 from usv_guidance.eval.scales import SCALES
+from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.scenario import parse_scenario
 from usv_guidance.sim.world import simulate
 from usv_guidance.timing import derive_timing
@@ -189,3 +191,72 @@ def test_a_vessel_found_inside_the_safe_distance_opens_it_at_once(scale):
     other = {round(row[0], 6): row for row in r.vessel("BESIDE").track}
     assert all(math.hypot(row[1] - other[round(row[0], 6)][1], row[2] - other[round(row[0], 6)][2]) >= m
                for row in late if round(row[0], 6) in other)
+
+
+def head_on_with_a_waypoint_to_port(scale):
+    """The geometry of random-1-0027 (ship scale), in units of the safe distance: a ship met
+    nearly head-on, fine on the port bow. After altering to starboard, the course back to the
+    waypoint lies to port of the course she started the meeting on."""
+    sc = SCALES[scale]
+    m, v = 0.5 * sc.nm_m, sc.own_speed_mps
+    half = 14.0 * m
+    lim = {"max_turn_rate_deg_s": sc.max_turn_rate_deg_s, "max_accel_mps2": sc.max_accel_mps2}
+    return parse_scenario({
+        "name": f"{scale}-head-on-waypoint-to-port", "dt_s": sc.dt_s, "max_time_s": 40 * m / v,
+        "safe_distance_m": m, "collision_distance_m": 0.2 * m,
+        "grid": {"cell_size_m": sc.cell_size_m, "width": int(2 * half / sc.cell_size_m),
+                 "height": int(2 * half / sc.cell_size_m), "origin_m": [-half, -half]},
+        "vessel": [{"name": "OWN", "start_m": [0.0, -4.86 * m], "goal_m": [0.0, 4.86 * m], "speed_mps": v,
+                    "heading_deg": 0.0, **lim},
+                   {"name": "REC", "start_m": [-0.683 * m, 8.2 * m], "heading_deg": 173.4, "speed_mps": 0.866 * v,
+                    "guidance": "straight"}]})
+
+
+@pytest.mark.parametrize("scale", ["ship", "usv", "model"])
+def test_a_head_on_give_way_vessel_keeps_to_starboard_until_the_other_is_past(scale):
+    """Rules 14 and 8(d): she alters to starboard and does not come back to port across the
+    passing. Once the closest approach has passed, a course to port that would bring her back
+    toward the other ship still keeps the side rule: no zigzag to port at the passing."""
+    scn = head_on_with_a_waypoint_to_port(scale)
+    r = simulate(scn)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    assert own.min_separation_m >= scn.safe_distance_m
+    (verdict,) = judge_run(r.to_json(), scn)["OWN"]
+    assert verdict.type == "head-on" and verdict.compliant, verdict.detail
+    # once the range has begun to open, she never turns back so that it closes again
+    other = r.vessel("REC").track
+    rng = [math.hypot(a[1] - b[1], a[2] - b[2]) for a, b in zip(own.track, other)]
+    k = min(range(len(rng)), key=rng.__getitem__)
+    first_open = next(i for i in range(1, len(rng)) if rng[i] > rng[i - 1])
+    assert k == first_open - 1, f"the range closed again after opening at {own.track[first_open][0]:.0f} s"
+
+
+def course_reversals(track, within_s: float, min_deg: float = 5.0) -> int:
+    """How many times the course alters one way and then back the other way within ``within_s``."""
+    turns = []   # (t, sign) of every alteration of at least min_deg between samples
+    for a, b in zip(track, track[1:]):
+        d = wrap_deg_180(b[3] - a[3])
+        if abs(d) >= min_deg:
+            turns.append((b[0], 1 if d > 0 else -1))
+    return sum(1 for (t0, s0), (t1, s1) in zip(turns, turns[1:]) if s0 != s1 and t1 - t0 <= within_s)
+
+
+def test_random_1_0202_a_give_way_duty_and_a_stand_on_course_do_not_alternate():
+    """random-1-0202 (ship scale): just past her closest approach with a crossing ship she gave
+    way to, the own ship stands on for a third whose meeting began on the course back to the
+    waypoint, 20 deg to port. Taking up that course re-closes the first ship to port, and
+    leaving it frees the stand-on course again: she alternated between the two every step
+    (338.5, 8.5, 338.5 ... deg). A stand-on course that breaks a give-way duty is not kept."""
+    spec = random_scenarios(203, seed=1, obstacles=True, scale=SCALES["ship"])[202]
+    scn = parse_scenario(spec, source=spec["name"])
+    r = simulate(scn)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    t_m = derive_timing(scn.safe_distance_m, 5.0, 3.0, ring_m=scn.grid.cell_size_m).manoeuvre_s
+    t2 = {round(row[0], 6): row for row in r.vessel("T2").track}
+    near = [row for row in own.track if round(row[0], 6) in t2
+            and math.hypot(row[1] - t2[round(row[0], 6)][1], row[2] - t2[round(row[0], 6)][2]) < 1.5 * scn.safe_distance_m]
+    # at most one alteration and return while she is near the ship she gave way to (there were 6)
+    assert course_reversals(near, t_m) <= 1
+    assert all(v.compliant for v in judge_run(r.to_json(), scn)["OWN"])

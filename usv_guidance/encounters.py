@@ -27,7 +27,8 @@ One encounter per target per meeting. Its life cycle::
   A head-on or crossing give-way vessel, which Rules 14 and 15 keep off port turns until
   the other is past, is past only once the other is also abaft her beam (``abaft_beam``):
   turning back toward the goal while she is still forward of the beam is how a boat
-  breaks them.
+  breaks them (or once she is out of Eq. (14)'s reach, ``m + (v + v_target) * t``: a ship
+  that crossed ahead and sails on away may never come abaft the beam).
 * **Re-opening**: a risk with the same target before she has left Eq. (14)'s reach
   (``m + (v + v_target) * t``) after the close is the same meeting; it counts only if the
   way back to the waypoint, flown as the hull turns, would bring her under m (the close
@@ -101,6 +102,8 @@ class Encounter:
     target_ref_sog_mps: float = 0.0
     clear_since_s: float | None = None       # past and clear since then
     could_escape: bool = False               # the own ship's best alteration has opened m at some time
+    closest_m: float = math.inf              # the smallest range of the meeting so far
+    past_cpa: bool = False                   # the closest approach has passed once (latched)
 
     @property
     def stand_on(self) -> bool:
@@ -257,8 +260,10 @@ class EncounterBook:
                     continue
                 enc = self._open(own, target, geo, horizon, events, planned)
             enc.range_m, enc.cpa_m, enc.tcpa_s = geo.range_m, geo.cpa_m, geo.tcpa_s
+            enc.closest_m = min(enc.closest_m, geo.range_m)
+            enc.past_cpa = enc.past_cpa or geo.tcpa_s <= 0
             if self._past_and_clear(own, target, enc, geo, resume_heading_deg, resume_speed_mps, limits,
-                                    timing.prediction_s):
+                                    timing.prediction_s, timing.horizon_s):
                 if enc.clear_since_s is None:
                     enc.clear_since_s = own.t_s
                 if own.t_s - enc.clear_since_s >= timing.clear_s - 1e-9:
@@ -367,15 +372,20 @@ class EncounterBook:
                 events.append(self._event(own.t_s, enc, geo, "rule17"))
 
     def _past_and_clear(self, own: OwnShip, target: Target, enc: Encounter, geo: TargetGeometry,
-                        heading_deg, speed_mps, limits: VesselLimits | None = None, horizon_s: float = 0.0) -> bool:
+                        heading_deg, speed_mps, limits: VesselLimits | None = None, horizon_s: float = 0.0,
+                        reach_horizon_s: float = 0.0) -> bool:
         """Passed, opening beyond the range margin, and resuming the course to the waypoint keeps
         the target beyond the CPA margin, whether it holds its present course or goes back to
         the one it held when the encounter began (it is likely resuming too). With the hull's
         ``limits`` the resume is the turn it would really make, sampled over ``horizon_s``."""
         if geo.tcpa_s > 0 or geo.range_m <= CLEAR_RANGE_FACTOR * self.params.safe_distance_m:
             return False
-        # Rules 14 and 15 forbid the port turn until she is past: abaft the own beam
-        if enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY) and not abaft_beam(own, target):
+        # Rules 14 and 15 forbid the port turn until she is past: abaft the own beam -- or gone
+        # out of Eq. (14)'s reach even on a collision course (a ship that crossed ahead and
+        # sails on away in much the own direction may never come abaft the beam)
+        if (enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY) and not abaft_beam(own, target)
+                and geo.range_m <= trigger_range_m(self.params.safe_distance_m, own.speed_mps,
+                                                   own.speed_mps + target.sog_mps, reach_horizon_s)):
             return False
         return self._resume_clear(own, target, enc, heading_deg, speed_mps, limits, horizon_s, CLEAR_CPA_FACTOR)
 

@@ -62,6 +62,12 @@ class Decision:
     terms: dict              # name -> cost of the chosen candidate
 
 
+def keeps_side_past_cpa(enc) -> bool:
+    """A head-on or crossing give-way meeting whose closest approach has passed keeps its side
+    rule on the candidates that would close the range again."""
+    return enc.past_cpa and enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY)
+
+
 def terms_of(s: Situation) -> dict[str, np.ndarray]:
     """Every behaviour's objective over the candidates, by name (rules per encounter)."""
     terms = {
@@ -74,19 +80,16 @@ def terms_of(s: Situation) -> dict[str, np.ndarray]:
                      if enc.action is Action.RULE17_MUST and geo.tcpa_s > 0), default=math.inf)
     for enc, geo, i in s.encounters:
         ahead = None
-        if geo.tcpa_s <= 0:   # the closest approach has passed: safety alone keeps her clear ...
-            if enc.type not in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY):
-                continue
-            # ... in a head-on or crossing meeting she gives way in, only on the candidates
-            # that keep opening the range: one that would bring her closer again still keeps
-            # Rules 14/15's side (Rule 8(d): "until the other vessel is finally past and
-            # clear"). Without this the side rules lapse at the closest approach, a course to
-            # port re-closes the range, and they return: a zigzag to port across the passing.
-            # (An overtaking vessel past the other may cross ahead of her far off: Rule 13's
-            # side is free and the safety behaviour keeps the distance.)
+        if keeps_side_past_cpa(enc):
+            # Rules 14/15 past the closest approach: only on the candidates that would close
+            # the range again (Rule 8(d): "until the other vessel is finally past and clear").
+            # Without this the side rules lapse at the closest approach, a course to port
+            # re-closes the range, and they return: a zigzag to port across the passing.
             ahead = s.pred.tcpa_s[:, i] > 0
             if not ahead.any():
                 continue
+        elif geo.tcpa_s <= 0:   # the closest approach has passed: safety alone keeps her clear
+            continue
         if geo.tcpa_s > emergency:   # Rule 2(b): the vessel that must be avoided now comes first
             continue
         if s.targets[i].sog_mps < NOT_UNDER_WAY_FRACTION * s.cruise_mps:

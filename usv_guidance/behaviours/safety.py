@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from usv_guidance.behaviours.situation import Situation
+from usv_guidance.behaviours.situation import MARGIN, Situation
 from usv_guidance.behaviours.stand_on import keeps
 from usv_guidance.colregs import Action
 
@@ -36,7 +36,6 @@ W_COLLISION = 500.0
 W_DEPTH = 400.0
 W_INTRUSION = 400.0
 W_GROUND = 200.0
-MARGIN = 1.25
 
 
 def risk_weights(s: Situation) -> np.ndarray:

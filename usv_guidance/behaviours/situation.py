@@ -16,6 +16,7 @@ from usv_guidance.timing import Timing
 
 KEEP_COURSE_DEG = 1.0      # a stand-on vessel's course is "kept" within this
 PORT_TOLERANCE_DEG = 5.0   # a course more than this to port of a meeting's start is a port turn
+MARGIN = 1.25              # a closest approach under MARGIN x m is a risk to the safety behaviour
 
 
 @dataclass(frozen=True)
@@ -39,29 +40,34 @@ class Situation:
 
         Only where the two duties conflict: holding the course and speed of a stand-on
         meeting would bring her toward the vessel she gives way to (that closest approach
-        ahead) under the safe distance, or onto a course to port of the one she held when a
+        ahead) under ``MARGIN`` x m (what the safety behaviour counts as a risk), or onto a course to port of the one she held when a
         head-on or crossing meeting began (Rules 14/15). A stand-on course that keeps her
         clear of the give-way ship is kept: a risk found only on the course back to the
         waypoint is no reason to turn away from the course she stands on with. And a vessel
         just past her closest approach with the ship she gave way to is not free to take up
-        a stand-on course that re-closes it to port (she would alternate between the two
-        duties step by step). With no stand-on course to keep, any give-way meeting whose
-        closest approach is ahead counts."""
+        a stand-on course to port that would bring her back closer than she passed (she
+        would alternate between the two duties step by step). With no stand-on course to
+        keep, any give-way meeting whose closest approach is ahead counts."""
         keep = np.zeros(len(self.cand.headings_deg), dtype=bool)
         for enc, _, _ in self.encounters:
             if enc.stand_on and enc.action is Action.KEEP:
                 keep |= self.keeps(enc)
+        m = MARGIN * self.safe_distance_m
         for enc, geo, i in self.encounters:
             if enc.stand_on:
                 continue
+            sided = enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY)
             if not keep.any():
-                if geo.tcpa_s > 0:
+                if geo.tcpa_s > 0 and not (sided and enc.past_cpa and geo.cpa_m >= enc.closest_m):
                     return True
                 continue
             ahead = self.pred.tcpa_s[keep, i] > 0
-            breaks = self.pred.cpa_m[keep, i] < self.safe_distance_m
-            if enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY):
-                breaks = breaks | (self.alteration_deg(enc)[keep] < -PORT_TOLERANCE_DEG)
+            port = self.alteration_deg(enc)[keep] < -PORT_TOLERANCE_DEG
+            cpa = self.pred.cpa_m[keep, i]
+            if sided and enc.past_cpa:   # past her: only coming back closer to port breaks the side
+                breaks = (cpa < m) | (port & (cpa < enc.closest_m))
+            else:
+                breaks = (cpa < m) | (port if sided else False)
             if bool((ahead & breaks).any()):
                 return True
         return False
