@@ -64,7 +64,8 @@ def create_parser() -> argparse.ArgumentParser:
     run.add_argument("--config", type=Path, metavar="FILE.toml", help="daemon and planner parameters")
     run.add_argument("--rate-hz", type=float, help="control rate (default 2)")
     run.add_argument("--safe-distance-m", type=float, help="the safe distance m (default 50)")
-    run.add_argument("--arm", action="store_true", default=None, help="arm the boat and select GUIDED ourselves")
+    run.add_argument("--arm", action="store_true", default=None, help="arm the boat and select GUIDED once, at start; an operator's later mode change or "
+                          "disarm is obeyed (the daemon stands by until GUIDED is selected again)")
     run.add_argument("--ais", action="append", default=[], metavar="SOURCE",
                      help="NMEA AIS receiver: udp://0.0.0.0:10110, tcp://HOST:PORT, file://REC.nmea or "
                      "serial:///dev/ttyUSB0[?baud=38400] (repeatable)")

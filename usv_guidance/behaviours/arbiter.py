@@ -13,6 +13,11 @@ manoeuvre when the rules pull different ways. The terms, each documented in its 
 ``waypoint``           ``waypoint``: stay near what the global mode would steer
 =====================  =========================================================
 
+Once the closest approach of a head-on or crossing give-way meeting has passed (latched:
+it does not return when a turn brings the range down again), Rules 14/15 still score the
+candidates that would close the range again, until the meeting ends -- she does not come
+back to port across the passing. Other meetings' rule terms end at the closest approach.
+
 Rule terms are not applied to a vessel lying stopped (under 5 % of the own cruise speed):
 she is kept clear of like a rock, and passed on whichever side is best.
 

@@ -7,6 +7,9 @@ The daemon's own clock is the autopilot's (``links.AutopilotClock``).
 
 What it does each control period (``rate_hz``, in autopilot time):
 
+0. who has the boat (``authority``): it steers only while the autopilot is armed in
+   GUIDED and nobody has taken the boat since; an operator's mode change or disarm
+   makes it stand by (no setpoints, one STATUSTEXT) until GUIDED is selected again;
 1. with no fresh GLOBAL_POSITION_INT for ``failsafe_s`` (3 s): a zero-speed
    setpoint and a STATUSTEXT saying why; it resumes when positions return;
 2. otherwise own ship (projected into the mission's local frame) + the tracked,
@@ -30,6 +33,7 @@ import numpy as np
 
 from usv_guidance.ais import AisDecoder, AisPosition, AisStatic
 from usv_guidance.daemon import inbound, outbound
+from usv_guidance.daemon.authority import Authority, State
 from usv_guidance.daemon.links import AutopilotClock, LinkHealth
 from usv_guidance.daemon.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
 from usv_guidance.daemon.mission_client import MissionDownload, waypoints_from_items
@@ -59,7 +63,7 @@ class DaemonConfig:
     margin_m: float = 300.0             # water around the mission on the grid
     failsafe_s: float = 3.0             # no position this long -> stop
     failover_s: float = 2.0             # primary heartbeats silent this long -> backup link
-    arm: bool = False                   # arm and set GUIDED ourselves
+    arm: bool = False                   # arm and select GUIDED ourselves, once, at start (daemon.authority)
     max_turn_rate_deg_s: float = 20.0
     max_accel_mps2: float = 0.5
     xi: float = 15.2
@@ -124,8 +128,7 @@ class GuidanceDaemon:
         self._outbox: list[tuple[int | None, object]] = []
         self._last_control_ap = -math.inf
         self._last_heartbeat_wall = -math.inf
-        self._last_mode_cmd_ap = -math.inf
-        self._waiting_logged = False
+        self.authority = Authority(self.config.arm)
         self._last_setpoint: tuple[float, float] | None = None
         self._fresh_fix = False
         self.last_mode = ""
@@ -325,21 +328,23 @@ class GuidanceDaemon:
     def _control(self, ap_now: float) -> None:
         ap = self.autopilot
         cfg = self.config
-        if not (ap.armed and ap.custom_mode == MODE_GUIDED):
-            if cfg.arm and not self.finished and ap_now - self._last_mode_cmd_ap >= 2.0:
-                self._last_mode_cmd_ap = ap_now
-                if not ap.armed:
-                    self._outbox.append((None, outbound.command_long(
-                        self.mav, ap.system, ap.component, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)))
-                self._outbox.append((None, outbound.command_long(
-                    self.mav, ap.system, ap.component, mavlink.MAV_CMD_DO_SET_MODE,
-                    mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_GUIDED)))
-                log.info("asking the autopilot to arm and switch to GUIDED")
-            elif not cfg.arm and not self._waiting_logged:
-                self._waiting_logged = True
-                log.info("waiting for the operator to arm and select GUIDED")
+        guided = ap.custom_mode == MODE_GUIDED
+        step = self.authority.observe(ap.armed, guided, MODE_NAMES.get(ap.custom_mode, str(ap.custom_mode)), ap_now)
+        if step.say:
+            self.say(step.say, step.severity)
+        if step.ask_arm:
+            self._outbox.append((None, outbound.command_long(
+                self.mav, ap.system, ap.component, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)))
+        if step.ask_guided:
+            self._outbox.append((None, outbound.command_long(
+                self.mav, ap.system, ap.component, mavlink.MAV_CMD_DO_SET_MODE,
+                mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_GUIDED)))
+        if step.state is State.FINISHED:
+            if ap.armed and guided:   # held where she is until someone takes her
+                self._send_setpoint(ap_now, self._heading_deg, 0.0)
             return
-        self._waiting_logged = False
+        if not step.steering:
+            return
         fix_age = ap_now - self.fix.time_boot_ms / 1000.0 if self.fix else math.inf
         beat_age = ap_now - max(self.links.last_beat_ap)
         if fix_age > cfg.failsafe_s or beat_age > cfg.failsafe_s:
@@ -369,13 +374,13 @@ class GuidanceDaemon:
                   ap_now, e, n, own.heading_deg, own.speed_mps, len(targets), sp.mode, sp.heading_deg,
                   sp.speed_mps, sp.reason)
         if self.guidance.finished:
-            if not self.finished:
-                self.finished = True
-                self.say("mission complete: holding")
-                if cfg.arm:
-                    self._outbox.append((None, outbound.command_long(
-                        self.mav, ap.system, ap.component, mavlink.MAV_CMD_DO_SET_MODE,
-                        mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_HOLD)))
+            done = self.authority.finish()
+            self.finished = True
+            self.say(done.say)
+            if cfg.arm:   # our own command: not a takeover
+                self._outbox.append((None, outbound.command_long(
+                    self.mav, ap.system, ap.component, mavlink.MAV_CMD_DO_SET_MODE,
+                    mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_HOLD)))
             self._send_setpoint(ap_now, self._heading_deg, 0.0)
             return
         self._send_setpoint(ap_now, sp.heading_deg, sp.speed_mps)
