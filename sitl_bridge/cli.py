@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from usv_guidance.daemon.endpoints import FORMS, LinkError, parse_endpoint
-from usv_guidance.daemon.mav import encoder, mavlink
+from usv_guidance.daemon.mav import LinkSequencer, encoder, mavlink
 from usv_guidance.daemon.transport import UdpTransport
 from usv_guidance.errors import ScenarioError, UsvGuidanceError
 from usv_guidance.geo import LocalFrame
@@ -167,6 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     log.info("SITL up: %s, speedup %g, outputs %s", sitl.scenario.name, args.speedup, ", ".join(args.out))
     wall0 = time.monotonic()
     mav = sitl.mav
+    sequencer = LinkSequencer(len(links))
     nmea_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM) if nmea_targets else None
 
     def send_nmea():
@@ -182,10 +183,10 @@ def main(argv: list[str] | None = None) -> int:
 
     def send(pairs, skip=None, forwarded=False):
         for link, msg in pairs:
-            data = bytes(msg.get_msgbuf()) if forwarded else msg.pack(mav)
             for i, tr in enumerate(links):
                 if (link is None and i != skip) or link == i:
-                    tr.send(data)
+                    # a routed message keeps its sender's bytes; our own are numbered per link
+                    tr.send(bytes(msg.get_msgbuf()) if forwarded else sequencer.pack(mav, msg, i))
 
     def receive():
         for i, tr in enumerate(links):

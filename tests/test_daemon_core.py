@@ -263,3 +263,28 @@ def test_a_large_ship_is_given_more_room():
     assert book.update(own, [small], timing) == ([], [])
     active, events = book.update(own, [big], timing)
     assert active and events[0].type == "head-on"
+
+
+def test_speaks_as_its_system_from_the_first_packet_and_serves_only_that_autopilot():
+    d = GuidanceDaemon(DaemonConfig(system_id=7), mission=mission((0, 500)))
+    out = d.tick(0.0)                                    # before any autopilot is heard
+    hb = [m for _, m in out if m.get_type() == "HEARTBEAT"]
+    assert hb and wire(hb[0], d.mav).get_srcSystem() == 7
+    other = Driver(d).run(3.0)                           # system 1's autopilot: not ours
+    assert d.autopilot is None and not setpoints(other) and d.counters["heartbeat-other-system"] >= 3
+    with pytest.raises(ValueError, match="system_id"):
+        DaemonConfig(system_id=0)
+
+
+def test_answers_a_ping_to_its_sender():
+    d = GuidanceDaemon(DaemonConfig(), mission=mission((0, 500)))
+    Driver(d).run(1.0)
+    ping = wire(GCS.ping_encode(123456789, 42, 0, 0), GCS)       # a request: target 0/0
+    d.on_message(ping, 0, 1.1)
+    pongs = [m for _, m in d.tick(1.1) if m.get_type() == "PING"]
+    assert len(pongs) == 1
+    p = wire(pongs[0], d.mav)
+    assert (p.time_usec, p.seq, p.target_system, p.target_component) == (123456789, 42, 255, 190)
+    assert (p.get_srcSystem(), p.get_srcComponent()) == (1, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
+    d.on_message(wire(GCS.ping_encode(1, 1, 9, 9), GCS), 0, 1.2)  # an answer meant for someone else
+    assert not [m for _, m in d.tick(1.2) if m.get_type() == "PING"]

@@ -107,3 +107,19 @@ def test_tracker_position_only_reports():
         tr.update(Report("A", 10.0 * k, 0.0, 30.0 * k))  # no COG/SOG: velocity learnt from positions
     (tgt,) = tr.targets(90.0)
     assert tgt.sog_mps == pytest.approx(3.0, abs=0.3) and tgt.cog_deg == pytest.approx(0.0, abs=5.0)
+
+
+def test_link_sequencer_numbers_each_link_on_its_own_and_wraps():
+    from usv_guidance.daemon.mav import LinkSequencer, encoder, mavlink
+
+    mav, rx = encoder(1, 1), [encoder(255, 190), encoder(255, 190)]
+    seq = LinkSequencer(2)
+    got = {0: [], 1: []}
+    for k in range(300):
+        links = (0, 1) if k % 3 == 0 else (0,)        # every third packet goes on both links
+        msg = mav.heartbeat_encode(mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0)
+        for link in links:
+            for m in rx[link].parse_buffer(seq.pack(mav, msg, link)) or []:
+                got[link].append(m.get_seq())
+    assert got[0] == [k % 256 for k in range(300)]     # no gap on link 0: 0 % loss
+    assert got[1] == [k % 256 for k in range(100)]     # link 1 counts only its own packets

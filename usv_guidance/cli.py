@@ -64,6 +64,8 @@ def create_parser() -> argparse.ArgumentParser:
     run.add_argument("--config", type=Path, metavar="FILE.toml", help="daemon and planner parameters")
     run.add_argument("--rate-hz", type=float, help="control rate (default 2)")
     run.add_argument("--safe-distance-m", type=float, help="the safe distance m (default 50)")
+    run.add_argument("--system-id", type=int, help="the vehicle's MAVLink system id (its SYSID_THISMAV, default 1): "
+                     "the daemon speaks as it from the first packet and serves only that autopilot")
     run.add_argument("--arm", action="store_true", default=None, help="arm the boat and select GUIDED once, at start; an operator's later mode change or "
                           "disarm is obeyed (the daemon stands by until GUIDED is selected again)")
     run.add_argument("--ais", action="append", default=[], metavar="SOURCE",
@@ -201,7 +203,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ConfigError("at most two links: a primary and a backup", field="--connect")
     endpoints = [parse_endpoint(u, args.baud) for u in args.connect]
     config = load_config(args.config, rate_hz=args.rate_hz, safe_distance_m=args.safe_distance_m, arm=args.arm,
-                         fence_margin_m=args.fence_margin_m)
+                         fence_margin_m=args.fence_margin_m, system_id=args.system_id)
     mission = mission_from_file(args.mission, config) if args.mission is not None else None
     from usv_guidance.daemon.ais_sources import open_ais_source, parse_ais_source
 

@@ -73,11 +73,15 @@ class DaemonConfig:
     track_timeout_s: float = 60.0
     planner: str = "lsda-apf"
     fence_margin_m: float | None = None  # water kept from mission fences; default: the safe distance
+    system_id: int = 1                  # the vehicle's MAVLink system id (its SYSID_THISMAV): ours from the
+                                        # first packet, and the only autopilot we serve
 
     def __post_init__(self) -> None:
         if not (self.safe_distance_m > 0 and self.rate_hz > 0 and self.cruise_speed_mps > 0
                 and self.failsafe_s > 0 and self.failover_s > 0):
             raise ValueError("safe distance, rate, cruise speed and timeouts must be positive")
+        if not (isinstance(self.system_id, int) and 1 <= self.system_id <= 255):
+            raise ValueError(f"system_id must be an integer 1..255, not {self.system_id!r}")
 
 
 @dataclass(frozen=True)
@@ -109,7 +113,8 @@ def _encounter_text(ev) -> str:
 class GuidanceDaemon:
     def __init__(self, config: DaemonConfig | None = None, n_links: int = 1, mission: MissionSpec | None = None):
         self.config = config or DaemonConfig()
-        self.mav = encoder(255, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
+        # a companion shares its vehicle's system id, from the first packet it sends
+        self.mav = encoder(self.config.system_id, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
         self.clock = AutopilotClock()
         self.links = LinkHealth(n_links, self.config.failover_s)
         self.counters: Counter = Counter()
@@ -154,14 +159,22 @@ class GuidanceDaemon:
         if kind == "BAD_DATA":
             self.counters["bad-data"] += 1
             return
+        if kind == "PING":
+            self._answer_ping(msg)
+            return
         if kind == "HEARTBEAT":
             beat = inbound.autopilot_beat(msg)
             if beat is None:
                 return
+            if beat.system != self.config.system_id:   # another vehicle's autopilot: not ours to steer
+                if not self.counters["heartbeat-other-system"]:
+                    log.warning("ignoring the autopilot of system %d: this daemon serves system %d (system_id)",
+                                beat.system, self.config.system_id)
+                self.counters["heartbeat-other-system"] += 1
+                return
             if self.autopilot is None:
                 log.info("autopilot found: system %d component %d (MAV_TYPE %d) on link %d",
                          beat.system, beat.component, beat.vehicle_type, link)
-                self.mav.srcSystem = beat.system  # a companion shares its vehicle's system id
             elif (beat.system, beat.component) != (self.autopilot.system, self.autopilot.component):
                 self.counters["heartbeat-other-system"] += 1
                 return
@@ -197,6 +210,17 @@ class GuidanceDaemon:
             log.info("command %d: result %d", msg.command, msg.result)
         elif kind == "STATUSTEXT":
             log.info("autopilot says: %s", msg.text)
+
+    def _answer_ping(self, msg) -> None:
+        """MAVLink's ping protocol: a request (target 0/0, or us) is answered to its sender with
+        its own time and sequence; answers to others' pings are not ours."""
+        ours = (msg.target_system, msg.target_component) in ((0, 0), (self.mav.srcSystem, 0),
+                                                              (self.mav.srcSystem, self.mav.srcComponent))
+        if not ours or (msg.get_srcSystem(), msg.get_srcComponent()) == (self.mav.srcSystem, self.mav.srcComponent):
+            return
+        self.counters["PING:answered"] += 1
+        self._outbox.append((None, self.mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(),
+                                                        msg.get_srcComponent())))
 
     def on_ais_line(self, line, wall_s: float) -> None:
         """One NMEA line from an AIS receiver (``!AIVDM``): same tracker as AIS_VESSEL, keyed by MMSI."""

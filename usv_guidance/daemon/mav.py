@@ -37,4 +37,22 @@ def pack(mav: "mavlink.MAVLink", msg) -> bytes:
     return msg.pack(mav)
 
 
-__all__ = ["mavutil", "mavlink", "encoder", "pack"]
+class LinkSequencer:
+    """Per-link MAVLink sequence numbers.
+
+    A receiver counts lost packets from the gaps in the sequence numbers of each sender;
+    pymavlink's ``msg.pack(mav)`` alone leaves them all 0 (a ground station then reports
+    ~99.6 % loss). Each link counts 0..255 on its own, as ArduPilot does per channel, so a
+    packet broadcast on two links is numbered for each."""
+
+    def __init__(self, n_links: int) -> None:
+        self.seq = [0] * n_links
+
+    def pack(self, mav: "mavlink.MAVLink", msg, link: int) -> bytes:
+        mav.seq = self.seq[link]
+        data = msg.pack(mav)
+        self.seq[link] = (self.seq[link] + 1) % 256
+        return data
+
+
+__all__ = ["mavutil", "mavlink", "encoder", "pack", "LinkSequencer"]

@@ -10,6 +10,7 @@ import time
 
 from usv_guidance.daemon.core import GuidanceDaemon
 from usv_guidance.daemon.endpoints import Endpoint
+from usv_guidance.daemon.mav import LinkSequencer
 from usv_guidance.daemon.transport import open_transport
 
 log = logging.getLogger("usv_guidance.daemon")
@@ -18,6 +19,7 @@ log = logging.getLogger("usv_guidance.daemon")
 def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Event | None = None,
         max_wall_s: float | None = None, ais_sources=()) -> int:
     transports = [open_transport(ep) for ep in endpoints]
+    sequencer = LinkSequencer(len(transports))
     log.info("listening on %s", ", ".join(str(ep) for ep in endpoints))
     stop = stop or threading.Event()
     t0 = time.monotonic()
@@ -55,7 +57,7 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                 log.warning("slow step: %.0f ms (mode %s)", took * 1000, daemon.last_mode)
             for i, msg in outgoing:
                 try:
-                    data = msg.pack(daemon.mav)
+                    data = sequencer.pack(daemon.mav, msg, i)
                 except Exception:
                     daemon.counters["pack-error"] += 1
                     continue
