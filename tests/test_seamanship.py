@@ -260,3 +260,20 @@ def test_random_1_0202_a_give_way_duty_and_a_stand_on_course_do_not_alternate():
     # at most one alteration and return while she is near the ship she gave way to (there were 6)
     assert course_reversals(near, t_m) <= 1
     assert all(v.compliant for v in judge_run(r.to_json(), scn)["OWN"])
+
+
+@pytest.mark.parametrize("index,vessel", [(473, "T3"), (965, "T1")])
+def test_usv_stand_on_vessels_in_dense_traffic_reach_their_goals(index, vessel):
+    """Two cooperating vessels at usv scale that stand on for several ships at once.
+    random-1-0473 T3 stood on for a slow ship on her port quarter that never gave way and
+    sailed on 100 m past her goal: a stand-on course that has passed abeam of the waypoint
+    is no longer kept (she has arrived). random-1-0965 T1, already acting under Rule 17 for
+    three converging ships, was bound to the heading she swept through when a fourth meeting
+    began, and ran north with them until her time was up: an action Rule 17 allows for one
+    meeting is allowed for all."""
+    spec = random_scenarios(index + 1, seed=1, obstacles=True, scale=SCALES["usv"])[index]
+    scn = parse_scenario(spec, source=spec["name"])
+    r = simulate(scn)
+    run = r.vessel(vessel)
+    assert run.arrived and r.collisions == 0
+    assert run.min_separation_m >= scn.safe_distance_m

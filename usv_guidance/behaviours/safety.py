@@ -41,9 +41,8 @@ W_GROUND = 200.0
 def risk_weights(s: Situation) -> np.ndarray:
     """[C, N] weight of each target's risk for each candidate."""
     w = np.ones((len(s.cand.headings_deg), len(s.targets)))
-    bound = not s.giving_way()    # a vessel giving way to a third keeps no course for anyone
     for enc, _, i in s.encounters:
-        if enc.stand_on and enc.action is Action.KEEP and bound:
+        if s.bound_to_keep(enc):   # not while giving way to a third, nor past her waypoint
             w[keeps(s, enc), i] = 0.0
         elif enc.action is Action.RULE17_MUST:
             w[:, i] = 2.0

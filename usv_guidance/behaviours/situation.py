@@ -72,6 +72,32 @@ class Situation:
                 return True
         return False
 
+    def bound_to_keep(self, enc: Encounter) -> bool:
+        """Rule 17(a)(i) holds her to the course and speed of ``enc``'s start: a stand-on
+        meeting still at "keep", no give-way duty in the way (``giving_way``), no other
+        stand-on meeting that already lets her act (``acting_for_another``), and that course
+        still leads toward her waypoint. Once it has passed abeam of the waypoint she has
+        arrived, in the ordinary practice of seamen (Rule 2): she slows and turns for her
+        berth, and does not stand on past it."""
+        return (enc.stand_on and enc.action is Action.KEEP and not self.past_goal(enc.ref_heading_deg)
+                and not self.acting_for_another() and not self.giving_way())
+
+    def acting_for_another(self) -> bool:
+        """Rule 17(a)(ii) or (b) already lets her act for some stand-on meeting: an action
+        allowed for one is allowed for all (one course cannot be kept for one ship and
+        changed for another; the judge holds the same)."""
+        return any(enc.stand_on and enc.action in (Action.RULE17_MAY, Action.RULE17_MUST)
+                   for enc, _, _ in self.encounters)
+
+    def past_goal(self, heading_deg: float) -> bool:
+        """The course ``heading_deg`` from here no longer approaches the waypoint: it lies
+        abeam or abaft."""
+        if self.goal_m is None:
+            return False
+        rad = np.radians(heading_deg)
+        de, dn = self.goal_m[0] - self.own.east_m, self.goal_m[1] - self.own.north_m
+        return float(de * np.sin(rad) + dn * np.cos(rad)) <= 0.0
+
     def keeps(self, enc: Encounter) -> np.ndarray:
         """True for the candidates that hold the course and speed of ``enc``'s start (Rule 17(a)(i))."""
         on_course = np.abs(self.alteration_deg(enc)) <= KEEP_COURSE_DEG

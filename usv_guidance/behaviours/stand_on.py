@@ -5,7 +5,8 @@
   give-way vessel is expected to remove (that risk is not counted: ``safety``). Not while
   the own ship is keeping out of the way of a third vessel (``Situation.giving_way``): one
   course cannot be kept for one ship and changed for another, and the give-way duty comes
-  first; the own ship then acts as under (a)(ii).
+  first; the own ship then acts as under (a)(ii). Nor once that course has passed abeam of
+  her waypoint: she has arrived, and slows and turns for it (``Situation.bound_to_keep``).
 * (a)(ii) once the give-way vessel is plainly not acting, the own ship may act, but not by
   a course to port for a vessel on her own port side (Rule 17(c)): ``W_PORT``.
 * (b) once collision cannot be avoided by the give-way vessel alone, the own ship must act
@@ -32,8 +33,10 @@ def keeps(s: Situation, enc: Encounter) -> np.ndarray:
 
 
 def cost(s: Situation, enc: Encounter, index: int) -> np.ndarray:
-    if enc.action is Action.KEEP and not s.giving_way():
+    if s.bound_to_keep(enc):
         return W_KEEP * ~keeps(s, enc)
+    if enc.action is Action.KEEP and s.past_goal(enc.ref_heading_deg):
+        return np.zeros(len(s.cand.headings_deg))    # arrived: no course left to keep
     if not s.target_on_port_side(index):
         return np.zeros(len(s.cand.headings_deg))
     weight = W_PORT if enc.action is Action.RULE17_MAY else W_PORT_MUST
