@@ -143,10 +143,15 @@ class Autopilot:
         target = getattr(msg, "target_system", None)
         if target not in (None, 0, self.sysid):
             return out
+        # addressed to another component of this vehicle (a camera, the companion): not ours
+        if getattr(msg, "target_component", 0) not in (0, self.compid):
+            return out
         if kind in ("COMMAND_LONG", "COMMAND_INT"):
             out.append((link, self._command(msg, link, t_s)))
-        elif kind == "SET_MODE":
-            self.set_mode(int(msg.custom_mode))
+        elif kind == "SET_MODE":   # acknowledged as Rover does: COMMAND_ACK for message id 11
+            ok = self.set_mode(int(msg.custom_mode)) and bool(msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
+            out.append((link, self._ack(mavlink.MAVLINK_MSG_ID_SET_MODE,
+                                        mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED)))
         elif kind in ("SET_POSITION_TARGET_GLOBAL_INT", "SET_POSITION_TARGET_LOCAL_NED"):
             self._position_target(msg, t_s)
         elif kind == "SET_ATTITUDE_TARGET":

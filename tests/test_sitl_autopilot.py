@@ -147,3 +147,16 @@ def test_statustext_from_a_companion_is_routed_on(ap):
     out = ap.handle(wire(comp.statustext_encode(6, b"head-on with 257000001: alter to starboard"), comp), 0, 1.0)
     assert [(link, m.get_type()) for link, m in out] == [(None, "STATUSTEXT")]
     assert ap.received_texts[-1][2] == "head-on with 257000001: alter to starboard"
+
+
+def test_set_mode_is_acknowledged_and_commands_for_other_components_are_not_executed(ap):
+    out = send(ap, GCS.set_mode_encode(1, A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_GUIDED))
+    acks = [m for m in out if m.get_type() == "COMMAND_ACK"]
+    assert ap.mode == MODE_GUIDED and [(a.command, a.result) for a in acks] == [(A.MAVLINK_MSG_ID_SET_MODE,
+                                                                                  A.MAV_RESULT_ACCEPTED)]
+    out = send(ap, GCS.set_mode_encode(1, A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 99))
+    assert [m.result for m in out if m.get_type() == "COMMAND_ACK"] == [A.MAV_RESULT_DENIED]
+    # an arm command for the camera (component 100) is neither executed nor answered by the autopilot
+    out = send(ap, GCS.command_long_encode(1, A.MAV_COMP_ID_CAMERA, A.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
+    assert not ap.armed and not [m for m in out if m.get_type() == "COMMAND_ACK"]
+    assert command(ap, A.MAV_CMD_COMPONENT_ARM_DISARM, 1)[0] == A.MAV_RESULT_ACCEPTED and ap.armed
