@@ -130,6 +130,13 @@ class Autopilot:
                 self.guided_timed_out = False
         return True
 
+    def _mission_current(self):
+        """MISSION_CURRENT as Rover sends it: the total excludes home (item 0), with the state."""
+        total = max(len(self.mission) - 1, 0)
+        state = (mavlink.MISSION_STATE_NO_MISSION if total == 0 else
+                 mavlink.MISSION_STATE_ACTIVE if self.mode == MODE_AUTO else mavlink.MISSION_STATE_NOT_STARTED)
+        return self.mav.mission_current_encode(self.current_seq, total, state)
+
     def _ack(self, command: int, result: int):
         return self.mav.command_ack_encode(command, result)
 
@@ -306,7 +313,7 @@ class Autopilot:
             return [self.mav.mission_request_int_encode(src_sys, src_comp, nxt, mtype)]
         if kind == "MISSION_SET_CURRENT" and 0 <= msg.seq < len(self.mission):
             self.current_seq = int(msg.seq)
-            return [self.mav.mission_current_encode(self.current_seq)]
+            return [self._mission_current()]
         return []
 
     def poll_upload(self, t_s: float) -> list:
@@ -410,5 +417,5 @@ class Autopilot:
             return mav.home_position_encode(int(round(hl * 1e7)), int(round(hn * 1e7)), 0, 0.0, 0.0, 0.0,
                                             [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(t_s * 1e6))
         if name == "MISSION_CURRENT":
-            return mav.mission_current_encode(self.current_seq)
+            return self._mission_current()
         raise KeyError(name)

@@ -160,3 +160,9 @@ def test_set_mode_is_acknowledged_and_commands_for_other_components_are_not_exec
     out = send(ap, GCS.command_long_encode(1, A.MAV_COMP_ID_CAMERA, A.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
     assert not ap.armed and not [m for m in out if m.get_type() == "COMMAND_ACK"]
     assert command(ap, A.MAV_CMD_COMPONENT_ARM_DISARM, 1)[0] == A.MAV_RESULT_ACCEPTED and ap.armed
+
+
+def test_mission_current_reports_the_total_without_home(ap):
+    mc = ap._stream("MISSION_CURRENT", 0.0)
+    # home, DO_CHANGE_SPEED and 2 waypoints: items 1..3
+    assert (mc.seq, mc.total, mc.mission_state) == (1, 3, A.MISSION_STATE_NOT_STARTED)
