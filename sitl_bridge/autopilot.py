@@ -17,9 +17,13 @@ Behaviour, as ArduPilot Rover 4.x shows it to a ground station or a companion:
   DO_CHANGE_SPEED, MISSION_START, SET_MESSAGE_INTERVAL, REQUEST_MESSAGE;
 * GUIDED: SET_POSITION_TARGET_GLOBAL_INT / _LOCAL_NED with velocity + yaw
   (0x09E7) or velocity only, and SET_ATTITUDE_TARGET (yaw, thrust as a fraction
-  of cruise speed); with no fresh setpoint for 3 s the boat stops and says why;
-* AUTO sails the mission's NAV_WAYPOINTs at the cruise speed (WP_SPEED), each
-  reached within its acceptance radius (param2, default 2 m), then holds;
+  of cruise speed); with no fresh setpoint for GUID_TIMEOUT (3 s) the boat stops
+  and says why;
+* AUTO sails the mission's NAV_WAYPOINTs at DO_CHANGE_SPEED's speed, else WP_SPEED,
+  else CRUISE_SPEED, each reached within its acceptance radius (param2, else
+  WP_RADIUS), then holds;
+* the parameter protocol (``sitl_bridge.params``): PARAM_REQUEST_LIST, _READ and
+  PARAM_SET over a Rover-like table the boat uses (speeds, radius, timeout, limits);
 * HOLD, MANUAL and disarmed: the boat stops.
 """
 
@@ -32,9 +36,8 @@ from usv_guidance.daemon.mav import MODE_AUTO, MODE_GUIDED, MODE_HOLD, MODE_NAME
 from usv_guidance.geo import LocalFrame
 from usv_guidance.geometry import bearing_deg, wrap_deg_360
 from usv_guidance.kinematics import KinematicState, VesselLimits, step
+from sitl_bridge.params import ParamTable, rover_table
 
-GUIDED_TIMEOUT_S = 3.0
-DEFAULT_ACCEPT_RADIUS_M = 2.0
 MISSION_RETRY_S = 1.5
 
 #: default stream intervals (s), by message name
@@ -75,13 +78,16 @@ class Item:
 
 class Autopilot:
     def __init__(self, frame: LocalFrame, start_m: tuple[float, float], heading_deg: float, cruise_speed_mps: float,
-                 limits: VesselLimits, mav, *, route_m=(), system_id: int = 1, component_id: int = 1) -> None:
+                 limits: VesselLimits, mav, *, route_m=(), system_id: int = 1, component_id: int = 1,
+                 params: ParamTable | None = None) -> None:
         self.frame = frame
         self.mav = mav
         self.sysid, self.compid = system_id, component_id
-        self.limits = limits
+        # the parameter table (sitl_bridge.params); the scenario's boat gives the defaults
+        self.params = params or ParamTable(rover_table(cruise_speed_mps, limits.max_turn_rate_deg_s,
+                                                       limits.max_accel_mps2, system_id))
+        self._speed_override: float | None = None   # DO_CHANGE_SPEED, until the next
         self.state = KinematicState(start_m[0], start_m[1], heading_deg, 0.0)
-        self.cruise_speed_mps = cruise_speed_mps
         self.armed = False
         self.mode = MODE_HOLD
         self.home_deg = frame.enu2geodetic(*start_m)
@@ -108,6 +114,22 @@ class Autopilot:
         self.setpoints = 0
         self._pending: list = []
         self._t_s = 0.0
+
+    # --- parameters the boat uses ----------------------------------------------------
+    @property
+    def limits(self) -> VesselLimits:
+        return VesselLimits(self.params["ATC_STR_RAT_MAX"], self.params["ATC_ACCEL_MAX"])
+
+    @property
+    def cruise_speed_mps(self) -> float:
+        """AUTO speed: the last DO_CHANGE_SPEED, else WP_SPEED, else CRUISE_SPEED (as Rover)."""
+        if self._speed_override is not None:
+            return self._speed_override
+        return self.params["WP_SPEED"] or self.params["CRUISE_SPEED"]
+
+    @cruise_speed_mps.setter
+    def cruise_speed_mps(self, value: float) -> None:
+        self._speed_override = float(value)
 
     # --- helpers ----------------------------------------------------------------
     def _home_item(self) -> Item:
@@ -163,6 +185,8 @@ class Autopilot:
             self._position_target(msg, t_s)
         elif kind == "SET_ATTITUDE_TARGET":
             self._attitude_target(msg, t_s)
+        elif kind.startswith("PARAM_"):
+            out.extend((link, m) for m in self.params.handle(self.mav, msg))
         elif kind.startswith("MISSION_"):
             out.extend((link, m) for m in self._mission(msg, link, t_s))
         elif kind == "STATUSTEXT":
@@ -336,11 +360,12 @@ class Autopilot:
         heading, speed = self.state.heading_deg, 0.0
         if self.armed and self.mode == MODE_GUIDED:
             cmd = self.guided_cmd
-            if cmd is not None and t_s - cmd[2] <= GUIDED_TIMEOUT_S:
+            timeout = self.params["GUID_TIMEOUT"]
+            if cmd is not None and t_s - cmd[2] <= timeout:
                 heading, speed = cmd[0], cmd[1]
             elif cmd is not None and not self.guided_timed_out:
                 self.guided_timed_out = True
-                self.say(f"guided: no setpoint for {GUIDED_TIMEOUT_S:.0f} s: stopping", mavlink.MAV_SEVERITY_WARNING)
+                self.say(f"guided: no setpoint for {timeout:g} s: stopping", mavlink.MAV_SEVERITY_WARNING)
         elif self.armed and self.mode == MODE_AUTO:
             heading, speed = self._auto()
         self.state = step(self.state, heading, speed, dt_s, self.limits)
@@ -360,7 +385,7 @@ class Autopilot:
                 self.current_seq += 1  # nothing else means anything to this boat
                 continue
             e, n = self.frame.geodetic2enu(it.x / 1e7, it.y / 1e7)
-            radius = it.param2 if it.param2 > 0 else DEFAULT_ACCEPT_RADIUS_M
+            radius = it.param2 if it.param2 > 0 else self.params["WP_RADIUS"]
             d = math.hypot(e - self.state.east_m, n - self.state.north_m)
             if d <= radius:
                 self.reached.append((self._t_s, it.seq))

@@ -32,6 +32,7 @@ from usv_guidance.kinematics import VesselLimits
 from usv_guidance.messages import Target
 from usv_guidance.scenario import load_scenario
 from sitl_bridge.autopilot import Autopilot
+from sitl_bridge.params import ParamTable, rover_table
 from sitl_bridge.traffic import Traffic
 
 log = logging.getLogger("sitl_bridge")
@@ -41,7 +42,8 @@ PHYSICS_DT_S = 0.1
 class Sitl:
     """The whole simulated world: the boat's autopilot and the traffic, in simulated time."""
 
-    def __init__(self, scenario_path: str | Path, seed: int = 0, position_noise_m: float = 3.0) -> None:
+    def __init__(self, scenario_path: str | Path, seed: int = 0, position_noise_m: float = 3.0,
+                 params_path: Path | None = None) -> None:
         scn = load_scenario(scenario_path)
         boats = [v for v in scn.vessels if v.guidance == "mavlink"]
         if len(boats) != 1:
@@ -58,10 +60,14 @@ class Sitl:
         self.boat_spec = boats[0]
         self.frame = LocalFrame(*scn.grid.geo_origin)
         self.grid = scn.grid.build()
-        self.mav = encoder(1, 1)
         b = self.boat_spec
+        # the parameters: the scenario's boat gives the defaults, a --params file what was saved
+        params = ParamTable(rover_table(b.speed_mps, b.max_turn_rate_deg_s, b.max_accel_mps2), params_path)
+        sysid = int(params["SYSID_THISMAV"])
+        self.mav = encoder(sysid, 1)
         self.autopilot = Autopilot(self.frame, b.start_m, b.heading_deg, b.speed_mps,
-                                   VesselLimits(b.max_turn_rate_deg_s, b.max_accel_mps2), self.mav, route_m=b.route_m)
+                                   VesselLimits(b.max_turn_rate_deg_s, b.max_accel_mps2), self.mav, route_m=b.route_m,
+                                   system_id=sysid, params=params)
         self.traffic = Traffic(scn, self.grid, np.random.default_rng(seed), self.frame, position_noise_m)
         self.t_s = 0.0
         self.send_ais_vessel = True
@@ -128,6 +134,8 @@ def create_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-ais-vessel", action="store_true", help="do not send traffic as MAVLink AIS_VESSEL")
     p.add_argument("--max-time-s", type=float, default=None, help="stop after this much simulated time")
     p.add_argument("--record", type=Path, metavar="FILE.json", help="write true tracks and events when stopping")
+    p.add_argument("--params", type=Path, metavar="FILE.parm",
+                   help="parameter file (NAME VALUE lines): loaded at start if it exists, saved on every PARAM_SET")
     p.add_argument("-v", "--verbose", action="count", default=0)
     return p
 
@@ -139,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if not args.speedup > 0:
             raise UsvGuidanceError("--speedup must be positive")
-        sitl = Sitl(args.scenario, args.seed, args.ais_noise_m)
+        sitl = Sitl(args.scenario, args.seed, args.ais_noise_m, args.params)
         endpoints = [parse_endpoint(u) for u in args.out]
         nmea_targets = []
         for url in args.ais_nmea:
