@@ -39,6 +39,7 @@ from usv_guidance.kinematics import KinematicState, VesselLimits, step
 from sitl_bridge.params import ParamTable, rover_table
 
 MISSION_RETRY_S = 1.5
+FTP_ACK, FTP_NAK, FTP_ERR_UNKNOWN_COMMAND = 128, 129, 7   # MAVFTP opcodes and error code
 
 #: default stream intervals (s), by message name
 DEFAULT_INTERVALS = {
@@ -152,6 +153,19 @@ class Autopilot:
                 self.guided_timed_out = False
         return True
 
+    def _ftp_nak(self, msg) -> list:
+        """MAVFTP is not served: every request gets a NAK "unknown command" at once, so a ground
+        station that tries it first (MAVProxy fetches parameters over FTP) falls back to the
+        parameter protocol without waiting for its timeouts."""
+        p = bytes(msg.payload)
+        if len(p) < 12 or p[3] in (FTP_ACK, FTP_NAK):
+            return []
+        seq = (int.from_bytes(p[0:2], "little") + 1) % 65536
+        reply = (seq.to_bytes(2, "little") + bytes([p[2], FTP_NAK, 1, p[3], 0, 0]) + bytes(4)
+                 + bytes([FTP_ERR_UNKNOWN_COMMAND]))
+        return [self.mav.file_transfer_protocol_encode(0, msg.get_srcSystem(), msg.get_srcComponent(),
+                                                       list(reply.ljust(251, b"\0")))]
+
     def _mission_current(self):
         """MISSION_CURRENT as Rover sends it: the total excludes home (item 0), with the state."""
         total = max(len(self.mission) - 1, 0)
@@ -185,6 +199,8 @@ class Autopilot:
             self._position_target(msg, t_s)
         elif kind == "SET_ATTITUDE_TARGET":
             self._attitude_target(msg, t_s)
+        elif kind == "FILE_TRANSFER_PROTOCOL":
+            out.extend((link, m) for m in self._ftp_nak(msg))
         elif kind.startswith("PARAM_"):
             out.extend((link, m) for m in self.params.handle(self.mav, msg))
         elif kind.startswith("MISSION_"):
@@ -436,7 +452,12 @@ class Autopilot:
                                           int(round(s.speed_mps * 100)), int(round(s.heading_deg * 100)) % 36000, 14)
         if name == "SYS_STATUS":
             sensors = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
-            return mav.sys_status_encode(sensors, sensors, sensors, 100, 12600, -1, 90, 0, 0, 0, 0, 0, 0)
+            # the geofence as ArduPilot reports it: present and enabled with FENCE_ENABLE, and
+            # healthy while not breached (this SITL keeps no fence, so never breached); a
+            # missing health bit is what MAVProxy announces as "fence breach"
+            fence = mavlink.MAV_SYS_STATUS_GEOFENCE if self.params["FENCE_ENABLE"] else 0
+            return mav.sys_status_encode(sensors | fence, sensors | fence, sensors | mavlink.MAV_SYS_STATUS_GEOFENCE,
+                                         100, 12600, -1, 90, 0, 0, 0, 0, 0, 0)
         if name == "HOME_POSITION":
             hl, hn = self.home_deg
             return mav.home_position_encode(int(round(hl * 1e7)), int(round(hn * 1e7)), 0, 0.0, 0.0, 0.0,

@@ -166,3 +166,25 @@ def test_mission_current_reports_the_total_without_home(ap):
     mc = ap._stream("MISSION_CURRENT", 0.0)
     # home, DO_CHANGE_SPEED and 2 waypoints: items 1..3
     assert (mc.seq, mc.total, mc.mission_state) == (1, 3, A.MISSION_STATE_NOT_STARTED)
+
+
+def test_sys_status_reports_no_fence_breach(ap):
+    """MAVProxy says "fence breach" when the geofence health bit is missing: it never is, as
+    this SITL keeps no fence; FENCE_ENABLE makes the fence present and enabled."""
+    st = ap._stream("SYS_STATUS", 0.0)
+    assert st.onboard_control_sensors_health & A.MAV_SYS_STATUS_GEOFENCE
+    assert not st.onboard_control_sensors_enabled & A.MAV_SYS_STATUS_GEOFENCE
+    ap.params.set("FENCE_ENABLE", 1)
+    st = ap._stream("SYS_STATUS", 0.0)
+    assert st.onboard_control_sensors_enabled & st.onboard_control_sensors_health & A.MAV_SYS_STATUS_GEOFENCE
+
+
+def test_mavftp_is_refused_at_once_so_a_ground_station_falls_back(ap):
+    # MAVProxy's first parameter fetch: OpenFileRO (opcode 4) of @PARAM/param.pck, sequence 7
+    req = (7).to_bytes(2, "little") + bytes([3, 4, 16, 0, 0, 0]) + bytes(4) + b"@PARAM/param.pck"
+    out = send(ap, GCS.file_transfer_protocol_encode(0, 1, 1, list(req.ljust(251, b"\0"))))
+    (nak,) = [m for m in out if m.get_type() == "FILE_TRANSFER_PROTOCOL"]
+    p = bytes(nak.payload)
+    assert int.from_bytes(p[0:2], "little") == 8 and p[2] == 3            # next sequence, same session
+    assert (p[3], p[4], p[5], p[12]) == (129, 1, 4, 7)                     # NAK of OpenFileRO: unknown command
+    assert (nak.target_system, nak.target_component) == (255, 190)
