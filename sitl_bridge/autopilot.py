@@ -113,6 +113,7 @@ class Autopilot:
         self.mode_log: list[tuple[float, str]] = []
         self.reached: list[tuple[float, int]] = []
         self.setpoints = 0
+        self.setpoint_times_s: list[float] = []          # when each guided setpoint arrived
         self._pending: list = []
         self._t_s = 0.0
 
@@ -301,6 +302,7 @@ class Autopilot:
     def _guided(self, heading_deg: float, speed_mps: float, t_s: float) -> None:
         self.guided_cmd = (heading_deg, speed_mps, t_s)
         self.setpoints += 1
+        self.setpoint_times_s.append(round(t_s, 3))
         if self.guided_timed_out:
             self.guided_timed_out = False
             self.say("guided: setpoints back")

@@ -116,7 +116,8 @@ class Sitl:
                 "safe_distance_m": scn.safe_distance_m, "t_end_s": round(self.t_s, 3),
                 "mission": [[it.seq, it.command, it.x / 1e7, it.y / 1e7] for it in ap.mission],
                 "reached": ap.reached, "modes": ap.mode_log, "autopilot_said": ap.statustexts,
-                "received_texts": ap.received_texts, "guided_setpoints": ap.setpoints, "vessels": vessels}
+                "received_texts": ap.received_texts, "guided_setpoints": ap.setpoints, "guided_setpoint_times_s": ap.setpoint_times_s,
+                "armed": ap.armed, "vessels": vessels}
 
 
 def create_parser() -> argparse.ArgumentParser:

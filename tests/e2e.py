@@ -126,3 +126,60 @@ class Gcs:
 
 def set_position_stream(gcs: Gcs, on: bool) -> None:
     gcs.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0 if on else -1)
+
+
+class MavProxy:
+    """MAVProxy (the ArduPilot ground station) driven as an operator would type into it."""
+
+    def __init__(self, master_port: int, log: Path) -> None:
+        import re
+        import shutil
+        import threading
+
+        self._re = re
+        exe = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent)) or shutil.which("mavproxy.py")
+        if exe is None:
+            raise RuntimeError("mavproxy.py is not installed (pip install -e '.[test]')")
+        self.log_path = log
+        self.p = subprocess.Popen([sys.executable, exe, f"--master=udpin:127.0.0.1:{master_port}", "--nowait",
+                                   "--state-basedir", str(log.parent)],
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                  cwd=log.parent, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+        self.text = ""
+        self._lock = threading.Lock()
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        for line in self.p.stdout:
+            with self._lock:
+                self.text += line
+
+    def cmd(self, line: str) -> int:
+        """Type a command; returns the output position before it (for ``expect``)."""
+        with self._lock:
+            mark = len(self.text)
+        self.p.stdin.write(line + "\n")
+        self.p.stdin.flush()
+        return mark
+
+    def expect(self, pattern: str, timeout_s: float, since: int = 0):
+        """The first match of ``pattern`` in the output after ``since``, waiting up to ``timeout_s``."""
+        end = time.monotonic() + timeout_s
+        while True:
+            with self._lock:
+                found = self._re.search(pattern, self.text[since:])
+            if found or time.monotonic() > end:
+                return found
+            time.sleep(0.05)
+
+    def stop(self) -> None:
+        if self.p.poll() is None:
+            try:
+                self.cmd("exit")
+                self.p.wait(timeout=5)
+            except (OSError, subprocess.TimeoutExpired):
+                self.p.kill()
+                self.p.wait()
+        log = self.log_path
+        log.write_text(self.text)
