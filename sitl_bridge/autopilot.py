@@ -44,13 +44,18 @@ FTP_ACK, FTP_NAK, FTP_ERR_UNKNOWN_COMMAND = 128, 129, 7   # MAVFTP opcodes and e
 #: default stream intervals (s), by message name
 DEFAULT_INTERVALS = {
     "HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "GPS_RAW_INT": 1.0, "GLOBAL_POSITION_INT": 0.2, "ATTITUDE": 0.25,
-    "VFR_HUD": 0.5, "HOME_POSITION": 5.0, "MISSION_CURRENT": 1.0,
+    "VFR_HUD": 0.5, "HOME_POSITION": 5.0, "MISSION_CURRENT": 1.0, "NAV_CONTROLLER_OUTPUT": 0.5,
+    "BATTERY_STATUS": 1.0, "SYSTEM_TIME": 1.0, "EKF_STATUS_REPORT": 1.0, "POSITION_TARGET_GLOBAL_INT": 0.5,
 }
-STREAM_IDS = {
-    mavlink.MAVLINK_MSG_ID_HEARTBEAT: "HEARTBEAT", mavlink.MAVLINK_MSG_ID_SYS_STATUS: "SYS_STATUS",
-    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: "GPS_RAW_INT", mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: "GLOBAL_POSITION_INT",
-    mavlink.MAVLINK_MSG_ID_ATTITUDE: "ATTITUDE", mavlink.MAVLINK_MSG_ID_VFR_HUD: "VFR_HUD",
-    mavlink.MAVLINK_MSG_ID_HOME_POSITION: "HOME_POSITION", mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: "MISSION_CURRENT",
+STREAM_IDS = {getattr(mavlink, f"MAVLINK_MSG_ID_{name}"): name for name in DEFAULT_INTERVALS}
+#: REQUEST_DATA_STREAM's groups, as ArduPilot maps its SRn_ parameters
+DATA_STREAMS = {
+    mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "GPS_RAW_INT", "MISSION_CURRENT", "NAV_CONTROLLER_OUTPUT",
+                                              "POSITION_TARGET_GLOBAL_INT"),
+    mavlink.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT",),
+    mavlink.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
+    mavlink.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
+    mavlink.MAV_DATA_STREAM_EXTRA3: ("SYSTEM_TIME", "BATTERY_STATUS", "EKF_STATUS_REPORT"),
 }
 
 
@@ -80,7 +85,7 @@ class Item:
 class Autopilot:
     def __init__(self, frame: LocalFrame, start_m: tuple[float, float], heading_deg: float, cruise_speed_mps: float,
                  limits: VesselLimits, mav, *, route_m=(), system_id: int = 1, component_id: int = 1,
-                 params: ParamTable | None = None) -> None:
+                 params: ParamTable | None = None, epoch_unix_s: float = 0.0) -> None:
         self.frame = frame
         self.mav = mav
         self.sysid, self.compid = system_id, component_id
@@ -103,6 +108,7 @@ class Autopilot:
                                      mavlink.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0, 0.0,
                                      int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0))
         self.current_seq = 1 if len(self.mission) > 1 else 0
+        self.epoch_unix_s = epoch_unix_s   # SYSTEM_TIME's unix time at simulated 0 (0: no GPS time)
         self.intervals = dict(DEFAULT_INTERVALS)
         self.next_due = {name: 0.0 for name in self.intervals}
         self.guided_cmd: tuple[float, float, float] | None = None   # heading_deg, speed_mps, t_s
@@ -154,6 +160,16 @@ class Autopilot:
                 self.guided_timed_out = False
         return True
 
+    def _data_stream(self, msg, t_s: float) -> None:
+        """REQUEST_DATA_STREAM: a group's rate in Hz (0 or stop: off; MAV_DATA_STREAM_ALL: every group)."""
+        groups = DATA_STREAMS.values() if msg.req_stream_id == mavlink.MAV_DATA_STREAM_ALL else (
+            [DATA_STREAMS[msg.req_stream_id]] if msg.req_stream_id in DATA_STREAMS else [])
+        for group in groups:
+            for name in group:
+                on = msg.start_stop and msg.req_message_rate > 0
+                self.intervals[name] = 1.0 / msg.req_message_rate if on else math.inf
+                self.next_due[name] = t_s
+
     def _ftp_nak(self, msg) -> list:
         """MAVFTP is not served: every request gets a NAK "unknown command" at once, so a ground
         station that tries it first (MAVProxy fetches parameters over FTP) falls back to the
@@ -200,6 +216,11 @@ class Autopilot:
             self._position_target(msg, t_s)
         elif kind == "SET_ATTITUDE_TARGET":
             self._attitude_target(msg, t_s)
+        elif kind == "TIMESYNC":
+            if msg.tc1 == 0:   # a request: answered with our time, as ArduPilot does
+                out.append((link, self.mav.timesync_encode(int(t_s * 1e9), msg.ts1)))
+        elif kind == "REQUEST_DATA_STREAM":
+            self._data_stream(msg, t_s)
         elif kind == "FILE_TRANSFER_PROTOCOL":
             out.extend((link, m) for m in self._ftp_nak(msg))
         elif kind.startswith("PARAM_"):
@@ -259,6 +280,16 @@ class Autopilot:
                 self._pending.append((link, self._stream(STREAM_IDS[msg_id], t_s)))
             else:
                 return self._ack(c, A.MAV_RESULT_UNSUPPORTED)
+            return self._ack(c, A.MAV_RESULT_ACCEPTED)
+        if c == A.MAV_CMD_GET_HOME_POSITION:
+            self._pending.append((link, self._stream("HOME_POSITION", t_s)))
+            return self._ack(c, A.MAV_RESULT_ACCEPTED)
+        if c == A.MAV_CMD_DO_SET_MISSION_CURRENT:
+            seq = int(p1)
+            if not 0 < seq < len(self.mission):
+                return self._ack(c, A.MAV_RESULT_DENIED)
+            self.current_seq = seq
+            self._pending.append((None, self._mission_current()))
             return self._ack(c, A.MAV_RESULT_ACCEPTED)
         if c == A.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
             self._pending.append((link, self._autopilot_version()))
@@ -466,4 +497,38 @@ class Autopilot:
                                             [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(t_s * 1e6))
         if name == "MISSION_CURRENT":
             return self._mission_current()
+        if name == "NAV_CONTROLLER_OUTPUT":
+            nav, target, dist = self._nav_target()
+            return mav.nav_controller_output_encode(0.0, 0.0, int(round(nav)) % 360, int(round(target)) % 360,
+                                                    min(int(round(dist)), 65535), 0.0, 0.0, 0.0)
+        if name == "BATTERY_STATUS":
+            cells = [12600] + [65535] * 9
+            return mav.battery_status_encode(0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO,
+                                             32767, cells, -1, -1, -1, 90)
+        if name == "SYSTEM_TIME":
+            unix_us = int((self.epoch_unix_s + t_s) * 1e6) if self.epoch_unix_s else 0
+            return mav.system_time_encode(unix_us, ms)
+        if name == "EKF_STATUS_REPORT":
+            flags = (mavlink.EKF_ATTITUDE | mavlink.EKF_VELOCITY_HORIZ | mavlink.EKF_POS_HORIZ_REL
+                     | mavlink.EKF_POS_HORIZ_ABS | mavlink.EKF_PRED_POS_HORIZ_REL | mavlink.EKF_PRED_POS_HORIZ_ABS)
+            return mav.ekf_status_report_encode(flags, 0.05, 0.05, 0.05, 0.05, 0.0)
+        if name == "POSITION_TARGET_GLOBAL_INT":
+            heading, speed = (self.guided_cmd[0], self.guided_cmd[1]) if self.guided_cmd else (s.heading_deg, 0.0)
+            hr = math.radians(heading)
+            return mav.position_target_global_int_encode(ms, mavlink.MAV_FRAME_GLOBAL_INT, 0x09E7, lat7, lon7, 0.0,
+                                                         speed * math.cos(hr), speed * math.sin(hr), 0.0, 0.0, 0.0,
+                                                         0.0, math.atan2(math.sin(hr), math.cos(hr)), 0.0)
         raise KeyError(name)
+
+    def _nav_target(self) -> tuple[float, float, float]:
+        """(course steered, bearing to the target, distance to it) for NAV_CONTROLLER_OUTPUT."""
+        s = self.state
+        if self.mode == MODE_AUTO and 0 < self.current_seq < len(self.mission):
+            it = self.mission[self.current_seq]
+            if it.command == mavlink.MAV_CMD_NAV_WAYPOINT:
+                e, n = self.frame.geodetic2enu(it.x / 1e7, it.y / 1e7)
+                b = float(bearing_deg(e - s.east_m, n - s.north_m))
+                return b, b, math.hypot(e - s.east_m, n - s.north_m)
+        if self.mode == MODE_GUIDED and self.guided_cmd is not None:
+            return self.guided_cmd[0], self.guided_cmd[0], 0.0
+        return s.heading_deg, s.heading_deg, 0.0

@@ -67,7 +67,7 @@ class Sitl:
         self.mav = encoder(sysid, 1)
         self.autopilot = Autopilot(self.frame, b.start_m, b.heading_deg, b.speed_mps,
                                    VesselLimits(b.max_turn_rate_deg_s, b.max_accel_mps2), self.mav, route_m=b.route_m,
-                                   system_id=sysid, params=params)
+                                   system_id=sysid, params=params, epoch_unix_s=time.time())
         self.traffic = Traffic(scn, self.grid, np.random.default_rng(seed), self.frame, position_noise_m)
         self.t_s = 0.0
         self.send_ais_vessel = True

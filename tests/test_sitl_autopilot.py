@@ -188,3 +188,30 @@ def test_mavftp_is_refused_at_once_so_a_ground_station_falls_back(ap):
     assert int.from_bytes(p[0:2], "little") == 8 and p[2] == 3            # next sequence, same session
     assert (p[3], p[4], p[5], p[12]) == (129, 1, 4, 7)                     # NAK of OpenFileRO: unknown command
     assert (nak.target_system, nak.target_component) == (255, 190)
+
+
+def test_rover_default_streams_and_the_requests_ground_stations_make(ap):
+    kinds = {m.get_type() for k in range(20) for _, m in ap.telemetry(0.1 * k)}
+    assert {"NAV_CONTROLLER_OUTPUT", "BATTERY_STATUS", "SYSTEM_TIME", "EKF_STATUS_REPORT",
+            "POSITION_TARGET_GLOBAL_INT"} <= kinds
+    # TIMESYNC: a request (tc1 = 0) is answered with our time and its ts1
+    (ts,) = [m for m in send(ap, GCS.timesync_encode(0, 123456), 5.0) if m.get_type() == "TIMESYNC"]
+    assert ts.ts1 == 123456 and ts.tc1 == 5_000_000_000
+    assert not [m for m in send(ap, GCS.timesync_encode(7, 1), 5.0) if m.get_type() == "TIMESYNC"]
+    # REQUEST_DATA_STREAM: POSITION at 1 Hz, then EXTRA3 off
+    send(ap, GCS.request_data_stream_encode(1, 1, A.MAV_DATA_STREAM_POSITION, 1, 1))
+    assert ap.intervals["GLOBAL_POSITION_INT"] == 1.0
+    send(ap, GCS.request_data_stream_encode(1, 1, A.MAV_DATA_STREAM_EXTRA3, 0, 0))
+    assert math.isinf(ap.intervals["SYSTEM_TIME"]) and math.isinf(ap.intervals["BATTERY_STATUS"])
+    # GET_HOME_POSITION and REQUEST_MESSAGE(SYSTEM_TIME) are answered, not UNSUPPORTED
+    result, out = command(ap, A.MAV_CMD_GET_HOME_POSITION)
+    assert result == A.MAV_RESULT_ACCEPTED and "HOME_POSITION" in {m.get_type() for m in out}
+    result, out = command(ap, A.MAV_CMD_REQUEST_MESSAGE, A.MAVLINK_MSG_ID_SYSTEM_TIME)
+    assert result == A.MAV_RESULT_ACCEPTED and "SYSTEM_TIME" in {m.get_type() for m in out}
+
+
+def test_do_set_mission_current(ap):
+    result, out = command(ap, A.MAV_CMD_DO_SET_MISSION_CURRENT, 3)
+    assert result == A.MAV_RESULT_ACCEPTED and ap.current_seq == 3
+    assert [m.seq for m in out if m.get_type() == "MISSION_CURRENT"] == [3]
+    assert command(ap, A.MAV_CMD_DO_SET_MISSION_CURRENT, 9)[0] == A.MAV_RESULT_DENIED and ap.current_seq == 3
