@@ -8,7 +8,7 @@ is the simulated time; nothing here reads a clock or opens a socket.
 Behaviour, as ArduPilot Rover 4.x shows it to a ground station or a companion:
 
 * HEARTBEAT (MAV_TYPE_SURFACE_BOAT, MAV_AUTOPILOT_ARDUPILOTMEGA, custom modes
-  MANUAL 0, HOLD 4, AUTO 10, GUIDED 15), SYS_STATUS, GPS_RAW_INT,
+  MANUAL 0, HOLD 4, LOITER 5, AUTO 10, RTL 11, SMART_RTL 12, GUIDED 15), SYS_STATUS, GPS_RAW_INT,
   GLOBAL_POSITION_INT (5 Hz), ATTITUDE, VFR_HUD, HOME_POSITION, MISSION_CURRENT,
   MISSION_ITEM_REACHED; rates changeable by SET_MESSAGE_INTERVAL;
 * the mission protocol server (upload, download, clear, set current) for
@@ -24,6 +24,12 @@ Behaviour, as ArduPilot Rover 4.x shows it to a ground station or a companion:
   WP_RADIUS), then holds;
 * the parameter protocol (``sitl_bridge.params``): PARAM_REQUEST_LIST, _READ and
   PARAM_SET over a Rover-like table the boat uses (speeds, radius, timeout, limits);
+* GUIDED location targets: DO_REPOSITION, a guided MISSION_ITEM_INT (current = 2, as
+  MAVProxy's ``guided LAT LON ALT`` sends it) and SET_POSITION_TARGET_GLOBAL_INT with a
+  position (alone, or with a velocity whose magnitude is the speed): the boat sails there at
+  the cruise speed and stops within WP_RADIUS ("Reached destination"); no timeout;
+* RTL and SMART_RTL (also NAV_RETURN_TO_LAUNCH): straight home, then stop there; LOITER:
+  hold the position where it was selected;
 * HOLD, MANUAL and disarmed: the boat stops.
 """
 
@@ -32,7 +38,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from usv_guidance.daemon.mav import MODE_AUTO, MODE_GUIDED, MODE_HOLD, MODE_NAMES, mavlink
+from usv_guidance.daemon.mav import (MODE_AUTO, MODE_GUIDED, MODE_HOLD, MODE_LOITER, MODE_NAMES, MODE_RTL,
+                                     MODE_SMART_RTL, mavlink)
 from usv_guidance.geo import LocalFrame
 from usv_guidance.geometry import bearing_deg, wrap_deg_360
 from usv_guidance.kinematics import KinematicState, VesselLimits, step
@@ -112,6 +119,9 @@ class Autopilot:
         self.intervals = dict(DEFAULT_INTERVALS)
         self.next_due = {name: 0.0 for name in self.intervals}
         self.guided_cmd: tuple[float, float, float] | None = None   # heading_deg, speed_mps, t_s
+        self.goal_m: tuple[float, float] | None = None   # GUIDED location target, RTL's home, LOITER's spot
+        self.goal_speed_mps: float | None = None          # a location target's own speed, if it gave one
+        self._arrived_said = False
         self.guided_timed_out = False
         self._upload: dict | None = None
         self.statustexts: list[tuple[float, str]] = []   # what the autopilot said
@@ -155,9 +165,15 @@ class Autopilot:
         if mode != self.mode:
             self.mode = mode
             self.mode_log.append((self._t_s, MODE_NAMES[mode]))
+            self.goal_m = None
+            self._arrived_said = False
             if mode == MODE_GUIDED:
                 self.guided_cmd = None
                 self.guided_timed_out = False
+            elif mode in (MODE_RTL, MODE_SMART_RTL):   # home, then stop there (SMART_RTL: straight home too)
+                self.goal_m = self.frame.geodetic2enu(*self.home_deg)
+            elif mode == MODE_LOITER:                  # hold this position
+                self.goal_m = (self.state.east_m, self.state.north_m)
         return True
 
     def _data_stream(self, msg, t_s: float) -> None:
@@ -281,6 +297,17 @@ class Autopilot:
             else:
                 return self._ack(c, A.MAV_RESULT_UNSUPPORTED)
             return self._ack(c, A.MAV_RESULT_ACCEPTED)
+        if c == A.MAV_CMD_DO_REPOSITION:
+            if msg.get_type() == "COMMAND_INT":
+                lat, lon = msg.x / 1e7, msg.y / 1e7
+            else:
+                lat, lon = msg.param5, msg.param6
+            if self.mode != MODE_GUIDED and int(p2) & A.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE:
+                self.set_mode(MODE_GUIDED)
+            ok = self.go_to(lat, lon, p1 if p1 > 0 else None)
+            return self._ack(c, A.MAV_RESULT_ACCEPTED if ok else A.MAV_RESULT_DENIED)
+        if c == A.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            return self._ack(c, A.MAV_RESULT_ACCEPTED if self.set_mode(MODE_RTL) else A.MAV_RESULT_DENIED)
         if c == A.MAV_CMD_GET_HOME_POSITION:
             self._pending.append((link, self._stream("HOME_POSITION", t_s)))
             return self._ack(c, A.MAV_RESULT_ACCEPTED)
@@ -308,8 +335,15 @@ class Autopilot:
             return
         mask = msg.type_mask
         uses_velocity = not (mask & 0b11000)  # vx and vy not ignored
+        uses_position = not (mask & 0b00011) and msg.get_type() == "SET_POSITION_TARGET_GLOBAL_INT"
+        if uses_position:   # position only, or position + velocity (its magnitude the speed), as Rover takes them
+            speed = math.hypot(float(msg.vx), float(msg.vy)) if uses_velocity else None
+            self.go_to(msg.lat_int / 1e7, msg.lon_int / 1e7, speed if speed and math.isfinite(speed) else None)
+            self.setpoints += 1
+            self.setpoint_times_s.append(round(t_s, 3))
+            return
         if not uses_velocity:
-            return  # position targets are not what this SITL flies
+            return
         vn, ve = float(msg.vx), float(msg.vy)
         if not (math.isfinite(vn) and math.isfinite(ve)):
             return
@@ -332,6 +366,7 @@ class Autopilot:
 
     def _guided(self, heading_deg: float, speed_mps: float, t_s: float) -> None:
         self.guided_cmd = (heading_deg, speed_mps, t_s)
+        self.goal_m = None
         self.setpoints += 1
         self.setpoint_times_s.append(round(t_s, 3))
         if self.guided_timed_out:
@@ -365,6 +400,11 @@ class Autopilot:
             self._upload = {"count": int(msg.count), "items": {}, "link": link, "peer": (src_sys, src_comp),
                             "asked_s": t_s, "tries": 1}
             return [self.mav.mission_request_int_encode(src_sys, src_comp, 0, mtype)]
+        if kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and msg.current == 2:   # "guided LAT LON": go there now
+            lat, lon = (msg.x / 1e7, msg.y / 1e7) if kind == "MISSION_ITEM_INT" else (msg.x, msg.y)
+            ok = msg.command == A.MAV_CMD_NAV_WAYPOINT and self.go_to(lat, lon)
+            return [self.mav.mission_ack_encode(src_sys, src_comp, A.MAV_MISSION_ACCEPTED if ok else A.MAV_MISSION_ERROR,
+                                                mtype)]
         if kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and self._upload is not None:
             up = self._upload
             if mtype != A.MAV_MISSION_TYPE_MISSION or not 0 <= msg.seq < up["count"]:
@@ -407,7 +447,12 @@ class Autopilot:
     def step(self, t_s: float, dt_s: float) -> list:
         self._t_s = t_s
         heading, speed = self.state.heading_deg, 0.0
-        if self.armed and self.mode == MODE_GUIDED:
+        if self.armed and self.goal_m is not None and self.mode in (MODE_GUIDED, MODE_RTL, MODE_SMART_RTL, MODE_LOITER):
+            heading, speed, arrived = self._drive_to(*self.goal_m, self.params["WP_RADIUS"], self.goal_speed_mps)
+            if arrived and not self._arrived_said and self.mode != MODE_LOITER:
+                self._arrived_said = True
+                self.say("Reached destination")
+        elif self.armed and self.mode == MODE_GUIDED:
             cmd = self.guided_cmd
             timeout = self.params["GUID_TIMEOUT"]
             if cmd is not None and t_s - cmd[2] <= timeout:
@@ -421,6 +466,25 @@ class Autopilot:
         out = list(self._pending)
         self._pending.clear()
         return out
+
+    def _drive_to(self, east_m: float, north_m: float, radius_m: float, speed_mps: float | None = None):
+        """(heading, speed, arrived) toward a point: cruise speed, slowing to stop within the radius."""
+        s = self.state
+        d = math.hypot(east_m - s.east_m, north_m - s.north_m)
+        if d <= radius_m:
+            return s.heading_deg, 0.0, True
+        speed = min(speed_mps or self.cruise_speed_mps, math.sqrt(2 * self.limits.max_accel_mps2 * (d - 0.5 * radius_m)))
+        return float(bearing_deg(east_m - s.east_m, north_m - s.north_m)), speed, False
+
+    def go_to(self, lat_deg: float, lon_deg: float, speed_mps: float | None = None) -> bool:
+        """A GUIDED location target (DO_REPOSITION, a guided MISSION_ITEM, a position SET_POSITION_TARGET)."""
+        if self.mode != MODE_GUIDED or not (math.isfinite(lat_deg) and math.isfinite(lon_deg)):
+            return False
+        self.goal_m = self.frame.geodetic2enu(lat_deg, lon_deg)
+        self.goal_speed_mps = speed_mps if speed_mps and speed_mps > 0 else None
+        self.guided_cmd = None
+        self._arrived_said = False
+        return True
 
     def _auto(self) -> tuple[float, float]:
         while 0 < self.current_seq < len(self.mission):

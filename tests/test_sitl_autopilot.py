@@ -6,7 +6,7 @@ import pytest
 from mavhelpers import FRAME, GCS, wire
 
 from sitl_bridge.autopilot import Autopilot
-from usv_guidance.daemon.mav import MODE_AUTO, MODE_GUIDED, MODE_HOLD, encoder, mavlink
+from usv_guidance.daemon.mav import MODE_AUTO, MODE_GUIDED, MODE_HOLD, MODE_LOITER, MODE_RTL, encoder, mavlink
 from usv_guidance.kinematics import VesselLimits
 
 A = mavlink
@@ -215,3 +215,53 @@ def test_do_set_mission_current(ap):
     assert result == A.MAV_RESULT_ACCEPTED and ap.current_seq == 3
     assert [m.seq for m in out if m.get_type() == "MISSION_CURRENT"] == [3]
     assert command(ap, A.MAV_CMD_DO_SET_MISSION_CURRENT, 9)[0] == A.MAV_RESULT_DENIED and ap.current_seq == 3
+
+
+def drive(ap, seconds, t0=0.0, dt=0.1):
+    t = t0
+    for _ in range(int(round(seconds / dt))):
+        ap.step(t, dt)
+        t += dt
+    return t
+
+
+def at(ap, e, n, tol):
+    return math.hypot(ap.state.east_m - e, ap.state.north_m - n) <= tol
+
+
+@pytest.mark.parametrize("how", ["reposition", "mission-item", "position-target", "position-velocity"])
+def test_guided_goes_to_a_location_and_stops_there(ap, how):
+    command(ap, A.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    command(ap, A.MAV_CMD_DO_SET_MODE, A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_GUIDED)
+    lat, lon = FRAME.enu2geodetic(30.0, 40.0)
+    if how == "reposition":
+        out = send(ap, GCS.command_int_encode(1, 1, A.MAV_FRAME_GLOBAL, A.MAV_CMD_DO_REPOSITION, 0, 0, -1, 0, 0, 0,
+                                              int(lat * 1e7), int(lon * 1e7), 0))
+        assert [m.result for m in out if m.get_type() == "COMMAND_ACK"] == [A.MAV_RESULT_ACCEPTED]
+    elif how == "mission-item":   # MAVProxy's "guided LAT LON ALT"
+        out = send(ap, GCS.mission_item_int_encode(1, 1, 0, A.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, A.MAV_CMD_NAV_WAYPOINT,
+                                                   2, 0, 0, 0, 0, 0, int(lat * 1e7), int(lon * 1e7), 0))
+        assert [m.type for m in out if m.get_type() == "MISSION_ACK"] == [A.MAV_MISSION_ACCEPTED]
+    else:
+        mask = 0x0DFC if how == "position-target" else 0x0DE4     # position only / position + velocity
+        send(ap, GCS.set_position_target_global_int_encode(0, 1, 1, A.MAV_FRAME_GLOBAL_INT, mask, int(lat * 1e7),
+                                                           int(lon * 1e7), 0, 1.0, 1.0, 0, 0, 0, 0, 0, 0))
+    drive(ap, 60.0)          # no setpoint stream: a location target does not time out
+    assert at(ap, 30.0, 40.0, ap.params["WP_RADIUS"] + 0.5) and ap.state.speed_mps < 0.05
+    assert ("Reached destination" in [text for _, text in ap.statustexts])
+
+
+def test_rtl_goes_home_and_loiter_holds(ap):
+    command(ap, A.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    command(ap, A.MAV_CMD_DO_SET_MODE, A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_GUIDED)
+    ap._guided(90.0, 2.0, 0.0)
+    drive(ap, 2.9)                                                   # off she goes, east
+    assert ap.state.east_m > 3.0
+    assert command(ap, A.MAV_CMD_DO_SET_MODE, A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_RTL)[0] == A.MAV_RESULT_ACCEPTED
+    drive(ap, 60.0, 3.0)
+    assert at(ap, 0.0, 0.0, ap.params["WP_RADIUS"] + 0.5) and ap.state.speed_mps < 0.05
+    spot = (ap.state.east_m, ap.state.north_m)
+    assert command(ap, A.MAV_CMD_DO_SET_MODE, A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_LOITER)[0] == A.MAV_RESULT_ACCEPTED
+    drive(ap, 20.0, 63.0)
+    assert at(ap, *spot, 0.5)
+    assert command(ap, A.MAV_CMD_NAV_RETURN_TO_LAUNCH)[0] == A.MAV_RESULT_ACCEPTED and ap.mode == MODE_RTL

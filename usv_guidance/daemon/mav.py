@@ -17,9 +17,13 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
 # ArduPilot Rover custom modes (boat frame)
 MODE_MANUAL = 0
 MODE_HOLD = 4
+MODE_LOITER = 5
 MODE_AUTO = 10
+MODE_RTL = 11
+MODE_SMART_RTL = 12
 MODE_GUIDED = 15
-MODE_NAMES = {MODE_MANUAL: "MANUAL", MODE_HOLD: "HOLD", MODE_AUTO: "AUTO", MODE_GUIDED: "GUIDED"}
+MODE_NAMES = {MODE_MANUAL: "MANUAL", MODE_HOLD: "HOLD", MODE_LOITER: "LOITER", MODE_AUTO: "AUTO", MODE_RTL: "RTL",
+              MODE_SMART_RTL: "SMART_RTL", MODE_GUIDED: "GUIDED"}
 
 #: SET_POSITION_TARGET_* type masks as ArduPilot Rover takes them
 MASK_VELOCITY_YAW = 0x09E7       # use vx, vy and yaw: heading from yaw, speed from |v|
