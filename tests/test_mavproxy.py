@@ -88,3 +88,28 @@ def test_the_daemon_obeys_an_operator_at_mavproxy_and_resumes_on_guided(world, t
     quiet = [t for t in times if t_off + 1.0 < t < t_back]
     assert not quiet and t_back - t_off >= 30.0, (quiet[:3], t_off, t_back)
     assert any(t > t_back for t in times)                       # the mission resumed
+
+
+def test_guided_to_a_point_then_rtl_home_and_wp_set(world):
+    from usv_guidance.geo import LocalFrame
+
+    mp, s, record = world(with_daemon=False, speedup=10.0)
+    frame = LocalFrame(59.9, 10.7)                                   # LONG_RUN's geo_origin
+    lat, lon = frame.enu2geodetic(100.0, -800.0)                     # 141 m from the start (0, -900)
+    mp.cmd("arm throttle")
+    assert mp.expect("ARMED", 10.0), mp.text
+    mp.cmd("mode GUIDED")
+    assert mp.expect("Mode GUIDED", 10.0), mp.text
+    mark = mp.cmd(f"guided {lat:.7f} {lon:.7f} 0")
+    assert mp.expect("Reached destination", 30.0, mark), mp.text[mark:]
+    mark = mp.cmd("mode RTL")
+    assert mp.expect("Mode RTL", 10.0, mark) and mp.expect("Reached destination", 30.0, mark), mp.text[mark:]
+    mark = mp.cmd("wp set 2")
+    assert mp.expect(r"DO_SET_MISSION_CURRENT: ACCEPTED", 10.0, mark), mp.text[mark:]
+    time.sleep(1.5)                                                 # 15 s simulated: she has stopped at home
+    rec = stop_and_read(s, record)
+    track = rec["vessels"][0]["track"]
+    d_point = min(((r[1] - 100.0) ** 2 + (r[2] + 800.0) ** 2) ** 0.5 for r in track)
+    last = track[-1]
+    assert d_point <= 3.0, d_point                                   # WP_RADIUS 2 m, sampled at 2 Hz
+    assert ((last[1] - 0.0) ** 2 + (last[2] + 900.0) ** 2) ** 0.5 <= 3.0 and last[4] < 0.1
