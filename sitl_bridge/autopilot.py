@@ -126,6 +126,7 @@ class Autopilot:
         self._upload: dict | None = None
         self.statustexts: list[tuple[float, str]] = []   # what the autopilot said
         self.received_texts: list[tuple[float, int, str]] = []   # what companions and GCS said
+        self._chunks: dict[tuple[int, int, int], dict[int, str]] = {}   # long texts being joined
         self.mode_log: list[tuple[float, str]] = []
         self.reached: list[tuple[float, int]] = []
         self.setpoints = 0
@@ -175,6 +176,20 @@ class Autopilot:
             elif mode == MODE_LOITER:                  # hold this position
                 self.goal_m = (self.state.east_m, self.state.north_m)
         return True
+
+    def _join_chunks(self, msg, text: str) -> str | None:
+        """A long MAVLink 2 STATUSTEXT (id != 0) comes in 50-character chunks: the whole text
+        once its last (shorter) chunk has come, else None."""
+        text_id = getattr(msg, "id", 0)
+        if not text_id:
+            return text
+        key = (msg.get_srcSystem(), msg.get_srcComponent(), text_id)
+        parts = self._chunks.setdefault(key, {})
+        parts[int(getattr(msg, "chunk_seq", 0))] = text
+        if len(text) >= 50:
+            return None
+        del self._chunks[key]
+        return "".join(parts[k] for k in sorted(parts))
 
     def _data_stream(self, msg, t_s: float) -> None:
         """REQUEST_DATA_STREAM: a group's rate in Hz (0 or stop: off; MAV_DATA_STREAM_ALL: every group)."""
@@ -245,7 +260,9 @@ class Autopilot:
             out.extend((link, m) for m in self._mission(msg, link, t_s))
         elif kind == "STATUSTEXT":
             text = msg.text if isinstance(msg.text, str) else msg.text.decode("ascii", "replace")
-            self.received_texts.append((t_s, msg.get_srcComponent(), text))
+            text = self._join_chunks(msg, text)
+            if text is not None:
+                self.received_texts.append((t_s, msg.get_srcComponent(), text))
             # route it on, as ArduPilot forwards a companion's words to the ground station
             out.append((None, msg))
         out.extend(self._pending)

@@ -1,6 +1,7 @@
 """The daemon's logic fed with pymavlink-encoded messages: no sockets, a hand-driven clock."""
 
 import math
+import re
 
 import pytest
 from mavhelpers import AP, FRAME, GCS, ORIGIN, ais, heartbeat, position, wire
@@ -19,7 +20,19 @@ def setpoints(out):
 
 
 def texts(out):
-    return [m.text.decode() if isinstance(m.text, bytes) else m.text for _, m in out if m.get_type() == "STATUSTEXT"]
+    """The STATUSTEXTs sent, long ones joined from their MAVLink 2 chunks (as MAVProxy joins them)."""
+    joined, pending = [], {}
+    for _, m in out:
+        if m.get_type() != "STATUSTEXT":
+            continue
+        text = m.text.decode() if isinstance(m.text, bytes) else m.text
+        if m.id == 0:
+            joined.append(text)
+            continue
+        pending.setdefault(m.id, []).append(text)
+        if len(text) < 50:
+            joined.append("".join(pending.pop(m.id)))
+    return joined
 
 
 def heading_speed(msg):
@@ -114,7 +127,10 @@ def test_head_on_ship_from_ais_makes_it_alter_to_starboard_and_say_so():
         drv.pos[0] += 3.0 * 0.2 * math.sin(math.radians(drv.heading))
         drv.pos[1] += 3.0 * 0.2 * math.cos(math.radians(drv.heading))
     said = texts(out)
-    assert "head-on with 257000001: alter to starboard" in said
+    # the meeting, the rule's action and the decision: "...; starboard 30 deg, CPA 91 m"
+    start = next(t for t in said if t.startswith("head-on with 257000001: alter to starboard; "))
+    found = re.search(r"; starboard (\d+) deg.*, CPA (\d+) m$", start)
+    assert found and int(found.group(1)) >= 30 and int(found.group(2)) >= 50, start
     headings = [heading_speed(m)[0] for _, m in setpoints(out)]
     assert max(wrap_deg_180(h) for h in headings) >= 30.0    # a clear alteration to starboard
     assert min(wrap_deg_180(h) for h in headings) > -5.0     # never to port

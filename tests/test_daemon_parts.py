@@ -123,3 +123,18 @@ def test_link_sequencer_numbers_each_link_on_its_own_and_wraps():
                 got[link].append(m.get_seq())
     assert got[0] == [k % 256 for k in range(300)]     # no gap on link 0: 0 % loss
     assert got[1] == [k % 256 for k in range(100)]     # link 1 counts only its own packets
+
+
+def test_long_statustexts_go_out_in_chunks_that_join_again():
+    from usv_guidance.daemon import outbound
+    from usv_guidance.daemon.mav import encoder
+
+    mav, rx = encoder(1, 191), encoder(255, 190)
+    short = outbound.statustexts(mav, "clear of 257000001 (head-on)", "info", 7)
+    assert len(short) == 1 and short[0].id == 0
+    text = "crossing-give-way with 257000002: alter to starboard; starboard 35 deg, CPA 62 m"
+    msgs = [rx.parse_buffer(m.pack(mav))[0] for m in outbound.statustexts(mav, text, "notice", 7)]
+    assert [(m.id, m.chunk_seq) for m in msgs] == [(7, 0), (7, 1)]
+    assert "".join(m.text for m in msgs) == text
+    exact = "x" * 100                                        # fills its chunks: closed by an empty one
+    assert [len(m.text) for m in outbound.statustexts(mav, exact, "info", 8)] == [50, 50, 0]

@@ -28,7 +28,7 @@ def test_demo_mission_with_a_crossing_and_a_head_on_ship(tmp_path):
     for ship in s["ships"]:  # never under the safe distance, from the SITL's true tracks
         assert ship["min_separation_m"] >= s["safe_distance_m"], ship
     said = [e["text"] for e in s["encounters"]]
-    assert "head-on with 257000001: alter to starboard" in said
+    assert any(t.startswith("head-on with 257000001: alter to starboard; starboard") for t in said), said
     assert any(t.startswith("crossing-give-way with 257000002") for t in said)
     assert (tmp_path / "demo" / "demo.png").stat().st_size > 10_000
     tlog = (tmp_path / "demo" / "demo.tlog").read_bytes()
@@ -183,7 +183,7 @@ def test_traffic_only_as_nmea_over_udp_is_avoided_as_with_ais_vessel(tmp_path):
     for ship in s["ships"]:
         assert ship["min_separation_m"] >= s["safe_distance_m"], ship
     said = [e["text"] for e in s["encounters"]]
-    assert "head-on with 257000001: alter to starboard" in said
+    assert any(t.startswith("head-on with 257000001: alter to starboard; starboard") for t in said), said
     assert any(t.startswith("crossing-give-way with 257000002") for t in said)
     log = (tmp_path / "nmea" / "daemon.log").read_text()
     assert "NMEA:updated" in log and "AIS_VESSEL:" not in log   # the tracks came from NMEA alone

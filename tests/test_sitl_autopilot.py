@@ -265,3 +265,14 @@ def test_rtl_goes_home_and_loiter_holds(ap):
     drive(ap, 20.0, 63.0)
     assert at(ap, *spot, 0.5)
     assert command(ap, A.MAV_CMD_NAV_RETURN_TO_LAUNCH)[0] == A.MAV_RESULT_ACCEPTED and ap.mode == MODE_RTL
+
+
+def test_a_long_statustext_from_a_companion_is_joined_and_every_chunk_routed_on(ap):
+    comp = encoder(1, 191)
+    text = "crossing-give-way with 257000002: alter to starboard; starboard 35 deg, CPA 62 m"
+    routed = []
+    for k, chunk in enumerate((text[:50], text[50:])):
+        out = ap.handle(wire(comp.statustext_encode(6, chunk.encode(), 9, k), comp), 0, 1.0)
+        routed += [m for link, m in out if link is None and m.get_type() == "STATUSTEXT"]
+    assert [t for _, c, t in ap.received_texts if c == 191] == [text]
+    assert [m.chunk_seq for m in routed] == [0, 1]

@@ -41,6 +41,7 @@ from usv_guidance.encounters import EncounterParams
 from usv_guidance.fields import FieldParams
 from usv_guidance.geo import LocalFrame
 from usv_guidance.grid import OccupancyGrid
+from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.kinematics import VesselLimits
 from usv_guidance.messages import OwnShip
@@ -97,17 +98,24 @@ class MissionSpec:
     holds_s: tuple[float | None, ...] | None = None      # per waypoint, how long to hold there
 
 
-_SHORT_ACTIONS = {"alter to starboard": "starboard", "keep course and speed": "stand on",
-                  "rule 17(a)(ii): give-way not acting, may act": "rule 17a: may act",
-                  "rule 17(b): must act": "rule 17b: must act", "slow down": "slow down"}
+def _decision_text(own: OwnShip, sp) -> str:
+    """What the vessel decided, in an operator's words: "starboard 35 deg, CPA 62 m"."""
+    turn = wrap_deg_180(sp.heading_deg - own.heading_deg)
+    parts = ["course kept" if abs(turn) < 2.0 else f"{'starboard' if turn > 0 else 'port'} {abs(turn):.0f} deg"]
+    if sp.speed_mps < own.speed_mps - 0.1:
+        parts.append("stop" if sp.speed_mps < 0.05 else f"slow to {sp.speed_mps:.1f} m/s")
+    if math.isfinite(sp.predicted_cpa_m):
+        parts.append(f"CPA {sp.predicted_cpa_m:.0f} m")
+    return ", ".join(parts)
 
 
-def _encounter_text(ev) -> str:
-    """A STATUSTEXT for an encounter event, within MAVLink's 50 characters."""
+def _encounter_text(ev, decision: str = "") -> str:
+    """A STATUSTEXT for an encounter event: the meeting, the rule's action and what was decided
+    (longer than 50 characters, it goes out in MAVLink 2 chunks: ``outbound.statustexts``)."""
     if not ev.started:
-        return f"clear of {ev.other} ({ev.type})"[:50]
+        return f"clear of {ev.other} ({ev.type})"
     text = f"{ev.type} with {ev.other}: {ev.action}"
-    return text if len(text) <= 50 else f"{ev.type} with {ev.other}: {_SHORT_ACTIONS.get(ev.action, ev.action)}"[:50]
+    return f"{text}; {decision}" if decision else text
 
 
 class GuidanceDaemon:
@@ -134,6 +142,7 @@ class GuidanceDaemon:
         self._last_control_ap = -math.inf
         self._last_heartbeat_wall = -math.inf
         self.authority = Authority(self.config.arm)
+        self._text_id = 0          # MAVLink 2 STATUSTEXT id of the last long text
         self._last_setpoint: tuple[float, float] | None = None
         self._fresh_fix = False
         self.last_mode = ""
@@ -260,7 +269,8 @@ class GuidanceDaemon:
         """STATUSTEXT to the autopilot (and so to the ground station) plus a log line."""
         log.log(logging.WARNING if severity in ("warning", "critical") else logging.INFO, "%s", text)
         self.statustexts.append(text)
-        self._outbox.append((None, outbound.statustext(self.mav, text, severity)))
+        self._text_id = self._text_id % 65535 + 1
+        self._outbox.extend((None, m) for m in outbound.statustexts(self.mav, text, severity, self._text_id))
 
     def tick(self, wall_s: float) -> list[tuple[int, object]]:
         out: list[tuple[int, object]] = []
@@ -392,8 +402,9 @@ class GuidanceDaemon:
         targets = tuple(self.tracker.targets(ap_now))
         sp = self.guidance.step(Snapshot(own, targets))
         self.last_mode = f"{sp.mode}: {sp.reason}"
+        decision = _decision_text(own, sp) if sp.mode == "local" else ""
         for ev in sp.events:
-            self.say(_encounter_text(ev), "notice")
+            self.say(_encounter_text(ev, decision), "notice")
         log.debug("t=%.1f own (%.0f, %.0f) hdg %.0f %.1f m/s, %d targets -> %s %.0f deg %.2f m/s: %s",
                   ap_now, e, n, own.heading_deg, own.speed_mps, len(targets), sp.mode, sp.heading_deg,
                   sp.speed_mps, sp.reason)

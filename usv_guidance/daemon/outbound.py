@@ -30,6 +30,24 @@ def statustext(mav, text: str, severity: str = "info"):
     return mav.statustext_encode(SEVERITY[severity], text.encode("ascii", "replace")[:50])
 
 
+STATUSTEXT_CHUNK = 50
+MAX_CHUNKS = 5
+
+
+def statustexts(mav, text: str, severity: str = "info", text_id: int = 1) -> list:
+    """A text of any length as STATUSTEXTs: one message up to 50 characters; longer, MAVLink 2
+    chunks (the same ``id``, ``chunk_seq`` 0, 1, ...), which MAVProxy and QGroundControl join
+    again. A text that fills its last chunk exactly is closed by an empty one. At most
+    ``MAX_CHUNKS`` chunks (250 characters)."""
+    data = text.encode("ascii", "replace")[:STATUSTEXT_CHUNK * MAX_CHUNKS]
+    if len(data) <= STATUSTEXT_CHUNK:
+        return [statustext(mav, text, severity)]
+    chunks = [data[k:k + STATUSTEXT_CHUNK] for k in range(0, len(data), STATUSTEXT_CHUNK)]
+    if len(chunks[-1]) == STATUSTEXT_CHUNK and len(chunks) < MAX_CHUNKS:
+        chunks.append(b"")
+    return [mav.statustext_encode(SEVERITY[severity], c, text_id, k) for k, c in enumerate(chunks)]
+
+
 def command_long(mav, target_system: int, target_component: int, command: int, *params: float):
     p = list(params) + [0.0] * (7 - len(params))
     return mav.command_long_encode(target_system, target_component, command, 0, *p)
