@@ -39,7 +39,7 @@ import math
 from dataclasses import dataclass
 
 from usv_guidance.daemon.mav import (MODE_AUTO, MODE_GUIDED, MODE_HOLD, MODE_LOITER, MODE_NAMES, MODE_RTL,
-                                     MODE_SMART_RTL, mavlink)
+                                     MODE_SMART_RTL, StatusTextJoiner, mavlink)
 from usv_guidance.geo import LocalFrame
 from usv_guidance.geometry import bearing_deg, wrap_deg_360
 from usv_guidance.kinematics import KinematicState, VesselLimits, step
@@ -126,7 +126,7 @@ class Autopilot:
         self._upload: dict | None = None
         self.statustexts: list[tuple[float, str]] = []   # what the autopilot said
         self.received_texts: list[tuple[float, int, str]] = []   # what companions and GCS said
-        self._chunks: dict[tuple[int, int, int], dict[int, str]] = {}   # long texts being joined
+        self._texts = StatusTextJoiner()
         self.mode_log: list[tuple[float, str]] = []
         self.reached: list[tuple[float, int]] = []
         self.setpoints = 0
@@ -176,20 +176,6 @@ class Autopilot:
             elif mode == MODE_LOITER:                  # hold this position
                 self.goal_m = (self.state.east_m, self.state.north_m)
         return True
-
-    def _join_chunks(self, msg, text: str) -> str | None:
-        """A long MAVLink 2 STATUSTEXT (id != 0) comes in 50-character chunks: the whole text
-        once its last (shorter) chunk has come, else None."""
-        text_id = getattr(msg, "id", 0)
-        if not text_id:
-            return text
-        key = (msg.get_srcSystem(), msg.get_srcComponent(), text_id)
-        parts = self._chunks.setdefault(key, {})
-        parts[int(getattr(msg, "chunk_seq", 0))] = text
-        if len(text) >= 50:
-            return None
-        del self._chunks[key]
-        return "".join(parts[k] for k in sorted(parts))
 
     def _data_stream(self, msg, t_s: float) -> None:
         """REQUEST_DATA_STREAM: a group's rate in Hz (0 or stop: off; MAV_DATA_STREAM_ALL: every group)."""
@@ -259,8 +245,7 @@ class Autopilot:
         elif kind.startswith("MISSION_"):
             out.extend((link, m) for m in self._mission(msg, link, t_s))
         elif kind == "STATUSTEXT":
-            text = msg.text if isinstance(msg.text, str) else msg.text.decode("ascii", "replace")
-            text = self._join_chunks(msg, text)
+            text = self._texts.feed(msg)       # a long text comes in chunks: recorded whole
             if text is not None:
                 self.received_texts.append((t_s, msg.get_srcComponent(), text))
             # route it on, as ArduPilot forwards a companion's words to the ground station

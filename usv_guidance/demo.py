@@ -100,7 +100,7 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
              plot: bool = True, echo=print, fence_margin_m: float = 20.0, ais_nmea: bool = False) -> dict:
     """Run the demo; with ``ais_nmea`` the traffic goes only as NMEA over UDP (no AIS_VESSEL),
     to the daemon's ``--ais udp://`` source, as from a receiver beside the autopilot."""
-    from usv_guidance.daemon.mav import mavutil
+    from usv_guidance.daemon.mav import StatusTextJoiner, mavutil
 
     scenario = scenario or demo_scenario_path()
     scn = load_scenario(scenario)
@@ -135,6 +135,7 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
         limit = timeout_s if timeout_s is not None else scn.max_time_s / speedup + 30.0
         t0 = time.monotonic()
         done_reason = "timeout"
+        joiner = StatusTextJoiner()
         try:
             while time.monotonic() - t0 < limit:
                 msg = gcs.recv_match(blocking=True, timeout=0.2)
@@ -146,9 +147,10 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
                 if daemon.poll() is not None:
                     done_reason = "the daemon stopped"
                     break
-                if msg is not None and msg.get_type() == "STATUSTEXT":
-                    echo(f"  [{msg.get_srcComponent():>3}] {msg.text}")
-                    if msg.text.startswith("mission complete"):
+                text = joiner.feed(msg) if msg is not None and msg.get_type() == "STATUSTEXT" else None
+                if text is not None:
+                    echo(f"  [{msg.get_srcComponent():>3}] {text}")
+                    if text.startswith("mission complete"):
                         done_reason = "mission complete"
                         break
         finally:

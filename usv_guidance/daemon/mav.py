@@ -59,4 +59,28 @@ class LinkSequencer:
         return data
 
 
-__all__ = ["mavutil", "mavlink", "encoder", "pack", "LinkSequencer"]
+class StatusTextJoiner:
+    """Joins MAVLink 2 STATUSTEXT chunks (the same ``id``, ``chunk_seq`` 0, 1, ...) back into
+    one text, as MAVProxy and QGroundControl do; a text with ``id`` 0 is whole already."""
+
+    CHUNK = 50
+
+    def __init__(self) -> None:
+        self._parts: dict[tuple[int, int, int], dict[int, str]] = {}
+
+    def feed(self, msg) -> str | None:
+        """The whole text once its last (shorter) chunk has come, else None."""
+        text = msg.text if isinstance(msg.text, str) else msg.text.decode("ascii", "replace")
+        text_id = getattr(msg, "id", 0)
+        if not text_id:
+            return text
+        key = (msg.get_srcSystem(), msg.get_srcComponent(), text_id)
+        parts = self._parts.setdefault(key, {})
+        parts[int(getattr(msg, "chunk_seq", 0))] = text
+        if len(text) >= self.CHUNK:
+            return None
+        del self._parts[key]
+        return "".join(parts[k] for k in sorted(parts))
+
+
+__all__ = ["mavutil", "mavlink", "encoder", "pack", "LinkSequencer", "StatusTextJoiner"]
