@@ -88,3 +88,34 @@ def test_shipped_scenarios_all_load(scenarios_dir):
     assert len(files) >= 5
     for f in files:
         assert load_scenario(f).vessels
+
+
+NO_GOAL = """
+name = "mission-by-mavlink"
+[grid]
+cell_size_m = 10.0
+width = 100
+height = 100
+origin_m = [-500.0, -500.0]
+geo_origin = [59.9, 10.7]
+[[vessel]]
+name = "USV"
+start_m = [0.0, 0.0]
+speed_mps = 2.0
+guidance = "mavlink"
+"""
+
+
+def test_a_mavlink_boat_needs_no_goal_its_mission_comes_over_mavlink(tmp_path):
+    from sitl_bridge.cli import Sitl
+    from usv_guidance.daemon.config import ConfigError, mission_from_scenario
+    from usv_guidance.sim.world import simulate
+
+    path = tmp_path / "no_goal.toml"
+    path.write_text(NO_GOAL)
+    sitl = Sitl(path)                                  # the SITL waits for a mission upload
+    assert len(sitl.autopilot.mission) == 1            # home only
+    with pytest.raises(ScenarioError, match="has no goal_m: its mission comes over MAVLink"):
+        simulate(load_scenario(path))
+    with pytest.raises(ConfigError, match="no mission to sail"):
+        mission_from_scenario(path)

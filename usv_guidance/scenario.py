@@ -30,7 +30,7 @@ typo never silently changes a run. Example and defaults::
     [[vessel]]
     name = "USV1"
     start_m = [0.5, 0.5]
-    goal_m = [19.5, 19.5]      # required unless guidance = "straight"
+    goal_m = [19.5, 19.5]      # required unless guidance = "straight" (or "mavlink": a mission may come by MAVLink)
     waypoints_m = [[5.0, 12.0]] # optional waypoints before the goal, in order
     speed_mps = 1.0            # or speed_kn (1 kn = 1852/3600 m/s)
     heading_deg = 45.0         # default: toward the goal (north for a straight vessel without one)
@@ -322,7 +322,7 @@ def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
             raise r.fail(f"{where}.goal_m", f"{list(goal)} is outside the grid")
         if guided and occ.is_occupied(*goal):
             raise r.fail(f"{where}.goal_m", f"{list(goal)} is inside an obstacle")
-    elif guided:
+    elif guided and guidance != "mavlink":   # a MAVLink boat may get its mission over MAVLink instead
         raise r.fail(f"{where}.goal_m", f"is required for guidance = {guidance!r}")
     waypoints = []
     raw = t.get("waypoints_m", [])

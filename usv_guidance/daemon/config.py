@@ -108,6 +108,9 @@ def mission_from_scenario(path: Path) -> MissionSpec:
                           source=str(path), field="vessel")
     if scn.grid.geo_origin is None:
         raise ConfigError("a mission needs grid.geo_origin", source=str(path), field="grid.geo_origin")
+    if not boats[0].route_m:
+        raise ConfigError("the mavlink vessel has no goal_m or waypoints_m: no mission to sail", source=str(path),
+                          field="goal_m")
     frame = LocalFrame(*scn.grid.geo_origin)
     wps = tuple(frame.enu2geodetic(e, n) for e, n in boats[0].route_m)
     return MissionSpec(scn.grid.geo_origin, wps, boats[0].speed_mps, scn.grid.build(), str(path))

@@ -38,6 +38,7 @@ from usv_guidance.kinematics import KinematicState, VesselLimits, step
 from usv_guidance.messages import OwnShip, Target
 from usv_guidance.planners import make_planner
 from usv_guidance.planners.base import PlannerConfig
+from usv_guidance.errors import ScenarioError
 from usv_guidance.scenario import Scenario, VesselSpec
 from usv_guidance.sim.metrics import inflection_points, path_length_m, step_closest_approach, total_turn_deg
 
@@ -154,6 +155,9 @@ def guidance_for(scn: Scenario, spec: VesselSpec, grid, planner_override: str | 
     """The planner name and the Guidance a scenario vessel sails by (the SITL's traffic uses it too)."""
     name = spec.guidance
     if name == "mavlink":
+        if not spec.route_m:
+            raise ScenarioError(f"vessel {spec.name!r} (guidance = \"mavlink\") has no goal_m: its mission comes "
+                                "over MAVLink, so only usv-sitl can sail it", source=scn.source, field="goal_m")
         name = "lsda-apf"  # in-process stand-in for an externally guided boat
     if planner_override and name != "straight":
         name = planner_override
