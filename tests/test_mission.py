@@ -289,3 +289,46 @@ def test_paper_scenarios_ship_as_georeferenced_plans(name):
     m = load_mission(ROOT / "mission_files" / f"paper_{name}.plan")
     assert m.home is not None and len(m.route()[0]) >= 1
     assert len(m.fences.exclusion_polygons) > 0
+
+
+ROVER_WPL = """QGC WPL 110
+0\t1\t0\t16\t0\t0\t0\t0\t59.900000\t10.700000\t0\t1
+1\t0\t3\t22\t0\t0\t0\t0\t59.900500\t10.700000\t10\t1
+2\t0\t3\t16\t0\t0\t0\t0\t59.901000\t10.700000\t0\t1
+3\t0\t3\t16\t0\t0\t0\t0\t59.901000\t10.702000\t0\t1
+4\t0\t3\t177\t2\t{repeat}\t0\t0\t0\t0\t0\t1
+5\t0\t3\t178\t1\t1.5\t-1\t0\t0\t0\t0\t1
+6\t0\t3\t18\t2\t0\t15\t0\t59.902000\t10.702000\t0\t1
+7\t0\t3\t16\t0\t3\t0\t0\t59.902000\t10.700000\t0\t1
+8\t0\t3\t21\t0\t0\t0\t0\t59.902500\t10.700000\t0\t1
+"""
+
+
+@pytest.mark.parametrize("repeat", [2, -1])
+def test_one_reading_of_a_rover_mission_file_and_of_the_same_mission_downloaded(tmp_path, repeat):
+    """NAV_TAKEOFF and NAV_LAND are skipped (Rover skips them); DO_JUMP to item 2 repeats the
+    square twice (or for ever: bounded, and said); LOITER_TURNS is finite (2 turns of 15 m at
+    1.5 m/s); DO_CHANGE_SPEED after the jump applies from there; the daemon reads the
+    autopilot's downloaded items into the very same route."""
+    from usv_guidance.daemon.mission_client import MissionItem, mission_from_items
+
+    path = tmp_path / "rover.waypoints"
+    path.write_text(ROVER_WPL.format(repeat=repeat))
+    m = load_mission(path)
+    route, warnings = m.route(2.0, max_repeats=4)
+    passes = 1 + (2 if repeat == 2 else 4)
+    assert [round(p.lon_deg, 6) for p in route[:2 * passes]] == [10.7, 10.702] * passes
+    tail = route[2 * passes:]
+    assert [(p.speed_mps, p.acceptance_m) for p in tail] == [(1.5, None), (1.5, 3.0)]
+    assert tail[0].hold_s == pytest.approx(2 * 2 * math.pi * 15.0 / 1.5)          # finite: the route goes on
+    assert any("NAV_TAKEOFF" in w for w in m.warnings) and any("NAV_LAND" in w for w in m.warnings)
+    assert ("for ever" in " ".join(warnings)) == (repeat == -1)
+    # as the SITL stores it after an upload, and the daemon downloads it
+    rows = [line.split("\t") for line in ROVER_WPL.format(repeat=repeat).splitlines()[1:]]
+    items = [MissionItem(int(r[0]), int(r[2]), int(r[3]), *map(float, r[4:8]), float(r[8]), float(r[9]), float(r[10]))
+             for r in rows]
+    spec, _ = mission_from_items(items, 2.0)
+    if repeat == 2:   # the daemon's default bound (10) is past a repeat of 2: the same route exactly
+        assert spec.waypoints_deg == tuple((p.lat_deg, p.lon_deg) for p in route)
+        assert spec.speeds_mps == tuple(p.speed_mps for p in route)
+        assert spec.holds_s == tuple(p.hold_s for p in route)

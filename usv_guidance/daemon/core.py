@@ -36,7 +36,7 @@ from usv_guidance.daemon import inbound, outbound
 from usv_guidance.daemon.authority import Authority, State
 from usv_guidance.daemon.links import AutopilotClock, LinkHealth
 from usv_guidance.daemon.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
-from usv_guidance.daemon.mission_client import MissionDownload, waypoints_from_items
+from usv_guidance.daemon.mission_client import MissionDownload, mission_from_items
 from usv_guidance.encounters import EncounterParams
 from usv_guidance.fields import FieldParams
 from usv_guidance.geo import LocalFrame
@@ -322,14 +322,15 @@ class GuidanceDaemon:
             return
         self._outbox.extend((None, m) for m in self.download.poll(self.mav, ap_now))
         if self.download.done:
-            home, wps, speed = waypoints_from_items(self.download.ordered())
-            if not wps:
+            spec, warnings = mission_from_items(self.download.ordered(), self.config.cruise_speed_mps)
+            for w in warnings:
+                log.warning("autopilot's mission: %s", w)
+            if spec is None:
                 log.warning("the autopilot's mission has no waypoints; asking again in a while")
                 self.download = None
                 return
-            origin = home if home and not (home[0] == 0 and home[1] == 0) else wps[0]
-            self.mission = MissionSpec(origin, tuple(wps), speed)
-            self.say(f"mission: {len(wps)} waypoints from the autopilot")
+            self.mission = spec
+            self.say(f"mission: {len(spec.waypoints_deg)} waypoints from the autopilot")
 
     def _build_guidance(self) -> None:
         cfg = self.config

@@ -94,15 +94,19 @@ class MissionDownload:
         return [self.items[s] for s in sorted(self.items)]
 
 
-def waypoints_from_items(items: list[MissionItem]) -> tuple[tuple[float, float] | None, list[tuple[float, float]], float | None]:
-    """(home, waypoints, speed) from a downloaded mission, the ArduPilot way: item 0 is home;
-    NAV_WAYPOINT items are the route; the last DO_CHANGE_SPEED before the first waypoint sets the speed."""
-    home = (items[0].lat_deg, items[0].lon_deg) if items else None
-    wps: list[tuple[float, float]] = []
-    speed = None
-    for it in items[1:]:
-        if it.command == mavlink.MAV_CMD_NAV_WAYPOINT and not (it.lat_deg == 0 and it.lon_deg == 0):
-            wps.append((it.lat_deg, it.lon_deg))
-        elif it.command == mavlink.MAV_CMD_DO_CHANGE_SPEED and it.param2 > 0 and speed is None:
-            speed = float(it.param2)
-    return home, wps, speed
+def mission_from_items(items: list[MissionItem], default_speed_mps: float):
+    """(MissionSpec or None, warnings) from a downloaded mission, read by the one mission
+    interpreter (``Mission.route``): DO_CHANGE_SPEED wherever it stands, holds (finite
+    loiters included), DO_JUMPs, skipped commands. None when no waypoint is left to sail."""
+    from usv_guidance.daemon.core import MissionSpec
+    from usv_guidance.mission.model import Mission
+
+    m = Mission.from_mavlink_items([(it.command, it.frame, it.param1, it.param2, it.param3, it.param4, it.lat_deg,
+                                     it.lon_deg, it.z) for it in items])
+    route, warnings = m.route(default_speed_mps)
+    if not route:
+        return None, m.warnings + warnings
+    origin = m.home[:2] if m.home is not None else (route[0].lat_deg, route[0].lon_deg)
+    spec = MissionSpec(origin, tuple((p.lat_deg, p.lon_deg) for p in route), route[0].speed_mps,
+                       speeds_mps=tuple(p.speed_mps for p in route), holds_s=tuple(p.hold_s for p in route))
+    return spec, m.warnings + warnings

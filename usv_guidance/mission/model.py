@@ -3,15 +3,24 @@
 ``Mission`` keeps every item as the file had it (so a saved ``.plan`` round-trips),
 the fences and rally points. ``Mission.route()`` is the boat's reading of the items:
 
-* NAV_WAYPOINT (16) -> a waypoint; param2, when set, is its acceptance radius;
+* NAV_WAYPOINT (16) -> a waypoint; param2, when set, is its acceptance radius (else the
+  autopilot's WP_RADIUS); param1, when positive, a hold there in seconds (as Rover);
 * DO_CHANGE_SPEED (178) -> param2 is the speed from there on (param2 <= 0 keeps it);
 * NAV_RETURN_TO_LAUNCH (20) -> go home and hold (the route ends there; a file
   without a home says so in a warning: the autopilot's home is where it was armed);
-* NAV_LOITER_TIME (19) -> hold at that point for param1 seconds; NAV_LOITER_UNLIM (17)
-  and NAV_LOITER_TURNS (18) -> hold there until the operator ends it (the route ends);
-* DO_JUMP (177) -> back to the item whose jump id is param1, param2 more times (a
-  negative count means forever; repeats are bounded to ``max_repeats`` with a warning);
-* takeoff, land, camera, mount and anything else -> skipped, one warning each.
+* NAV_LOITER_TIME (19) -> hold at that point for param1 seconds; NAV_LOITER_TURNS (18) ->
+  param1 turns of a circle of radius |param3| (``CIRCLE_RADIUS_M`` when 0, as Rover's
+  default), held as the time those turns take at the leg's speed -- finite, so the rest
+  of the mission is sailed; NAV_LOITER_UNLIM (17) -> hold there until the operator ends
+  it (the route ends);
+* DO_JUMP (177) -> back to the item whose jump id is param1, param2 more times (-1 means
+  for ever, as Rover loops; this reading bounds repeats to ``max_repeats`` and says so);
+* takeoff, land, camera, mount and anything else -> skipped, one warning each (Rover
+  skips nav commands it does not support).
+
+This is the one reading of a mission: the ``mission`` report, the daemon (a file or the
+autopilot's downloaded items, ``from_mavlink_items``) and the checks against the SITL's
+AUTO use it.
 """
 
 from __future__ import annotations
@@ -21,6 +30,9 @@ from dataclasses import dataclass, field
 
 from usv_guidance.errors import UsvGuidanceError
 from usv_guidance.mission import commands as C
+
+
+CIRCLE_RADIUS_M = 20.0   # Rover's CIRCLE_RADIUS default: a LOITER_TURNS circle with no radius of its own
 
 
 class MissionError(UsvGuidanceError):
@@ -119,6 +131,21 @@ class Mission:
                 and all(a.same_as(b) for a, b in zip(self.items, other.items))
                 and self.fences == other.fences and self.rally == other.rally)
 
+    @classmethod
+    def from_mavlink_items(cls, items, source: str = "autopilot") -> "Mission":
+        """A mission downloaded from an autopilot (MISSION_ITEM_INT rows as ``(command, frame,
+        param1..4, lat_deg, lon_deg, z)``): item 0 is home, as ArduPilot keeps it; a DO_JUMP's
+        param1 is an item number, as the autopilot counts them."""
+        rows = list(items)
+        home = None
+        if rows and not (rows[0][6] == 0 and rows[0][7] == 0):
+            home = (float(rows[0][6]), float(rows[0][7]), float(rows[0][8]))
+        body = [Item(int(r[0]), int(r[1]), (float(r[2]), float(r[3]), float(r[4]), float(r[5])), float(r[6]),
+                     float(r[7]), float(r[8]), True, k) for k, r in enumerate(rows[1:], 1)]
+        m = cls(source, home, body)
+        m.warnings = skipped_command_warnings(body)
+        return m
+
     def route(self, default_speed_mps: float = 2.0, max_repeats: int = 10) -> tuple[list[RoutePoint], list[str]]:
         """The boat's reading of the items (see the module docstring), and its warnings."""
         speed = self.cruise_speed_mps or default_speed_mps
@@ -140,9 +167,14 @@ class Mission:
             elif it.command in C.NAV_WITH_POSITION:
                 accept = it.params[1] if it.command == C.NAV_WAYPOINT and it.params[1] > 0 else None
                 hold = None
-                if it.command == C.NAV_LOITER_TIME:
+                if it.command == C.NAV_WAYPOINT and it.params[0] > 0:
+                    hold = float(it.params[0])
+                elif it.command == C.NAV_LOITER_TIME:
                     hold = max(0.0, float(it.params[0]))
-                elif it.command in (C.NAV_LOITER_UNLIM, C.NAV_LOITER_TURNS):
+                elif it.command == C.NAV_LOITER_TURNS:
+                    radius = abs(float(it.params[2])) if math.isfinite(it.params[2]) and it.params[2] else CIRCLE_RADIUS_M
+                    hold = max(0.0, float(it.params[0])) * 2.0 * math.pi * radius / speed
+                elif it.command == C.NAV_LOITER_UNLIM:
                     hold = math.inf
                 out.append(RoutePoint(it.lat_deg, it.lon_deg, speed, label, accept, hold))
                 if hold == math.inf:
@@ -157,7 +189,11 @@ class Mission:
                 target = int(it.params[0])
                 if k not in jumps_left:
                     count = int(it.params[1])
-                    if count < 0 or count > max_repeats:
+                    if count < 0:
+                        warnings.append(f"{label}: repeats for ever (AUTO loops as Rover does); this reading "
+                                        f"is bounded to {max_repeats}")
+                        count = max_repeats
+                    elif count > max_repeats:
                         warnings.append(f"{label}: repeat count {count} bounded to {max_repeats}")
                         count = max_repeats
                     jumps_left[k] = count
