@@ -277,3 +277,17 @@ def test_usv_stand_on_vessels_in_dense_traffic_reach_their_goals(index, vessel):
     run = r.vessel(vessel)
     assert run.arrived and r.collisions == 0
     assert run.min_separation_m >= scn.safe_distance_m
+
+
+def test_a_boat_whose_chosen_course_clips_a_rock_takes_the_next_one_not_a_stop():
+    """usv random-2-0247: stopped 0.1 m from an islet's cell in a channel, the helm's choice
+    (315 deg) clipped the rock on its first metre, which the prediction's samples (half a
+    cell apart) did not see; the boat held still, and then every step alternated between that
+    course and a stop, for 280 s until her time ran out. The next cheapest course that can be
+    flown is taken instead."""
+    spec = random_scenarios(248, seed=2, obstacles=True, scale=SCALES["usv"])[247]
+    scn = parse_scenario(spec, source=spec["name"])
+    r = simulate(scn)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0 and not own.grounded
+    assert own.min_separation_m >= scn.safe_distance_m

@@ -45,6 +45,7 @@ from usv_guidance.colregs import Action, EncounterType
 from usv_guidance.geometry import wrap_deg_180
 
 NOT_UNDER_WAY_FRACTION = 0.05   # a vessel slower than this fraction of the own cruise speed lies stopped
+RUNNERS_UP = 6                  # candidates offered to the helm when the chosen one cannot be flown
 
 RULES: dict[EncounterType, tuple[str, Callable]] = {
     EncounterType.HEAD_ON: ("rule 14", head_on.cost),
@@ -65,6 +66,7 @@ class Decision:
     cpa_m: float             # predicted closest approach to the nearest target, with this decision
     cpa_target_id: str
     terms: dict              # name -> cost of the chosen candidate
+    runners_up: tuple = ()   # (heading_deg, speed_mps, speed_factor, cpa_m) of the next cheapest candidates
 
 
 def keeps_side_past_cpa(enc) -> bool:
@@ -125,6 +127,10 @@ def decide(s: Situation) -> Decision:
     if s.targets:
         j = int(np.argmin(s.pred.cpa_m[best]))
         cpa, cpa_target = float(s.pred.cpa_m[best, j]), s.targets[j].target_id
+    order = np.argsort(total, kind="stable")
+    nearest = (lambda c: float(s.pred.cpa_m[c].min())) if s.targets else (lambda c: math.inf)
+    runners_up = tuple((float(s.cand.headings_deg[c]), float(s.cand.speeds_mps[c]), float(s.cand.speed_factors[c]),
+                        nearest(c)) for c in order[1:1 + RUNNERS_UP] if c != best)
     return Decision(float(s.cand.headings_deg[best]), float(s.cand.speeds_mps[best]),
                     float(s.cand.speed_factors[best]), rule, target, cpa, cpa_target,
-                    {k: float(v[best]) for k, v in terms.items()})
+                    {k: float(v[best]) for k, v in terms.items()}, runners_up)

@@ -365,4 +365,17 @@ class LsdaApf(Planner):
                   f"predicted CPA {d.cpa_m:.1f} m to {d.cpa_target_id}")
         move = self.command(own, d.heading_deg, d.speed_mps, goal_m, mode="local", reason=reason, events=events,
                             discrimination=wish.discrimination)
+        if move.mode == "blocked" and d.speed_mps > 0:
+            # the choice cannot be flown from here (the prediction's samples missed a rock a
+            # metre away): the next cheapest that can, rather than lying stopped for ever
+            for heading, speed, factor, cpa in d.runners_up:
+                if speed <= 0:
+                    continue
+                alt = self.command(own, heading, speed, goal_m, mode="local", events=events,
+                                   reason=f"{summary} -> course {d.heading_deg:.0f} blocked by rocks; course "
+                                          f"{heading:.0f} at {factor:.0%} speed instead",
+                                   discrimination=wish.discrimination)
+                if alt.mode != "blocked":
+                    self._decision = (heading, factor)
+                    return replace(alt, rule=d.rule, rule_target=d.target_id, predicted_cpa_m=cpa)
         return replace(move, rule=d.rule, rule_target=d.target_id, predicted_cpa_m=d.cpa_m)
