@@ -4,6 +4,7 @@ encounters, the safe distance and the timing. Behaviours read it and never chang
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -34,6 +35,12 @@ class Situation:
     goal_m: tuple[float, float] | None = None     # the waypoint of this leg
 
     def giving_way(self) -> bool:
+        """The own ship is keeping out of the way of some vessel and cannot also keep a
+        stand-on course (``_giving_way``; worked out once per decision)."""
+        return self._giving_way
+
+    @cached_property
+    def _giving_way(self) -> bool:
         """The own ship is keeping out of the way of some vessel (a give-way, head-on or
         overtaking meeting whose closest approach is still ahead): then it cannot also keep
         its course and speed for a vessel it stands on for -- that duty comes second.

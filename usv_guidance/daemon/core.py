@@ -27,7 +27,7 @@ from __future__ import annotations
 import logging
 import math
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -36,7 +36,7 @@ from usv_guidance.daemon import inbound, outbound
 from usv_guidance.daemon.authority import Authority, State
 from usv_guidance.daemon.links import AutopilotClock, LinkHealth
 from usv_guidance.daemon.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
-from usv_guidance.daemon.mission_client import MissionDownload, mission_from_items
+from usv_guidance.daemon.mission_client import MissionDownload, MissionSpec, mission_from_items
 from usv_guidance.encounters import EncounterParams
 from usv_guidance.fields import FieldParams
 from usv_guidance.geo import LocalFrame
@@ -83,19 +83,6 @@ class DaemonConfig:
             raise ValueError("safe distance, rate, cruise speed and timeouts must be positive")
         if not (isinstance(self.system_id, int) and 1 <= self.system_id <= 255):
             raise ValueError(f"system_id must be an integer 1..255, not {self.system_id!r}")
-
-
-@dataclass(frozen=True)
-class MissionSpec:
-    """A mission in geodetic terms plus, optionally, the chart as an occupancy grid in its local frame."""
-
-    origin_deg: tuple[float, float]
-    waypoints_deg: tuple[tuple[float, float], ...]
-    speed_mps: float | None = None
-    grid: OccupancyGrid | None = field(default=None, compare=False)
-    source: str = "autopilot"
-    speeds_mps: tuple[float | None, ...] | None = None   # per waypoint, the leg's speed
-    holds_s: tuple[float | None, ...] | None = None      # per waypoint, how long to hold there
 
 
 def _decision_text(own: OwnShip, sp) -> str:

@@ -1,4 +1,5 @@
-"""Download the autopilot's mission (MAVLink mission protocol, client side).
+"""The daemon's mission: ``MissionSpec``, and its download from the autopilot (MAVLink
+mission protocol, client side), read by the one mission interpreter (``Mission.route``).
 
 MISSION_REQUEST_LIST -> MISSION_COUNT -> MISSION_REQUEST_INT(seq) ->
 MISSION_ITEM_INT(seq) ... -> MISSION_ACK. A request that gets no answer is
@@ -11,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from usv_guidance.daemon.mav import mavlink
+from usv_guidance.grid import OccupancyGrid
 
 
 @dataclass(frozen=True)
@@ -25,6 +27,19 @@ class MissionItem:
     lat_deg: float
     lon_deg: float
     z: float
+
+
+@dataclass(frozen=True)
+class MissionSpec:
+    """A mission in geodetic terms plus, optionally, the chart as an occupancy grid in its local frame."""
+
+    origin_deg: tuple[float, float]
+    waypoints_deg: tuple[tuple[float, float], ...]
+    speed_mps: float | None = None
+    grid: OccupancyGrid | None = field(default=None, compare=False)
+    source: str = "autopilot"
+    speeds_mps: tuple[float | None, ...] | None = None   # per waypoint, the leg's speed
+    holds_s: tuple[float | None, ...] | None = None      # per waypoint, how long to hold there
 
 
 @dataclass
@@ -98,7 +113,6 @@ def mission_from_items(items: list[MissionItem], default_speed_mps: float):
     """(MissionSpec or None, warnings) from a downloaded mission, read by the one mission
     interpreter (``Mission.route``): DO_CHANGE_SPEED wherever it stands, holds (finite
     loiters included), DO_JUMPs, skipped commands. None when no waypoint is left to sail."""
-    from usv_guidance.daemon.core import MissionSpec
     from usv_guidance.mission.model import Mission
 
     m = Mission.from_mavlink_items([(it.command, it.frame, it.param1, it.param2, it.param3, it.param4, it.lat_deg,
