@@ -501,16 +501,15 @@ class Autopilot:
                 continue
             e, n = self.frame.geodetic2enu(it.x / 1e7, it.y / 1e7)
             radius = it.param2 if it.param2 > 0 else self.params["WP_RADIUS"]
-            d = math.hypot(e - self.state.east_m, n - self.state.north_m)
-            if d <= radius:
+            heading, speed, arrived = self._drive_to(e, n, radius)
+            if arrived:
                 self.reached.append((self._t_s, it.seq))
                 self._pending.append((None, self.mav.mission_item_reached_encode(it.seq)))
                 self.current_seq += 1
                 if self.current_seq >= len(self.mission):
                     self.say("Mission complete")
                 continue
-            speed = min(self.cruise_speed_mps, math.sqrt(2 * self.limits.max_accel_mps2 * d))
-            return float(bearing_deg(e - self.state.east_m, n - self.state.north_m)), speed
+            return heading, speed
         return self.state.heading_deg, 0.0
 
     # --- telemetry --------------------------------------------------------------------
