@@ -276,3 +276,13 @@ def test_a_long_statustext_from_a_companion_is_joined_and_every_chunk_routed_on(
         routed += [m for link, m in out if link is None and m.get_type() == "STATUSTEXT"]
     assert [t for _, c, t in ap.received_texts if c == 191] == [text]
     assert [m.chunk_seq for m in routed] == [0, 1]
+
+
+def test_autopilot_version_claims_what_it_serves_and_nothing_more(ap):
+    result, out = command(ap, A.MAV_CMD_REQUEST_MESSAGE, A.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    (v,) = [m for m in out if m.get_type() == "AUTOPILOT_VERSION"]
+    for cap in ("MISSION_INT", "MISSION_FLOAT", "COMMAND_INT", "MAVLINK2", "SET_POSITION_TARGET_GLOBAL_INT",
+                "SET_POSITION_TARGET_LOCAL_NED", "SET_ATTITUDE_TARGET", "PARAM_ENCODE_C_CAST"):
+        assert v.capabilities & getattr(A, f"MAV_PROTOCOL_CAPABILITY_{cap}"), cap
+    for cap in ("FTP", "MISSION_FENCE", "MISSION_RALLY", "TERRAIN"):
+        assert not v.capabilities & getattr(A, f"MAV_PROTOCOL_CAPABILITY_{cap}"), cap
