@@ -11,7 +11,10 @@ from usv_guidance.daemon.mav import MODE_GUIDED, MODE_HOLD, MODE_MANUAL, mavlink
 # --- the state machine, transition by transition -------------------------------------------
 def test_without_arm_it_waits_for_the_operator_and_never_asks():
     a = Authority(arm=False)
-    for t in range(30):
+    first = a.observe(False, False, "HOLD", 0.0)
+    assert first.state is State.WAITING and "waiting for the operator" in first.say   # said once
+    assert not (first.ask_arm or first.ask_guided)
+    for t in range(1, 30):
         step = a.observe(False, False, "HOLD", float(t))
         assert step.state is State.WAITING and not (step.ask_arm or step.ask_guided or step.say)
     step = a.observe(True, True, "GUIDED", 30.0)       # WAITING -> ACTIVE

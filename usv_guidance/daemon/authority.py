@@ -18,7 +18,8 @@ States::
     OPERATOR -- armed & GUIDED again (the operator selects GUIDED) --------> ACTIVE
     ACTIVE   -- mission complete --------------------------------------------> FINISHED
 
-* **WAITING**: no setpoints. Without ``--arm`` the operator arms and selects GUIDED. A daemon
+* **WAITING**: no setpoints. Without ``--arm`` the operator arms and selects GUIDED (the
+  daemon says once that it waits for that). A daemon
   started while the boat is already armed in GUIDED (a restart mid-mission) goes straight
   to ACTIVE.
 * **ENGAGING** (``--arm`` only): the daemon asks to arm and select GUIDED, and asks again every
@@ -88,6 +89,7 @@ class Authority:
         self._engage_t0: float | None = None
         self._last_ask = -float("inf")
         self._engaged_once = False
+        self._waiting_said = False
 
     def observe(self, armed: bool, guided: bool, mode_name: str, now_s: float) -> Step:
         """The autopilot's latest state (from its heartbeat) at ``now_s``."""
@@ -111,6 +113,9 @@ class Authority:
             self.state = State.ACTIVE
             return Step(self.state, "armed in GUIDED: guidance steering", "notice")
         if s is State.WAITING:
+            if not self.arm and not self._waiting_said:   # said once, so the operator knows
+                self._waiting_said = True
+                return Step(s, "waiting for the operator to arm and select GUIDED")
             if not self.arm or self._engaged_once:
                 return Step(s)
             self._engaged_once = True
