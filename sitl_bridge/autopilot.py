@@ -129,10 +129,14 @@ class Autopilot:
         self._texts = StatusTextJoiner()
         self.mode_log: list[tuple[float, str]] = []
         self.reached: list[tuple[float, int]] = []
-        self.setpoints = 0
         self.setpoint_times_s: list[float] = []          # when each guided setpoint arrived
         self._pending: list = []
         self._t_s = 0.0
+
+    @property
+    def setpoints(self) -> int:
+        """How many guided setpoints (velocity, attitude or location) have arrived."""
+        return len(self.setpoint_times_s)
 
     # --- parameters the boat uses ----------------------------------------------------
     @property
@@ -345,7 +349,6 @@ class Autopilot:
         if uses_position:   # position only, or position + velocity (its magnitude the speed), as Rover takes them
             speed = math.hypot(float(msg.vx), float(msg.vy)) if uses_velocity else None
             self.go_to(msg.lat_int / 1e7, msg.lon_int / 1e7, speed if speed and math.isfinite(speed) else None)
-            self.setpoints += 1
             self.setpoint_times_s.append(round(t_s, 3))
             return
         if not uses_velocity:
@@ -373,7 +376,6 @@ class Autopilot:
     def _guided(self, heading_deg: float, speed_mps: float, t_s: float) -> None:
         self.guided_cmd = (heading_deg, speed_mps, t_s)
         self.goal_m = None
-        self.setpoints += 1
         self.setpoint_times_s.append(round(t_s, 3))
         if self.guided_timed_out:
             self.guided_timed_out = False

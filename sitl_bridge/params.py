@@ -77,15 +77,16 @@ class ParamTable:
     def __getitem__(self, name: str) -> float:
         return self.values[name]
 
-    def set(self, name: str, value: float) -> bool:
-        """Set a known parameter to a finite value within its limits; False if refused."""
+    def set(self, name: str, value: float, *, save: bool = True) -> bool:
+        """Set a known parameter to a finite value within its limits; False if refused. With a
+        file, the table is saved (``save=False`` while loading it)."""
         spec = self.specs.get(name)
         if spec is None or not math.isfinite(value) or not spec.lo <= value <= spec.hi:
             return False
         if spec.kind != REAL32:
             value = float(round(value))
         self.values[name] = float(value)
-        if self.path is not None:
+        if save and self.path is not None:
             self.save(self.path)
         return True
 
@@ -105,17 +106,10 @@ class ParamTable:
                 value = float(text)
             except ValueError:
                 raise ScenarioError(f"line {k}: {name} has no number: {text!r}", source=str(path)) from None
-            if name in self.specs and not self.set_loaded(name, value):
+            if name in self.specs and not self.set(name, value, save=False):
                 s = self.specs[name]
                 raise ScenarioError(f"line {k}: {name} = {text} is outside {s.lo:g}..{s.hi:g}", source=str(path))
             # names this SITL does not serve are kept out, as ArduPilot ignores unknown ones
-
-    def set_loaded(self, name: str, value: float) -> bool:
-        path, self.path = self.path, None   # loading does not rewrite the file
-        try:
-            return self.set(name, value)
-        finally:
-            self.path = path
 
     # --- the protocol ------------------------------------------------------------------
     def value_msg(self, mav, name: str):

@@ -122,7 +122,6 @@ class GuidanceDaemon:
         self.fix: inbound.OwnFix | None = None
         self._heading_deg = 0.0
         self.failsafe_active = False
-        self.finished = False
         self.setpoints_sent = 0
         self.statustexts: list[str] = []
         self._outbox: list[tuple[int | None, object]] = []
@@ -397,9 +396,7 @@ class GuidanceDaemon:
                   ap_now, e, n, own.heading_deg, own.speed_mps, len(targets), sp.mode, sp.heading_deg,
                   sp.speed_mps, sp.reason)
         if self.guidance.finished:
-            done = self.authority.finish()
-            self.finished = True
-            self.say(done.say)
+            self.say(self.authority.finish().say)
             if cfg.arm:   # our own command: not a takeover
                 self._outbox.append((None, outbound.command_long(
                     self.mav, ap.system, ap.component, mavlink.MAV_CMD_DO_SET_MODE,
@@ -414,6 +411,11 @@ class GuidanceDaemon:
         self.setpoints_sent += 1
         self._outbox.append((None, outbound.velocity_setpoint(self.mav, int(round(ap_now * 1000)), ap.system, ap.component,
                                                               heading_deg, speed_mps)))
+
+    @property
+    def finished(self) -> bool:
+        """The mission is complete (``authority`` is in its final state)."""
+        return self.authority.state is State.FINISHED
 
     @property
     def last_setpoint(self) -> tuple[float, float] | None:
