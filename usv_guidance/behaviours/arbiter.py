@@ -18,7 +18,7 @@ it does not return when a turn brings the range down again), Rules 14/15 still s
 candidates that would close the range again, until the meeting ends -- she does not come
 back to port across the passing. Other meetings' rule terms end at the closest approach.
 
-Rule terms are not applied to a vessel lying stopped (under 5 % of the own cruise speed):
+Rule terms are not applied to a vessel lying stopped (``situation.NOT_UNDER_WAY_FRACTION``):
 she is kept clear of like a rock, and passed on whichever side is best.
 
 While Rule 17(b) holds for one vessel (the own ship alone must avoid her, now), the side
@@ -44,7 +44,6 @@ from usv_guidance.behaviours.situation import Situation
 from usv_guidance.colregs import Action, EncounterType
 from usv_guidance.geometry import wrap_deg_180
 
-NOT_UNDER_WAY_FRACTION = 0.05   # a vessel slower than this fraction of the own cruise speed lies stopped
 RUNNERS_UP = 6                  # candidates offered to the helm when the chosen one cannot be flown
 
 RULES: dict[EncounterType, tuple[str, Callable]] = {
@@ -85,6 +84,7 @@ def terms_of(s: Situation) -> dict[str, np.ndarray]:
     }
     emergency = min((geo.tcpa_s for enc, geo, _ in s.encounters
                      if enc.action is Action.RULE17_MUST and geo.tcpa_s > 0), default=math.inf)
+    stopped = s.lies_stopped()
     for enc, geo, i in s.encounters:
         ahead = None
         if keeps_side_past_cpa(enc):
@@ -99,7 +99,7 @@ def terms_of(s: Situation) -> dict[str, np.ndarray]:
             continue
         if geo.tcpa_s > emergency:   # Rule 2(b): the vessel that must be avoided now comes first
             continue
-        if s.targets[i].sog_mps < NOT_UNDER_WAY_FRACTION * s.cruise_mps:
+        if stopped[i]:
             continue          # she lies stopped: an obstacle to keep clear of, no side to keep
         name, rule = RULES[enc.type]
         key = f"{name}:{enc.other}"

@@ -3,7 +3,15 @@ side. This project passes her to starboard by preference (``W_PORT``, lighter th
 crossing's) with a readily apparent alteration (Rule 8); both weigh by how close the
 candidate would pass her (``Situation.closeness``: nothing from three times m out), since
 either side is lawful and a course that keeps well clear of her is no overtaking manoeuvre
-at all -- a vessel far ahead of the ship she overtook may turn for her goal on any side."""
+at all -- a vessel far ahead of the ship she overtook may turn for her goal on any side.
+
+The preference holds while she is still coming up on the other: once she has passed her
+closest approach (latched, ``Encounter.past_cpa``) and is forward of the other's beam, the
+overtaking is done, and until she is finally past and clear (Rule 13(d):
+still the vessel to keep out of the way) only the safety behaviour's closest approach binds
+her. A side taken from the course of the meeting's start means nothing there: a boat that
+overtook, lay stopped at her goal and watched the other come up would otherwise rather stay
+stopped than take the course to port, astern of her, back to the goal."""
 
 from __future__ import annotations
 
@@ -17,4 +25,6 @@ W_PORT = 8.0
 
 
 def cost(s: Situation, enc: Encounter, index: int) -> np.ndarray:
+    if enc.past_cpa and s.forward_of_target_beam(index):
+        return np.zeros(len(s.cand.headings_deg))
     return (give_way.not_to_port(s, enc, W_PORT) + give_way.apparent(s, enc)) * s.closeness(index)

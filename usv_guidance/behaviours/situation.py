@@ -18,6 +18,7 @@ from usv_guidance.timing import Timing
 KEEP_COURSE_DEG = 1.0      # a stand-on vessel's course is "kept" within this
 PORT_TOLERANCE_DEG = 5.0   # a course more than this to port of a meeting's start is a port turn
 MARGIN = 1.25              # a closest approach under MARGIN x m is a risk to the safety behaviour
+NOT_UNDER_WAY_FRACTION = 0.05   # a vessel slower than this fraction of the own cruise speed lies stopped
 
 
 @dataclass(frozen=True)
@@ -123,6 +124,17 @@ class Situation:
         t = self.targets[index]
         rel = relative_bearing_deg(self.own.east_m, self.own.north_m, self.own.heading_deg, t.east_m, t.north_m)
         return rel > 180.0
+
+    def lies_stopped(self) -> np.ndarray:
+        """[N] True for the targets slower than ``NOT_UNDER_WAY_FRACTION`` of the own cruise speed."""
+        sog = np.fromiter((t.sog_mps for t in self.targets), float, len(self.targets))
+        return sog < NOT_UNDER_WAY_FRACTION * self.cruise_mps
+
+    def forward_of_target_beam(self, index: int) -> bool:
+        """The own ship bears less than 90 deg from the target's bow (from her course over ground)."""
+        t = self.targets[index]
+        rel = relative_bearing_deg(t.east_m, t.north_m, t.cog_deg, self.own.east_m, self.own.north_m)
+        return rel < 90.0 or rel > 270.0
 
     def ahead_of_target(self, index: int) -> np.ndarray:
         """True where the own ship passes the target ahead of her bow (at the closest approach)."""

@@ -9,7 +9,11 @@ Within the horizon's reach of the waypoint (distance d0 < cruise speed x horizon
 longer measures progress; the distance left does. The speed term becomes
 ``W_SPEED * d_end / d0`` with d_end the predicted distance to the waypoint at the end of the
 horizon: stopping costs as much as before, sailing away costs more than stopping. A boat
-whose goal traffic is about to pass over waits near it instead of sailing past it.
+whose goal traffic is about to pass over waits near it instead of sailing past it. Only
+traffic under way can clear the goal: with every nearby vessel lying stopped
+(``Situation.lies_stopped``) waiting gains nothing, and the ordinary speed term holds -- the
+boat sails round a ship stopped in her way (a single course over the horizon scores a
+detour as sailing away) instead of waiting for her for ever.
 """
 
 from __future__ import annotations
@@ -28,6 +32,6 @@ def deviation(s: Situation) -> np.ndarray:
     speed = 1.0 - s.cand.speed_factors
     if s.goal_m is not None:
         d0 = float(np.hypot(s.goal_m[0] - s.own.east_m, s.goal_m[1] - s.own.north_m))
-        if 0.0 < d0 < s.cruise_mps * s.pred.horizon_s:
+        if 0.0 < d0 < s.cruise_mps * s.pred.horizon_s and (not s.targets or not s.lies_stopped().all()):
             speed = np.hypot(s.goal_m[0] - s.pred.east_m[:, -1], s.goal_m[1] - s.pred.north_m[:, -1]) / d0
     return W_COURSE * course + W_SPEED * speed
