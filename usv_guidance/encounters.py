@@ -104,6 +104,7 @@ class Encounter:
     could_escape: bool = False               # the own ship's best alteration has opened m at some time
     closest_m: float = math.inf              # the smallest range of the meeting so far
     past_cpa: bool = False                   # the closest approach has passed once (latched)
+    start_bearing_deg: float = math.nan      # the target's relative bearing from the course held at the start
 
     @property
     def stand_on(self) -> bool:
@@ -305,7 +306,9 @@ class EncounterBook:
         kind = classify(own.east_m, own.north_m, ref.heading_deg, ref.speed_mps,
                         target.east_m, target.north_m, target.cog_deg, target.sog_mps)
         enc = Encounter(target.target_id, kind, planned_action(kind), own.t_s, ref.heading_deg, ref.speed_mps,
-                        target_ref_cog_deg=target.cog_deg, target_ref_sog_mps=target.sog_mps)
+                        target_ref_cog_deg=target.cog_deg, target_ref_sog_mps=target.sog_mps,
+                        start_bearing_deg=relative_bearing_deg(own.east_m, own.north_m, ref.heading_deg,
+                                                               target.east_m, target.north_m))
         self.open[target.target_id] = enc
         events.append(self._event(own.t_s, enc, geo, "start"))
         return enc

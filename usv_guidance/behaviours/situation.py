@@ -120,10 +120,14 @@ class Situation:
         """Each candidate's course relative to the course held when ``enc`` began (+ = starboard)."""
         return wrap_deg_180(self.cand.headings_deg - enc.ref_heading_deg)
 
-    def target_on_port_side(self, index: int) -> bool:
-        t = self.targets[index]
-        rel = relative_bearing_deg(self.own.east_m, self.own.north_m, self.own.heading_deg, t.east_m, t.north_m)
-        return rel > 180.0
+    @staticmethod
+    def on_port_side_at_start(enc: Encounter) -> bool:
+        """The other vessel bore on the own port side when the meeting began (Rule 17(c)'s "a
+        vessel on her own port side"): fixed for the meeting, as the judge takes it. The
+        present bearing will not do -- a stand-on vessel turning away from a ship on her
+        starboard quarter soon has her on the port quarter, and would then be told to turn
+        back across her."""
+        return enc.start_bearing_deg > 180.0
 
     def lies_stopped(self) -> np.ndarray:
         """[N] True for the targets slower than ``NOT_UNDER_WAY_FRACTION`` of the own cruise speed."""

@@ -8,7 +8,8 @@
   first; the own ship then acts as under (a)(ii). Nor once that course has passed abeam of
   her waypoint: she has arrived, and slows and turns for it (``Situation.bound_to_keep``).
 * (a)(ii) once the give-way vessel is plainly not acting, the own ship may act, but not by
-  a course to port for a vessel on her own port side (Rule 17(c)): ``W_PORT``.
+  a course to port for a vessel on her own port side (Rule 17(c)): ``W_PORT``. The side is
+  the one she bore on when the meeting began (``Situation.on_port_side_at_start``).
 * (b) once collision cannot be avoided by the give-way vessel alone, the own ship must act
   as best aids avoidance: the port turn is still discouraged, lightly (``W_PORT_MUST``).
 """
@@ -37,7 +38,7 @@ def cost(s: Situation, enc: Encounter, index: int) -> np.ndarray:
         return W_KEEP * ~keeps(s, enc)
     if enc.action is Action.KEEP and s.past_goal(enc.ref_heading_deg):
         return np.zeros(len(s.cand.headings_deg))    # arrived: no course left to keep
-    if not s.target_on_port_side(index):
+    if not s.on_port_side_at_start(enc):
         return np.zeros(len(s.cand.headings_deg))
     weight = W_PORT if enc.action is Action.RULE17_MAY else W_PORT_MUST
     return give_way.not_to_port(s, enc, weight)
