@@ -137,6 +137,23 @@ class OccupancyGrid:
         self._changed()
         return self
 
+    def _segment_cells(self, a_m, b_m) -> tuple[np.ndarray, np.ndarray]:
+        """Every cell the segment from ``a_m`` to ``b_m`` passes through, exactly: the segment is
+        cut where it crosses a cell boundary, and each piece's midpoint names its cell (samples
+        along the edge miss a cell whose corner the edge only clips)."""
+        fx, fy = self.world2cellf(np.array([a_m[0], b_m[0]], dtype=float), np.array([a_m[1], b_m[1]], dtype=float))
+        ts = [np.array([0.0, 1.0])]
+        for f in (fx, fy):
+            d = f[1] - f[0]
+            if d != 0.0:
+                lo, hi = sorted(f)
+                k = np.arange(math.floor(lo) + 1, math.ceil(hi))
+                ts.append((k - f[0]) / d)
+        t = np.unique(np.concatenate(ts))
+        mid = np.concatenate([t, 0.5 * (t[:-1] + t[1:])])
+        x, y = fx[0] + mid * (fx[1] - fx[0]), fy[0] + mid * (fy[1] - fy[0])
+        return np.floor(x).astype(int), np.floor(y).astype(int)
+
     def mark_polygon(self, vertices_m: Sequence[Sequence[float]], *, inside: bool = True) -> "OccupancyGrid":
         """Mark cells whose centre lies inside (``inside=True``) or outside the polygon.
 
@@ -155,11 +172,7 @@ class OccupancyGrid:
             mask = centres_in
             closed = np.vstack([verts, verts[:1]])
             for a, b in zip(closed[:-1], closed[1:]):
-                n = max(2, int(math.ceil(np.hypot(*(b - a)) / (0.25 * self.cell_size_m))) + 1)
-                t = np.linspace(0.0, 1.0, n)[:, None]
-                pts = a + t * (b - a)
-                fx, fy = self.world2cellf(pts[:, 0], pts[:, 1])
-                ix, iy = np.floor(fx).astype(int), np.floor(fy).astype(int)
+                ix, iy = self._segment_cells(a, b)
                 ok = self.in_bounds_cell(ix, iy)
                 mask[ix[ok], iy[ok]] = True
         else:
