@@ -50,6 +50,29 @@ def test_guidance_sails_waypoints_in_order():
     assert math.hypot(state.east_m - 25.5, state.north_m - 5.5) <= 0.5
 
 
+def test_a_waypoint_with_its_own_acceptance_radius_counts_as_reached_there():
+    """NAV_WAYPOINT param2: within 4 m of the first waypoint the boat turns for the next one
+    (and holds there first when told to); without a radius of its own a waypoint is sailed
+    to the planner's half cell."""
+    grid = OccupancyGrid(60, 60)
+    wps = [(30.5, 40.5), (50.5, 40.5)]
+    g = Guidance(make_planner("lsda-apf", grid), wps, 1.0, holds_s=[5.0, None], acceptances_m=[4.0, None])
+    state = KinematicState(30.5, 5.5, 0.0, 1.0)
+    first_leg_end, hold_steps = None, 0
+    for t in range(200):
+        sp = g.step(Snapshot(OwnShip(state.east_m, state.north_m, state.heading_deg, state.speed_mps, float(t))))
+        hold_steps += sp.mode == "hold"
+        if first_leg_end is None and (sp.mode == "hold" or sp.waypoint_index == 1):
+            first_leg_end = (state.east_m, state.north_m)
+        if sp.mode == "arrived":
+            break
+        state = step(state, sp.heading_deg, sp.speed_mps, 1.0, VesselLimits())
+    d_first = math.hypot(first_leg_end[0] - 30.5, first_leg_end[1] - 40.5)
+    assert 3.0 < d_first <= 4.0          # reached at its radius, not sailed on to the half cell
+    assert 4 <= hold_steps <= 6          # and held there for its 5 s
+    assert g.finished and math.hypot(state.east_m - 50.5, state.north_m - 40.5) <= 0.5
+
+
 def test_many_vessels_with_scenery_ships():
     # six guided boats cross a square; two straight ships pass through each other (scenery)
     vessels = []

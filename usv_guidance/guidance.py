@@ -5,12 +5,15 @@ It owns the mission progress (a list of waypoints in the local frame, each with
 an optional speed for the leg to it and an optional hold once there) and one
 planner; each ``step`` hands the planner the current leg's waypoint and returns
 the setpoint to send. Waypoints count as reached within the planner's arrival
-radius (half a cell). A hold (NAV_LOITER_TIME) keeps the boat stopped there for
+radius (half a cell), or within the waypoint's own acceptance radius where the mission
+gives one (NAV_WAYPOINT param2, as Rover takes it; a boat told "within 5 m is there" does
+not keep manoeuvring for the last metres). A hold (NAV_LOITER_TIME) keeps the boat stopped there for
 its seconds of ``own.t_s``; an infinite hold (LOITER_UNLIM, RTL) ends the mission.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -44,7 +47,8 @@ class Setpoint:
 
 class Guidance:
     def __init__(self, planner: Planner, waypoints_m: Sequence[tuple[float, float]], cruise_speed_mps: float,
-                 speeds_mps: Sequence[float | None] | None = None, holds_s: Sequence[float | None] | None = None) -> None:
+                 speeds_mps: Sequence[float | None] | None = None, holds_s: Sequence[float | None] | None = None,
+                 acceptances_m: Sequence[float | None] | None = None) -> None:
         if cruise_speed_mps <= 0:
             raise ValueError("cruise_speed_mps must be positive")
         self.planner = planner
@@ -53,8 +57,9 @@ class Guidance:
         n = len(self.waypoints_m)
         self.speeds_mps = list(speeds_mps) if speeds_mps is not None else [None] * n
         self.holds_s = list(holds_s) if holds_s is not None else [None] * n
-        if len(self.speeds_mps) != n or len(self.holds_s) != n:
-            raise ValueError("speeds_mps and holds_s must have one entry per waypoint")
+        self.acceptances_m = list(acceptances_m) if acceptances_m is not None else [None] * n
+        if len(self.speeds_mps) != n or len(self.holds_s) != n or len(self.acceptances_m) != n:
+            raise ValueError("speeds_mps, holds_s and acceptances_m must have one entry per waypoint")
         self.index = 0
         self._hold_until: float | None = None
 
@@ -82,19 +87,35 @@ class Guidance:
                 self._hold_until = None
                 self.index += 1
                 continue
+            if self._within_acceptance(own):
+                self._advance(own)
+                continue
             speed = self.speeds_mps[self.index] if self.index < len(self.waypoints_m) else None
             move = self.planner.plan(own, self.goal_m, speed or self.cruise_speed_mps, snapshot.targets)
             events.extend(move.events)
             if move.mode == "arrived" and self.waypoints_m and self.index < len(self.waypoints_m):
-                hold = self.holds_s[self.index]
-                last = self.index >= len(self.waypoints_m) - 1
-                if hold is not None and hold != float("inf") and hold > 0:
-                    self._hold_until = own.t_s + hold
+                self._advance(own)
+                if not self.finished:   # holding there, or on to the next
                     continue
-                if not last and hold != float("inf"):
-                    self.index += 1
-                    continue
-                self.index = len(self.waypoints_m)
             return Setpoint(move.heading_deg, move.speed_mps, move.mode, move.reason, move.target_east_m,
                             move.target_north_m, min(self.index, max(len(self.waypoints_m) - 1, 0)),
                             move.discrimination, tuple(events), move.rule, move.rule_target, move.predicted_cpa_m)
+
+    def _within_acceptance(self, own: OwnShip) -> bool:
+        """Inside the current waypoint's own acceptance radius (when it has one)."""
+        if self.index >= len(self.waypoints_m) or self._hold_until is not None:
+            return False
+        radius = self.acceptances_m[self.index]
+        goal = self.waypoints_m[self.index]
+        return bool(radius) and math.hypot(own.east_m - goal[0], own.north_m - goal[1]) <= radius
+
+    def _advance(self, own: OwnShip) -> None:
+        """The current waypoint is reached: hold there if asked, else take the next (the last one
+        ends the mission)."""
+        hold = self.holds_s[self.index]
+        if hold is not None and hold != math.inf and hold > 0:
+            self._hold_until = own.t_s + hold
+        elif hold != math.inf and self.index < len(self.waypoints_m) - 1:
+            self.index += 1
+        else:
+            self.index = len(self.waypoints_m)

@@ -93,11 +93,12 @@ def mission_from_file(path: Path, config: DaemonConfig) -> MissionSpec:
     wps = tuple(chart.frame.enu2geodetic(e, n) for e, n in gp.points_m)
     last_of_leg = {k: i for i, k in enumerate(gp.route_index)}
     holds = tuple(route[k].hold_s if last_of_leg[k] == i else None for i, k in enumerate(gp.route_index))
+    accepts = tuple(route[k].acceptance_m if last_of_leg[k] == i else None for i, k in enumerate(gp.route_index))
     speeds = tuple(route[k].speed_mps for k in gp.route_index)
     for w in m.warnings + warnings:
         log.warning("%s: %s", path, w)
     return MissionSpec((chart.frame.lat0_deg, chart.frame.lon0_deg), wps, route[0].speed_mps, chart.grid, str(path),
-                       speeds, holds)
+                       speeds, holds, accepts)
 
 
 def mission_from_scenario(path: Path) -> MissionSpec:

@@ -340,7 +340,7 @@ class GuidanceDaemon:
         speed = m.speed_mps or cfg.cruise_speed_mps
         planner = make_planner(cfg.planner, grid, planner_cfg)
         planner.prepare(wps_m)
-        self.guidance = Guidance(planner, wps_m, speed, m.speeds_mps, m.holds_s)
+        self.guidance = Guidance(planner, wps_m, speed, m.speeds_mps, m.holds_s, m.acceptances_m)
         log.info("guidance ready: %d waypoints, %.1f m/s, grid %d x %d cells of %.1f m, origin %.6f, %.6f",
                  len(wps_m), speed, grid.width, grid.height, grid.cell_size_m, *m.origin_deg)
         log.info("COLREGS timing at %.1f m/s, safe distance %.0f m: %s", speed, cfg.safe_distance_m,
