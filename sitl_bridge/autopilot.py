@@ -11,17 +11,24 @@ Behaviour, as ArduPilot Rover 4.x shows it to a ground station or a companion:
   MANUAL 0, HOLD 4, LOITER 5, AUTO 10, RTL 11, SMART_RTL 12, GUIDED 15), SYS_STATUS, GPS_RAW_INT,
   GLOBAL_POSITION_INT (5 Hz), ATTITUDE, VFR_HUD, HOME_POSITION, MISSION_CURRENT,
   MISSION_ITEM_REACHED; rates changeable by SET_MESSAGE_INTERVAL;
-* the mission protocol server (upload, download, clear, set current) for
-  mission type 0; mission item 0 is home, as ArduPilot keeps it;
+* the mission protocol server (upload, download, clear, set current) for the mission
+  (type 0; item 0 is home, as ArduPilot keeps it), the geofence (type 1, ``sitl_bridge.fence``)
+  and the rally points (type 2);
+* the geofence with FENCE_ENABLE: a breach while armed is said ("Fence breach"), counted in
+  FENCE_STATUS (1 Hz while enabled) and SYS_STATUS's geofence health, and acted on by
+  FENCE_ACTION (0 report, 1 RTL, 2 HOLD);
 * COMMAND_LONG (and COMMAND_INT) with COMMAND_ACK: arm/disarm, DO_SET_MODE,
   DO_CHANGE_SPEED, MISSION_START, SET_MESSAGE_INTERVAL, REQUEST_MESSAGE;
 * GUIDED: SET_POSITION_TARGET_GLOBAL_INT / _LOCAL_NED with velocity + yaw
   (0x09E7) or velocity only, and SET_ATTITUDE_TARGET (yaw, thrust as a fraction
   of cruise speed); with no fresh setpoint for GUID_TIMEOUT (3 s) the boat stops
   and says why;
-* AUTO sails the mission's NAV_WAYPOINTs at DO_CHANGE_SPEED's speed, else WP_SPEED,
-  else CRUISE_SPEED, each reached within its acceptance radius (param2, else
-  WP_RADIUS), then holds;
+* AUTO sails the mission as ``usv_guidance.mission.Mission.legs`` reads it -- the one mission
+  interpreter, as AP_Mission is Rover's: DO_CHANGE_SPEED where it stands (else WP_SPEED,
+  else CRUISE_SPEED), each point reached within its acceptance radius (param2, else
+  WP_RADIUS), holds (waypoint param1, LOITER_TIME, finite LOITER_TURNS), DO_JUMPs with
+  Rover's repeat counts (-1 loops for ever), unsupported commands skipped; then holds
+  ("Mission complete"). MISSION_CURRENT follows the item being sailed;
 * the parameter protocol (``sitl_bridge.params``): PARAM_REQUEST_LIST, _READ and
   PARAM_SET over a Rover-like table the boat uses (speeds, radius, timeout, limits);
 * GUIDED location targets: DO_REPOSITION, a guided MISSION_ITEM_INT (current = 2, as
@@ -38,11 +45,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from usv_guidance.daemon.mav import (MODE_AUTO, MODE_GUIDED, MODE_HOLD, MODE_LOITER, MODE_NAMES, MODE_RTL,
-                                     MODE_SMART_RTL, StatusTextJoiner, mavlink)
+from usv_guidance.daemon.mav import (MODE_AUTO, MODE_GUIDED, MODE_HOLD, MODE_LOITER, MODE_MANUAL, MODE_NAMES,
+                                     MODE_RTL, MODE_SMART_RTL, StatusTextJoiner, mavlink)
 from usv_guidance.geo import LocalFrame
+from usv_guidance.mission.model import Mission, MissionError, RoutePoint
 from usv_guidance.geometry import bearing_deg, wrap_deg_360
 from usv_guidance.kinematics import KinematicState, VesselLimits, step
+from sitl_bridge.fence import FenceError, Geofence
 from sitl_bridge.params import ParamTable, rover_table
 
 MISSION_RETRY_S = 1.5
@@ -53,12 +62,13 @@ DEFAULT_INTERVALS = {
     "HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "GPS_RAW_INT": 1.0, "GLOBAL_POSITION_INT": 0.2, "ATTITUDE": 0.25,
     "VFR_HUD": 0.5, "HOME_POSITION": 5.0, "MISSION_CURRENT": 1.0, "NAV_CONTROLLER_OUTPUT": 0.5,
     "BATTERY_STATUS": 1.0, "SYSTEM_TIME": 1.0, "EKF_STATUS_REPORT": 1.0, "POSITION_TARGET_GLOBAL_INT": 0.5,
+    "FENCE_STATUS": 1.0,   # only while FENCE_ENABLE, as ArduPilot
 }
 STREAM_IDS = {getattr(mavlink, f"MAVLINK_MSG_ID_{name}"): name for name in DEFAULT_INTERVALS}
 #: REQUEST_DATA_STREAM's groups, as ArduPilot maps its SRn_ parameters
 DATA_STREAMS = {
     mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "GPS_RAW_INT", "MISSION_CURRENT", "NAV_CONTROLLER_OUTPUT",
-                                              "POSITION_TARGET_GLOBAL_INT"),
+                                              "POSITION_TARGET_GLOBAL_INT", "FENCE_STATUS"),
     mavlink.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT",),
     mavlink.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
     mavlink.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
@@ -83,10 +93,10 @@ class Item:
     y: int
     z: float
 
-    def to_msg(self, mav, target_system: int, target_component: int):
+    def to_msg(self, mav, target_system: int, target_component: int, mission_type: int = 0):
         return mav.mission_item_int_encode(target_system, target_component, self.seq, self.frame, self.command,
                                            self.current, self.autocontinue, self.param1, self.param2, self.param3,
-                                           self.param4, self.x, self.y, self.z, mavlink.MAV_MISSION_TYPE_MISSION)
+                                           self.param4, self.x, self.y, self.z, mission_type)
 
 
 class Autopilot:
@@ -115,6 +125,15 @@ class Autopilot:
                                      mavlink.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0, 0.0,
                                      int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0))
         self.current_seq = 1 if len(self.mission) > 1 else 0
+        self.fence_items: list[Item] = []         # mission type 1, as uploaded
+        self.rally_items: list[Item] = []         # mission type 2, as uploaded
+        self.geofence = Geofence()
+        self.fence_breached = False
+        self.fence_breach_count = 0
+        self.fence_breach_time_ms = 0
+        self._legs = None                         # AUTO's reading of the mission (Mission.legs), from current_seq
+        self._leg: RoutePoint | None = None       # the point AUTO sails to
+        self._hold_until_s: float | None = None   # AUTO holding at the point reached
         self.epoch_unix_s = epoch_unix_s   # SYSTEM_TIME's unix time at simulated 0 (0: no GPS time)
         self.intervals = dict(DEFAULT_INTERVALS)
         self.next_due = {name: 0.0 for name in self.intervals}
@@ -179,7 +198,14 @@ class Autopilot:
                 self.goal_m = self.frame.geodetic2enu(*self.home_deg)
             elif mode == MODE_LOITER:                  # hold this position
                 self.goal_m = (self.state.east_m, self.state.north_m)
+            elif mode == MODE_AUTO:                    # resume at the current item
+                self.set_current(self.current_seq)
         return True
+
+    def set_current(self, seq: int) -> None:
+        """The item AUTO sails next (``wp set``, a new mission, MISSION_START): read afresh from there."""
+        self.current_seq = seq
+        self._legs, self._leg, self._hold_until_s = None, None, None
 
     def _data_stream(self, msg, t_s: float) -> None:
         """REQUEST_DATA_STREAM: a group's rate in Hz (0 or stop: off; MAV_DATA_STREAM_ALL: every group)."""
@@ -279,7 +305,7 @@ class Autopilot:
         if c == A.MAV_CMD_MISSION_START:
             if not self.armed or len(self.mission) < 2:
                 return self._ack(c, A.MAV_RESULT_DENIED)
-            self.current_seq = 1
+            self.set_current(1)
             self.set_mode(MODE_AUTO)
             return self._ack(c, A.MAV_RESULT_ACCEPTED)
         if c == A.MAV_CMD_SET_MESSAGE_INTERVAL:
@@ -321,7 +347,7 @@ class Autopilot:
             seq = int(p1)
             if not 0 < seq < len(self.mission):
                 return self._ack(c, A.MAV_RESULT_DENIED)
-            self.current_seq = seq
+            self.set_current(seq)
             self._pending.append((None, self._mission_current()))
             return self._ack(c, A.MAV_RESULT_ACCEPTED)
         if c == A.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
@@ -330,8 +356,9 @@ class Autopilot:
         return self._ack(c, A.MAV_RESULT_UNSUPPORTED)
 
     def _autopilot_version(self):
-        # what this SITL serves, and nothing more: no MAVFTP (refused), no fence or rally missions
+        # what this SITL serves, and nothing more: no MAVFTP (refused)
         caps = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
                 | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
@@ -382,40 +409,66 @@ class Autopilot:
             self.say("guided: setpoints back")
 
     # --- mission protocol ---------------------------------------------------------------
+    MISSION_TYPES = {mavlink.MAV_MISSION_TYPE_MISSION: "Mission", mavlink.MAV_MISSION_TYPE_FENCE: "Fence",
+                     mavlink.MAV_MISSION_TYPE_RALLY: "Rally"}
+
+    def items_of(self, mtype: int) -> list[Item]:
+        """The stored items of a mission type: the mission (item 0 home), the fence or the rally points."""
+        if mtype == mavlink.MAV_MISSION_TYPE_FENCE:
+            return self.fence_items
+        if mtype == mavlink.MAV_MISSION_TYPE_RALLY:
+            return self.rally_items
+        return self.mission
+
+    def _store(self, mtype: int, items: list[Item]) -> int:
+        """Keep uploaded (or cleared) items; the MISSION_ACK result (a fence that makes no
+        fences is refused, and the old one kept)."""
+        A = mavlink
+        if mtype == A.MAV_MISSION_TYPE_FENCE:
+            try:
+                self.geofence = Geofence.from_items(items, self.frame)
+            except FenceError as err:
+                self.say(f"Fence: {err}"[:50], A.MAV_SEVERITY_WARNING)
+                return A.MAV_MISSION_INVALID
+            self.fence_items = items
+            self.fence_breached = False
+        elif mtype == A.MAV_MISSION_TYPE_RALLY:
+            self.rally_items = items
+        else:
+            self.mission = items or [self._home_item()]
+            self.set_current(1 if len(self.mission) > 1 else 0)
+        return A.MAV_MISSION_ACCEPTED
+
     def _mission(self, msg, link: int, t_s: float) -> list:
         kind = msg.get_type()
         A = mavlink
         mtype = getattr(msg, "mission_type", 0)
         src_sys, src_comp = msg.get_srcSystem(), msg.get_srcComponent()
+        ack = lambda result: [self.mav.mission_ack_encode(src_sys, src_comp, result, mtype)]   # noqa: E731
+        if kind != "MISSION_SET_CURRENT" and mtype not in self.MISSION_TYPES:
+            return ack(A.MAV_MISSION_UNSUPPORTED)
+        items = self.items_of(mtype)
         if kind == "MISSION_REQUEST_LIST":
-            count = len(self.mission) if mtype == A.MAV_MISSION_TYPE_MISSION else 0
-            return [self.mav.mission_count_encode(src_sys, src_comp, count, mtype)]
+            return [self.mav.mission_count_encode(src_sys, src_comp, len(items), mtype)]
         if kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
-            if mtype != A.MAV_MISSION_TYPE_MISSION or not 0 <= msg.seq < len(self.mission):
-                return [self.mav.mission_ack_encode(src_sys, src_comp, A.MAV_MISSION_INVALID_SEQUENCE, mtype)]
-            return [self.mission[msg.seq].to_msg(self.mav, src_sys, src_comp)]
+            if not 0 <= msg.seq < len(items):
+                return ack(A.MAV_MISSION_INVALID_SEQUENCE)
+            return [items[msg.seq].to_msg(self.mav, src_sys, src_comp, mtype)]
         if kind == "MISSION_CLEAR_ALL":
-            if mtype == A.MAV_MISSION_TYPE_MISSION:
-                self.mission = [self._home_item()]
-                self.current_seq = 0
-            return [self.mav.mission_ack_encode(src_sys, src_comp, A.MAV_MISSION_ACCEPTED, mtype)]
+            return ack(self._store(mtype, []))
         if kind == "MISSION_COUNT":
-            if mtype != A.MAV_MISSION_TYPE_MISSION:
-                return [self.mav.mission_ack_encode(src_sys, src_comp, A.MAV_MISSION_UNSUPPORTED, mtype)]
             if msg.count == 0:
-                self.mission = [self._home_item()]
-                return [self.mav.mission_ack_encode(src_sys, src_comp, A.MAV_MISSION_ACCEPTED, mtype)]
+                return ack(self._store(mtype, []))
             self._upload = {"count": int(msg.count), "items": {}, "link": link, "peer": (src_sys, src_comp),
-                            "asked_s": t_s, "tries": 1}
+                            "asked_s": t_s, "tries": 1, "type": mtype}
             return [self.mav.mission_request_int_encode(src_sys, src_comp, 0, mtype)]
-        if kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and msg.current == 2:   # "guided LAT LON": go there now
+        if kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and msg.current == 2 and mtype == A.MAV_MISSION_TYPE_MISSION:
             lat, lon = (msg.x / 1e7, msg.y / 1e7) if kind == "MISSION_ITEM_INT" else (msg.x, msg.y)
-            ok = msg.command == A.MAV_CMD_NAV_WAYPOINT and self.go_to(lat, lon)
-            return [self.mav.mission_ack_encode(src_sys, src_comp, A.MAV_MISSION_ACCEPTED if ok else A.MAV_MISSION_ERROR,
-                                                mtype)]
+            ok = msg.command == A.MAV_CMD_NAV_WAYPOINT and self.go_to(lat, lon)   # "guided LAT LON": go there now
+            return ack(A.MAV_MISSION_ACCEPTED if ok else A.MAV_MISSION_ERROR)
         if kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and self._upload is not None:
             up = self._upload
-            if mtype != A.MAV_MISSION_TYPE_MISSION or not 0 <= msg.seq < up["count"]:
+            if mtype != up["type"] or not 0 <= msg.seq < up["count"]:
                 return []
             if kind == "MISSION_ITEM_INT":
                 x, y = int(msg.x), int(msg.y)
@@ -425,15 +478,15 @@ class Autopilot:
                                         msg.param2, msg.param3, msg.param4, x, y, msg.z)
             up["asked_s"], up["tries"] = t_s, 1
             if len(up["items"]) == up["count"]:
-                self.mission = [up["items"][s] for s in range(up["count"])]
-                self.current_seq = 1 if len(self.mission) > 1 else 0
                 self._upload = None
-                self.say(f"Mission received: {len(self.mission)} items")
-                return [self.mav.mission_ack_encode(src_sys, src_comp, A.MAV_MISSION_ACCEPTED, mtype)]
+                result = self._store(mtype, [up["items"][s] for s in range(up["count"])])
+                if result == A.MAV_MISSION_ACCEPTED:
+                    self.say(f"{self.MISSION_TYPES[mtype]} received: {up['count']} items")
+                return ack(result)
             nxt = next(s for s in range(up["count"]) if s not in up["items"])
             return [self.mav.mission_request_int_encode(src_sys, src_comp, nxt, mtype)]
         if kind == "MISSION_SET_CURRENT" and 0 <= msg.seq < len(self.mission):
-            self.current_seq = int(msg.seq)
+            self.set_current(int(msg.seq))
             return [self._mission_current()]
         return []
 
@@ -446,10 +499,29 @@ class Autopilot:
         up["asked_s"] = t_s
         if up["tries"] > 5:
             self._upload = None
-            self.say("Mission upload timed out", mavlink.MAV_SEVERITY_WARNING)
+            self.say(f"{self.MISSION_TYPES[up['type']]} upload timed out", mavlink.MAV_SEVERITY_WARNING)
             return []
         nxt = next(s for s in range(up["count"]) if s not in up["items"])
-        return [(up["link"], self.mav.mission_request_int_encode(*up["peer"], nxt, mavlink.MAV_MISSION_TYPE_MISSION))]
+        return [(up["link"], self.mav.mission_request_int_encode(*up["peer"], nxt, up["type"]))]
+
+    # --- the geofence ---------------------------------------------------------------------
+    def _check_fence(self, t_s: float) -> None:
+        """FENCE_ENABLE: a new breach while armed is counted, said, and acted on by FENCE_ACTION
+        (0 report only, 1 RTL, 2 HOLD, 3 and 4 SmartRTL -- straight home here); the breach
+        clears once the boat is back inside. As Rover, nothing is done in MANUAL or HOLD, or
+        while RTL already takes her home."""
+        if not self.params["FENCE_ENABLE"] or self.geofence.empty:
+            self.fence_breached = False
+            return
+        now = self.geofence.breached(self.state.east_m, self.state.north_m)
+        if now and not self.fence_breached and self.armed:
+            self.fence_breach_count += 1
+            self.fence_breach_time_ms = int(t_s * 1000)
+            action = int(self.params["FENCE_ACTION"])
+            self.say("Fence breach", mavlink.MAV_SEVERITY_CRITICAL)
+            if action and self.mode not in (MODE_MANUAL, MODE_HOLD, MODE_RTL, MODE_SMART_RTL):
+                self.set_mode(MODE_HOLD if action == 2 else MODE_RTL)
+        self.fence_breached = now
 
     # --- the vehicle ---------------------------------------------------------------
     def step(self, t_s: float, dt_s: float) -> list:
@@ -471,6 +543,7 @@ class Autopilot:
         elif self.armed and self.mode == MODE_AUTO:
             heading, speed = self._auto()
         self.state = step(self.state, heading, speed, dt_s, self.limits)
+        self._check_fence(t_s)
         out = list(self._pending)
         self._pending.clear()
         return out
@@ -494,34 +567,54 @@ class Autopilot:
         self._arrived_said = False
         return True
 
+    def mission_model(self) -> Mission:
+        """The stored items as the mission interpreter reads them (item 0 is home)."""
+        return Mission.from_mavlink_items([(it.command, it.frame, it.param1, it.param2, it.param3, it.param4,
+                                            it.x / 1e7, it.y / 1e7, it.z) for it in self.mission], "SITL mission")
+
     def _auto(self) -> tuple[float, float]:
-        while 0 < self.current_seq < len(self.mission):
-            it = self.mission[self.current_seq]
-            if it.command == mavlink.MAV_CMD_DO_CHANGE_SPEED:
-                if it.param2 > 0:
-                    self.cruise_speed_mps = float(it.param2)
-                self.current_seq += 1
-                continue
-            if it.command != mavlink.MAV_CMD_NAV_WAYPOINT:
-                self.current_seq += 1  # nothing else means anything to this boat
-                continue
-            e, n = self.frame.geodetic2enu(it.x / 1e7, it.y / 1e7)
-            radius = it.param2 if it.param2 > 0 else self.params["WP_RADIUS"]
-            heading, speed, arrived = self._drive_to(e, n, radius)
-            if arrived:
-                self.reached.append((self._t_s, it.seq))
-                self._pending.append((None, self.mav.mission_item_reached_encode(it.seq)))
-                self.current_seq += 1
-                if self.current_seq >= len(self.mission):
+        stop = (self.state.heading_deg, 0.0)
+        if not 0 < self.current_seq < len(self.mission):
+            return stop
+        if self._legs is None:
+            self._legs = self.mission_model().legs(self.cruise_speed_mps, max_repeats=None, start_seq=self.current_seq)
+        while True:
+            if self._leg is None:
+                try:
+                    self._leg = next(self._legs)
+                except StopIteration:
+                    self.current_seq = len(self.mission)
                     self.say("Mission complete")
-                continue
-            return heading, speed
-        return self.state.heading_deg, 0.0
+                    return stop
+                except MissionError as err:
+                    self.current_seq = len(self.mission)
+                    self.say(f"Mission: {err.message}"[:50], mavlink.MAV_SEVERITY_WARNING)
+                    return stop
+                self.current_seq = self._leg.seq
+                if self._leg.speed_changed:
+                    self.cruise_speed_mps = self._leg.speed_mps
+            leg = self._leg
+            e, n = self.frame.geodetic2enu(leg.lat_deg, leg.lon_deg)
+            if self._hold_until_s is None:
+                heading, speed, arrived = self._drive_to(e, n, leg.acceptance_m or self.params["WP_RADIUS"])
+                if not arrived:
+                    return heading, speed
+                self.reached.append((self._t_s, leg.seq))
+                self._pending.append((None, self.mav.mission_item_reached_encode(leg.seq)))
+                if not leg.hold_s:
+                    self._leg = None
+                    continue
+                self._hold_until_s = self._t_s + leg.hold_s
+            if self._t_s < self._hold_until_s:
+                return stop
+            self._leg, self._hold_until_s = None, None
 
     # --- telemetry --------------------------------------------------------------------
     def telemetry(self, t_s: float) -> list:
         out = []
         for name, interval in self.intervals.items():
+            if name == "FENCE_STATUS" and not self.params["FENCE_ENABLE"]:
+                continue
             if math.isfinite(interval) and t_s >= self.next_due[name]:
                 self.next_due[name] = t_s + interval
                 out.append((None, self._stream(name, t_s)))
@@ -557,11 +650,17 @@ class Autopilot:
         if name == "SYS_STATUS":
             sensors = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
             # the geofence as ArduPilot reports it: present and enabled with FENCE_ENABLE, and
-            # healthy while not breached (this SITL keeps no fence, so never breached); a
-            # missing health bit is what MAVProxy announces as "fence breach"
+            # healthy while not breached; a missing health bit is what MAVProxy announces as
+            # "fence breach"
             fence = mavlink.MAV_SYS_STATUS_GEOFENCE if self.params["FENCE_ENABLE"] else 0
-            return mav.sys_status_encode(sensors | fence, sensors | fence, sensors | mavlink.MAV_SYS_STATUS_GEOFENCE,
+            healthy = 0 if fence and self.fence_breached else mavlink.MAV_SYS_STATUS_GEOFENCE
+            return mav.sys_status_encode(sensors | fence, sensors | fence, sensors | healthy,
                                          100, 12600, -1, 90, 0, 0, 0, 0, 0, 0)
+        if name == "FENCE_STATUS":
+            return mav.fence_status_encode(int(self.fence_breached), self.fence_breach_count,
+                                           mavlink.FENCE_BREACH_BOUNDARY if self.fence_breach_count else
+                                           mavlink.FENCE_BREACH_NONE, self.fence_breach_time_ms,
+                                           mavlink.FENCE_MITIGATE_UNKNOWN)
         if name == "HOME_POSITION":
             hl, hn = self.home_deg
             return mav.home_position_encode(int(round(hl * 1e7)), int(round(hn * 1e7)), 0, 0.0, 0.0, 0.0,
@@ -594,12 +693,10 @@ class Autopilot:
     def _nav_target(self) -> tuple[float, float, float]:
         """(course steered, bearing to the target, distance to it) for NAV_CONTROLLER_OUTPUT."""
         s = self.state
-        if self.mode == MODE_AUTO and 0 < self.current_seq < len(self.mission):
-            it = self.mission[self.current_seq]
-            if it.command == mavlink.MAV_CMD_NAV_WAYPOINT:
-                e, n = self.frame.geodetic2enu(it.x / 1e7, it.y / 1e7)
-                b = float(bearing_deg(e - s.east_m, n - s.north_m))
-                return b, b, math.hypot(e - s.east_m, n - s.north_m)
+        if self.mode == MODE_AUTO and self._leg is not None:
+            e, n = self.frame.geodetic2enu(self._leg.lat_deg, self._leg.lon_deg)
+            b = float(bearing_deg(e - s.east_m, n - s.north_m))
+            return b, b, math.hypot(e - s.east_m, n - s.north_m)
         if self.mode == MODE_GUIDED and self.guided_cmd is not None:
             return self.guided_cmd[0], self.guided_cmd[0], 0.0
         return s.heading_deg, s.heading_deg, 0.0

@@ -14,7 +14,8 @@ values, and expects each set to be echoed back as PARAM_VALUE. The boat uses the
 ``ATC_ACCEL_MAX``   m/s/s   acceleration limit of the hull
 ``ARMING_CHECK``    bitmask 0 = arm without checks; otherwise arming needs a position (always
                             true in this SITL)
-``FENCE_ENABLE``    0/1     geofence checks (stored; this SITL keeps no fence yet)
+``FENCE_ENABLE``    0/1     geofence checks against the uploaded fence (``sitl_bridge.fence``)
+``FENCE_ACTION``    0-4     on a breach: 0 report only, 1 RTL, 2 HOLD, 3-4 SmartRTL (= RTL here)
 ``SYSID_THISMAV``   id      the vehicle's MAVLink system id; as on ArduPilot it takes effect
                             at the next start (saved with ``--params``)
 ==================  ======  ==================================================================
@@ -55,6 +56,7 @@ def rover_table(cruise_speed_mps: float, turn_rate_deg_s: float, accel_mps2: flo
         ParamSpec("ATC_ACCEL_MAX", accel_mps2, 0.01, 100.0),
         ParamSpec("ATC_STR_RAT_MAX", turn_rate_deg_s, 1.0, 1000.0),
         ParamSpec("CRUISE_SPEED", cruise_speed_mps, 0.0, 100.0),
+        ParamSpec("FENCE_ACTION", 1, 0, 4, INT8),
         ParamSpec("FENCE_ENABLE", 0, 0, 1, INT8),
         ParamSpec("GUID_TIMEOUT", 3.0, 0.1, 120.0),
         ParamSpec("SYSID_THISMAV", system_id, 1, 255, INT32),

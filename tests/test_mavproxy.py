@@ -3,6 +3,7 @@
 Each test types into MAVProxy as an operator would and checks what the vehicle did."""
 
 import json
+import re
 import time
 
 import pytest
@@ -113,3 +114,61 @@ def test_guided_to_a_point_then_rtl_home_and_wp_set(world):
     last = track[-1]
     assert d_point <= 3.0, d_point                                   # WP_RADIUS 2 m, sampled at 2 Hz
     assert ((last[1] - 0.0) ** 2 + (last[2] + 900.0) ** 2) ** 0.5 <= 3.0 and last[4] < 0.1
+
+
+MISSION_WPL = """QGC WPL 110
+0\t1\t0\t16\t0\t0\t0\t0\t59.8919000\t10.7000000\t0\t1
+1\t0\t3\t178\t1\t2.5\t-1\t0\t0\t0\t0\t1
+2\t0\t3\t16\t0\t3\t0\t0\t59.8950000\t10.7010000\t0\t1
+3\t0\t3\t18\t2\t0\t15\t0\t59.8960000\t10.7020000\t0\t1
+4\t0\t3\t177\t2\t2\t0\t0\t0\t0\t0\t1
+5\t0\t3\t16\t5\t0\t0\t0\t59.8970000\t10.7000000\t0\t1
+"""
+FENCE_WPL = """QGC WPL 110
+0\t0\t0\t5001\t4\t0\t0\t0\t59.8900000\t10.6900000\t0\t1
+1\t0\t0\t5001\t4\t0\t0\t0\t59.8900000\t10.7100000\t0\t1
+2\t0\t0\t5001\t4\t0\t0\t0\t59.9100000\t10.7100000\t0\t1
+3\t0\t0\t5001\t4\t0\t0\t0\t59.9100000\t10.6900000\t0\t1
+4\t0\t0\t5004\t30\t0\t0\t0\t59.8990000\t10.7050000\t0\t1
+"""
+RALLY_WPL = """QGC WPL 110
+0\t0\t3\t5100\t0\t0\t0\t0\t59.8930000\t10.7030000\t5\t1
+1\t0\t3\t5100\t0\t0\t0\t0\t59.8940000\t10.6980000\t5\t1
+"""
+
+
+def wpl_rows(text):
+    """(command, frame, p1..p4, lat, lon, alt) of each item of a QGC WPL 110 text."""
+    out = []
+    for line in text.splitlines()[1:]:
+        f = line.split("\t")
+        out.append((int(f[3]), int(f[2]), *(round(float(x), 1) for x in f[4:8]), round(float(f[8]), 7),
+                    round(float(f[9]), 7), round(float(f[10]), 1)))
+    return out
+
+
+LISTED = re.compile(r"^(\d+) (\d+) (-?[\d.]+) (-?[\d.]+) (-?[\d.]+) p1=(-?[\d.]+) p2=(-?[\d.]+) p3=(-?[\d.]+) "
+                    r"p4=(-?[\d.]+) cur=\d+ auto=\d+$", re.M)
+
+
+def test_wp_fence_and_rally_load_then_list_give_the_same_items(world, tmp_path):
+    """What an operator loads from a file (``wp load``, ``fence load``, ``rally load``) is what
+    ``list`` reads back from the vehicle, item for item: three stores of their own."""
+    mp, s, record = world(with_daemon=False)
+    for kind, text in (("wp", MISSION_WPL), ("fence", FENCE_WPL), ("rally", RALLY_WPL)):
+        path = tmp_path / f"{kind}.txt"
+        path.write_text(text)
+        n = len(text.splitlines()) - 1
+        mark = mp.cmd(f"{kind} load {path}")
+        assert mp.expect(rf"Loaded {n} [\w ]+ in", 20.0, mark), mp.text[mark:]   # every item sent and taken
+        mark = mp.cmd(f"{kind} list")
+        assert mp.expect(r"Saved [\w ]+ to", 20.0, mark), mp.text[mark:]
+        listed = []
+        for g in LISTED.finditer(mp.text[mark:]):
+            lat, lon = float(g.group(3)), float(g.group(4))
+            if abs(lat) > 1000.0:   # degE7
+                lat, lon = lat / 1e7, lon / 1e7
+            listed.append((int(g.group(1)), int(g.group(2)), *(round(float(g.group(k)), 1) for k in range(6, 10)),
+                           round(lat, 7), round(lon, 7), round(float(g.group(5)), 1)))
+        want = wpl_rows(text)
+        assert listed[1:] == want[1:] if kind == "wp" else listed == want, (kind, listed, want)

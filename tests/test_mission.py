@@ -1,5 +1,6 @@
 """QGroundControl missions: every file of ../shared/testdata/missions, round trips, fences, the global path."""
 
+import itertools
 import json
 import math
 import os
@@ -7,14 +8,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from usv_guidance.cli import main
 from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.kinematics import KinematicState, VesselLimits, step
 from usv_guidance.messages import OwnShip
-from usv_guidance.mission import Circle, Fences, Item, Mission, MissionError, load_mission, save_plan
+from usv_guidance.mission import Circle, Fences, Item, Mission, MissionError, load_mission, parse_wpl, save_plan
 from usv_guidance.mission import commands as C
 from usv_guidance.mission.chart import build_chart
 from usv_guidance.mission.global_path import plan_global_path
@@ -208,6 +209,7 @@ def test_fence_rasterisation_points_inside_are_occupied():
 
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 2**32 - 1))
+@example(3940179)   # a thin triangle whose edge clips a cell corner between the old edge samples
 def test_random_exclusion_polygons_cover_their_inside(seed):
     rng = np.random.default_rng(seed)
     k = int(rng.integers(3, 9))
@@ -332,3 +334,57 @@ def test_one_reading_of_a_rover_mission_file_and_of_the_same_mission_downloaded(
         assert spec.waypoints_deg == tuple((p.lat_deg, p.lon_deg) for p in route)
         assert spec.speeds_mps == tuple(p.speed_mps for p in route)
         assert spec.holds_s == tuple(p.hold_s for p in route)
+        assert spec.acceptances_m == tuple(p.acceptance_m for p in route) and spec.acceptances_m[-1] == 3.0
+
+
+@pytest.mark.parametrize("repeat", [2, -1])
+def test_the_sitl_auto_sails_the_route_the_mission_report_prints(repeat):
+    """The SITL's AUTO reads the uploaded items with the same interpreter: it reaches the route's
+    points in the route's order (item sequence numbers, jumps and all), holds the finite
+    LOITER_TURNS, takes DO_CHANGE_SPEED after the jump, and ends the repeat-2 mission ("Mission
+    complete"); the repeat -1 mission loops past the report's bound, as Rover's AUTO does."""
+    from mavhelpers import FRAME, GCS, wire
+
+    from sitl_bridge.autopilot import Autopilot
+    from usv_guidance.daemon.mav import encoder, mavlink
+    from usv_guidance.kinematics import VesselLimits
+
+    text = ROVER_WPL.format(repeat=repeat)
+    m = parse_wpl(text, "rover.waypoints")
+    route, _ = m.route(2.0, max_repeats=4)
+    # what AUTO meets: the same reading, unbounded (for repeat -1, round and round)
+    expected = route if repeat == 2 else list(itertools.islice(m.legs(2.0, max_repeats=None), len(route) + 4))
+    ap = Autopilot(FRAME, (0.0, 0.0), 0.0, 2.0, VesselLimits(90.0, 1.0), encoder(1, 1))
+
+    def send(msg, t=0.0):
+        return [m for _, m in ap.handle(wire(msg, GCS), 0, t)]
+
+    rows = [line.split("\t") for line in text.splitlines()[1:]]
+    send(GCS.mission_count_encode(1, 1, len(rows), 0))
+    for r in rows:
+        send(GCS.mission_item_int_encode(1, 1, int(r[0]), int(r[2]), int(r[3]), 0, 1, *map(float, r[4:8]),
+                                         int(round(float(r[8]) * 1e7)), int(round(float(r[9]) * 1e7)), float(r[10])))
+    assert len(ap.mission) == len(rows)
+    send(GCS.command_long_encode(1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
+    send(GCS.command_long_encode(1, 1, mavlink.MAV_CMD_MISSION_START, 0, 0, 0, 0, 0, 0, 0, 0))
+    t, dt, reached = 0.0, 0.2, []
+    while t < 3000.0 and len(reached) < len(expected):
+        for _, msg in ap.step(t, dt):
+            if msg.get_type() == "MISSION_ITEM_REACHED":
+                reached.append(msg.seq)
+                p = expected[len(reached) - 1]   # each point within its acceptance radius (param2, else WP_RADIUS)
+                e, n = FRAME.geodetic2enu(p.lat_deg, p.lon_deg)
+                assert math.hypot(ap.state.east_m - e, ap.state.north_m - n) <= (p.acceptance_m or ap.params["WP_RADIUS"])
+        if repeat == 2 and any("Mission complete" in x for _, x in ap.statustexts):
+            break
+        t += dt
+    if repeat == 2:
+        assert reached == [p.seq for p in route]
+        assert any("Mission complete" in x for _, x in ap.statustexts)
+        assert ap.cruise_speed_mps == pytest.approx(1.5)
+        loiter = [p for p in route if "LOITER_TURNS" in p.label][0]
+        assert t >= loiter.hold_s   # the loiter was held, and the mission went on past it
+    else:   # past the report's bound of 4 repeats, and still going round
+        assert reached == [p.seq for p in expected] and reached[:len(route) - 2] == [p.seq for p in route[:-2]]
+        assert reached[len(route) - 2:] == [2, 3] * 3   # items 2 and 3 (item 1 is the NAV_TAKEOFF)
+        assert not any("Mission complete" in x for _, x in ap.statustexts)

@@ -282,7 +282,87 @@ def test_autopilot_version_claims_what_it_serves_and_nothing_more(ap):
     result, out = command(ap, A.MAV_CMD_REQUEST_MESSAGE, A.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
     (v,) = [m for m in out if m.get_type() == "AUTOPILOT_VERSION"]
     for cap in ("MISSION_INT", "MISSION_FLOAT", "COMMAND_INT", "MAVLINK2", "SET_POSITION_TARGET_GLOBAL_INT",
-                "SET_POSITION_TARGET_LOCAL_NED", "SET_ATTITUDE_TARGET", "PARAM_ENCODE_C_CAST"):
+                "SET_POSITION_TARGET_LOCAL_NED", "SET_ATTITUDE_TARGET", "PARAM_ENCODE_C_CAST", "MISSION_FENCE",
+                "MISSION_RALLY"):
         assert v.capabilities & getattr(A, f"MAV_PROTOCOL_CAPABILITY_{cap}"), cap
-    for cap in ("FTP", "MISSION_FENCE", "MISSION_RALLY", "TERRAIN"):
+    for cap in ("FTP", "TERRAIN"):
         assert not v.capabilities & getattr(A, f"MAV_PROTOCOL_CAPABILITY_{cap}"), cap
+
+
+def upload(ap, mtype, items):
+    """Upload items of a mission type as a ground station does; the final MISSION_ACK."""
+    out = send(ap, GCS.mission_count_encode(1, 1, len(items), mtype))
+    for k, it in enumerate(items):
+        asked = [m for m in out if m.get_type() == "MISSION_REQUEST_INT"]
+        assert [(m.seq, m.mission_type) for m in asked] == [(k, mtype)]
+        out = send(ap, it)
+    (ack,) = [m for m in out if m.get_type() == "MISSION_ACK"]
+    return ack
+
+
+def download(ap, mtype):
+    (count,) = send(ap, GCS.mission_request_list_encode(1, 1, mtype))
+    assert count.mission_type == mtype
+    return [send(ap, GCS.mission_request_int_encode(1, 1, k, mtype))[0] for k in range(count.count)]
+
+
+def fence_square(half_m=50.0):
+    """An inclusion square of 2 x half_m round the start, as QGroundControl uploads it."""
+    corners = [(-half_m, -half_m), (half_m, -half_m), (half_m, half_m), (-half_m, half_m)]
+    items = []
+    for k, (e, n) in enumerate(corners):
+        lat, lon = FRAME.enu2geodetic(e, n)
+        items.append(GCS.mission_item_int_encode(1, 1, k, A.MAV_FRAME_GLOBAL, A.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+                                                 0, 1, 4, 0, 0, 0, int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0,
+                                                 A.MAV_MISSION_TYPE_FENCE))
+    return items
+
+
+def test_fence_and_rally_items_upload_download_and_clear_by_type(ap):
+    lat, lon = FRAME.enu2geodetic(10.0, -20.0)
+    rally = [GCS.mission_item_int_encode(1, 1, 0, A.MAV_FRAME_GLOBAL_RELATIVE_ALT, A.MAV_CMD_NAV_RALLY_POINT, 0, 1,
+                                         0, 0, 0, 0, int(lat * 1e7), int(lon * 1e7), 5.0, A.MAV_MISSION_TYPE_RALLY)]
+    mission_before = list(ap.mission)
+    assert upload(ap, A.MAV_MISSION_TYPE_FENCE, fence_square()).type == A.MAV_MISSION_ACCEPTED
+    assert upload(ap, A.MAV_MISSION_TYPE_RALLY, rally).type == A.MAV_MISSION_ACCEPTED
+    got = download(ap, A.MAV_MISSION_TYPE_FENCE)
+    assert [(m.seq, m.command, m.x, m.y, m.param1, m.mission_type) for m in got] == [
+        (m.seq, m.command, m.x, m.y, m.param1, m.mission_type) for m in fence_square()]
+    (r,) = download(ap, A.MAV_MISSION_TYPE_RALLY)
+    assert (r.command, r.x, r.y, r.z, r.mission_type) == (A.MAV_CMD_NAV_RALLY_POINT, rally[0].x, rally[0].y, 5.0, 2)
+    assert ap.mission == mission_before          # the mission is a store of its own
+    (ack,) = send(ap, GCS.mission_clear_all_encode(1, 1, A.MAV_MISSION_TYPE_FENCE))
+    assert ack.type == A.MAV_MISSION_ACCEPTED and ack.mission_type == A.MAV_MISSION_TYPE_FENCE
+    assert download(ap, A.MAV_MISSION_TYPE_FENCE) == [] and len(download(ap, A.MAV_MISSION_TYPE_RALLY)) == 1
+    # a polygon whose vertex count does not match its items is refused, and says why
+    bad = fence_square()[:3]
+    assert upload(ap, A.MAV_MISSION_TYPE_FENCE, bad).type == A.MAV_MISSION_INVALID
+    assert any("polygon of 4 vertices" in x for _, x in ap.statustexts)
+
+
+@pytest.mark.parametrize("action, mode", [(1, MODE_RTL), (2, MODE_HOLD), (0, MODE_GUIDED)])
+def test_a_fence_breach_is_reported_and_acted_on_by_fence_action(ap, action, mode):
+    assert upload(ap, A.MAV_MISSION_TYPE_FENCE, fence_square(30.0)).type == A.MAV_MISSION_ACCEPTED
+    for name, value in (("FENCE_ENABLE", 1), ("FENCE_ACTION", action)):
+        send(ap, GCS.param_set_encode(1, 1, name.encode(), value, A.MAV_PARAM_TYPE_INT8))
+    guided(ap)
+    out, t = [], 0.0
+    for _ in range(300):   # 30 s due east at 2 m/s: out of the 30 m square at about 15 s
+        if ap.mode == MODE_GUIDED:
+            send(ap, GCS.set_position_target_global_int_encode(0, 1, 1, A.MAV_FRAME_GLOBAL_INT, 0x09C7, 0, 0, 0,
+                                                               0.0, 2.0, 0, 0, 0, 0, math.radians(90.0), 0), t)
+        out.extend(m for _, m in ap.step(t, 0.1))
+        out.extend(m for _, m in ap.telemetry(t))
+        t += 0.1
+    assert ap.fence_breach_count == 1 and ap.mode == mode
+    assert any("Fence breach" in x for _, x in ap.statustexts)
+    status = [m for m in out if m.get_type() == "FENCE_STATUS"]
+    assert status[0].breach_count == 0 and status[-1].breach_count == 1 and status[-1].breach_type == A.FENCE_BREACH_BOUNDARY
+    health = [bool(m.onboard_control_sensors_health & A.MAV_SYS_STATUS_GEOFENCE) for m in out
+              if m.get_type() == "SYS_STATUS"]
+    assert health[0] and not all(health)       # healthy, then unhealthy while breached
+    if action == 1:   # RTL: home is inside, and on the way back in the breach clears
+        run(ap, 30.0, t)
+        assert not ap.fence_breached and math.hypot(ap.state.east_m, ap.state.north_m) <= ap.params["WP_RADIUS"]
+    else:             # held outside, or sailing on (report only): still breached
+        assert ap.fence_breached and not health[-1]

@@ -26,6 +26,7 @@ AUTO use it.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from usv_guidance.errors import UsvGuidanceError
@@ -112,6 +113,8 @@ class RoutePoint:
     label: str                       # "item 3 (NAV_WAYPOINT)", "home (RTL)"
     acceptance_m: float | None = None
     hold_s: float | None = None      # None: pass through; inf: hold until told otherwise
+    seq: int | None = None           # the item's mission sequence number, as an autopilot counts (home 0)
+    speed_changed: bool = False      # a DO_CHANGE_SPEED stands between the previous point and this one
 
 
 @dataclass
@@ -147,23 +150,33 @@ class Mission:
         return m
 
     def route(self, default_speed_mps: float = 2.0, max_repeats: int = 10) -> tuple[list[RoutePoint], list[str]]:
-        """The boat's reading of the items (see the module docstring), and its warnings."""
-        speed = self.cruise_speed_mps or default_speed_mps
-        out: list[RoutePoint] = []
+        """The boat's reading of the items (see the module docstring), and its warnings: the
+        points of ``legs`` with DO_JUMP repeats bounded to ``max_repeats``."""
         warnings: list[str] = []
+        return list(self.legs(default_speed_mps, max_repeats, warnings=warnings)), warnings
+
+    def legs(self, default_speed_mps: float = 2.0, max_repeats: int | None = 10, start_seq: int = 1,
+             warnings: list[str] | None = None) -> Iterator[RoutePoint]:
+        """The route points one by one, as an autopilot's AUTO meets them, from the item whose
+        mission sequence number is ``start_seq`` (home is 0, the first item 1). With
+        ``max_repeats`` None a DO_JUMP of repeat -1 loops for ever, as Rover's AUTO does; the
+        iterator then never ends. ``warnings`` collects what the reading had to say."""
+        said = warnings if warnings is not None else []
+        speed = self.cruise_speed_mps or default_speed_mps
+        changed = False
         jumps_left: dict[int, int] = {}
         by_jump_id = {it.jump_id: k for k, it in enumerate(self.items) if it.jump_id is not None}
-        k = 0
-        steps = 0
+        k = max(start_seq - 1, 0)
+        idle = 0   # items read since the last point: a loop of jumps with no point in it never ends
         while k < len(self.items):
-            steps += 1
-            if steps > 100_000:
+            idle += 1
+            if idle > 100_000:
                 raise MissionError("DO_JUMPs do not end", source=self.source, field="items")
             it = self.items[k]
             label = f"item {k + 1} ({C.name(it.command)})"
             if it.command == C.DO_CHANGE_SPEED:
                 if it.params[1] > 0:
-                    speed = float(it.params[1])
+                    speed, changed = float(it.params[1]), True
             elif it.command in C.NAV_WITH_POSITION:
                 accept = it.params[1] if it.command == C.NAV_WAYPOINT and it.params[1] > 0 else None
                 hold = None
@@ -176,34 +189,34 @@ class Mission:
                     hold = max(0.0, float(it.params[0])) * 2.0 * math.pi * radius / speed
                 elif it.command == C.NAV_LOITER_UNLIM:
                     hold = math.inf
-                out.append(RoutePoint(it.lat_deg, it.lon_deg, speed, label, accept, hold))
+                yield RoutePoint(it.lat_deg, it.lon_deg, speed, label, accept, hold, k + 1, changed)
+                idle, changed = 0, False
                 if hold == math.inf:
-                    break
+                    return
             elif it.command == C.NAV_RETURN_TO_LAUNCH:
                 if self.home is None:
-                    warnings.append(f"{label}: the file has no home; the boat returns to where it was armed")
-                    break
-                out.append(RoutePoint(self.home[0], self.home[1], speed, f"home ({label})", None, math.inf))
-                break
+                    said.append(f"{label}: the file has no home; the boat returns to where it was armed")
+                    return
+                yield RoutePoint(self.home[0], self.home[1], speed, f"home ({label})", None, math.inf, k + 1, changed)
+                return
             elif it.command == C.DO_JUMP:
                 target = int(it.params[0])
                 if k not in jumps_left:
                     count = int(it.params[1])
-                    if count < 0:
-                        warnings.append(f"{label}: repeats for ever (AUTO loops as Rover does); this reading "
-                                        f"is bounded to {max_repeats}")
+                    if count < 0 and max_repeats is not None:
+                        said.append(f"{label}: repeats for ever (AUTO loops as Rover does); this reading "
+                                    f"is bounded to {max_repeats}")
                         count = max_repeats
-                    elif count > max_repeats:
-                        warnings.append(f"{label}: repeat count {count} bounded to {max_repeats}")
+                    elif max_repeats is not None and count > max_repeats:
+                        said.append(f"{label}: repeat count {count} bounded to {max_repeats}")
                         count = max_repeats
                     jumps_left[k] = count
                 dest = by_jump_id.get(target, target - 1 if 0 < target <= len(self.items) else None)
                 if dest is None:
                     raise MissionError(f"jumps to item {target}, which does not exist", source=self.source,
                                        field=label)
-                if jumps_left[k] > 0:
-                    jumps_left[k] -= 1
+                if jumps_left[k] != 0:   # -1 (only when unbounded): for ever
+                    jumps_left[k] -= jumps_left[k] > 0
                     k = dest
                     continue
             k += 1
-        return out, warnings
