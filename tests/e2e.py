@@ -131,7 +131,7 @@ def set_position_stream(gcs: Gcs, on: bool) -> None:
 class MavProxy:
     """MAVProxy (the ArduPilot ground station) driven as an operator would type into it."""
 
-    def __init__(self, master_port: int, log: Path) -> None:
+    def __init__(self, master_port: int, log: Path, *extra: str) -> None:
         import re
         import shutil
         import threading
@@ -142,7 +142,7 @@ class MavProxy:
             raise RuntimeError("mavproxy.py is not installed (pip install -e '.[test]')")
         self.log_path = log
         self.p = subprocess.Popen([sys.executable, exe, f"--master=udpin:127.0.0.1:{master_port}", "--nowait",
-                                   "--state-basedir", str(log.parent)],
+                                   "--state-basedir", str(log.parent), *extra],
                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                   cwd=log.parent, env={**os.environ, "PYTHONUNBUFFERED": "1"})
         self.text = ""

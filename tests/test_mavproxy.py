@@ -27,9 +27,12 @@ def world(tmp_path):
         procs.append(s)
         if with_daemon:
             procs.append(daemon(tmp_path, [daemon_port], scenario))
-        mp = MavProxy(gcs_port, tmp_path / "mavproxy.log")
+        # with the daemon about, MAVProxy is told to show every component's words, as the
+        # README says an operator should start it (it prints its target component's only)
+        extra = ("--target-system", "1", "--target-component", "0") if with_daemon else ()
+        mp = MavProxy(gcs_port, tmp_path / "mavproxy.log", *extra)
         procs.append(mp)
-        assert mp.expect(r"online system 1", 20.0), mp.text
+        assert mp.expect(r"online system 1|Detected vehicle 1:1", 20.0), mp.text
         return mp, s, record
 
     yield start
@@ -74,6 +77,7 @@ def test_the_daemon_obeys_an_operator_at_mavproxy_and_resumes_on_guided(world, t
     modes = rec["modes"]
     said = [text for _, comp, text in rec["received_texts"] if comp == 191]
     assert any(text.startswith("operator has the boat") for text in said), said
+    assert "AP: operator has the boat" in mp.text, mp.text   # the operator read it at his ground station
     assert any("resuming" in text for text in said), said
     times = rec["guided_setpoint_times_s"]
     if takeover == "disarm":   # the mode stays GUIDED: the autopilot's own words time the disarm and re-arm
