@@ -43,6 +43,35 @@ def test_bad_file_is_one_line_exit_2(tmp_path, capsys):
     assert err.count("\n") == 1 and f"{bad}: foo: unknown key" in err
 
 
+def test_an_unwritable_tlog_is_one_line_exit_2(tmp_path, capsys):
+    where = tmp_path / "no such folder" / "run.tlog"
+    assert main(["run", "--connect", "udpin:127.0.0.1:14999", "--tlog", str(where), "--max-time-s", "0.1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{where}: --tlog: cannot write" in err
+
+
+def test_the_daemon_tlog_holds_every_frame_in_and_out(tmp_path):
+    """Frames of both directions, each with its time; pymavlink reads the file back."""
+    from usv_guidance.daemon import tlog
+    from usv_guidance.daemon.mav import encoder, mavutil
+
+    a, b = encoder(1, 1), encoder(1, 191)
+    w = tlog.TlogWriter(tmp_path / "x.tlog")
+    frames = [a.heartbeat_encode(11, 3, 0, 0, 0).pack(a), b.statustext_encode(6, b"hello").pack(b),
+              a.global_position_int_encode(5, 1, 2, 0, 0, 0, 0, 0, 0).pack(a)]
+    for k, f in enumerate(frames):
+        w.write(f, 1_700_000_000.0 + k)
+    w.close()
+    records = tlog.read(tmp_path / "x.tlog")
+    assert [f for _, f in records] == frames and [tlog.source(f) for _, f in records] == [(1, 1), (1, 191), (1, 1)]
+    assert [u for u, _ in records] == [1_700_000_000_000_000 + k * 1_000_000 for k in range(3)]
+    replay = mavutil.mavlink_connection(str(tmp_path / "x.tlog"))
+    kinds = []
+    while (m := replay.recv_match()) is not None:
+        kinds.append(m.get_type())
+    assert kinds == ["HEARTBEAT", "STATUSTEXT", "GLOBAL_POSITION_INT"]
+
+
 def test_bad_arguments_exit_2(capsys):
     with pytest.raises(SystemExit) as e:
         main(["simulate", "x.toml", "--planner", "rrt"])

@@ -1,8 +1,13 @@
 """End to end: the SITL and the daemon as separate processes over UDP on 127.0.0.1."""
 
+import collections
 import random
+import re
 import socket
+import subprocess
+import sys
 import threading
+from pathlib import Path
 
 import pytest
 from e2e import LONG_RUN, Gcs, daemon, free_port, set_position_stream, sitl
@@ -35,11 +40,25 @@ def test_demo_mission_with_a_crossing_and_a_head_on_ship(tmp_path):
     assert len(tlog) > 10_000
     from usv_guidance.daemon.mav import mavutil
 
-    replay = mavutil.mavlink_connection(str(tmp_path / "demo" / "demo.tlog"))
-    kinds = set()
+    path = tmp_path / "demo" / "demo.tlog"
+    replay = mavutil.mavlink_connection(str(path))
+    kinds, from_daemon = set(), collections.Counter()
     while (m := replay.recv_match()) is not None:
         kinds.add(m.get_type())
-    assert {"HEARTBEAT", "GLOBAL_POSITION_INT", "AIS_VESSEL", "STATUSTEXT"} <= kinds
+        if m.get_srcComponent() == mavutil.mavlink.MAV_COMP_ID_ONBOARD_COMPUTER:
+            from_daemon[m.get_type()] += 1
+    assert {"HEARTBEAT", "GLOBAL_POSITION_INT", "AIS_VESSEL", "STATUSTEXT", "MISSION_ITEM_INT"} <= kinds
+    # what the daemon sent is in the ground station's log: its heartbeats, setpoints and words
+    assert from_daemon["SET_POSITION_TARGET_GLOBAL_INT"] > 100 and from_daemon["STATUSTEXT"] >= 3, from_daemon
+    # pymavlink's own tools read it: no sender has a gap in its sequence, and the mission is there
+    tools = Path(sys.executable).parent
+    loss = subprocess.run([sys.executable, str(tools / "mavloss.py"), str(path)], capture_output=True, text=True)
+    assert re.search(r"Total: \d+ packets, 0 lost 0\.0%", loss.stdout), loss.stdout + loss.stderr
+    out = tmp_path / "mission.txt"
+    got = subprocess.run([sys.executable, str(tools / "mavmission.py"), "--output", str(out), str(path)],
+                         capture_output=True, text=True)
+    assert "Saved 5 waypoints" in got.stdout, got.stdout + got.stderr
+    assert len(out.read_text().splitlines()) == 6    # the header, home and the 4 items the SITL holds
     assert demo_scenario_path().exists()
 
 

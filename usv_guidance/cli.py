@@ -73,6 +73,8 @@ def create_parser() -> argparse.ArgumentParser:
                      "serial:///dev/ttyUSB0[?baud=38400] (repeatable)")
     run.add_argument("--ais-replay-speed", type=float, default=1.0, help="speed of file:// replays (default 1)")
     run.add_argument("--max-time-s", type=float, help="stop after this many wall-clock seconds")
+    run.add_argument("--tlog", type=Path, metavar="FILE.tlog",
+                     help="record every MAVLink frame received and sent (MAVProxy's .tlog format)")
     run.set_defaults(handler=cmd_run)
 
     mis = sub.add_parser(
@@ -209,7 +211,15 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     ais = [open_ais_source(parse_ais_source(s), args.ais_replay_speed) for s in args.ais]
     daemon = GuidanceDaemon(config, n_links=len(endpoints), mission=mission)
-    return run(endpoints, daemon, max_wall_s=args.max_time_s, ais_sources=ais)
+    tlog = None
+    if args.tlog is not None:
+        from usv_guidance.daemon.tlog import TlogWriter
+
+        try:
+            tlog = TlogWriter(args.tlog)
+        except OSError as err:
+            raise ConfigError(f"cannot write: {err.strerror}", source=str(args.tlog), field="--tlog") from None
+    return run(endpoints, daemon, max_wall_s=args.max_time_s, ais_sources=ais, tlog=tlog)
 
 
 def cmd_mission(args: argparse.Namespace) -> int:

@@ -5,8 +5,11 @@ a harbour entrance between breakwaters, a three-leg route, a ferry head-on, a
 cargo ship crossing from starboard, two islets), starts ``usv-guidance run --arm``
 against it with the operator's plan (``data/demo_harbour.plan``, the same route
 with the breakwaters and islets as exclusion fences, kept 20 m clear), listens to the SITL's
-stream as a ground station would and writes it as a ``.tlog`` (MAVExplorer and
-QGroundControl replay it), waits until the daemon reports the mission complete,
+stream as a ground station would (downloading the autopilot's mission as one does on
+connecting) and writes it as a ``.tlog`` (MAVExplorer and QGroundControl replay it),
+with every frame the daemon sent merged in from the daemon's own ``--tlog`` (its setpoints
+and STATUSTEXTs, each sender's sequence unbroken: ``mavloss.py`` finds no loss), waits
+until the daemon reports the mission complete,
 stops both, and prints a summary from the SITL's true tracks: arrival, the
 closest approach to each ship, and the encounters the daemon announced. Writes a
 trajectory plot.
@@ -19,7 +22,6 @@ import math
 import os
 import signal
 import socket
-import struct
 import subprocess
 import sys
 import time
@@ -100,19 +102,23 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
              plot: bool = True, echo=print, fence_margin_m: float = 20.0, ais_nmea: bool = False) -> dict:
     """Run the demo; with ``ais_nmea`` the traffic goes only as NMEA over UDP (no AIS_VESSEL),
     to the daemon's ``--ais udp://`` source, as from a receiver beside the autopilot."""
+    from usv_guidance.daemon import tlog as tlog_file
     from usv_guidance.daemon.mav import StatusTextJoiner, mavutil
+    from usv_guidance.daemon.mission_client import MissionDownload
+    from usv_guidance.daemon.tlog import TlogWriter
 
     scenario = scenario or demo_scenario_path()
     scn = load_scenario(scenario)
     out_dir.mkdir(parents=True, exist_ok=True)
     record_path, tlog_path = out_dir / "record.json", out_dir / "demo.tlog"
+    daemon_tlog = out_dir / "daemon.tlog"
     log_sitl, log_daemon = out_dir / "sitl.log", out_dir / "daemon.log"
-    for p in (record_path, tlog_path):
+    for p in (record_path, tlog_path, daemon_tlog):
         if p.exists():
             p.unlink()
     p_daemon, p_gcs = free_udp_port(), free_udp_port()
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{p_gcs}")
-    tlog = open(tlog_path, "wb")  # .tlog: 8-byte big-endian microseconds, then the raw frame
+    tlog = TlogWriter(tlog_path)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     sitl_cmd = [sys.executable, "-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", str(speedup),
                 "--out", f"udpout:127.0.0.1:{p_daemon}", "--out", f"udpout:127.0.0.1:{p_gcs}",
@@ -121,7 +127,7 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     mission = plan if plan.exists() else scenario  # the operator's QGC plan, rocks as exclusion fences
     daemon_cmd = [sys.executable, "-m", "usv_guidance.cli", "run", "--connect", f"udpin:127.0.0.1:{p_daemon}",
                   "--mission", str(mission), "--arm", "--safe-distance-m", str(scn.safe_distance_m),
-                  "--fence-margin-m", str(fence_margin_m)]
+                  "--fence-margin-m", str(fence_margin_m), "--tlog", str(daemon_tlog)]
     if ais_nmea:
         p_ais = free_udp_port()
         sitl_cmd += ["--no-ais-vessel", "--ais-nmea", f"udpout:127.0.0.1:{p_ais}"]
@@ -136,11 +142,25 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
         t0 = time.monotonic()
         done_reason = "timeout"
         joiner = StatusTextJoiner()
+        download: MissionDownload | None = None
+
+        def send(msgs) -> None:   # the ground station's own frames go into its log too
+            for m in msgs:
+                gcs.mav.send(m)
+                tlog.write(m.get_msgbuf())
+
         try:
             while time.monotonic() - t0 < limit:
                 msg = gcs.recv_match(blocking=True, timeout=0.2)
                 if msg is not None and msg.get_type() != "BAD_DATA":
-                    tlog.write(struct.pack(">Q", int(time.time() * 1e6)) + bytes(msg.get_msgbuf()))
+                    tlog.write(msg.get_msgbuf())
+                    if download is None and msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == 1:
+                        download = MissionDownload(msg.get_srcSystem(), msg.get_srcComponent())
+                        send(download.start(gcs.mav, time.monotonic()))
+                    elif download is not None:
+                        send(download.on_message(gcs.mav, msg, time.monotonic()))
+                if download is not None:
+                    send(download.poll(gcs.mav, time.monotonic()))
                 if sitl.poll() is not None:
                     done_reason = "the SITL stopped"
                     break
@@ -164,6 +184,11 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
                     proc.kill()
             tlog.close()
             gcs.close()
+    if daemon_tlog.exists():   # what the daemon sent, whole, in place of the copies the autopilot routed on
+        ours = [r for r in tlog_file.read(daemon_tlog)
+                if tlog_file.source(r[1])[1] == mavutil.mavlink.MAV_COMP_ID_ONBOARD_COMPUTER]
+        ids = {tlog_file.source(f) for _, f in ours}
+        tlog_file.write(tlog_path, [r for r in tlog_file.read(tlog_path) if tlog_file.source(r[1]) not in ids] + ours)
     if not record_path.exists():
         raise UsvGuidanceError(f"the SITL wrote no record; see {log_sitl}")
     record = json.loads(record_path.read_text())

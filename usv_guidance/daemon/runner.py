@@ -11,13 +11,15 @@ import time
 from usv_guidance.daemon.core import GuidanceDaemon
 from usv_guidance.daemon.endpoints import Endpoint
 from usv_guidance.daemon.mav import LinkSequencer
+from usv_guidance.daemon.tlog import TlogWriter
 from usv_guidance.daemon.transport import open_transport
 
 log = logging.getLogger("usv_guidance.daemon")
 
 
 def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Event | None = None,
-        max_wall_s: float | None = None, ais_sources=()) -> int:
+        max_wall_s: float | None = None, ais_sources=(), tlog: TlogWriter | None = None) -> int:
+    """Until ``stop`` (or ``max_wall_s``); ``tlog`` records every frame received and sent."""
     transports = [open_transport(ep) for ep in endpoints]
     sequencer = LinkSequencer(len(transports))
     log.info("listening on %s", ", ".join(str(ep) for ep in endpoints))
@@ -39,6 +41,8 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
             got_position = None
             for i, tr in enumerate(transports):
                 for msg in tr.recv():
+                    if tlog is not None:
+                        tlog.write(msg.get_msgbuf())
                     if got_position is None and msg.get_type() == "GLOBAL_POSITION_INT":
                         got_position = time.monotonic()
                     daemon.on_message(msg, i, now)
@@ -62,6 +66,8 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                     daemon.counters["pack-error"] += 1
                     continue
                 transports[i].send(data)
+                if tlog is not None:
+                    tlog.write(data)
                 if got_position is not None and msg.get_type() == "SET_POSITION_TARGET_GLOBAL_INT":
                     latencies_ms.append((time.monotonic() - got_position) * 1000.0)
                     got_position = None
@@ -75,6 +81,8 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     finally:
         for tr in (*transports, *ais_sources):
             tr.close()
+        if tlog is not None:
+            tlog.close()
         if daemon.ais.dropped:
             log.info("AIS NMEA dropped: %s", dict(daemon.ais.dropped))
         if daemon.counters:
