@@ -45,7 +45,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from usv_guidance.daemon.mav import (MODE_AUTO, MODE_GUIDED, MODE_HOLD, MODE_LOITER, MODE_MANUAL, MODE_NAMES,
+from usv_guidance.link.mav import (MODE_AUTO, MODE_GUIDED, MODE_HOLD, MODE_LOITER, MODE_MANUAL, MODE_NAMES,
                                      MODE_RTL, MODE_SMART_RTL, StatusTextJoiner, mavlink)
 from usv_guidance.geo import LocalFrame
 from usv_guidance.mission.model import Mission, MissionError, RoutePoint

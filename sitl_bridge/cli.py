@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from usv_guidance.daemon.endpoints import FORMS, LinkError, parse_endpoint
-from usv_guidance.daemon.mav import LinkSequencer, encoder, mavlink
-from usv_guidance.daemon.transport import UdpTransport
+from usv_guidance.link.endpoints import FORMS, LinkError, parse_endpoint
+from usv_guidance.link.mav import LinkSequencer, encoder, mavlink
+from usv_guidance.link.transport import UdpTransport
 from usv_guidance.errors import ScenarioError, UsvGuidanceError
 from usv_guidance.geo import LocalFrame
 from usv_guidance.kinematics import VesselLimits

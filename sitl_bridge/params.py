@@ -31,7 +31,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from usv_guidance.daemon.mav import mavlink
+from usv_guidance.link.mav import mavlink
 from usv_guidance.errors import ScenarioError
 
 REAL32 = mavlink.MAV_PARAM_TYPE_REAL32

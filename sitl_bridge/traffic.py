@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pyais import encode_dict
 
-from usv_guidance.daemon.mav import mavlink
+from usv_guidance.link.mav import mavlink
 from usv_guidance.geo import LocalFrame
 from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.kinematics import KinematicState, VesselLimits, step

@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from usv_guidance.daemon.mav import mavlink, mavutil
+from usv_guidance.link.mav import mavlink, mavutil
 from usv_guidance.demo import free_udp_port as free_port  # noqa: F401  (the tests import it from here)
 
 LONG_RUN = """

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from usv_guidance.daemon.mav import MODE_GUIDED, encoder, mavlink
+from usv_guidance.link.mav import MODE_GUIDED, encoder, mavlink
 from usv_guidance.geo import LocalFrame
 
 AP = encoder(1, 1)          # the autopilot

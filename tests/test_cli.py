@@ -52,8 +52,8 @@ def test_an_unwritable_tlog_is_one_line_exit_2(tmp_path, capsys):
 
 def test_the_daemon_tlog_holds_every_frame_in_and_out(tmp_path):
     """Frames of both directions, each with its time; pymavlink reads the file back."""
-    from usv_guidance.daemon import tlog
-    from usv_guidance.daemon.mav import encoder, mavutil
+    from usv_guidance.link import tlog
+    from usv_guidance.link.mav import encoder, mavutil
 
     a, b = encoder(1, 1), encoder(1, 191)
     w = tlog.TlogWriter(tmp_path / "x.tlog")

@@ -5,7 +5,7 @@ from mavhelpers import FRAME, ORIGIN, heartbeat, position
 
 from usv_guidance.daemon.authority import ENGAGE_TIMEOUT_S, RETRY_S, Authority, State
 from usv_guidance.daemon.core import DaemonConfig, GuidanceDaemon, MissionSpec
-from usv_guidance.daemon.mav import MODE_GUIDED, MODE_HOLD, MODE_MANUAL, mavlink
+from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, MODE_MANUAL, mavlink
 
 
 # --- the state machine, transition by transition -------------------------------------------

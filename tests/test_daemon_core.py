@@ -7,7 +7,7 @@ import pytest
 from mavhelpers import AP, FRAME, GCS, ORIGIN, ais, heartbeat, position, wire
 
 from usv_guidance.daemon.core import DaemonConfig, GuidanceDaemon, MissionSpec
-from usv_guidance.daemon.mav import MODE_GUIDED, MODE_HOLD, mavlink
+from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, mavlink
 from usv_guidance.geometry import wrap_deg_180
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from usv_guidance.cli import main
 from usv_guidance.daemon.config import ConfigError, load_config
-from usv_guidance.daemon.endpoints import LinkError, parse_endpoint
+from usv_guidance.link.endpoints import LinkError, parse_endpoint
 from usv_guidance.geo import LocalFrame
 from usv_guidance.tracking import Report, Tracker, TrackerParams
 
@@ -110,7 +110,7 @@ def test_tracker_position_only_reports():
 
 
 def test_link_sequencer_numbers_each_link_on_its_own_and_wraps():
-    from usv_guidance.daemon.mav import LinkSequencer, encoder, mavlink
+    from usv_guidance.link.mav import LinkSequencer, encoder, mavlink
 
     mav, rx = encoder(1, 1), [encoder(255, 190), encoder(255, 190)]
     seq = LinkSequencer(2)
@@ -127,7 +127,7 @@ def test_link_sequencer_numbers_each_link_on_its_own_and_wraps():
 
 def test_long_statustexts_go_out_in_chunks_that_join_again():
     from usv_guidance.daemon import outbound
-    from usv_guidance.daemon.mav import encoder
+    from usv_guidance.link.mav import encoder
 
     mav, rx = encoder(1, 191), encoder(255, 190)
     short = outbound.statustexts(mav, "clear of 257000001 (head-on)", "info", 7)

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from e2e import LONG_RUN, Gcs, daemon, free_port, set_position_stream, sitl
 
-from usv_guidance.daemon.mav import encoder
+from usv_guidance.link.mav import encoder
 from usv_guidance.demo import demo_scenario_path, run_demo
 
 pytestmark = pytest.mark.slow
@@ -38,7 +38,7 @@ def test_demo_mission_with_a_crossing_and_a_head_on_ship(tmp_path):
     assert (tmp_path / "demo" / "demo.png").stat().st_size > 10_000
     tlog = (tmp_path / "demo" / "demo.tlog").read_bytes()
     assert len(tlog) > 10_000
-    from usv_guidance.daemon.mav import mavutil
+    from usv_guidance.link.mav import mavutil
 
     path = tmp_path / "demo" / "demo.tlog"
     replay = mavutil.mavlink_connection(str(path))

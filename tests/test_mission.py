@@ -346,7 +346,7 @@ def test_the_sitl_auto_sails_the_route_the_mission_report_prints(repeat):
     from mavhelpers import FRAME, GCS, wire
 
     from sitl_bridge.autopilot import Autopilot
-    from usv_guidance.daemon.mav import encoder, mavlink
+    from usv_guidance.link.mav import encoder, mavlink
     from usv_guidance.kinematics import VesselLimits
 
     text = ROVER_WPL.format(repeat=repeat)

@@ -6,7 +6,7 @@ import pytest
 from mavhelpers import FRAME, GCS, wire
 
 from sitl_bridge.autopilot import Autopilot
-from usv_guidance.daemon.mav import MODE_AUTO, MODE_GUIDED, MODE_HOLD, MODE_LOITER, MODE_RTL, encoder, mavlink
+from usv_guidance.link.mav import MODE_AUTO, MODE_GUIDED, MODE_HOLD, MODE_LOITER, MODE_RTL, encoder, mavlink
 from usv_guidance.kinematics import VesselLimits
 
 A = mavlink

@@ -5,7 +5,7 @@ from mavhelpers import FRAME, GCS, wire
 
 from sitl_bridge.autopilot import Autopilot
 from sitl_bridge.params import ParamTable, rover_table
-from usv_guidance.daemon.mav import MODE_AUTO, MODE_GUIDED, encoder, mavlink
+from usv_guidance.link.mav import MODE_AUTO, MODE_GUIDED, encoder, mavlink
 from usv_guidance.errors import ScenarioError
 from usv_guidance.kinematics import VesselLimits
 

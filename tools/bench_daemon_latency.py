@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from usv_guidance.daemon.mav import MODE_GUIDED, encoder, mavlink
+from usv_guidance.link.mav import MODE_GUIDED, encoder, mavlink
 from usv_guidance.geo import LocalFrame
 
 MISSION = """

@@ -44,7 +44,7 @@ def create_parser() -> argparse.ArgumentParser:
                      help="compare each guided vessel's track with the A* path on the same grid (Table 3)")
     sim.set_defaults(handler=cmd_simulate)
 
-    from usv_guidance.daemon.endpoints import FORMS
+    from usv_guidance.link.endpoints import FORMS
 
     run = sub.add_parser(
         "run",
@@ -198,7 +198,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from usv_guidance.daemon.config import ConfigError, load_config, mission_from_file
     from usv_guidance.daemon.core import GuidanceDaemon
-    from usv_guidance.daemon.endpoints import parse_endpoint
+    from usv_guidance.link.endpoints import parse_endpoint
     from usv_guidance.daemon.runner import run
 
     if len(args.connect) > 2:
@@ -213,7 +213,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     daemon = GuidanceDaemon(config, n_links=len(endpoints), mission=mission)
     tlog = None
     if args.tlog is not None:
-        from usv_guidance.daemon.tlog import TlogWriter
+        from usv_guidance.link.tlog import TlogWriter
 
         try:
             tlog = TlogWriter(args.tlog)

@@ -102,10 +102,10 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
              plot: bool = True, echo=print, fence_margin_m: float = 20.0, ais_nmea: bool = False) -> dict:
     """Run the demo; with ``ais_nmea`` the traffic goes only as NMEA over UDP (no AIS_VESSEL),
     to the daemon's ``--ais udp://`` source, as from a receiver beside the autopilot."""
-    from usv_guidance.daemon import tlog as tlog_file
-    from usv_guidance.daemon.mav import StatusTextJoiner, mavutil
+    from usv_guidance.link import tlog as tlog_file
+    from usv_guidance.link.mav import StatusTextJoiner, mavutil
     from usv_guidance.daemon.mission_client import MissionDownload
-    from usv_guidance.daemon.tlog import TlogWriter
+    from usv_guidance.link.tlog import TlogWriter
 
     scenario = scenario or demo_scenario_path()
     scn = load_scenario(scenario)

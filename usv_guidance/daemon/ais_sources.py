@@ -20,7 +20,7 @@ import socket
 from dataclasses import dataclass
 from pathlib import Path
 
-from usv_guidance.daemon.endpoints import LinkError
+from usv_guidance.link.endpoints import LinkError
 
 log = logging.getLogger("usv_guidance.daemon")
 RECONNECT_S = 2.0

@@ -35,7 +35,7 @@ from usv_guidance.ais import AisDecoder, AisPosition, AisStatic
 from usv_guidance.daemon import inbound, outbound
 from usv_guidance.daemon.authority import Authority, State
 from usv_guidance.daemon.links import AutopilotClock, LinkHealth
-from usv_guidance.daemon.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
+from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
 from usv_guidance.daemon.mission_client import MissionDownload, MissionSpec, mission_from_items
 from usv_guidance.encounters import EncounterParams
 from usv_guidance.fields import FieldParams

@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass
 
 from usv_guidance.ais import AisPosition, AisStatic
-from usv_guidance.daemon.mav import mavlink
+from usv_guidance.link.mav import mavlink
 
 KNOWN_AUTOPILOT_TYPES = {mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_TYPE_GROUND_ROVER}
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from usv_guidance.daemon.mav import mavlink
+from usv_guidance.link.mav import mavlink
 from usv_guidance.grid import OccupancyGrid
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from usv_guidance.daemon.mav import MASK_VELOCITY_YAW, mavlink
+from usv_guidance.link.mav import MASK_VELOCITY_YAW, mavlink
 
 SEVERITY = {"info": mavlink.MAV_SEVERITY_INFO, "notice": mavlink.MAV_SEVERITY_NOTICE,
             "warning": mavlink.MAV_SEVERITY_WARNING, "critical": mavlink.MAV_SEVERITY_CRITICAL}

@@ -9,10 +9,10 @@ import threading
 import time
 
 from usv_guidance.daemon.core import GuidanceDaemon
-from usv_guidance.daemon.endpoints import Endpoint
-from usv_guidance.daemon.mav import LinkSequencer
-from usv_guidance.daemon.tlog import TlogWriter
-from usv_guidance.daemon.transport import open_transport
+from usv_guidance.link.endpoints import Endpoint
+from usv_guidance.link.mav import LinkSequencer
+from usv_guidance.link.tlog import TlogWriter
+from usv_guidance.link.transport import open_transport
 
 log = logging.getLogger("usv_guidance.daemon")
 

@@ -18,8 +18,8 @@ import time
 
 PEER_TIMEOUT_S = 3.0
 
-from usv_guidance.daemon.endpoints import Endpoint, LinkError
-from usv_guidance.daemon.mav import encoder, mavlink, mavutil
+from usv_guidance.link.endpoints import Endpoint, LinkError
+from usv_guidance.link.mav import encoder, mavlink, mavutil
 
 
 class Transport:
