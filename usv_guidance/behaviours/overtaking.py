@@ -5,11 +5,12 @@ candidate would pass her (``Situation.closeness``: nothing from three times m ou
 either side is lawful and a course that keeps well clear of her is no overtaking manoeuvre
 at all -- a vessel far ahead of the ship she overtook may turn for her goal on any side.
 
-The preference holds while she is still coming up on the other: once she has passed her
-closest approach (latched, ``Encounter.past_cpa``) and is forward of the other's beam, the
-overtaking is done, and until she is finally past and clear (Rule 13(d):
-still the vessel to keep out of the way) only the safety behaviour's closest approach binds
-her. A side taken from the course of the meeting's start means nothing there: a boat that
+The preference holds while she is still coming up on the other. Once she is forward of the
+other's beam, a course that passes astern of her is no overtaking manoeuvre either: only the
+safety behaviour's closest approach binds it (until she is finally past and clear she is
+still the vessel to keep out of the way, Rule 13(d)), while a course across the other's bow
+keeps the full preference -- she does not cut in ahead of the ship she has just overtaken.
+A side taken from the course of the meeting's start means nothing astern of her: a boat that
 overtook, lay stopped at her goal and watched the other come up would otherwise rather stay
 stopped than take the course to port, astern of her, back to the goal."""
 
@@ -25,6 +26,7 @@ W_PORT = 8.0
 
 
 def cost(s: Situation, enc: Encounter, index: int) -> np.ndarray:
-    if enc.past_cpa and s.forward_of_target_beam(index):
-        return np.zeros(len(s.cand.headings_deg))
-    return (give_way.not_to_port(s, enc, W_PORT) + give_way.apparent(s, enc)) * s.closeness(index)
+    cost = (give_way.not_to_port(s, enc, W_PORT) + give_way.apparent(s, enc)) * s.closeness(index)
+    if s.forward_of_target_beam(index):
+        cost = cost * s.ahead_of_target(index)   # astern of her: no side to keep
+    return cost

@@ -29,25 +29,17 @@ import math
 from collections import Counter
 from dataclasses import dataclass
 
-import numpy as np
-
-from usv_guidance.ais import AisDecoder, AisPosition, AisStatic
 from usv_guidance.daemon import inbound, outbound
 from usv_guidance.daemon.authority import Authority, State
-from usv_guidance.daemon.links import AutopilotClock, LinkHealth
-from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
-from usv_guidance.daemon.mission_client import MissionDownload, MissionSpec, mission_from_items
-from usv_guidance.encounters import EncounterParams
-from usv_guidance.fields import FieldParams
-from usv_guidance.geo import LocalFrame
-from usv_guidance.grid import OccupancyGrid
+from usv_guidance.daemon.guidance_setup import build_guidance
+from usv_guidance.daemon.links import AutopilotLink
+from usv_guidance.daemon.mission_client import MissionSpec
+from usv_guidance.daemon.mission_source import MissionSource
+from usv_guidance.daemon.traffic import TrafficPicture
 from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.guidance import Guidance, Snapshot
-from usv_guidance.kinematics import VesselLimits
+from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
 from usv_guidance.messages import OwnShip
-from usv_guidance.planners import make_planner
-from usv_guidance.planners.base import PlannerConfig
-from usv_guidance.tracking import Report, Tracker, TrackerParams
 
 log = logging.getLogger("usv_guidance.daemon")
 
@@ -110,15 +102,11 @@ class GuidanceDaemon:
         self.config = config or DaemonConfig()
         # a companion shares its vehicle's system id, from the first packet it sends
         self.mav = encoder(self.config.system_id, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
-        self.clock = AutopilotClock()
-        self.links = LinkHealth(n_links, self.config.failover_s)
         self.counters: Counter = Counter()
-        self.tracker = Tracker(TrackerParams(timeout_s=self.config.track_timeout_s))
-        self.mission = mission
-        self.autopilot: inbound.AutopilotBeat | None = None
-        self.frame: LocalFrame | None = None
+        self.link = AutopilotLink(self.config.system_id, n_links, self.config.failover_s, self.counters)
+        self.traffic = TrafficPicture(self.config.track_timeout_s, self.counters)
+        self.missions = MissionSource(mission, self.config.cruise_speed_mps)
         self.guidance: Guidance | None = None
-        self.download: MissionDownload | None = None
         self.fix: inbound.OwnFix | None = None
         self._heading_deg = 0.0
         self.failsafe_active = False
@@ -132,8 +120,15 @@ class GuidanceDaemon:
         self._last_setpoint: tuple[float, float] | None = None
         self._fresh_fix = False
         self.last_mode = ""
-        self.ais = AisDecoder()
-        self._ais_static: dict[int, tuple[float | None, float | None]] = {}
+
+    # the parts, by the names the daemon has always had for them
+    autopilot = property(lambda self: self.link.autopilot)
+    clock = property(lambda self: self.link.clock)
+    links = property(lambda self: self.link.links)
+    tracker = property(lambda self: self.traffic.tracker)
+    ais = property(lambda self: self.traffic.ais)
+    frame = property(lambda self: self.traffic.frame)
+    mission = property(lambda self: self.missions.mission)
 
     # --- input ------------------------------------------------------------------
     def on_message(self, msg, link: int, wall_s: float) -> None:
@@ -145,10 +140,6 @@ class GuidanceDaemon:
             self.counters["handler-error"] += 1
             log.debug("handler error on %s", getattr(msg, "get_type", lambda: "?")(), exc_info=True)
 
-    def _from_autopilot(self, msg) -> bool:
-        ap = self.autopilot
-        return ap is not None and msg.get_srcSystem() == ap.system and msg.get_srcComponent() == ap.component
-
     def _dispatch(self, msg, link: int, wall_s: float) -> None:
         kind = msg.get_type()
         if kind == "BAD_DATA":
@@ -159,31 +150,13 @@ class GuidanceDaemon:
             return
         if kind == "HEARTBEAT":
             beat = inbound.autopilot_beat(msg)
-            if beat is None:
-                return
-            if beat.system != self.config.system_id:   # another vehicle's autopilot: not ours to steer
-                if not self.counters["heartbeat-other-system"]:
-                    log.warning("ignoring the autopilot of system %d: this daemon serves system %d (system_id)",
-                                beat.system, self.config.system_id)
-                self.counters["heartbeat-other-system"] += 1
-                return
-            if self.autopilot is None:
-                log.info("autopilot found: system %d component %d (MAV_TYPE %d) on link %d",
-                         beat.system, beat.component, beat.vehicle_type, link)
-            elif (beat.system, beat.component) != (self.autopilot.system, self.autopilot.component):
-                self.counters["heartbeat-other-system"] += 1
-                return
-            if self.autopilot and beat.custom_mode != self.autopilot.custom_mode:
-                log.info("autopilot mode %s", MODE_NAMES.get(beat.custom_mode, beat.custom_mode))
-            self.autopilot = beat
-            self.links.heartbeat(link, self.clock.now_s(wall_s))
+            if beat is not None:
+                self.link.on_heartbeat(beat, link, wall_s)
             return
-        if not self._from_autopilot(msg):
+        if not self.link.from_autopilot(msg):
             self.counters["not-from-autopilot"] += 1
             return
-        boot_ms = getattr(msg, "time_boot_ms", None)
-        if isinstance(boot_ms, int):
-            self.clock.observe(boot_ms, wall_s)
+        self.link.observe_time(msg, wall_s)
         if kind == "GLOBAL_POSITION_INT":
             fix = inbound.own_fix(msg)
             if self.fix is not None and fix.time_boot_ms <= self.fix.time_boot_ms:
@@ -197,10 +170,9 @@ class GuidanceDaemon:
                 self._heading_deg = fix.cog_deg
         elif kind == "AIS_VESSEL":
             position, static, tslc_s = inbound.ais_vessel(msg)
-            self._track_ais(position, static, self.clock.now_s(wall_s) - tslc_s, "AIS_VESSEL")
-        elif kind in ("MISSION_COUNT", "MISSION_ITEM_INT") and self.download is not None:
-            for out in self.download.on_message(self.mav, msg, self.clock.now_s(wall_s)):
-                self._outbox.append((None, out))
+            self.traffic.report(position, static, self.clock.now_s(wall_s) - tslc_s, "AIS_VESSEL")
+        elif kind in ("MISSION_COUNT", "MISSION_ITEM_INT"):
+            self._outbox.extend((None, out) for out in self.missions.on_message(self.mav, msg, self.clock.now_s(wall_s)))
         elif kind == "COMMAND_ACK":
             log.info("command %d: result %d", msg.command, msg.result)
         elif kind == "STATUSTEXT":
@@ -218,37 +190,8 @@ class GuidanceDaemon:
                                                         msg.get_srcComponent())))
 
     def on_ais_line(self, line, wall_s: float) -> None:
-        """One NMEA line from an AIS receiver (``!AIVDM``): same tracker as AIS_VESSEL, keyed by MMSI."""
-        try:
-            reports = self.ais.feed(line)
-        except Exception:
-            self.counters["nmea-handler-error"] += 1
-            log.debug("NMEA handler error", exc_info=True)
-            return
-        t = self.clock.now_s(wall_s)
-        for r in reports:
-            if isinstance(r, AisStatic):
-                self._track_ais(None, r, t, "NMEA")
-            elif isinstance(r, AisPosition):
-                self._track_ais(r, None, t, "NMEA")
-
-    def _track_ais(self, position, static, t_s: float, source: str) -> None:
-        """One tracker for every AIS source: a report of an MMSI updates that MMSI's track."""
-        if static is not None:
-            self._ais_static[static.mmsi] = (static.length_m, static.beam_m)
-            self.tracker.set_static(str(static.mmsi), length_m=static.length_m, beam_m=static.beam_m)
-            if position is None:
-                self.counters[f"{source}:static"] += 1
-        if position is None:
-            return
-        if self.frame is None:
-            self.counters[f"{source}:no-frame-yet"] += 1
-            return
-        e, n = self.frame.geodetic2enu(position.lat_deg, position.lon_deg)
-        length, beam = self._ais_static.get(position.mmsi, (None, None))
-        outcome = self.tracker.update(Report(str(position.mmsi), t_s, e, n, position.cog_deg, position.sog_mps,
-                                             position.mmsi, length, beam))
-        self.counters[f"{source}:{outcome}"] += 1
+        """One NMEA line from an AIS receiver (``!AIVDM``): same tracks as AIS_VESSEL, keyed by MMSI."""
+        self.traffic.on_nmea(line, self.clock.now_s(wall_s))
 
     # --- output -----------------------------------------------------------------
     def say(self, text: str, severity: str = "info") -> None:
@@ -282,13 +225,17 @@ class GuidanceDaemon:
         if changed:
             which = "primary" if active == 0 else f"backup {active}"
             self.say(f"link: switched to {which}", "warning")
-        if self.mission is None:
-            self._mission_download(ap_now)
+        if not self.missions.ready:
+            msgs, text = self.missions.poll(self.mav, self.autopilot.system, self.autopilot.component, ap_now)
+            self._outbox.extend((None, m) for m in msgs)
+            if text:
+                self.say(text)
             return
         if self.guidance is None:
             if self.fix is None:
                 return
-            self._build_guidance()
+            self.traffic.frame, self.guidance = build_guidance(self.config, self.mission, self.fix.lat_deg,
+                                                               self.fix.lon_deg)
         # a fresh position is acted on at once (low latency; at most 5x the rate when positions
         # bunch up), otherwise once a period (so the failsafes run without positions)
         period = 1.0 / self.config.rate_hz
@@ -297,54 +244,6 @@ class GuidanceDaemon:
             self._last_control_ap = ap_now
             self._fresh_fix = False
             self._control(ap_now)
-
-    def _mission_download(self, ap_now: float) -> None:
-        ap = self.autopilot
-        if self.download is None or self.download.failed:
-            if self.download is not None:
-                log.warning("mission download failed; retrying")
-            self.download = MissionDownload(ap.system, ap.component)
-            self._outbox.extend((None, m) for m in self.download.start(self.mav, ap_now))
-            return
-        self._outbox.extend((None, m) for m in self.download.poll(self.mav, ap_now))
-        if self.download.done:
-            spec, warnings = mission_from_items(self.download.ordered(), self.config.cruise_speed_mps)
-            for w in warnings:
-                log.warning("autopilot's mission: %s", w)
-            if spec is None:
-                log.warning("the autopilot's mission has no waypoints; asking again in a while")
-                self.download = None
-                return
-            self.mission = spec
-            self.say(f"mission: {len(spec.waypoints_deg)} waypoints from the autopilot")
-
-    def _build_guidance(self) -> None:
-        cfg = self.config
-        m = self.mission
-        self.frame = LocalFrame(*m.origin_deg)
-        wps_m = [self.frame.geodetic2enu(lat, lon) for lat, lon in m.waypoints_deg]
-        grid = m.grid
-        if grid is None:
-            own = self.frame.geodetic2enu(self.fix.lat_deg, self.fix.lon_deg)
-            pts = np.array(wps_m + [own, (0.0, 0.0)])
-            lo, hi = pts.min(axis=0) - cfg.margin_m, pts.max(axis=0) + cfg.margin_m
-            extent = float((hi - lo).max())
-            cell = cfg.cell_size_m or max(2.0, min(extent / 200.0, cfg.safe_distance_m / 2.0))
-            w, h = (int(math.ceil(v / cell)) for v in hi - lo)
-            grid = OccupancyGrid(w, h, cell, (float(lo[0]), float(lo[1])))
-        planner_cfg = PlannerConfig(
-            fields=FieldParams(cfg.xi, cfg.eta, cfg.rho0_cells),
-            encounters=EncounterParams(cfg.safe_distance_m, cfg.lookahead_s),
-            limits=VesselLimits(cfg.max_turn_rate_deg_s, cfg.max_accel_mps2),
-            dt_s=1.0 / cfg.rate_hz, escape=cfg.escape, latency_s=1.0 / cfg.rate_hz)
-        speed = m.speed_mps or cfg.cruise_speed_mps
-        planner = make_planner(cfg.planner, grid, planner_cfg)
-        planner.prepare(wps_m)
-        self.guidance = Guidance(planner, wps_m, speed, m.speeds_mps, m.holds_s, m.acceptances_m)
-        log.info("guidance ready: %d waypoints, %.1f m/s, grid %d x %d cells of %.1f m, origin %.6f, %.6f",
-                 len(wps_m), speed, grid.width, grid.height, grid.cell_size_m, *m.origin_deg)
-        log.info("COLREGS timing at %.1f m/s, safe distance %.0f m: %s", speed, cfg.safe_distance_m,
-                 planner.timing(speed).describe())
 
     def _control(self, ap_now: float) -> None:
         ap = self.autopilot
@@ -386,7 +285,7 @@ class GuidanceDaemon:
             e += fix.speed_mps * dt * math.sin(math.radians(fix.cog_deg))
             n += fix.speed_mps * dt * math.cos(math.radians(fix.cog_deg))
         own = OwnShip(e, n, self._heading_deg, fix.speed_mps, ap_now)
-        targets = tuple(self.tracker.targets(ap_now))
+        targets = self.traffic.targets(ap_now)
         sp = self.guidance.step(Snapshot(own, targets))
         self.last_mode = f"{sp.mode}: {sp.reason}"
         decision = _decision_text(own, sp) if sp.mode == "local" else ""

@@ -1,4 +1,10 @@
-"""Redundant links (paper Sec. 2.4: 5G + satellite) and the autopilot clock.
+"""The autopilot this daemon serves, its clock, and the redundant links to it (paper Sec.
+2.4: 5G + satellite).
+
+``AutopilotLink`` finds the autopilot by its heartbeat -- of the configured system only
+(another vehicle's, or a second component of ours claiming to be one, is counted and
+ignored) -- keeps its clock from ``time_boot_ms`` and the links' health from where its
+heartbeats arrive.
 
 ``LinkHealth`` decides which link carries the setpoints: the first (primary)
 while its autopilot heartbeats are fresh, the second when the primary's have
@@ -13,7 +19,14 @@ and a silent autopilot's clock keeps running for the failsafes).
 
 from __future__ import annotations
 
+import logging
 import math
+from collections import Counter
+
+from usv_guidance.daemon.inbound import AutopilotBeat
+from usv_guidance.link.mav import MODE_NAMES
+
+log = logging.getLogger("usv_guidance.daemon")
 
 
 class AutopilotClock:
@@ -73,3 +86,39 @@ class LinkHealth:
         changed = best != self.active
         self.active = best
         return best, changed
+
+
+class AutopilotLink:
+    def __init__(self, system_id: int, n_links: int, failover_s: float, counters: Counter) -> None:
+        self.system_id = system_id
+        self.clock = AutopilotClock()
+        self.links = LinkHealth(n_links, failover_s)
+        self.autopilot: AutopilotBeat | None = None
+        self.counters = counters
+
+    def on_heartbeat(self, beat: AutopilotBeat, link: int, wall_s: float) -> None:
+        if beat.system != self.system_id:   # another vehicle's autopilot: not ours to steer
+            if not self.counters["heartbeat-other-system"]:
+                log.warning("ignoring the autopilot of system %d: this daemon serves system %d (system_id)",
+                            beat.system, self.system_id)
+            self.counters["heartbeat-other-system"] += 1
+            return
+        if self.autopilot is None:
+            log.info("autopilot found: system %d component %d (MAV_TYPE %d) on link %d",
+                     beat.system, beat.component, beat.vehicle_type, link)
+        elif (beat.system, beat.component) != (self.autopilot.system, self.autopilot.component):
+            self.counters["heartbeat-other-system"] += 1
+            return
+        if self.autopilot and beat.custom_mode != self.autopilot.custom_mode:
+            log.info("autopilot mode %s", MODE_NAMES.get(beat.custom_mode, beat.custom_mode))
+        self.autopilot = beat
+        self.links.heartbeat(link, self.clock.now_s(wall_s))
+
+    def from_autopilot(self, msg) -> bool:
+        ap = self.autopilot
+        return ap is not None and msg.get_srcSystem() == ap.system and msg.get_srcComponent() == ap.component
+
+    def observe_time(self, msg, wall_s: float) -> None:
+        boot_ms = getattr(msg, "time_boot_ms", None)
+        if isinstance(boot_ms, int):
+            self.clock.observe(boot_ms, wall_s)

@@ -1,0 +1,52 @@
+"""The ``Guidance`` for a mission, as the daemon builds it once the mission and a first
+position are known: the mission's local frame, the chart (the mission's own, or open water
+round the waypoints and the boat, ``margin_m`` wide), the planner with the daemon's
+parameters, and the per-waypoint speeds, holds and acceptance radii."""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+from usv_guidance.daemon.mission_client import MissionSpec
+from usv_guidance.encounters import EncounterParams
+from usv_guidance.fields import FieldParams
+from usv_guidance.geo import LocalFrame
+from usv_guidance.grid import OccupancyGrid
+from usv_guidance.guidance import Guidance
+from usv_guidance.kinematics import VesselLimits
+from usv_guidance.planners import make_planner
+from usv_guidance.planners.base import PlannerConfig
+
+log = logging.getLogger("usv_guidance.daemon")
+
+
+def build_guidance(cfg, m: MissionSpec, own_lat_deg: float, own_lon_deg: float) -> tuple[LocalFrame, Guidance]:
+    """(frame, guidance) for mission ``m`` with the daemon's config ``cfg`` (``DaemonConfig``)."""
+    frame = LocalFrame(*m.origin_deg)
+    wps_m = [frame.geodetic2enu(lat, lon) for lat, lon in m.waypoints_deg]
+    grid = m.grid
+    if grid is None:
+        own = frame.geodetic2enu(own_lat_deg, own_lon_deg)
+        pts = np.array(wps_m + [own, (0.0, 0.0)])
+        lo, hi = pts.min(axis=0) - cfg.margin_m, pts.max(axis=0) + cfg.margin_m
+        extent = float((hi - lo).max())
+        cell = cfg.cell_size_m or max(2.0, min(extent / 200.0, cfg.safe_distance_m / 2.0))
+        w, h = (int(math.ceil(v / cell)) for v in hi - lo)
+        grid = OccupancyGrid(w, h, cell, (float(lo[0]), float(lo[1])))
+    planner_cfg = PlannerConfig(
+        fields=FieldParams(cfg.xi, cfg.eta, cfg.rho0_cells),
+        encounters=EncounterParams(cfg.safe_distance_m, cfg.lookahead_s),
+        limits=VesselLimits(cfg.max_turn_rate_deg_s, cfg.max_accel_mps2),
+        dt_s=1.0 / cfg.rate_hz, escape=cfg.escape, latency_s=1.0 / cfg.rate_hz)
+    speed = m.speed_mps or cfg.cruise_speed_mps
+    planner = make_planner(cfg.planner, grid, planner_cfg)
+    planner.prepare(wps_m)
+    guidance = Guidance(planner, wps_m, speed, m.speeds_mps, m.holds_s, m.acceptances_m)
+    log.info("guidance ready: %d waypoints, %.1f m/s, grid %d x %d cells of %.1f m, origin %.6f, %.6f",
+             len(wps_m), speed, grid.width, grid.height, grid.cell_size_m, *m.origin_deg)
+    log.info("COLREGS timing at %.1f m/s, safe distance %.0f m: %s", speed, cfg.safe_distance_m,
+             planner.timing(speed).describe())
+    return frame, guidance

@@ -1,0 +1,49 @@
+"""Where the daemon's mission comes from: a file given at start, or the autopilot's own,
+downloaded by the mission protocol (``mission_client``) and read by the one mission
+interpreter. A download that fails is begun again; a mission with no waypoint is asked
+for again later."""
+
+from __future__ import annotations
+
+import logging
+
+from usv_guidance.daemon.mission_client import MissionDownload, MissionSpec, mission_from_items
+
+log = logging.getLogger("usv_guidance.daemon")
+
+
+class MissionSource:
+    def __init__(self, mission: MissionSpec | None, cruise_speed_mps: float) -> None:
+        self.mission = mission
+        self.download: MissionDownload | None = None
+        self.cruise_speed_mps = cruise_speed_mps
+
+    @property
+    def ready(self) -> bool:
+        return self.mission is not None
+
+    def poll(self, mav, system: int, component: int, ap_now_s: float) -> tuple[list, str | None]:
+        """(messages to send, a text for the operator or None): start, repeat or finish the download."""
+        if self.download is None or self.download.failed:
+            if self.download is not None:
+                log.warning("mission download failed; retrying")
+            self.download = MissionDownload(system, component)
+            return self.download.start(mav, ap_now_s), None
+        out = self.download.poll(mav, ap_now_s)
+        if not self.download.done:
+            return out, None
+        spec, warnings = mission_from_items(self.download.ordered(), self.cruise_speed_mps)
+        for w in warnings:
+            log.warning("autopilot's mission: %s", w)
+        if spec is None:
+            log.warning("the autopilot's mission has no waypoints; asking again in a while")
+            self.download = None
+            return out, None
+        self.mission = spec
+        return out, f"mission: {len(spec.waypoints_deg)} waypoints from the autopilot"
+
+    def on_message(self, mav, msg, ap_now_s: float) -> list:
+        """MISSION_COUNT and MISSION_ITEM_INT during a download; the replies."""
+        if self.download is None or self.mission is not None:
+            return []
+        return self.download.on_message(mav, msg, ap_now_s)

@@ -1,0 +1,60 @@
+"""The daemon's traffic picture: every AIS source (MAVLink AIS_VESSEL from the autopilot,
+NMEA ``!AIVDM`` from a receiver) feeds one Kalman track per MMSI (``tracking.Tracker``),
+with the hull size from static reports widening that target's safety domain."""
+
+from __future__ import annotations
+
+import logging
+from collections import Counter
+
+from usv_guidance.ais import AisDecoder, AisPosition, AisStatic
+from usv_guidance.geo import LocalFrame
+from usv_guidance.messages import Target
+from usv_guidance.tracking import Report, Tracker, TrackerParams
+
+log = logging.getLogger("usv_guidance.daemon")
+
+
+class TrafficPicture:
+    def __init__(self, track_timeout_s: float, counters: Counter) -> None:
+        self.tracker = Tracker(TrackerParams(timeout_s=track_timeout_s))
+        self.ais = AisDecoder()
+        self.frame: LocalFrame | None = None   # positions are tracked once the mission's frame is known
+        self.counters = counters
+        self._static: dict[int, tuple[float | None, float | None]] = {}
+
+    def on_nmea(self, line, t_s: float) -> None:
+        """One NMEA line from an AIS receiver (``!AIVDM``)."""
+        try:
+            reports = self.ais.feed(line)
+        except Exception:
+            self.counters["nmea-handler-error"] += 1
+            log.debug("NMEA handler error", exc_info=True)
+            return
+        for r in reports:
+            if isinstance(r, AisStatic):
+                self.report(None, r, t_s, "NMEA")
+            elif isinstance(r, AisPosition):
+                self.report(r, None, t_s, "NMEA")
+
+    def report(self, position: AisPosition | None, static: AisStatic | None, t_s: float, source: str) -> None:
+        """A report of an MMSI updates that MMSI's track, whatever its source."""
+        if static is not None:
+            self._static[static.mmsi] = (static.length_m, static.beam_m)
+            self.tracker.set_static(str(static.mmsi), length_m=static.length_m, beam_m=static.beam_m)
+            if position is None:
+                self.counters[f"{source}:static"] += 1
+        if position is None:
+            return
+        if self.frame is None:
+            self.counters[f"{source}:no-frame-yet"] += 1
+            return
+        e, n = self.frame.geodetic2enu(position.lat_deg, position.lon_deg)
+        length, beam = self._static.get(position.mmsi, (None, None))
+        outcome = self.tracker.update(Report(str(position.mmsi), t_s, e, n, position.cog_deg, position.sog_mps,
+                                             position.mmsi, length, beam))
+        self.counters[f"{source}:{outcome}"] += 1
+
+    def targets(self, t_s: float) -> tuple[Target, ...]:
+        """The live tracks, predicted to ``t_s``."""
+        return tuple(self.tracker.targets(t_s))
