@@ -291,3 +291,47 @@ def test_a_boat_whose_chosen_course_clips_a_rock_takes_the_next_one_not_a_stop()
     own = r.vessel("OWN")
     assert own.arrived and r.collisions == 0 and not own.grounded
     assert own.min_separation_m >= scn.safe_distance_m
+
+
+def random_run(scale: str, seed: int, index: int):
+    spec = random_scenarios(index + 1, seed=seed, obstacles=True, scale=SCALES[scale])[index]
+    scn = parse_scenario(spec, source=spec["name"])
+    return scn, simulate(scn)
+
+
+def test_past_the_ship_she_overtook_a_boat_takes_the_course_astern_of_her_to_her_goal():
+    """usv random-2-0960: the own ship overtook a slow ship, lay stopped near her goal while
+    the ship came up and crossed it, and then would not take the course to port, astern of
+    the ship, back to the goal: the overtaking side preference still counted from the course
+    of the meeting's start, 300 s before. She waited and wandered until her time ran out."""
+    scn, r = random_run("usv", 2, 960)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    assert own.min_separation_m >= scn.safe_distance_m
+
+
+def test_a_ship_lying_stopped_at_her_goal_is_sailed_round_not_waited_for():
+    """usv random-2-0659: T2 (cooperating) came to rest 37 m from T1, which lay stopped at her
+    own goal on T2's way; near her goal T2 scored every detour (a single course over the
+    horizon) as sailing away, and waited for a ship that would never move."""
+    scn, r = random_run("usv", 2, 659)
+    t2 = r.vessel("T2")
+    assert t2.arrived and r.collisions == 0
+    assert min(v.min_separation_m for v in r.vessels) >= scn.safe_distance_m
+
+
+def test_a_stand_on_vessel_turning_away_from_a_ship_on_her_quarter_does_not_turn_back_across_her():
+    """model random-2-0449: overtaken by a ship on her starboard quarter, the own ship turned
+    away to port under Rule 17(b); the ship then bore on her port quarter, and Rule 17(c)
+    (no port turn for a vessel on her own port side), judged from the present bearing, sent
+    her back to starboard across the ship's bow: 315 -> 150 -> 45 deg, 2.6 m at a 3 m safe
+    distance. The side is the one the ship bore on when the meeting began."""
+    scn, r = random_run("model", 2, 449)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    assert own.min_separation_m >= scn.safe_distance_m
+    i, j = r.vessels.index(own), r.vessels.index(r.vessel("T1"))
+    t_cpa = r.closest[(min(i, j), max(i, j))][1]
+    heads = [row[3] for row in own.track if row[0] <= t_cpa]   # until the ship has passed her
+    swings = [b - a for a, b in zip(heads, heads[1:]) if abs((b - a + 180.0) % 360.0 - 180.0) > 60.0]
+    assert not swings, heads
