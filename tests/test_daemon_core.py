@@ -304,3 +304,20 @@ def test_answers_a_ping_to_its_sender():
     assert (p.get_srcSystem(), p.get_srcComponent()) == (1, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
     d.on_message(wire(GCS.ping_encode(1, 1, 9, 9), GCS), 0, 1.2)  # an answer meant for someone else
     assert not [m for _, m in d.tick(1.2) if m.get_type() == "PING"]
+
+
+def test_reads_wp_radius_from_the_autopilot_and_counts_waypoints_reached_within_it():
+    """As Rover's AUTO: a waypoint without its own radius is reached within WP_RADIUS. The
+    daemon asks for it (again, while unanswered) and takes it when it comes."""
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0), mission=mission((0, 8), (100, 8)))
+    drv = Driver(d, speed=0.0)
+    out = drv.run(6.0)
+    asks = [m for _, m in out if m.get_type() == "PARAM_REQUEST_READ"]
+    assert len(asks) >= 2 and all(m.param_id == "WP_RADIUS" and (m.target_system, m.target_component) == (1, 1)
+                                  for m in asks)
+    assert d.guidance.index == 0                      # 8 m short of the first waypoint
+    d.on_message(wire(AP.param_value_encode(b"WP_RADIUS", 10.0, mavlink.MAV_PARAM_TYPE_REAL32, 11, 9)), 0, drv.t)
+    before = len(drv.out)
+    new = drv.run(4.0)[before:]
+    assert d.guidance.default_acceptance_m == 10.0 and d.guidance.index == 1   # within 10 m: on to the next
+    assert not [m for _, m in new if m.get_type() == "PARAM_REQUEST_READ"]     # answered: not asked again

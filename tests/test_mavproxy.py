@@ -109,7 +109,7 @@ def test_guided_to_a_point_then_rtl_home_and_wp_set(world):
     assert mp.expect("Reached destination", 30.0, mark), mp.text[mark:]
     mark = mp.cmd("mode RTL")
     assert mp.expect("Mode RTL", 10.0, mark) and mp.expect("Reached destination", 30.0, mark), mp.text[mark:]
-    mark = mp.cmd("wp set 2")
+    mark = mp.cmd("wp set 3")
     assert mp.expect(r"DO_SET_MISSION_CURRENT: ACCEPTED", 10.0, mark), mp.text[mark:]
     time.sleep(1.5)                                                 # 15 s simulated: she has stopped at home
     rec = stop_and_read(s, record)

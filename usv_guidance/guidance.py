@@ -7,7 +7,8 @@ planner; each ``step`` hands the planner the current leg's waypoint and returns
 the setpoint to send. Waypoints count as reached within the planner's arrival
 radius (half a cell), or within the waypoint's own acceptance radius where the mission
 gives one (NAV_WAYPOINT param2, as Rover takes it; a boat told "within 5 m is there" does
-not keep manoeuvring for the last metres). A hold (NAV_LOITER_TIME) keeps the boat stopped there for
+not keep manoeuvring for the last metres), else within ``default_acceptance_m`` (the
+autopilot's WP_RADIUS, when the daemon has read it). A hold (NAV_LOITER_TIME) keeps the boat stopped there for
 its seconds of ``own.t_s``; an infinite hold (LOITER_UNLIM, RTL) ends the mission.
 """
 
@@ -60,6 +61,7 @@ class Guidance:
         self.acceptances_m = list(acceptances_m) if acceptances_m is not None else [None] * n
         if len(self.speeds_mps) != n or len(self.holds_s) != n or len(self.acceptances_m) != n:
             raise ValueError("speeds_mps, holds_s and acceptances_m must have one entry per waypoint")
+        self.default_acceptance_m: float | None = None   # WP_RADIUS: for waypoints without their own
         self.index = 0
         self._hold_until: float | None = None
 
@@ -105,7 +107,7 @@ class Guidance:
         """Inside the current waypoint's own acceptance radius (when it has one)."""
         if self.index >= len(self.waypoints_m) or self._hold_until is not None:
             return False
-        radius = self.acceptances_m[self.index]
+        radius = self.acceptances_m[self.index] or self.default_acceptance_m
         goal = self.waypoints_m[self.index]
         return bool(radius) and math.hypot(own.east_m - goal[0], own.north_m - goal[1]) <= radius
 

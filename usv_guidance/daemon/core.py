@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 from usv_guidance.daemon import inbound, outbound
 from usv_guidance.daemon.authority import Authority, State
+from usv_guidance.daemon.autopilot_params import AutopilotParams
 from usv_guidance.daemon.guidance_setup import build_guidance
 from usv_guidance.daemon.links import AutopilotLink
 from usv_guidance.daemon.mission_client import MissionSpec
@@ -106,6 +107,7 @@ class GuidanceDaemon:
         self.link = AutopilotLink(self.config.system_id, n_links, self.config.failover_s, self.counters)
         self.traffic = TrafficPicture(self.config.track_timeout_s, self.counters)
         self.missions = MissionSource(mission, self.config.cruise_speed_mps)
+        self.params = AutopilotParams()
         self.guidance: Guidance | None = None
         self.fix: inbound.OwnFix | None = None
         self._heading_deg = 0.0
@@ -173,6 +175,11 @@ class GuidanceDaemon:
             self.traffic.report(position, static, self.clock.now_s(wall_s) - tslc_s, "AIS_VESSEL")
         elif kind in ("MISSION_COUNT", "MISSION_ITEM_INT"):
             self._outbox.extend((None, out) for out in self.missions.on_message(self.mav, msg, self.clock.now_s(wall_s)))
+        elif kind == "PARAM_VALUE":
+            if self.params.on_value(msg) == "WP_RADIUS" and self.guidance is not None:
+                self.guidance.default_acceptance_m = self.params.values["WP_RADIUS"]
+                log.info("WP_RADIUS %.1f m: waypoints without a radius of their own count as reached within it",
+                         self.guidance.default_acceptance_m)
         elif kind == "COMMAND_ACK":
             log.info("command %d: result %d", msg.command, msg.result)
         elif kind == "STATUSTEXT":
@@ -225,6 +232,8 @@ class GuidanceDaemon:
         if changed:
             which = "primary" if active == 0 else f"backup {active}"
             self.say(f"link: switched to {which}", "warning")
+        self._outbox.extend((None, m) for m in self.params.requests(self.mav, self.autopilot.system,
+                                                                    self.autopilot.component, ap_now))
         if not self.missions.ready:
             msgs, text = self.missions.poll(self.mav, self.autopilot.system, self.autopilot.component, ap_now)
             self._outbox.extend((None, m) for m in msgs)
@@ -236,6 +245,7 @@ class GuidanceDaemon:
                 return
             self.traffic.frame, self.guidance = build_guidance(self.config, self.mission, self.fix.lat_deg,
                                                                self.fix.lon_deg)
+            self.guidance.default_acceptance_m = self.params.values.get("WP_RADIUS")
         # a fresh position is acted on at once (low latency; at most 5x the rate when positions
         # bunch up), otherwise once a period (so the failsafes run without positions)
         period = 1.0 / self.config.rate_hz
