@@ -271,7 +271,9 @@ class Autopilot:
         elif kind == "FILE_TRANSFER_PROTOCOL":
             out.extend((link, m) for m in self._ftp_nak(msg))
         elif kind.startswith("PARAM_"):
-            out.extend((link, m) for m in self.params.handle(self.mav, msg))
+            # a set is announced on every link, as ArduPilot does (a companion follows it too)
+            to = None if kind == "PARAM_SET" else link
+            out.extend((to, m) for m in self.params.handle(self.mav, msg))
         elif kind.startswith("MISSION_"):
             out.extend((link, m) for m in self._mission(msg, link, t_s))
         elif kind == "STATUSTEXT":

@@ -87,3 +87,12 @@ def test_values_persist_to_a_parm_file_and_bad_files_are_refused_by_line(tmp_pat
     path.write_text("WP_SPEED 1000\n")
     with pytest.raises(ScenarioError, match="line 1: WP_SPEED = 1000 is outside"):
         ParamTable(rover_table(2.0, 30.0, 0.5), path)
+
+
+def test_a_set_is_announced_on_every_link_and_a_read_answered_on_its_own(ap):
+    """As ArduPilot's GCS::send_parameter_value: a companion on another link hears a ground
+    station's ``param set`` (the daemon follows WP_RADIUS that way)."""
+    out = ap.handle(wire(GCS.param_set_encode(1, 1, b"WP_RADIUS", 6.0, A.MAV_PARAM_TYPE_REAL32), GCS), 1, 0.0)
+    assert [(link, name(m), m.param_value) for link, m in out] == [(None, "WP_RADIUS", 6.0)]
+    out = ap.handle(wire(GCS.param_request_read_encode(1, 1, b"WP_RADIUS", -1), GCS), 1, 0.0)
+    assert [(link, name(m)) for link, m in out] == [(1, "WP_RADIUS")]
