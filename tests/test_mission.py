@@ -388,3 +388,44 @@ def test_the_sitl_auto_sails_the_route_the_mission_report_prints(repeat):
         assert reached == [p.seq for p in expected] and reached[:len(route) - 2] == [p.seq for p in route[:-2]]
         assert reached[len(route) - 2:] == [2, 3] * 3   # items 2 and 3 (item 1 is the NAV_TAKEOFF)
         assert not any("Mission complete" in x for _, x in ap.statustexts)
+
+
+def test_the_daemon_downloads_the_rover_mission_and_sails_the_route_the_report_prints():
+    """The daemon (in process, against the SITL's state machine, every message through the
+    wire format) downloads the repeat-2 mission, reads it with the one interpreter, and sails
+    it to its end: each point of ``usv-guidance mission``'s route is reached in order, the
+    finite loiter is held, and the mission completes."""
+    from mavhelpers import FRAME, GCS, wire
+
+    from sitl_bridge.autopilot import Autopilot
+    from usv_guidance.daemon.core import DaemonConfig, GuidanceDaemon
+    from usv_guidance.link.mav import encoder
+
+    text = ROVER_WPL.format(repeat=2)
+    route, _ = parse_wpl(text, "rover.waypoints").route(2.0)
+    ap = Autopilot(FRAME, (0.0, 0.0), 0.0, 2.0, VesselLimits(30.0, 0.5), encoder(1, 1))
+    rows = [line.split("\t") for line in text.splitlines()[1:]]
+    ap.handle(wire(GCS.mission_count_encode(1, 1, len(rows), 0), GCS), 0, 0.0)
+    for r in rows:
+        ap.handle(wire(GCS.mission_item_int_encode(1, 1, int(r[0]), int(r[2]), int(r[3]), 0, 1, *map(float, r[4:8]),
+                                                   int(round(float(r[8]) * 1e7)), int(round(float(r[9]) * 1e7)),
+                                                   float(r[10])), GCS), 0, 0.0)
+    d = GuidanceDaemon(DaemonConfig(arm=True, safe_distance_m=20.0))
+    t, dt, reached, index = 0.0, 0.1, [], 0
+    while t < 1500.0 and not d.finished:
+        for _, m in ap.step(t, dt) + ap.telemetry(t):
+            d.on_message(wire(m), 0, t)
+        for _, m in d.tick(t):
+            for _, reply in ap.handle(wire(m, d.mav), 0, t):
+                d.on_message(wire(reply), 0, t)
+        if d.guidance is not None and d.guidance.index != index:
+            reached.append((ap.state.east_m, ap.state.north_m))
+            index = d.guidance.index
+        t += dt
+    assert d.finished and len(d.mission.waypoints_deg) == len(route)
+    assert len(reached) == len(route)
+    for (e, n), p in zip(reached, route):   # within WP_RADIUS (2 m) or the point's own param2 (3 m)
+        pe, pn = FRAME.geodetic2enu(p.lat_deg, p.lon_deg)
+        assert math.hypot(e - pe, n - pn) <= (p.acceptance_m or 2.0) + 0.5, (p.label, e - pe, n - pn)
+    loiter = next(p for p in route if "LOITER_TURNS" in p.label)
+    assert t >= loiter.hold_s
