@@ -59,6 +59,36 @@ def test_param_fetch_set_and_link_quality(world):
     assert "fence breach" not in mp.text
 
 
+PLAIN_WPL = """QGC WPL 110
+0\t1\t0\t16\t0\t0\t0\t0\t59.8919000\t10.7000000\t0\t1
+1\t0\t3\t16\t0\t0\t0\t0\t59.9000000\t10.7000000\t0\t1
+"""
+
+
+def test_param_set_wp_speed_changes_the_auto_speed(world, tmp_path):
+    """A mission with no DO_CHANGE_SPEED sails at WP_SPEED: 1.5 m/s once set (the boat's
+    CRUISE_SPEED is 3)."""
+    mp, s, record = world(with_daemon=False)
+    assert mp.expect(r"Received (\d+) parameters", 20.0), mp.text
+    path = tmp_path / "plain.txt"
+    path.write_text(PLAIN_WPL)
+    mark = mp.cmd(f"wp load {path}")
+    assert mp.expect(r"Loaded 2 waypoints in", 20.0, mark), mp.text[mark:]
+    mp.cmd("param set WP_SPEED 1.5")
+    time.sleep(1.0)
+    mark = mp.cmd("param show WP_SPEED")
+    assert mp.expect(r"WP_SPEED\s+1\.5", 5.0, mark), mp.text[mark:]
+    mp.cmd("arm throttle")
+    assert mp.expect("ARMED", 10.0), mp.text
+    mark = mp.cmd("mode AUTO")
+    assert mp.expect("Mode AUTO", 10.0, mark), mp.text[mark:]
+    time.sleep(4.0)                                                 # 20 s simulated at speedup 5
+    rec = stop_and_read(s, record)
+    t_auto = next(t for t, m in rec["modes"] if m == "AUTO")
+    speeds = [r[4] for r in rec["vessels"][0]["track"] if r[0] > t_auto + 6.0]   # past the acceleration
+    assert speeds and all(abs(v - 1.5) < 0.05 for v in speeds), speeds
+
+
 @pytest.mark.parametrize("takeover", ["HOLD", "MANUAL", "disarm"])
 def test_the_daemon_obeys_an_operator_at_mavproxy_and_resumes_on_guided(world, takeover):
     mp, s, record = world(with_daemon=True)
