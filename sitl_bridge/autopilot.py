@@ -17,6 +17,7 @@ Behaviour, as ArduPilot Rover 4.x shows it to a ground station or a companion:
 * the geofence with FENCE_ENABLE: a breach while armed is said ("Fence breach"), counted in
   FENCE_STATUS (1 Hz while enabled) and SYS_STATUS's geofence health, and acted on by
   FENCE_ACTION (0 report, 1 RTL, 2 HOLD);
+* PING requests and TIMESYNC requests answered to their sender; REQUEST_DATA_STREAM;
 * COMMAND_LONG (and COMMAND_INT) with COMMAND_ACK: arm/disarm, DO_SET_MODE,
   DO_CHANGE_SPEED, MISSION_START, SET_MESSAGE_INTERVAL, REQUEST_MESSAGE;
 * GUIDED: SET_POSITION_TARGET_GLOBAL_INT / _LOCAL_NED with velocity + yaw
@@ -263,6 +264,12 @@ class Autopilot:
             self._position_target(msg, t_s)
         elif kind == "SET_ATTITUDE_TARGET":
             self._attitude_target(msg, t_s)
+        elif kind == "PING":
+            # a request (addressed to nobody) is answered to its sender, as ArduPilot does; a
+            # ping addressed to us is someone's answer to our ping (we send none)
+            if msg.target_system == 0 and msg.target_component == 0:
+                out.append((link, self.mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(),
+                                                       msg.get_srcComponent())))
         elif kind == "TIMESYNC":
             if msg.tc1 == 0:   # a request: answered with our time, as ArduPilot does
                 out.append((link, self.mav.timesync_encode(int(t_s * 1e9), msg.ts1)))

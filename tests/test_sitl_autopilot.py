@@ -366,3 +366,10 @@ def test_a_fence_breach_is_reported_and_acted_on_by_fence_action(ap, action, mod
         assert not ap.fence_breached and math.hypot(ap.state.east_m, ap.state.north_m) <= ap.params["WP_RADIUS"]
     else:             # held outside, or sailing on (report only): still breached
         assert ap.fence_breached and not health[-1]
+
+
+def test_a_ping_request_is_answered_to_its_sender(ap):
+    (reply,) = send(ap, GCS.ping_encode(123456, 7, 0, 0))
+    assert reply.get_type() == "PING" and (reply.time_usec, reply.seq) == (123456, 7)
+    assert (reply.target_system, reply.target_component) == (255, 190)
+    assert send(ap, GCS.ping_encode(123456, 8, 1, 1)) == []   # an answer to a ping of ours: nothing to say
