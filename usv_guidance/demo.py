@@ -105,7 +105,6 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     from usv_guidance.link import tlog as tlog_file
     from usv_guidance.link.mav import StatusTextJoiner, mavutil
     from usv_guidance.daemon.mission_client import MissionDownload
-    from usv_guidance.link.tlog import TlogWriter
 
     scenario = scenario or demo_scenario_path()
     scn = load_scenario(scenario)
@@ -118,7 +117,7 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
             p.unlink()
     p_daemon, p_gcs = free_udp_port(), free_udp_port()
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{p_gcs}")
-    tlog = TlogWriter(tlog_path)
+    tlog = tlog_file.TlogWriter(tlog_path)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     sitl_cmd = [sys.executable, "-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", str(speedup),
                 "--out", f"udpout:127.0.0.1:{p_daemon}", "--out", f"udpout:127.0.0.1:{p_gcs}",

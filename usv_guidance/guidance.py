@@ -104,7 +104,8 @@ class Guidance:
                             move.discrimination, tuple(events), move.rule, move.rule_target, move.predicted_cpa_m)
 
     def _within_acceptance(self, own: OwnShip) -> bool:
-        """Inside the current waypoint's own acceptance radius (when it has one)."""
+        """Inside the current waypoint's acceptance radius: its own, else ``default_acceptance_m``
+        (when either is known)."""
         if self.index >= len(self.waypoints_m) or self._hold_until is not None:
             return False
         radius = self.acceptances_m[self.index] or self.default_acceptance_m

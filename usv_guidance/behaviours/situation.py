@@ -130,7 +130,12 @@ class Situation:
         return enc.start_bearing_deg > 180.0
 
     def lies_stopped(self) -> np.ndarray:
-        """[N] True for the targets slower than ``NOT_UNDER_WAY_FRACTION`` of the own cruise speed."""
+        """[N] True for the targets slower than ``NOT_UNDER_WAY_FRACTION`` of the own cruise speed
+        (``_stopped``; worked out once per decision)."""
+        return self._stopped
+
+    @cached_property
+    def _stopped(self) -> np.ndarray:
         sog = np.fromiter((t.sog_mps for t in self.targets), float, len(self.targets))
         return sog < NOT_UNDER_WAY_FRACTION * self.cruise_mps
 
