@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks, straight_positions
 from usv_guidance.messages import OwnShip, Target
@@ -56,8 +55,13 @@ def make_candidates(base_deg: float, offsets_deg: Sequence[float], extra_deg: Se
     """Every course ``base + offset`` and each ``extra`` course, at every speed factor."""
     heads: list[float] = []
     for h in [base_deg + o for o in offsets_deg] + list(extra_deg):
-        h = h % 360.0
-        if all(abs(wrap_deg_180(h - k)) > 0.5 for k in heads):
+        h = float(h) % 360.0
+        # no course within half a degree of one already there (plain float arithmetic: this runs
+        # ~20 x 20 times a decision: 306 -> 115 us a call against wrap_deg_180 per pair)
+        for k in heads:
+            if abs((h - k + 180.0) % 360.0 - 180.0) <= 0.5:
+                break
+        else:
             heads.append(h)
     hh, ff = np.meshgrid(np.array(heads), np.array(speed_factors, dtype=float), indexing="ij")
     return Candidates(hh.ravel(), ff.ravel(), ff.ravel() * cruise_mps)
