@@ -116,6 +116,13 @@ def cpa_tcpa(rel_east_m, rel_north_m, rel_ve_mps, rel_vn_mps, horizon_s: float =
     relative speed the closest approach is the present range at time 0 (never an
     infinity).
     """
+    if all(isinstance(x, (int, float)) for x in (rel_east_m, rel_north_m, rel_ve_mps, rel_vn_mps)):
+        # one pair (the simulator's collision checks, per step and pair): the same arithmetic
+        # in plain floats, without four array conversions and a clip
+        v2 = rel_ve_mps * rel_ve_mps + rel_vn_mps * rel_vn_mps
+        t = -(rel_east_m * rel_ve_mps + rel_north_m * rel_vn_mps) / v2 if v2 > 1e-12 else 0.0
+        tc = min(max(t, 0.0), horizon_s)
+        return float(np.hypot(rel_east_m + rel_ve_mps * tc, rel_north_m + rel_vn_mps * tc)), float(t)
     rx = np.asarray(rel_east_m, dtype=float)
     ry = np.asarray(rel_north_m, dtype=float)
     vx = np.asarray(rel_ve_mps, dtype=float)

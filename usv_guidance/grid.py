@@ -91,6 +91,9 @@ class OccupancyGrid:
 
     def is_occupied(self, east_m, north_m):
         """True where a world point lies in an occupied cell; off-grid points are free water."""
+        if isinstance(east_m, (int, float)) and isinstance(north_m, (int, float)):   # one point: no arrays
+            ix, iy = self.world2cell(east_m, north_m)
+            return 0 <= ix < self.width and 0 <= iy < self.height and bool(self.occupied[ix, iy])
         fx, fy = self.world2cellf(east_m, north_m)
         ix = np.floor(fx).astype(int)
         iy = np.floor(fy).astype(int)
