@@ -77,3 +77,12 @@ def test_bad_arguments_exit_2(capsys):
         main(["simulate", "x.toml", "--planner", "rrt"])
     assert e.value.code == 2
     assert "invalid choice" in capsys.readouterr().err
+
+
+def test_free_udp_ports_handed_out_are_never_the_same_twice():
+    """The demo and the end-to-end tests take several ports in a row; the kernel may offer a
+    closed probe's number again, and two processes then fight over one port."""
+    from usv_guidance.demo import free_udp_port
+
+    ports = [free_udp_port() for _ in range(500)]
+    assert len(set(ports)) == len(ports)

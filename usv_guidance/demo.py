@@ -37,10 +37,21 @@ def demo_scenario_path() -> Path:
     return Path(str(resources.files("usv_guidance") / "data" / "demo_harbour.toml"))
 
 
+_GIVEN: set[int] = set()
+
+
 def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    """A UDP port on 127.0.0.1 that is free now and that this process has not handed out
+    before: the probe socket is closed before the port is used, so the kernel may offer the
+    same number to the next probe (two processes then fight over one port)."""
+    for _ in range(1000):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        if port not in _GIVEN:
+            _GIVEN.add(port)
+            return port
+    raise UsvGuidanceError("no free UDP port on 127.0.0.1")
 
 
 def closest_approach(track_a: list, track_b: list) -> tuple[float, float, tuple, tuple]:
