@@ -17,7 +17,6 @@ import math
 from collections.abc import Iterable, Sequence
 
 import numpy as np
-from scipy import ndimage
 
 FAR_OVERESTIMATE_CELLS = 1.5 * math.sqrt(2.0)   # the most the far-field distance can overestimate
 
@@ -188,6 +187,8 @@ class OccupancyGrid:
     def _nearest_obstacle_cells(self) -> tuple[np.ndarray, np.ndarray]:
         if self._nearest is None:
             if self.occupied.any():
+                from scipy import ndimage   # here, not at import: 0.27 s of every CLI call
+
                 _, idx = ndimage.distance_transform_edt(~self.occupied, return_indices=True)
                 self._nearest = (idx[0], idx[1])
             else:
