@@ -15,6 +15,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
+
+from matplotlib.path import Path   # point-in-polygon, as the grid marks fences
 
 from usv_guidance.geo import LocalFrame
 
@@ -25,18 +28,6 @@ RETURN_POINT = 5000
 
 class FenceError(ValueError):
     """The uploaded fence items do not make fences."""
-
-
-def _inside_polygon(e: float, n: float, poly: tuple[tuple[float, float], ...]) -> bool:
-    """Ray casting (even-odd rule)."""
-    inside = False
-    j = len(poly) - 1
-    for i, (xi, yi) in enumerate(poly):
-        xj, yj = poly[j]
-        if (yi > n) != (yj > n) and e < (xj - xi) * (n - yi) / (yj - yi) + xi:
-            inside = not inside
-        j = i
-    return inside
 
 
 @dataclass(frozen=True)
@@ -78,10 +69,15 @@ class Geofence:
         return cls(tuple(polys[VERTEX_INCLUSION]), tuple(polys[VERTEX_EXCLUSION]),
                    tuple(circles[CIRCLE_INCLUSION]), tuple(circles[CIRCLE_EXCLUSION]))
 
+    @cached_property
+    def _paths(self) -> tuple[tuple[Path, ...], tuple[Path, ...]]:
+        return (tuple(Path(p) for p in self.inclusion_polygons), tuple(Path(p) for p in self.exclusion_polygons))
+
     def breached(self, east_m: float, north_m: float) -> bool:
-        if any(not _inside_polygon(east_m, north_m, p) for p in self.inclusion_polygons):
+        inclusion, exclusion = self._paths
+        if any(not p.contains_point((east_m, north_m)) for p in inclusion):
             return True
-        if any(_inside_polygon(east_m, north_m, p) for p in self.exclusion_polygons):
+        if any(p.contains_point((east_m, north_m)) for p in exclusion):
             return True
         if any(math.hypot(east_m - e, north_m - n) > r for e, n, r in self.inclusion_circles):
             return True

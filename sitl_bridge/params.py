@@ -31,7 +31,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from usv_guidance.link.mav import mavlink
+from usv_guidance.link.mav import mavlink, param_name
 from usv_guidance.errors import ScenarioError
 
 REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
@@ -127,17 +127,12 @@ class ParamTable:
         if kind == "PARAM_REQUEST_READ":
             if msg.param_index >= 0:
                 return [self.value_msg(mav, self.names[msg.param_index])] if msg.param_index < len(self.names) else []
-            name = _name(msg.param_id)
+            name = param_name(msg.param_id)
             return [self.value_msg(mav, name)] if name in self.specs else []
         if kind == "PARAM_SET":
-            name = _name(msg.param_id)
+            name = param_name(msg.param_id)
             if name not in self.specs:
                 return []              # ArduPilot answers an unknown name with silence
             self.set(name, float(msg.param_value))
             return [self.value_msg(mav, name)]   # the value now held: a refused set echoes the old one
         return []
-
-
-def _name(param_id) -> str:
-    text = param_id.decode("ascii", "replace") if isinstance(param_id, (bytes, bytearray)) else str(param_id)
-    return text.split("\x00", 1)[0].strip()

@@ -8,8 +8,9 @@ the setpoint to send. Waypoints count as reached within the planner's arrival
 radius (half a cell), or within the waypoint's own acceptance radius where the mission
 gives one (NAV_WAYPOINT param2, as Rover takes it; a boat told "within 5 m is there" does
 not keep manoeuvring for the last metres), else within ``default_acceptance_m`` (the
-autopilot's WP_RADIUS, when the daemon has read it). A hold (NAV_LOITER_TIME) keeps the boat stopped there for
-its seconds of ``own.t_s``; an infinite hold (LOITER_UNLIM, RTL) ends the mission.
+autopilot's WP_RADIUS, when the daemon has read it). A hold (NAV_LOITER_TIME) keeps the
+boat stopped there for its seconds of ``own.t_s``; an infinite hold (LOITER_UNLIM, RTL)
+ends the mission.
 """
 
 from __future__ import annotations

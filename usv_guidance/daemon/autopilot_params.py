@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 
+from usv_guidance.link.mav import param_name
+
 RETRY_S = 2.0
 TRIES = 5
 WANTED = ("WP_RADIUS",)
@@ -36,8 +38,7 @@ class AutopilotParams:
 
     def on_value(self, msg) -> str | None:
         """A PARAM_VALUE from the autopilot: the name it set, if it is one we follow."""
-        raw = msg.param_id
-        name = (raw.decode("ascii", "replace") if isinstance(raw, (bytes, bytearray)) else str(raw)).split("\x00")[0]
+        name = param_name(msg.param_id)
         value = float(msg.param_value)
         if name not in WANTED or not (math.isfinite(value) and value > 0):
             return None

@@ -41,6 +41,13 @@ def pack(mav: "mavlink.MAVLink", msg) -> bytes:
     return msg.pack(mav)
 
 
+def param_name(param_id) -> str:
+    """A PARAM_* message's ``param_id`` as text: up to 16 characters, NUL-padded (pymavlink
+    gives bytes or str, depending on the version)."""
+    text = param_id.decode("ascii", "replace") if isinstance(param_id, (bytes, bytearray)) else str(param_id)
+    return text.split("\x00", 1)[0].strip()
+
+
 class LinkSequencer:
     """Per-link MAVLink sequence numbers.
 
