@@ -314,14 +314,12 @@ def cmd_ais(args: argparse.Namespace) -> int:
 
 
 def suite_specs(args: argparse.Namespace) -> list[dict]:
-    import tomllib
     from importlib import resources
 
     from usv_guidance.eval.imazu import imazu_scenarios
     from usv_guidance.eval.random_suite import TYPES, random_scenarios
-    from usv_guidance.scenario import ScenarioError, parse_scenario
-
     from usv_guidance.eval.scales import SCALES
+    from usv_guidance.scenario import parse_scenario, read_scenario_table
 
     if args.suite == "imazu":
         return imazu_scenarios(SCALES[args.scale])
@@ -336,10 +334,7 @@ def suite_specs(args: argparse.Namespace) -> list[dict]:
         raise UsvGuidanceError("not paper, imazu, random or a folder of scenario files", source=str(folder))
     specs = []
     for path in sorted(folder.glob("*.toml")):
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise ScenarioError(f"not valid TOML: {exc}", source=str(path)) from exc
+        data = read_scenario_table(path)
         parse_scenario(data, source=str(path))  # refuse a bad file now, naming it
         data.setdefault("name", path.stem)
         specs.append(data)

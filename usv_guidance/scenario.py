@@ -56,6 +56,7 @@ from typing import Any
 from usv_guidance.errors import ScenarioError
 from usv_guidance.geometry import bearing_deg
 from usv_guidance.grid import OccupancyGrid
+from usv_guidance.limits import MAX_ACCEL_MPS2, MAX_DISTANCE_M, MAX_SPEED_MPS, MAX_TURN_RATE_DEG_S, grid_problem, steps_problem
 
 KNOT_MPS = 1852.0 / 3600.0
 GUIDANCE_KINDS = ("lsda-apf", "apf", "straight", "mavlink")
@@ -138,7 +139,7 @@ class _Reader:
                 prefix = f"{where}." if where else ""
                 raise self.fail(f"{prefix}{key}", f"unknown key (known: {', '.join(sorted(allowed))})")
 
-    def number(self, table: dict, key: str, fld: str, default=None, *, positive=False, minimum=None):
+    def number(self, table: dict, key: str, fld: str, default=None, *, positive=False, minimum=None, maximum=None):
         if key not in table:
             if default is None:
                 raise self.fail(fld, "is required")
@@ -153,6 +154,8 @@ class _Reader:
             raise self.fail(fld, f"must be positive, not {value:g}")
         if minimum is not None and value < minimum:
             raise self.fail(fld, f"must be at least {minimum:g}, not {value:g}")
+        if maximum is not None and value > maximum:
+            raise self.fail(fld, f"must be at most {maximum:g}, not {value:g}")
         return value
 
     def integer(self, table: dict, key: str, fld: str, default=None, *, minimum=None) -> int:
@@ -174,11 +177,14 @@ class _Reader:
         a, b = float(value[0]), float(value[1])
         if not (math.isfinite(a) and math.isfinite(b)):
             raise self.fail(fld, "must be finite")
+        if max(abs(a), abs(b)) > MAX_DISTANCE_M:
+            raise self.fail(fld, f"must lie within {MAX_DISTANCE_M:g} m of the origin, not {[a, b]}")
         return a, b
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file; every problem is a ``ScenarioError`` naming the field."""
+def read_scenario_table(path: str | Path) -> dict:
+    """The TOML table of a scenario file, unchecked; a file that cannot be read or parsed is a
+    ``ScenarioError`` naming it."""
     path = Path(path)
     source = str(path)
     try:
@@ -188,10 +194,16 @@ def load_scenario(path: str | Path) -> Scenario:
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"cannot read: {exc}", source=source) from exc
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"not valid TOML: {exc}", source=source) from exc
-    return parse_scenario(data, source=source)
+    except RecursionError:
+        raise ScenarioError("arrays or tables nested too deeply to read", source=source) from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file; every problem is a ``ScenarioError`` naming the field."""
+    return parse_scenario(read_scenario_table(path), source=str(path))
 
 
 def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
@@ -206,9 +218,13 @@ def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
         raise r.fail("description", "must be a string")
     dt_s = r.number(data, "dt_s", "dt_s", 1.0, positive=True)
     max_time_s = r.number(data, "max_time_s", "max_time_s", 600.0, positive=True)
-    safe = r.number(data, "safe_distance_m", "safe_distance_m", 3.0, positive=True)
+    problem = steps_problem(max_time_s, dt_s)
+    if problem:
+        raise r.fail("max_time_s", problem)
+    safe = r.number(data, "safe_distance_m", "safe_distance_m", 3.0, positive=True, maximum=MAX_DISTANCE_M)
     coll = r.number(data, "collision_distance_m", "collision_distance_m", 0.5, positive=True)
-    lookahead = r.number(data, "lookahead_s", "lookahead_s", 0.0, minimum=0.0) if "lookahead_s" in data else None
+    lookahead = (r.number(data, "lookahead_s", "lookahead_s", 0.0, minimum=0.0, maximum=max_time_s)
+                 if "lookahead_s" in data else None)
     if coll >= safe:
         raise r.fail("collision_distance_m", f"must be smaller than safe_distance_m ({safe:g})")
 
@@ -250,9 +266,12 @@ def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
 def _parse_grid(r: _Reader, t: dict) -> GridSpec:
     r.keys(t, {"cell_size_m", "width", "height", "origin_m", "obstacles", "obstacle_circles",
                "obstacle_polygons", "geo_origin"}, "grid")
-    cell = r.number(t, "cell_size_m", "grid.cell_size_m", 1.0, positive=True)
+    cell = r.number(t, "cell_size_m", "grid.cell_size_m", 1.0, positive=True, maximum=MAX_DISTANCE_M)
     width = r.integer(t, "width", "grid.width", minimum=1)
     height = r.integer(t, "height", "grid.height", minimum=1)
+    problem = grid_problem(width, height, cell)
+    if problem:
+        raise r.fail("grid", problem)
     origin = r.pair(t["origin_m"], "grid.origin_m") if "origin_m" in t else (0.0, 0.0)
     obstacles = []
     raw = t.get("obstacles", [])
@@ -275,9 +294,9 @@ def _parse_grid(r: _Reader, t: dict) -> GridSpec:
         fld = f"grid.obstacle_circles[{j}]"
         if not isinstance(c, list) or len(c) != 3 or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in c):
             raise r.fail(fld, f"must be [east_m, north_m, radius_m], not {c!r}")
-        if not c[2] > 0:
-            raise r.fail(fld, "radius must be positive")
-        circles.append((float(c[0]), float(c[1]), float(c[2])))
+        east, north = r.pair(c[:2], f"{fld} centre")
+        radius = r.number({"radius_m": c[2]}, "radius_m", f"{fld} radius_m", positive=True, maximum=MAX_DISTANCE_M)
+        circles.append((east, north, radius))
     polygons = []
     raw = t.get("obstacle_polygons", [])
     if not isinstance(raw, list):
@@ -340,9 +359,9 @@ def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
     if "speed_mps" in t and "speed_kn" in t:
         raise r.fail(f"{where}.speed_kn", "give speed_mps or speed_kn, not both")
     if "speed_kn" in t:
-        speed = r.number(t, "speed_kn", f"{where}.speed_kn", positive=True) * KNOT_MPS
+        speed = r.number(t, "speed_kn", f"{where}.speed_kn", positive=True, maximum=MAX_SPEED_MPS / KNOT_MPS) * KNOT_MPS
     else:
-        speed = r.number(t, "speed_mps", f"{where}.speed_mps", positive=True)
+        speed = r.number(t, "speed_mps", f"{where}.speed_mps", positive=True, maximum=MAX_SPEED_MPS)
     if "heading_deg" in t:
         heading = r.number(t, "heading_deg", f"{where}.heading_deg") % 360.0
     elif goal is not None:
@@ -355,8 +374,9 @@ def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
         mmsi = r.integer(t, "mmsi", f"{where}.mmsi", minimum=0)
         if mmsi > 999_999_999:
             raise r.fail(f"{where}.mmsi", f"must have at most 9 digits, not {mmsi}")
-    turn = r.number(t, "max_turn_rate_deg_s", f"{where}.max_turn_rate_deg_s", 90.0, positive=True)
-    accel = r.number(t, "max_accel_mps2", f"{where}.max_accel_mps2", 1.0, positive=True)
-    length = r.number(t, "length_m", f"{where}.length_m", positive=True) if "length_m" in t else None
-    beam = r.number(t, "beam_m", f"{where}.beam_m", positive=True) if "beam_m" in t else None
+    turn = r.number(t, "max_turn_rate_deg_s", f"{where}.max_turn_rate_deg_s", 90.0, positive=True,
+                    maximum=MAX_TURN_RATE_DEG_S)
+    accel = r.number(t, "max_accel_mps2", f"{where}.max_accel_mps2", 1.0, positive=True, maximum=MAX_ACCEL_MPS2)
+    length = r.number(t, "length_m", f"{where}.length_m", positive=True, maximum=MAX_DISTANCE_M) if "length_m" in t else None
+    beam = r.number(t, "beam_m", f"{where}.beam_m", positive=True, maximum=MAX_DISTANCE_M) if "beam_m" in t else None
     return VesselSpec(name, start, goal, speed, heading, guidance, mmsi, turn, accel, tuple(waypoints), length, beam)

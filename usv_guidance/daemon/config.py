@@ -49,6 +49,8 @@ def load_config(path: Path | None, **overrides) -> DaemonConfig:
             raise ConfigError("file not found", source=str(path)) from None
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
             raise ConfigError(f"cannot read: {exc}", source=str(path)) from exc
+        except RecursionError:
+            raise ConfigError("arrays or tables nested too deeply to read", source=str(path)) from None
         for key, value in data.items():
             if key not in fields:
                 raise ConfigError(f"unknown key (known: {', '.join(sorted(fields))})", source=str(path), field=key)

@@ -23,6 +23,7 @@ from scipy import ndimage
 
 from usv_guidance.geo import LocalFrame
 from usv_guidance.grid import OccupancyGrid
+from usv_guidance.limits import grid_problem
 from usv_guidance.mission.model import Mission, MissionError, RoutePoint
 
 
@@ -80,9 +81,9 @@ def build_chart(m: Mission, *, margin_m: float = 50.0, cell_size_m: float | None
     border = border_m if border_m is not None else max(2.0 * margin_m, 0.1 * extent, 10.0 * cell)
     lo, hi = lo - border, hi + border
     w, h = (int(math.ceil(v / cell)) for v in (hi - lo))
-    if w * h > 4_000_000:
-        raise MissionError(f"the chart would need {w} x {h} cells of {cell:g} m; give a larger cell size",
-                           source=m.source)
+    problem = grid_problem(w, h, cell)
+    if problem:
+        raise MissionError(f"the chart: {problem}", source=m.source)
     raw = OccupancyGrid(w, h, cell, (float(lo[0]), float(lo[1])))
     for poly in polys_m["out"]:
         raw.mark_polygon(poly)

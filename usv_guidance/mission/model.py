@@ -200,6 +200,9 @@ class Mission:
                 yield RoutePoint(self.home[0], self.home[1], speed, f"home ({label})", None, math.inf, k + 1, changed)
                 return
             elif it.command == C.DO_JUMP:
+                if not (math.isfinite(it.params[0]) and math.isfinite(it.params[1])):
+                    raise MissionError("a DO_JUMP needs its target item (param1) and repeat count (param2)",
+                                       source=self.source, field=label)
                 target = int(it.params[0])
                 if k not in jumps_left:
                     count = int(it.params[1])

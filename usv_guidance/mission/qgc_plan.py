@@ -19,6 +19,7 @@ import json
 import math
 from pathlib import Path
 
+from usv_guidance.limits import MAX_DISTANCE_M, MAX_SPEED_MPS
 from usv_guidance.mission import commands as C
 from usv_guidance.mission.model import read_mission_text, skipped_command_warnings, Circle, Fences, Item, Mission, MissionError
 
@@ -31,6 +32,23 @@ def _num(value, src: str, fld: str, *, allow_null=False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise MissionError(f"must be a number, not {value!r}", source=src, field=fld)
     return float(value)
+
+
+def _list(value, src: str, fld: str, what: str) -> list:
+    """``value`` when it is a list (``None``: an empty one), else a MissionError naming ``fld``."""
+    if value is None:
+        return []
+    if not isinstance(value, list):
+        raise MissionError(f"must be a list of {what}, not {value!r:.40}", source=src, field=fld)
+    return value
+
+
+def _point(p, src: str, fld: str) -> tuple[float, float]:
+    """A ``[lat, lon]`` or ``[lat, lon, alt]`` list, checked."""
+    if not isinstance(p, list) or len(p) not in (2, 3):
+        raise MissionError(f"must be [latitude, longitude] or [latitude, longitude, altitude], not {p!r:.40}",
+                           source=src, field=fld)
+    return _latlon(p[0], p[1], src, fld)
 
 
 def _latlon(lat, lon, src: str, fld: str) -> tuple[float, float]:
@@ -119,26 +137,27 @@ def _fences(raw, src: str) -> Fences:
         raise MissionError("must be an object", source=src, field="geoFence")
     incl_p, excl_p, incl_c, excl_c = [], [], [], []
     if raw.get("version", 2) == 1:  # legacy: one "polygon", an inclusion (breach) fence
-        poly = raw.get("polygon", [])
+        poly = _list(raw.get("polygon"), src, "geoFence.polygon", "[latitude, longitude] vertices")
         if poly:
-            incl_p.append(tuple(_latlon(p[0], p[1], src, f"geoFence.polygon[{k}]") for k, p in enumerate(poly)))
+            incl_p.append(tuple(_point(p, src, f"geoFence.polygon[{k}]") for k, p in enumerate(poly)))
         return Fences(tuple(incl_p))
-    for k, poly in enumerate(raw.get("polygons", [])):
+    for k, poly in enumerate(_list(raw.get("polygons"), src, "geoFence.polygons", "polygon objects")):
         fld = f"geoFence.polygons[{k}]"
         pts = poly.get("polygon") if isinstance(poly, dict) else None
         if not isinstance(pts, list) or len(pts) < 3:
             raise MissionError("a fence polygon needs at least 3 vertices", source=src, field=fld)
-        verts = tuple(_latlon(p[0], p[1], src, f"{fld}.polygon[{j}]") for j, p in enumerate(pts))
+        verts = tuple(_point(p, src, f"{fld}.polygon[{j}]") for j, p in enumerate(pts))
         (incl_p if poly.get("inclusion", True) else excl_p).append(verts)
-    for k, circ in enumerate(raw.get("circles", [])):
+    for k, circ in enumerate(_list(raw.get("circles"), src, "geoFence.circles", "circle objects")):
         fld = f"geoFence.circles[{k}]"
         body = circ.get("circle") if isinstance(circ, dict) else None
         if not isinstance(body, dict) or "center" not in body or "radius" not in body:
             raise MissionError("a fence circle needs circle.center and circle.radius", source=src, field=fld)
-        lat, lon = _latlon(body["center"][0], body["center"][1], src, f"{fld}.circle.center")
+        lat, lon = _point(body["center"], src, f"{fld}.circle.center")
         radius = _num(body["radius"], src, f"{fld}.circle.radius")
-        if not radius > 0:
-            raise MissionError("radius must be positive", source=src, field=f"{fld}.circle.radius")
+        if not 0 < radius <= MAX_DISTANCE_M:
+            raise MissionError(f"radius must be positive and at most {MAX_DISTANCE_M:g} m, not {radius:g}",
+                               source=src, field=f"{fld}.circle.radius")
         (incl_c if circ.get("inclusion", True) else excl_c).append(Circle(lat, lon, radius))
     return Fences(tuple(incl_p), tuple(excl_p), tuple(incl_c), tuple(excl_c))
 
@@ -150,6 +169,8 @@ def parse_plan(text: str, source: str) -> Mission:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise MissionError(f"not JSON: {exc.msg} at line {exc.lineno}", source=source) from exc
+    except RecursionError:
+        raise MissionError("arrays or objects nested too deeply to read", source=source) from None
     if not isinstance(data, dict):
         raise MissionError("not a QGroundControl plan (the JSON is not an object)", source=source)
     if data.get("fileType") != "Plan":
@@ -173,13 +194,17 @@ def parse_plan(text: str, source: str) -> Mission:
             warnings.append("mission.plannedHomePosition is 0, 0: no home")
     cruise = mission.get("cruiseSpeed")
     cruise = _num(cruise, source, "mission.cruiseSpeed") if cruise is not None else None
-    if cruise is not None and not cruise > 0:
-        raise MissionError("must be positive", source=source, field="mission.cruiseSpeed")
+    if cruise is not None and not 0 < cruise <= MAX_SPEED_MPS:
+        raise MissionError(f"must be positive and at most {MAX_SPEED_MPS:g} m/s, not {cruise:g}", source=source,
+                           field="mission.cruiseSpeed")
     rally = []
     raw_rally = data.get("rallyPoints", {})
-    for k, p in enumerate(raw_rally.get("points", []) if isinstance(raw_rally, dict) else []):
-        lat, lon = _latlon(p[0], p[1], source, f"rallyPoints.points[{k}]")
-        rally.append((lat, lon, float(p[2]) if len(p) > 2 and p[2] is not None else 0.0))
+    points = _list(raw_rally.get("points") if isinstance(raw_rally, dict) else None, source, "rallyPoints.points",
+                   "[latitude, longitude, altitude] points")
+    for k, p in enumerate(points):
+        lat, lon = _point(p, source, f"rallyPoints.points[{k}]")
+        alt = _num(p[2], source, f"rallyPoints.points[{k}] altitude", allow_null=True) if len(p) > 2 else 0.0
+        rally.append((lat, lon, 0.0 if math.isnan(alt) else alt))
     warnings.extend(skipped_command_warnings(items))
     return Mission(source, home, items, cruise, _fences(data.get("geoFence"), source), rally, warnings)
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from usv_guidance.limits import MAX_DISTANCE_M
 from usv_guidance.mission import commands as C
 from usv_guidance.mission.model import read_mission_text, skipped_command_warnings, Circle, Fences, Item, Mission, MissionError
 
@@ -88,8 +89,9 @@ def parse_wpl(text: str, source: str) -> Mission:
         if pending:
             raise MissionError("fence polygon ends before all its vertices", source=source, field=f"line {n}")
         if command in (C.FENCE_CIRCLE_INCLUSION, C.FENCE_CIRCLE_EXCLUSION):
-            if not p1 > 0:
-                raise MissionError("fence circle radius (param1) must be positive", source=source, field=f"line {n}")
+            if not 0 < p1 <= MAX_DISTANCE_M:
+                raise MissionError(f"fence circle radius (param1) must be positive and at most {MAX_DISTANCE_M:g} m, "
+                                   f"not {p1:g}", source=source, field=f"line {n}")
             (incl_c if command == C.FENCE_CIRCLE_INCLUSION else excl_c).append(Circle(lat, lon, p1))
             continue
         if command == C.RALLY_POINT:
