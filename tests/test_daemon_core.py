@@ -321,3 +321,85 @@ def test_reads_wp_radius_from_the_autopilot_and_counts_waypoints_reached_within_
     new = drv.run(4.0)[before:]
     assert d.guidance.default_acceptance_m == 10.0 and d.guidance.index == 1   # within 10 m: on to the next
     assert not [m for _, m in new if m.get_type() == "PARAM_REQUEST_READ"]     # answered: not asked again
+
+
+def test_autopilot_clock_follows_a_reboot_without_a_step_and_refuses_a_wild_jump():
+    from usv_guidance.daemon.links import AutopilotClock
+
+    c = AutopilotClock()
+    for k in range(1, 101):                       # 20 s at 5 Hz
+        assert c.observe(k * 200, k * 0.2) == "ok"
+    assert c.now_s(20.0) == pytest.approx(20.0)
+    assert c.observe(18_500, 20.1) == "old"       # one late frame, 1.5 s back: not a reboot
+    assert c.observe(1_000, 20.2) == "old"        # the first frame of a new boot: not yet believed
+    assert c.observe(1_200, 20.4) == "reboot"     # the second: the autopilot restarted
+    assert c.now_s(20.4) == pytest.approx(20.4, abs=0.05)   # the daemon's time runs on, no step
+    assert c.local_s(1_200) == pytest.approx(20.4, abs=0.05)
+    assert c.autopilot_ms(c.now_s(20.4)) == pytest.approx(1_200, abs=50)
+    assert c.observe(2**32 - 1, 20.6) == "jump"   # 49 days ahead in 0.2 s: refused
+    assert c.now_s(20.6) == pytest.approx(20.6, abs=0.05)
+    assert c.observe(1_600, 20.8) == "ok"
+    # a move the autopilot's time really made is believed after JUMP_CONFIRM frames that agree
+    got = [c.observe(500_000 + 200 * k, 21.0 + 0.2 * k) for k in range(AutopilotClock.JUMP_CONFIRM)]
+    assert got == ["jump"] * (AutopilotClock.JUMP_CONFIRM - 1) + ["ok"]
+
+
+def test_daemon_steers_on_through_an_autopilot_reboot_and_a_frame_from_the_far_future():
+    """Issue 12: after the SITL was restarted (time_boot_ms back to 0) the daemon kept the old
+    time and dropped 188 positions as duplicates; a single time_boot_ms of 2^32-1 threw its
+    clock ahead so that the boat never arrived. Now neither stops the setpoints."""
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0), mission=mission((0, 2000)))
+    drv = Driver(d)
+    drv.run(20.0)
+    assert setpoints(drv.out)
+    boot = drv.t - 1.0          # the autopilot comes back up 1 s into its new life
+    wall = drv.t
+    out = []
+    for k in range(1, 101):     # 20 s more, time_boot_ms from 1 s
+        wall += 0.2
+        ap = wall - boot
+        if k % 5 == 0:
+            d.on_message(heartbeat(), 0, wall)
+        d.on_message(position(ap, 0.0, 60.0 + 3.0 * (wall - 20.0), 0.0, 3.0), 0, wall)
+        if k == 50:
+            d.on_message(position((2**32 - 1) / 1000.0, 0.0, 9000.0, 90.0, 3.0), 0, wall)
+        out.extend(d.tick(wall))
+    assert d.counters["autopilot-reboot"] == 1
+    assert d.counters["time_boot_ms:implausible-jump"] == 1
+    assert d.counters["GLOBAL_POSITION_INT:duplicate"] <= 1      # the first frame of the new boot
+    sps = setpoints(out)
+    assert len(sps) >= 38          # 2 Hz for 20 s: no pause while the clock was sorted out
+    assert not [t for t in texts(out) if "failsafe" in t]
+    speeds = [heading_speed(m)[1] for _, m in sps[5:]]
+    assert min(speeds) == pytest.approx(3.0, abs=0.2)            # sailing on, not stopping
+    assert all(m.time_boot_ms < 30_000 for _, m in sps)           # in the autopilot's new time
+
+
+def test_lost_heartbeats_alone_do_not_stop_the_boat_but_a_silent_autopilot_does():
+    """Issue 12: at 30 % loss the 1 Hz heartbeat alone fell silent for 3 s often enough to
+    cause 27 false stops. Liveness counts every message of the autopilot; silence of all of
+    them still stops the boat within ``failsafe_s``."""
+    import random
+
+    rng = random.Random(3)
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0), mission=mission((0, 5000)))
+    drv = Driver(d)
+    drv.run(3.0)
+    out = []
+    for _ in range(int(60 / 0.2)):      # a minute: 60 % of heartbeats and 30 % of positions lost
+        drv.t += 0.2
+        if abs(drv.t - round(drv.t)) < 1e-6 and rng.random() > 0.6:
+            d.on_message(heartbeat(), 0, drv.t)
+        if rng.random() > 0.3:
+            d.on_message(position(drv.t, 0.0, 3.0 * drv.t, 0.0, 3.0), 0, drv.t)
+        out.extend(d.tick(drv.t))
+    assert not [t for t in texts(out) if "failsafe" in t]
+    assert min(heading_speed(m)[1] for _, m in setpoints(out)) == pytest.approx(3.0, abs=0.2)
+    silent = []
+    t0 = drv.t
+    while drv.t < t0 + 5.0:             # then nothing at all
+        drv.t += 0.2
+        silent.extend((drv.t, m) for m in d.tick(drv.t))
+    stop = [t for t, (_, m) in silent if m.get_type() == "SET_POSITION_TARGET_GLOBAL_INT"
+            and heading_speed(m)[1] < 0.01]
+    assert stop and stop[0] - t0 <= 3.0 + 0.5 + 1e-6

@@ -10,8 +10,9 @@ What it does each control period (``rate_hz``, in autopilot time):
 0. who has the boat (``authority``): it steers only while the autopilot is armed in
    GUIDED and nobody has taken the boat since; an operator's mode change or disarm
    makes it stand by (no setpoints, one STATUSTEXT) until GUIDED is selected again;
-1. with no fresh GLOBAL_POSITION_INT for ``failsafe_s`` (3 s): a zero-speed
-   setpoint and a STATUSTEXT saying why; it resumes when positions return;
+1. with no fresh GLOBAL_POSITION_INT, or nothing at all from the autopilot, for
+   ``failsafe_s`` (3 s): a zero-speed setpoint and a STATUSTEXT saying why; it resumes
+   when positions return;
 2. otherwise own ship (projected into the mission's local frame) + the tracked,
    predicted AIS targets -> ``Guidance.step`` -> a velocity + yaw setpoint to the
    autopilot it found by heartbeat, on the active link only;
@@ -158,7 +159,21 @@ class GuidanceDaemon:
         if not self.link.from_autopilot(msg):
             self.counters["not-from-autopilot"] += 1
             return
-        self.link.observe_time(msg, wall_s)
+        clock = self.link.observe_time(msg, wall_s)
+        if clock != "jump":   # liveness: any message of the autopilot's counts, not only its heartbeat
+            self.links.heard(link, self.clock.now_s(wall_s))
+        if clock == "jump":
+            self.counters["time_boot_ms:implausible-jump"] += 1
+            if self.counters["time_boot_ms:implausible-jump"] in (1, 10, 100, 1000):
+                log.warning("%s with time_boot_ms %d is further ahead than the autopilot's clock can have run "
+                            "(%.1f s): dropped (%d so far)", kind, msg.time_boot_ms, self.clock.now_s(wall_s),
+                            self.counters["time_boot_ms:implausible-jump"])
+            return
+        if clock == "reboot":
+            self.counters["autopilot-reboot"] += 1
+            log.warning("the autopilot restarted (time_boot_ms went back to %.1f s): the daemon's clock runs on "
+                        "across it; the last fix is dropped", msg.time_boot_ms / 1000.0)
+            self.fix = None
         if kind == "GLOBAL_POSITION_INT":
             fix = inbound.own_fix(msg)
             if self.fix is not None and fix.time_boot_ms <= self.fix.time_boot_ms:
@@ -275,12 +290,12 @@ class GuidanceDaemon:
             return
         if not step.steering:
             return
-        fix_age = ap_now - self.fix.time_boot_ms / 1000.0 if self.fix else math.inf
+        fix_age = ap_now - self.clock.local_s(self.fix.time_boot_ms) if self.fix else math.inf
         beat_age = ap_now - max(self.links.last_beat_ap)
         if fix_age > cfg.failsafe_s or beat_age > cfg.failsafe_s:
             if not self.failsafe_active:
                 self.failsafe_active = True
-                what = "position" if fix_age > cfg.failsafe_s else "autopilot heartbeat"
+                what = "position" if fix_age > cfg.failsafe_s else "message from the autopilot"
                 self.say(f"failsafe: no {what} for {cfg.failsafe_s:.0f} s: stopping", "critical")
             self._send_setpoint(ap_now, self._heading_deg, 0.0)
             return
@@ -290,7 +305,7 @@ class GuidanceDaemon:
         fix = self.fix
         e, n = self.frame.geodetic2enu(fix.lat_deg, fix.lon_deg)
         # dead-reckon the fix to now (it is up to one report interval old)
-        dt = max(0.0, ap_now - fix.time_boot_ms / 1000.0)
+        dt = max(0.0, ap_now - self.clock.local_s(fix.time_boot_ms))
         if fix.cog_deg is not None:
             e += fix.speed_mps * dt * math.sin(math.radians(fix.cog_deg))
             n += fix.speed_mps * dt * math.cos(math.radians(fix.cog_deg))
@@ -318,7 +333,7 @@ class GuidanceDaemon:
         ap = self.autopilot
         self._last_setpoint = (heading_deg, speed_mps)
         self.setpoints_sent += 1
-        self._outbox.append((None, outbound.velocity_setpoint(self.mav, int(round(ap_now * 1000)), ap.system, ap.component,
+        self._outbox.append((None, outbound.velocity_setpoint(self.mav, self.clock.autopilot_ms(ap_now), ap.system, ap.component,
                                                               heading_deg, speed_mps)))
 
     @property

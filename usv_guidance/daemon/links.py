@@ -7,8 +7,9 @@ ignored) -- keeps its clock from ``time_boot_ms`` and the links' health from whe
 heartbeats arrive.
 
 ``LinkHealth`` decides which link carries the setpoints: the first (primary)
-while its autopilot heartbeats are fresh, the second when the primary's have
-been silent for ``failover_s``, and the primary again as soon as it is back.
+while messages from its autopilot are fresh (any message, not only heartbeats),
+the second when the primary has been silent for ``failover_s``, and the primary
+again as soon as it is back.
 Setpoints go on the active link only, never on both.
 
 ``AutopilotClock`` is the daemon's clock: the autopilot's ``time_boot_ms``,
@@ -30,11 +31,37 @@ log = logging.getLogger("usv_guidance.daemon")
 
 
 class AutopilotClock:
+    """The autopilot's time, with its faults handled (each ``observe`` says which):
+
+    * ``"old"``: a message older than the clock (out of order, or a duplicate): the clock keeps.
+    * ``"reboot"``: ``time_boot_ms`` went back by more than ``REBOOT_BACKSTEP_S`` on
+      ``REBOOT_CONFIRM`` messages in a row -- the autopilot restarted. The clock follows the
+      new boot, and runs on without a step: ``now_s`` is the autopilot's time plus an offset
+      that absorbs each reboot, so track ages, encounter times and timers carry on (before,
+      the clock kept the old time, and every position until the new boot caught up with it
+      was dropped as a duplicate). A single late frame is only "old". ``local_s`` turns a
+      message's ``time_boot_ms`` into this clock's time, ``autopilot_ms`` back.
+    * ``"jump"``: a time further ahead than the clock can have run since the last message
+      (``JUMP_AHEAD_S`` of autopilot time, or ``JUMP_AHEAD_WALL_S`` of local time at the rate
+      seen, whichever is more): refused, so one frame with ``time_boot_ms`` = 2^32 - 1 cannot
+      throw the clock hours ahead. ``JUMP_CONFIRM`` such frames in a row that agree with each
+      other are believed (the autopilot's time really moved) and the clock follows them.
+    """
+
+    REBOOT_BACKSTEP_S = 2.0
+    REBOOT_CONFIRM = 2
+    JUMP_AHEAD_S = 10.0
+    JUMP_AHEAD_WALL_S = 2.0
+    JUMP_CONFIRM = 3
+
     def __init__(self) -> None:
         self._ap_s: float | None = None
         self._wall_s = 0.0
         self._rate = 1.0
         self._anchor: tuple[float, float] | None = None
+        self._behind: list[tuple[float, float]] = []    # (ap_s, wall_s) of consecutive backward frames
+        self._ahead: list[tuple[float, float]] = []     # ... and of consecutive implausible jumps
+        self._offset_s = 0.0                              # now_s minus the autopilot's own time
 
     @property
     def rate(self) -> float:
@@ -44,13 +71,37 @@ class AutopilotClock:
     def started(self) -> bool:
         return self._ap_s is not None
 
-    def observe(self, time_boot_ms: int, wall_s: float) -> None:
+    def observe(self, time_boot_ms: int, wall_s: float) -> str:
+        """Take one ``time_boot_ms``; returns "ok", "old", "reboot" or "jump" (see the class)."""
         ap_s = time_boot_ms / 1000.0
-        if self._ap_s is not None and ap_s + 1.0 < self._ap_s:  # the autopilot rebooted
-            self._anchor = None
-            self._rate = 1.0
-        if self._ap_s is not None and ap_s < self._ap_s:
-            return  # an older message, out of order
+        if self._ap_s is None:
+            self._restart(ap_s, wall_s)
+            return "ok"
+        if ap_s < self._ap_s:
+            self._ahead.clear()
+            if ap_s + self.REBOOT_BACKSTEP_S >= self._ap_s:
+                self._behind.clear()
+                return "old"
+            if self._behind and not self._consistent(self._behind[-1], ap_s, wall_s):
+                self._behind.clear()
+            self._behind.append((ap_s, wall_s))
+            if len(self._behind) < self.REBOOT_CONFIRM:
+                return "old"
+            before = self.now_s(wall_s)
+            self._restart(ap_s, wall_s)
+            self._offset_s = before - ap_s
+            return "reboot"
+        self._behind.clear()
+        allowed = max(self.JUMP_AHEAD_S, self.JUMP_AHEAD_WALL_S * self._rate)
+        if ap_s > self._raw_now_s(wall_s) + allowed:
+            if self._ahead and not self._consistent(self._ahead[-1], ap_s, wall_s):
+                self._ahead.clear()
+            self._ahead.append((ap_s, wall_s))
+            if len(self._ahead) < self.JUMP_CONFIRM:
+                return "jump"
+            self._restart(ap_s, wall_s)
+            return "ok"
+        self._ahead.clear()
         if self._anchor is None:
             self._anchor = (ap_s, wall_s)
         else:
@@ -61,11 +112,34 @@ class AutopilotClock:
                     self._rate = 0.5 * self._rate + 0.5 * rate if self._rate else rate
                 self._anchor = (ap_s, wall_s)
         self._ap_s, self._wall_s = ap_s, wall_s
+        return "ok"
+
+    def _consistent(self, last: tuple[float, float], ap_s: float, wall_s: float) -> bool:
+        """``ap_s`` follows the frame ``last`` as a clock running at the seen rate would."""
+        expected = last[0] + (wall_s - last[1]) * self._rate
+        return -self.REBOOT_BACKSTEP_S <= ap_s - expected <= max(self.JUMP_AHEAD_S, self.JUMP_AHEAD_WALL_S * self._rate)
+
+    def _restart(self, ap_s: float, wall_s: float) -> None:
+        self._ap_s, self._wall_s = ap_s, wall_s
+        self._anchor = (ap_s, wall_s)
+        self._behind.clear()
+        self._ahead.clear()
+
+    def _raw_now_s(self, wall_s: float) -> float:
+        return self._ap_s + (wall_s - self._wall_s) * self._rate
 
     def now_s(self, wall_s: float) -> float:
         if self._ap_s is None:
             return 0.0
-        return self._ap_s + (wall_s - self._wall_s) * self._rate
+        return self._raw_now_s(wall_s) + self._offset_s
+
+    def local_s(self, time_boot_ms: int) -> float:
+        """A message's ``time_boot_ms`` on this clock (the same, until the autopilot reboots)."""
+        return time_boot_ms / 1000.0 + self._offset_s
+
+    def autopilot_ms(self, local_s: float) -> int:
+        """This clock's ``local_s`` as the autopilot's ``time_boot_ms``."""
+        return max(0, int(round((local_s - self._offset_s) * 1000.0)))
 
 
 class LinkHealth:
@@ -74,8 +148,11 @@ class LinkHealth:
         self.failover_s = failover_s
         self.active = 0
 
-    def heartbeat(self, link: int, ap_s: float) -> None:
+    def heard(self, link: int, ap_s: float) -> None:
+        """Anything from the autopilot arrived on ``link`` (not only its 1 Hz heartbeat: at 30 %
+        packet loss the heartbeat alone falls silent for seconds while positions still flow)."""
         self.last_beat_ap[link] = ap_s
+
 
     def fresh(self, link: int, ap_now_s: float) -> bool:
         return ap_now_s - self.last_beat_ap[link] < self.failover_s
@@ -112,13 +189,16 @@ class AutopilotLink:
         if self.autopilot and beat.custom_mode != self.autopilot.custom_mode:
             log.info("autopilot mode %s", MODE_NAMES.get(beat.custom_mode, beat.custom_mode))
         self.autopilot = beat
-        self.links.heartbeat(link, self.clock.now_s(wall_s))
+        self.links.heard(link, self.clock.now_s(wall_s))
 
     def from_autopilot(self, msg) -> bool:
         ap = self.autopilot
         return ap is not None and msg.get_srcSystem() == ap.system and msg.get_srcComponent() == ap.component
 
-    def observe_time(self, msg, wall_s: float) -> None:
+    def observe_time(self, msg, wall_s: float) -> str:
+        """Feed the clock from ``msg``'s ``time_boot_ms``, if it has one: "ok", "old", "reboot"
+        or "jump" (``AutopilotClock.observe``)."""
         boot_ms = getattr(msg, "time_boot_ms", None)
         if isinstance(boot_ms, int):
-            self.clock.observe(boot_ms, wall_s)
+            return self.clock.observe(boot_ms, wall_s)
+        return "ok"
