@@ -403,3 +403,28 @@ def test_lost_heartbeats_alone_do_not_stop_the_boat_but_a_silent_autopilot_does(
     stop = [t for t, (_, m) in silent if m.get_type() == "SET_POSITION_TARGET_GLOBAL_INT"
             and heading_speed(m)[1] < 0.01]
     assert stop and stop[0] - t0 <= 3.0 + 0.5 + 1e-6
+
+
+def test_a_planner_that_keeps_the_boat_stopped_says_so_once_and_again_when_under_way():
+    """Issue 12: "local minimum with no free candidate" at 0 m/s lasted 1,200 s without a word.
+    A planner stopped (no hold asked) for ``stopped_warn_s`` raises one STATUSTEXT and a
+    counter; getting under way again is said too."""
+    from usv_guidance.guidance import Setpoint
+
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0, stopped_warn_s=20.0), mission=mission((0, 5000)))
+    drv = Driver(d)
+    drv.run(3.0)
+    real_step = d.guidance.step
+    d.guidance.step = lambda snap: Setpoint(snap.own.heading_deg, 0.0, "stuck", "local minimum: no free candidate",
+                                            snap.own.east_m, snap.own.north_m, 0)
+    drv.out.clear()
+    drv.run(19.0)
+    assert not [t for t in texts(drv.out) if t.startswith("planner")]
+    drv.run(30.0)
+    said = [t for t in texts(drv.out) if t.startswith("planner")]
+    assert said == ["planner: stopped for 20 s (stuck: local minimum: no free candidate)"]
+    assert d.counters["planner-stopped"] == 1
+    d.guidance.step = real_step
+    drv.out.clear()
+    drv.run(2.0)
+    assert [t for t in texts(drv.out) if t.startswith("planner")] == ["planner: under way again after 49 s stopped"]

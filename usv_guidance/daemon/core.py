@@ -70,10 +70,11 @@ class DaemonConfig:
     fence_margin_m: float | None = None  # water kept from mission fences; default: the safe distance
     system_id: int = 1                  # the vehicle's MAVLink system id (its SYSID_THISMAV): ours from the
                                         # first packet, and the only autopilot we serve
+    stopped_warn_s: float = 60.0        # the planner at zero speed (no hold asked) this long -> a STATUSTEXT
 
     def __post_init__(self) -> None:
         if not (self.safe_distance_m > 0 and self.rate_hz > 0 and self.cruise_speed_mps > 0
-                and self.failsafe_s > 0 and self.failover_s > 0):
+                and self.failsafe_s > 0 and self.failover_s > 0 and self.stopped_warn_s > 0):
             raise ValueError("safe distance, rate, cruise speed and timeouts must be positive")
         if not (isinstance(self.system_id, int) and 1 <= self.system_id <= 255):
             raise ValueError(f"system_id must be an integer 1..255, not {self.system_id!r}")
@@ -113,6 +114,8 @@ class GuidanceDaemon:
         self.fix: inbound.OwnFix | None = None
         self._heading_deg = 0.0
         self.failsafe_active = False
+        self._stopped_since_ap: float | None = None   # the planner has asked for zero speed since (no hold)
+        self._stopped_warned = False
         self.setpoints_sent = 0
         self.statustexts: list[str] = []
         self._outbox: list[tuple[int | None, object]] = []
@@ -327,7 +330,25 @@ class GuidanceDaemon:
                     mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_HOLD)))
             self._send_setpoint(ap_now, self._heading_deg, 0.0)
             return
+        self._watch_stopped(ap_now, sp)
         self._send_setpoint(ap_now, sp.heading_deg, sp.speed_mps)
+
+    def _watch_stopped(self, ap_now: float, sp) -> None:
+        """A planner that keeps the boat stopped (a trap it cannot leave, traffic that never
+        clears, a spoofed position) is said once it has lasted ``stopped_warn_s``, and counted;
+        a hold the mission asked for is not a stop. Under way again is said too."""
+        if sp.speed_mps > 0 or sp.mode == "hold":
+            if self._stopped_warned:
+                self.say(f"planner: under way again after {ap_now - self._stopped_since_ap:.0f} s stopped")
+            self._stopped_since_ap, self._stopped_warned = None, False
+            return
+        if self._stopped_since_ap is None:
+            self._stopped_since_ap = ap_now
+        elif not self._stopped_warned and ap_now - self._stopped_since_ap >= self.config.stopped_warn_s:
+            self._stopped_warned = True
+            self.counters["planner-stopped"] += 1
+            self.say(f"planner: stopped for {ap_now - self._stopped_since_ap:.0f} s ({sp.mode}: {sp.reason})",
+                     "warning")
 
     def _send_setpoint(self, ap_now: float, heading_deg: float, speed_mps: float) -> None:
         ap = self.autopilot
