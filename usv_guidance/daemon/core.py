@@ -163,8 +163,6 @@ class GuidanceDaemon:
             self.counters["not-from-autopilot"] += 1
             return
         clock = self.link.observe_time(msg, wall_s)
-        if clock != "jump":   # liveness: any message of the autopilot's counts, not only its heartbeat
-            self.links.heard(link, self.clock.now_s(wall_s))
         if clock == "jump":
             self.counters["time_boot_ms:implausible-jump"] += 1
             if self.counters["time_boot_ms:implausible-jump"] in (1, 10, 100, 1000):
@@ -172,6 +170,7 @@ class GuidanceDaemon:
                             "(%.1f s): dropped (%d so far)", kind, msg.time_boot_ms, self.clock.now_s(wall_s),
                             self.counters["time_boot_ms:implausible-jump"])
             return
+        self.links.heard(link, self.clock.now_s(wall_s))   # liveness: any message counts, not only the heartbeat
         if clock == "reboot":
             self.counters["autopilot-reboot"] += 1
             log.warning("the autopilot restarted (time_boot_ms went back to %.1f s): the daemon's clock runs on "
