@@ -428,3 +428,47 @@ def test_a_planner_that_keeps_the_boat_stopped_says_so_once_and_again_when_under
     drv.out.clear()
     drv.run(2.0)
     assert [t for t in texts(drv.out) if t.startswith("planner")] == ["planner: under way again after 49 s stopped"]
+
+
+def test_an_ais_flood_of_10000_mmsis_keeps_the_near_ship_and_the_setpoints():
+    """Issue 12: 10,000 distinct MMSIs in a few seconds brought the boat within 0.12 m of the
+    ferry. The tracker keeps at most 2,000 tracks, gives up the farthest first, and the
+    head-on ferry is still avoided to starboard, with a setpoint every control period."""
+    import random
+    import time
+
+    rng = random.Random(7)
+    d = GuidanceDaemon(DaemonConfig(safe_distance_m=50.0, lookahead_s=60.0), mission=mission((0, 2000)))
+    drv = Driver(d)
+    flood = []
+    for k in range(10_000):     # 5 to 40 km away, all bearings
+        a, r = rng.uniform(0, 2 * math.pi), rng.uniform(5_000, 40_000)
+        flood.append(ais(300_000_000 + k, r * math.sin(a), r * math.cos(a), rng.uniform(0, 360), 5.0))
+    out, ticks_ms = [], []
+    for step in range(int(40 / 0.2)):
+        drv.t += 0.2
+        if abs(drv.t - round(drv.t)) < 1e-6:
+            d.on_message(heartbeat(), 0, drv.t)
+        d.on_message(position(drv.t, *drv.pos, drv.heading, 3.0), 0, drv.t)
+        if abs(drv.t % 2.0) < 1e-6 or abs(drv.t % 2.0 - 2.0) < 1e-6:
+            d.on_message(ais(257000001, 5.0, 700.0 - 4.0 * drv.t, 180.0, 4.0), 0, drv.t)
+        for msg in flood[step * 400:(step + 1) * 400]:   # the flood: 2,000 a second for 5 s
+            d.on_message(msg, 0, drv.t)
+        t0 = time.perf_counter()
+        new = d.tick(drv.t)
+        ticks_ms.append((time.perf_counter() - t0) * 1000.0)
+        out.extend(new)
+        for _, m in setpoints(new):
+            drv.heading, _ = heading_speed(m)
+        drv.pos[0] += 3.0 * 0.2 * math.sin(math.radians(drv.heading))
+        drv.pos[1] += 3.0 * 0.2 * math.cos(math.radians(drv.heading))
+        assert len(d.traffic.tracker.tracks) <= 2000
+    tracker = d.traffic.tracker
+    assert tracker.stats.created > 6000 and "257000001" in tracker.tracks
+    assert tracker.stats.evicted >= tracker.stats.created - 2000
+    assert d.counters["AIS_VESSEL:dropped-far"] > 0
+    headings = [heading_speed(m)[0] for _, m in setpoints(out)]
+    assert len(headings) >= 40 * 2 - 2                        # 2 Hz all the way through
+    assert max(wrap_deg_180(h) for h in headings) >= 30.0    # the ferry is still met to starboard
+    assert min(wrap_deg_180(h) for h in headings) > -5.0
+    print(f"tick median {sorted(ticks_ms)[len(ticks_ms) // 2]:.1f} ms, max {max(ticks_ms):.1f} ms")

@@ -138,3 +138,24 @@ def test_long_statustexts_go_out_in_chunks_that_join_again():
     assert "".join(m.text for m in msgs) == text
     exact = "x" * 100                                        # fills its chunks: closed by an empty one
     assert [len(m.text) for m in outbound.statustexts(mav, exact, "info", 8)] == [50, 50, 0]
+
+
+def test_a_full_tracker_gives_up_the_farthest_and_never_the_nearest():
+    from usv_guidance.tracking import Report, Tracker, TrackerParams
+
+    tr = Tracker(TrackerParams(max_tracks=100))
+    tr.reference_m = (0.0, 0.0)
+    tr.update(Report("near", 0.0, 200.0, 0.0, 270.0, 4.0))
+    for k in range(1000):       # farther and farther, then one near newcomer
+        tr.update(Report(f"far{k}", 1.0, 1000.0 + 10.0 * k, 0.0, 0.0, 1.0))
+    assert tr.update(Report("newcomer", 2.0, 0.0, 300.0, 180.0, 4.0)) == "created"
+    assert len(tr.tracks) <= 100
+    assert {"near", "newcomer"} <= set(tr.tracks)
+    # room is made a tenth at a time: the 89 nearest far ones always stay, the newest may wait
+    assert {f"far{k}" for k in range(89)} <= set(tr.tracks)
+    assert tr.stats.evicted == 1002 - len(tr.tracks)
+    # a far newcomer goes at the next making of room, the near ship never
+    tr.update(Report("far-away", 3.0, 90_000.0, 0.0, 0.0, 1.0))
+    for k in range(20):
+        tr.update(Report(f"late{k}", 4.0, 5000.0 + k, 0.0, 0.0, 1.0))
+    assert "far-away" not in tr.tracks and "near" in tr.tracks and "newcomer" in tr.tracks

@@ -17,6 +17,12 @@ Choices, as a seaman would expect them:
   report (the old one was wrong, or the target jumped);
 * expiry: a track with no report for ``timeout_s`` (60 s: six missed class A
   reports at 10 s) is dropped.
+* a bounded picture: at most ``max_tracks`` (2,000; a busy port holds a few hundred).
+  When a new vessel would exceed it, the expired tracks go first, then the farthest from
+  ``reference_m`` (the own ship, set by the caller; the stalest when it is unknown) until
+  a tenth of the room is free again. The nearest vessels -- the real threats -- are never
+  the ones dropped, and the work of a flood of MMSIs stays bounded (one sort per
+  ``max_tracks / 10`` new vessels). Dropped tracks are counted (``stats.evicted``).
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ class TrackerParams:
     gate_sigma: float = 5.0
     max_outliers: int = 3
     timeout_s: float = 60.0
+    max_tracks: int = 2000
 
 
 @dataclass(frozen=True)
@@ -77,6 +84,7 @@ class TrackerStats:
     expired: int = 0
     stale_reports: int = 0
     created: int = 0
+    evicted: int = 0
     by_reason: dict = field(default_factory=dict)
 
 
@@ -85,6 +93,7 @@ class Tracker:
         self.params = params or TrackerParams()
         self.tracks: dict[str, Track] = {}
         self.stats = TrackerStats()
+        self.reference_m: tuple[float, float] | None = None   # the own ship: the far tracks go first
 
     # --- filter construction ------------------------------------------------------
     def _new_filter(self, r: Report) -> KalmanFilter:
@@ -121,6 +130,10 @@ class Tracker:
         if track is None:
             self.tracks[r.target_id] = Track(r.target_id, self._new_filter(r), r.t_s, r.t_s, r.mmsi, r.length_m, r.beam_m)
             self.stats.created += 1
+            if len(self.tracks) > self.params.max_tracks:
+                self._make_room(r.t_s)
+                if r.target_id not in self.tracks:
+                    return self._count("dropped-far")
             return "created"
         if r.t_s < track.last_report_s:  # older than what we have: out of order, ignore
             self.stats.stale_reports += 1
@@ -182,6 +195,27 @@ class Tracker:
             size = max(track.length_m or 0.0, track.beam_m or 0.0)
             out.append(Target(tid, float(e), float(n), cog, float(sog), track.mmsi, 0.5 * size))
         return out
+
+    def _make_room(self, t_s: float) -> None:
+        """Expired tracks first, then the farthest (or stalest), down to 90 % of ``max_tracks``."""
+        timeout = self.params.timeout_s
+        for tid in [tid for tid, tr in self.tracks.items() if t_s - tr.last_report_s > timeout]:
+            del self.tracks[tid]
+            self.stats.expired += 1
+        keep = int(0.9 * self.params.max_tracks)
+        if len(self.tracks) <= keep:
+            return
+        ids = list(self.tracks)
+        if self.reference_m is not None:
+            e0, n0 = self.reference_m
+            order = np.argsort(np.fromiter(((tr.kf.x[0] - e0) ** 2 + (tr.kf.x[1] - n0) ** 2
+                                            for tr in self.tracks.values()), float, len(ids)), kind="stable")
+        else:
+            order = np.argsort(-np.fromiter((tr.last_report_s for tr in self.tracks.values()), float, len(ids)),
+                               kind="stable")
+        for k in order[keep:]:
+            del self.tracks[ids[k]]
+            self.stats.evicted += 1
 
     def _count(self, reason: str) -> str:
         self.stats.by_reason[reason] = self.stats.by_reason.get(reason, 0) + 1

@@ -312,7 +312,7 @@ class GuidanceDaemon:
             e += fix.speed_mps * dt * math.sin(math.radians(fix.cog_deg))
             n += fix.speed_mps * dt * math.cos(math.radians(fix.cog_deg))
         own = OwnShip(e, n, self._heading_deg, fix.speed_mps, ap_now)
-        targets = self.traffic.targets(ap_now)
+        targets = self.traffic.targets(ap_now, (e, n))
         sp = self.guidance.step(Snapshot(own, targets))
         self.last_mode = f"{sp.mode}: {sp.reason}"
         decision = _decision_text(own, sp) if sp.mode == "local" else ""

@@ -55,6 +55,9 @@ class TrafficPicture:
                                              position.mmsi, length, beam))
         self.counters[f"{source}:{outcome}"] += 1
 
-    def targets(self, t_s: float) -> tuple[Target, ...]:
-        """The live tracks, predicted to ``t_s``."""
+    def targets(self, t_s: float, own_m: tuple[float, float] | None = None) -> tuple[Target, ...]:
+        """The live tracks, predicted to ``t_s``; ``own_m`` (the own ship, local metres) tells the
+        tracker which tracks to give up first when a flood fills it (``TrackerParams.max_tracks``)."""
+        if own_m is not None:
+            self.tracker.reference_m = own_m
         return tuple(self.tracker.targets(t_s))
