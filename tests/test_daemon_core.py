@@ -472,3 +472,32 @@ def test_an_ais_flood_of_10000_mmsis_keeps_the_near_ship_and_the_setpoints():
     assert max(wrap_deg_180(h) for h in headings) >= 30.0    # the ferry is still met to starboard
     assert min(wrap_deg_180(h) for h in headings) > -5.0
     print(f"tick median {sorted(ticks_ms)[len(ticks_ms) // 2]:.1f} ms, max {max(ticks_ms):.1f} ms")
+
+
+def test_a_second_autopilot_is_never_followed_and_is_said_loudly_once():
+    """Issue 12: a second autopilot (another system id, or a second component of ours) heard
+    on the link. The daemon keeps steering the one it serves, and says once per stranger."""
+    from usv_guidance.link.mav import encoder
+
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0), mission=mission((0, 2000)))
+    drv = Driver(d)
+    drv.run(3.0)
+    strangers = [encoder(2, 1), encoder(1, 2)]     # another vehicle; a second "autopilot" of ours
+    for k in range(50):
+        drv.t += 0.2
+        for mav in strangers:
+            d.on_message(heartbeat(mode=MODE_HOLD, armed=False, mav=mav), 0, drv.t)
+            d.on_message(position(drv.t, 900.0, 900.0, 90.0, 0.0, mav=mav), 0, drv.t)
+        d.on_message(heartbeat(), 0, drv.t)
+        d.on_message(position(drv.t, 0.0, 3.0 * drv.t, 0.0, 3.0), 0, drv.t)
+        drv.out.extend(d.tick(drv.t))
+    assert (d.autopilot.system, d.autopilot.component) == (1, 1)
+    said = [t for t in texts(drv.out) if t.startswith("second autopilot")]
+    assert said == ["second autopilot heard: system 2 component 1 (MAV_TYPE 11) on link 0: ignored, this daemon "
+                    "serves system 1 component 1",
+                    "second autopilot heard: system 1 component 2 (MAV_TYPE 11) on link 0: ignored, this daemon "
+                    "serves system 1 component 1"]
+    sps = setpoints(drv.out)
+    assert all((m.target_system, m.target_component) == (1, 1) for _, m in sps)
+    assert heading_speed(sps[-1][1])[1] == pytest.approx(3.0, abs=0.2)
+    assert d.counters["not-from-autopilot"] >= 100          # the strangers' positions are not ours

@@ -106,7 +106,7 @@ class GuidanceDaemon:
         # a companion shares its vehicle's system id, from the first packet it sends
         self.mav = encoder(self.config.system_id, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
         self.counters: Counter = Counter()
-        self.link = AutopilotLink(self.config.system_id, n_links, self.config.failover_s, self.counters)
+        self.link = AutopilotLink(self.config.system_id, n_links, self.config.failover_s, self.counters, self.say)
         self.traffic = TrafficPicture(self.config.track_timeout_s, self.counters)
         self.missions = MissionSource(mission, self.config.cruise_speed_mps)
         self.params = AutopilotParams()

@@ -23,6 +23,7 @@ from __future__ import annotations
 import logging
 import math
 from collections import Counter
+from collections.abc import Callable
 
 from usv_guidance.daemon.inbound import AutopilotBeat
 from usv_guidance.link.mav import MODE_NAMES
@@ -166,26 +167,36 @@ class LinkHealth:
 
 
 class AutopilotLink:
-    def __init__(self, system_id: int, n_links: int, failover_s: float, counters: Counter) -> None:
+    def __init__(self, system_id: int, n_links: int, failover_s: float, counters: Counter,
+                 announce: Callable[[str, str], None] | None = None) -> None:
         self.system_id = system_id
         self.clock = AutopilotClock()
         self.links = LinkHealth(n_links, failover_s)
         self.autopilot: AutopilotBeat | None = None
         self.counters = counters
+        self.announce = announce          # (text, severity): a STATUSTEXT to the ground station
+        self._strangers: set[tuple[int, int]] = set()
 
     def on_heartbeat(self, beat: AutopilotBeat, link: int, wall_s: float) -> None:
-        if beat.system != self.system_id:   # another vehicle's autopilot: not ours to steer
-            if not self.counters["heartbeat-other-system"]:
-                log.warning("ignoring the autopilot of system %d: this daemon serves system %d (system_id)",
-                            beat.system, self.system_id)
+        if beat.system != self.system_id or (
+                self.autopilot is not None
+                and (beat.system, beat.component) != (self.autopilot.system, self.autopilot.component)):
+            # another vehicle's autopilot, or a second one claiming ours: never followed, said loudly
             self.counters["heartbeat-other-system"] += 1
+            if (beat.system, beat.component) not in self._strangers:
+                self._strangers.add((beat.system, beat.component))
+                text = (f"second autopilot heard: system {beat.system} component {beat.component} "
+                        f"(MAV_TYPE {beat.vehicle_type}) on link {link}: ignored, this daemon serves "
+                        + (f"system {self.autopilot.system} component {self.autopilot.component}"
+                           if self.autopilot is not None else f"system {self.system_id}"))
+                if self.announce is not None:
+                    self.announce(text, "warning")
+                else:
+                    log.warning(text)
             return
         if self.autopilot is None:
             log.info("autopilot found: system %d component %d (MAV_TYPE %d) on link %d",
                      beat.system, beat.component, beat.vehicle_type, link)
-        elif (beat.system, beat.component) != (self.autopilot.system, self.autopilot.component):
-            self.counters["heartbeat-other-system"] += 1
-            return
         if self.autopilot and beat.custom_mode != self.autopilot.custom_mode:
             log.info("autopilot mode %s", MODE_NAMES.get(beat.custom_mode, beat.custom_mode))
         self.autopilot = beat
