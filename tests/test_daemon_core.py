@@ -501,3 +501,91 @@ def test_a_second_autopilot_is_never_followed_and_is_said_loudly_once():
     assert all((m.target_system, m.target_component) == (1, 1) for _, m in sps)
     assert heading_speed(sps[-1][1])[1] == pytest.approx(3.0, abs=0.2)
     assert d.counters["not-from-autopilot"] >= 100          # the strangers' positions are not ours
+
+
+def test_spoofed_positions_that_jump_are_refused_and_a_stream_of_nonsense_stops_the_boat():
+    """Issue 12: spoofed GLOBAL_POSITION_INT on the autopilot's own address kept the mission
+    from ever completing. A fix further than the boat can have sailed is refused and counted;
+    when only such fixes come, the position goes stale and the failsafe stops the boat."""
+    import random
+
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0), mission=mission((0, 5000)))
+    drv = Driver(d)
+    drv.run(3.0)
+    rng = random.Random(11)
+    for _ in range(100):      # 20 s: the real fixes and, between them, a spoofer's 1-3 km away
+        drv.t += 0.2
+        if abs(drv.t - round(drv.t)) < 1e-6:
+            d.on_message(heartbeat(), 0, drv.t)
+        d.on_message(position(drv.t, 0.0, 3.0 * drv.t, 0.0, 3.0), 0, drv.t)
+        d.on_message(position(drv.t + 0.1, rng.uniform(1000, 3000), rng.uniform(1000, 3000), 90.0, 3.0), 0, drv.t)
+        drv.out.extend(d.tick(drv.t))
+    assert d.counters["GLOBAL_POSITION_INT:implausible-jump"] >= 90
+    assert d.fix is not None and FRAME.geodetic2enu(d.fix.lat_deg, d.fix.lon_deg)[0] == pytest.approx(0.0, abs=1.0)
+    assert not [t for t in texts(drv.out) if "failsafe" in t]
+    assert [t for t in texts(drv.out) if t.startswith("position refused")][0].startswith("position refused: a jump of")
+    assert heading_speed(setpoints(drv.out)[-1][1]) == pytest.approx((0.0, 3.0), abs=0.5)
+    drv.out.clear()
+    t0 = drv.t
+    for _ in range(25):       # 5 s of nothing but fixes scattered over kilometres
+        drv.t += 0.2
+        if abs(drv.t - round(drv.t)) < 1e-6:
+            d.on_message(heartbeat(), 0, drv.t)
+        d.on_message(position(drv.t, rng.uniform(-3000, 3000), rng.uniform(-3000, 3000), 90.0, 3.0), 0, drv.t)
+        drv.out.extend(d.tick(drv.t))
+    stop = [t for t in texts(drv.out) if t.startswith("failsafe: no position")]
+    assert stop, texts(drv.out)
+    assert heading_speed(setpoints(drv.out)[-1][1])[1] < 0.01
+
+
+def test_a_real_jump_is_believed_once_the_fixes_after_it_agree():
+    from usv_guidance.daemon.plausibility import CONFIRM, PositionGate
+
+    lat, lon = FRAME.enu2geodetic(0.0, 0.0)
+    far = FRAME.enu2geodetic(0.0, 2000.0)
+    g = PositionGate(cruise_speed_mps=3.0)
+    assert g.check(0.0, lat, lon, 3.0) == "ok"
+    assert g.check(1.0, *FRAME.enu2geodetic(0.0, 3.0), 3.0) == "ok"
+    got = [g.check(2.0 + 0.2 * k, *FRAME.enu2geodetic(0.0, 2000.0 + 0.6 * k), 3.0) for k in range(CONFIRM)]
+    assert got == ["jump"] * (CONFIRM - 1) + ["confirmed"]
+    assert g.check(3.2, *FRAME.enu2geodetic(0.0, 2003.0), 3.0) == "ok"
+    assert g.check(3.4, *far, 3.0) == "ok"
+
+
+def test_resume_index_takes_the_autopilots_item_or_the_nearest_leg_never_a_passed_waypoint():
+    from usv_guidance.daemon.guidance_setup import resume_index
+
+    route = [(0.0, 500.0), (500.0, 500.0), (500.0, 0.0), (0.0, 0.0)]    # a loop from home (0, 0) back home
+    assert resume_index(route, (0.0, -20.0), margin_m=50) == (0, "the nearest leg")   # at home: a fresh start
+    assert resume_index(route, (30.0, 5.0), margin_m=50)[0] == 0           # nearer the last leg, but not clearly
+    assert resume_index(route, (250.0, 480.0), margin_m=50)[0] == 1        # on the second leg
+    assert resume_index(route, (510.0, 300.0), margin_m=50)[0] == 2
+    assert resume_index(route, (250.0, 10.0), margin_m=50)[0] == 3         # on the way home
+    assert resume_index(route, (0.0, 10.0), seqs=(1, 2, 3, 4), current_seq=2) == (1, "the autopilot's current item 2")
+    assert resume_index(route, (0.0, 10.0), seqs=(1, 3, 5, 7), current_seq=4)[0] == 2    # first at or after it
+
+
+def test_a_restarted_daemon_picks_the_mission_up_where_the_boat_is_and_reports_progress():
+    """Issue 12: a daemon restarted mid-mission sailed the mission again from waypoint 1, and
+    the boat turned back to a waypoint it had passed."""
+    route = ((0, 300), (300, 300), (300, 0))
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0), mission=mission(*route))
+    drv = Driver(d, pos=(300.0, 250.0), heading=180.0)        # on the last leg already
+    drv.run(3.0)
+    assert d.guidance.index == 2
+    assert "picking the mission up at waypoint 3 of 3, not at the first" in texts(drv.out)
+    heading, _ = heading_speed(setpoints(drv.out)[-1][1])
+    assert abs(wrap_deg_180(heading - 180.0)) < 10.0             # on to (300, 0), not back to (0, 300)
+
+    # a mission downloaded from the autopilot: its MISSION_CURRENT decides, and progress is told back
+    spec = MissionSpec(ORIGIN, tuple(FRAME.enu2geodetic(e, n) for e, n in route), 3.0, seqs=(1, 2, 3))
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0), mission=spec)
+    d.on_message(heartbeat(), 0, 0.1)
+    d.on_message(wire(AP.mission_current_encode(2), AP), 0, 0.1)
+    drv = Driver(d, pos=(0.0, 0.0), heading=0.0)
+    drv.run(2.0)
+    assert d.guidance.index == 1                                 # item 2 is waypoint 2, though (0, 0) is nearer leg 1
+    drv.pos = [300.0, 300.0]                                     # reach waypoint 2
+    drv.run(2.0)
+    told = [m for _, m in drv.out if m.get_type() == "MISSION_SET_CURRENT"]
+    assert [(m.seq, m.target_system, m.target_component) for m in told] == [(3, 1, 1)]

@@ -37,6 +37,7 @@ from usv_guidance.daemon.guidance_setup import build_guidance
 from usv_guidance.daemon.links import AutopilotLink
 from usv_guidance.daemon.mission_client import MissionSpec
 from usv_guidance.daemon.mission_source import MissionSource
+from usv_guidance.daemon.plausibility import PositionGate
 from usv_guidance.daemon.traffic import TrafficPicture
 from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.guidance import Guidance, Snapshot
@@ -112,6 +113,9 @@ class GuidanceDaemon:
         self.params = AutopilotParams()
         self.guidance: Guidance | None = None
         self.fix: inbound.OwnFix | None = None
+        self.position_gate = PositionGate(self.config.cruise_speed_mps)
+        self._ap_mission_seq: int | None = None   # the autopilot's MISSION_CURRENT, as last heard
+        self._sailing_index = 0                   # the waypoint the guidance sails for, as last told
         self._heading_deg = 0.0
         self.failsafe_active = False
         self._stopped_since_ap: float | None = None   # the planner has asked for zero speed since (no hold)
@@ -176,11 +180,24 @@ class GuidanceDaemon:
             log.warning("the autopilot restarted (time_boot_ms went back to %.1f s): the daemon's clock runs on "
                         "across it; the last fix is dropped", msg.time_boot_ms / 1000.0)
             self.fix = None
+            self.position_gate.reset()
         if kind == "GLOBAL_POSITION_INT":
             fix = inbound.own_fix(msg)
             if self.fix is not None and fix.time_boot_ms <= self.fix.time_boot_ms:
                 self.counters["GLOBAL_POSITION_INT:duplicate"] += 1
                 return
+            plausible = self.position_gate.check(self.clock.local_s(fix.time_boot_ms), fix.lat_deg, fix.lon_deg,
+                                                 fix.speed_mps)
+            if plausible == "jump":
+                self.counters["GLOBAL_POSITION_INT:implausible-jump"] += 1
+                if self.counters["GLOBAL_POSITION_INT:implausible-jump"] in (1, 10, 100, 1000):
+                    self.say(f"position refused: a jump of {self.position_gate.last_jump_m:.0f} m the boat cannot "
+                             f"have sailed ({self.counters['GLOBAL_POSITION_INT:implausible-jump']} so far)",
+                             "warning")
+                return
+            if plausible == "confirmed":
+                self.say(f"position jumped {self.position_gate.last_jump_m:.0f} m and the fixes since agree: "
+                         "following the new position", "warning")
             self.fix = fix
             self._fresh_fix = True
             if fix.heading_deg is not None:
@@ -197,6 +214,8 @@ class GuidanceDaemon:
                 self.guidance.default_acceptance_m = self.params.values["WP_RADIUS"]
                 log.info("WP_RADIUS %.1f m: waypoints without a radius of their own count as reached within it",
                          self.guidance.default_acceptance_m)
+        elif kind == "MISSION_CURRENT":
+            self._ap_mission_seq = int(msg.seq)
         elif kind == "COMMAND_ACK":
             log.info("command %d: result %d", msg.command, msg.result)
         elif kind == "STATUSTEXT":
@@ -261,8 +280,12 @@ class GuidanceDaemon:
             if self.fix is None:
                 return
             self.traffic.frame, self.guidance = build_guidance(self.config, self.mission, self.fix.lat_deg,
-                                                               self.fix.lon_deg)
+                                                               self.fix.lon_deg, self._ap_mission_seq)
             self.guidance.default_acceptance_m = self.params.values.get("WP_RADIUS")
+            self._sailing_index = self.guidance.index
+            if self.guidance.index > 0:
+                self.say(f"picking the mission up at waypoint {self.guidance.index + 1} of "
+                         f"{len(self.guidance.waypoints_m)}, not at the first")
         # a fresh position is acted on at once (low latency; at most 5x the rate when positions
         # bunch up), otherwise once a period (so the failsafes run without positions)
         period = 1.0 / self.config.rate_hz
@@ -330,7 +353,20 @@ class GuidanceDaemon:
             self._send_setpoint(ap_now, self._heading_deg, 0.0)
             return
         self._watch_stopped(ap_now, sp)
+        self._tell_progress()
         self._send_setpoint(ap_now, sp.heading_deg, sp.speed_mps)
+
+    def _tell_progress(self) -> None:
+        """The waypoint sailed for, as the autopilot's current mission item (MISSION_SET_CURRENT)
+        for a mission downloaded from it: the ground station shows the progress, AUTO would go
+        on from there, and a restarted daemon picks the mission up there (``resume_index``)."""
+        k = self.guidance.index
+        seqs = self.mission.seqs
+        if k == self._sailing_index or seqs is None or k >= len(seqs) or seqs[k] is None:
+            return
+        self._sailing_index = k
+        ap = self.autopilot
+        self._outbox.append((None, self.mav.mission_set_current_encode(ap.system, ap.component, seqs[k])))
 
     def _watch_stopped(self, ap_now: float, sp) -> None:
         """A planner that keeps the boat stopped (a trap it cannot leave, traffic that never

@@ -23,8 +23,46 @@ from usv_guidance.planners.base import PlannerConfig
 log = logging.getLogger("usv_guidance.daemon")
 
 
-def build_guidance(cfg, m: MissionSpec, own_lat_deg: float, own_lon_deg: float) -> tuple[LocalFrame, Guidance]:
-    """(frame, guidance) for mission ``m`` with the daemon's config ``cfg`` (``DaemonConfig``)."""
+def resume_index(waypoints_m, own_m: tuple[float, float], seqs=None, current_seq: int | None = None, *,
+                 start_m: tuple[float, float] = (0.0, 0.0), margin_m: float = 0.0) -> tuple[int, str]:
+    """Where a daemon (re)started mid-mission picks the mission up, and why.
+
+    * The autopilot's current item (MISSION_CURRENT, which the daemon keeps up to date as it
+      sails: ``MISSION_SET_CURRENT``), for a mission downloaded from it: the first waypoint
+      at or after that item. It survives a daemon restart and knows which lap of a loop.
+    * Otherwise the nearest leg: the boat lies closest to the leg from waypoint k-1 to k,
+      and sails on to waypoint k -- never back to a waypoint she has passed. The first leg
+      runs from ``start_m`` (the mission's home, the local origin) to waypoint 0, and wins
+      unless another is nearer by more than ``margin_m`` (the safe distance): a boat at
+      home starts the mission, even when its last leg also comes home. Of legs equally
+      near, the first (a loop's first lap).
+    """
+    n = len(waypoints_m)
+    if seqs is not None and current_seq is not None:
+        for k, seq in enumerate(seqs):
+            if seq is not None and seq >= current_seq:
+                return k, f"the autopilot's current item {current_seq}"
+    p = np.asarray(own_m, dtype=float)
+    ends = [np.asarray(start_m, dtype=float)] + [np.asarray(w, dtype=float) for w in waypoints_m]
+    dist = []
+    for k in range(n):
+        a, b = ends[k], ends[k + 1]
+        ab = b - a
+        t = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
+        dist.append(float(np.hypot(*(a + t * ab - p))))
+    if not dist:
+        return 0, "the nearest leg"
+    best = int(np.argmin(dist))
+    if dist[best] + margin_m >= dist[0]:
+        best = 0
+    return best, "the nearest leg"
+
+
+def build_guidance(cfg, m: MissionSpec, own_lat_deg: float, own_lon_deg: float,
+                   current_seq: int | None = None) -> tuple[LocalFrame, Guidance]:
+    """(frame, guidance) for mission ``m`` with the daemon's config ``cfg`` (``DaemonConfig``),
+    picking the mission up where ``resume_index`` says (``current_seq``: the autopilot's
+    MISSION_CURRENT, if heard)."""
     frame = LocalFrame(*m.origin_deg)
     wps_m = [frame.geodetic2enu(lat, lon) for lat, lon in m.waypoints_deg]
     grid = m.grid
@@ -45,6 +83,10 @@ def build_guidance(cfg, m: MissionSpec, own_lat_deg: float, own_lon_deg: float) 
     planner = make_planner(cfg.planner, grid, planner_cfg)
     planner.prepare(wps_m)
     guidance = Guidance(planner, wps_m, speed, m.speeds_mps, m.holds_s, m.acceptances_m)
+    guidance.index, why = resume_index(wps_m, frame.geodetic2enu(own_lat_deg, own_lon_deg), m.seqs, current_seq,
+                                       margin_m=cfg.safe_distance_m)
+    if guidance.index > 0:
+        log.info("picking the mission up at waypoint %d of %d (%s)", guidance.index + 1, len(wps_m), why)
     log.info("guidance ready: %d waypoints, %.1f m/s, grid %d x %d cells of %.1f m, origin %.6f, %.6f",
              len(wps_m), speed, grid.width, grid.height, grid.cell_size_m, *m.origin_deg)
     log.info("COLREGS timing at %.1f m/s, safe distance %.0f m: %s", speed, cfg.safe_distance_m,

@@ -41,6 +41,7 @@ class MissionSpec:
     speeds_mps: tuple[float | None, ...] | None = None   # per waypoint, the leg's speed
     holds_s: tuple[float | None, ...] | None = None      # per waypoint, how long to hold there
     acceptances_m: tuple[float | None, ...] | None = None  # per waypoint, its own acceptance radius (param2)
+    seqs: tuple[int, ...] | None = None   # per waypoint, its item number in the autopilot's mission (downloaded)
 
 
 @dataclass
@@ -124,5 +125,5 @@ def mission_from_items(items: list[MissionItem], default_speed_mps: float):
     origin = m.home[:2] if m.home is not None else (route[0].lat_deg, route[0].lon_deg)
     spec = MissionSpec(origin, tuple((p.lat_deg, p.lon_deg) for p in route), route[0].speed_mps,
                        speeds_mps=tuple(p.speed_mps for p in route), holds_s=tuple(p.hold_s for p in route),
-                       acceptances_m=tuple(p.acceptance_m for p in route))
+                       acceptances_m=tuple(p.acceptance_m for p in route), seqs=tuple(p.seq for p in route))
     return spec, m.warnings + warnings
