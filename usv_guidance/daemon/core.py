@@ -181,6 +181,12 @@ class GuidanceDaemon:
                         "across it; the last fix is dropped", msg.time_boot_ms / 1000.0)
             self.fix = None
             self.position_gate.reset()
+            # a restarted autopilot comes back disarmed: not an operator's takeover. With --arm
+            # the daemon engages again, as at start; without, it waits for the operator
+            self.authority = Authority(self.config.arm)
+            self.say("autopilot restarted: " + ("arming and selecting GUIDED again to go on with the mission"
+                                                 if self.config.arm else
+                                                 "waiting for the operator to arm and select GUIDED"), "warning")
         if kind == "GLOBAL_POSITION_INT":
             fix = inbound.own_fix(msg)
             if self.fix is not None and fix.time_boot_ms <= self.fix.time_boot_ms:

@@ -1,0 +1,157 @@
+"""Fault injection (issue 12): the SITL and the daemon as separate processes, the link between
+them through a proxy of our own (tests/faults.py) that drops, duplicates, reorders, delays
+and cuts, and injects frames from the autopilot's own address. Each case gets the assertion
+it deserves: arrived, no grounding, separation >= the safe distance, no traceback."""
+
+import json
+import random
+import time
+
+import pytest
+from e2e import Gcs, daemon, free_port, sitl
+from faults import FaultProxy, Faults
+from test_e2e import fuzz_datagrams
+
+from usv_guidance.demo import summarize
+
+pytestmark = pytest.mark.slow
+
+SHORT_RUN = """
+name = "short-run"
+safe_distance_m = 50.0
+collision_distance_m = 10.0
+[grid]
+cell_size_m = 10.0
+width = 120
+height = 120
+origin_m = [-600.0, -600.0]
+geo_origin = [59.9, 10.7]
+[[vessel]]
+name = "USV"
+start_m = [0.0, -450.0]
+goal_m = [0.0, 450.0]
+speed_mps = 3.0
+guidance = "mavlink"
+max_turn_rate_deg_s = 20.0
+max_accel_mps2 = 0.5
+[[vessel]]
+name = "ferry"
+start_m = [10.0, 500.0]
+heading_deg = 180.0
+speed_mps = 4.0
+guidance = "straight"
+mmsi = 257000001
+"""
+ALONE = SHORT_RUN.split('[[vessel]]\nname = "ferry"')[0]   # the boat on her own
+
+
+class Rig:
+    """SITL -> proxy -> daemon, and a ground station on the SITL's own stream."""
+
+    def __init__(self, tmp_path, scenario_text: str, faults: Faults | None = None, seed: int = 1) -> None:
+        self.tmp = tmp_path
+        self.scenario = tmp_path / "scenario.toml"
+        self.scenario.write_text(scenario_text)
+        self.p_daemon, self.p_proxy, self.p_gcs = free_port(), free_port(), free_port()
+        self.record = tmp_path / "record.json"
+        self.proxy = FaultProxy(self.p_proxy, self.p_daemon, faults, seed)
+        self.proxy.start()
+        self.gcs = Gcs(self.p_gcs)
+        self.daemon = daemon(tmp_path, [self.p_daemon], self.scenario)
+        self.sitl = self.start_sitl()
+
+    def start_sitl(self):
+        return sitl(self.tmp, self.scenario, [self.p_proxy, self.p_gcs], speedup=10.0, record=self.record)
+
+    def daemon_said(self, words: str) -> bool:
+        """The daemon said ``words`` (its own log: on the lossy link its STATUSTEXT may be lost)."""
+        return words in self.daemon.output()
+
+    def wait_daemon_said(self, words: str, timeout_s: float) -> bool:
+        return self.gcs.wait_for(lambda: self.daemon_said(words), timeout_s)
+
+    def finish(self) -> dict:
+        self.sitl.stop()
+        return summarize(json.loads(self.record.read_text()))
+
+    def close(self) -> None:
+        self.sitl.stop()
+        self.daemon.stop()
+        self.gcs.close()
+        self.proxy.stop()
+
+
+def test_a_lossy_duplicating_reordering_delaying_link_still_brings_her_in_clear_of_the_ferry(tmp_path):
+    """30 % loss, 30 % duplicates, 30 % reordering and 200 ms (simulated) of delay with jitter,
+    both ways: she arrives, clear of the head-on ferry, with no failsafe stop."""
+    rig = Rig(tmp_path, SHORT_RUN, Faults(drop=0.3, duplicate=0.3, reorder=0.3, delay_s=0.015, jitter_s=0.01))
+    try:
+        assert rig.wait_daemon_said("mission complete", 90), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+        assert s["min_separation_m"] >= s["safe_distance_m"], s["ships"]
+        assert not rig.daemon_said("failsafe"), rig.daemon.output()[-3000:]
+        assert rig.proxy.counts["dropped"] > 100 and rig.proxy.counts["reordered"] > 100
+        assert rig.daemon.alive()
+    finally:
+        rig.close()
+    assert "Traceback" not in rig.daemon.output()
+
+
+def test_frames_fuzzed_from_the_autopilots_own_address_reach_the_parser_and_she_keeps_steering(tmp_path):
+    """The proxy's address is the one the daemon knows as its autopilot's: garbage, truncated
+    and bit-flipped frames, and positions with random times and places, reach the parser."""
+    rig = Rig(tmp_path, ALONE)
+    rng = random.Random(99)
+    try:
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
+        end_t = rig.gcs.t_s + 30.0
+        sent = 0
+        for datagram in fuzz_datagrams(rng):
+            rig.proxy.inject(datagram)
+            sent += 1
+            if sent % 20 == 0:
+                rig.gcs.pump(0.01)
+                if rig.gcs.t_s >= end_t:
+                    break
+        assert sent > 1000
+        rig.gcs.pump(1.0)
+        assert rig.daemon.alive()
+        assert not rig.daemon_said("failsafe"), rig.daemon.output()[-3000:]
+        assert rig.gcs.speed_mps > 2.5
+        assert rig.wait_daemon_said("mission complete", 60)
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+    finally:
+        rig.close()
+    out = rig.daemon.output()
+    assert "Traceback" not in out
+    counted = out[out.index("ignored or counted: "):].splitlines()[0]
+    assert "bad-data" in counted and "implausible-jump" in counted, counted   # the parser and the gates saw it
+
+
+def test_an_autopilot_restart_mid_mission_is_followed_and_she_goes_on(tmp_path):
+    """Issue 12: after the SITL was killed and restarted (time_boot_ms back to 0) the SITL kept
+    saying "guided: no setpoint for 3 s: stopping" and "setpoints back" every 5 s for about
+    100 s. Now the daemon follows the reboot, engages again (it was started with --arm) and
+    sails on to the goal."""
+    rig = Rig(tmp_path, ALONE)
+    try:
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
+        rig.sitl.stop()
+        time.sleep(0.3)
+        t_wall = time.monotonic()
+        rig.gcs.t_s = 0.0                       # the ground station's view of the clock starts again too
+        rig.sitl = rig.start_sitl()
+        assert rig.wait_daemon_said("autopilot restarted", 20), \
+            rig.daemon.output()[-3000:]
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.gcs.texts[-10:]
+        assert time.monotonic() - t_wall < 30
+        assert rig.wait_daemon_said("mission complete", 60), rig.gcs.texts[-10:]
+        stutter = [text for _, comp, text in rig.gcs.texts if comp == 1 and text.startswith("guided: no setpoint")]
+        assert len(stutter) <= 1, stutter        # at most the one stop while it was coming up
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+    finally:
+        rig.close()
+    assert "Traceback" not in rig.daemon.output()
