@@ -589,3 +589,45 @@ def test_a_restarted_daemon_picks_the_mission_up_where_the_boat_is_and_reports_p
     drv.run(2.0)
     told = [m for _, m in drv.out if m.get_type() == "MISSION_SET_CURRENT"]
     assert [(m.seq, m.target_system, m.target_component) for m in told] == [(3, 1, 1)]
+
+
+def test_the_link_delay_is_measured_with_timesync_and_slows_then_holds_the_boat():
+    """Issue 12 (latency): the round trip of the daemon's TIMESYNC requests, answered here
+    after ``delay`` seconds each way, is the link delay. Over ``max_link_delay_s`` one way
+    she slows in proportion, over twice it she holds, and full speed returns with the link."""
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0, max_link_delay_s=2.5), mission=mission((0, 20000)))
+    drv = Driver(d)
+    pending = []
+
+    def run(seconds, delay):
+        for _ in range(int(round(seconds / 0.2))):
+            drv.t += 0.2
+            if abs(drv.t - round(drv.t)) < 1e-6:
+                d.on_message(heartbeat(), 0, drv.t)
+            d.on_message(position(drv.t, 0.0, 3.0 * drv.t, 0.0, 3.0), 0, drv.t)
+            while pending and pending[0][0] <= drv.t + 1e-9:
+                d.on_message(pending.pop(0)[1], 0, drv.t)
+            new = d.tick(drv.t)
+            drv.out.extend(new)
+            for _, m in new:
+                if m.get_type() == "TIMESYNC" and m.tc1 == 0:    # the autopilot answers it
+                    pending.append((drv.t + 2 * delay, wire(AP.timesync_encode(int(drv.t * 1e9), m.ts1), AP)))
+                    pending.sort(key=lambda p: p[0])
+
+    run(10.0, 0.1)
+    assert d.delay.rtt_s(d.clock.rate) == pytest.approx(0.2, abs=0.21)
+    assert heading_speed(setpoints(drv.out)[-1][1])[1] == pytest.approx(3.0, abs=0.1)
+    assert d.guidance.planner.config.latency_s == pytest.approx(0.5 + d.delay.rtt_s(d.clock.rate), abs=0.06)
+    drv.out.clear()
+    run(20.0, 3.0)                                      # 3 s each way: over the 2.5 s bound
+    assert d.delay.rtt_s(d.clock.rate) == pytest.approx(6.0, abs=0.21)
+    assert heading_speed(setpoints(drv.out)[-1][1])[1] == pytest.approx(3.0 * 2.5 / 3.0, abs=0.15)
+    assert any(t.startswith("link delay 3.0 s over 2.5 s: slowing to 83%") for t in texts(drv.out)), texts(drv.out)
+    drv.out.clear()
+    run(40.0, 6.0)                                      # over twice the bound: she holds
+    assert heading_speed(setpoints(drv.out)[-1][1])[1] < 0.01
+    assert any(t.startswith("link delay 6.0 s, over twice 2.5 s: holding") for t in texts(drv.out))
+    drv.out.clear()
+    run(40.0, 0.1)
+    assert heading_speed(setpoints(drv.out)[-1][1])[1] == pytest.approx(3.0, abs=0.1)
+    assert any(t.startswith("link delay back to") for t in texts(drv.out))

@@ -6,13 +6,15 @@ it deserves: arrived, no grounding, separation >= the safe distance, no tracebac
 import json
 import random
 import time
+from pathlib import Path
 
 import pytest
 from e2e import Gcs, daemon, free_port, sitl
 from faults import FaultProxy, Faults
 from test_e2e import fuzz_datagrams
 
-from usv_guidance.demo import summarize
+from usv_guidance.demo import demo_scenario_path, summarize
+from usv_guidance.scenario import load_scenario
 
 pytestmark = pytest.mark.slow
 
@@ -48,20 +50,25 @@ ALONE = SHORT_RUN.split('[[vessel]]\nname = "ferry"')[0]   # the boat on her own
 class Rig:
     """SITL -> proxy -> daemon, and a ground station on the SITL's own stream."""
 
-    def __init__(self, tmp_path, scenario_text: str, faults: Faults | None = None, seed: int = 1) -> None:
+    def __init__(self, tmp_path, scenario_text: str | None = None, faults: Faults | None = None, seed: int = 1, *,
+                 scenario: Path | None = None, mission: Path | None = None, speedup: float = 10.0,
+                 daemon_args: tuple[str, ...] = ()) -> None:
         self.tmp = tmp_path
-        self.scenario = tmp_path / "scenario.toml"
-        self.scenario.write_text(scenario_text)
+        tmp_path.mkdir(parents=True, exist_ok=True)
+        if scenario is None:
+            scenario = tmp_path / "scenario.toml"
+            scenario.write_text(scenario_text)
+        self.scenario, self.speedup = scenario, speedup
         self.p_daemon, self.p_proxy, self.p_gcs = free_port(), free_port(), free_port()
         self.record = tmp_path / "record.json"
         self.proxy = FaultProxy(self.p_proxy, self.p_daemon, faults, seed)
         self.proxy.start()
         self.gcs = Gcs(self.p_gcs)
-        self.daemon = daemon(tmp_path, [self.p_daemon], self.scenario)
+        self.daemon = daemon(tmp_path, [self.p_daemon], mission or self.scenario, *daemon_args)
         self.sitl = self.start_sitl()
 
     def start_sitl(self):
-        return sitl(self.tmp, self.scenario, [self.p_proxy, self.p_gcs], speedup=10.0, record=self.record)
+        return sitl(self.tmp, self.scenario, [self.p_proxy, self.p_gcs], speedup=self.speedup, record=self.record)
 
     def daemon_said(self, words: str) -> bool:
         """The daemon said ``words`` (its own log: on the lossy link its STATUSTEXT may be lost)."""
@@ -71,6 +78,7 @@ class Rig:
         return self.gcs.wait_for(lambda: self.daemon_said(words), timeout_s)
 
     def finish(self) -> dict:
+        time.sleep(2 * (self.proxy.faults.delay_s + self.proxy.faults.jitter_s) + 0.3)   # what is still on the wire
         self.sitl.stop()
         return summarize(json.loads(self.record.read_text()))
 
@@ -152,6 +160,30 @@ def test_an_autopilot_restart_mid_mission_is_followed_and_she_goes_on(tmp_path):
         assert len(stutter) <= 1, stutter        # at most the one stop while it was coming up
         s = rig.finish()
         assert s["arrived"] and not s["grounded"], s
+    finally:
+        rig.close()
+    assert "Traceback" not in rig.daemon.output()
+
+
+@pytest.mark.parametrize("one_way_s", [1.0, 2.0])
+def test_a_link_delay_of_seconds_each_way_in_the_harbour_no_grounding_and_clear_of_the_ships(tmp_path, one_way_s):
+    """Issue 12: with a one-way delay of 1 s (the paper's satellite link) the boat ran aground in
+    the demo harbour at 186 s. The delay is measured (TIMESYNC), the own ship and the traffic
+    are predicted to when the setpoint acts, and the rocks' margin grows by the distance
+    sailed meanwhile. The demo harbour (rocks, a ferry, a cargo ship) at x20; the delay is
+    in simulated seconds."""
+    scenario = demo_scenario_path()
+    scn = load_scenario(scenario)
+    speedup = 20.0
+    rig = Rig(tmp_path / "rig", scenario=scenario, mission=scenario.with_suffix(".plan"), speedup=speedup,
+              faults=Faults(delay_s=one_way_s / speedup),
+              daemon_args=("--safe-distance-m", str(scn.safe_distance_m), "--fence-margin-m", "20"))
+    try:
+        assert rig.wait_daemon_said("mission complete", 120), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+        assert s["min_separation_m"] >= s["safe_distance_m"], s["ships"]
+        assert rig.daemon.alive()
     finally:
         rig.close()
     assert "Traceback" not in rig.daemon.output()

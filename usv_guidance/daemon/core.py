@@ -34,6 +34,7 @@ from usv_guidance.daemon import inbound, outbound
 from usv_guidance.daemon.authority import Authority, State
 from usv_guidance.daemon.autopilot_params import AutopilotParams
 from usv_guidance.daemon.guidance_setup import build_guidance
+from usv_guidance.daemon.latency import LinkDelay
 from usv_guidance.daemon.links import AutopilotLink
 from usv_guidance.daemon.mission_client import MissionSpec
 from usv_guidance.daemon.mission_source import MissionSource
@@ -72,10 +73,12 @@ class DaemonConfig:
     system_id: int = 1                  # the vehicle's MAVLink system id (its SYSID_THISMAV): ours from the
                                         # first packet, and the only autopilot we serve
     stopped_warn_s: float = 60.0        # the planner at zero speed (no hold asked) this long -> a STATUSTEXT
+    max_link_delay_s: float = 2.5       # one-way link delay (TIMESYNC) above which she slows; twice it: holds
 
     def __post_init__(self) -> None:
         if not (self.safe_distance_m > 0 and self.rate_hz > 0 and self.cruise_speed_mps > 0
-                and self.failsafe_s > 0 and self.failover_s > 0 and self.stopped_warn_s > 0):
+                and self.failsafe_s > 0 and self.failover_s > 0 and self.stopped_warn_s > 0
+                and self.max_link_delay_s > 0):
             raise ValueError("safe distance, rate, cruise speed and timeouts must be positive")
         if not (isinstance(self.system_id, int) and 1 <= self.system_id <= 255):
             raise ValueError(f"system_id must be an integer 1..255, not {self.system_id!r}")
@@ -114,6 +117,9 @@ class GuidanceDaemon:
         self.guidance: Guidance | None = None
         self.fix: inbound.OwnFix | None = None
         self.position_gate = PositionGate(self.config.cruise_speed_mps)
+        self.delay = LinkDelay()
+        self._delay_state = "ok"                  # ok | slow | hold: what the link delay has made her do
+        self._latency_told = -1.0                 # the command latency the planner was last given
         self._ap_mission_seq: int | None = None   # the autopilot's MISSION_CURRENT, as last heard
         self._sailing_index = 0                   # the waypoint the guidance sails for, as last told
         self._heading_deg = 0.0
@@ -220,6 +226,8 @@ class GuidanceDaemon:
                 self.guidance.default_acceptance_m = self.params.values["WP_RADIUS"]
                 log.info("WP_RADIUS %.1f m: waypoints without a radius of their own count as reached within it",
                          self.guidance.default_acceptance_m)
+        elif kind == "TIMESYNC":
+            self.delay.on_timesync(msg, wall_s)
         elif kind == "MISSION_CURRENT":
             self._ap_mission_seq = int(msg.seq)
         elif kind == "COMMAND_ACK":
@@ -276,6 +284,9 @@ class GuidanceDaemon:
             self.say(f"link: switched to {which}", "warning")
         self._outbox.extend((None, m) for m in self.params.requests(self.mav, self.autopilot.system,
                                                                     self.autopilot.component, ap_now))
+        ask = self.delay.request(self.mav, wall_s)
+        if ask is not None:
+            self._outbox.append((None, ask))
         if not self.missions.ready:
             msgs, text = self.missions.poll(self.mav, self.autopilot.system, self.autopilot.component, ap_now)
             self._outbox.extend((None, m) for m in msgs)
@@ -335,13 +346,17 @@ class GuidanceDaemon:
             self.say("position back: resuming")
         fix = self.fix
         e, n = self.frame.geodetic2enu(fix.lat_deg, fix.lon_deg)
-        # dead-reckon the fix to now (it is up to one report interval old)
-        dt = max(0.0, ap_now - self.clock.local_s(fix.time_boot_ms))
+        # dead-reckon the fix to when this step's setpoint takes effect: its age on our clock,
+        # plus the link's round trip (``latency``: our clock runs a one-way delay late, and the
+        # setpoint takes another to arrive); the traffic is predicted to the same moment
+        rtt = self.delay.rtt_s(self.clock.rate)
+        self._tell_latency(rtt)
+        dt = max(0.0, ap_now - self.clock.local_s(fix.time_boot_ms)) + rtt
         if fix.cog_deg is not None:
             e += fix.speed_mps * dt * math.sin(math.radians(fix.cog_deg))
             n += fix.speed_mps * dt * math.cos(math.radians(fix.cog_deg))
         own = OwnShip(e, n, self._heading_deg, fix.speed_mps, ap_now)
-        targets = self.traffic.targets(ap_now, (e, n))
+        targets = self.traffic.targets(ap_now + rtt, (e, n))
         sp = self.guidance.step(Snapshot(own, targets))
         self.last_mode = f"{sp.mode}: {sp.reason}"
         decision = _decision_text(own, sp) if sp.mode == "local" else ""
@@ -360,7 +375,28 @@ class GuidanceDaemon:
             return
         self._watch_stopped(ap_now, sp)
         self._tell_progress()
-        self._send_setpoint(ap_now, sp.heading_deg, sp.speed_mps)
+        self._send_setpoint(ap_now, sp.heading_deg, sp.speed_mps * self._delay_factor(0.5 * rtt))
+
+    def _tell_latency(self, rtt: float) -> None:
+        """The planner checks each stopping path a control period plus the round trip long."""
+        latency = 1.0 / self.config.rate_hz + rtt
+        if abs(latency - self._latency_told) > 0.05:
+            self._latency_told = latency
+            self.guidance.planner.set_command_latency(latency)
+
+    def _delay_factor(self, delay_s: float) -> float:
+        """The speed factor the one-way link delay allows (``latency``), said when it changes."""
+        bound = self.config.max_link_delay_s
+        state = "hold" if delay_s > 2.0 * bound else "slow" if delay_s > bound else "ok"
+        if state != self._delay_state:
+            self._delay_state = state
+            if state == "hold":
+                self.say(f"link delay {delay_s:.1f} s, over twice {bound:.1f} s: holding", "critical")
+            elif state == "slow":
+                self.say(f"link delay {delay_s:.1f} s over {bound:.1f} s: slowing to {bound / delay_s:.0%}", "warning")
+            else:
+                self.say(f"link delay back to {delay_s:.1f} s: full speed")
+        return 0.0 if state == "hold" else bound / delay_s if state == "slow" else 1.0
 
     def _tell_progress(self) -> None:
         """The waypoint sailed for, as the autopilot's current mission item (MISSION_SET_CURRENT)

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -124,6 +124,10 @@ class Planner(ABC):
 
     def reset(self) -> None:
         """Forget everything learnt during a run (encounters, traps)."""
+
+    def set_command_latency(self, latency_s: float) -> None:
+        """How late a command takes effect (``PlannerConfig.latency_s``): the daemon measures it."""
+        self.config = replace(self.config, latency_s=max(0.0, float(latency_s)))
 
     def timing(self, cruise_speed_mps: float) -> Timing:
         """The decision layer's time thresholds at this cruise speed (``usv_guidance.timing``)."""
