@@ -34,7 +34,7 @@ from usv_guidance.daemon import inbound, outbound
 from usv_guidance.daemon.authority import Authority, State
 from usv_guidance.daemon.autopilot_params import AutopilotParams
 from usv_guidance.daemon.guidance_setup import build_guidance
-from usv_guidance.daemon.latency import LinkDelay
+from usv_guidance.daemon.latency import LinkDelay, delay_response
 from usv_guidance.daemon.links import AutopilotLink
 from usv_guidance.daemon.mission_client import MissionSpec
 from usv_guidance.daemon.mission_source import MissionSource
@@ -387,16 +387,16 @@ class GuidanceDaemon:
     def _delay_factor(self, delay_s: float) -> float:
         """The speed factor the one-way link delay allows (``latency``), said when it changes."""
         bound = self.config.max_link_delay_s
-        state = "hold" if delay_s > 2.0 * bound else "slow" if delay_s > bound else "ok"
+        state, factor = delay_response(delay_s, bound)
         if state != self._delay_state:
             self._delay_state = state
             if state == "hold":
                 self.say(f"link delay {delay_s:.1f} s, over twice {bound:.1f} s: holding", "critical")
             elif state == "slow":
-                self.say(f"link delay {delay_s:.1f} s over {bound:.1f} s: slowing to {bound / delay_s:.0%}", "warning")
+                self.say(f"link delay {delay_s:.1f} s over {bound:.1f} s: slowing to {factor:.0%}", "warning")
             else:
                 self.say(f"link delay back to {delay_s:.1f} s: full speed")
-        return 0.0 if state == "hold" else bound / delay_s if state == "slow" else 1.0
+        return factor
 
     def _tell_progress(self) -> None:
         """The waypoint sailed for, as the autopilot's current mission item (MISSION_SET_CURRENT)

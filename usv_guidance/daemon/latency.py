@@ -64,3 +64,12 @@ class LinkDelay:
     def rtt_s(self, clock_rate: float) -> float:
         """The round trip in the autopilot's seconds (0 before any answer)."""
         return statistics.median(self._rtts) * clock_rate if self._rtts else 0.0
+
+
+def delay_response(delay_s: float, bound_s: float) -> tuple[str, float]:
+    """What a one-way delay makes her do: ("ok" | "slow" | "hold", speed factor)."""
+    if delay_s > 2.0 * bound_s:
+        return "hold", 0.0
+    if delay_s > bound_s:
+        return "slow", bound_s / delay_s
+    return "ok", 1.0
