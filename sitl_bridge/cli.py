@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from usv_guidance.link.endpoints import FORMS, LinkError, parse_endpoint
+from usv_guidance.link import signing
 from usv_guidance.link.mav import LinkSequencer, encoder, mavlink
 from usv_guidance.link.transport import UdpTransport
 from usv_guidance.errors import ScenarioError, UsvGuidanceError
@@ -137,6 +138,9 @@ def create_parser() -> argparse.ArgumentParser:
     p.add_argument("--record", type=Path, metavar="FILE.json", help="write true tracks and events when stopping")
     p.add_argument("--params", type=Path, metavar="FILE.parm",
                    help="parameter file (NAME VALUE lines): loaded at start if it exists, saved on every PARAM_SET")
+    p.add_argument("--signing-key", type=Path, metavar="FILE",
+                   help="MAVLink 2 signing, as ArduPilot with a key set: sign every frame and accept only frames "
+                        "signed with this key (64 hex digits, or a passphrase as MAVProxy's 'signing setup')")
     p.add_argument("-v", "--verbose", action="count", default=0)
     return p
 
@@ -158,11 +162,14 @@ def main(argv: list[str] | None = None) -> int:
             nmea_targets.append((ep.host, ep.port))
         sitl.nmea_out = bool(nmea_targets)
         sitl.send_ais_vessel = not args.no_ais_vessel
+        key = signing.load_key(args.signing_key) if args.signing_key is not None else None
+        if key is not None:
+            signing.enable(sitl.mav, key, sign_outgoing=True)
         links = []
         for ep in endpoints:
             if ep.kind not in ("udpin", "udpout"):
                 raise LinkError(f"{ep}: the SITL speaks UDP only", field="--out")
-            links.append(UdpTransport(ep))
+            links.append(UdpTransport(ep, key))
     except UsvGuidanceError as exc:
         print(f"usv-sitl: error: {exc}", file=sys.stderr)
         return 2

@@ -61,8 +61,9 @@ class Proc:
         return self.log_path.read_text()
 
 
-def sitl(tmp: Path, scenario: Path, outs: list[int], speedup: float = 10.0, record: Path | None = None) -> Proc:
-    args = ["-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", str(speedup), "-v"]
+def sitl(tmp: Path, scenario: Path, outs: list[int], speedup: float = 10.0, record: Path | None = None,
+         extra: tuple[str, ...] = ()) -> Proc:
+    args = ["-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", str(speedup), "-v", *extra]
     for port in outs:
         args += ["--out", f"udpout:127.0.0.1:{port}"]
     if record:

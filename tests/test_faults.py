@@ -52,13 +52,13 @@ class Rig:
 
     def __init__(self, tmp_path, scenario_text: str | None = None, faults: Faults | None = None, seed: int = 1, *,
                  scenario: Path | None = None, mission: Path | None = None, speedup: float = 10.0,
-                 daemon_args: tuple[str, ...] = ()) -> None:
+                 daemon_args: tuple[str, ...] = (), sitl_args: tuple[str, ...] = ()) -> None:
         self.tmp = tmp_path
         tmp_path.mkdir(parents=True, exist_ok=True)
         if scenario is None:
             scenario = tmp_path / "scenario.toml"
             scenario.write_text(scenario_text)
-        self.scenario, self.speedup = scenario, speedup
+        self.scenario, self.speedup, self.sitl_args = scenario, speedup, sitl_args
         self.p_daemon, self.p_proxy, self.p_gcs = free_port(), free_port(), free_port()
         self.record = tmp_path / "record.json"
         self.proxy = FaultProxy(self.p_proxy, self.p_daemon, faults, seed)
@@ -68,7 +68,8 @@ class Rig:
         self.sitl = self.start_sitl()
 
     def start_sitl(self):
-        return sitl(self.tmp, self.scenario, [self.p_proxy, self.p_gcs], speedup=self.speedup, record=self.record)
+        return sitl(self.tmp, self.scenario, [self.p_proxy, self.p_gcs], speedup=self.speedup, record=self.record,
+                    extra=self.sitl_args)
 
     def daemon_said(self, words: str) -> bool:
         """The daemon said ``words`` (its own log: on the lossy link its STATUSTEXT may be lost)."""
@@ -187,3 +188,38 @@ def test_a_link_delay_of_seconds_each_way_in_the_harbour_no_grounding_and_clear_
     finally:
         rig.close()
     assert "Traceback" not in rig.daemon.output()
+
+
+def test_with_signing_spoofed_positions_unsigned_or_signed_with_a_wrong_key_never_reach_the_daemon(tmp_path):
+    """Issue 12: spoofed frames signed with a wrong key ran the boat aground, because no
+    signing was checked at all. The SITL and the daemon share a passphrase; a spoofer on the
+    autopilot's own address sends positions unsigned and signed with another key: all are
+    counted and dropped before any handler, and she sails on to her goal."""
+    from usv_guidance.link import signing
+    from usv_guidance.link.mav import encoder
+
+    key_file = tmp_path / "boat.key"
+    key_file.write_text("harbour launch 2026\n")
+    rig = Rig(tmp_path, ALONE, daemon_args=("--signing-key", str(key_file)), sitl_args=("--signing-key", str(key_file)))
+    unsigned, forged = encoder(1, 1), encoder(1, 1)
+    signing.enable(forged, b"\x07" * 32, sign_outgoing=True)
+    rng = random.Random(5)
+    try:
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
+        for k in range(600):
+            mav = unsigned if k % 2 else forged
+            rig.proxy.inject(mav.global_position_int_encode(int(rig.gcs.t_s * 1000) + 100, 599_000_000 + rng.randrange(10**6),
+                                                            107_000_000, 0, 0, 300, 0, 0, 9000).pack(mav))
+            rig.proxy.inject(mav.heartbeat_encode(11, 3, 0, 4, 4).pack(mav))     # and a HOLD, disarmed "autopilot"
+            if k % 20 == 0:
+                rig.gcs.pump(0.05)
+        assert rig.wait_daemon_said("mission complete", 60), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+        assert s["guided_setpoints"] > 100            # the SITL took the daemon's signed setpoints
+    finally:
+        rig.close()
+    out = rig.daemon.output()
+    counted = out[out.index("ignored or counted: "):].splitlines()[0]
+    assert "'unsigned-or-bad-signature': 1200" in counted, counted
+    assert "implausible-jump" not in counted and "operator" not in out, counted

@@ -62,6 +62,10 @@ def create_parser() -> argparse.ArgumentParser:
                      "scenario (.toml); default: download the autopilot's mission")
     run.add_argument("--fence-margin-m", type=float, help="water kept from mission fences (default: the safe distance)")
     run.add_argument("--config", type=Path, metavar="FILE.toml", help="daemon and planner parameters")
+    run.add_argument("--signing-key", type=Path, metavar="FILE",
+                     help="MAVLink 2 signing: sign what the daemon sends and accept only frames signed with this "
+                          "key (64 hex digits, or a passphrase as MAVProxy's 'signing setup'); others are counted "
+                          "and dropped")
     run.add_argument("--rate-hz", type=float, help="control rate (default 2)")
     run.add_argument("--safe-distance-m", type=float, help="the safe distance m (default 50)")
     run.add_argument("--system-id", type=int, help="the vehicle's MAVLink system id (its SYSID_THISMAV, default 1): "
@@ -205,7 +209,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ConfigError("at most two links: a primary and a backup", field="--connect")
     endpoints = [parse_endpoint(u, args.baud) for u in args.connect]
     config = load_config(args.config, rate_hz=args.rate_hz, safe_distance_m=args.safe_distance_m, arm=args.arm,
-                         fence_margin_m=args.fence_margin_m, system_id=args.system_id)
+                         fence_margin_m=args.fence_margin_m, system_id=args.system_id,
+                         signing_key_file=str(args.signing_key) if args.signing_key is not None else None)
     mission = mission_from_file(args.mission, config) if args.mission is not None else None
     from usv_guidance.daemon.ais_sources import open_ais_source, parse_ais_source
 

@@ -42,6 +42,7 @@ from usv_guidance.daemon.plausibility import PositionGate
 from usv_guidance.daemon.traffic import TrafficPicture
 from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.guidance import Guidance, Snapshot
+from usv_guidance.link import signing
 from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
 from usv_guidance.messages import OwnShip
 
@@ -74,6 +75,7 @@ class DaemonConfig:
                                         # first packet, and the only autopilot we serve
     stopped_warn_s: float = 60.0        # the planner at zero speed (no hold asked) this long -> a STATUSTEXT
     max_link_delay_s: float = 2.5       # one-way link delay (TIMESYNC) above which she slows; twice it: holds
+    signing_key_file: str | None = None  # MAVLink 2 signing (link.signing): sign ours, accept only signed frames
 
     def __post_init__(self) -> None:
         if not (self.safe_distance_m > 0 and self.rate_hz > 0 and self.cruise_speed_mps > 0
@@ -109,6 +111,10 @@ class GuidanceDaemon:
         self.config = config or DaemonConfig()
         # a companion shares its vehicle's system id, from the first packet it sends
         self.mav = encoder(self.config.system_id, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
+        self.signing_key = (signing.load_key(self.config.signing_key_file)
+                            if self.config.signing_key_file is not None else None)
+        if self.signing_key is not None:
+            signing.enable(self.mav, self.signing_key, sign_outgoing=True)
         self.counters: Counter = Counter()
         self.link = AutopilotLink(self.config.system_id, n_links, self.config.failover_s, self.counters, self.say)
         self.traffic = TrafficPicture(self.config.track_timeout_s, self.counters)
@@ -159,7 +165,7 @@ class GuidanceDaemon:
     def _dispatch(self, msg, link: int, wall_s: float) -> None:
         kind = msg.get_type()
         if kind == "BAD_DATA":
-            self.counters["bad-data"] += 1
+            self.counters["unsigned-or-bad-signature" if signing.is_signature_reject(msg) else "bad-data"] += 1
             return
         if kind == "PING":
             self._answer_ping(msg)

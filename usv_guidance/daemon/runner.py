@@ -20,7 +20,7 @@ log = logging.getLogger("usv_guidance.daemon")
 def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Event | None = None,
         max_wall_s: float | None = None, ais_sources=(), tlog: TlogWriter | None = None) -> int:
     """Until ``stop`` (or ``max_wall_s``); ``tlog`` records every frame received and sent."""
-    transports = [open_transport(ep) for ep in endpoints]
+    transports = [open_transport(ep, daemon.signing_key) for ep in endpoints]
     sequencer = LinkSequencer(len(transports))
     log.info("listening on %s", ", ".join(str(ep) for ep in endpoints))
     stop = stop or threading.Event()

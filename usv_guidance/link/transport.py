@@ -18,6 +18,7 @@ import time
 
 PEER_TIMEOUT_S = 3.0
 
+from usv_guidance.link import signing
 from usv_guidance.link.endpoints import Endpoint, LinkError
 from usv_guidance.link.mav import encoder, mavlink, mavutil
 
@@ -37,8 +38,9 @@ class Transport:
 
 
 class UdpTransport(Transport):
-    def __init__(self, ep: Endpoint) -> None:
+    def __init__(self, ep: Endpoint, signing_key: bytes | None = None) -> None:
         self.ep = ep
+        self.signing_key = signing_key   # MAVLink 2 signing: every sender's frames must carry it
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setblocking(False)
         self.peer: tuple[str, int] | None = None
@@ -62,6 +64,8 @@ class UdpTransport(Transport):
             if len(self._parsers) > 64:  # many senders: forget the quiet ones
                 self._parsers.clear()
             p = self._parsers[addr] = encoder(0, 0)
+            if self.signing_key is not None:
+                signing.enable(p, self.signing_key, sign_outgoing=False)
         return p
 
     def recv(self) -> list:
@@ -113,13 +117,15 @@ class UdpTransport(Transport):
 
 
 class PymavlinkTransport(Transport):
-    def __init__(self, ep: Endpoint) -> None:
+    def __init__(self, ep: Endpoint, signing_key: bytes | None = None) -> None:
         try:
             self.conn = mavutil.mavlink_connection(ep.url, baud=ep.baud, autoreconnect=True,
                                                    source_component=mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
         except Exception as exc:
             raise LinkError(f"cannot open {ep}: {exc}", field="--connect") from exc
         self.conn.mav.robust_parsing = True
+        if signing_key is not None:
+            signing.enable(self.conn.mav, signing_key, sign_outgoing=False)
 
     def recv(self) -> list:
         out = []
@@ -146,7 +152,8 @@ class PymavlinkTransport(Transport):
         self.conn.close()
 
 
-def open_transport(ep: Endpoint) -> Transport:
+def open_transport(ep: Endpoint, signing_key: bytes | None = None) -> Transport:
+    """The transport for ``ep``; with ``signing_key`` it accepts only frames signed with it."""
     if ep.kind in ("udpin", "udpout"):
-        return UdpTransport(ep)
-    return PymavlinkTransport(ep)
+        return UdpTransport(ep, signing_key)
+    return PymavlinkTransport(ep, signing_key)

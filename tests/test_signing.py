@@ -1,0 +1,76 @@
+"""MAVLink 2 signing (issue 12): with a key, only frames signed with it get through."""
+
+import hashlib
+import socket
+import time
+
+import pytest
+
+from usv_guidance.link import signing
+from usv_guidance.link.endpoints import Endpoint, LinkError
+from usv_guidance.link.mav import encoder
+from usv_guidance.link.transport import UdpTransport
+from usv_guidance.demo import free_udp_port
+
+
+def test_a_key_file_holds_hex_or_a_passphrase_as_mavproxy_hashes_it(tmp_path):
+    hexed = tmp_path / "hex.key"
+    hexed.write_text("ab" * 32 + "\n")
+    assert signing.load_key(hexed) == bytes([0xAB]) * 32
+    phrase = tmp_path / "phrase.key"
+    phrase.write_text("correct horse battery staple\n")
+    assert signing.load_key(phrase) == hashlib.sha256(b"correct horse battery staple").digest()
+    empty = tmp_path / "empty.key"
+    empty.write_text("  \n")
+    with pytest.raises(LinkError, match="empty.key: the signing key file is empty"):
+        signing.load_key(empty)
+    with pytest.raises(LinkError, match="nope.key: signing key file not found"):
+        signing.load_key(tmp_path / "nope.key")
+
+
+def frames(key: bytes | None, n: int = 1):
+    mav = encoder(1, 1)
+    if key is not None:
+        signing.enable(mav, key, sign_outgoing=True)
+    return [mav.heartbeat_encode(11, 3, 0, 0, 0).pack(mav) for _ in range(n)]
+
+
+def test_the_udp_transport_accepts_only_frames_signed_with_its_key():
+    key, wrong = b"k" * 32, b"w" * 32
+    port = free_udp_port()
+    tr = UdpTransport(Endpoint("udpin", "127.0.0.1", port), signing_key=key)
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        good = frames(key, 2)
+        for data in [good[0], frames(None)[0], frames(wrong)[0], good[0], good[1]]:  # good, unsigned, wrong, replay, good
+            tx.sendto(data, ("127.0.0.1", port))
+        time.sleep(0.1)
+        got = tr.recv()
+        kinds = ["reject" if signing.is_signature_reject(m) else m.get_type() for m in got]
+        assert kinds == ["HEARTBEAT", "reject", "reject", "reject", "HEARTBEAT"], kinds
+    finally:
+        tx.close()
+        tr.close()
+
+
+def test_without_a_key_signed_and_unsigned_frames_are_both_read():
+    port = free_udp_port()
+    tr = UdpTransport(Endpoint("udpin", "127.0.0.1", port))
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        for data in frames(b"k" * 32) + frames(None):
+            tx.sendto(data, ("127.0.0.1", port))
+        time.sleep(0.1)
+        assert [m.get_type() for m in tr.recv()] == ["HEARTBEAT", "HEARTBEAT"]
+    finally:
+        tx.close()
+        tr.close()
+
+
+def test_a_bad_signing_key_file_is_one_line_and_exit_2(tmp_path, capsys):
+    from usv_guidance.cli import main
+
+    assert main(["run", "--connect", "udpin:127.0.0.1:14999", "--signing-key", str(tmp_path / "missing.key"),
+                 "--max-time-s", "0.1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"usv-guidance: error: {tmp_path / 'missing.key'}: signing key file not found"]
