@@ -11,7 +11,7 @@ import tomllib
 from contextlib import contextmanager
 
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, example, given, settings, strategies as st
 
 from usv_guidance.cli import main
 
@@ -158,6 +158,7 @@ FUZZ = settings(max_examples=120, deadline=None, suppress_health_check=[HealthCh
 
 @FUZZ
 @given(mutations(SCENARIO))
+@example(edits=[(("grid", "cell_size_m"), 1.9967501631421885e-105)])   # a polygon edge of 10^105 cells
 def test_fuzzed_scenario_files(tmp_path, capsys, edits):
     text = toml_text(mutate(SCENARIO, edits))
     if text is None:

@@ -145,15 +145,18 @@ class OccupancyGrid:
         along the edge miss a cell whose corner the edge only clips)."""
         fx, fy = self.world2cellf(np.array([a_m[0], b_m[0]], dtype=float), np.array([a_m[1], b_m[1]], dtype=float))
         ts = [np.array([0.0, 1.0])]
-        for f in (fx, fy):
+        for f, n in ((fx, self.width), (fy, self.height)):
             d = f[1] - f[0]
             if d != 0.0:
-                lo, hi = sorted(f)
-                k = np.arange(math.floor(lo) + 1, math.ceil(hi))
+                # only the boundaries on the grid matter: the pieces beyond it name no cell of it
+                # (and an edge of 10^100 cells must not make 10^100 of them)
+                lo, hi = max(min(f), -1.0), min(max(f), n + 1.0)
+                k = np.arange(math.floor(lo) + 1, math.ceil(hi)) if lo < hi else np.zeros(0)
                 ts.append((k - f[0]) / d)
         t = np.unique(np.concatenate(ts))
         mid = np.concatenate([t, 0.5 * (t[:-1] + t[1:])])
         x, y = fx[0] + mid * (fx[1] - fx[0]), fy[0] + mid * (fy[1] - fy[0])
+        x, y = np.clip(x, -1.0, self.width), np.clip(y, -1.0, self.height)   # off the grid stays off it
         return np.floor(x).astype(int), np.floor(y).astype(int)
 
     def mark_polygon(self, vertices_m: Sequence[Sequence[float]], *, inside: bool = True) -> "OccupancyGrid":
