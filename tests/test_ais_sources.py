@@ -48,6 +48,24 @@ def test_udp_source_splits_datagrams_into_lines():
     src.close()
 
 
+def test_udp_source_listens_to_its_receiver_only_until_it_falls_silent():
+    """Issue 12: the NMEA UDP input accepted any sender, so anyone on the port could add ships."""
+    port = free_udp_port()
+    src = UdpAisSource(parse_ais_source(f"udp://127.0.0.1:{port}"))
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as x:
+        rx.sendto(b"!AIVDM,receiver\r\n", ("127.0.0.1", port))
+        time.sleep(0.05)
+        assert src.poll(0.0) == [b"!AIVDM,receiver"]
+        x.sendto(b"!AIVDM,stranger\r\n", ("127.0.0.1", port))
+        rx.sendto(b"!AIVDM,receiver again\r\n", ("127.0.0.1", port))
+        time.sleep(0.05)
+        assert src.poll(1.0) == [b"!AIVDM,receiver again"] and src.foreign == 1
+        x.sendto(b"!AIVDM,new receiver\r\n", ("127.0.0.1", port))     # the old one silent for 31 s
+        time.sleep(0.05)
+        assert src.poll(32.0) == [b"!AIVDM,new receiver"]
+    src.close()
+
+
 def test_tcp_source_reconnects_when_the_peer_goes_away():
     server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)

@@ -85,8 +85,18 @@ class _Lines:
 
 
 class UdpAisSource:
+    """NMEA datagrams from one receiver: the first sender is the receiver, and datagrams from
+    any other address are dropped and counted (``foreign``) -- a stranger on the port cannot
+    add ships to the picture. A receiver silent for ``RECEIVER_TIMEOUT_S`` may come back
+    from another address (it restarted)."""
+
+    RECEIVER_TIMEOUT_S = 30.0
+
     def __init__(self, spec: AisSourceSpec) -> None:
         self.spec = spec
+        self.receiver: tuple[str, int] | None = None
+        self._heard_s = -float("inf")
+        self.foreign = 0
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
@@ -99,11 +109,17 @@ class UdpAisSource:
         out = []
         for _ in range(512):
             try:
-                data, _ = self.sock.recvfrom(65535)
+                data, addr = self.sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
                 break
             except OSError:
                 break
+            if self.receiver is None or wall_s - self._heard_s > self.RECEIVER_TIMEOUT_S:
+                self.receiver = addr
+            if addr != self.receiver:
+                self.foreign += 1
+                continue
+            self._heard_s = wall_s
             lines = _Lines()
             out.extend(lines.push(data + b"\n"))
         return out

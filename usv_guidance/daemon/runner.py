@@ -83,6 +83,10 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
             tr.close()
         if tlog is not None:
             tlog.close()
+        for what, sources in (("udp", transports), ("nmea-udp", ais_sources)):
+            foreign = sum(getattr(x, "foreign", 0) for x in sources)
+            if foreign:
+                daemon.counters[f"{what}:foreign-sender"] += foreign
         if daemon.ais.dropped:
             log.info("AIS NMEA dropped: %s", dict(daemon.ais.dropped))
         if daemon.counters:

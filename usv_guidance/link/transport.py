@@ -6,9 +6,11 @@ the port would receive the setpoints. Here each source address has its own
 parser (garbage from one cannot corrupt another's framing), replies go to the
 address the autopilot's heartbeats come from, and once that address is known,
 messages from any other address are dropped (``foreign``) -- unless the
-autopilot has been silent for ``PEER_TIMEOUT_S`` and a vehicle heartbeat comes
-from a new address (the autopilot restarted on another port). TCP and serial
-links use pymavlink's connection classes.
+autopilot has been silent for ``PEER_TIMEOUT_S`` and a heartbeat of the same
+system and component comes from a new address (the autopilot restarted on
+another port): a stranger's heartbeat never takes the link. TCP and serial
+links use pymavlink's connection classes. With a signing key every sender's
+frames must be signed with it (``signing``).
 """
 
 from __future__ import annotations
@@ -55,6 +57,7 @@ class UdpTransport(Transport):
         self._parsers: dict = {}
         self._fallback_peer: tuple[str, int] | None = None
         self._peer_seen = -1e9
+        self._peer_id: tuple[int, int] | None = None   # (system, component) of the autopilot's heartbeats
         self.bad_datagrams = 0
         self.foreign = 0
 
@@ -88,8 +91,11 @@ class UdpTransport(Transport):
                 vehicle_beat = kind == "HEARTBEAT" and m.type not in (
                     mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER)
                 if self.ep.kind == "udpin" and vehicle_beat and (
-                        self.peer is None or addr == self.peer or now - self._peer_seen > PEER_TIMEOUT_S):
+                        self.peer is None or addr == self.peer
+                        or (now - self._peer_seen > PEER_TIMEOUT_S
+                            and (m.get_srcSystem(), m.get_srcComponent()) == self._peer_id)):
                     self.peer = addr
+                    self._peer_id = (m.get_srcSystem(), m.get_srcComponent())
                 if self.peer is not None and addr != self.peer:
                     self.foreign += 1
                     continue

@@ -1,4 +1,5 @@
-"""MAVLink 2 signing (issue 12): with a key, only frames signed with it get through."""
+"""Who the links listen to (issue 12): MAVLink 2 signing (with a key, only frames signed with it get
+through) and the pinned UDP peer."""
 
 import hashlib
 import socket
@@ -74,3 +75,30 @@ def test_a_bad_signing_key_file_is_one_line_and_exit_2(tmp_path, capsys):
                  "--max-time-s", "0.1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"usv-guidance: error: {tmp_path / 'missing.key'}: signing key file not found"]
+
+
+def test_after_the_autopilots_silence_only_its_own_heartbeat_moves_the_udp_peer(monkeypatch):
+    """Issue 12: after 3 s of silence the UDP peer went to any address with a vehicle heartbeat."""
+    from usv_guidance.link import transport
+
+    monkeypatch.setattr(transport, "PEER_TIMEOUT_S", 0.05)
+    port = free_udp_port()
+    tr = UdpTransport(Endpoint("udpin", "127.0.0.1", port))
+    ap, stranger, restarted = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(3))
+    try:
+        ap.sendto(frames(None)[0], ("127.0.0.1", port))            # system 1 component 1
+        time.sleep(0.05)
+        tr.recv()
+        peer = tr.peer
+        time.sleep(0.1)                                            # the autopilot falls silent
+        other = encoder(9, 1)
+        stranger.sendto(other.heartbeat_encode(11, 3, 0, 0, 0).pack(other), ("127.0.0.1", port))
+        time.sleep(0.05)
+        assert tr.recv() == [] and tr.peer == peer and tr.foreign == 1
+        restarted.sendto(frames(None)[0], ("127.0.0.1", port))      # ours, from a new port
+        time.sleep(0.05)
+        assert [m.get_type() for m in tr.recv()] == ["HEARTBEAT"] and tr.peer == ("127.0.0.1", restarted.getsockname()[1])
+    finally:
+        for s in (ap, stranger, restarted):
+            s.close()
+        tr.close()
