@@ -97,7 +97,8 @@ def test_a_lossy_duplicating_reordering_delaying_link_still_brings_her_in_clear_
     try:
         assert rig.wait_daemon_said("mission complete", 90), rig.daemon.output()[-3000:]
         s = rig.finish()
-        assert s["arrived"] and not s["grounded"], s
+        # at the goal by the SITL's true track (its "mission complete" STATUSTEXT may be lost on this link)
+        assert s["distance_to_goal_m"] <= 25.0 and not s["grounded"], s
         assert s["min_separation_m"] >= s["safe_distance_m"], s["ships"]
         assert not rig.daemon_said("failsafe"), rig.daemon.output()[-3000:]
         assert rig.proxy.counts["dropped"] > 100 and rig.proxy.counts["reordered"] > 100
@@ -110,7 +111,7 @@ def test_a_lossy_duplicating_reordering_delaying_link_still_brings_her_in_clear_
 def test_frames_fuzzed_from_the_autopilots_own_address_reach_the_parser_and_she_keeps_steering(tmp_path):
     """The proxy's address is the one the daemon knows as its autopilot's: garbage, truncated
     and bit-flipped frames, and positions with random times and places, reach the parser."""
-    rig = Rig(tmp_path, ALONE)
+    rig = Rig(tmp_path, ALONE, speedup=20.0)
     rng = random.Random(99)
     try:
         assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
@@ -144,7 +145,7 @@ def test_an_autopilot_restart_mid_mission_is_followed_and_she_goes_on(tmp_path):
     saying "guided: no setpoint for 3 s: stopping" and "setpoints back" every 5 s for about
     100 s. Now the daemon follows the reboot, engages again (it was started with --arm) and
     sails on to the goal."""
-    rig = Rig(tmp_path, ALONE)
+    rig = Rig(tmp_path, ALONE, speedup=20.0)
     try:
         assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
         rig.sitl.stop()
@@ -200,7 +201,8 @@ def test_with_signing_spoofed_positions_unsigned_or_signed_with_a_wrong_key_neve
 
     key_file = tmp_path / "boat.key"
     key_file.write_text("harbour launch 2026\n")
-    rig = Rig(tmp_path, ALONE, daemon_args=("--signing-key", str(key_file)), sitl_args=("--signing-key", str(key_file)))
+    rig = Rig(tmp_path, ALONE, speedup=20.0, daemon_args=("--signing-key", str(key_file)),
+              sitl_args=("--signing-key", str(key_file)))
     unsigned, forged = encoder(1, 1), encoder(1, 1)
     signing.enable(forged, b"\x07" * 32, sign_outgoing=True)
     rng = random.Random(5)
