@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections import Counter
+from collections import Counter, deque
 from dataclasses import dataclass
 
 from usv_guidance.daemon import inbound, outbound
@@ -133,7 +133,7 @@ class GuidanceDaemon:
         self._stopped_since_ap: float | None = None   # the planner has asked for zero speed since (no hold)
         self._stopped_warned = False
         self.setpoints_sent = 0
-        self.statustexts: list[str] = []
+        self.statustexts: deque[str] = deque(maxlen=1000)   # what it said, the last 1000
         self._outbox: list[tuple[int | None, object]] = []
         self._last_control_ap = -math.inf
         self._last_heartbeat_wall = -math.inf

@@ -7,6 +7,7 @@ import logging
 import select
 import threading
 import time
+from collections import deque
 
 from usv_guidance.daemon.core import GuidanceDaemon
 from usv_guidance.link.endpoints import Endpoint
@@ -15,6 +16,8 @@ from usv_guidance.link.tlog import TlogWriter
 from usv_guidance.link.transport import open_transport
 
 log = logging.getLogger("usv_guidance.daemon")
+
+LATENCY_KEPT = 10_000   # position-to-setpoint latencies kept for the report at stop
 
 
 def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Event | None = None,
@@ -25,7 +28,10 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     log.info("listening on %s", ", ".join(str(ep) for ep in endpoints))
     stop = stop or threading.Event()
     t0 = time.monotonic()
-    latencies_ms: list[float] = []  # a position received -> its setpoint sent, inside this process
+    # a position received -> its setpoint sent, inside this process: the last LATENCY_KEPT of
+    # them (a list of every one grew the daemon by 0.7 MB per hour at 5 Hz: tools/soak.py)
+    latencies_ms: deque[float] = deque(maxlen=LATENCY_KEPT)
+    measured = 0
     frozen = False
     try:
         while not stop.is_set():
@@ -70,6 +76,7 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                     tlog.write(data)
                 if got_position is not None and msg.get_type() == "SET_POSITION_TARGET_GLOBAL_INT":
                     latencies_ms.append((time.monotonic() - got_position) * 1000.0)
+                    measured += 1
                     got_position = None
             fds = [x.fileno() for x in (*transports, *ais_sources) if x.fileno() >= 0]
             if fds:
@@ -93,6 +100,6 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
             log.info("ignored or counted: %s", dict(daemon.counters))
         if latencies_ms:
             a = sorted(latencies_ms)
-            log.info("position-to-setpoint inside the daemon: p50 %.2f ms, p99 %.2f ms, max %.2f ms over %d",
-                     a[len(a) // 2], a[min(len(a) - 1, int(0.99 * len(a)))], a[-1], len(a))
+            log.info("position-to-setpoint inside the daemon: p50 %.2f ms, p99 %.2f ms, max %.2f ms over the last %d "
+                     "of %d", a[len(a) // 2], a[min(len(a) - 1, int(0.99 * len(a)))], a[-1], len(a), measured)
     return 0
