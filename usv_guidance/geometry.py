@@ -50,6 +50,14 @@ def velocity_en(heading_deg: float, speed_mps: float) -> tuple[float, float]:
     return speed_mps * math.sin(rad), speed_mps * math.cos(rad)
 
 
+def segment_distance(p, a, b) -> float:
+    """Distance from point ``p`` to the segment ``a``-``b`` (2-D, any unit)."""
+    ab = (b[0] - a[0], b[1] - a[1])
+    L2 = ab[0] ** 2 + ab[1] ** 2
+    u = 0.0 if L2 == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / L2))
+    return math.hypot(p[0] - a[0] - u * ab[0], p[1] - a[1] - u * ab[1])
+
+
 def slew(current: float, commanded: float, max_step: float) -> float:
     """Move ``current`` toward ``commanded`` by at most ``max_step`` (scalars)."""
     delta = commanded - current

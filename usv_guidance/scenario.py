@@ -144,7 +144,9 @@ class _Reader:
             if default is None:
                 raise self.fail(fld, "is required")
             return float(default)
-        value = table[key]
+        return self.check_number(table[key], fld, positive=positive, minimum=minimum, maximum=maximum)
+
+    def check_number(self, value, fld: str, *, positive=False, minimum=None, maximum=None) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(fld, f"must be a number, not {value!r}")
         value = float(value)
@@ -295,7 +297,7 @@ def _parse_grid(r: _Reader, t: dict) -> GridSpec:
         if not isinstance(c, list) or len(c) != 3 or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in c):
             raise r.fail(fld, f"must be [east_m, north_m, radius_m], not {c!r}")
         east, north = r.pair(c[:2], f"{fld} centre")
-        radius = r.number({"radius_m": c[2]}, "radius_m", f"{fld} radius_m", positive=True, maximum=MAX_DISTANCE_M)
+        radius = r.check_number(c[2], f"{fld} radius_m", positive=True, maximum=MAX_DISTANCE_M)
         circles.append((east, north, radius))
     polygons = []
     raw = t.get("obstacle_polygons", [])

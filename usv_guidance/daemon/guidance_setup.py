@@ -14,6 +14,7 @@ from usv_guidance.daemon.mission_client import MissionSpec
 from usv_guidance.encounters import EncounterParams
 from usv_guidance.fields import FieldParams
 from usv_guidance.geo import LocalFrame
+from usv_guidance.geometry import segment_distance
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.guidance import Guidance
 from usv_guidance.kinematics import VesselLimits
@@ -42,14 +43,8 @@ def resume_index(waypoints_m, own_m: tuple[float, float], seqs=None, current_seq
         for k, seq in enumerate(seqs):
             if seq is not None and seq >= current_seq:
                 return k, f"the autopilot's current item {current_seq}"
-    p = np.asarray(own_m, dtype=float)
-    ends = [np.asarray(start_m, dtype=float)] + [np.asarray(w, dtype=float) for w in waypoints_m]
-    dist = []
-    for k in range(n):
-        a, b = ends[k], ends[k + 1]
-        ab = b - a
-        t = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
-        dist.append(float(np.hypot(*(a + t * ab - p))))
+    ends = [tuple(start_m)] + [tuple(w) for w in waypoints_m]
+    dist = [segment_distance(own_m, ends[k], ends[k + 1]) for k in range(n)]
     if not dist:
         return 0, "the nearest leg"
     best = int(np.argmin(dist))

@@ -33,6 +33,7 @@ import math
 import numpy as np
 
 from usv_guidance.eval.scales import NM_M, SCALES, Scale
+from usv_guidance.geometry import segment_distance
 
 TYPES = ("head-on", "crossing-starboard", "crossing-port", "overtaking", "overtaken")
 _COURSE = {"head-on": (170, 190), "crossing-starboard": (200, 340), "crossing-port": (20, 160),
@@ -41,13 +42,6 @@ _SPEED = {"head-on": (0.6, 1.2), "crossing-starboard": (0.6, 1.2), "crossing-por
           "overtaking": (0.3, 0.6), "overtaken": (1.4, 1.8)}
 COOPERATING_FRACTION = 0.25
 _COOPERATIVE_TYPES = ("head-on", "crossing-starboard", "crossing-port", "overtaking")
-
-
-def _segment_distance(p, a, b) -> float:
-    ab = (b[0] - a[0], b[1] - a[1])
-    L2 = ab[0] ** 2 + ab[1] ** 2
-    u = 0.0 if L2 == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / L2))
-    return math.hypot(p[0] - a[0] - u * ab[0], p[1] - a[1] - u * ab[1])
 
 
 def random_scenarios(count: int, seed: int = 1, kind: str = "mixed", obstacles: bool = False,
@@ -122,7 +116,7 @@ def random_scenarios(count: int, seed: int = 1, kind: str = "mixed", obstacles: 
                 for _try in range(20):  # never on a vessel's track
                     side = 1.0 if rng.random() < 0.5 else -1.0
                     c = (side * float(rng.uniform(r + 600.0 * nm / NM_M, 3000.0 * nm / NM_M)), float(rng.uniform(-R, R)))
-                    if all(_segment_distance(c, a, b) > r + 2.0 * safe for a, b in tracks):
+                    if all(segment_distance(c, a, b) > r + 2.0 * safe for a, b in tracks):
                         circles.append([c[0], c[1], r])
                         break
         out.append({"name": f"random-{seed}-{i:04d}", "description": "types: " + ", ".join(types),
