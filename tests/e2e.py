@@ -45,8 +45,10 @@ class Proc:
         return self.p.poll() is None
 
     def stop(self) -> int:
+        """SIGTERM, as systemd stops a service (a SIGINT would be ignored by a process the
+        test runner's shell started in the background); killed if not gone in 10 s."""
         if self.p.poll() is None:
-            self.p.send_signal(signal.SIGINT)
+            self.p.send_signal(signal.SIGTERM)
             try:
                 self.p.wait(timeout=10)
             except subprocess.TimeoutExpired:

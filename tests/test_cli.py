@@ -86,3 +86,42 @@ def test_free_udp_ports_handed_out_are_never_the_same_twice():
 
     ports = [free_udp_port() for _ in range(500)]
     assert len(set(ports)) == len(ports)
+
+
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGINT"])
+def test_the_daemon_stops_on_a_signal_between_two_steps_and_writes_its_report(tmp_path, sig):
+    """SIGTERM (systemd's stop) and Ctrl-C's SIGINT end the loop between two steps and the report
+    at stop is written; SIGTERM also when the shell started the daemon in the background with
+    SIGINT ignored. Before, Python's default SIGTERM killed it with no report, and a SIGINT
+    inherited as ignored left it running until killed."""
+    import signal
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    background = sig == "SIGTERM"           # SIGINT ignored, as for `usv-guidance run ... &`
+    log = tmp_path / "daemon.log"
+    with open(log, "w") as out:
+        p = subprocess.Popen([sys.executable, "-m", "usv_guidance.cli", "run", "--connect", f"udpin:127.0.0.1:{port}"],
+                             stdout=out, stderr=subprocess.STDOUT,
+                             preexec_fn=(lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if background else None)
+        try:
+            deadline = time.monotonic() + 30
+            while "listening on" not in log.read_text() and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert "listening on" in log.read_text(), log.read_text()
+            t0 = time.monotonic()
+            p.send_signal(getattr(signal, sig))
+            rc = p.wait(timeout=5)
+            took = time.monotonic() - t0
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    text = log.read_text()
+    assert rc == 0 and took < 2.0, (rc, took, text)
+    assert "stopped after" in text and "Traceback" not in text, text

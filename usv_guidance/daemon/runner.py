@@ -5,6 +5,7 @@ from __future__ import annotations
 import gc
 import logging
 import select
+import signal
 import threading
 import time
 from collections import deque
@@ -22,11 +23,18 @@ LATENCY_KEPT = 10_000   # position-to-setpoint latencies kept for the report at 
 
 def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Event | None = None,
         max_wall_s: float | None = None, ais_sources=(), tlog: TlogWriter | None = None) -> int:
-    """Until ``stop`` (or ``max_wall_s``); ``tlog`` records every frame received and sent."""
+    """Until ``stop`` (or ``max_wall_s``); ``tlog`` records every frame received and sent.
+
+    SIGTERM (systemd's stop) and SIGINT (Ctrl-C) set ``stop`` (in the main thread): the loop
+    ends between two steps and the report at stop is written. Python's default SIGTERM kills
+    at once, with no report. A SIGINT that was ignored when the process started (a job put
+    in the background by a shell) stays ignored, as Unix has it.
+    """
     transports = [open_transport(ep, daemon.signing_key) for ep in endpoints]
     sequencer = LinkSequencer(len(transports))
     log.info("listening on %s", ", ".join(str(ep) for ep in endpoints))
     stop = stop or threading.Event()
+    previous = _stop_on_signals(stop)
     t0 = time.monotonic()
     # a position received -> its setpoint sent, inside this process: the last LATENCY_KEPT of
     # them (a list of every one grew the daemon by 0.7 MB per hour at 5 Hz: tools/soak.py)
@@ -86,6 +94,8 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     except KeyboardInterrupt:
         pass
     finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         for tr in (*transports, *ais_sources):
             tr.close()
         if tlog is not None:
@@ -98,8 +108,21 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
             log.info("AIS NMEA dropped: %s", dict(daemon.ais.dropped))
         if daemon.counters:
             log.info("ignored or counted: %s", dict(daemon.counters))
+        log.info("stopped after %.0f s", time.monotonic() - t0)
         if latencies_ms:
             a = sorted(latencies_ms)
             log.info("position-to-setpoint inside the daemon: p50 %.2f ms, p99 %.2f ms, max %.2f ms over the last %d "
                      "of %d", a[len(a) // 2], a[min(len(a) - 1, int(0.99 * len(a)))], a[-1], len(a), measured)
     return 0
+
+
+def _stop_on_signals(stop: threading.Event) -> dict:
+    """SIGINT and SIGTERM, unless ignored, set ``stop``; the handlers they replace, to put back
+    (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    previous = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(sig) is not signal.SIG_IGN:
+            previous[sig] = signal.signal(sig, lambda _signum, _frame: stop.set())
+    return previous
