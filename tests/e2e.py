@@ -177,10 +177,12 @@ class MavProxy:
             time.sleep(0.05)
 
     def stop(self) -> None:
+        """``exit`` as an operator types it; MAVProxy's threads often keep it up for seconds
+        more (5 s a test, measured), so after 1 s it is killed: nothing is checked after this."""
         if self.p.poll() is None:
             try:
                 self.cmd("exit")
-                self.p.wait(timeout=5)
+                self.p.wait(timeout=1)
             except (OSError, subprocess.TimeoutExpired):
                 self.p.kill()
                 self.p.wait()
