@@ -25,7 +25,7 @@ import numpy as np
 
 from usv_guidance.link.endpoints import FORMS, LinkError, parse_endpoint
 from usv_guidance.link import signing
-from usv_guidance.link.mav import LinkSequencer, encoder, mavlink
+from usv_guidance.link.mav import MODE_GUIDED, LinkSequencer, encoder, mavlink
 from usv_guidance.link.transport import UdpTransport
 from usv_guidance.errors import ScenarioError, UsvGuidanceError
 from usv_guidance.geo import LocalFrame
@@ -76,6 +76,10 @@ class Sitl:
         self.nmea_lines: list[str] = []
         self.boat_track: list = []
         self.grounded = False
+        # --lockstep: the traffic waits (at its start, sending no AIS) until a companion steers,
+        # so its meeting with the boat does not hang on how fast the companion engaged
+        self.traffic_waits = False
+        self.traffic_t_s = 0.0
 
     def boat_target(self) -> Target:
         s = self.autopilot.state
@@ -84,7 +88,14 @@ class Sitl:
     def advance(self) -> list:
         """One physics step of ``PHYSICS_DT_S``; returns what the autopilot sends."""
         out = self.autopilot.step(self.t_s, PHYSICS_DT_S)
-        self.traffic.step(self.t_s, PHYSICS_DT_S, self.boat_target())
+        ap = self.autopilot
+        if self.traffic_waits and ap.mode == MODE_GUIDED and ap.armed and ap.setpoints > 0:
+            self.traffic_waits = False
+            log.info("lockstep: a companion steers at %.1f s: the traffic starts", self.t_s)
+        traffic_moves = not self.traffic_waits
+        if traffic_moves:
+            self.traffic.step(self.traffic_t_s, PHYSICS_DT_S, self.boat_target())
+            self.traffic_t_s += PHYSICS_DT_S
         self.t_s += PHYSICS_DT_S
         s = self.autopilot.state
         if not self.grounded and bool(self.grid.is_occupied(s.east_m, s.north_m)):
@@ -95,7 +106,7 @@ class Sitl:
                                     round(s.heading_deg, 2), round(s.speed_mps, 3)])
             self.traffic.record(self.t_s)
         out.extend(self.autopilot.telemetry(self.t_s))
-        for ship, lat, lon in self.traffic.due(self.t_s):
+        for ship, lat, lon in (self.traffic.due(self.traffic_t_s) if traffic_moves else ()):
             if self.send_ais_vessel:
                 out.append((None, self.traffic.ais_vessel(ship, self.mav, lat, lon)))
             if self.nmea_out:
@@ -141,6 +152,13 @@ def create_parser() -> argparse.ArgumentParser:
     p.add_argument("--signing-key", type=Path, metavar="FILE",
                    help="MAVLink 2 signing, as ArduPilot with a key set: sign every frame and accept only frames "
                         "signed with this key (64 hex digits, or a passphrase as MAVProxy's 'signing setup')")
+    p.add_argument("--lockstep", action="store_true",
+                   help="reproducible runs (the tests): the traffic waits at its start until a companion "
+                        "steers in GUIDED, and from then on simulated time waits after each GLOBAL_POSITION_INT "
+                        "for the companion's next setpoint, so a busy machine delays the run instead of changing it")
+    p.add_argument("--lockstep-timeout-s", type=float, default=2.0, metavar="S",
+                   help="--lockstep: wall seconds to wait for a setpoint before time goes on (default 2: a "
+                        "companion that stopped still trips the guided timeout)")
     p.add_argument("-v", "--verbose", action="count", default=0)
     return p
 
@@ -162,6 +180,7 @@ def main(argv: list[str] | None = None) -> int:
             nmea_targets.append((ep.host, ep.port))
         sitl.nmea_out = bool(nmea_targets)
         sitl.send_ais_vessel = not args.no_ais_vessel
+        sitl.traffic_waits = args.lockstep
         key = signing.load_key(args.signing_key) if args.signing_key is not None else None
         if key is not None:
             signing.enable(sitl.mav, key, sign_outgoing=True)
@@ -215,6 +234,24 @@ def main(argv: list[str] | None = None) -> int:
                     else:
                         send([(link, m)])
 
+    def lockstep_due(sent) -> bool:
+        """A position went out while a companion steers: its answer is awaited."""
+        ap = sitl.autopilot
+        return (ap.mode == MODE_GUIDED and ap.armed and ap.setpoints > 0
+                and any(m.get_type() == "GLOBAL_POSITION_INT" for _, m in sent))
+
+    def wait_for_setpoint(timeout_s: float) -> float:
+        """Read the links until the next guided setpoint (or ``timeout_s``); the wall time waited."""
+        t0 = time.monotonic()
+        n0 = sitl.autopilot.setpoints
+        while sitl.autopilot.setpoints == n0 and not stop["now"]:
+            left = timeout_s - (time.monotonic() - t0)
+            if left <= 0:
+                break
+            select.select([tr.fileno() for tr in links], [], [], min(left, 0.01))
+            receive()
+        return time.monotonic() - t0
+
     try:
         while not stop["now"]:
             if args.max_time_s is not None and sitl.t_s >= args.max_time_s:
@@ -227,9 +264,14 @@ def main(argv: list[str] | None = None) -> int:
                 receive()
                 if not (sitl.t_s + PHYSICS_DT_S <= target_t and steps < 200):
                     break
-                send(sitl.advance())
+                sent = sitl.advance()
+                send(sent)
                 send_nmea()
                 steps += 1
+                if args.lockstep and lockstep_due(sent):
+                    waited = wait_for_setpoint(args.lockstep_timeout_s)
+                    wall0 += waited          # the wait is not simulated time: no catching up after it
+                    target_t = (time.monotonic() - wall0) * args.speedup
             wait = max(0.0, (sitl.t_s + PHYSICS_DT_S - target_t) / args.speedup)
             select.select([tr.fileno() for tr in links], [], [], min(wait, 0.01))
     finally:

@@ -39,6 +39,19 @@ def test_arm_asks_once_at_start_retries_a_lost_command_and_then_gives_up():
     assert a.observe(True, True, "GUIDED", 200.0).state is State.ACTIVE   # the operator did it
 
 
+def test_on_a_slow_link_the_engage_timeout_grows_by_two_round_trips():
+    """Issue 12: with 2 s each way, asks and answers are 4 s late; the daemon once gave up
+    engaging ("could not arm in 10 s") before the autopilot's armed heartbeat came."""
+    a = Authority(arm=True)
+    a.observe(False, False, "HOLD", 0.0, link_rtt_s=4.0)
+    assert a.observe(False, False, "HOLD", ENGAGE_TIMEOUT_S + 7.9, link_rtt_s=4.0).state is State.ENGAGING
+    assert a.observe(True, True, "GUIDED", ENGAGE_TIMEOUT_S + 7.95, link_rtt_s=4.0).state is State.ACTIVE
+    late = Authority(arm=True)
+    late.observe(False, False, "HOLD", 0.0, link_rtt_s=4.0)
+    step = late.observe(False, False, "HOLD", ENGAGE_TIMEOUT_S + 8.0, link_rtt_s=4.0)
+    assert step.state is State.WAITING and f"in {ENGAGE_TIMEOUT_S + 8.0:.0f} s" in step.say
+
+
 def test_engaging_an_autopilot_that_arms_first_and_changes_mode_later():
     a = Authority(arm=True)
     a.observe(False, False, "HOLD", 0.0)

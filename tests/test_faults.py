@@ -167,17 +167,15 @@ def test_an_autopilot_restart_mid_mission_is_followed_and_she_goes_on(tmp_path):
     assert "Traceback" not in rig.daemon.output()
 
 
-# 2 s each way is not here: it stalls about one run in two (the boat stops 4 m outside a
-# rock's margin after the head-on turn, "local minimum with no free candidate": every
-# descending candidate's stopping path, 4.5 s of latency at 3 m/s, crosses the margin, and the
-# planner has no slower candidate). Open in issue 12.
-@pytest.mark.parametrize("one_way_s", [1.0])
+@pytest.mark.parametrize("one_way_s", [1.0, 2.0])
 def test_a_link_delay_of_seconds_each_way_in_the_harbour_no_grounding_and_clear_of_the_ships(tmp_path, one_way_s):
     """Issue 12: with a one-way delay of 1 s (the paper's satellite link) the boat ran aground in
     the demo harbour at 186 s. The delay is measured (TIMESYNC), the own ship and the traffic
     are predicted to when the setpoint acts, and the rocks' margin grows by the distance
-    sailed meanwhile. The demo harbour (rocks, a ferry, a cargo ship) at x20; the delay is
-    in simulated seconds."""
+    sailed meanwhile. At 2 s each way a late stop still carried her a few metres into the
+    margin about one run in two, where the planner stopped her for good; now she backs out
+    (``LsdaApf._back_out``) and says so. The demo harbour (rocks, a ferry, a cargo ship) at
+    x20; the delay is in simulated seconds."""
     scenario = demo_scenario_path()
     scn = load_scenario(scenario)
     speedup = 20.0
@@ -192,7 +190,9 @@ def test_a_link_delay_of_seconds_each_way_in_the_harbour_no_grounding_and_clear_
         assert rig.daemon.alive()
     finally:
         rig.close()
-    assert "Traceback" not in rig.daemon.output()
+    out = rig.daemon.output()
+    assert "Traceback" not in out and "could not" not in out
+    assert out.count("inside the rocks' margin") == out.count("out of the rocks' margin"), out[-3000:]
 
 
 def test_with_signing_spoofed_positions_unsigned_or_signed_with_a_wrong_key_never_reach_the_daemon(tmp_path):

@@ -158,3 +158,46 @@ def test_a_goal_inside_the_turning_circle_is_reached_not_orbited(bearing_deg):
                                       "heading_deg": 0.0, "max_turn_rate_deg_s": 15.0, "max_accel_mps2": 0.5}]})
     usv = simulate(scn).vessel("USV")
     assert usv.arrived and usv.time_s < 40.0, (usv.time_s, usv.track[-1])
+
+
+@pytest.mark.parametrize("scale", [0.2, 1.0, 10.0])
+def test_a_boat_carried_into_the_rocks_margin_backs_out_the_shortest_way_and_sails_on(scale):
+    """Issue 12, 2 s of link delay: a late command carried the boat 2 m into the occupied cells
+    round a rock (its margin, not the rock), and the planner, every candidate segment starting
+    in an occupied cell, stopped her there for good ("local minimum with no free candidate").
+    Now she turns on the spot away from the rock, backs out to the nearest free cell and sails
+    on to her goal round the rock, at every scale."""
+    from usv_guidance.kinematics import VesselLimits
+    from usv_guidance.planners.base import PlannerConfig
+
+    cell = 10.0 * scale
+    grid = OccupancyGrid(200, 200, cell, (-1000.0 * scale, -1000.0 * scale))
+    centre, band_m = (150.0 * scale, -450.0 * scale), 85.0 * scale      # a 60 m rock and its 25 m margin
+    grid.mark_circle(centre, band_m)
+    planner = make_planner("lsda-apf", grid, PlannerConfig(limits=VesselLimits(20.0, 0.5)))
+    east, north, heading, speed = 125.5 * scale, -529.3 * scale, 14.0, 0.0   # as the SITL's record had her
+    assert grid.is_occupied(east, north)
+    goal = (0.0, -300.0 * scale)
+    depth0 = math.hypot(east - centre[0], north - centre[1])
+    first = None
+    out_at = None
+    for k in range(2000):
+        move = planner.plan(OwnShip(east, north, heading, speed), goal, 3.0)
+        first = first or move
+        assert move.mode not in ("stuck", "blocked"), (k, move)
+        if move.mode == "arrived":
+            break
+        east, north, heading, speed = move.target_east_m, move.target_north_m, move.heading_deg, move.speed_mps
+        inside = grid.is_occupied(east, north)
+        if out_at is None:
+            assert math.hypot(east - centre[0], north - centre[1]) >= depth0 - 1e-9   # never deeper in
+            out_at = None if inside else k
+        else:
+            assert not inside, (k, move)       # once out, kept out as any other rock
+    else:
+        pytest.fail("never arrived")
+    assert "backing out" in first.reason and first.speed_mps == 0.0     # the open water lies astern: turn first
+    # out within a half-turn on the spot, the speed-up, and the way to the centre of a free
+    # cell past the band's edge at half speed
+    bound_s = 180.0 / 20.0 + 3.0 / 0.5 + (band_m - depth0 + 1.5 * cell) / 1.5
+    assert out_at is not None and out_at <= bound_s, (out_at, bound_s)

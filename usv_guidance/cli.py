@@ -143,6 +143,9 @@ def create_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("--out-dir", type=Path, default=Path("demo_out"), help="where to write (default ./demo_out)")
     demo.add_argument("--speedup", type=float, default=10.0, help="simulated seconds per wall second (default 10)")
+    demo.add_argument("--lockstep", action="store_true",
+                      help="the SITL's time waits for each of the daemon's setpoints: the same run on a busy "
+                           "machine as on an idle one (default: real time x speedup, as an autopilot runs)")
     demo.add_argument("--scenario", type=Path, help="another scenario with a guidance = \"mavlink\" vessel")
     demo.add_argument("--ais-nmea", action="store_true",
                       help="send the traffic as NMEA !AIVDM over UDP to the daemon's --ais, not as AIS_VESSEL")
@@ -391,7 +394,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     if not args.speedup > 0:
         raise UsvGuidanceError("--speedup must be positive")
-    s = run_demo(args.out_dir, speedup=args.speedup, scenario=args.scenario, ais_nmea=args.ais_nmea)
+    s = run_demo(args.out_dir, speedup=args.speedup, scenario=args.scenario, ais_nmea=args.ais_nmea,
+                 lockstep=args.lockstep)
     print(f"ended: {s['ended_because']} after {s['t_end_s']:.0f} s simulated; "
           f"{'ARRIVED' if s['arrived'] else 'NOT arrived'} ({s['distance_to_goal_m']:.0f} m from the last waypoint)"
           f"{'; GROUNDED' if s['grounded'] else ''}")

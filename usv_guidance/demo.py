@@ -110,9 +110,12 @@ def plot_record(record: dict, scenario_path: Path, summary: dict, out_png: Path)
 
 
 def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = None, scenario: Path | None = None,
-             plot: bool = True, echo=print, fence_margin_m: float = 20.0, ais_nmea: bool = False) -> dict:
+             plot: bool = True, echo=print, fence_margin_m: float = 20.0, ais_nmea: bool = False,
+             lockstep: bool = False) -> dict:
     """Run the demo; with ``ais_nmea`` the traffic goes only as NMEA over UDP (no AIS_VESSEL),
-    to the daemon's ``--ais udp://`` source, as from a receiver beside the autopilot."""
+    to the daemon's ``--ais udp://`` source, as from a receiver beside the autopilot. With
+    ``lockstep`` the SITL's time waits for each setpoint (``usv-sitl --lockstep``): the same
+    run on a busy machine as on an idle one."""
     from usv_guidance.link import tlog as tlog_file
     from usv_guidance.link.mav import StatusTextJoiner, mavutil
     from usv_guidance.daemon.mission_client import MissionDownload
@@ -133,6 +136,8 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     sitl_cmd = [sys.executable, "-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", str(speedup),
                 "--out", f"udpout:127.0.0.1:{p_daemon}", "--out", f"udpout:127.0.0.1:{p_gcs}",
                 "--record", str(record_path), "--max-time-s", str(scn.max_time_s), "-v"]
+    if lockstep:
+        sitl_cmd.append("--lockstep")
     plan = scenario.with_suffix(".plan")
     mission = plan if plan.exists() else scenario  # the operator's QGC plan, rocks as exclusion fences
     daemon_cmd = [sys.executable, "-m", "usv_guidance.cli", "run", "--connect", f"udpin:127.0.0.1:{p_daemon}",
@@ -148,7 +153,8 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
         daemon = subprocess.Popen(daemon_cmd, stdout=ld, stderr=subprocess.STDOUT, env=env)
         time.sleep(0.3)
         sitl = subprocess.Popen(sitl_cmd, stdout=ls, stderr=subprocess.STDOUT, env=env)
-        limit = timeout_s if timeout_s is not None else scn.max_time_s / speedup + 30.0
+        # lock-stepped, a busy machine slows the run down instead of changing it: more wall time
+        limit = timeout_s if timeout_s is not None else scn.max_time_s / speedup * (4.0 if lockstep else 1.0) + 30.0
         t0 = time.monotonic()
         done_reason = "timeout"
         joiner = StatusTextJoiner()

@@ -91,8 +91,10 @@ class Authority:
         self._engaged_once = False
         self._waiting_said = False
 
-    def observe(self, armed: bool, guided: bool, mode_name: str, now_s: float) -> Step:
-        """The autopilot's latest state (from its heartbeat) at ``now_s``."""
+    def observe(self, armed: bool, guided: bool, mode_name: str, now_s: float, link_rtt_s: float = 0.0) -> Step:
+        """The autopilot's latest state (from its heartbeat) at ``now_s``. ``link_rtt_s``, the
+        measured round trip, lengthens the engage timeout by two of it: on a slow link each
+        ask and its answer are that late (a 4 s round trip had it give up in 10 s)."""
         ready = armed and guided
         s = self.state
         if s is State.FINISHED:
@@ -123,10 +125,11 @@ class Authority:
             self._engage_t0 = now_s
             return self._ask(armed, now_s, "asking the autopilot to arm and select GUIDED")
         # ENGAGING
-        if now_s - self._engage_t0 >= self.engage_timeout_s:
+        allowed_s = self.engage_timeout_s + 2.0 * max(0.0, link_rtt_s)
+        if now_s - self._engage_t0 >= allowed_s:
             self.state = State.WAITING
             what = "select GUIDED" if armed else "arm"
-            return Step(self.state, f"could not {what} in {self.engage_timeout_s:.0f} s: waiting for the operator",
+            return Step(self.state, f"could not {what} in {allowed_s:.0f} s: waiting for the operator",
                         "warning")
         if now_s - self._last_ask >= self.retry_s:
             return self._ask(armed, now_s, None)

@@ -45,6 +45,7 @@ from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.link import signing
 from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
 from usv_guidance.messages import OwnShip
+from usv_guidance.planners.lsda_apf import BACKING_OUT
 
 log = logging.getLogger("usv_guidance.daemon")
 
@@ -126,6 +127,7 @@ class GuidanceDaemon:
         self.delay = LinkDelay()
         self._delay_state = "ok"                  # ok | slow | hold: what the link delay has made her do
         self._latency_told = -1.0                 # the command latency the planner was last given
+        self._in_margin = False                   # backing out of the rocks' margin (said once)
         self._ap_mission_seq: int | None = None   # the autopilot's MISSION_CURRENT, as last heard
         self._sailing_index = 0                   # the waypoint the guidance sails for, as last told
         self._heading_deg = 0.0
@@ -322,7 +324,8 @@ class GuidanceDaemon:
         ap = self.autopilot
         cfg = self.config
         guided = ap.custom_mode == MODE_GUIDED
-        step = self.authority.observe(ap.armed, guided, MODE_NAMES.get(ap.custom_mode, str(ap.custom_mode)), ap_now)
+        step = self.authority.observe(ap.armed, guided, MODE_NAMES.get(ap.custom_mode, str(ap.custom_mode)), ap_now,
+                                      self.delay.rtt_s(self.clock.rate))
         if step.say:
             self.say(step.say, step.severity)
         if step.ask_arm:
@@ -380,6 +383,7 @@ class GuidanceDaemon:
             self._send_setpoint(ap_now, self._heading_deg, 0.0)
             return
         self._watch_stopped(ap_now, sp)
+        self._watch_margin(sp)
         self._tell_progress()
         self._send_setpoint(ap_now, sp.heading_deg, sp.speed_mps * self._delay_factor(0.5 * rtt))
 
@@ -432,6 +436,17 @@ class GuidanceDaemon:
             self.counters["planner-stopped"] += 1
             self.say(f"planner: stopped for {ap_now - self._stopped_since_ap:.0f} s ({sp.mode}: {sp.reason})",
                      "warning")
+
+    def _watch_margin(self, sp) -> None:
+        """Found inside the rocks' margin (a late command, a current, a poor fix): the planner
+        backs her out; said when it begins and when she is out, and counted."""
+        inside = sp.reason.startswith(BACKING_OUT)
+        if inside and not self._in_margin:
+            self.counters["inside-margin"] += 1
+            self.say(f"{sp.reason}", "warning")
+        elif self._in_margin and not inside:
+            self.say("out of the rocks' margin: sailing on")
+        self._in_margin = inside
 
     def _send_setpoint(self, ap_now: float, heading_deg: float, speed_mps: float) -> None:
         ap = self.autopilot

@@ -56,13 +56,17 @@ from usv_guidance.behaviours.situation import Situation
 from usv_guidance.colregs import cpa_tcpa
 from usv_guidance.encounters import EncounterBook, trigger_range_m
 from usv_guidance.fields import attractive_potential, goal_weighted_repulsive_potential, lsda_total_potential, virtual_potential
-from usv_guidance.geometry import bearing_deg
+from usv_guidance.geometry import bearing_deg, wrap_deg_180, wrap_deg_360
 from usv_guidance.grid import OccupancyGrid
+from usv_guidance.kinematics import KinematicState, step
 from usv_guidance.messages import Move, OwnShip, Target
 from usv_guidance.planners import register
 from usv_guidance.planners.astar import distance_field_cells
 from usv_guidance.planners.base import Planner, PlannerConfig, Ring
 
+
+# the reason a back-out (``LsdaApf._back_out``) starts with: the daemon says it when it begins
+BACKING_OUT = "inside the rocks' margin: backing out"
 
 # course offsets (deg, + = starboard) from the course held when the oldest open encounter began
 CANDIDATE_OFFSETS_DEG = (-90, -75, -60, -45, -30, -15, 0, 15, 30, 45, 60, 75, 90, 120, 150, 180, -120, -150)
@@ -188,6 +192,8 @@ class LsdaApf(Planner):
         if done is not None:
             return replace(done, events=tuple(events))
         try:
+            if self.grid.is_occupied(own.east_m, own.north_m):
+                return self._back_out(own, goal_m, cruise_speed_mps, events)
             if active:
                 return self._local(own, goal_m, cruise_speed_mps, targets, active, events)
             self._decision = None
@@ -276,6 +282,44 @@ class LsdaApf(Planner):
                                 max_distance_m=max(d_cells * grid.cell_size_m, 1e-3))
         return self.command(own, float(ring.headings_deg[best]), cruise, goal_m, mode="global",
                             reason=reason, discrimination=True, potential=u_now, events=events)
+
+    def _back_out(self, own: OwnShip, goal_m, cruise: float, events) -> Move:
+        """Inside an occupied cell (the rocks' margin): head for the nearest free cell
+        from which the goal is reachable, the shortest way out; turn on the spot while it lies
+        more than 90 deg off the heading (a turning circle would sweep further in), then
+        sail at half speed. The straight line to it crosses only cells nearer than it, so
+        none outside the margin band she is in (the chart's margin is at least two cells)."""
+        grid = self.grid
+        field = self._distance_field(grid.world2cell(*goal_m))
+        px, py = grid.world2cellf(own.east_m, own.north_m)
+        ix, iy = math.floor(px), math.floor(py)
+        r = 2
+        while True:
+            x0, x1 = max(0, ix - r), min(grid.width, ix + r + 1)
+            y0, y1 = max(0, iy - r), min(grid.height, iy + r + 1)
+            cx = np.arange(x0, x1)[:, None] + 0.5
+            cy = np.arange(y0, y1)[None, :] + 0.5
+            d = np.where(np.isfinite(field[x0:x1, y0:y1]), np.hypot(cx - px, cy - py), np.inf)
+            k = np.unravel_index(int(np.argmin(d)), d.shape)
+            if d[k] <= r:        # every cell within r lies in the window: this is the nearest
+                break
+            if r > grid.width + grid.height:
+                return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "stuck",
+                            "inside the rocks' margin and no free cell reaches the goal", False, math.nan,
+                            tuple(events))
+            r *= 2
+        tx, ty = float(cx[k[0], 0]), float(cy[0, k[1]])
+        heading = float(bearing_deg(tx - px, ty - py))
+        distance_m = float(d[k]) * grid.cell_size_m
+        turn = abs(wrap_deg_180(heading - own.heading_deg))
+        speed = 0.0 if turn > 90.0 else min(0.5 * cruise, distance_m / self.config.dt_s)
+        lim = self.config.limits
+        nxt = step(KinematicState(own.east_m, own.north_m, own.heading_deg, own.speed_mps), heading, speed,
+                   self.config.dt_s, lim)
+        how = "turning to it" if speed == 0.0 else f"at {speed:.1f} m/s"
+        return Move(nxt.east_m, nxt.north_m, wrap_deg_360(heading), speed, "global",
+                    f"{BACKING_OUT} to open water {distance_m:.0f} m away on {heading:.0f} "
+                    f"deg, {how}", False, math.nan, tuple(events))
 
     def _neighbour_centres(self, px: float, py: float):
         """Centres (cells) of the 3 x 3 block around the own cell and whether each is reachable in a straight line."""
