@@ -591,6 +591,25 @@ def test_a_restarted_daemon_picks_the_mission_up_where_the_boat_is_and_reports_p
     assert [(m.seq, m.target_system, m.target_component) for m in told] == [(3, 1, 1)]
 
 
+def test_a_scenario_missions_first_leg_starts_at_the_boats_start_not_at_the_grid_origin(tmp_path):
+    """Found by the fault test of a daemon restart: a scenario mission's home was taken as the
+    grid's origin (0, 0). A boat at (0, -68) on the way from her start (0, -450) through
+    (0, -150) to (0, 150) then lay on the "first leg" (0, 0) -> (0, -150), and the restarted
+    daemon turned her back to the waypoint she had passed."""
+    from usv_guidance.daemon.config import mission_from_scenario
+    from usv_guidance.daemon.guidance_setup import build_guidance
+
+    path = tmp_path / "route.toml"
+    path.write_text('name = "route"\n[grid]\ncell_size_m = 10.0\nwidth = 120\nheight = 120\n'
+                    'origin_m = [-600.0, -600.0]\ngeo_origin = [59.9, 10.7]\n[[vessel]]\nname = "USV"\n'
+                    'start_m = [0.0, -450.0]\nwaypoints_m = [[0.0, -150.0], [0.0, 150.0]]\ngoal_m = [0.0, 450.0]\n'
+                    'speed_mps = 3.0\nguidance = "mavlink"\n')
+    spec = mission_from_scenario(path)
+    for (e, n), index in (((0.0, -440.0), 0), ((0.0, -68.0), 1), ((0.0, 300.0), 2)):
+        _, g = build_guidance(DaemonConfig(), spec, *FRAME.enu2geodetic(e, n))
+        assert g.index == index, (e, n, g.index)
+
+
 def test_the_link_delay_is_measured_with_timesync_and_slows_then_holds_the_boat():
     """Issue 12 (latency): the round trip of the daemon's TIMESYNC requests, answered here
     after ``delay`` seconds each way, is the link delay. Over ``max_link_delay_s`` one way

@@ -4,7 +4,9 @@ and cuts, and injects frames from the autopilot's own address. Each case gets th
 it deserves: arrived, no grounding, separation >= the safe distance, no traceback."""
 
 import json
+import math
 import random
+import threading
 import time
 from pathlib import Path
 
@@ -52,7 +54,7 @@ class Rig:
 
     def __init__(self, tmp_path, scenario_text: str | None = None, faults: Faults | None = None, seed: int = 1, *,
                  scenario: Path | None = None, mission: Path | None = None, speedup: float = 10.0,
-                 daemon_args: tuple[str, ...] = (), sitl_args: tuple[str, ...] = ()) -> None:
+                 daemon_args: tuple[str, ...] = (), sitl_args: tuple[str, ...] = (), before_sitl=None) -> None:
         self.tmp = tmp_path
         tmp_path.mkdir(parents=True, exist_ok=True)
         if scenario is None:
@@ -64,8 +66,15 @@ class Rig:
         self.proxy = FaultProxy(self.p_proxy, self.p_daemon, faults, seed)
         self.proxy.start()
         self.gcs = Gcs(self.p_gcs)
-        self.daemon = daemon(tmp_path, [self.p_daemon], mission or self.scenario, *daemon_args)
+        self.mission, self.daemon_args = mission or self.scenario, daemon_args
+        self.daemon = self.start_daemon()
+        if before_sitl is not None:    # e.g. a stranger heard before the autopilot
+            assert self.gcs.wait_for(lambda: "listening on" in self.daemon.output(), 30), self.daemon.output()
+            before_sitl(self)
         self.sitl = self.start_sitl()
+
+    def start_daemon(self):
+        return daemon(self.tmp, [self.p_daemon], self.mission, *self.daemon_args)
 
     def start_sitl(self):
         return sitl(self.tmp, self.scenario, [self.p_proxy, self.p_gcs], speedup=self.speedup, record=self.record,
@@ -229,3 +238,152 @@ def test_with_signing_spoofed_positions_unsigned_or_signed_with_a_wrong_key_neve
     counted = out[out.index("ignored or counted: "):].splitlines()[0]
     assert "'unsigned-or-bad-signature': 1200" in counted, counted
     assert "implausible-jump" not in counted and "operator" not in out, counted
+
+
+def _counted(out: str) -> dict:
+    """The daemon's report at stop: what it ignored or counted."""
+    import ast
+
+    return ast.literal_eval(out[out.index("ignored or counted: "):].splitlines()[0].split(": ", 1)[1])
+
+
+def test_an_ais_flood_on_the_link_leaves_the_ferry_tracked_and_avoided(tmp_path):
+    """Issue 12: 10,000 distinct MMSIs in a few seconds brought the boat within 0.12 m of the
+    head-on ferry. The same flood, as AIS_VESSEL from the autopilot's own address (2,000 a
+    second for 5 s, 5-40 km away, all bearings), while the ferry comes: she arrives clear."""
+    from usv_guidance.geo import LocalFrame
+    from usv_guidance.link.mav import encoder, mavlink
+
+    rig = Rig(tmp_path, SHORT_RUN, speedup=20.0)
+    mav, frame, rng = encoder(1, 1), LocalFrame(59.9, 10.7), random.Random(7)
+    try:
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
+        t0 = time.monotonic()
+        for k in range(10_000):
+            a, r = rng.uniform(0, 2 * math.pi), rng.uniform(5_000, 40_000)
+            lat, lon = frame.enu2geodetic(r * math.sin(a), r * math.cos(a))
+            rig.proxy.inject(mav.ais_vessel_encode(
+                300_000_000 + k, int(lat * 1e7), int(lon * 1e7), rng.randrange(36000), rng.randrange(36000), 500, 0,
+                mavlink.AIS_NAV_STATUS_UNDER_WAY, mavlink.AIS_TYPE_CARGO, 10, 10, 3, 3, b"", b"FLOOD", 0,
+                mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY).pack(mav))
+            if k % 200 == 199:          # 2,000 a second
+                rig.gcs.pump(max(0.0, t0 + (k + 1) / 2000.0 - time.monotonic()))
+        assert rig.wait_daemon_said("mission complete", 90), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+        assert s["min_separation_m"] >= s["safe_distance_m"], s["ships"]
+        assert not rig.daemon_said("failsafe")
+    finally:
+        rig.close()
+    out = rig.daemon.output()
+    assert "Traceback" not in out
+    counted = _counted(out)
+    # the flood reached the tracker, which kept at most 2,000 tracks, the farthest given up first
+    assert counted["AIS_VESSEL:created"] > 9000 and counted["tracks-evicted"] > 5000, counted
+
+
+def test_a_second_autopilot_heard_first_is_never_followed(tmp_path):
+    """Issue 12: a second autopilot with another system id, heard first, was followed and
+    the real boat got no setpoints. Another vehicle's HOLD heartbeats and positions, from the
+    autopilot's own address before and all through the run: the daemon serves system 1, says
+    so once, and she sails her mission."""
+    from usv_guidance.link.mav import encoder
+
+    rogue = encoder(2, 1)
+    stop = threading.Event()
+
+    def talk(rig):
+        while not stop.is_set():
+            rig.proxy.inject(rogue.heartbeat_encode(11, 3, 0, 4, 4).pack(rogue))        # a boat, HOLD, disarmed
+            rig.proxy.inject(rogue.global_position_int_encode(int(time.monotonic() * 1000) % 2**31, 599_100_000,
+                                                              107_100_000, 0, 0, 0, 0, 0, 0).pack(rogue))
+            time.sleep(0.05)
+
+    def first(rig):
+        threading.Thread(target=talk, args=(rig,), daemon=True).start()
+        assert rig.wait_daemon_said("second autopilot heard: system 2", 10), rig.daemon.output()
+
+    rig = Rig(tmp_path, ALONE, speedup=20.0, before_sitl=first)
+    try:
+        assert rig.wait_daemon_said("mission complete", 60), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+        assert s["guided_setpoints"] > 100
+    finally:
+        stop.set()
+        rig.close()
+    out = rig.daemon.output()
+    assert "Traceback" not in out and out.count("second autopilot heard") == 1, out[-3000:]
+    assert "autopilot found: system 1 component 1" in out
+
+
+def test_spoofed_positions_on_the_autopilots_address_are_refused_and_she_completes_the_mission(tmp_path):
+    """Issue 12: spoofed GLOBAL_POSITION_INT on the autopilot's own address (no signing) kept
+    the mission from ever completing. Between the real fixes, a spoofer's from 1-3 km away
+    and one frame with time_boot_ms 2^32-1 (which once froze the daemon's clock): each is
+    refused and counted, and she sails on to her goal with no failsafe stop."""
+    from usv_guidance.geo import LocalFrame
+    from usv_guidance.link.mav import encoder
+
+    rig = Rig(tmp_path, ALONE, speedup=20.0)
+    mav, frame, rng = encoder(1, 1), LocalFrame(59.9, 10.7), random.Random(3)
+    try:
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
+        rig.proxy.inject(mav.global_position_int_encode(2**32 - 1, 599_000_000, 107_000_000, 0, 0, 0, 300, 0,
+                                                        0).pack(mav))
+        sent = 0
+        while not rig.daemon_said("mission complete") and sent < 3000:
+            lat, lon = frame.enu2geodetic(rng.uniform(1000, 3000), rng.uniform(1000, 3000))
+            t_ms = int(rig.gcs.t_s * 1000) + rng.randrange(0, 200)       # plausible times, impossible places
+            rig.proxy.inject(mav.global_position_int_encode(t_ms, int(lat * 1e7), int(lon * 1e7), 0, 0, 300, 0, 0,
+                                                            9000).pack(mav))
+            sent += 1
+            rig.gcs.pump(0.02)
+        assert rig.wait_daemon_said("mission complete", 60), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+        assert sent > 300
+    finally:
+        rig.close()
+    out = rig.daemon.output()
+    assert "Traceback" not in out and "failsafe" not in out, out[-3000:]
+    counted = _counted(out)
+    assert counted["time_boot_ms:implausible-jump"] == 1, counted
+    # each spoofed fix refused: too far from the last, or not newer than it
+    refused = counted["GLOBAL_POSITION_INT:implausible-jump"] + counted.get("GLOBAL_POSITION_INT:duplicate", 0)
+    assert refused >= 0.95 * sent, (sent, counted)
+
+
+MISSION_RUN = ALONE.replace('goal_m = [0.0, 450.0]', 'waypoints_m = [[0.0, -150.0], [0.0, 150.0]]\ngoal_m = [0.0, 450.0]')
+
+
+def test_a_daemon_restarted_mid_mission_picks_it_up_ahead_and_never_turns_back(tmp_path):
+    """Issue 12: a daemon restarted mid-mission sailed it again from waypoint 1 and turned
+    back to a waypoint already passed. Killed (SIGKILL) on the second leg, 80 m past the first
+    waypoint, and started again: it picks the mission up at waypoint 2, and she never heads
+    south. (This test found that a scenario mission's first leg started at the grid's origin.)"""
+    assert MISSION_RUN != ALONE
+    rig = Rig(tmp_path, MISSION_RUN, speedup=20.0)
+    try:
+        assert rig.gcs.wait_for(lambda: rig.gcs.t_s > 20 and rig.gcs.speed_mps > 2.5, 60)
+        # past the first waypoint (-150 m, about 100 s in at 3 m/s): kill it and start another
+        assert rig.gcs.wait_for(lambda: rig.gcs.t_s > 140.0, 60)
+        rig.daemon.p.kill()
+        rig.daemon.p.wait()
+        first_log = rig.daemon.output()
+        rig.daemon.stop()
+        rig.daemon = rig.start_daemon()
+        assert rig.wait_daemon_said("picking the mission up at waypoint 2 of 3", 30), rig.daemon.output()
+        assert rig.wait_daemon_said("mission complete", 60), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+        track = json.loads(rig.record.read_text())["vessels"][0]["track"]
+    finally:
+        rig.close()
+    assert "waypoint 1 of 3 reached: on to waypoint 2" in first_log, first_log[-2000:]
+    out = rig.daemon.output()
+    assert "Traceback" not in out
+    # under way, she never sails south: no turn back to the waypoint she had passed
+    headings = [row[3] for row in track if row[0] > 20.0 and row[4] > 1.0]
+    assert headings and all(abs(((h + 180.0) % 360.0) - 180.0) < 90.0 for h in headings), \
+        sorted(headings, key=lambda h: -abs(((h + 180.0) % 360.0) - 180.0))[:5]

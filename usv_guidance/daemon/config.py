@@ -116,4 +116,6 @@ def mission_from_scenario(path: Path) -> MissionSpec:
                           field="goal_m")
     frame = LocalFrame(*scn.grid.geo_origin)
     wps = tuple(frame.enu2geodetic(e, n) for e, n in boats[0].route_m)
-    return MissionSpec(scn.grid.geo_origin, wps, boats[0].speed_mps, scn.grid.build(), str(path))
+    # the first leg starts where the boat does, not at the grid's geodetic origin
+    return MissionSpec(scn.grid.geo_origin, wps, boats[0].speed_mps, scn.grid.build(), str(path),
+                       home_deg=frame.enu2geodetic(*boats[0].start_m))

@@ -409,14 +409,19 @@ class GuidanceDaemon:
         return factor
 
     def _tell_progress(self) -> None:
-        """The waypoint sailed for, as the autopilot's current mission item (MISSION_SET_CURRENT)
+        """A waypoint reached is logged. The waypoint sailed for, as the autopilot's current mission item (MISSION_SET_CURRENT)
         for a mission downloaded from it: the ground station shows the progress, AUTO would go
         on from there, and a restarted daemon picks the mission up there (``resume_index``)."""
         k = self.guidance.index
-        seqs = self.mission.seqs
-        if k == self._sailing_index or seqs is None or k >= len(seqs) or seqs[k] is None:
+        if k == self._sailing_index:
             return
+        n = len(self.guidance.waypoints_m)
+        if k < n:
+            log.info("waypoint %d of %d reached: on to waypoint %d", k, n, k + 1)
         self._sailing_index = k
+        seqs = self.mission.seqs
+        if seqs is None or k >= len(seqs) or seqs[k] is None:
+            return
         ap = self.autopilot
         self._outbox.append((None, self.mav.mission_set_current_encode(ap.system, ap.component, seqs[k])))
 

@@ -33,7 +33,7 @@ def resume_index(waypoints_m, own_m: tuple[float, float], seqs=None, current_seq
       at or after that item. It survives a daemon restart and knows which lap of a loop.
     * Otherwise the nearest leg: the boat lies closest to the leg from waypoint k-1 to k,
       and sails on to waypoint k -- never back to a waypoint she has passed. The first leg
-      runs from ``start_m`` (the mission's home, the local origin) to waypoint 0, and wins
+      runs from ``start_m`` (the mission's home: the local origin, or a scenario's start) to waypoint 0, and wins
       unless another is nearer by more than ``margin_m`` (the safe distance): a boat at
       home starts the mission, even when its last leg also comes home. Of legs equally
       near, the first (a loop's first lap).
@@ -78,8 +78,9 @@ def build_guidance(cfg, m: MissionSpec, own_lat_deg: float, own_lon_deg: float,
     planner = make_planner(cfg.planner, grid, planner_cfg)
     planner.prepare(wps_m)
     guidance = Guidance(planner, wps_m, speed, m.speeds_mps, m.holds_s, m.acceptances_m)
+    home_m = frame.geodetic2enu(*m.home_deg) if m.home_deg is not None else (0.0, 0.0)
     guidance.index, why = resume_index(wps_m, frame.geodetic2enu(own_lat_deg, own_lon_deg), m.seqs, current_seq,
-                                       margin_m=cfg.safe_distance_m)
+                                       start_m=home_m, margin_m=cfg.safe_distance_m)
     if guidance.index > 0:
         log.info("picking the mission up at waypoint %d of %d (%s)", guidance.index + 1, len(wps_m), why)
     log.info("guidance ready: %d waypoints, %.1f m/s, grid %d x %d cells of %.1f m, origin %.6f, %.6f",

@@ -42,6 +42,7 @@ class MissionSpec:
     holds_s: tuple[float | None, ...] | None = None      # per waypoint, how long to hold there
     acceptances_m: tuple[float | None, ...] | None = None  # per waypoint, its own acceptance radius (param2)
     seqs: tuple[int, ...] | None = None   # per waypoint, its item number in the autopilot's mission (downloaded)
+    home_deg: tuple[float, float] | None = None   # where the first leg starts, if not at origin_deg (a scenario's start)
 
 
 @dataclass

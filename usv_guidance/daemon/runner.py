@@ -104,6 +104,9 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
             foreign = sum(getattr(x, "foreign", 0) for x in sources)
             if foreign:
                 daemon.counters[f"{what}:foreign-sender"] += foreign
+        evicted = daemon.traffic.tracker.stats.evicted
+        if evicted:      # made room for nearer vessels (TrackerParams.max_tracks)
+            daemon.counters["tracks-evicted"] += evicted
         if daemon.ais.dropped:
             log.info("AIS NMEA dropped: %s", dict(daemon.ais.dropped))
         if daemon.counters:
