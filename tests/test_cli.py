@@ -103,12 +103,14 @@ def test_the_daemon_stops_on_a_signal_between_two_steps_and_writes_its_report(tm
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    background = sig == "SIGTERM"           # SIGINT ignored, as for `usv-guidance run ... &`
+    # SIGTERM: with SIGINT ignored, as for `usv-guidance run ... &`; SIGINT: as Ctrl-C at a terminal
+    # (set to its default, whatever this test runner inherited)
+    inherited = signal.SIG_IGN if sig == "SIGTERM" else signal.SIG_DFL
     log = tmp_path / "daemon.log"
     with open(log, "w") as out:
         p = subprocess.Popen([sys.executable, "-m", "usv_guidance.cli", "run", "--connect", f"udpin:127.0.0.1:{port}"],
                              stdout=out, stderr=subprocess.STDOUT,
-                             preexec_fn=(lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if background else None)
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, inherited))
         try:
             deadline = time.monotonic() + 30
             while "listening on" not in log.read_text() and time.monotonic() < deadline:

@@ -243,6 +243,50 @@ def test_mission_downloaded_from_the_autopilot():
     assert (e, n) == pytest.approx((200.0, 400.0), abs=0.05)
 
 
+@pytest.mark.parametrize("changed", [False, True])
+def test_after_an_autopilot_restart_its_mission_is_downloaded_again_and_a_new_one_taken(changed):
+    """Issue 12: re-check the mission after an autopilot reboot. The daemon sails on with the
+    mission it has while it downloads the autopilot's again; a changed one is taken (from the
+    nearest leg), an unchanged one kept, and the autopilot is told the item sailed for."""
+    from sitl_bridge.autopilot import Autopilot
+    from usv_guidance.kinematics import VesselLimits
+
+    route = [(0, 200), (200, 200), (200, 400)]
+    d = GuidanceDaemon(DaemonConfig())
+    out = []
+
+    def sail(ap, t, seconds, boot):
+        for _ in range(int(round(seconds / 0.2))):
+            t += 0.2
+            d.on_message(heartbeat(), 0, t)
+            d.on_message(position(t - boot, 0, 50, 0, 2.0), 0, t)
+            for _, m in d.tick(t):
+                out.append((0, m))
+                if m.get_type().startswith("MISSION_"):
+                    for _, reply in ap.handle(wire(m, d.mav), 0, t - boot):
+                        d.on_message(wire(reply), 0, t)
+        return t
+
+    t = sail(Autopilot(FRAME, (0.0, 0.0), 0.0, 2.5, VesselLimits(), AP, route_m=route), 0.0, 10.0, 0.0)
+    assert d.guidance is not None and len(d.mission.waypoints_deg) == 3
+    before = d.guidance
+    new_route = [(0, 300), (-200, 300)] if changed else route
+    rebooted = Autopilot(FRAME, (0.0, 0.0), 0.0, 2.5, VesselLimits(), AP, route_m=new_route)
+    out.clear()
+    sail(rebooted, t, 10.0, t)                      # its clock starts again at 0
+    said = texts(out)
+    assert d.counters["autopilot-reboot"] == 1
+    if changed:
+        assert "the autopilot's mission changed across its restart: 2 waypoints, picked up at the nearest leg" in said
+        assert d.guidance is not before and len(d.guidance.waypoints_m) == 2
+        assert d.guidance.waypoints_m[-1] == pytest.approx((-200.0, 300.0), abs=0.1)
+    else:
+        assert "mission unchanged across the autopilot's restart" in said
+        assert d.guidance is before
+    told = [m for _, m in out if m.get_type() == "MISSION_SET_CURRENT"]
+    assert told and told[-1].seq == d.mission.seqs[d.guidance.index]
+
+
 def test_nmea_and_ais_vessel_reports_of_one_mmsi_make_one_track_sized_by_its_static_report():
     from pyais import encode_dict
 

@@ -26,7 +26,7 @@ def long_run(tmp_path):
 
 
 def test_demo_mission_with_a_crossing_and_a_head_on_ship(tmp_path):
-    s = run_demo(tmp_path / "demo", speedup=20.0, echo=lambda *_: None, lockstep=True)
+    s = run_demo(tmp_path / "demo", speedup=40.0, echo=lambda *_: None, lockstep=True)   # lock-stepped: x40 is safe
     assert s["ended_because"] == "mission complete", s
     assert s["arrived"] and not s["grounded"]
     assert {ship["name"] for ship in s["ships"]} == {"ferry", "cargo"}
@@ -197,7 +197,7 @@ def test_fuzzed_socket_keeps_steering(tmp_path, long_run):
 
 
 def test_traffic_only_as_nmea_over_udp_is_avoided_as_with_ais_vessel(tmp_path):
-    s = run_demo(tmp_path / "nmea", speedup=20.0, echo=lambda *_: None, ais_nmea=True, lockstep=True)
+    s = run_demo(tmp_path / "nmea", speedup=40.0, echo=lambda *_: None, ais_nmea=True, lockstep=True)
     assert s["ended_because"] == "mission complete" and s["arrived"]
     for ship in s["ships"]:
         assert ship["min_separation_m"] >= s["safe_distance_m"], ship

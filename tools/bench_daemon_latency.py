@@ -130,7 +130,7 @@ def main(argv=None) -> int:
     finally:
         listening.clear()
         receiver.join(1)
-        daemon.send_signal(2)  # SIGINT: the daemon logs its own view of the latency as it stops
+        daemon.send_signal(15)  # SIGTERM: the daemon logs its own view of the latency as it stops
         _, err = daemon.communicate(timeout=10)
         sock.close()
     for recv_wall, data in arrivals:

@@ -114,7 +114,7 @@ def main(argv=None) -> int:
     finally:
         for p in (sitl, daemon):
             if p.poll() is None:
-                p.send_signal(2)
+                p.send_signal(15)   # SIGTERM: both write their reports (a SIGINT may be ignored)
                 try:
                     p.wait(15)
                 except subprocess.TimeoutExpired:

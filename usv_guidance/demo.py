@@ -191,8 +191,8 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
                         break
         finally:
             for proc in (sitl, daemon):
-                if proc.poll() is None:
-                    proc.send_signal(signal.SIGINT)
+                if proc.poll() is None:   # SIGTERM: a SIGINT is ignored by a demo run from a background job
+                    proc.send_signal(signal.SIGTERM)
             for proc in (sitl, daemon):
                 try:
                     proc.wait(timeout=10)

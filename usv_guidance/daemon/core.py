@@ -128,6 +128,7 @@ class GuidanceDaemon:
         self._delay_state = "ok"                  # ok | slow | hold: what the link delay has made her do
         self._latency_told = -1.0                 # the command latency the planner was last given
         self._in_margin = False                   # backing out of the rocks' margin (said once)
+        self._retell_progress = False             # after an autopilot restart: MISSION_SET_CURRENT again
         self._ap_mission_seq: int | None = None   # the autopilot's MISSION_CURRENT, as last heard
         self._sailing_index = 0                   # the waypoint the guidance sails for, as last told
         self._heading_deg = 0.0
@@ -195,6 +196,8 @@ class GuidanceDaemon:
                         "across it; the last fix is dropped", msg.time_boot_ms / 1000.0)
             self.fix = None
             self.position_gate.reset()
+            self.missions.recheck()          # it may have come back with another mission
+            self._retell_progress = True     # and it forgot the item it was told we sail for
             # a restarted autopilot comes back disarmed: not an operator's takeover. With --arm
             # the daemon engages again, as at start; without, it waits for the operator
             self.authority = Authority(self.config.arm)
@@ -295,12 +298,16 @@ class GuidanceDaemon:
         ask = self.delay.request(self.mav, wall_s)
         if ask is not None:
             self._outbox.append((None, ask))
-        if not self.missions.ready:
+        if self.missions.downloading:
             msgs, text = self.missions.poll(self.mav, self.autopilot.system, self.autopilot.component, ap_now)
             self._outbox.extend((None, m) for m in msgs)
             if text:
                 self.say(text)
-            return
+            if self.missions.changed:   # rebuilt from the nearest leg: the old item numbers mean nothing now
+                self.missions.changed = False
+                self.guidance, self._ap_mission_seq = None, None
+            if not self.missions.ready:
+                return
         if self.guidance is None:
             if self.fix is None:
                 return
@@ -413,10 +420,11 @@ class GuidanceDaemon:
         for a mission downloaded from it: the ground station shows the progress, AUTO would go
         on from there, and a restarted daemon picks the mission up there (``resume_index``)."""
         k = self.guidance.index
-        if k == self._sailing_index:
+        if k == self._sailing_index and not self._retell_progress:
             return
+        self._retell_progress = False
         n = len(self.guidance.waypoints_m)
-        if k < n:
+        if k != self._sailing_index and k < n:
             log.info("waypoint %d of %d reached: on to waypoint %d", k, n, k + 1)
         self._sailing_index = k
         seqs = self.mission.seqs

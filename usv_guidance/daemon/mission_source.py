@@ -1,7 +1,9 @@
 """Where the daemon's mission comes from: a file given at start, or the autopilot's own,
 downloaded by the mission protocol (``mission_client``) and read by the one mission
 interpreter. A download that fails is begun again; a mission with no waypoint is asked
-for again later."""
+for again later. After an autopilot restart the autopilot's mission is downloaded again
+(``recheck``) while the boat sails on the one she has: it may have been changed or
+cleared while the autopilot was down."""
 
 from __future__ import annotations
 
@@ -17,10 +19,22 @@ class MissionSource:
         self.mission = mission
         self.download: MissionDownload | None = None
         self.cruise_speed_mps = cruise_speed_mps
+        self.rechecking = False     # downloading again after an autopilot restart
+        self.changed = False        # the recheck found another mission (the daemon takes it and clears this)
 
     @property
     def ready(self) -> bool:
         return self.mission is not None
+
+    @property
+    def downloading(self) -> bool:
+        return self.mission is None or self.rechecking
+
+    def recheck(self) -> None:
+        """The autopilot restarted: download its mission again, keeping this one meanwhile.
+        A mission from a file is the operator's: it stays."""
+        if self.mission is not None and self.mission.source == "autopilot":
+            self.rechecking, self.download = True, None
 
     def poll(self, mav, system: int, component: int, ap_now_s: float) -> tuple[list, str | None]:
         """(messages to send, a text for the operator or None): start, repeat or finish the download."""
@@ -35,6 +49,15 @@ class MissionSource:
         spec, warnings = mission_from_items(self.download.ordered(), self.cruise_speed_mps)
         for w in warnings:
             log.warning("autopilot's mission: %s", w)
+        if self.rechecking:
+            self.rechecking = False
+            if spec == self.mission:
+                return out, "mission unchanged across the autopilot's restart"
+            if spec is None:    # cleared while it was down: the boat goes on with what she has
+                return out, "the autopilot's mission is empty after its restart: sailing on with the one downloaded before"
+            self.mission, self.changed = spec, True
+            return out, (f"the autopilot's mission changed across its restart: {len(spec.waypoints_deg)} waypoints, "
+                         "picked up at the nearest leg")
         if spec is None:
             log.warning("the autopilot's mission has no waypoints; asking again in a while")
             self.download = None
@@ -44,6 +67,6 @@ class MissionSource:
 
     def on_message(self, mav, msg, ap_now_s: float) -> list:
         """MISSION_COUNT and MISSION_ITEM_INT during a download; the replies."""
-        if self.download is None or self.mission is not None:
+        if self.download is None or not self.downloading:
             return []
         return self.download.on_message(mav, msg, ap_now_s)
