@@ -127,3 +127,18 @@ def test_the_daemon_stops_on_a_signal_between_two_steps_and_writes_its_report(tm
     text = log.read_text()
     assert rc == 0 and took < 2.0, (rc, took, text)
     assert "stopped after" in text and "Traceback" not in text, text
+
+
+def test_simulate_writes_compact_json_unless_asked_to_indent(tmp_path, scenarios_dir, capsys):
+    """Issue 11: the result JSON is compact by default (the tracks make most of it);
+    ``--json-indent N`` indents it for people; the content is the same; a bad N is one line."""
+    compact, indented = tmp_path / "c.json", tmp_path / "i.json"
+    assert main(["simulate", str(scenarios_dir / "crossing.toml"), "--json", str(compact)]) == 0
+    assert main(["simulate", str(scenarios_dir / "crossing.toml"), "--json", str(indented), "--json-indent", "1"]) == 0
+    a, b = compact.read_text(), indented.read_text()
+    assert json.loads(a) == json.loads(b)
+    assert "\n" not in a and len(a) < 0.8 * len(b)
+    assert b.startswith('{\n "scenario"')
+    capsys.readouterr()
+    assert main(["simulate", str(scenarios_dir / "crossing.toml"), "--json-indent", "99"]) == 2
+    assert capsys.readouterr().err.strip().endswith("--json-indent must be 0 to 16, not 99")

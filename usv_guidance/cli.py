@@ -39,6 +39,8 @@ def create_parser() -> argparse.ArgumentParser:
     sim.add_argument("scenario", type=Path, help="scenario file (.toml), e.g. mission_files/scenarios/head_on.toml")
     sim.add_argument("--planner", choices=["lsda-apf", "apf"], help="replace the guidance of every non-straight vessel")
     sim.add_argument("--json", type=Path, metavar="OUT.json", help="write the full result (tracks included) as JSON")
+    sim.add_argument("--json-indent", type=int, default=None, metavar="N",
+                     help="indent the JSON by N spaces, for people (default: compact, a third the size)")
     sim.add_argument("--plot", type=Path, metavar="OUT.png", help="write a trajectory plot")
     sim.add_argument("--astar", action="store_true",
                      help="compare each guided vessel's track with the A* path on the same grid (Table 3)")
@@ -157,6 +159,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from usv_guidance.scenario import load_scenario
     from usv_guidance.sim.world import simulate
 
+    if args.json_indent is not None and not 0 <= args.json_indent <= 16:
+        raise UsvGuidanceError(f"--json-indent must be 0 to 16, not {args.json_indent}")
     scn = load_scenario(args.scenario)
     result = simulate(scn, planner=args.planner)
     data = result.to_json()
@@ -193,7 +197,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             print(f"      {reopened} encounter(s) re-opened (same meeting, class kept)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(data, indent=1, allow_nan=False))
+        separators = None if args.json_indent is not None else (",", ":")
+        args.json.write_text(json.dumps(data, indent=args.json_indent, separators=separators, allow_nan=False))
         print(f"wrote {args.json}")
     if args.plot:
         from usv_guidance.sim.plot import plot_result
