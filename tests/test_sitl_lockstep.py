@@ -86,8 +86,12 @@ def test_lockstep_time_waits_for_each_setpoint_and_goes_on_without_them_after_th
                                                                  0, 0, 0, 0, 0.0, 0.0)
 
     try:
+        deadline = time.monotonic() + 30.0               # the SITL up (its imports take a while)
+        while t_sim[0] == 0.0 and time.monotonic() < deadline:
+            pump(0.1, False)
+        t_up = t_sim[0]
         pump(1.0, False)
-        assert t_sim[0] > 10.0                           # nobody steers yet: time runs at x50
+        assert t_sim[0] - t_up > 10.0, (t_up, t_sim)     # nobody steers yet: time runs at x50
         conn.mav.command_long_send(1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
         conn.mav.set_mode_send(1, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_GUIDED)
         pump(2.0, True)                                  # a companion steering, answering every position
