@@ -86,7 +86,7 @@ def plot_tracks(grid, views: list[TrackView], closest, safe_distance_m: float, t
             ax.plot(ev["east_m"], ev["north_m"], "D", color=colour, mec="k", ms=7)
             ax.annotate(f"{ev['type']}\n{ev['action']}", (ev["east_m"], ev["north_m"]), textcoords="offset points",
                         xytext=(6, -14), fontsize=7, color="k",
-                        bbox=dict(boxstyle="round,pad=0.2", fc="white", ec=colour, alpha=0.85))
+                        bbox=dict(boxstyle="round,pad=0.2", fc="white", ec=colour, alpha=0.55))  # rocks show through
     for i, j, sep, t, pa, pb in closest:
         for p, k in ((pa, i), (pb, j)):
             ax.add_patch(Circle(p, m / 2, fill=False, ls="--", color=_COLOURS[k % len(_COLOURS)], lw=1))
