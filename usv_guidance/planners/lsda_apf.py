@@ -288,7 +288,8 @@ class LsdaApf(Planner):
         from which the goal is reachable, the shortest way out; turn on the spot while it lies
         more than 90 deg off the heading (a turning circle would sweep further in), then
         sail at half speed. The straight line to it crosses only cells nearer than it, so
-        none outside the margin band she is in (the chart's margin is at least two cells)."""
+        none outside the margin band she is in (the chart's margin is at least two cells).
+        Traffic is not looked at: the back-out lasts the few seconds to that cell."""
         grid = self.grid
         field = self._distance_field(grid.world2cell(*goal_m))
         px, py = grid.world2cellf(own.east_m, own.north_m)
