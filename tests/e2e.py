@@ -74,7 +74,7 @@ def sitl(tmp: Path, scenario: Path, outs: list[int], speedup: float = 10.0, reco
 
 
 def daemon(tmp: Path, ports: list[int], mission: Path | None = None, *extra: str) -> Proc:
-    args = ["-m", "usv_guidance.cli", "run", "--arm"]
+    args = ["-m", "usv_guidance.cli", *(["-vv"] if os.environ.get("E2E_DAEMON_DEBUG") else []), "run", "--arm"]
     for port in ports:
         args += ["--connect", f"udpin:127.0.0.1:{port}"]
     if mission:

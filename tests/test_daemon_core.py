@@ -367,6 +367,21 @@ def test_reads_wp_radius_from_the_autopilot_and_counts_waypoints_reached_within_
     assert not [m for _, m in new if m.get_type() == "PARAM_REQUEST_READ"]     # answered: not asked again
 
 
+def test_the_autopilot_clocks_rate_is_known_from_its_first_half_second():
+    """A SITL at x20: the clock used to start from a guess of x1 and halve its error every half
+    second, so a link cut in the first second lasted a minute of simulated time before the
+    failsafe's 3 s had passed (found by the cut-link fault test)."""
+    from usv_guidance.daemon.links import AutopilotClock
+
+    clock = AutopilotClock()
+    wall = 100.0
+    for k in range(40):                 # 0.6 s of wall time, 12 s of the autopilot's
+        clock.observe(int(k * 300), wall)
+        wall += 0.015
+    assert clock.rate == pytest.approx(20.0, rel=0.05)
+    assert clock.now_s(wall + 0.15) == pytest.approx(11.7 + 0.165 * 20.0, abs=0.5)   # 3 s of silence is 0.15 s
+
+
 def test_autopilot_clock_follows_a_reboot_without_a_step_and_refuses_a_wild_jump():
     from usv_guidance.daemon.links import AutopilotClock
 

@@ -387,3 +387,31 @@ def test_a_daemon_restarted_mid_mission_picks_it_up_ahead_and_never_turns_back(t
     headings = [row[3] for row in track if row[0] > 20.0 and row[4] > 1.0]
     assert headings and all(abs(((h + 180.0) % 360.0) - 180.0) < 90.0 for h in headings), \
         sorted(headings, key=lambda h: -abs(((h + 180.0) % 360.0) - 180.0))[:5]
+
+
+def test_a_cut_link_stops_the_boat_within_3_s_and_she_goes_on_when_it_is_back(tmp_path):
+    """The link cut both ways for 15 s (simulated) mid-passage: nothing from the daemon reaches
+    the boat, so the autopilot's guided timeout stops her within 3 s, and the daemon, hearing
+    nothing, goes into its failsafe; when the link is back she is steered on to her goal."""
+    rig = Rig(tmp_path, ALONE, speedup=20.0)
+    try:
+        # a minute in: the daemon has learnt how fast the SITL's clock runs (x20; an autopilot
+        # runs at x1), so its 3 s are simulated seconds
+        assert rig.gcs.wait_for(lambda: rig.gcs.t_s > 60.0 and rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
+        t_cut = rig.gcs.t_s
+        rig.proxy.faults.cut = True
+        assert rig.gcs.wait_for(lambda: rig.gcs.t_s > t_cut + 15.0, 10)
+        stopped = rig.gcs.said("guided: no setpoint", t_cut)
+        assert stopped is not None and stopped - t_cut <= 3.0 + 0.5, (t_cut, rig.gcs.texts[-5:])
+        assert rig.gcs.speed_mps < 0.1
+        assert rig.daemon_said("failsafe: no message from the autopilot for 3 s") or \
+            rig.daemon_said("failsafe: no position for 3 s"), rig.daemon.output()[-2000:]
+        rig.proxy.faults.cut = False
+        t_back = rig.gcs.t_s
+        assert rig.gcs.wait_for(lambda: rig.gcs.said("guided: setpoints back", t_back) is not None, 10)
+        assert rig.wait_daemon_said("mission complete", 60), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+    finally:
+        rig.close()
+    assert "Traceback" not in rig.daemon.output()

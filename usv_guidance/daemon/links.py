@@ -58,7 +58,8 @@ class AutopilotClock:
     def __init__(self) -> None:
         self._ap_s: float | None = None
         self._wall_s = 0.0
-        self._rate = 1.0
+        self._rate = 1.0                  # autopilot seconds per local second, until measured
+        self._rate_measured = False
         self._anchor: tuple[float, float] | None = None
         self._behind: list[tuple[float, float]] = []    # (ap_s, wall_s) of consecutive backward frames
         self._ahead: list[tuple[float, float]] = []     # ... and of consecutive implausible jumps
@@ -110,7 +111,11 @@ class AutopilotClock:
             if wall_s - a_wall >= 0.5:  # estimate the rate over at least half a second
                 rate = (ap_s - a_ap) / (wall_s - a_wall)
                 if math.isfinite(rate) and 0.05 <= rate <= 200.0:
-                    self._rate = 0.5 * self._rate + 0.5 * rate if self._rate else rate
+                    # the first measurement is taken whole (x1 was only a guess: a SITL at x20
+                    # had the failsafe's 3 s last a minute of its time for the first second),
+                    # then smoothed
+                    self._rate = rate if not self._rate_measured else 0.5 * self._rate + 0.5 * rate
+                    self._rate_measured = True
                 self._anchor = (ap_s, wall_s)
         self._ap_s, self._wall_s = ap_s, wall_s
         return "ok"
