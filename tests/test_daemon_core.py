@@ -336,6 +336,39 @@ def test_speaks_as_its_system_from_the_first_packet_and_serves_only_that_autopil
         DaemonConfig(system_id=0)
 
 
+def test_without_a_system_id_the_first_surface_boat_is_pinned_and_the_daemon_speaks_as_its_system():
+    """Issue 12: by default the autopilot pinned is the first heartbeat of a surface boat;
+    the daemon then speaks as that system. Another autopilot, or one that is not a boat (a
+    rover on the bench), is never followed and said once, with the flag that would serve it."""
+    from usv_guidance.link.mav import encoder
+
+    d = GuidanceDaemon(DaemonConfig(), mission=mission((0, 500)))
+    rover, boat5, boat1 = encoder(3, 1), encoder(5, 1), encoder(1, 1)
+    rover_beat = wire(rover.heartbeat_encode(mavlink.MAV_TYPE_GROUND_ROVER, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 4,
+                                             mavlink.MAV_STATE_ACTIVE), rover)
+    out, speaking_as = [], []
+    for k in range(30):
+        t = 0.2 * (k + 1)
+        d.on_message(rover_beat, 0, t)
+        if k >= 10:
+            d.on_message(heartbeat(mav=boat5), 0, t)
+            d.on_message(position(t, 0.0, 0.0, 0.0, 0.0, mav=boat5), 0, t)
+        if k >= 20:
+            d.on_message(heartbeat(mav=boat1), 0, t)
+        new = d.tick(t)
+        out.extend(new)
+        # packed as the runner packs them, when sent
+        speaking_as += [(k, wire(m, d.mav).get_srcSystem()) for _, m in new if m.get_type() == "HEARTBEAT"]
+    assert (d.autopilot.system, d.autopilot.component) == (5, 1)
+    said = texts(out)
+    assert ("autopilot heard: system 3 component 1 (MAV_TYPE 10) on link 0: not a surface boat: ignored; give "
+            "--system-id 3 to serve it") in said
+    assert any(t.startswith("second autopilot heard: system 1 component 1") for t in said), said
+    assert len([t for t in said if "autopilot heard" in t]) == 2          # each said once
+    assert {sysid for k, sysid in speaking_as if k < 10} == {1}      # before any boat: system 1
+    assert {sysid for k, sysid in speaking_as if k > 10} == {5}      # then as the boat's system
+
+
 def test_answers_a_ping_to_its_sender():
     d = GuidanceDaemon(DaemonConfig(), mission=mission((0, 500)))
     Driver(d).run(1.0)

@@ -285,8 +285,9 @@ def test_an_ais_flood_on_the_link_leaves_the_ferry_tracked_and_avoided(tmp_path)
 def test_a_second_autopilot_heard_first_is_never_followed(tmp_path):
     """Issue 12: a second autopilot with another system id, heard first, was followed and
     the real boat got no setpoints. Another vehicle's HOLD heartbeats and positions, from the
-    autopilot's own address before and all through the run: the daemon serves system 1, says
-    so once, and she sails her mission."""
+    autopilot's own address before and all through the run. With the autopilot pinned
+    (``--autopilot-sysid 1``; unpinned, the first boat heard is served) the daemon serves
+    system 1, says so once, and she sails her mission."""
     from usv_guidance.link.mav import encoder
 
     rogue = encoder(2, 1)
@@ -303,7 +304,7 @@ def test_a_second_autopilot_heard_first_is_never_followed(tmp_path):
         threading.Thread(target=talk, args=(rig,), daemon=True).start()
         assert rig.wait_daemon_said("second autopilot heard: system 2", 10), rig.daemon.output()
 
-    rig = Rig(tmp_path, ALONE, speedup=20.0, before_sitl=first)
+    rig = Rig(tmp_path, ALONE, speedup=20.0, before_sitl=first, daemon_args=("--autopilot-sysid", "1"))
     try:
         assert rig.wait_daemon_said("mission complete", 60), rig.daemon.output()[-3000:]
         s = rig.finish()

@@ -70,8 +70,10 @@ def create_parser() -> argparse.ArgumentParser:
                           "and dropped")
     run.add_argument("--rate-hz", type=float, help="control rate (default 2)")
     run.add_argument("--safe-distance-m", type=float, help="the safe distance m (default 50)")
-    run.add_argument("--system-id", type=int, help="the vehicle's MAVLink system id (its SYSID_THISMAV, default 1): "
-                     "the daemon speaks as it from the first packet and serves only that autopilot")
+    run.add_argument("--system-id", "--autopilot-sysid", dest="system_id", type=int, metavar="ID",
+                     help="pin the autopilot: the vehicle's MAVLink system id (its SYSID_THISMAV); the daemon "
+                          "serves only that autopilot and speaks as it from the first packet (default: the first "
+                          "surface-boat autopilot heard; any other is ignored and said in a STATUSTEXT)")
     run.add_argument("--arm", action="store_true", default=None, help="arm the boat and select GUIDED once, at start; an operator's later mode change or "
                           "disarm is obeyed (the daemon stands by until GUIDED is selected again)")
     run.add_argument("--ais", action="append", default=[], metavar="SOURCE",

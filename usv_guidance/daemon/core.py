@@ -72,8 +72,8 @@ class DaemonConfig:
     track_timeout_s: float = 60.0
     planner: str = "lsda-apf"
     fence_margin_m: float | None = None  # water kept from mission fences; default: the safe distance
-    system_id: int = 1                  # the vehicle's MAVLink system id (its SYSID_THISMAV): ours from the
-                                        # first packet, and the only autopilot we serve
+    system_id: int | None = None        # the vehicle's MAVLink system id (its SYSID_THISMAV): the only
+                                        # autopilot we serve, and ours; None: the first surface boat heard
     stopped_warn_s: float = 60.0        # the planner at zero speed (no hold asked) this long -> a STATUSTEXT
     max_link_delay_s: float = 2.5       # one-way link delay (TIMESYNC) above which she slows; twice it: holds
     signing_key_file: str | None = None  # MAVLink 2 signing (link.signing): sign ours, accept only signed frames
@@ -83,7 +83,7 @@ class DaemonConfig:
                 and self.failsafe_s > 0 and self.failover_s > 0 and self.stopped_warn_s > 0
                 and self.max_link_delay_s > 0):
             raise ValueError("safe distance, rate, cruise speed and timeouts must be positive")
-        if not (isinstance(self.system_id, int) and 1 <= self.system_id <= 255):
+        if self.system_id is not None and not (isinstance(self.system_id, int) and 1 <= self.system_id <= 255):
             raise ValueError(f"system_id must be an integer 1..255, not {self.system_id!r}")
 
 
@@ -111,13 +111,15 @@ class GuidanceDaemon:
     def __init__(self, config: DaemonConfig | None = None, n_links: int = 1, mission: MissionSpec | None = None):
         self.config = config or DaemonConfig()
         # a companion shares its vehicle's system id, from the first packet it sends
-        self.mav = encoder(self.config.system_id, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
+        # until an autopilot is pinned (``system_id`` None) the daemon speaks as system 1
+        self.mav = encoder(self.config.system_id or 1, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
         self.signing_key = (signing.load_key(self.config.signing_key_file)
                             if self.config.signing_key_file is not None else None)
         if self.signing_key is not None:
             signing.enable(self.mav, self.signing_key, sign_outgoing=True)
         self.counters: Counter = Counter()
-        self.link = AutopilotLink(self.config.system_id, n_links, self.config.failover_s, self.counters, self.say)
+        self.link = AutopilotLink(self.config.system_id, n_links, self.config.failover_s, self.counters, self.say,
+                                  on_pin=self._speak_as)
         self.traffic = TrafficPicture(self.config.track_timeout_s, self.counters)
         self.missions = MissionSource(mission, self.config.cruise_speed_mps)
         self.params = AutopilotParams()
@@ -148,6 +150,10 @@ class GuidanceDaemon:
 
     # the parts, by the names the daemon has always had for them
     autopilot = property(lambda self: self.link.autopilot)
+    def _speak_as(self, system: int) -> None:
+        """The autopilot is pinned: the daemon is a component of its system from now on."""
+        self.mav.srcSystem = system
+
     clock = property(lambda self: self.link.clock)
     links = property(lambda self: self.link.links)
     tracker = property(lambda self: self.traffic.tracker)

@@ -26,7 +26,7 @@ from collections import Counter
 from collections.abc import Callable
 
 from usv_guidance.daemon.inbound import AutopilotBeat
-from usv_guidance.link.mav import MODE_NAMES
+from usv_guidance.link.mav import MODE_NAMES, mavlink
 
 log = logging.getLogger("usv_guidance.daemon")
 
@@ -172,9 +172,11 @@ class LinkHealth:
 
 
 class AutopilotLink:
-    def __init__(self, system_id: int, n_links: int, failover_s: float, counters: Counter,
-                 announce: Callable[[str, str], None] | None = None) -> None:
-        self.system_id = system_id
+    def __init__(self, system_id: int | None, n_links: int, failover_s: float, counters: Counter,
+                 announce: Callable[[str, str], None] | None = None,
+                 on_pin: Callable[[int], None] | None = None) -> None:
+        self.system_id = system_id        # None: pinned to the first surface-boat autopilot heard
+        self.on_pin = on_pin
         self.clock = AutopilotClock()
         self.links = LinkHealth(n_links, failover_s)
         self.autopilot: AutopilotBeat | None = None
@@ -183,21 +185,23 @@ class AutopilotLink:
         self._strangers: set[tuple[int, int]] = set()
 
     def on_heartbeat(self, beat: AutopilotBeat, link: int, wall_s: float) -> None:
+        """Pin the autopilot: ``system_id``, or without one the first autopilot of a surface
+        boat (MAV_TYPE_SURFACE_BOAT, as ArduPilot Rover in boat frame reports itself) heard.
+        Any other autopilot is never followed and said once (``_stranger``)."""
+        if self.system_id is None:
+            if beat.vehicle_type != mavlink.MAV_TYPE_SURFACE_BOAT:
+                self._stranger(beat, link, f"not a surface boat: ignored; give --system-id {beat.system} to serve it")
+                return
+            self.system_id = beat.system
+            if self.on_pin is not None:
+                self.on_pin(beat.system)
         if beat.system != self.system_id or (
                 self.autopilot is not None
                 and (beat.system, beat.component) != (self.autopilot.system, self.autopilot.component)):
             # another vehicle's autopilot, or a second one claiming ours: never followed, said loudly
-            self.counters["heartbeat-other-system"] += 1
-            if (beat.system, beat.component) not in self._strangers:
-                self._strangers.add((beat.system, beat.component))
-                text = (f"second autopilot heard: system {beat.system} component {beat.component} "
-                        f"(MAV_TYPE {beat.vehicle_type}) on link {link}: ignored, this daemon serves "
-                        + (f"system {self.autopilot.system} component {self.autopilot.component}"
-                           if self.autopilot is not None else f"system {self.system_id}"))
-                if self.announce is not None:
-                    self.announce(text, "warning")
-                else:
-                    log.warning(text)
+            self._stranger(beat, link, "ignored, this daemon serves " + (
+                f"system {self.autopilot.system} component {self.autopilot.component}"
+                if self.autopilot is not None else f"system {self.system_id}"))
             return
         if self.autopilot is None:
             log.info("autopilot found: system %d component %d (MAV_TYPE %d) on link %d",
@@ -206,6 +210,20 @@ class AutopilotLink:
             log.info("autopilot mode %s", MODE_NAMES.get(beat.custom_mode, beat.custom_mode))
         self.autopilot = beat
         self.links.heard(link, self.clock.now_s(wall_s))
+
+    def _stranger(self, beat: AutopilotBeat, link: int, verdict: str) -> None:
+        """An autopilot not served: counted, and said once per system and component."""
+        self.counters["heartbeat-other-system"] += 1
+        if (beat.system, beat.component) in self._strangers:
+            return
+        self._strangers.add((beat.system, beat.component))
+        text = (f"{'second ' if self.autopilot is not None or self.system_id is not None else ''}autopilot heard: "
+                f"system {beat.system} component {beat.component} (MAV_TYPE {beat.vehicle_type}) on link {link}: "
+                f"{verdict}")
+        if self.announce is not None:
+            self.announce(text, "warning")
+        else:
+            log.warning(text)
 
     def from_autopilot(self, msg) -> bool:
         ap = self.autopilot
