@@ -85,11 +85,15 @@ class Sitl:
         s = self.autopilot.state
         return Target(self.boat_spec.name, s.east_m, s.north_m, s.heading_deg, s.speed_mps, self.boat_spec.mmsi)
 
+    def companion_steers(self) -> bool:
+        """Armed in GUIDED, with a companion's setpoint heard."""
+        ap = self.autopilot
+        return ap.mode == MODE_GUIDED and ap.armed and ap.setpoints > 0
+
     def advance(self) -> list:
         """One physics step of ``PHYSICS_DT_S``; returns what the autopilot sends."""
         out = self.autopilot.step(self.t_s, PHYSICS_DT_S)
-        ap = self.autopilot
-        if self.traffic_waits and ap.mode == MODE_GUIDED and ap.armed and ap.setpoints > 0:
+        if self.traffic_waits and self.companion_steers():
             self.traffic_waits = False
             log.info("lockstep: a companion steers at %.1f s: the traffic starts", self.t_s)
         traffic_moves = not self.traffic_waits
@@ -236,9 +240,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def lockstep_due(sent) -> bool:
         """A position went out while a companion steers: its answer is awaited."""
-        ap = sitl.autopilot
-        return (ap.mode == MODE_GUIDED and ap.armed and ap.setpoints > 0
-                and any(m.get_type() == "GLOBAL_POSITION_INT" for _, m in sent))
+        return sitl.companion_steers() and any(m.get_type() == "GLOBAL_POSITION_INT" for _, m in sent)
 
     def wait_for_setpoint(timeout_s: float) -> float:
         """Read the links until the next guided setpoint (or ``timeout_s``); the wall time waited."""

@@ -150,16 +150,16 @@ class GuidanceDaemon:
 
     # the parts, by the names the daemon has always had for them
     autopilot = property(lambda self: self.link.autopilot)
-    def _speak_as(self, system: int) -> None:
-        """The autopilot is pinned: the daemon is a component of its system from now on."""
-        self.mav.srcSystem = system
-
     clock = property(lambda self: self.link.clock)
     links = property(lambda self: self.link.links)
     tracker = property(lambda self: self.traffic.tracker)
     ais = property(lambda self: self.traffic.ais)
     frame = property(lambda self: self.traffic.frame)
     mission = property(lambda self: self.missions.mission)
+
+    def _speak_as(self, system: int) -> None:
+        """The autopilot is pinned: the daemon is a component of its system from now on."""
+        self.mav.srcSystem = system
 
     # --- input ------------------------------------------------------------------
     def on_message(self, msg, link: int, wall_s: float) -> None:
@@ -462,7 +462,7 @@ class GuidanceDaemon:
         inside = sp.reason.startswith(BACKING_OUT)
         if inside and not self._in_margin:
             self.counters["inside-margin"] += 1
-            self.say(f"{sp.reason}", "warning")
+            self.say(sp.reason, "warning")
         elif self._in_margin and not inside:
             self.say("out of the rocks' margin: sailing on")
         self._in_margin = inside
