@@ -100,9 +100,12 @@ class Rig:
 
 
 def test_a_lossy_duplicating_reordering_delaying_link_still_brings_her_in_clear_of_the_ferry(tmp_path):
-    """30 % loss, 30 % duplicates, 30 % reordering and 200 ms (simulated) of delay with jitter,
-    both ways: she arrives, clear of the head-on ferry, with no failsafe stop."""
-    rig = Rig(tmp_path, SHORT_RUN, Faults(drop=0.3, duplicate=0.3, reorder=0.3, delay_s=0.015, jitter_s=0.01))
+    """30 % loss, 30 % duplicates, 30 % reordering and 150-250 ms (simulated) of delay with
+    jitter, both ways: she arrives, clear of the head-on ferry, with no failsafe stop. At x20
+    the proxy's wall-time delay is half what it was at x10, the same in simulated time."""
+    speedup = 20.0
+    rig = Rig(tmp_path, SHORT_RUN, Faults(drop=0.3, duplicate=0.3, reorder=0.3, delay_s=0.15 / speedup,
+                                          jitter_s=0.1 / speedup), speedup=speedup)
     try:
         assert rig.wait_daemon_said("mission complete", 90), rig.daemon.output()[-3000:]
         s = rig.finish()
