@@ -12,6 +12,35 @@ from pathlib import Path
 from usv_guidance.link.mav import mavlink, mavutil
 from usv_guidance.demo import free_udp_port as free_port  # noqa: F401  (the tests import it from here)
 
+# a short passage with a head-on ferry (the fault and lockstep tests), and the boat alone
+SHORT_RUN = """
+name = "short-run"
+safe_distance_m = 50.0
+collision_distance_m = 10.0
+[grid]
+cell_size_m = 10.0
+width = 120
+height = 120
+origin_m = [-600.0, -600.0]
+geo_origin = [59.9, 10.7]
+[[vessel]]
+name = "USV"
+start_m = [0.0, -450.0]
+goal_m = [0.0, 450.0]
+speed_mps = 3.0
+guidance = "mavlink"
+max_turn_rate_deg_s = 20.0
+max_accel_mps2 = 0.5
+[[vessel]]
+name = "ferry"
+start_m = [10.0, 500.0]
+heading_deg = 180.0
+speed_mps = 4.0
+guidance = "straight"
+mmsi = 257000001
+"""
+ALONE = SHORT_RUN.split('[[vessel]]\nname = "ferry"')[0]   # the boat on her own
+
 LONG_RUN = """
 name = "long-run"
 safe_distance_m = 50.0

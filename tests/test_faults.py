@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
-from e2e import Gcs, daemon, free_port, sitl
+from e2e import ALONE, SHORT_RUN, Gcs, daemon, free_port, sitl
 from faults import FaultProxy, Faults
 from test_e2e import fuzz_datagrams
 
@@ -20,33 +20,12 @@ from usv_guidance.scenario import load_scenario
 
 pytestmark = pytest.mark.slow
 
-SHORT_RUN = """
-name = "short-run"
-safe_distance_m = 50.0
-collision_distance_m = 10.0
-[grid]
-cell_size_m = 10.0
-width = 120
-height = 120
-origin_m = [-600.0, -600.0]
-geo_origin = [59.9, 10.7]
-[[vessel]]
-name = "USV"
-start_m = [0.0, -450.0]
-goal_m = [0.0, 450.0]
-speed_mps = 3.0
-guidance = "mavlink"
-max_turn_rate_deg_s = 20.0
-max_accel_mps2 = 0.5
-[[vessel]]
-name = "ferry"
-start_m = [10.0, 500.0]
-heading_deg = 180.0
-speed_mps = 4.0
-guidance = "straight"
-mmsi = 257000001
-"""
-ALONE = SHORT_RUN.split('[[vessel]]\nname = "ferry"')[0]   # the boat on her own
+
+def _counted(out: str) -> dict:
+    """The daemon's report at stop: what it ignored or counted."""
+    import ast
+
+    return ast.literal_eval(out[out.index("ignored or counted: "):].splitlines()[0].split(": ", 1)[1])
 
 
 class Rig:
@@ -148,8 +127,9 @@ def test_frames_fuzzed_from_the_autopilots_own_address_reach_the_parser_and_she_
         rig.close()
     out = rig.daemon.output()
     assert "Traceback" not in out
-    counted = out[out.index("ignored or counted: "):].splitlines()[0]
-    assert "bad-data" in counted and "implausible-jump" in counted, counted   # the parser and the gates saw it
+    counted = _counted(out)
+    # the parser and the gates saw it
+    assert any("bad-data" in k for k in counted) and any("implausible-jump" in k for k in counted), counted
 
 
 def test_an_autopilot_restart_mid_mission_is_followed_and_she_goes_on(tmp_path):
@@ -238,16 +218,9 @@ def test_with_signing_spoofed_positions_unsigned_or_signed_with_a_wrong_key_neve
     finally:
         rig.close()
     out = rig.daemon.output()
-    counted = out[out.index("ignored or counted: "):].splitlines()[0]
-    assert "'unsigned-or-bad-signature': 1200" in counted, counted
-    assert "implausible-jump" not in counted and "operator" not in out, counted
-
-
-def _counted(out: str) -> dict:
-    """The daemon's report at stop: what it ignored or counted."""
-    import ast
-
-    return ast.literal_eval(out[out.index("ignored or counted: "):].splitlines()[0].split(": ", 1)[1])
+    counted = _counted(out)
+    assert counted["unsigned-or-bad-signature"] == 1200, counted
+    assert not any("implausible-jump" in k for k in counted) and "operator" not in out, counted
 
 
 def test_an_ais_flood_on_the_link_leaves_the_ferry_tracked_and_avoided(tmp_path):

@@ -4,34 +4,10 @@ waits until a companion steers; then each position waits for the companion's set
 import time
 
 import pytest
-from e2e import free_port, sitl
+from e2e import SHORT_RUN, free_port, sitl
 from mavhelpers import GCS, wire
 
 from usv_guidance.link.mav import MODE_GUIDED, mavlink, mavutil
-
-SCENARIO = """
-name = "lockstep"
-safe_distance_m = 50.0
-[grid]
-cell_size_m = 10.0
-width = 120
-height = 120
-origin_m = [-600.0, -600.0]
-geo_origin = [59.9, 10.7]
-[[vessel]]
-name = "USV"
-start_m = [0.0, -450.0]
-goal_m = [0.0, 450.0]
-speed_mps = 3.0
-guidance = "mavlink"
-[[vessel]]
-name = "ferry"
-start_m = [10.0, 500.0]
-heading_deg = 180.0
-speed_mps = 4.0
-guidance = "straight"
-mmsi = 257000001
-"""
 
 
 def _engage(ap, t_s):
@@ -47,7 +23,7 @@ def test_the_traffic_waits_at_its_start_until_a_companion_steers(tmp_path):
     from sitl_bridge.cli import Sitl
 
     path = tmp_path / "lockstep.toml"
-    path.write_text(SCENARIO)
+    path.write_text(SHORT_RUN)
     world = Sitl(path)
     world.traffic_waits = True
     ferry = world.traffic.ships[0]
@@ -67,7 +43,7 @@ def test_the_traffic_waits_at_its_start_until_a_companion_steers(tmp_path):
 @pytest.mark.slow
 def test_lockstep_time_waits_for_each_setpoint_and_goes_on_without_them_after_the_timeout(tmp_path):
     path = tmp_path / "lockstep.toml"
-    path.write_text(SCENARIO)
+    path.write_text(SHORT_RUN)
     port = free_port()
     conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=1, source_component=191)
     proc = sitl(tmp_path, path, [port], speedup=50.0, extra=("--lockstep", "--lockstep-timeout-s", "1.0"))
