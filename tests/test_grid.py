@@ -162,3 +162,30 @@ def test_diagonal_between_two_rocks_is_blocked_and_beside_them_free():
     assert g.segment_free((0.5, 0.5), (1.5, 1.5))
     assert not g.segment_free((0.5, 0.5), (4.5, 0.5))          # leaves the grid
     assert g.segment_free((0.5, 0.5), (4.5, 0.5), allow_off_grid=True)
+
+
+def _whole_grid_disc(grid: OccupancyGrid, centre_m, radius_m) -> np.ndarray:
+    """The disc as the whole grid sees it: every cell square within the radius of the centre."""
+    cx, cy = grid.world2cellf(*centre_m)
+    r = radius_m / grid.cell_size_m
+    ix, iy = np.meshgrid(np.arange(grid.width), np.arange(grid.height), indexing="ij")
+    dx = np.maximum(np.maximum(ix - cx, 0.0), cx - (ix + 1))
+    dy = np.maximum(np.maximum(iy - cy, 0.0), cy - (iy + 1))
+    return dx * dx + dy * dy <= r * r
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-30.0, 80.0), st.floats(-30.0, 80.0), st.floats(0.01, 60.0), st.sampled_from([0.7, 1.0, 2.5]))
+def test_circle_marked_in_its_window_is_the_disc_the_whole_grid_sees(east, north, radius, cell):
+    """mark_circle looks only at the disc's bounding box: the same cells as the whole grid,
+    for discs inside, across the edge of and off the chart."""
+    grid = OccupancyGrid(23, 17, cell_size_m=cell, origin_m=(-3.0, 2.0))
+    grid.mark_circle((east, north), radius)
+    assert np.array_equal(grid.occupied, _whole_grid_disc(grid, (east, north), radius))
+
+
+def test_cells_and_points_are_marked_at_once():
+    grid = OccupancyGrid(10, 10, cell_size_m=2.0).mark_cells(np.array([[0, 0], [9, 9], [3, 4]]))
+    assert sorted(zip(*np.nonzero(grid.occupied))) == [(0, 0), (3, 4), (9, 9)]
+    grid = OccupancyGrid(10, 10, cell_size_m=2.0).mark_points([(1.0, 1.0), (19.9, 0.1), (-0.1, 5.0), (25.0, 3.0)])
+    assert sorted(zip(*np.nonzero(grid.occupied))) == [(0, 0), (9, 0)]

@@ -107,10 +107,14 @@ class OccupancyGrid:
 
     def mark_cells(self, cells: Iterable[Sequence[int]]) -> "OccupancyGrid":
         """Mark cells ``[ix, iy]`` occupied; cells off the grid are an error."""
-        for ix, iy in cells:
-            if not self.in_bounds_cell(ix, iy):
-                raise ValueError(f"cell [{ix}, {iy}] is outside the {self.width} x {self.height} grid")
-            self.occupied[ix, iy] = True
+        arr = np.asarray(list(cells) if not isinstance(cells, np.ndarray) else cells).reshape(-1, 2)
+        if arr.size:
+            ix, iy = arr[:, 0], arr[:, 1]
+            off = ~self.in_bounds_cell(ix, iy)
+            if off.any():
+                k = int(np.argmax(off))
+                raise ValueError(f"cell [{ix[k]}, {iy[k]}] is outside the {self.width} x {self.height} grid")
+            self.occupied[ix.astype(int), iy.astype(int)] = True
         self._changed()
         return self
 
@@ -120,10 +124,12 @@ class OccupancyGrid:
 
     def mark_points(self, points_m: Iterable[Sequence[float]]) -> "OccupancyGrid":
         """Mark the cells that contain world points (points off the grid are ignored)."""
-        for east, north in points_m:
-            ix, iy = self.world2cell(east, north)
-            if self.in_bounds_cell(ix, iy):
-                self.occupied[ix, iy] = True
+        pts = np.asarray(list(points_m) if not isinstance(points_m, np.ndarray) else points_m, dtype=float).reshape(-1, 2)
+        if len(pts):
+            fx, fy = self.world2cellf(pts[:, 0], pts[:, 1])
+            ix, iy = np.floor(fx).astype(int), np.floor(fy).astype(int)
+            ok = self.in_bounds_cell(ix, iy)
+            self.occupied[ix[ok], iy[ok]] = True
         self._changed()
         return self
 
@@ -131,11 +137,21 @@ class OccupancyGrid:
         """Mark every cell whose square intersects the disc (conservative for obstacles)."""
         cx, cy = self.world2cellf(centre_m[0], centre_m[1])
         r = radius_m / self.cell_size_m
-        ix, iy = np.meshgrid(np.arange(self.width), np.arange(self.height), indexing="ij")
-        # distance from the disc centre to the nearest point of each cell square
-        dx = np.maximum(np.maximum(ix - cx, 0.0), cx - (ix + 1))
-        dy = np.maximum(np.maximum(iy - cy, 0.0), cy - (iy + 1))
-        self.occupied |= dx * dx + dy * dy <= r * r
+        # only the disc's bounding box can hold a cell it touches (one cell of slack each way):
+        # a 2000 x 2000 chart with a thousand islets took 110 s and 157 MB a disc over the
+        # whole grid
+        if math.isfinite(cx) and math.isfinite(cy) and math.isfinite(r):
+            x0, x1 = max(0, math.floor(cx - r) - 1), min(self.width, math.ceil(cx + r) + 2)
+            y0, y1 = max(0, math.floor(cy - r) - 1), min(self.height, math.ceil(cy + r) + 2)
+        else:
+            x0, x1, y0, y1 = 0, self.width, 0, self.height
+        if x0 < x1 and y0 < y1:
+            ix = np.arange(x0, x1)[:, None]
+            iy = np.arange(y0, y1)[None, :]
+            # distance from the disc centre to the nearest point of each cell square
+            dx = np.maximum(np.maximum(ix - cx, 0.0), cx - (ix + 1))
+            dy = np.maximum(np.maximum(iy - cy, 0.0), cy - (iy + 1))
+            self.occupied[x0:x1, y0:y1] |= dx * dx + dy * dy <= r * r
         self._changed()
         return self
 
@@ -192,7 +208,8 @@ class OccupancyGrid:
             if self.occupied.any():
                 from scipy import ndimage   # here, not at import: 0.27 s of every CLI call
 
-                _, idx = ndimage.distance_transform_edt(~self.occupied, return_indices=True)
+                # the nearest rock of each cell only: no float64 distance map beside it (32 MB at 2000^2)
+                idx = ndimage.distance_transform_edt(~self.occupied, return_distances=False, return_indices=True)
                 self._nearest = (idx[0], idx[1])
             else:
                 self._nearest = (np.empty(0, int), np.empty(0, int))

@@ -1,5 +1,5 @@
-"""Shortest paths on the occupancy grid: A* (the global planner of Step 3) and the
-distance-to-goal field that LSDA-APF's default escape descends.
+"""Shortest paths on the occupancy grid: A* (the global planner of Step 3). The
+distance-to-goal field that LSDA-APF's default escape descends is ``distance_field``.
 
 Moves are 8-connected; a diagonal move needs both side cells free (no corner
 cutting), the same rule the grid's segment test applies. Costs are in cells.
@@ -11,8 +11,6 @@ import heapq
 import math
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from usv_guidance.grid import OccupancyGrid
 
@@ -67,32 +65,6 @@ def astar_path(grid: OccupancyGrid, start_cell: tuple[int, int], goal_cell: tupl
                 parent[nxt] = cell
                 heapq.heappush(heap, (ng + h(*nxt), ng, nxt))
     return None
-
-
-def distance_field_cells(grid: OccupancyGrid, goal_cell: tuple[int, int]) -> np.ndarray:
-    """Shortest 8-connected path length (cells) from every cell to ``goal_cell``; ``inf`` where unreachable."""
-    occ = grid.occupied
-    w, h = occ.shape
-    idx = np.arange(w * h).reshape(w, h)
-    rows, cols, vals = [], [], []
-    for dx, dy, cost in _MOVES:
-        xs = slice(max(0, -dx), w - max(0, dx))
-        ys = slice(max(0, -dy), h - max(0, dy))
-        xd = slice(max(0, dx), w - max(0, -dx))
-        yd = slice(max(0, dy), h - max(0, -dy))
-        ok = ~occ[xs, ys] & ~occ[xd, yd]
-        if dx and dy:
-            ok &= ~occ[xd, ys] & ~occ[xs, yd]
-        rows.append(idx[xs, ys][ok])
-        cols.append(idx[xd, yd][ok])
-        vals.append(np.full(int(ok.sum()), cost))
-    graph = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(w * h, w * h)).tocsr()
-    gx, gy = goal_cell
-    if not grid.in_bounds_cell(gx, gy) or occ[gx, gy]:
-        return np.full((w, h), np.inf)
-    # the graph is symmetric, so distances from the goal are distances to it
-    dist = dijkstra(graph, directed=True, indices=int(idx[gx, gy]))
-    return dist.reshape(w, h)
 
 
 def polyline_from_cells(grid: OccupancyGrid, cells, start_m=None, goal_m=None) -> np.ndarray:

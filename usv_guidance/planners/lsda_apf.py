@@ -61,7 +61,6 @@ from usv_guidance.grid import OccupancyGrid
 from usv_guidance.kinematics import KinematicState, step
 from usv_guidance.messages import Move, OwnShip, Target
 from usv_guidance.planners import register
-from usv_guidance.planners.astar import distance_field_cells
 from usv_guidance.planners.base import Planner, PlannerConfig, Ring
 
 
@@ -83,7 +82,9 @@ class LsdaApf(Planner):
     def reset(self) -> None:
         self.book.reset()
         self._goal: tuple[float, float] | None = None
-        self._virtual = np.zeros((self.grid.width, self.grid.height))
+        # Eq. (11)'s raised cells (the virtual escape): no array until a cell is raised, which the
+        # default escape never does (a float per cell is 32 MB at 2000 x 2000)
+        self._virtual: np.ndarray | None = None
         self._escaping = False
         self._u_trap = math.inf
         self._prev_m: tuple[float, float] | None = None
@@ -116,6 +117,8 @@ class LsdaApf(Planner):
             rho_obs = self.grid.obstacle_distance_cells(fx, fy, self._exact_within)
         u_att = attractive_potential(rho_goal, p.xi)
         u_rep = goal_weighted_repulsive_potential(rho_obs, rho_goal, p.rho0_cells, p.eta)
+        if self._virtual is None:
+            return lsda_total_potential(u_att, u_rep, 0.0)
         ix = np.minimum(np.maximum(np.floor(fx).astype(int), 0), self.grid.width - 1)
         iy = np.minimum(np.maximum(np.floor(fy).astype(int), 0), self.grid.height - 1)
         return lsda_total_potential(u_att, u_rep, self._virtual[ix, iy])
@@ -159,7 +162,9 @@ class LsdaApf(Planner):
     def _distance_field(self, goal_cell: tuple[int, int]) -> np.ndarray:
         field = self._distance_fields.get(goal_cell)
         if field is None:
-            field = distance_field_cells(self.grid, goal_cell)
+            from usv_guidance.planners.distance_field import distance_field_cells  # numba: only when a trap needs it
+
+            field = distance_field_cells(self.grid.occupied, goal_cell)
             self._distance_fields[goal_cell] = field
         return field
 
@@ -181,7 +186,7 @@ class LsdaApf(Planner):
             return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "arrived", "no goal")
         if goal_m != self._goal:  # a new leg: forget the traps of the old one
             self._goal = goal_m
-            self._virtual[:] = 0.0
+            self._virtual = None
             self._escaping = False
             self.restart_progress()
         done = self.arrived(own, goal_m)
@@ -349,6 +354,8 @@ class LsdaApf(Planner):
         here = grid.world2cell(own.east_m, own.north_m)
         ix, iy = np.clip(here[0], 0, grid.width - 1), np.clip(here[1], 0, grid.height - 1)
         self.restart_progress()
+        if self._virtual is None:
+            self._virtual = np.zeros((grid.width, grid.height))
         bump = float(virtual_potential(max(rho_prev, 0.5), self.config.fields.xi, True))
         if circling:
             for cell in set(self._recent_cells) - {(ix, iy)}:

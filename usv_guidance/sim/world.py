@@ -162,6 +162,8 @@ def guidance_for(scn: Scenario, spec: VesselSpec, grid, planner_override: str | 
     if planner_override and name != "straight":
         name = planner_override
     planner = make_planner(name, grid, planner_config(scn, spec))
+    # the per-goal work (the escape's distance field) now, not inside the first step that needs it
+    planner.prepare(spec.route_m)
     return name, Guidance(planner, spec.route_m, spec.speed_mps)
 
 
