@@ -11,9 +11,22 @@ is one ``plan()`` call, measured on every step of the passage (up to
 distance field are built once per chart and goal, before the first step, and
 are not in the step time.
 
-    python tools/bench_planner.py [--steps 300] [--sizes 20 50 100 200 400] [--vessels 1 5 20 50]
+    python tools/bench_planner.py                 # issue 11's acceptance figures (below)
+    python tools/bench_planner.py --table [--steps 300] [--sizes 20 50 100 200 400] [--vessels 1 5 20 50]
 
-Target: median <= 100 us at 200 x 200 with 20 vessels.
+The acceptance figures, all in one run (medians and 90th percentiles of ``plan()``):
+
+* global mode on a 200 x 200 chart of 5 m cells with 1200 rocks, with 0, 20 and 200
+  targets far enough off that none opens an encounter (every step still screens them);
+* 20 open encounters: 20 ships converging on the own ship in open water;
+* the best vectorised whole-map recompute in the same run: the static potential built once,
+  each step only every target's own window of repulsion added, then the lowest of the 8
+  neighbours;
+* the floor: an 8-neighbour lookup in a precomputed potential;
+* the global-mode step with 20 targets at 200 to 2000 cells a side (flat in chart size?).
+
+Targets (issue 11): global mode <= 50 us at 20 targets and >= 5x faster than the
+whole-map recompute; <= 200 us with 20 open encounters; flat from 200 to 2000.
 """
 
 from __future__ import annotations
@@ -27,6 +40,7 @@ import numpy as np
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.kinematics import KinematicState, step
 from usv_guidance.messages import OwnShip, Target
+from usv_guidance.encounters import EncounterParams
 from usv_guidance.planners import PlannerConfig, make_planner
 
 CELL_M = 5.0
@@ -88,12 +102,178 @@ def bench(size: int, n_vessels: int, steps: int, seed: int = 1) -> tuple[float, 
     return float(np.median(t)), float(np.percentile(t, 90)), len(times)
 
 
+def rock_chart(size: int, rocks: int, seed: int) -> OccupancyGrid:
+    """``rocks`` round rocks of 0.5-2 cells' radius, none within 4 cells of the corners."""
+    rng = np.random.default_rng(seed)
+    grid = OccupancyGrid(size, size, cell_size_m=CELL_M)
+    span = size * CELL_M
+    for _ in range(rocks):
+        grid.mark_circle(rng.uniform(0, span, 2), float(rng.uniform(0.5, 2.0)) * CELL_M)
+    occ = grid.occupied.copy()
+    occ[:4, :4] = False
+    occ[-4:, -4:] = False
+    return OccupancyGrid.from_array(occ, CELL_M)
+
+
+def _percentiles(times_s) -> tuple[float, float]:
+    t = np.asarray(times_s) * 1e6
+    return float(np.median(t)), float(np.percentile(t, 90))
+
+
+def global_mode_us(size: int, n_targets: int, steps: int, rocks: int | None = None, seed: int = 3):
+    """The own ship sails the diagonal of a rocky chart; the targets sail away from it far
+    off the chart's north-west corner (screened every step, never in an encounter)."""
+    grid = rock_chart(size, rocks if rocks is not None else int(1200 * (size / 200) ** 2), seed)
+    planner = make_planner("lsda-apf", grid, PlannerConfig())
+    start = grid.cell2world(1, 1)
+    goal = tuple(float(v) for v in grid.cell2world(size - 2, size - 2))
+    planner.prepare([goal])
+    rng = np.random.default_rng(seed)
+    far = 3000.0 + size * CELL_M
+    ships = [[-far + rng.uniform(-500, 500), far + rng.uniform(-500, 500), 315.0, rng.uniform(1, 4)] for _ in range(n_targets)]
+    state = KinematicState(float(start[0]), float(start[1]), 45.0, SPEED_MPS)
+    planner.plan(OwnShip(state.east_m, state.north_m, 45.0, SPEED_MPS), goal, SPEED_MPS, [])
+    times, modes = [], []
+    for k in range(steps):
+        targets = [Target(f"T{i}", x[0], x[1], x[2], x[3]) for i, x in enumerate(ships)]
+        own = OwnShip(state.east_m, state.north_m, state.heading_deg, state.speed_mps, float(k))
+        t0 = time.perf_counter()
+        move = planner.plan(own, goal, SPEED_MPS, targets)
+        times.append(time.perf_counter() - t0)
+        modes.append(move.mode)
+        if move.mode == "arrived":
+            break
+        state = step(state, move.heading_deg, move.speed_mps, 1.0, planner.config.limits)
+        for x in ships:
+            x[0] += x[3] * math.sin(math.radians(x[2]))
+            x[1] += x[3] * math.cos(math.radians(x[2]))
+    local = sum(1 for m in modes if m == "local")
+    return (*_percentiles(times), len(times), local)
+
+
+def encounters_us(n_targets: int, steps: int, seed: int = 5):
+    """20 ships converging on the own ship in open water, each on a collision course that
+    meets her within the encounter horizon: steps timed while all of them are open. The own
+    ship holds her course and speed whatever the planner says (the meetings stay open: it is
+    the cost of a step with 20 of them that is measured, not how she resolves them)."""
+    size = 400
+    grid = OccupancyGrid(size, size, cell_size_m=CELL_M)
+    # a 100 m safe distance (a harbour USV's): meetings that open a minute or two ahead
+    planner = make_planner("lsda-apf", grid, PlannerConfig(encounters=EncounterParams(safe_distance_m=100.0)))
+    timing = planner.timing(SPEED_MPS)
+    centre = size * CELL_M / 2
+    goal = (centre, centre + 950.0)
+    planner.prepare([goal])
+    rng = np.random.default_rng(seed)
+    ships = []
+    for i in range(n_targets):
+        t_meet = rng.uniform(0.7, 1.0) * timing.horizon_s
+        meet = (centre, centre - 300.0 + SPEED_MPS * t_meet)
+        cog = float(rng.uniform(0, 360))
+        sog = float(rng.uniform(1.0, 4.0))
+        ships.append([meet[0] - sog * t_meet * math.sin(math.radians(cog)), meet[1] - sog * t_meet * math.cos(math.radians(cog)), cog, sog])
+    state = KinematicState(centre, centre - 300.0, 0.0, SPEED_MPS)
+    times, opened = [], []
+    for k in range(steps):
+        targets = [Target(f"T{i}", x[0], x[1], x[2], x[3]) for i, x in enumerate(ships)]
+        own = OwnShip(state.east_m, state.north_m, state.heading_deg, state.speed_mps, float(k))
+        t0 = time.perf_counter()
+        move = planner.plan(own, goal, SPEED_MPS, targets)
+        dt = time.perf_counter() - t0
+        if len(planner.book.open) >= n_targets:
+            times.append(dt)
+        opened.append(len(planner.book.open))
+        state = step(state, 0.0, SPEED_MPS, 1.0, planner.config.limits)
+        for x in ships:
+            x[0] += x[3] * math.sin(math.radians(x[2]))
+            x[1] += x[3] * math.cos(math.radians(x[2]))
+    if not times:
+        return math.nan, math.nan, 0, max(opened)
+    return (*_percentiles(times), len(times), max(opened))
+
+
+def whole_map_recompute_us(size: int, n_targets: int, steps: int, seed: int = 3):
+    """The best vectorised recompute: the static potential of the chart built once; each step a
+    copy of it, each target's repulsion added in its own window only, the 8 neighbours read."""
+    from usv_guidance.fields import attractive_potential, goal_weighted_repulsive_potential
+
+    grid = rock_chart(size, int(1200 * (size / 200) ** 2), seed)
+    p = PlannerConfig().fields
+    ix, iy = np.meshgrid(np.arange(size) + 0.5, np.arange(size) + 0.5, indexing="ij")
+    goal = (size - 1.5, size - 1.5)
+    rho_goal = np.hypot(ix - goal[0], iy - goal[1])
+    rho_obs = grid.obstacle_distance_cells(ix.ravel(), iy.ravel()).reshape(size, size)
+    static = attractive_potential(rho_goal, p.xi) + goal_weighted_repulsive_potential(rho_obs, rho_goal, p.rho0_cells, p.eta)
+    rng = np.random.default_rng(seed)
+    r = int(math.ceil(p.rho0_cells)) + 1
+    offs = np.arange(-r, r + 1)
+    times = []
+    for _ in range(steps):
+        cells = rng.integers(r, size - r, (n_targets, 2))
+        own = rng.integers(1, size - 1, 2)
+        t0 = time.perf_counter()
+        u = static.copy()
+        for cx, cy in cells:
+            wx, wy = cx + offs[:, None], cy + offs[None, :]
+            d = np.hypot(wx - cx, wy - cy)
+            u[cx - r:cx + r + 1, cy - r:cy + r + 1] += goal_weighted_repulsive_potential(np.maximum(d, 0.5), rho_goal[cx - r:cx + r + 1, cy - r:cy + r + 1], p.rho0_cells, p.eta)
+        block = u[own[0] - 1:own[0] + 2, own[1] - 1:own[1] + 2]
+        np.unravel_index(int(np.argmin(block)), block.shape)
+        times.append(time.perf_counter() - t0)
+    return _percentiles(times)
+
+
+def lookup_floor_us(steps: int, size: int = 200, seed: int = 3):
+    """An 8-neighbour lookup in a precomputed potential: what a step cannot go under in numpy."""
+    rng = np.random.default_rng(seed)
+    u = rng.random((size, size))
+    times = []
+    for _ in range(steps):
+        own = rng.integers(1, size - 1, 2)
+        t0 = time.perf_counter()
+        block = u[own[0] - 1:own[0] + 2, own[1] - 1:own[1] + 2]
+        np.unravel_index(int(np.argmin(block)), block.shape)
+        times.append(time.perf_counter() - t0)
+    return _percentiles(times)
+
+
+def acceptance(steps: int) -> None:
+    print(f"planner step, microseconds, median / p90 (<= {steps} steps each)")
+    g = {}
+    for n in (0, 20, 200):
+        med, p90, count, local = global_mode_us(200, n, steps)
+        g[n] = med
+        print(f"  global mode, 200x200, 1200 rocks, {n:>3} targets: {med:7.0f} / {p90:7.0f}  ({count} steps, {local} not global)")
+    med, p90, count, most = encounters_us(20, steps)
+    print(f"  20 open encounters (open water):             {med:7.0f} / {p90:7.0f}  ({count} steps with {most} open)")
+    wm, wm90 = whole_map_recompute_us(200, 20, steps)
+    print(f"  whole-map recompute, 200x200, 20 targets:     {wm:7.0f} / {wm90:7.0f}")
+    fl, fl90 = lookup_floor_us(steps)
+    print(f"  8-neighbour lookup floor:                    {fl:7.1f} / {fl90:7.1f}")
+    flat = {}
+    for size in (200, 500, 1000, 2000):
+        flat[size] = global_mode_us(size, 20, min(steps, 150))[0]
+    print("  global mode, 20 targets, by chart size:      " + ", ".join(f"{k}x{k} {v:.0f}" for k, v in flat.items()))
+
+    def verdict(ok: bool) -> str:
+        return "meets" if ok else "misses"
+    print(f"targets: global <= 50 us at 20 targets -> {g[20]:.0f} us ({verdict(g[20] <= 50)}); "
+          f">= 5x faster than the whole-map recompute -> {wm / g[20]:.1f}x ({verdict(wm / g[20] >= 5)}); "
+          f"<= 200 us with 20 open encounters -> {med:.0f} us ({verdict(med <= 200)}); "
+          f"2000x2000 / 200x200 -> {flat[2000] / flat[200]:.2f} ({verdict(flat[2000] / flat[200] <= 1.2)} flat within 20 %)")
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description="LSDA-APF planner step time vs grid size and vessel count")
+    ap = argparse.ArgumentParser(description="LSDA-APF planner step time: issue 11's acceptance figures, or "
+                                             "(--table) step time vs grid size and vessel count")
     ap.add_argument("--steps", type=int, default=300, help="steps of the passage timed per case (default 300)")
     ap.add_argument("--sizes", type=int, nargs="+", default=[20, 50, 100, 200, 400], help="grid sizes (cells per side)")
     ap.add_argument("--vessels", type=int, nargs="+", default=[1, 5, 20, 50], help="other-vessel counts")
+    ap.add_argument("--table", action="store_true", help="the grid size x vessel count table instead")
     args = ap.parse_args(argv)
+    if not args.table:
+        acceptance(args.steps)
+        return 0
     print(f"LSDA-APF plan() step time in microseconds, median / p90 over the passage (<= {args.steps} steps)")
     print(f"{'grid':>9} " + " ".join(f"{f'{n} vessels':>16}" for n in args.vessels))
     for size in args.sizes:
