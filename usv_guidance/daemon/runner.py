@@ -33,6 +33,13 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     transports = [open_transport(ep, daemon.signing_key) for ep in endpoints]
     sequencer = LinkSequencer(len(transports))
     log.info("listening on %s", ", ".join(str(ep) for ep in endpoints))
+    # the escape's compiled Dijkstra is built on a mission's arrival, inside the loop: compile or
+    # load it now, so that its first use does not stall a control step (seconds on a first run)
+    from usv_guidance.planners.distance_field import warm
+
+    took_s = warm()
+    if took_s > 1.0:
+        log.info("compiled the distance-field kernel in %.1f s (a first run: numba caches it)", took_s)
     stop = stop or threading.Event()
     previous = _stop_on_signals(stop)
     t0 = time.monotonic()

@@ -103,3 +103,13 @@ def distance_field_cells(occupied: np.ndarray, goal_cell: tuple[int, int]) -> np
     if not (0 <= gx < w and 0 <= gy < h) or occupied[gx, gy]:
         return np.full((w, h), np.inf)
     return _dijkstra8(np.ascontiguousarray(~occupied), gx, gy, _DX, _DY, _COST)
+
+
+def warm() -> float:
+    """Compile (the first run on a machine, ~2 s) or load from numba's cache (~0.3 s) the
+    kernel now, before a control loop starts; returns the seconds it took."""
+    import time
+
+    t0 = time.perf_counter()
+    distance_field_cells(np.zeros((2, 2), dtype=bool), (0, 0))
+    return time.perf_counter() - t0
