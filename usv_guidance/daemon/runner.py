@@ -30,18 +30,18 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     at once, with no report. A SIGINT that was ignored when the process started (a job put
     in the background by a shell) stays ignored, as Unix has it.
     """
-    transports = [open_transport(ep, daemon.signing_key) for ep in endpoints]
-    sequencer = LinkSequencer(len(transports))
-    log.info("listening on %s", ", ".join(str(ep) for ep in endpoints))
     # the escape's compiled Dijkstra is built on a mission's arrival, inside the loop: compile or
-    # load it now, so that its first use does not stall a control step (seconds on a first run)
+    # load it first, so that its first use does not stall a control step (seconds on a first run)
     from usv_guidance.planners.distance_field import warm
 
     took_s = warm()
     if took_s > 1.0:
         log.info("compiled the distance-field kernel in %.1f s (a first run: numba caches it)", took_s)
+    transports = [open_transport(ep, daemon.signing_key) for ep in endpoints]
+    sequencer = LinkSequencer(len(transports))
     stop = stop or threading.Event()
-    previous = _stop_on_signals(stop)
+    previous = _stop_on_signals(stop)   # before "listening on": a signal from then on is handled
+    log.info("listening on %s", ", ".join(str(ep) for ep in endpoints))
     t0 = time.monotonic()
     # a position received -> its setpoint sent, inside this process: the last LATENCY_KEPT of
     # them (a list of every one grew the daemon by 0.7 MB per hour at 5 Hz: tools/soak.py)
