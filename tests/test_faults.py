@@ -336,15 +336,19 @@ MISSION_RUN = ALONE.replace('goal_m = [0.0, 450.0]', 'waypoints_m = [[0.0, -150.
 
 def test_a_daemon_restarted_mid_mission_picks_it_up_ahead_and_never_turns_back(tmp_path):
     """Issue 12: a daemon restarted mid-mission sailed it again from waypoint 1 and turned
-    back to a waypoint already passed. Killed (SIGKILL) on the second leg, 80 m past the first
-    waypoint, and started again: it picks the mission up at waypoint 2, and she never heads
+    back to a waypoint already passed. Killed (SIGKILL) on the second leg, about 90 m past the
+    first waypoint, and started again: it picks the mission up at waypoint 2, and she never heads
     south. (This test found that a scenario mission's first leg started at the grid's origin.)"""
     assert MISSION_RUN != ALONE
     rig = Rig(tmp_path, MISSION_RUN, speedup=20.0)
     try:
-        assert rig.gcs.wait_for(lambda: rig.gcs.t_s > 20 and rig.gcs.speed_mps > 2.5, 60)
-        # past the first waypoint (-150 m, about 100 s in at 3 m/s): kill it and start another
-        assert rig.gcs.wait_for(lambda: rig.gcs.t_s > 140.0, 60)
+        # 30 s past the first waypoint (-150 m), some 90 m on at 3 m/s: kill it and start another.
+        # (It was "140 s after the SITL started", which left her only 45-65 m past it, depending
+        # on how fast the two processes came up at x20, and the nearest-leg rule rightly keeps
+        # the first leg within the safe distance, 50 m, of it.)
+        assert rig.wait_daemon_said("waypoint 1 of 3 reached", 60), rig.daemon.output()[-3000:]
+        t_wp1 = rig.gcs.t_s
+        assert rig.gcs.wait_for(lambda: rig.gcs.t_s > t_wp1 + 30.0, 60)
         rig.daemon.p.kill()
         rig.daemon.p.wait()
         first_log = rig.daemon.output()
