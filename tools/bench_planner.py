@@ -76,6 +76,13 @@ def traffic(size: int, n: int, seed: int) -> list[list[float]]:
     return out
 
 
+def sail(ships: list[list[float]], dt_s: float = 1.0) -> None:
+    """Move each [east, north, cog, sog] ship straight on for ``dt_s``."""
+    for x in ships:
+        x[0] += x[3] * dt_s * math.sin(math.radians(x[2]))
+        x[1] += x[3] * dt_s * math.cos(math.radians(x[2]))
+
+
 def bench(size: int, n_vessels: int, steps: int, seed: int = 1) -> tuple[float, float, int]:
     grid = chart(size, seed)
     planner = make_planner("lsda-apf", grid, PlannerConfig())
@@ -95,9 +102,7 @@ def bench(size: int, n_vessels: int, steps: int, seed: int = 1) -> tuple[float, 
         if move.mode == "arrived":
             break
         state = step(state, move.heading_deg, move.speed_mps, 1.0, planner.config.limits)
-        for s in ships:
-            s[0] += s[3] * math.sin(math.radians(s[2]))
-            s[1] += s[3] * math.cos(math.radians(s[2]))
+        sail(ships)
     t = np.array(times) * 1e6
     return float(np.median(t)), float(np.percentile(t, 90)), len(times)
 
@@ -144,9 +149,7 @@ def global_mode_us(size: int, n_targets: int, steps: int, rocks: int | None = No
         if move.mode == "arrived":
             break
         state = step(state, move.heading_deg, move.speed_mps, 1.0, planner.config.limits)
-        for x in ships:
-            x[0] += x[3] * math.sin(math.radians(x[2]))
-            x[1] += x[3] * math.cos(math.radians(x[2]))
+        sail(ships)
     local = sum(1 for m in modes if m == "local")
     return (*_percentiles(times), len(times), local)
 
@@ -184,9 +187,7 @@ def encounters_us(n_targets: int, steps: int, seed: int = 5):
             times.append(dt)
         opened.append(len(planner.book.open))
         state = step(state, 0.0, SPEED_MPS, 1.0, planner.config.limits)
-        for x in ships:
-            x[0] += x[3] * math.sin(math.radians(x[2]))
-            x[1] += x[3] * math.cos(math.radians(x[2]))
+        sail(ships)
     if not times:
         return math.nan, math.nan, 0, max(opened)
     return (*_percentiles(times), len(times), max(opened))
