@@ -83,6 +83,15 @@ def sail(ships: list[list[float]], dt_s: float = 1.0) -> None:
         x[1] += x[3] * dt_s * math.cos(math.radians(x[2]))
 
 
+def timed_plan(planner, state: KinematicState, t_s: float, goal, ships) -> tuple:
+    """One ``plan()`` from ``state`` against the [east, north, cog, sog] ``ships``: (move, seconds)."""
+    targets = [Target(f"T{i}", x[0], x[1], x[2], x[3]) for i, x in enumerate(ships)]
+    own = OwnShip(state.east_m, state.north_m, state.heading_deg, state.speed_mps, t_s)
+    t0 = time.perf_counter()
+    move = planner.plan(own, goal, SPEED_MPS, targets)
+    return move, time.perf_counter() - t0
+
+
 def bench(size: int, n_vessels: int, steps: int, seed: int = 1) -> tuple[float, float, int]:
     grid = chart(size, seed)
     planner = make_planner("lsda-apf", grid, PlannerConfig())
@@ -94,11 +103,8 @@ def bench(size: int, n_vessels: int, steps: int, seed: int = 1) -> tuple[float, 
     planner.reset()
     times = []
     for k in range(steps):
-        targets = [Target(f"T{i}", s[0], s[1], s[2], s[3]) for i, s in enumerate(ships)]
-        own = OwnShip(state.east_m, state.north_m, state.heading_deg, state.speed_mps, float(k))
-        t0 = time.perf_counter()
-        move = planner.plan(own, goal, SPEED_MPS, targets)
-        times.append(time.perf_counter() - t0)
+        move, took = timed_plan(planner, state, float(k), goal, ships)
+        times.append(took)
         if move.mode == "arrived":
             break
         state = step(state, move.heading_deg, move.speed_mps, 1.0, planner.config.limits)
@@ -140,11 +146,8 @@ def global_mode_us(size: int, n_targets: int, steps: int, rocks: int | None = No
     planner.plan(OwnShip(state.east_m, state.north_m, 45.0, SPEED_MPS), goal, SPEED_MPS, [])
     times, modes = [], []
     for k in range(steps):
-        targets = [Target(f"T{i}", x[0], x[1], x[2], x[3]) for i, x in enumerate(ships)]
-        own = OwnShip(state.east_m, state.north_m, state.heading_deg, state.speed_mps, float(k))
-        t0 = time.perf_counter()
-        move = planner.plan(own, goal, SPEED_MPS, targets)
-        times.append(time.perf_counter() - t0)
+        move, took = timed_plan(planner, state, float(k), goal, ships)
+        times.append(took)
         modes.append(move.mode)
         if move.mode == "arrived":
             break
@@ -178,11 +181,7 @@ def encounters_us(n_targets: int, steps: int, seed: int = 5):
     state = KinematicState(centre, centre - 300.0, 0.0, SPEED_MPS)
     times, opened = [], []
     for k in range(steps):
-        targets = [Target(f"T{i}", x[0], x[1], x[2], x[3]) for i, x in enumerate(ships)]
-        own = OwnShip(state.east_m, state.north_m, state.heading_deg, state.speed_mps, float(k))
-        t0 = time.perf_counter()
-        move = planner.plan(own, goal, SPEED_MPS, targets)
-        dt = time.perf_counter() - t0
+        move, dt = timed_plan(planner, state, float(k), goal, ships)
         if len(planner.book.open) >= n_targets:
             times.append(dt)
         opened.append(len(planner.book.open))

@@ -162,7 +162,8 @@ class LsdaApf(Planner):
     def _distance_field(self, goal_cell: tuple[int, int]) -> np.ndarray:
         field = self._distance_fields.get(goal_cell)
         if field is None:
-            from usv_guidance.planners.distance_field import distance_field_cells  # numba: only when a trap needs it
+            # numba comes in with the first field (prepare(), or a trap), not with the planner: not on every CLI start
+            from usv_guidance.planners.distance_field import distance_field_cells
 
             field = distance_field_cells(self.grid.occupied, goal_cell)
             self._distance_fields[goal_cell] = field
