@@ -335,3 +335,48 @@ def test_a_stand_on_vessel_turning_away_from_a_ship_on_her_quarter_does_not_turn
     heads = [row[3] for row in own.track if row[0] <= t_cpa]   # until the ship has passed her
     swings = [b - a for a, b in zip(heads, heads[1:]) if abs((b - a + 180.0) % 360.0 - 180.0) > 60.0]
     assert not swings, heads
+
+
+def stand_on_for_a_ship_that_never_gives_way(scale):
+    """The geometry of random-3-0065, in units of the safe distance m and the own speed v: a
+    ship crossing from port at 0.97 v on 63.5 deg, aimed at the own ship, never gives way."""
+    sc = SCALES[scale]
+    m, v = 0.5 * sc.nm_m, sc.own_speed_mps
+    half = 14.0 * m
+    lim = {"max_turn_rate_deg_s": sc.max_turn_rate_deg_s, "max_accel_mps2": sc.max_accel_mps2}
+    start, goal = [0.0, -4.86 * m], [0.0, 4.86 * m]
+    return parse_scenario({
+        "name": f"{scale}-stand-on-not-given-way", "dt_s": sc.dt_s, "max_time_s": 3 * 9.72 * m / v,
+        "safe_distance_m": m, "collision_distance_m": 0.2 * m,
+        "grid": {"cell_size_m": sc.cell_size_m, "width": int(2 * half / sc.cell_size_m),
+                 "height": int(2 * half / sc.cell_size_m), "origin_m": [-half, -half]},
+        "vessel": [{"name": "OWN", "start_m": start, "goal_m": goal, "speed_mps": v, "heading_deg": 0.0, **lim},
+                   {"name": "T1", "start_m": [-3.81 * m, -2.41 * m], "heading_deg": 63.5, "speed_mps": 0.97 * v,
+                    "guidance": "straight"}]})
+
+
+@pytest.mark.parametrize("scale", ["ship", "usv", "model"])
+def test_a_stand_on_vessel_freed_by_rule_17_goes_back_astern_of_the_other_not_alongside(scale):
+    """random-3-0065 (usv and ship scale): freed by Rule 17(b), the own ship turned away to
+    starboard just enough to clear m and then ran alongside the crossing ship on a
+    near-parallel course, her goal beyond the ship's track, for 375 m of a 291 m passage
+    (3.3 times her straight passage time). Each candidate's way back to the waypoint after
+    the horizon now counts (``behaviours.way_back``): she turns away boldly, lets the ship
+    cross ahead and goes back astern of her."""
+    scn = stand_on_for_a_ship_that_never_gives_way(scale)
+    r = simulate(scn)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    assert own.min_separation_m >= scn.safe_distance_m, own.min_separation_m
+    straight_s = 9.72 * scn.safe_distance_m / SCALES[scale].own_speed_mps
+    assert own.time_s <= 1.6 * straight_s, (own.time_s, straight_s)
+    assert all(v.compliant for v in judge_run(r.to_json(), scn)["OWN"])
+
+
+@pytest.mark.parametrize("scale", ["usv", "ship"])
+def test_random_3_0065_the_stand_on_vessel_arrives_without_running_alongside(scale):
+    scn, r = random_run(scale, 3, 65)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    assert own.min_separation_m >= scn.safe_distance_m
+    assert own.time_s <= 1.6 * 2 * abs(scn.vessels[0].start_m[1]) / scn.vessels[0].speed_mps, own.time_s

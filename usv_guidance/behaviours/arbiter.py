@@ -11,6 +11,7 @@ manoeuvre when the rules pull different ways. The terms, each documented in its 
                        per open encounter whose closest approach is still ahead
 ``rule 8``             ``steadiness``: hold a decision, no series of small changes
 ``waypoint``           ``waypoint``: stay near what the global mode would steer
+``way back``           ``way_back``: after the horizon, the way to the waypoint opens soon
 =====================  =========================================================
 
 Once the closest approach of a head-on or crossing give-way meeting has passed (latched:
@@ -39,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usv_guidance.behaviours import give_way, head_on, overtaking, safety, stand_on, steadiness, waypoint
+from usv_guidance.behaviours import give_way, head_on, overtaking, safety, stand_on, steadiness, way_back, waypoint
 from usv_guidance.behaviours.situation import Situation
 from usv_guidance.colregs import Action, EncounterType
 from usv_guidance.geometry import wrap_deg_180
@@ -81,6 +82,7 @@ def terms_of(s: Situation) -> dict[str, np.ndarray]:
         "grounding": safety.grounding(s),
         "rule 8": steadiness.change_of_decision(s),
         "waypoint": waypoint.deviation(s),
+        "way back": way_back.waiting(s),
     }
     emergency = min((geo.tcpa_s for enc, geo, _ in s.encounters
                      if enc.action is Action.RULE17_MUST and geo.tcpa_s > 0), default=math.inf)

@@ -20,7 +20,13 @@ themselves, bound for the point their straight course would reach after 2 T: two
 rule-following vessels must not mirror each other into a collision (one that would start
 within twice the safe distance of another vessel, or be bound that near another's goal,
 sails straight instead). The run lasts three times the longest straight passage of a
-guided vessel (the own ship's, or a slow cooperating ship's). Static obstacles
+guided vessel (the own ship's, or a slow cooperating ship's), plus the time her goal is held:
+while a ship sailing straight is within the safe distance of a guided vessel's goal, that
+goal cannot be reached lawfully, and a vessel that waits for it to clear (as she should)
+must not be counted late for it. Only the holding from the moment she could first be there
+(her straight passage at cruise speed) counts: a ship that crosses the goal while she is
+still far off delays nothing (``goal_held_s``; a cooperating ship's track is not known
+ahead, so only the straight ships count). Static obstacles
 (``obstacles``): 0-6 round islets of 0.054-0.16 NM, placed off the own track and at least
 the safe distance clear of every vessel's straight track over the run (never a ship on
 an islet).
@@ -57,7 +63,6 @@ def random_scenarios(count: int, seed: int = 1, kind: str = "mixed", obstacles: 
     cells = int(round(2 * half / scale.cell_size_m))
     coll = scale.collision_distance_nm * nm
     safe = scale.safe_distance_nm * nm
-    max_time = 3.0 * 2 * R / v
     limits = {"max_turn_rate_deg_s": scale.max_turn_rate_deg_s, "max_accel_mps2": scale.max_accel_mps2}
     out = []
     for i in range(count):
@@ -99,9 +104,16 @@ def random_scenarios(count: int, seed: int = 1, kind: str = "mixed", obstacles: 
                     ship.pop(key)
                 ship["guidance"] = "straight"
                 types[k - 1] = types[k - 1].replace(" (cooperating)", "")
-        # every guided vessel gets three times its straight passage, as the own ship does
-        run_time = max([max_time] + [3.0 * math.dist(x["start_m"], x["goal_m"]) / x["speed_mps"]
-                                     for x in vessels[1:] if "goal_m" in x])
+        # every guided vessel gets three times its straight passage, as the own ship does, and
+        # the time traffic holds her goal; the holding is reckoned over the longest of those
+        # passages, and once more over the run that results
+        straights = [x for x in vessels[1:] if "goal_m" not in x]
+        passage = {k: math.dist(x["start_m"], x["goal_m"]) / x["speed_mps"]
+                   for k, x in enumerate(vessels) if "goal_m" in x}
+        run_time = 3.0 * max(passage.values())
+        for _ in range(2):
+            run_time = max(3.0 * t + goal_held_s(vessels[k]["goal_m"], straights, safe, t, run_time)
+                           for k, t in passage.items())
         for ship in vessels[1:]:
             if "goal_m" in ship:
                 tracks.append((tuple(ship["start_m"]), tuple(ship["goal_m"])))
@@ -126,3 +138,33 @@ def random_scenarios(count: int, seed: int = 1, kind: str = "mixed", obstacles: 
                              "origin_m": [-half, -half], "obstacle_circles": circles},
                     "vessel": vessels})
     return out
+
+
+def goal_held_s(goal_m, ships: list[dict], safe_distance_m: float, from_s: float, until_s: float) -> float:
+    """How long, within ``[from_s, until_s]``, some ship sailing straight lies within the safe
+    distance of ``goal_m``: the union of the intervals in which each of them does."""
+    spans = []
+    for ship in ships:
+        rad = math.radians(ship["heading_deg"])
+        ux, uy = ship["speed_mps"] * math.sin(rad), ship["speed_mps"] * math.cos(rad)
+        px, py = ship["start_m"][0] - goal_m[0], ship["start_m"][1] - goal_m[1]
+        # |p + u t| < m  <=>  a t^2 + 2 b t + c < 0
+        a, b, c = ux * ux + uy * uy, px * ux + py * uy, px * px + py * py - safe_distance_m ** 2
+        if a == 0.0:
+            if c < 0.0:
+                spans.append((from_s, until_s))
+            continue
+        disc = b * b - a * c
+        if disc <= 0.0:
+            continue
+        root = math.sqrt(disc)
+        lo, hi = max((-b - root) / a, from_s), min((-b + root) / a, until_s)
+        if lo < hi:
+            spans.append((lo, hi))
+    held, end = 0.0, 0.0
+    for lo, hi in sorted(spans):
+        lo = max(lo, end)
+        if hi > lo:
+            held += hi - lo
+            end = hi
+    return held
