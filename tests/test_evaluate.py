@@ -96,6 +96,35 @@ def test_every_guided_vessel_of_a_random_run_has_three_times_its_straight_passag
         assert spec["max_time_s"] >= 3.0 * math.dist(v["start_m"], v["goal_m"]) / v["speed_mps"] - 1e-9
 
 
+def test_the_time_traffic_holds_a_goal_after_she_could_be_there_is_added_to_the_run():
+    import math
+
+    from usv_guidance.eval.random_suite import goal_held_s
+
+    m = 30.0
+    # a ship crossing 18 m from the goal at 2 m/s is within 30 m of it for 2 * 24 / 2 = 24 s,
+    # from t = 50 - 12 to 50 + 12 s
+    ship = {"start_m": [-100.0, 18.0], "heading_deg": 90.0, "speed_mps": 2.0}
+    assert goal_held_s((0.0, 0.0), [ship], m, 0.0, 1000.0) == pytest.approx(24.0)
+    # only what comes after the own ship could first be there counts, and only up to the end
+    assert goal_held_s((0.0, 0.0), [ship], m, 45.0, 1000.0) == pytest.approx(17.0)
+    assert goal_held_s((0.0, 0.0), [ship], m, 45.0, 55.0) == pytest.approx(10.0)
+    assert goal_held_s((0.0, 0.0), [ship], m, 70.0, 1000.0) == 0.0
+    # two ships over the goal at once count once; a ship that never comes near, never
+    other = {"start_m": [18.0, -100.0], "heading_deg": 0.0, "speed_mps": 2.0}
+    far = {"start_m": [-100.0, 40.0], "heading_deg": 90.0, "speed_mps": 2.0}
+    assert goal_held_s((0.0, 0.0), [ship, other, far], m, 0.0, 1000.0) == pytest.approx(24.0)
+    lying = {"start_m": [10.0, 0.0], "heading_deg": 0.0, "speed_mps": 0.0}
+    assert goal_held_s((0.0, 0.0), [lying], m, 5.0, 100.0) == pytest.approx(95.0)
+    # in a suite: every run lasts at least three straight passages plus what its goal is held
+    for spec in random_scenarios(100, seed=2, scale=SCALES["usv"]):
+        own = spec["vessel"][0]
+        straight_s = math.dist(own["start_m"], own["goal_m"]) / own["speed_mps"]
+        ships = [v for v in spec["vessel"][1:] if "goal_m" not in v]
+        held = goal_held_s(own["goal_m"], ships, spec["safe_distance_m"], straight_s, spec["max_time_s"])
+        assert spec["max_time_s"] >= 3.0 * straight_s + held - 1e-6
+
+
 def test_scenario_plots_and_a_folder_suite(tmp_path):
     folder = tmp_path / "suite"
     folder.mkdir()

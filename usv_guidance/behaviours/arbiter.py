@@ -46,6 +46,7 @@ from usv_guidance.colregs import Action, EncounterType
 from usv_guidance.geometry import wrap_deg_180
 
 RUNNERS_UP = 6                  # candidates offered to the helm when the chosen one cannot be flown
+WAY_BACK_FIRST = 6              # candidates whose way back is worked out before the rest are bounded
 
 RULES: dict[EncounterType, tuple[str, Callable]] = {
     EncounterType.HEAD_ON: ("rule 14", head_on.cost),
@@ -82,7 +83,6 @@ def terms_of(s: Situation) -> dict[str, np.ndarray]:
         "grounding": safety.grounding(s),
         "rule 8": steadiness.change_of_decision(s),
         "waypoint": waypoint.deviation(s),
-        "way back": way_back.waiting(s),
     }
     emergency = min((geo.tcpa_s for enc, geo, _ in s.encounters
                      if enc.action is Action.RULE17_MUST and geo.tcpa_s > 0), default=math.inf)
@@ -107,6 +107,19 @@ def terms_of(s: Situation) -> dict[str, np.ndarray]:
         key = f"{name}:{enc.other}"
         c = rule(s, enc, i)
         terms[key] = terms.get(key, 0.0) + (c if ahead is None else c * ahead)
+    # the way back is the dearest term to work out, and it only adds: work it out for the
+    # few cheapest candidates first, then for those still cheaper than the best of them
+    # (the others cannot win; they are left at 0)
+    so_far = sum(terms.values())
+    order = np.argsort(so_far, kind="stable")
+    first = order[:WAY_BACK_FIRST]
+    back = way_back.waiting(s, first)
+    bound = float((so_far + back)[first].min())
+    rest = order[WAY_BACK_FIRST:]
+    rest = rest[so_far[rest] <= bound]
+    if len(rest):
+        back = back + way_back.waiting(s, rest)
+    terms["way back"] = back
     return terms
 
 

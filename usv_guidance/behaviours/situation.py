@@ -12,6 +12,7 @@ from usv_guidance.behaviours.prediction import Candidates, Prediction
 from usv_guidance.colregs import Action, EncounterType, relative_bearing_deg
 from usv_guidance.encounters import Encounter, TargetGeometry
 from usv_guidance.geometry import wrap_deg_180
+from usv_guidance.kinematics import VesselLimits
 from usv_guidance.messages import OwnShip, Target
 from usv_guidance.timing import Timing
 
@@ -34,6 +35,7 @@ class Situation:
     cruise_mps: float
     previous: tuple[float, float] | None = None   # (heading_deg, speed factor) decided last step
     goal_m: tuple[float, float] | None = None     # the waypoint of this leg
+    limits: VesselLimits | None = None            # the own hull's turn rate and acceleration
 
     def giving_way(self) -> bool:
         """The own ship is keeping out of the way of some vessel and cannot also keep a

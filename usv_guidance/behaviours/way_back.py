@@ -29,60 +29,120 @@ import math
 
 import numpy as np
 
-from usv_guidance.behaviours.situation import MARGIN, Situation
+from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
+from usv_guidance.colregs import Action, EncounterType
+from usv_guidance.encounters import CLEAR_CPA_FACTOR, CLEAR_RANGE_FACTOR, RESUME_SAMPLES
+from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.behaviours.stand_on import keeps
 from usv_guidance.behaviours.waypoint import W_SPEED
 
 WAITS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)   # in horizons
-AHEAD_CLEAR = 3.0   # crossing her bow nearer than this x m is no way back (``give_way``'s "far off")
 
 
-def wait_horizons(s: Situation, indices: list[int]) -> np.ndarray:
-    """[C] the least of ``WAITS`` after which the straight leg from each candidate's end to
-    the waypoint keeps the targets ``indices`` at least m off (to the edge of each hull);
-    ``WAITS[-1]`` when none does."""
+def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarray:
+    """[C] the least of ``WAITS`` for which holding each candidate that much longer after the
+    horizon leaves every meeting of ``meetings`` ((encounter, target index) pairs) ready to
+    end, by the encounter book's own test: the closest approach has passed, the range
+    exceeds ``CLEAR_RANGE_FACTOR`` x m, a head-on or crossing give-way vessel has the other
+    abaft her beam, and turning for the waypoint at the hull's rate, speeding up to cruise
+    at its acceleration (sampled over one horizon), keeps the other beyond
+    ``CLEAR_CPA_FACTOR`` x m. ``WAITS[-1]`` when none does. Only the candidates ``rows``
+    (indices) are worked out; the others get 0."""
     h = s.pred.horizon_s
     m = s.safe_distance_m
-    ex, ey = s.pred.east_m[:, -1][:, None], s.pred.north_m[:, -1][:, None]   # [C, 1]
+    out = np.zeros(len(s.cand.headings_deg))
+    k = RESUME_SAMPLES
+    dt = h / k
+    t = dt * np.arange(1, k + 1)
+    t_mid = t - 0.5 * dt
     gx, gy = s.goal_m
-    dist = np.hypot(gx - ex, gy - ey)
-    v = max(s.cruise_mps, 1e-6)
-    leg_s = dist / v                                                           # [C, 1]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ux = np.where(dist > 0, (gx - ex) / dist, 0.0) * v
-        uy = np.where(dist > 0, (gy - ey) / dist, 0.0) * v
-    waits = np.asarray(WAITS)[None, :] * h                                     # [1, W]
-    clear = np.ones((len(ex), len(WAITS)), dtype=bool)
-    for i in indices:
-        t = s.targets[i]
-        rad = math.radians(t.cog_deg)
-        vx, vy = t.sog_mps * math.sin(rad), t.sog_mps * math.cos(rad)
-        # where she is when the leg starts, relative to the leg's start
-        rx = t.east_m + vx * (h + waits) - ex                                  # [C, W]
-        ry = t.north_m + vy * (h + waits) - ey
-        wx, wy = vx - ux, vy - uy                                              # [C, 1]
-        ww = wx * wx + wy * wy
-        tau = np.clip(-(rx * wx + ry * wy) / np.maximum(ww, 1e-12), 0.0, leg_s)
-        cx, cy = rx + wx * tau, ry + wy * tau          # target minus own at the closest approach
-        cpa = np.hypot(cx, cy) - t.radius_m
-        ahead = -(cx * math.sin(rad) + cy * math.cos(rad)) > 0   # the own ship forward of her beam
-        clear &= (cpa >= MARGIN * m) & ~(ahead & (cpa < AHEAD_CLEAR * m))
-    first = np.argmax(clear, axis=1)
-    out = np.where(clear.any(axis=1), np.asarray(WAITS)[first], WAITS[-1])
-    arrived = dist[:, 0] <= 0.01 * m   # the candidate ends at the waypoint: nothing left to do
-    return np.where(arrived, 0.0, out)
+    todo = np.asarray(rows, dtype=int)
+    # a candidate that ends at the waypoint has arrived: nothing is left to do
+    todo = todo[np.hypot(gx - s.pred.east_m[todo, -1], gy - s.pred.north_m[todo, -1]) > 0.01 * m]
+    if not len(todo):
+        return out
+    index = [i for _, i in meetings]
+    tgs = [s.targets[i] for i in index]
+    tx = np.fromiter((x.east_m for x in tgs), float, len(tgs))
+    ty = np.fromiter((x.north_m for x in tgs), float, len(tgs))
+    cog = np.radians(np.fromiter((x.cog_deg for x in tgs), float, len(tgs)))
+    sog = np.fromiter((x.sog_mps for x in tgs), float, len(tgs))
+    vx, vy = sog * np.sin(cog), sog * np.cos(cog)
+    radius = np.fromiter((x.radius_m for x in tgs), float, len(tgs))
+    # Rules 14 and 15: a head-on or crossing give-way meeting ends only with the other abaft the beam
+    beam = np.fromiter((enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY) for enc, _ in meetings),
+                       bool, len(meetings))
+    # the meetings that forbid a port turn while they last: Rules 14 and 15 until the other is
+    # past, and Rule 17(c) for a stand-on vessel acting for a vessel on her port side
+    no_port = np.fromiter((sided or (enc.stand_on and enc.action in (Action.RULE17_MAY, Action.RULE17_MUST)
+                                     and Situation.on_port_side_at_start(enc))
+                           for (enc, _), sided in zip(meetings, beam)), bool, len(meetings))
+    ref = np.fromiter((enc.ref_heading_deg for enc, _ in meetings), float, len(meetings))
+    waits = np.asarray(WAITS)
+    # axes: R candidates, W waits, M vessels met, K samples of the turn back
+    head = s.cand.headings_deg[todo][:, None]                               # [R, 1]
+    rad0 = np.radians(head)
+    v0 = s.cand.speeds_mps[todo][:, None]
+    ve0, vn0 = v0 * np.sin(rad0), v0 * np.cos(rad0)
+    # where each candidate is after the horizon and each wait, held on its course and speed
+    ex = s.pred.east_m[todo, -1][:, None] + ve0 * waits[None, :] * h          # [R, W]
+    ey = s.pred.north_m[todo, -1][:, None] + vn0 * waits[None, :] * h
+    to_goal = np.degrees(np.arctan2(gx - ex, gy - ey))
+    delta = wrap_deg_180(to_goal - head)
+    delta = np.where(delta <= -179.5, 180.0, delta)[..., None]                  # [R, W, 1]
+    turned = np.sign(delta) * np.minimum(limits.max_turn_rate_deg_s * t_mid, np.abs(delta))
+    heading = np.radians(head[..., None] + turned)                              # [R, W, K]
+    dv = (s.cruise_mps - v0)[..., None]
+    speed = v0[..., None] + np.sign(dv) * np.minimum(limits.max_accel_mps2 * t_mid, np.abs(dv))
+    step = np.broadcast_to(speed * dt, heading.shape)
+    dist = np.hypot(gx - ex, gy - ey)[..., None]                               # she stops at the waypoint
+    travel = np.cumsum(step, axis=-1)
+    under_way = (travel - step) < dist                                          # [R, W, K] not yet arrived
+    step = np.clip(dist - (travel - step), 0.0, step)
+    east = ex[..., None] + np.cumsum(step * np.sin(heading), axis=-1)
+    north = ey[..., None] + np.cumsum(step * np.cos(heading), axis=-1)
+    # every vessel met, where the horizon and the wait leave her: [W, M]
+    later = h * (1.0 + waits)[:, None]
+    qx, qy = tx[None, :] + vx[None, :] * later, ty[None, :] + vy[None, :] * later
+    rx, ry = qx[None] - ex[..., None], qy[None] - ey[..., None]                 # [R, W, M] target minus own
+    # a way back to port of a meeting that forbids it needs that meeting ended first: passed
+    # (the closest approach came within the horizon, or comes within the wait), the range
+    # opened, and for Rules 14 and 15 the other abaft the beam
+    ended = np.ones(rx.shape, dtype=bool)
+    port = (wrap_deg_180(to_goal[..., None] - ref) < -PORT_TOLERANCE_DEG) & no_port    # [R, W, M]
+    if port.any():
+        wx, wy = vx - ve0[..., None], vy - vn0[..., None]                       # [R, 1, M]
+        tcpa_end = -(rx * wx + ry * wy) / np.maximum(wx * wx + wy * wy, 1e-12)
+        ended = (s.pred.tcpa_s[np.ix_(todo, index)] < h - 1e-9)[:, None, :] | (tcpa_end <= 0.0)
+        ended &= np.hypot(rx, ry) - radius > CLEAR_RANGE_FACTOR * m
+        if beam.any():
+            rel = (np.degrees(np.arctan2(rx, ry)) - head[..., None]) % 360.0
+            ended &= ~beam | ((rel > 90.0) & (rel < 270.0))
+    ok = ended | ~port
+    te = qx[..., None] + vx[None, :, None] * t                                  # [W, M, K]
+    tn = qy[..., None] + vy[None, :, None] * t
+    # once she is at the waypoint she has arrived: what passes over it after that is not her way
+    apart = np.hypot(east[:, :, None, :] - te[None], north[:, :, None, :] - tn[None])
+    gap = np.where(under_way[:, :, None, :], apart, np.inf).min(axis=-1) - radius
+    clear = (ok & (gap >= CLEAR_CPA_FACTOR * m)).all(axis=-1)                   # [R, W]
+    out[todo] = np.where(clear.any(axis=1), waits[np.argmax(clear, axis=1)], waits[-1])
+    return out
 
 
-def waiting(s: Situation) -> np.ndarray:
-    """[C] the cost of the wait the way back would need."""
+def waiting(s: Situation, rows: np.ndarray | None = None) -> np.ndarray:
+    """[C] the cost of the wait the way back would need, for the candidates ``rows`` (indices;
+    all when None; 0 for the others)."""
     cost = np.zeros(len(s.cand.headings_deg))
-    if s.goal_m is None or not s.encounters:
+    if s.goal_m is None or s.limits is None or not s.encounters:
         return cost
+    if math.hypot(s.goal_m[0] - s.own.east_m, s.goal_m[1] - s.own.north_m) < s.cruise_mps * s.pred.horizon_s:
+        return cost   # the waypoint lies within the horizon's reach: the horizon sees the rest
     stopped = s.lies_stopped()
     meetings = [(enc, i) for enc, _, i in s.encounters if not stopped[i]]
     if not meetings:
         return cost
-    cost = W_SPEED * wait_horizons(s, [i for _, i in meetings])
+    rows = np.arange(len(cost)) if rows is None else np.asarray(rows, dtype=int)
+    cost = W_SPEED * wait_horizons(s, meetings, s.limits, rows)
     for enc, _ in meetings:
         if s.bound_to_keep(enc):
             cost = np.where(keeps(s, enc), 0.0, cost)

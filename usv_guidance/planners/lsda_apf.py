@@ -409,7 +409,7 @@ class LsdaApf(Planner):
                        safe_distance_m=m)
         situation = Situation(own, cand, pred, tuple(near),
                               tuple((e, g, index[e.other]) for e, g in active if e.other in index),
-                              m, timing, nominal, cruise, self._decision, goal_m)
+                              m, timing, nominal, cruise, self._decision, goal_m, cfg.limits)
         d = decide(situation)
         self._decision = (d.heading_deg, d.speed_factor)
         summary = "; ".join(f"{e.type} with {e.other}: {e.action}" for e, _ in active)
