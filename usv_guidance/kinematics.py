@@ -66,7 +66,8 @@ def predict_tracks(state: KinematicState, headings_deg, speeds_mps, limits: Vess
     """Positions over ``horizon_s`` (``samples`` evenly spaced times) of the vessel commanded to
     each of the courses and speeds (arrays of C): it turns the short way at its full rate (a
     reversal to starboard) and changes speed at its acceleration limit, travelling at most
-    ``max_travel_m`` (it stops at a waypoint). Returns times [K], east [C, K], north [C, K]."""
+    ``max_travel_m`` (it stops at a waypoint; one for all, or one per course). Returns times [K],
+    east [C, K], north [C, K]."""
     headings_deg = np.asarray(headings_deg, dtype=float)
     speeds_mps = np.asarray(speeds_mps, dtype=float)
     dt = horizon_s / samples
@@ -79,9 +80,11 @@ def predict_tracks(state: KinematicState, headings_deg, speeds_mps, limits: Vess
     dv = speeds_mps.reshape(-1, 1) - state.speed_mps
     speed = state.speed_mps + np.sign(dv) * np.minimum(limits.max_accel_mps2 * t_mid[None, :], np.abs(dv))
     step = speed * dt
-    if math.isfinite(max_travel_m):
+    cap = np.asarray(max_travel_m, dtype=float)
+    if np.isfinite(cap).any():
+        cap = cap.reshape(-1, 1) if cap.ndim else cap
         travel = np.cumsum(step, axis=1)
-        step = np.clip(max_travel_m - (travel - step), 0.0, step)
+        step = np.clip(cap - (travel - step), 0.0, step)
     east = state.east_m + np.cumsum(step * np.sin(heading), axis=1)
     north = state.north_m + np.cumsum(step * np.cos(heading), axis=1)
     return t, east, north

@@ -68,7 +68,7 @@ def make_candidates(base_deg: float, offsets_deg: Sequence[float], extra_deg: Se
 
 
 def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Sequence[Target], horizon_s: float,
-            grid: OccupancyGrid | None, *, max_travel_m: float = math.inf, ground_within_s: float | None = None,
+            grid: OccupancyGrid | None, *, max_travel_m=math.inf, ground_within_s: float | None = None,
             safe_distance_m: float | None = None) -> Prediction:
     """Simulate every candidate against every target (vectorised over both)."""
     v_max = max(float(cand.speeds_mps.max(initial=0.0)), own.speed_mps, 1e-6)

@@ -405,7 +405,11 @@ class LsdaApf(Planner):
         # an alteration must not lead into danger: clear of rocks until the closest approaches have
         # passed, and for one manoeuvre time at least (room to make the next decision)
         t_rocks = min(horizon, max(max((g.tcpa_s for _, g in active), default=0.0), timing.manoeuvre_s))
-        pred = predict(own, cand, cfg.limits, near, horizon, self.grid, max_travel_m=d_goal, ground_within_s=t_rocks,
+        # a course that approaches the waypoint stops there; one that opens from it does not (she
+        # is not sailing for it: capping it too left her no way to clear a ship bound over her goal)
+        goal_bearing = bearing_deg(goal_m[0] - own.east_m, goal_m[1] - own.north_m)
+        travel = np.where(np.abs(wrap_deg_180(cand.headings_deg - goal_bearing)) < 90.0, d_goal, np.inf)
+        pred = predict(own, cand, cfg.limits, near, horizon, self.grid, max_travel_m=travel, ground_within_s=t_rocks,
                        safe_distance_m=m)
         situation = Situation(own, cand, pred, tuple(near),
                               tuple((e, g, index[e.other]) for e, g in active if e.other in index),
