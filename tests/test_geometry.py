@@ -33,8 +33,29 @@ def test_heading_unit_and_velocity_round_trip():
 @pytest.mark.parametrize("cur, cmd, step, expected", [
     (350, 10, 90, 10),      # the short way across north
     (10, 350, 5, 5),
-    (0, 180.0, 90, 270),    # exactly reciprocal: wrap_deg_180(180) = -180, so it turns to port
+    (0, 180.0, 90, 90),     # exactly reciprocal: to starboard, as ArduPilot's wrap_180 takes it
+    (60, 240, 15, 75),
+    (45, 225.0000001, 15, 60),
+    (45, 225.1, 15, 30),    # a hair past a reversal the short way is to port
     (45, 45, 90, 45),
 ], ids=str)
 def test_slew_heading_short_way(cur, cmd, step, expected):
     assert slew_heading_deg(cur, cmd, step) == pytest.approx(expected)
+
+
+def test_the_hull_and_its_prediction_turn_a_reversal_the_same_way():
+    """usv random-2-0018: the prediction took a reversal to starboard and the simulated hull
+    to port, so a boat commanded about from 60 deg turned to 45, was commanded about from
+    there (now to starboard), turned back to 60, and so on for 250 s."""
+    from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks, step
+
+    lim = VesselLimits(max_turn_rate_deg_s=15.0, max_accel_mps2=0.5)
+    for heading in (0.0, 60.0, 45.0, 359.0):
+        s = KinematicState(0.0, 0.0, heading, 2.0)
+        _, east, north = predict_tracks(s, [heading + 180.0], [2.0], lim, 4.0, 4)
+        flown = [s := step(s, heading + 180.0, 2.0, 1.0, lim) for _ in range(4)]
+        assert [x.heading_deg for x in flown] == pytest.approx([(heading + 15.0 * k) % 360 for k in (1, 2, 3, 4)])
+        # both turned to starboard: the predicted track lies on the starboard side of the old course
+        rad = math.radians(heading)
+        assert (east[0, -1] * math.cos(rad) - north[0, -1] * math.sin(rad)) > 0
+        assert (flown[-1].east_m * math.cos(rad) - flown[-1].north_m * math.sin(rad)) > 0

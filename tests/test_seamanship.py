@@ -380,3 +380,43 @@ def test_random_3_0065_the_stand_on_vessel_arrives_without_running_alongside(sca
     assert own.arrived and r.collisions == 0
     assert own.min_separation_m >= scn.safe_distance_m
     assert own.time_s <= 1.6 * 2 * abs(scn.vessels[0].start_m[1]) / scn.vessels[0].speed_mps, own.time_s
+
+
+def test_usv_random_1_0743_an_acting_stand_on_vessel_does_not_alternate_past_the_other():
+    """usv random-1-0743: acting under Rule 17(b) for a ship on her port side, past the
+    closest approach and running ahead of her, the own ship turned back to port for her
+    goal; half-way through the turn the ship was closing again, Rule 17(c) returned and
+    turned her away, the range opened, and so on every step (194 reversals of the turn in
+    her track, 150 s alongside) until her time ran out. Rule 17(c) now holds past the closest
+    approach on the candidates that would close the range again, as Rules 14/15 do."""
+    scn, r = random_run("usv", 1, 743)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    assert own.min_separation_m >= scn.safe_distance_m
+    turns = [(b - a + 180.0) % 360.0 - 180.0 for a, b in zip([x[3] for x in own.track], [x[3] for x in own.track[1:]])]
+    turns = [x for x in turns if abs(x) > 1e-6]
+    reversals = sum(1 for a, b in zip(turns, turns[1:]) if a * b < 0)
+    assert reversals <= 30, reversals
+
+
+def test_usv_random_2_0018_a_boat_commanded_about_turns_about():
+    """usv random-2-0018: commanded to reverse her course (240 deg from 60), she was predicted
+    to turn to starboard and flown to port; from 45 the reversal (210) was to starboard
+    again, and she alternated between 45 and 60 deg for 250 s, away from her goal, until her
+    time ran out. Hull and prediction now turn a reversal the same way (``geometry.turn_deg``)."""
+    scn, r = random_run("usv", 2, 18)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    assert own.min_separation_m >= scn.safe_distance_m
+
+
+def test_usv_random_2_0659_a_boat_goes_round_a_vessel_lying_stopped_near_her_goal():
+    """usv random-2-0659: a cooperating vessel (T2) bound past another that had reached her
+    goal and lay stopped there stopped 36 m short of her and waited, for ever: within the
+    horizon's reach of the goal the way back was not counted, and a stop cost less than
+    going round. Waiting for a vessel lying stopped opens nothing, and now costs what it
+    does everywhere else (``behaviours.way_back``)."""
+    scn, r = random_run("usv", 2, 659)
+    t2 = r.vessel("T2")
+    assert t2.arrived and r.collisions == 0
+    assert t2.min_separation_m >= scn.safe_distance_m

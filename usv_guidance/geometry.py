@@ -68,7 +68,25 @@ def slew(current: float, commanded: float, max_step: float) -> float:
     return commanded
 
 
+REVERSAL_TOL_DEG = 1e-6
+
+
+def turn_deg(current_deg, commanded_deg):
+    """The turn (deg, + to starboard) from ``current_deg`` to ``commanded_deg`` the short way,
+    scalar or array; an exact reversal is a turn to starboard, as ArduPilot's ``wrap_180``
+    takes it ((-180, 180]). The simulator's hull (``slew_heading_deg``) and every prediction
+    of it turn by this one rule: with a reversal predicted to starboard and flown to port, a
+    boat commanded about and about alternated between two headings 15 deg apart (usv
+    random-2-0018)."""
+    if isinstance(commanded_deg, (int, float)) and isinstance(current_deg, (int, float)):
+        delta = (commanded_deg - current_deg + 180.0) % 360.0 - 180.0   # the simulator's hot path
+        return 180.0 if delta <= -180.0 + REVERSAL_TOL_DEG else delta
+    delta = wrap_deg_180(np.asarray(commanded_deg, dtype=float) - current_deg)
+    delta = np.where(delta <= -180.0 + REVERSAL_TOL_DEG, 180.0, delta)
+    return float(delta) if np.ndim(delta) == 0 else delta
+
+
 def slew_heading_deg(current_deg: float, commanded_deg: float, max_step_deg: float) -> float:
-    """Turn from ``current_deg`` toward ``commanded_deg`` the short way, by at most ``max_step_deg``."""
-    delta = wrap_deg_180(commanded_deg - current_deg)
-    return wrap_deg_360(current_deg + max(-max_step_deg, min(max_step_deg, delta)))
+    """Turn from ``current_deg`` toward ``commanded_deg`` the short way (``turn_deg``), by at
+    most ``max_step_deg``."""
+    return wrap_deg_360(current_deg + max(-max_step_deg, min(max_step_deg, turn_deg(current_deg, commanded_deg))))

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usv_guidance.geometry import slew, slew_heading_deg, wrap_deg_180
+from usv_guidance.geometry import slew, slew_heading_deg, turn_deg
 
 
 @dataclass(frozen=True)
@@ -64,8 +64,8 @@ def step(
 def predict_tracks(state: KinematicState, headings_deg, speeds_mps, limits: VesselLimits, horizon_s: float,
                    samples: int, max_travel_m: float = math.inf):
     """Positions over ``horizon_s`` (``samples`` evenly spaced times) of the vessel commanded to
-    each of the courses and speeds (arrays of C): it turns the short way at its full rate (a
-    reversal to starboard) and changes speed at its acceleration limit, travelling at most
+    each of the courses and speeds (arrays of C): it turns the short way at its full rate
+    (``turn_deg``: a reversal to starboard) and changes speed at its acceleration limit, travelling at most
     ``max_travel_m`` (it stops at a waypoint; one for all, or one per course). Returns times [K],
     east [C, K], north [C, K]."""
     headings_deg = np.asarray(headings_deg, dtype=float)
@@ -73,8 +73,7 @@ def predict_tracks(state: KinematicState, headings_deg, speeds_mps, limits: Vess
     dt = horizon_s / samples
     t = dt * np.arange(1, samples + 1)
     t_mid = t - 0.5 * dt
-    delta = wrap_deg_180(headings_deg - state.heading_deg)
-    delta = np.where(np.asarray(delta) <= -179.5, 180.0, delta).reshape(-1, 1)
+    delta = np.asarray(turn_deg(state.heading_deg, headings_deg)).reshape(-1, 1)
     turned = np.sign(delta) * np.minimum(limits.max_turn_rate_deg_s * t_mid[None, :], np.abs(delta))
     heading = np.radians(state.heading_deg + turned)
     dv = speeds_mps.reshape(-1, 1) - state.speed_mps

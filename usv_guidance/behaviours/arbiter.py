@@ -17,7 +17,8 @@ manoeuvre when the rules pull different ways. The terms, each documented in its 
 Once the closest approach of a head-on or crossing give-way meeting has passed (latched:
 it does not return when a turn brings the range down again), Rules 14/15 still score the
 candidates that would close the range again, until the meeting ends -- she does not come
-back to port across the passing. Other meetings' rule terms end at the closest approach.
+back to port across the passing. The same holds for a stand-on vessel acting for a vessel
+on her port side (Rule 17(c)). Other meetings' rule terms end at the closest approach.
 
 Rule terms are not applied to a vessel lying stopped (``situation.NOT_UNDER_WAY_FRACTION``):
 she is kept clear of like a rock, and passed on whichever side is best.
@@ -71,9 +72,18 @@ class Decision:
 
 
 def keeps_side_past_cpa(enc) -> bool:
-    """A head-on or crossing give-way meeting whose closest approach has passed keeps its side
-    rule on the candidates that would close the range again."""
-    return enc.past_cpa and enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY)
+    """A meeting whose closest approach has passed keeps its side rule on the candidates that
+    would close the range again: head-on and crossing give-way (Rules 14/15), and a stand-on
+    vessel acting for a vessel on her port side (Rule 17(c)). Without the latch for the
+    stand-on vessel, a turn back to port for her waypoint brought the other closing again
+    half-way through it, the rule returned and turned her away, the range opened, and she
+    alternated step by step, running ahead of the other (usv random-1-0743)."""
+    if not enc.past_cpa:
+        return False
+    if enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY):
+        return True
+    return (enc.stand_on and enc.action in (Action.RULE17_MAY, Action.RULE17_MUST)
+            and Situation.on_port_side_at_start(enc))
 
 
 def terms_of(s: Situation) -> dict[str, np.ndarray]:

@@ -4,7 +4,13 @@ keep off the rocks. These weigh every nearby target, in an encounter or not.
 * Collision risk, per target: ``W_RISK * w * max(0, 1 - CPA / (MARGIN m))^2 * u``, where
   u = 1 / (1 + TCPA / horizon) makes a near approach soon worse than one later, and
   ``MARGIN`` (1.25) asks for a quarter of m to spare so that small errors of the
-  straight-line prediction do not bring the vessel under m. A closest approach under m
+  straight-line prediction do not bring the vessel under m. Within ``CLEAR_CPA_FACTOR``
+  (1.1) x m, where the encounter book would not yet call a meeting clear, the approach also
+  costs ``W_NEAR * u`` x how far into that band it reaches (``W_NEAR`` at m): the
+  prediction is not the world (its turns and speed changes are smoother than a step's, the
+  targets may not hold on), and a plan that passes just over m to save a little of the way
+  came out under it (Imazu 20 at ship scale: a ship waiting off another's track near her
+  goal passed 927 m predicted, 925.9 m sailed, for m = 926). A closest approach under m
   adds ``W_UNDER * u``, more than any rule term can weigh (the safe distance comes before
   the side to pass on), and one under a third of m ``W_COLLISION * u`` on top. Under m the
   depth counts too, undiscounted: ``W_DEPTH * (1 - CPA / m)``. When every manoeuvre
@@ -29,9 +35,11 @@ import numpy as np
 from usv_guidance.behaviours.situation import MARGIN, Situation
 from usv_guidance.behaviours.stand_on import keeps
 from usv_guidance.colregs import Action
+from usv_guidance.encounters import CLEAR_CPA_FACTOR
 
 W_RISK = 100.0
 W_UNDER = 200.0
+W_NEAR = 20.0
 W_COLLISION = 500.0
 W_DEPTH = 400.0
 W_INTRUSION = 400.0
@@ -59,7 +67,8 @@ def collision_risk(s: Situation) -> np.ndarray:
     w = risk_weights(s)
     depth = np.clip(1.0 - cpa / m, 0.0, None)
     intrusion = s.pred.intrusion if s.pred.intrusion is not None else 0.0
-    cost = w * (urgency * (W_RISK * shortfall ** 2 + W_UNDER * (cpa < m) + W_COLLISION * (cpa < m / 3.0))
+    near = np.clip((CLEAR_CPA_FACTOR * m - cpa) / ((CLEAR_CPA_FACTOR - 1.0) * m), 0.0, 1.0)
+    cost = w * (urgency * (W_RISK * shortfall ** 2 + W_NEAR * near + W_UNDER * (cpa < m) + W_COLLISION * (cpa < m / 3.0))
                 + W_DEPTH * depth + W_INTRUSION * intrusion)
     return cost.sum(axis=1)
 

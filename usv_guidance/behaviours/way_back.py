@@ -8,19 +8,31 @@ course, the goal beyond the other's track. Each step the same choice looks best,
 back across her bows stays shut, and the meeting never ends (usv random-3-0065 sailed 375 m
 east for a 291 m passage). A seaman slows and lets her draw ahead, then goes back astern.
 
-So each candidate is followed one leg further, not flown: from its predicted end, straight
-for the waypoint at cruise speed until she is there. That leg may start at once or after a
-wait (``WAITS`` x the horizon); the wait is the first one after which the leg keeps every
-vessel of an open meeting -- sailing straight on -- as far off as the safety behaviour
-asks (``MARGIN`` x m), and does not cross her bow nearer than ``AHEAD_CLEAR`` x m (the
-distance at which ``give_way`` stops counting a crossing ahead): a way back that cuts
-across the bows of the vessel she has just turned away from is no way back. It costs as much as
-lying stopped for that long would cost the waypoint behaviour: ``W_SPEED * wait /
-horizon`` (``waypoint.W_SPEED``; a wait of the whole horizon costs as much as a stop over
-it), and a leg that no wait up to ``WAITS[-1]`` horizons opens costs that much. A
-candidate whose end lies at the waypoint has nothing left to do. A stand-on vessel bound
-to keep her course and speed (Rule 17(a)(i)) is not charged for keeping them, as in the
-collision-risk term; a vessel lying stopped is kept clear of like a rock and not counted.
+So each candidate is followed further, not flown: from its predicted end she holds on for a
+wait of ``WAITS`` x the horizon (0 to 2), then turns for the waypoint at the hull's turn rate,
+speeding up to cruise at its acceleration (sampled over one horizon, ``RESUME_SAMPLES``).
+The wait is the first one after which every open meeting passes the encounter book's own
+test for ending: the turn back keeps the other -- sailing straight on -- beyond
+``CLEAR_CPA_FACTOR`` x m. Where the way back is a port turn that a meeting forbids (Rules
+14 and 15 until the other is past; Rule 17(c) for a stand-on vessel acting for a vessel on
+her port side), that meeting must also have ended first: passed, the range opened beyond
+``CLEAR_RANGE_FACTOR`` x m, and for Rules 14 and 15 the other abaft the beam.
+
+It costs as much as lying stopped for that long would cost the waypoint behaviour:
+``W_SPEED * wait / horizon`` (``waypoint.W_SPEED``; a wait of the whole horizon costs as much
+as a stop over it), and a way back that no wait up to ``WAITS[-1]`` horizons opens costs
+that much.
+
+Where it does not apply:
+* a candidate whose end lies at the waypoint has nothing left to do, and samples after she
+  is there do not count (what passes over a waypoint she has reached is not her way);
+* within the horizon's reach of the waypoint (cruise speed x horizon) the horizon itself
+  sees the rest;
+* a stand-on vessel bound to keep her course and speed (Rule 17(a)(i)) is not charged for
+  keeping them, as in the collision-risk term;
+* a vessel lying stopped is kept clear of like a rock and not counted.
+
+The arbiter works it out only for candidates that can still win (``arbiter.WAY_BACK_FIRST``).
 """
 
 from __future__ import annotations
@@ -32,7 +44,7 @@ import numpy as np
 from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
 from usv_guidance.colregs import Action, EncounterType
 from usv_guidance.encounters import CLEAR_CPA_FACTOR, CLEAR_RANGE_FACTOR, RESUME_SAMPLES
-from usv_guidance.geometry import wrap_deg_180
+from usv_guidance.geometry import turn_deg, wrap_deg_180
 from usv_guidance.behaviours.stand_on import keeps
 from usv_guidance.behaviours.waypoint import W_SPEED
 
@@ -77,6 +89,10 @@ def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarra
     no_port = np.fromiter((sided or (enc.stand_on and enc.action in (Action.RULE17_MAY, Action.RULE17_MUST)
                                      and Situation.on_port_side_at_start(enc))
                            for (enc, _), sided in zip(meetings, beam)), bool, len(meetings))
+    # a vessel lying stopped is passed like a rock, on whichever side is best: no side to keep
+    lying = s.lies_stopped()[index]
+    beam &= ~lying
+    no_port &= ~lying
     ref = np.fromiter((enc.ref_heading_deg for enc, _ in meetings), float, len(meetings))
     waits = np.asarray(WAITS)
     # axes: R candidates, W waits, M vessels met, K samples of the turn back
@@ -88,8 +104,7 @@ def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarra
     ex = s.pred.east_m[todo, -1][:, None] + ve0 * waits[None, :] * h          # [R, W]
     ey = s.pred.north_m[todo, -1][:, None] + vn0 * waits[None, :] * h
     to_goal = np.degrees(np.arctan2(gx - ex, gy - ey))
-    delta = wrap_deg_180(to_goal - head)
-    delta = np.where(delta <= -179.5, 180.0, delta)[..., None]                  # [R, W, 1]
+    delta = turn_deg(head, to_goal)[..., None]                                   # [R, W, 1]
     turned = np.sign(delta) * np.minimum(limits.max_turn_rate_deg_s * t_mid, np.abs(delta))
     heading = np.radians(head[..., None] + turned)                              # [R, W, K]
     dv = (s.cruise_mps - v0)[..., None]
@@ -135,10 +150,11 @@ def waiting(s: Situation, rows: np.ndarray | None = None) -> np.ndarray:
     cost = np.zeros(len(s.cand.headings_deg))
     if s.goal_m is None or s.limits is None or not s.encounters:
         return cost
-    if math.hypot(s.goal_m[0] - s.own.east_m, s.goal_m[1] - s.own.north_m) < s.cruise_mps * s.pred.horizon_s:
-        return cost   # the waypoint lies within the horizon's reach: the horizon sees the rest
+    # within the horizon's reach of the waypoint the horizon sees the rest -- but not the way
+    # round a vessel lying stopped on it: waiting for her opens nothing
+    near = math.hypot(s.goal_m[0] - s.own.east_m, s.goal_m[1] - s.own.north_m) < s.cruise_mps * s.pred.horizon_s
     stopped = s.lies_stopped()
-    meetings = [(enc, i) for enc, _, i in s.encounters if not stopped[i]]
+    meetings = [(enc, i) for enc, _, i in s.encounters if stopped[i] or not near]
     if not meetings:
         return cost
     rows = np.arange(len(cost)) if rows is None else np.asarray(rows, dtype=int)
