@@ -420,3 +420,23 @@ def test_usv_random_2_0659_a_boat_goes_round_a_vessel_lying_stopped_near_her_goa
     t2 = r.vessel("T2")
     assert t2.arrived and r.collisions == 0
     assert t2.min_separation_m >= scn.safe_distance_m
+
+
+def test_ship_random_2_0049_inside_the_safe_distance_she_opens_the_range_not_runs_beside_her():
+    """ship random-2-0049: a crossing ship on her port side came inside m (914 m for 926) as
+    the own ship went back for her goal; every candidate then passed under m, and the one
+    that ran beside the ship at 5 m/s, closing to 780 m by the horizon's end, looked cheaper
+    than letting the range open at once -- its closest approach came "later" and was
+    discounted for it. She ran beside her for 2000 s and never arrived. Inside m the breach
+    is now (``safety``): she opens the range from where she entered it, and arrives."""
+    import numpy as np
+
+    scn, r = random_run("ship", 2, 49)
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    a, b = np.asarray(own.track), np.asarray(r.vessel("T1").track)
+    n = min(len(a), len(b))
+    rng = np.hypot(a[:n, 1] - b[:n, 1], a[:n, 2] - b[:n, 2])
+    inside = np.flatnonzero(rng < scn.safe_distance_m)
+    if len(inside):   # once inside, never closer than where she came in (a hundredth of m to spare)
+        assert rng[inside[0]:].min() >= rng[inside[0]] - 0.01 * scn.safe_distance_m, (rng[inside[0]], rng.min())

@@ -16,7 +16,10 @@ keep off the rocks. These weigh every nearby target, in an encounter or not.
   depth counts too, undiscounted: ``W_DEPTH * (1 - CPA / m)``. When every manoeuvre
   passes under m (a target that closed unseen, or one that broke the rules late), the one
   that passes widest wins -- urgency alone would prefer a closer approach that comes later.
-  Inside m already, every manoeuvre's closest approach is the present range; what tells
+  Inside m already, the breach is now: the urgency is 1 for every candidate, so one whose
+  approach goes on closing to the horizon's end is not excused for coming "later" (ship
+  random-2-0049 ran beside a crossing ship at 780 m, m = 926, rather than let the range
+  open from 914 m). Most manoeuvres' closest approach is then the present range; what tells
   them apart is how fast each opens it: the intrusion (the mean over the horizon of
   ``max(0, 1 - range / m)``) costs ``W_INTRUSION`` x it. ``w`` is 1, and 2 once Rule 17(b) says that the own
   ship alone must avoid the collision; it is 0 for the one candidate that keeps the course
@@ -63,6 +66,11 @@ def collision_risk(s: Situation) -> np.ndarray:
         return np.zeros(len(s.cand.headings_deg))
     cpa, tcpa = s.pred.cpa_m, s.pred.tcpa_s
     urgency = 1.0 / (1.0 + np.maximum(tcpa, 0.0) / s.pred.horizon_s)
+    # inside m already, the breach is now, whatever comes later: no discount for a candidate
+    # whose approach goes on closing to the horizon's end
+    now = np.fromiter((np.hypot(t.east_m - s.own.east_m, t.north_m - s.own.north_m) - t.radius_m for t in s.targets),
+                      float, len(s.targets))
+    urgency = np.where(now[None, :] < m, 1.0, urgency)
     shortfall = np.clip(1.0 - cpa / (MARGIN * m), 0.0, None)
     w = risk_weights(s)
     depth = np.clip(1.0 - cpa / m, 0.0, None)

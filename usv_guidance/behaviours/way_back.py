@@ -27,10 +27,12 @@ Where it does not apply:
 * a candidate whose end lies at the waypoint has nothing left to do, and samples after she
   is there do not count (what passes over a waypoint she has reached is not her way);
 * within the horizon's reach of the waypoint (cruise speed x horizon) the horizon itself
-  sees the rest;
+  sees the rest -- except the way round a vessel lying stopped: waiting for her opens
+  nothing, and a boat bound past one that had berthed 36 m short of her own goal stopped
+  and waited for ever, a stop costing less than going round (usv random-2-0659);
 * a stand-on vessel bound to keep her course and speed (Rule 17(a)(i)) is not charged for
   keeping them, as in the collision-risk term;
-* a vessel lying stopped is kept clear of like a rock and not counted.
+* a vessel lying stopped is passed like a rock, on whichever side is best: no side to keep.
 
 The arbiter works it out only for candidates that can still win (``arbiter.WAY_BACK_FIRST``).
 """
