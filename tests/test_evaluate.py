@@ -55,9 +55,12 @@ def test_paper_and_imazu_suites_no_collision_every_own_ship_arrives(suite, tmp_p
 
 
 def test_random_200_seed_1_no_collision_in_single_target_encounters(tmp_path, capsys):
+    """At the paper's scale (``model``): the same 200 geometries as at ship scale, in units of
+    the safe distance, in a sixth of the time (the ship and usv scales have their 1000-run
+    tables in the README, and their regressions in tests/test_seamanship.py)."""
     out = tmp_path / "random"
-    assert main(["evaluate", "random", "--count", "200", "--seed", "1", "--out", str(out), "--workers", "2",
-                 "--no-plots"]) == 0
+    assert main(["evaluate", "random", "--count", "200", "--seed", "1", "--scale", "model", "--out", str(out),
+                 "--workers", "2", "--no-plots"]) == 0
     printed = capsys.readouterr().out
     assert "collision rate" in printed
     runs = [r for r in load(out)["runs"] if r["vessel"] == "OWN"]   # cooperating targets have rows too
