@@ -79,7 +79,7 @@ def turn_deg(current_deg, commanded_deg):
     boat commanded about and about alternated between two headings 15 deg apart (usv
     random-2-0018)."""
     if isinstance(commanded_deg, (int, float)) and isinstance(current_deg, (int, float)):
-        delta = (commanded_deg - current_deg + 180.0) % 360.0 - 180.0   # the simulator's hot path
+        delta = wrap_deg_180(commanded_deg - current_deg)   # plain floats: the simulator's hot path
         return 180.0 if delta <= -180.0 + REVERSAL_TOL_DEG else delta
     delta = wrap_deg_180(np.asarray(commanded_deg, dtype=float) - current_deg)
     delta = np.where(delta <= -180.0 + REVERSAL_TOL_DEG, 180.0, delta)

@@ -48,6 +48,7 @@ class Prediction:
     t_ground_s: np.ndarray      # [C], inf when the path stays in free water
     horizon_s: float
     intrusion: np.ndarray | None = None   # [C, N] mean over the horizon of max(0, 1 - range / m)
+    range_m: np.ndarray | None = None     # [N] the present range, to the edge of each target's hull
 
 
 def make_candidates(base_deg: float, offsets_deg: Sequence[float], extra_deg: Sequence[float],
@@ -68,7 +69,7 @@ def make_candidates(base_deg: float, offsets_deg: Sequence[float], extra_deg: Se
 
 
 def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Sequence[Target], horizon_s: float,
-            grid: OccupancyGrid | None, *, max_travel_m=math.inf, ground_within_s: float | None = None,
+            grid: OccupancyGrid | None, *, max_travel_m: float | np.ndarray = math.inf, ground_within_s: float | None = None,
             safe_distance_m: float | None = None) -> Prediction:
     """Simulate every candidate against every target (vectorised over both)."""
     v_max = max(float(cand.speeds_mps.max(initial=0.0)), own.speed_mps, 1e-6)
@@ -105,6 +106,7 @@ def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Seque
     else:
         cpa = tcpa = rel_e = rel_n = np.zeros((len(cand.headings_deg), 0))
         intrusion = None
+        now, radius = np.zeros(0), np.zeros(0)
 
     t_ground = np.full(len(cand.headings_deg), np.inf)
     if grid is not None:
@@ -114,4 +116,4 @@ def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Seque
         bad = grid.is_occupied(e, nn) | ~grid.contains(e, nn)
         hit = bad.any(axis=1)
         t_ground[hit] = t[np.argmax(bad[hit], axis=1)]
-    return Prediction(t, east, north, cpa, tcpa, rel_e, rel_n, t_ground, horizon_s, intrusion)
+    return Prediction(t, east, north, cpa, tcpa, rel_e, rel_n, t_ground, horizon_s, intrusion, now - radius)

@@ -68,9 +68,7 @@ def collision_risk(s: Situation) -> np.ndarray:
     urgency = 1.0 / (1.0 + np.maximum(tcpa, 0.0) / s.pred.horizon_s)
     # inside m already, the breach is now, whatever comes later: no discount for a candidate
     # whose approach goes on closing to the horizon's end
-    now = np.fromiter((np.hypot(t.east_m - s.own.east_m, t.north_m - s.own.north_m) - t.radius_m for t in s.targets),
-                      float, len(s.targets))
-    urgency = np.where(now[None, :] < m, 1.0, urgency)
+    urgency = np.where(s.pred.range_m[None, :] < m, 1.0, urgency)
     shortfall = np.clip(1.0 - cpa / (MARGIN * m), 0.0, None)
     w = risk_weights(s)
     depth = np.clip(1.0 - cpa / m, 0.0, None)
