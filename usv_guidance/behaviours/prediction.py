@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_guidance.grid import OccupancyGrid
+from usv_guidance.kernels import closest_approach
 from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks, straight_positions
 from usv_guidance.messages import OwnShip, Target
 
@@ -87,22 +88,15 @@ def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Seque
         radius = np.fromiter((x.radius_m for x in targets), float, n)
         pe, pn = straight_positions(te[:, 0], tn[:, 0], [x.cog_deg for x in targets],
                                     [x.sog_mps for x in targets], t)           # [N, K]
-        de = east[:, None, :] - pe[None, :, :]                              # [C, N, K]
-        dn = north[:, None, :] - pn[None, :, :]
-        dist = np.hypot(de, dn)
-        kmin = np.argmin(dist, axis=2)                                      # [C, N]
-        idx = kmin[..., None]
-        cpa = np.take_along_axis(dist, idx, axis=2)[..., 0]
+        kmin, dmin, de_at, dn_at, intrusion = closest_approach(east, north, pe, pn, radius, safe_distance_m or 0.0)
         now = np.hypot(own.east_m - te[:, 0], own.north_m - tn[:, 0])       # [N]
         # the present range counts too: a target already at its closest has tcpa 0
-        at_now = now[None, :] <= cpa
-        cpa = np.where(at_now, now[None, :], cpa) - radius[None, :]
+        at_now = now[None, :] <= dmin
+        cpa = np.where(at_now, now[None, :], dmin) - radius[None, :]
         tcpa = np.where(at_now, 0.0, t[kmin])
-        rel_e = np.where(at_now, (own.east_m - te[:, 0])[None, :], np.take_along_axis(de, idx, axis=2)[..., 0])
-        rel_n = np.where(at_now, (own.north_m - tn[:, 0])[None, :], np.take_along_axis(dn, idx, axis=2)[..., 0])
-        intrusion = None
-        if safe_distance_m:   # how deep, and how long, each candidate stays inside the safe distance
-            intrusion = np.clip(1.0 - (dist - radius[None, :, None]) / safe_distance_m, 0.0, None).mean(axis=2)
+        rel_e = np.where(at_now, (own.east_m - te[:, 0])[None, :], de_at)
+        rel_n = np.where(at_now, (own.north_m - tn[:, 0])[None, :], dn_at)
+        # intrusion (when safe_distance_m is given): how deep, and how long, each candidate stays inside it
     else:
         cpa = tcpa = rel_e = rel_n = np.zeros((len(cand.headings_deg), 0))
         intrusion = None

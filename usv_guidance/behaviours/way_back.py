@@ -47,6 +47,7 @@ from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
 from usv_guidance.colregs import Action, EncounterType
 from usv_guidance.encounters import CLEAR_CPA_FACTOR, CLEAR_RANGE_FACTOR, RESUME_SAMPLES
 from usv_guidance.geometry import turn_deg, wrap_deg_180
+from usv_guidance.kernels import resume_gap
 from usv_guidance.behaviours.stand_on import keeps
 from usv_guidance.behaviours.waypoint import W_SPEED
 
@@ -139,8 +140,7 @@ def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarra
     te = qx[..., None] + vx[None, :, None] * t                                  # [W, M, K]
     tn = qy[..., None] + vy[None, :, None] * t
     # once she is at the waypoint she has arrived: what passes over it after that is not her way
-    apart = np.hypot(east[:, :, None, :] - te[None], north[:, :, None, :] - tn[None])
-    gap = np.where(under_way[:, :, None, :], apart, np.inf).min(axis=-1) - radius
+    gap = resume_gap(east, north, under_way, te, tn, radius)                    # [R, W, M]
     clear = (ok & (gap >= CLEAR_CPA_FACTOR * m)).all(axis=-1)                   # [R, W]
     out[todo] = np.where(clear.any(axis=1), waits[np.argmax(clear, axis=1)], waits[-1])
     return out

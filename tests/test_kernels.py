@@ -1,0 +1,91 @@
+"""Every compiled kernel against its NumPy reference: bit-identical results on random inputs
+(ties, NaN, long horizons that make NumPy's pairwise summation split), so a decision never
+depends on which path ran."""
+
+import numpy as np
+import pytest
+
+from usv_guidance import kernels
+
+
+def same(a, b) -> bool:
+    """Equal bit for bit (NaN where NaN, and the sign of zero)."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.shape != b.shape or a.dtype != b.dtype:
+        return False
+    if a.dtype.kind != "f":
+        return bool(np.array_equal(a, b))
+    return bool(np.array_equal(a, b, equal_nan=True) and np.array_equal(np.signbit(a), np.signbit(b)))
+
+
+def both(fn, *args):
+    with kernels.use_reference(True):
+        ref = fn(*args)
+    with kernels.use_reference(False):
+        fast = fn(*args)
+    return ref, fast
+
+
+def tracks(rng, c, n, k, spread=60.0):
+    east = np.cumsum(rng.normal(0, 5, (c, k)), axis=1) + rng.uniform(-spread, spread, (c, 1))
+    north = np.cumsum(rng.normal(0, 5, (c, k)), axis=1) + rng.uniform(-spread, spread, (c, 1))
+    pe = np.cumsum(rng.normal(0, 5, (n, k)), axis=1) + rng.uniform(-spread, spread, (n, 1))
+    pn = np.cumsum(rng.normal(0, 5, (n, k)), axis=1) + rng.uniform(-spread, spread, (n, 1))
+    return east, north, pe, pn
+
+
+@pytest.mark.parametrize("k", [1, 5, 8, 40, 127, 128, 129, 240, 250, 600, 1031])
+@pytest.mark.parametrize("safe_m", [0.0, 50.0, 926.0])
+def test_closest_approach_is_bit_identical(k, safe_m):
+    rng = np.random.default_rng(k)
+    east, north, pe, pn = tracks(rng, 7, 5, k)
+    radius = rng.uniform(0, 40, 5)
+    ref, fast = both(kernels.closest_approach, east, north, pe, pn, radius, safe_m)
+    assert (ref[4] is None) == (fast[4] is None) == (safe_m == 0.0)
+    for r, f in zip(ref, fast):
+        if r is not None:
+            assert same(r, f)
+    if safe_m:   # some candidates really are inside m: the intrusion is not all zeros
+        assert (ref[4] > 0).any()
+
+
+def test_closest_approach_ties_and_nan_follow_numpy():
+    k = 30
+    east = np.zeros((3, k))
+    north = np.zeros((3, k))
+    pe = np.tile(np.abs(np.arange(k) - 10.0), (4, 1))   # least range at samples 10, on a plateau
+    pe[1, 10:13] = 0.0                                  # a tie: the first of three
+    pn = np.zeros((4, k))
+    pe[2, 17] = np.nan                                  # a NaN after the least: argmin takes the NaN
+    pe[3, :] = np.inf                                   # never finite: sample 0
+    north[2, 4] = np.nan
+    ref, fast = both(kernels.closest_approach, east, north, pe, pn, np.zeros(4), 50.0)
+    for r, f in zip(ref, fast):
+        assert same(r, f)
+    assert ref[0][0, 1] == 10 and ref[0][0, 2] == 17 and ref[0][0, 3] == 0
+
+
+@pytest.mark.parametrize("k", [3, 60, 200])
+def test_resume_gap_is_bit_identical(k):
+    rng = np.random.default_rng(100 + k)
+    r, w, m = 6, 7, 4
+    east = np.cumsum(rng.normal(0, 5, (r, w, k)), axis=-1)
+    north = np.cumsum(rng.normal(0, 5, (r, w, k)), axis=-1)
+    under_way = rng.uniform(0, 1, (r, w, k)) < 0.8
+    under_way[0, 0, :] = False                          # never under way: inf - radius
+    te = np.cumsum(rng.normal(0, 5, (w, m, k)), axis=-1) + 30.0
+    tn = np.cumsum(rng.normal(0, 5, (w, m, k)), axis=-1)
+    te[3, 2, k // 2] = np.nan
+    under_way[:, 3, k // 2] = True                      # np.min keeps the NaN
+    radius = rng.uniform(0, 20, m)
+    ref, fast = both(kernels.resume_gap, east, north, under_way, te, tn, radius)
+    assert same(ref, fast)
+    assert np.isinf(ref[0, 0]).all() and np.isfinite(ref[1:, :3]).all() and np.isnan(ref[:, 3, 2]).all()
+
+
+def test_warm_compiles_every_kernel():
+    kernels.warm()
+    assert kernels.compiled()
+    with kernels.use_reference():
+        assert not kernels.compiled()
+    assert kernels.compiled()

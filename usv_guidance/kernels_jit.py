@@ -1,0 +1,144 @@
+"""The compiled twins of ``usv_guidance.kernels`` (numba; imported by it at the first call).
+
+Each loop does the float64 operations of its NumPy reference in the same order, so the
+results are bit-identical (``usv_guidance.kernels`` says how; ``tests/test_kernels.py``
+checks it).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+_PW_BLOCK = 128   # NumPy's pairwise-summation block (PW_BLOCKSIZE in its loops)
+
+
+@numba.njit(cache=True, nogil=True)
+def _pairwise_leaf(a, lo, n):
+    """NumPy's pairwise sum of ``a[lo:lo + n]`` for n <= one block: plain below 8 values,
+    else eight running sums folded in pairs, then the rest."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    end = n - n % 8
+    while i < end:
+        j = lo + i
+        r0 += a[j]
+        r1 += a[j + 1]
+        r2 += a[j + 2]
+        r3 += a[j + 3]
+        r4 += a[j + 4]
+        r5 += a[j + 5]
+        r6 += a[j + 6]
+        r7 += a[j + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@numba.njit(cache=True, nogil=True)
+def _pairwise_sum(a, lo, n):
+    """NumPy's pairwise summation of ``a[lo:lo + n]`` (its ``pairwise_sum``), step for step:
+    a block (``_PW_BLOCK``) or less is a leaf; more is split at half (rounded down to a
+    multiple of 8) and the two halves' sums added. The same tree, walked with a stack, not
+    recursion (numba's on-disk cache cannot load a recursive function); the order in which
+    the leaves are summed does not matter, since a + b == b + a exactly."""
+    if n <= _PW_BLOCK:
+        return _pairwise_leaf(a, lo, n)
+    los = np.empty(64, dtype=np.int64)
+    ns = np.empty(64, dtype=np.int64)
+    vals = np.empty(64)
+    done = np.zeros(64, dtype=np.bool_)
+    los[0], ns[0], done[0] = lo, n, False
+    top = 0          # frames 0..top; a frame marked done waits for its two children's sums
+    nv = 0
+    while top >= 0:
+        if ns[top] <= _PW_BLOCK:
+            vals[nv] = _pairwise_leaf(a, los[top], ns[top])
+            nv += 1
+            top -= 1
+        elif done[top]:
+            vals[nv - 2] = vals[nv - 2] + vals[nv - 1]
+            nv -= 1
+            top -= 1
+        else:
+            done[top] = True
+            n2 = ns[top] // 2
+            n2 -= n2 % 8
+            f_lo, f_n = los[top], ns[top]
+            los[top + 1], ns[top + 1], done[top + 1] = f_lo, n2, False
+            los[top + 2], ns[top + 2], done[top + 2] = f_lo + n2, f_n - n2, False
+            top += 2
+    return vals[0]
+
+
+@numba.njit(cache=True, nogil=True)
+def closest_approach(east, north, pe, pn, radius, safe_distance_m):
+    c_n, k_n = east.shape
+    n_n = pe.shape[0]
+    kmin = np.zeros((c_n, n_n), dtype=np.int64)
+    dmin = np.empty((c_n, n_n))
+    de_at = np.empty((c_n, n_n))
+    dn_at = np.empty((c_n, n_n))
+    intrusion = np.zeros((c_n, n_n))
+    fill = np.empty(k_n)
+    intrude = safe_distance_m != 0.0
+    for c in range(c_n):
+        for n in range(n_n):
+            best = np.inf
+            kb = 0
+            nan = False
+            r = radius[n]
+            for k in range(k_n):
+                de = east[c, k] - pe[n, k]
+                dn = north[c, k] - pn[n, k]
+                d = math.hypot(de, dn)
+                if not nan:
+                    if d != d:            # np.argmin: the first NaN wins
+                        nan = True
+                        kb = k
+                    elif d < best or k == 0:
+                        best = d
+                        kb = k
+                if intrude:
+                    x = 1.0 - (d - r) / safe_distance_m
+                    fill[k] = x if x > 0.0 or x != x else 0.0
+            kmin[c, n] = kb
+            de = east[c, kb] - pe[n, kb]
+            dn = north[c, kb] - pn[n, kb]
+            de_at[c, n] = de
+            dn_at[c, n] = dn
+            dmin[c, n] = math.hypot(de, dn)
+            if intrude:
+                intrusion[c, n] = (0.0 + _pairwise_sum(fill, 0, k_n)) / k_n
+    return kmin, dmin, de_at, dn_at, intrusion
+
+
+@numba.njit(cache=True, nogil=True)
+def resume_gap(east, north, under_way, te, tn, radius):
+    r_n, w_n, k_n = east.shape
+    m_n = te.shape[1]
+    gap = np.empty((r_n, w_n, m_n))
+    for r in range(r_n):
+        for w in range(w_n):
+            for m in range(m_n):
+                best = np.inf
+                for k in range(k_n):
+                    if under_way[r, w, k]:
+                        d = math.hypot(east[r, w, k] - te[w, m, k], north[r, w, k] - tn[w, m, k])
+                        if d < best or d != d:   # np.min keeps a NaN
+                            best = d
+                            if d != d:
+                                break
+                gap[r, w, m] = best - radius[m]
+    return gap
