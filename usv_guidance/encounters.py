@@ -183,6 +183,12 @@ def _stop_time_s(own: OwnShip, goal_m, horizon_s: float) -> float:
 def trigger_range_m(safe_distance_m, own_speed_mps, closing_mps, horizon_s):
     """Eq. (14)'s m + v*t with v the larger of the own and the closing speed (vectorised)."""
     # Eq. (14): local avoidance while m <= x < m + v*t (and below m, too late not to act)
+    if isinstance(own_speed_mps, (int, float)) and isinstance(closing_mps, (int, float)):
+        # one target (the screening of every target, every step): plain floats, np.maximum's
+        # answer (a NaN of either wins)
+        if own_speed_mps != own_speed_mps or closing_mps != closing_mps:
+            return math.nan
+        return safe_distance_m + max(own_speed_mps, closing_mps) * horizon_s
     return safe_distance_m + np.maximum(own_speed_mps, closing_mps) * horizon_s
 
 
@@ -229,9 +235,12 @@ class EncounterBook:
         # Eq. (14) this step, whatever the geometry
         e0, n0 = own.east_m, own.north_m
         v0 = max(own.speed_mps, planned.speed_mps if planned else 0.0)
-        targets = [t for t in targets
-                   if t.target_id in self.open
-                   or math.hypot(t.east_m - e0, t.north_m - n0) < trigger_range_m(m, v0, v0 + t.sog_mps, horizon)]
+        if targets:   # every target at once: with 200 AIS tracks this runs 200 times a step
+            n_all = len(targets)
+            near = (np.hypot(np.fromiter((t.east_m for t in targets), float, n_all) - e0,
+                             np.fromiter((t.north_m for t in targets), float, n_all) - n0)
+                    < trigger_range_m(m, v0, v0 + np.fromiter((t.sog_mps for t in targets), float, n_all), horizon))
+            targets = [t for t, ok in zip(targets, near.tolist()) if ok or t.target_id in self.open]
         candidates: list[TargetGeometry] = []
         if targets:
             rng, cpa, tcpa, closing = _geometry_arrays(own, targets, _stop_time_s(own, goal_m, horizon))

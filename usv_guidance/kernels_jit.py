@@ -82,6 +82,30 @@ def _pairwise_sum(a, lo, n):
     return vals[0]
 
 
+# A square of a range, de * de + dn * dn, is within 3 ulp of the true square, and hypot within
+# 1 ulp of the true range: a square above SURELY x another proves the range hypot gives is
+# larger too. So the squares (cheap) rule out most samples, and hypot (about 20 ns in glibc,
+# ten times a square) runs only where it can matter: near the least range, and within the
+# safe distance where the intrusion is counted.
+SURELY = 1.0 + 1e-6
+
+
+@numba.njit(cache=True, nogil=True)
+def _closest_plain(east, north, pe, pn, c, n, k_n):
+    """The least range's sample by hypot at every sample, NumPy's argmin exactly (the first
+    NaN wins, else the first least): for tracks with a non-finite square."""
+    best = np.inf
+    kb = 0
+    for k in range(k_n):
+        d = math.hypot(east[c, k] - pe[n, k], north[c, k] - pn[n, k])
+        if d != d:
+            return k
+        if d < best:
+            best = d
+            kb = k
+    return kb
+
+
 @numba.njit(cache=True, nogil=True)
 def closest_approach(east, north, pe, pn, radius, safe_distance_m):
     c_n, k_n = east.shape
@@ -92,35 +116,54 @@ def closest_approach(east, north, pe, pn, radius, safe_distance_m):
     dn_at = np.empty((c_n, n_n))
     intrusion = np.zeros((c_n, n_n))
     fill = np.empty(k_n)
+    sq = np.empty(k_n)
     intrude = safe_distance_m != 0.0
     for c in range(c_n):
         for n in range(n_n):
-            best = np.inf
-            kb = 0
-            nan = False
-            r = radius[n]
+            q_min = np.inf
+            finite = True
             for k in range(k_n):
                 de = east[c, k] - pe[n, k]
                 dn = north[c, k] - pn[n, k]
-                d = math.hypot(de, dn)
-                if not nan:
-                    if d != d:            # np.argmin: the first NaN wins
-                        nan = True
-                        kb = k
-                    elif d < best or k == 0:
-                        best = d
-                        kb = k
-                if intrude:
-                    x = 1.0 - (d - r) / safe_distance_m
-                    fill[k] = x if x > 0.0 or x != x else 0.0
+                q = de * de + dn * dn
+                sq[k] = q
+                if not q < np.inf:          # NaN or inf: hypot's own rules, sample by sample
+                    finite = False
+                elif q < q_min:
+                    q_min = q
+            if finite:
+                bound = q_min * SURELY
+                best = np.inf
+                kb = 0
+                for k in range(k_n):
+                    if sq[k] <= bound:
+                        d = math.hypot(east[c, k] - pe[n, k], north[c, k] - pn[n, k])
+                        if d < best:
+                            best = d
+                            kb = k
+            else:
+                kb = _closest_plain(east, north, pe, pn, c, n, k_n)
             kmin[c, n] = kb
             de = east[c, kb] - pe[n, kb]
             dn = north[c, kb] - pn[n, kb]
             de_at[c, n] = de
             dn_at[c, n] = dn
             dmin[c, n] = math.hypot(de, dn)
-            if intrude:
-                intrusion[c, n] = (0.0 + _pairwise_sum(fill, 0, k_n)) / k_n
+            if not intrude:
+                continue
+            r = radius[n]
+            reach = safe_distance_m + r     # beyond it a sample's intrusion is 0
+            reach_sq = reach * reach * SURELY if reach >= 0.0 and finite else np.inf
+            if finite and not q_min <= reach_sq:
+                continue                    # every sample beyond reach: 0, as intrusion holds
+            for k in range(k_n):
+                if sq[k] <= reach_sq or not finite:
+                    d = math.hypot(east[c, k] - pe[n, k], north[c, k] - pn[n, k])
+                    x = 1.0 - (d - r) / safe_distance_m
+                    fill[k] = x if x > 0.0 or x != x else 0.0
+                else:
+                    fill[k] = 0.0
+            intrusion[c, n] = (0.0 + _pairwise_sum(fill, 0, k_n)) / k_n
     return kmin, dmin, de_at, dn_at, intrusion
 
 

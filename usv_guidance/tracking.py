@@ -74,6 +74,21 @@ class Track:
     beam_m: float | None = None
     outliers_in_row: int = 0
     updates: int = 1
+    # the filter's state as plain floats (east, north, ve, vn, cog_deg, sog_mps), set whenever the
+    # filter changes: ``targets`` reads it every control tick for every track, and a filter changes
+    # only with a report (about one track in fifty per tick at 10 Hz)
+    state: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Read the filter's state into ``state``: after every change of ``kf``."""
+        x = self.kf.x
+        ve, vn = float(x[2]), float(x[3])
+        sog = math.hypot(x[2], x[3])
+        cog = float(bearing_deg(ve, vn)) if sog > 1e-6 else 0.0
+        self.state = (float(x[0]), float(x[1]), ve, vn, cog, float(sog))
 
 
 @dataclass
@@ -119,6 +134,7 @@ class Tracker:
         kf.Q = q * np.array([[g4, 0, g3, 0], [0, g4, 0, g3], [g3, 0, g2, 0], [0, g3, 0, g2]])
         kf.predict()  # x = F x, P = F P F' + Q
         track.t_s = t_s
+        track.refresh()
 
     # --- public -------------------------------------------------------------------
     def update(self, r: Report) -> str:
@@ -163,6 +179,7 @@ class Tracker:
                 return "restarted"
             return "outlier"
         kf.update(z, R=R, H=H)  # x = x + K (z - H x)
+        track.refresh()
         track.outliers_in_row = 0
         track.last_report_s = r.t_s
         track.updates += 1
@@ -188,12 +205,10 @@ class Tracker:
                 self.stats.expired += 1
                 continue
             dt = max(0.0, t_s - track.t_s)
-            x = track.kf.x
-            e, n = x[0] + x[2] * dt, x[1] + x[3] * dt  # predicted without touching the filter
-            sog = math.hypot(x[2], x[3])
-            cog = float(bearing_deg(float(x[2]), float(x[3]))) if sog > 1e-6 else 0.0
+            e, n, ve, vn, cog, sog = track.state
             size = max(track.length_m or 0.0, track.beam_m or 0.0)
-            out.append(Target(tid, float(e), float(n), cog, float(sog), track.mmsi, 0.5 * size))
+            # predicted without touching the filter
+            out.append(Target(tid, e + ve * dt, n + vn * dt, cog, sog, track.mmsi, 0.5 * size))
         return out
 
     def _make_room(self, t_s: float) -> None:
