@@ -89,3 +89,43 @@ def test_warm_compiles_every_kernel():
     with kernels.use_reference():
         assert not kernels.compiled()
     assert kernels.compiled()
+
+
+def chart(seed, w=40, h=30, fill=0.08):
+    from usv_guidance.grid import OccupancyGrid
+
+    rng = np.random.default_rng(seed)
+    return OccupancyGrid.from_array(rng.uniform(0, 1, (w, h)) < fill)
+
+
+@pytest.mark.parametrize("r", [0, 1, 3, 6])
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_obstacle_distance_is_bit_identical(seed, r):
+    grid = chart(seed, fill=0.02 * seed)
+    rng = np.random.default_rng(seed + 10 * r)
+    fx = np.concatenate([rng.uniform(-5, grid.width + 5, 400), [np.nan, np.inf, -np.inf, 1e300, 3.0, 3.5]])
+    fy = np.concatenate([rng.uniform(-5, grid.height + 5, 400), [2.0, 2.0, 2.0, 2.0, np.nan, np.inf]])
+    nx, ny = grid._nearest_obstacle_cells()
+    ref, fast = both(kernels.obstacle_distance, fx, fy, nx, ny, grid._padded(r), r)
+    assert same(ref, fast)
+    assert (ref[:400] > r + 2).any() and (r == 0 or (ref[:400] < r).any())   # the scan and the far field ran
+
+
+@pytest.mark.parametrize("allow_off_grid", [False, True])
+@pytest.mark.parametrize("seed", [4, 5, 6])
+def test_segments_free_is_bit_identical(seed, allow_off_grid):
+    grid = chart(seed)
+    rng = np.random.default_rng(seed)
+    for _ in range(30):
+        x0, y0 = rng.uniform(-2, grid.width + 2), rng.uniform(-2, grid.height + 2)
+        fx1 = np.concatenate([x0 + rng.normal(0, 6, 40), [x0 + 3.0, x0, x0 + 2.0, x0 + 80.0]])
+        fy1 = np.concatenate([y0 + rng.normal(0, 6, 40), [y0 + 3.0, y0 + 1e-13, y0, 1.0]])
+        ref, fast = both(kernels.segments_free, grid.occupied, x0, y0, fx1, fy1, allow_off_grid)
+        assert same(ref, fast), (x0, y0)
+    # through a corner: both side cells count, on both paths
+    occ = np.zeros((4, 4), bool)
+    occ[2, 1] = True
+    for flag in (True, False):
+        with kernels.use_reference(flag):
+            assert not kernels.segments_free(occ, 1.5, 0.5, np.array([3.5]), np.array([2.5]), False)[0]
+            assert kernels.segments_free(occ, 0.5, 0.5, np.array([0.5]), np.array([3.5]), False)[0]

@@ -18,7 +18,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-FAR_OVERESTIMATE_CELLS = 1.5 * math.sqrt(2.0)   # the most the far-field distance can overestimate
+from usv_guidance.kernels import FAR_OVERESTIMATE_CELLS, obstacle_distance, segments_free
 
 
 class OccupancyGrid:
@@ -42,7 +42,6 @@ class OccupancyGrid:
         self.occupied = np.zeros((self.width, self.height), dtype=bool)
         self._nearest: tuple[np.ndarray, np.ndarray] | None = None
         self._pad_cache: dict | None = None
-        self._pad_offsets: dict = {}
 
     @classmethod
     def from_array(cls, occupied, cell_size_m: float = 1.0, origin_m: tuple[float, float] = (0.0, 0.0)) -> "OccupancyGrid":
@@ -233,13 +232,11 @@ class OccupancyGrid:
         return np.minimum(np.maximum(fx, ox), ox + 1), np.minimum(np.maximum(fy, oy), oy + 1)
 
     def _padded(self, r: int) -> np.ndarray:
+        """The occupancy with ``r`` free cells of padding round it (the exact scan's window)."""
         pad = self._pad_cache.get(r) if self._pad_cache is not None else None
         if pad is None:
             pad = np.pad(self.occupied, r, constant_values=False)
             self._pad_cache = {**(self._pad_cache or {}), r: pad}
-            offs = np.arange(-r, r + 1)
-            ddx, ddy = np.meshgrid(offs, offs, indexing="ij")
-            self._pad_offsets[r] = (ddx.ravel()[None, :], ddy.ravel()[None, :])
         return pad
 
     def obstacle_distance_cells(self, fx, fy, exact_within_cells: int = 3):
@@ -249,36 +246,23 @@ class OccupancyGrid:
         small window around each point that the distance transform says may be that
         close); farther away it is the distance to the occupied cell nearest to the
         point's own cell (the distance transform), an upper bound. 0 inside an
-        obstacle, ``inf`` on an empty map.
+        obstacle, ``inf`` on an empty map. The upper bound overestimates by at most
+        1.5 sqrt(2) cells (three hops of at most half a cell diagonal between point, cell
+        centres and squares): only points with far < r + 2.13 can have an obstacle within
+        r, and only they are scanned (``kernels.obstacle_distance``).
         """
-        fx = np.asarray(fx, dtype=float)
-        fy = np.asarray(fy, dtype=float)
-        ox, oy = self.nearest_obstacle_point_cells(fx, fy)
-        with np.errstate(invalid="ignore"):
-            far = np.hypot(fx - ox, fy - oy)
-        r = int(exact_within_cells)
-        if r <= 0:
-            return far
-        # the upper bound overestimates by at most 1.5 sqrt(2) cells (three hops of at most
-        # half a cell diagonal between point, cell centres and squares): only points with
-        # far < r + 2.13 can have an obstacle within r
-        near_mask = np.atleast_1d(far < r + 1.5 * math.sqrt(2.0) + 1e-9)
-        if not near_mask.any():
-            return far
-        pad = self._padded(r)
-        ddx, ddy = self._pad_offsets[r]
-        px = np.atleast_1d(fx)[near_mask][:, None]
-        py = np.atleast_1d(fy)[near_mask][:, None]
-        cx = np.floor(px).astype(int) + ddx
-        cy = np.floor(py).astype(int) + ddy
-        # cells off the grid fall in the padding (never occupied); clip keeps far-off points legal
-        occ = pad[np.minimum(np.maximum(cx + r, 0), pad.shape[0] - 1), np.minimum(np.maximum(cy + r, 0), pad.shape[1] - 1)]
-        dx = np.maximum(np.abs(px - (cx + 0.5)) - 0.5, 0.0)
-        dy = np.maximum(np.abs(py - (cy + 0.5)) - 0.5, 0.0)
-        d2 = np.where(occ, dx * dx + dy * dy, np.inf).min(axis=1)
-        result = np.atleast_1d(far).copy()
-        result[near_mask] = np.minimum(np.sqrt(d2), result[near_mask])
-        return float(result[0]) if np.ndim(far) == 0 else result
+        scalar = np.ndim(fx) == 0 and np.ndim(fy) == 0
+        fx = np.atleast_1d(np.asarray(fx, dtype=float))
+        fy = np.atleast_1d(np.asarray(fy, dtype=float))
+        fx, fy = np.broadcast_arrays(fx, fy)
+        nx, ny = self._nearest_obstacle_cells()
+        if nx.size == 0:
+            d = np.full(fx.shape, np.inf)
+        else:
+            r = max(int(exact_within_cells), 0)
+            d = obstacle_distance(np.ascontiguousarray(fx).ravel(), np.ascontiguousarray(fy).ravel(), nx, ny,
+                                  self._padded(r), r).reshape(fx.shape)
+        return float(d[0]) if scalar else d
 
     def obstacle_clearance_cells(self, fx, fy, exact_within_cells: int = 3):
         """A radius (cells) around each point that is proven free of obstacles: exact where an
@@ -306,48 +290,16 @@ class OccupancyGrid:
     def segments_free_cells(self, fx0: float, fy0: float, fx1, fy1, *, allow_off_grid: bool = False):
         """For segments from one start to many ends (cell coordinates): True where no occupied cell is touched.
 
-        Exact cell traversal, vectorised: each segment is sampled at most half a cell
-        apart, so consecutive samples lie in the same or adjacent cells; where a step
-        is diagonal, the side cell that the segment really crosses is found from
-        where it cuts the two cell borders (both when it runs through the corner).
-        With ``allow_off_grid`` False, a segment that leaves the grid is not free.
+        Exact cell traversal (``kernels.segments_free``): each segment is sampled at most half
+        a cell apart, so consecutive samples lie in the same or adjacent cells; where a step
+        is diagonal, the side cell that the segment really crosses is found from where it
+        cuts the two cell borders (both when it runs through the corner). With
+        ``allow_off_grid`` False, a segment that leaves the grid is not free.
         """
         fx1 = np.atleast_1d(np.asarray(fx1, dtype=float))
         fy1 = np.atleast_1d(np.asarray(fy1, dtype=float))
-        length = np.hypot(fx1 - fx0, fy1 - fy0)
-        n = max(2, int(math.ceil(float(length.max(initial=0.0)) / 0.5)) + 1)
-        t = np.linspace(0.0, 1.0, n)[None, :]
-        sx = fx0 + (fx1[:, None] - fx0) * t
-        sy = fy0 + (fy1[:, None] - fy0) * t
-        ix = np.floor(sx).astype(int)
-        iy = np.floor(sy).astype(int)
-        inside = (ix >= 0) & (ix < self.width) & (iy >= 0) & (iy < self.height)
-        cx = np.clip(ix, 0, self.width - 1)
-        cy = np.clip(iy, 0, self.height - 1)
-        occ = self.occupied
-        blocked = (occ[cx, cy] & inside).any(axis=1)
-        # diagonal steps between consecutive samples: which side cell is crossed?
-        ax, ay, bx, by = ix[:, :-1], iy[:, :-1], ix[:, 1:], iy[:, 1:]
-        diag = (ax != bx) & (ay != by)
-        if diag.any():
-            px, py, qx, qy = sx[:, :-1], sy[:, :-1], sx[:, 1:], sy[:, 1:]
-            border_x = np.maximum(ax, bx).astype(float)
-            border_y = np.maximum(ay, by).astype(float)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                tx = (border_x - px) / (qx - px)
-                ty = (border_y - py) / (qy - py)
-            x_first = diag & (tx <= ty + 1e-12)   # crosses the vertical border first: cell (bx, ay)
-            y_first = diag & (ty <= tx + 1e-12)   # crosses the horizontal border first: cell (ax, by)
-            for sel, gx, gy in ((x_first, bx, ay), (y_first, ax, by)):
-                ok = sel & (gx >= 0) & (gx < self.width) & (gy >= 0) & (gy < self.height)
-                hit = np.zeros_like(ok)
-                hit[ok] = occ[gx[ok], gy[ok]]
-                blocked |= hit.any(axis=1)
-                if not allow_off_grid:
-                    blocked |= (sel & ~ok).any(axis=1)
-        if not allow_off_grid:
-            blocked |= ~inside.all(axis=1)
-        return ~blocked
+        fx1, fy1 = (np.ascontiguousarray(a).ravel() for a in np.broadcast_arrays(fx1, fy1))
+        return segments_free(self.occupied, float(fx0), float(fy0), fx1, fy1, allow_off_grid)
 
     def segment_free(self, start_m: Sequence[float], end_m: Sequence[float], *, allow_off_grid: bool = False) -> bool:
         """One segment (world metres): True when it touches no occupied cell (and stays on the grid).

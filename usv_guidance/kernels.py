@@ -21,6 +21,7 @@ compiled once and cached on disk; ``warm()`` does both ahead of a control loop.
 
 from __future__ import annotations
 
+import math
 import os
 from contextlib import contextmanager
 
@@ -102,3 +103,89 @@ def resume_gap(east, north, under_way, te, tn, radius):
         return _compiled().resume_gap(east, north, under_way, te, tn, np.asarray(radius, dtype=float))
     apart = np.hypot(east[:, :, None, :] - te[None], north[:, :, None, :] - tn[None])
     return np.where(under_way[:, :, None, :], apart, np.inf).min(axis=-1) - radius
+
+
+# --- the chart: distance to the nearest rock, and straight segments through the cells -----------
+FAR_OVERESTIMATE_CELLS = 1.5 * math.sqrt(2.0)   # the most the far-field distance can overestimate
+
+
+def obstacle_distance(fx, fy, nx, ny, pad, r: int):
+    """Distance (cells) from the points ``fx``/``fy`` [P] to the nearest occupied square: exact
+    within ``r`` cells (a scan of the (2r + 1)^2 window in ``pad``, the occupancy padded by r
+    free cells), beyond it the distance to the square of the occupied cell ``nx``/``ny`` [W, H]
+    (the distance transform's nearest to each cell) -- ``OccupancyGrid.obstacle_distance_cells``
+    says why that is an upper bound and by how much."""
+    if not _reference:
+        return _compiled().obstacle_distance(fx, fy, nx, ny, pad, int(r))
+    w, h = nx.shape
+    with np.errstate(invalid="ignore"):   # a NaN's cell is the least int64, clipped to 0 (as the twin)
+        ix = np.minimum(np.maximum(np.floor(fx).astype(int), 0), w - 1)
+        iy = np.minimum(np.maximum(np.floor(fy).astype(int), 0), h - 1)
+    ox, oy = nx[ix, iy], ny[ix, iy]
+    ox, oy = np.minimum(np.maximum(fx, ox), ox + 1), np.minimum(np.maximum(fy, oy), oy + 1)
+    with np.errstate(invalid="ignore"):
+        far = np.hypot(fx - ox, fy - oy)
+    if r <= 0:
+        return far
+    # only points with far < r + 2.13 can have an obstacle within r
+    near_mask = far < r + FAR_OVERESTIMATE_CELLS + 1e-9
+    if not near_mask.any():
+        return far
+    offs = np.arange(-r, r + 1)
+    ddx, ddy = (a.ravel()[None, :] for a in np.meshgrid(offs, offs, indexing="ij"))
+    px = fx[near_mask][:, None]
+    py = fy[near_mask][:, None]
+    cx = np.floor(px).astype(int) + ddx
+    cy = np.floor(py).astype(int) + ddy
+    # cells off the grid fall in the padding (never occupied); clip keeps far-off points legal
+    occ = pad[np.minimum(np.maximum(cx + r, 0), pad.shape[0] - 1), np.minimum(np.maximum(cy + r, 0), pad.shape[1] - 1)]
+    dx = np.maximum(np.abs(px - (cx + 0.5)) - 0.5, 0.0)
+    dy = np.maximum(np.abs(py - (cy + 0.5)) - 0.5, 0.0)
+    d2 = np.where(occ, dx * dx + dy * dy, np.inf).min(axis=1)
+    result = far.copy()
+    result[near_mask] = np.minimum(np.sqrt(d2), result[near_mask])
+    return result
+
+
+def segments_free(occ, fx0: float, fy0: float, fx1, fy1, allow_off_grid: bool):
+    """[S] True where the segment from (fx0, fy0) to (fx1, fy1) [S] (cell coordinates) touches
+    no occupied cell of ``occ`` (and, unless ``allow_off_grid``, stays on it): each segment
+    sampled at most half a cell apart, and at a diagonal step between samples the side cell it
+    really crosses (both at a corner) -- ``OccupancyGrid.segments_free_cells``."""
+    length = np.hypot(fx1 - fx0, fy1 - fy0)
+    n = max(2, int(math.ceil(float(length.max(initial=0.0)) / 0.5)) + 1)
+    t = np.linspace(0.0, 1.0, n)
+    if not _reference:
+        return _compiled().segments_free(occ, float(fx0), float(fy0), fx1, fy1, bool(allow_off_grid), t)
+    width, height = occ.shape
+    t = t[None, :]
+    sx = fx0 + (fx1[:, None] - fx0) * t
+    sy = fy0 + (fy1[:, None] - fy0) * t
+    ix = np.floor(sx).astype(int)
+    iy = np.floor(sy).astype(int)
+    inside = (ix >= 0) & (ix < width) & (iy >= 0) & (iy < height)
+    cx = np.clip(ix, 0, width - 1)
+    cy = np.clip(iy, 0, height - 1)
+    blocked = (occ[cx, cy] & inside).any(axis=1)
+    # diagonal steps between consecutive samples: which side cell is crossed?
+    ax, ay, bx, by = ix[:, :-1], iy[:, :-1], ix[:, 1:], iy[:, 1:]
+    diag = (ax != bx) & (ay != by)
+    if diag.any():
+        px, py, qx, qy = sx[:, :-1], sy[:, :-1], sx[:, 1:], sy[:, 1:]
+        border_x = np.maximum(ax, bx).astype(float)
+        border_y = np.maximum(ay, by).astype(float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tx = (border_x - px) / (qx - px)
+            ty = (border_y - py) / (qy - py)
+        x_first = diag & (tx <= ty + 1e-12)   # crosses the vertical border first: cell (bx, ay)
+        y_first = diag & (ty <= tx + 1e-12)   # crosses the horizontal border first: cell (ax, by)
+        for sel, gx, gy in ((x_first, bx, ay), (y_first, ax, by)):
+            ok = sel & (gx >= 0) & (gx < width) & (gy >= 0) & (gy < height)
+            hit = np.zeros_like(ok)
+            hit[ok] = occ[gx[ok], gy[ok]]
+            blocked |= hit.any(axis=1)
+            if not allow_off_grid:
+                blocked |= (sel & ~ok).any(axis=1)
+    if not allow_off_grid:
+        blocked |= ~inside.all(axis=1)
+    return ~blocked

@@ -185,3 +185,96 @@ def resume_gap(east, north, under_way, te, tn, radius):
                                 break
                 gap[r, w, m] = best - radius[m]
     return gap
+
+
+FAR_OVERESTIMATE_CELLS = 1.5 * math.sqrt(2.0)
+_INT_SAFE = 9.2e18     # beyond it (and for NaN) NumPy's float-to-int cast gives the least int64 on x86
+
+
+@numba.njit(cache=True, nogil=True)
+def _cell_index(x, n):
+    """np.minimum(np.maximum(np.floor(x).astype(int), 0), n - 1) for one value."""
+    if not abs(x) < _INT_SAFE:
+        return 0
+    i = int(math.floor(x))
+    return min(max(i, 0), n - 1)
+
+
+@numba.njit(cache=True, nogil=True)
+def obstacle_distance(fx, fy, nx, ny, pad, r):
+    w, h = nx.shape
+    pw, ph = pad.shape
+    out = np.empty(fx.shape[0])
+    reach = r + FAR_OVERESTIMATE_CELLS + 1e-9
+    for p in range(fx.shape[0]):
+        x, y = fx[p], fy[p]
+        ix, iy = _cell_index(x, w), _cell_index(y, h)
+        ox, oy = float(nx[ix, iy]), float(ny[ix, iy])
+        ox = min(max(x, ox), ox + 1.0) if x == x else x
+        oy = min(max(y, oy), oy + 1.0) if y == y else y
+        far = math.hypot(x - ox, y - oy)
+        out[p] = far
+        if r <= 0 or not far < reach:
+            continue
+        bx, by = int(math.floor(x)), int(math.floor(y))
+        best = np.inf
+        for a in range(-r, r + 1):
+            cx = bx + a
+            px = min(max(cx + r, 0), pw - 1)
+            dx = max(abs(x - (cx + 0.5)) - 0.5, 0.0)
+            for b in range(-r, r + 1):
+                cy = by + b
+                if pad[px, min(max(cy + r, 0), ph - 1)]:
+                    dy = max(abs(y - (cy + 0.5)) - 0.5, 0.0)
+                    d2 = dx * dx + dy * dy
+                    if d2 < best:
+                        best = d2
+        out[p] = min(math.sqrt(best), far)
+    return out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def segments_free(occ, fx0, fy0, fx1, fy1, allow_off_grid, t):
+    width, height = occ.shape
+    n = t.shape[0]
+    out = np.empty(fx1.shape[0], dtype=np.bool_)
+    for s in range(fx1.shape[0]):
+        ddx, ddy = fx1[s] - fx0, fy1[s] - fy0
+        blocked = False
+        px = py = 0.0
+        ax = ay = 0
+        for j in range(n):
+            qx = fx0 + ddx * t[j]
+            qy = fy0 + ddy * t[j]
+            bx = int(math.floor(qx)) if abs(qx) < _INT_SAFE else -(2 ** 62)
+            by = int(math.floor(qy)) if abs(qy) < _INT_SAFE else -(2 ** 62)
+            inside = 0 <= bx < width and 0 <= by < height
+            if inside:
+                if occ[bx, by]:
+                    blocked = True
+                    break
+            elif not allow_off_grid:
+                blocked = True
+                break
+            if j > 0 and ax != bx and ay != by:   # a diagonal step: the side cell it crosses
+                tx = (float(max(ax, bx)) - px) / (qx - px)
+                ty = (float(max(ay, by)) - py) / (qy - py)
+                if tx <= ty + 1e-12:              # the vertical border first: cell (bx, ay)
+                    if 0 <= bx < width and 0 <= ay < height:
+                        if occ[bx, ay]:
+                            blocked = True
+                            break
+                    elif not allow_off_grid:
+                        blocked = True
+                        break
+                if ty <= tx + 1e-12:              # the horizontal border first: cell (ax, by)
+                    if 0 <= ax < width and 0 <= by < height:
+                        if occ[ax, by]:
+                            blocked = True
+                            break
+                    elif not allow_off_grid:
+                        blocked = True
+                        break
+            px, py, ax, ay = qx, qy, bx, by
+        out[s] = not blocked
+    return out
