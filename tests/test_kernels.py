@@ -129,3 +129,24 @@ def test_segments_free_is_bit_identical(seed, allow_off_grid):
         with kernels.use_reference(flag):
             assert not kernels.segments_free(occ, 1.5, 0.5, np.array([3.5]), np.array([2.5]), False)[0]
             assert kernels.segments_free(occ, 0.5, 0.5, np.array([0.5]), np.array([3.5]), False)[0]
+
+
+@pytest.mark.parametrize("capped", [False, True])
+@pytest.mark.parametrize("k", [1, 40, 240])
+def test_turn_tracks_is_bit_identical(k, capped):
+    rng = np.random.default_rng(k + capped)
+    n = 50
+    e0, n0 = rng.uniform(-500, 500, n), rng.uniform(-500, 500, n)
+    head = rng.uniform(0, 360, n)
+    delta = np.concatenate([rng.uniform(-180, 180, n - 4), [0.0, -0.0, 180.0, 1e-9]])
+    v0 = rng.uniform(0, 6, n)
+    dv = np.concatenate([rng.uniform(-6, 6, n - 3), [0.0, -0.0, 1e-12]])
+    cap = np.where(rng.uniform(0, 1, n) < 0.3, np.inf, rng.uniform(0, 400, n))
+    cap[:2] = 0.0
+    dt = 0.75
+    t_mid = dt * np.arange(1, k + 1) - 0.5 * dt
+    ref, fast = both(kernels.turn_tracks, e0, n0, head, delta, v0, dv, cap, 12.5, 0.3, t_mid, dt, capped)
+    for r, f in zip(ref, fast):
+        assert same(r, f)
+    if capped and k > 1:   # some tracks stop at their cap, some never reach it
+        assert (~ref[2]).any() and ref[2].all(axis=1).any()

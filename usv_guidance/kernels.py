@@ -66,6 +66,13 @@ def warm() -> None:
     closest_approach(z, z, z, z, np.zeros(2), 0.0)
     resume_gap(np.zeros((1, 2, 3)), np.zeros((1, 2, 3)), np.ones((1, 2, 3), bool), np.zeros((2, 1, 3)),
                np.zeros((2, 1, 3)), np.zeros(1))
+    one = np.ones(2)
+    for capped in (False, True):
+        turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
+    grid_occ = np.zeros((3, 3), dtype=bool)
+    idx = np.zeros((3, 3), dtype=np.int64)
+    obstacle_distance(one, one, idx, idx, np.zeros((5, 5), dtype=bool), 1)
+    segments_free(grid_occ, 0.5, 0.5, one, one, False)
 
 
 def closest_approach(east, north, pe, pn, radius, safe_distance_m: float):
@@ -104,6 +111,31 @@ def resume_gap(east, north, under_way, te, tn, radius):
     apart = np.hypot(east[:, :, None, :] - te[None], north[:, :, None, :] - tn[None])
     return np.where(under_way[:, :, None, :], apart, np.inf).min(axis=-1) - radius
 
+
+
+def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s: float, accel_mps2: float, t_mid, dt: float,
+                capped: bool):
+    """Tracks of N vessels [N] from (``e0``, ``n0``) on ``head_deg``, each turning by ``delta_deg``
+    at ``turn_rate_deg_s`` and changing speed from ``v0`` by ``dv`` at ``accel_mps2``, sampled
+    at the mid-step times ``t_mid`` [K] (steps of ``dt``); with ``capped``, each stops once it
+    has travelled ``cap``. Returns east, north [N, K] (the end of each step) and ``under_way``
+    [N, K] (not yet at the cap when the step began). ``kinematics.predict_tracks`` and the
+    way back (``behaviours.way_back``) both fly their manoeuvres with it."""
+    if not _reference:
+        return _compiled().turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, float(turn_rate_deg_s),
+                                       float(accel_mps2), t_mid, float(dt), bool(capped))
+    delta = delta_deg[:, None]
+    turned = np.sign(delta) * np.minimum(turn_rate_deg_s * t_mid[None, :], np.abs(delta))
+    heading = np.radians(head_deg[:, None] + turned)
+    speed = v0[:, None] + np.sign(dv[:, None]) * np.minimum(accel_mps2 * t_mid[None, :], np.abs(dv[:, None]))
+    step = speed * dt
+    travel = np.cumsum(step, axis=1)
+    under_way = (travel - step) < cap[:, None]
+    if capped:
+        step = np.clip(cap[:, None] - (travel - step), 0.0, step)
+    east = e0[:, None] + np.cumsum(step * np.sin(heading), axis=1)
+    north = n0[:, None] + np.cumsum(step * np.cos(heading), axis=1)
+    return east, north, under_way
 
 # --- the chart: distance to the nearest rock, and straight segments through the cells -----------
 FAR_OVERESTIMATE_CELLS = 1.5 * math.sqrt(2.0)   # the most the far-field distance can overestimate

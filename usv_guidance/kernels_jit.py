@@ -278,3 +278,55 @@ def segments_free(occ, fx0, fy0, fx1, fy1, allow_off_grid, t):
             px, py, ax, ay = qx, qy, bx, by
         out[s] = not blocked
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _sign(x):
+    """np.sign for one float (NaN stays NaN, either zero gives +0)."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return x if x != x else 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _minimum(a, b):
+    """np.minimum for one pair of floats (a NaN of either wins)."""
+    if a != a or b != b:
+        return math.nan
+    return a if a <= b else b
+
+
+@numba.njit(cache=True, nogil=True)
+def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s, accel_mps2, t_mid, dt, capped):
+    n_n = e0.shape[0]
+    k_n = t_mid.shape[0]
+    east = np.empty((n_n, k_n))
+    north = np.empty((n_n, k_n))
+    under_way = np.empty((n_n, k_n), dtype=np.bool_)
+    for i in range(n_n):
+        sd, ad = _sign(delta_deg[i]), abs(delta_deg[i])
+        sv, av = _sign(dv[i]), abs(dv[i])
+        travel = ce = cn = 0.0
+        for k in range(k_n):
+            turned = sd * _minimum(turn_rate_deg_s * t_mid[k], ad)
+            heading = math.radians(head_deg[i] + turned)
+            step = (v0[i] + sv * _minimum(accel_mps2 * t_mid[k], av)) * dt
+            travel = step if k == 0 else travel + step       # np.cumsum: the first term as it is
+            before = travel - step
+            under_way[i, k] = before < cap[i]
+            if capped:     # np.clip(cap - before, 0, step): NaN of either wins, else max then min
+                x = cap[i] - before
+                if x != x or step != step:
+                    step = math.nan
+                else:
+                    x = x if x > 0.0 else 0.0
+                    step = x if x < step else step
+            de = step * math.sin(heading)
+            dn = step * math.cos(heading)
+            ce = de if k == 0 else ce + de
+            cn = dn if k == 0 else cn + dn
+            east[i, k] = e0[i] + ce
+            north[i, k] = n0[i] + cn
+    return east, north, under_way

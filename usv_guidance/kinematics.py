@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_guidance.geometry import slew, slew_heading_deg, turn_deg
+from usv_guidance.kernels import turn_tracks
 
 
 @dataclass(frozen=True)
@@ -73,19 +74,14 @@ def predict_tracks(state: KinematicState, headings_deg, speeds_mps, limits: Vess
     dt = horizon_s / samples
     t = dt * np.arange(1, samples + 1)
     t_mid = t - 0.5 * dt
-    delta = np.asarray(turn_deg(state.heading_deg, headings_deg)).reshape(-1, 1)
-    turned = np.sign(delta) * np.minimum(limits.max_turn_rate_deg_s * t_mid[None, :], np.abs(delta))
-    heading = np.radians(state.heading_deg + turned)
-    dv = speeds_mps.reshape(-1, 1) - state.speed_mps
-    speed = state.speed_mps + np.sign(dv) * np.minimum(limits.max_accel_mps2 * t_mid[None, :], np.abs(dv))
-    step = speed * dt
-    cap = np.asarray(max_travel_m, dtype=float)
-    if np.isfinite(cap).any():
-        cap = cap.reshape(-1, 1) if cap.ndim else cap
-        travel = np.cumsum(step, axis=1)
-        step = np.clip(cap - (travel - step), 0.0, step)
-    east = state.east_m + np.cumsum(step * np.sin(heading), axis=1)
-    north = state.north_m + np.cumsum(step * np.cos(heading), axis=1)
+    c = len(headings_deg)
+    delta = np.asarray(turn_deg(state.heading_deg, headings_deg), dtype=float).reshape(c)
+    cap = np.broadcast_to(np.asarray(max_travel_m, dtype=float), (c,))
+    east, north, _ = turn_tracks(np.full(c, float(state.east_m)), np.full(c, float(state.north_m)),
+                                 np.full(c, float(state.heading_deg)), delta, np.full(c, float(state.speed_mps)),
+                                 speeds_mps.reshape(c) - state.speed_mps, np.ascontiguousarray(cap),
+                                 limits.max_turn_rate_deg_s, limits.max_accel_mps2, t_mid, dt,
+                                 bool(np.isfinite(cap).any()))
     return t, east, north
 
 

@@ -47,7 +47,7 @@ from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
 from usv_guidance.colregs import Action, EncounterType
 from usv_guidance.encounters import CLEAR_CPA_FACTOR, CLEAR_RANGE_FACTOR, RESUME_SAMPLES
 from usv_guidance.geometry import turn_deg, wrap_deg_180
-from usv_guidance.kernels import resume_gap
+from usv_guidance.kernels import resume_gap, turn_tracks
 from usv_guidance.behaviours.stand_on import keeps
 from usv_guidance.behaviours.waypoint import W_SPEED
 
@@ -107,18 +107,13 @@ def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarra
     ex = s.pred.east_m[todo, -1][:, None] + ve0 * waits[None, :] * h          # [R, W]
     ey = s.pred.north_m[todo, -1][:, None] + vn0 * waits[None, :] * h
     to_goal = np.degrees(np.arctan2(gx - ex, gy - ey))
-    delta = turn_deg(head, to_goal)[..., None]                                   # [R, W, 1]
-    turned = np.sign(delta) * np.minimum(limits.max_turn_rate_deg_s * t_mid, np.abs(delta))
-    heading = np.radians(head[..., None] + turned)                              # [R, W, K]
-    dv = (s.cruise_mps - v0)[..., None]
-    speed = v0[..., None] + np.sign(dv) * np.minimum(limits.max_accel_mps2 * t_mid, np.abs(dv))
-    step = np.broadcast_to(speed * dt, heading.shape)
-    dist = np.hypot(gx - ex, gy - ey)[..., None]                               # she stops at the waypoint
-    travel = np.cumsum(step, axis=-1)
-    under_way = (travel - step) < dist                                          # [R, W, K] not yet arrived
-    step = np.clip(dist - (travel - step), 0.0, step)
-    east = ex[..., None] + np.cumsum(step * np.sin(heading), axis=-1)
-    north = ey[..., None] + np.cumsum(step * np.cos(heading), axis=-1)
+    delta = np.broadcast_to(turn_deg(head, to_goal), ex.shape)                   # [R, W]
+    dist = np.hypot(gx - ex, gy - ey)                                           # she stops at the waypoint
+    east, north, under_way = turn_tracks(
+        ex.ravel(), ey.ravel(), np.broadcast_to(head, ex.shape).ravel(), np.ascontiguousarray(delta).ravel(),
+        np.broadcast_to(v0, ex.shape).ravel(), np.broadcast_to(s.cruise_mps - v0, ex.shape).ravel(), dist.ravel(),
+        limits.max_turn_rate_deg_s, limits.max_accel_mps2, t_mid, dt, True)
+    east, north, under_way = (a.reshape(ex.shape + (k,)) for a in (east, north, under_way))   # [R, W, K]
     # every vessel met, where the horizon and the wait leave her: [W, M]
     later = h * (1.0 + waits)[:, None]
     qx, qy = tx[None, :] + vx[None, :] * later, ty[None, :] + vy[None, :] * later
