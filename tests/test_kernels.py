@@ -150,3 +150,19 @@ def test_turn_tracks_is_bit_identical(k, capped):
         assert same(r, f)
     if capped and k > 1:   # some tracks stop at their cap, some never reach it
         assert (~ref[2]).any() and ref[2].all(axis=1).any()
+
+
+@pytest.mark.parametrize("t_stop_s", [np.inf, 0.0, 37.5, 400.0])
+def test_target_geometry_is_bit_identical(t_stop_s):
+    rng = np.random.default_rng(int(min(t_stop_s, 1e3)))
+    n = 300
+    te, tn = rng.uniform(-2000, 2000, n), rng.uniform(-2000, 2000, n)
+    cog = rng.uniform(0, 360, n)
+    sog = np.concatenate([rng.uniform(0, 8, n - 3), [0.0, 0.0, 3.0]])
+    radius = rng.uniform(0, 30, n)
+    te[-3:], tn[-3:] = 12.0, -40.0          # at rest beside her, and one sitting on her: range 0
+    te[-1], tn[-1] = 5.0, 7.0
+    ref, fast = both(kernels.target_geometry, te, tn, cog, sog, radius, 5.0, 7.0, 1.2, -2.9, t_stop_s)
+    for r, f in zip(ref, fast):
+        assert same(r, f)
+    assert (ref[2] < 0).any() and (ref[2] > 0).any()     # approaches both passed and to come

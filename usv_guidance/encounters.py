@@ -57,9 +57,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usv_guidance.colregs import (Action, EncounterType, classify, cpa_tcpa, is_stand_on, planned_action,
+from usv_guidance.colregs import (Action, EncounterType, classify, is_stand_on, planned_action,
                                   relative_bearing_deg)
 from usv_guidance.geometry import velocity_en, wrap_deg_180
+from usv_guidance import kernels
 from usv_guidance.kinematics import KinematicState, VesselLimits, escape_cpa_m, joint_escape_m, predict_tracks
 from usv_guidance.messages import EncounterEvent, OwnShip, Target
 from usv_guidance.timing import LAST_MOMENT_MARGIN, Timing
@@ -125,38 +126,17 @@ class TargetGeometry:
     planned: bool = False      # the risk is on the course back to the waypoint, not the present one
 
 
-def closest_approach_stopping(rx, ry, tvx, tvy, ovx, ovy, t_stop_s):
-    """Closest approach (distance, signed time) to a target at relative position (rx, ry) with
-    velocity (tvx, tvy), when the own ship sails (ovx, ovy) for ``t_stop_s`` and then lies
-    stopped (at its waypoint). Vectorised; ``t_stop_s = inf`` is plain constant velocity."""
-    vx, vy = tvx - ovx, tvy - ovy
-    cpa1, t1 = cpa_tcpa(rx, ry, vx, vy, t_stop_s)
-    if not np.isfinite(t_stop_s):
-        return np.atleast_1d(cpa1), np.atleast_1d(t1)
-    # after the stop the own ship is a fixed point: the target's own motion decides
-    sx, sy = rx + vx * t_stop_s, ry + vy * t_stop_s
-    cpa2, t2 = cpa_tcpa(sx, sy, tvx, tvy)
-    cpa1, t1, cpa2, t2 = map(np.atleast_1d, (cpa1, t1, cpa2, t2))
-    second = (cpa2 < cpa1) & (t2 > 0)
-    return np.where(second, cpa2, cpa1), np.where(second, t_stop_s + t2, np.minimum(t1, t_stop_s))
-
-
 def _geometry_arrays(own: OwnShip, targets: Sequence[Target], t_stop_s: float = math.inf):
-    te = np.fromiter((t.east_m for t in targets), float, len(targets))
-    tn = np.fromiter((t.north_m for t in targets), float, len(targets))
-    cog = np.radians(np.fromiter((t.cog_deg for t in targets), float, len(targets)))
-    sog = np.fromiter((t.sog_mps for t in targets), float, len(targets))
+    """Range and closest approach (to the edge of each target's hull: it widens her safety
+    domain), its time and the closing speed of every target (``kernels.target_geometry``)."""
+    n = len(targets)
     ove, ovn = velocity_en(own.heading_deg, own.speed_mps)
-    rx, ry = te - own.east_m, tn - own.north_m
-    tvx, tvy = sog * np.sin(cog), sog * np.cos(cog)
-    vx, vy = tvx - ove, tvy - ovn
-    rng = np.hypot(rx, ry)
-    cpa, tcpa = closest_approach_stopping(rx, ry, tvx, tvy, ove, ovn, t_stop_s)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        closing = np.where(rng > 0, -(rx * vx + ry * vy) / np.where(rng > 0, rng, 1.0), 0.0)
-    # a target's hull widens its safety domain: ranges are measured to its edge
-    radius = np.fromiter((t.radius_m for t in targets), float, len(targets))
-    return rng - radius, cpa - radius, tcpa, closing
+    return kernels.target_geometry(np.fromiter((t.east_m for t in targets), float, n),
+                                   np.fromiter((t.north_m for t in targets), float, n),
+                                   np.fromiter((t.cog_deg for t in targets), float, n),
+                                   np.fromiter((t.sog_mps for t in targets), float, n),
+                                   np.fromiter((t.radius_m for t in targets), float, n),
+                                   own.east_m, own.north_m, ove, ovn, t_stop_s)
 
 
 def target_geometry(own: OwnShip, target: Target) -> TargetGeometry:

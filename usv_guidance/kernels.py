@@ -69,6 +69,8 @@ def warm() -> None:
     one = np.ones(2)
     for capped in (False, True):
         turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
+    target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf)
+    target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, 10.0)
     grid_occ = np.zeros((3, 3), dtype=bool)
     idx = np.zeros((3, 3), dtype=np.int64)
     obstacle_distance(one, one, idx, idx, np.zeros((5, 5), dtype=bool), 1)
@@ -136,6 +138,33 @@ def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s: float
     east = e0[:, None] + np.cumsum(step * np.sin(heading), axis=1)
     north = n0[:, None] + np.cumsum(step * np.cos(heading), axis=1)
     return east, north, under_way
+
+
+def target_geometry(te, tn, cog_deg, sog, radius, e0: float, n0: float, ove: float, ovn: float, t_stop_s: float):
+    """Range, closest approach (both to the edge of each hull, ``radius``), its signed time and
+    the closing speed of N targets (arrays [N]: position, course, speed) from an own ship at
+    (``e0``, ``n0``) sailing (``ove``, ``ovn``) until ``t_stop_s`` and lying stopped after it
+    (at her waypoint; ``inf``: she sails on)."""
+    if not _reference:
+        return _compiled().target_geometry(te, tn, cog_deg, sog, radius, float(e0), float(n0), float(ove),
+                                           float(ovn), float(t_stop_s))
+    from usv_guidance.colregs import cpa_tcpa
+
+    cog = np.radians(cog_deg)
+    rx, ry = te - e0, tn - n0
+    tvx, tvy = sog * np.sin(cog), sog * np.cos(cog)
+    vx, vy = tvx - ove, tvy - ovn
+    rng = np.hypot(rx, ry)
+    cpa, tcpa = cpa_tcpa(rx, ry, vx, vy, t_stop_s)
+    cpa, tcpa = np.atleast_1d(cpa), np.atleast_1d(tcpa)
+    if np.isfinite(t_stop_s):   # after the stop the own ship is a fixed point: the target's own motion decides
+        cpa2, t2 = cpa_tcpa(rx + vx * t_stop_s, ry + vy * t_stop_s, tvx, tvy)
+        cpa2, t2 = np.atleast_1d(cpa2), np.atleast_1d(t2)
+        second = (cpa2 < cpa) & (t2 > 0)
+        cpa, tcpa = np.where(second, cpa2, cpa), np.where(second, t_stop_s + t2, np.minimum(tcpa, t_stop_s))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        closing = np.where(rng > 0, -(rx * vx + ry * vy) / np.where(rng > 0, rng, 1.0), 0.0)
+    return rng - radius, cpa - radius, tcpa, closing
 
 # --- the chart: distance to the nearest rock, and straight segments through the cells -----------
 FAR_OVERESTIMATE_CELLS = 1.5 * math.sqrt(2.0)   # the most the far-field distance can overestimate

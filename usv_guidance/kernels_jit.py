@@ -292,10 +292,11 @@ def _sign(x):
 
 @numba.njit(cache=True, nogil=True)
 def _minimum(a, b):
-    """np.minimum for one pair of floats (a NaN of either wins)."""
+    """np.minimum for one pair of floats: a NaN of either wins, and of two equal values the
+    second (NumPy's ``A < B ? A : B``, which tells -0.0 from 0.0)."""
     if a != a or b != b:
         return math.nan
-    return a if a <= b else b
+    return a if a < b else b
 
 
 @numba.njit(cache=True, nogil=True)
@@ -330,3 +331,44 @@ def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s, accel
             east[i, k] = e0[i] + ce
             north[i, k] = n0[i] + cn
     return east, north, under_way
+
+
+@numba.njit(cache=True, nogil=True)
+def _cpa_tcpa(rx, ry, vx, vy, horizon_s):
+    """colregs.cpa_tcpa's array arithmetic for one target (np.clip's max then min)."""
+    v2 = vx * vx + vy * vy
+    t = -(rx * vx + ry * vy) / v2 if v2 > 1e-12 else 0.0
+    if t != t:
+        tc = t
+    else:
+        tc = t if t > 0.0 else 0.0
+        tc = tc if tc < horizon_s else horizon_s
+    return math.hypot(rx + vx * tc, ry + vy * tc), t
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def target_geometry(te, tn, cog_deg, sog, radius, e0, n0, ove, ovn, t_stop_s):
+    n_n = te.shape[0]
+    rng_out = np.empty(n_n)
+    cpa_out = np.empty(n_n)
+    tcpa_out = np.empty(n_n)
+    closing = np.empty(n_n)
+    stops = abs(t_stop_s) < np.inf
+    for i in range(n_n):
+        cog = math.radians(cog_deg[i])
+        rx, ry = te[i] - e0, tn[i] - n0
+        tvx, tvy = sog[i] * math.sin(cog), sog[i] * math.cos(cog)
+        vx, vy = tvx - ove, tvy - ovn
+        rng = math.hypot(rx, ry)
+        cpa, tcpa = _cpa_tcpa(rx, ry, vx, vy, t_stop_s)
+        if stops:
+            cpa2, t2 = _cpa_tcpa(rx + vx * t_stop_s, ry + vy * t_stop_s, tvx, tvy, np.inf)
+            if cpa2 < cpa and t2 > 0:
+                cpa, tcpa = cpa2, t_stop_s + t2
+            else:
+                tcpa = _minimum(tcpa, t_stop_s)
+        closing[i] = -(rx * vx + ry * vy) / rng if rng > 0 else 0.0
+        rng_out[i] = rng - radius[i]
+        cpa_out[i] = cpa - radius[i]
+        tcpa_out[i] = tcpa
+    return rng_out, cpa_out, tcpa_out, closing
