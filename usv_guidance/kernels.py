@@ -58,7 +58,12 @@ def _compiled():
 
 
 def warm() -> None:
-    """Import numba and compile (or load from the cache) every kernel now, on tiny inputs."""
+    """Import numba and compile (or load from the cache) every kernel now, on tiny inputs, with
+    the escape's distance field (``planners.distance_field``): a first use inside a control
+    step would stall it (seconds on a machine's first run, tenths of a second from the cache)."""
+    from usv_guidance.planners.distance_field import warm as warm_distance_field
+
+    warm_distance_field()
     if _reference:
         return
     z = np.zeros((2, 3))

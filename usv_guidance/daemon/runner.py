@@ -10,6 +10,7 @@ import threading
 import time
 from collections import deque
 
+from usv_guidance import kernels
 from usv_guidance.daemon.core import GuidanceDaemon
 from usv_guidance.link.endpoints import Endpoint
 from usv_guidance.link.mav import LinkSequencer
@@ -30,13 +31,14 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     at once, with no report. A SIGINT that was ignored when the process started (a job put
     in the background by a shell) stays ignored, as Unix has it.
     """
-    # the escape's compiled Dijkstra is built on a mission's arrival, inside the loop: compile or
-    # load it first, so that its first use does not stall a control step (seconds on a first run)
-    from usv_guidance.planners.distance_field import warm
-
-    took_s = warm()
+    # the compiled kernels (the escape's Dijkstra, the planner's inner loops) are first used inside
+    # the loop: compile or load them now, so that no control step waits for it (seconds on a
+    # machine's first run, ~0.4 s from numba's cache)
+    t0 = time.monotonic()
+    kernels.warm()
+    took_s = time.monotonic() - t0
     if took_s > 1.0:
-        log.info("compiled the distance-field kernel in %.1f s (a first run: numba caches it)", took_s)
+        log.info("compiled the planner's kernels in %.1f s (a first run: numba caches them)", took_s)
     transports = [open_transport(ep, daemon.signing_key) for ep in endpoints]
     sequencer = LinkSequencer(len(transports))
     stop = stop or threading.Event()

@@ -10,6 +10,9 @@ from usv_guidance.planners import register
 from usv_guidance.planners.base import Planner
 
 
+HOLDING = "holding course and speed"
+
+
 @register("straight")
 class Straight(Planner):
     def plan(
@@ -26,6 +29,6 @@ class Straight(Planner):
         ve, vn = velocity_en(own.heading_deg, cruise_speed_mps)
         dt = self.config.dt_s
         return Move(own.east_m + ve * dt, own.north_m + vn * dt, own.heading_deg, cruise_speed_mps,
-                    "global", "holding course and speed")
+                    "global", HOLDING)
 
 

@@ -45,15 +45,28 @@ def total_turn_deg(points) -> float:
     return float(course_changes_deg(points).sum())
 
 
-def step_closest_approach(a0, a1, b0, b1, dt_s: float) -> tuple[float, float, tuple, tuple]:
-    """Closest approach of two vessels moving in straight lines from ``a0``/``b0`` to ``a1``/``b1``
-    (east, north) in ``dt_s``: (separation m, time into the step s, position of a, position of b).
-    Sampling only the ends would let two fast vessels pass through each other unseen."""
-    rx, ry = b0[0] - a0[0], b0[1] - a0[1]
-    vx = ((b1[0] - b0[0]) - (a1[0] - a0[0])) / dt_s
-    vy = ((b1[1] - b0[1]) - (a1[1] - a0[1])) / dt_s
+def steps_closest_approach(before, after, i, j, dt_s: float):
+    """Closest approach within one step of every pair (``i``[P], ``j``[P] index the vessels)
+    moving in straight lines from ``before`` to ``after`` ([n] of (east, north)) in ``dt_s``:
+    separations [P] (m), times into the step [P] (s), and the positions of vessel i and of
+    vessel j there (each a pair of [P] arrays, east and north). Sampling only the ends would let
+    two fast vessels pass through each other unseen."""
+    b = np.asarray(before, dtype=float).reshape(-1, 2)
+    a = np.asarray(after, dtype=float).reshape(-1, 2)
+    a0x, a0y, a1x, a1y = b[i, 0], b[i, 1], a[i, 0], a[i, 1]
+    b0x, b0y, b1x, b1y = b[j, 0], b[j, 1], a[j, 0], a[j, 1]
+    rx, ry = b0x - a0x, b0y - a0y
+    vx = ((b1x - b0x) - (a1x - a0x)) / dt_s
+    vy = ((b1y - b0y) - (a1y - a0y)) / dt_s
     sep, tc = cpa_tcpa(rx, ry, vx, vy, horizon_s=dt_s)
-    f = min(max(tc, 0.0), dt_s) / dt_s
-    pa = (a0[0] + (a1[0] - a0[0]) * f, a0[1] + (a1[1] - a0[1]) * f)
-    pb = (b0[0] + (b1[0] - b0[0]) * f, b0[1] + (b1[1] - b0[1]) * f)
-    return sep, f * dt_s, pa, pb
+    f = np.minimum(np.maximum(tc, 0.0), dt_s) / dt_s
+    pa = (a0x + (a1x - a0x) * f, a0y + (a1y - a0y) * f)
+    pb = (b0x + (b1x - b0x) * f, b0y + (b1y - b0y) * f)
+    return np.atleast_1d(sep), f * dt_s, pa, pb
+
+
+def step_closest_approach(a0, a1, b0, b1, dt_s: float) -> tuple[float, float, tuple, tuple]:
+    """``steps_closest_approach`` of one pair, vessel a from ``a0`` to ``a1`` and b from ``b0`` to
+    ``b1``: (separation m, time into the step s, position of a, position of b)."""
+    sep, tc, pa, pb = steps_closest_approach([a0, b0], [a1, b1], [0], [1], dt_s)
+    return float(sep[0]), float(tc[0]), (float(pa[0][0]), float(pa[1][0])), (float(pb[0][0]), float(pb[1][0]))

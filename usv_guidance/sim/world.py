@@ -29,6 +29,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 
 from usv_guidance.cost import voyage_cost
 from usv_guidance.encounters import EncounterParams
@@ -37,10 +39,11 @@ from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.kinematics import KinematicState, VesselLimits, step
 from usv_guidance.messages import OwnShip, Target
 from usv_guidance.planners import make_planner
+from usv_guidance.planners.straight import HOLDING
 from usv_guidance.planners.base import PlannerConfig
 from usv_guidance.errors import ScenarioError
 from usv_guidance.scenario import Scenario, VesselSpec
-from usv_guidance.sim.metrics import inflection_points, path_length_m, step_closest_approach, total_turn_deg
+from usv_guidance.sim.metrics import inflection_points, path_length_m, steps_closest_approach, total_turn_deg
 
 STALL_TIMEOUT_S = 30.0
 
@@ -82,6 +85,13 @@ class VesselRun:
     @property
     def guided(self) -> bool:
         return self.guidance_name != "straight"
+
+    @property
+    def scenery(self) -> bool:
+        """A straight ship with no waypoint: she holds her course and speed and looks at nobody,
+        so the simulator moves her without asking her planner (``planners.straight`` would
+        answer her own heading at her cruise speed, every step)."""
+        return self.guidance_name == "straight" and not self.spec.route_m
 
     def as_target(self) -> Target:
         s = self.state
@@ -168,7 +178,14 @@ def guidance_for(scn: Scenario, spec: VesselSpec, grid, planner_override: str | 
 
 
 def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
-    """Run a scenario to the end; ``planner`` replaces the guidance of every non-straight vessel."""
+    """Run a scenario to the end; ``planner`` replaces the guidance of every non-straight vessel.
+
+    Scenery (straight ships with no waypoint) is moved without asking her planner, and once
+    her heading and speed have settled (the first step wraps the heading and reaches her
+    speed), by the same displacement every step, worked out once as ``kinematics.step`` works
+    it out. The closest approach of every pair within each step is one array computation
+    (``sim.metrics.steps_closest_approach``). Both give the results the per-vessel,
+    per-pair loops gave, exactly."""
     grid = scn.grid.build()
     runs = []
     for spec in scn.vessels:
@@ -181,6 +198,14 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
         run.track.append([0.0, state.east_m, state.north_m, state.heading_deg, state.speed_mps])
         runs.append(run)
     pairs = [(i, j) for i in range(len(runs)) for j in range(i + 1, len(runs)) if runs[i].guided or runs[j].guided]
+    pi = np.array([i for i, _ in pairs], dtype=int)
+    pj = np.array([j for _, j in pairs], dtype=int)
+    guided = np.array([r.guided for r in runs], dtype=bool)
+    scenery = [r.scenery for r in runs]
+    last_leg = [len(r.spec.route_m) - 1 for r in runs]
+    drift: dict[int, tuple[float, float]] = {}   # settled scenery: (east, north) moved each step
+    pair_best = np.full(len(pairs), math.inf)
+    min_sep = np.full(len(runs), math.inf)
     closest: dict = {}
     dt = scn.dt_s
     n_steps = int(math.floor(scn.max_time_s / dt + 1e-9))
@@ -192,6 +217,9 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
         commands = {}
         for i, run in enumerate(runs):
             if run.done:
+                continue
+            if scenery[i]:
+                commands[i] = None
                 continue
             s = run.state
             own = OwnShip(s.east_m, s.north_m, s.heading_deg, s.speed_mps, t_prev)
@@ -210,39 +238,54 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
             run.discrimination_steps += int(sp.discrimination)
         for i, sp in commands.items():
             run = runs[i]
-            if sp.mode == "arrived":
+            if sp is None:   # scenery: her own heading at her cruise speed, as her planner says
+                s = run.state
+                if i in drift:
+                    de, dn = drift[i]
+                    run.state = KinematicState(s.east_m + de, s.north_m + dn, s.heading_deg, s.speed_mps)
+                else:
+                    run.state = step(s, s.heading_deg, run.guidance.cruise_speed_mps, dt, run.limits)
+                    h, v = run.state.heading_deg, run.state.speed_mps
+                    if h == s.heading_deg and v == s.speed_mps:   # settled: every later step is this one
+                        rad = math.radians(h)
+                        drift[i] = (v * dt * math.sin(rad), v * dt * math.cos(rad))
+                run.last_mode, run.last_reason = "global", HOLDING
+            elif sp.mode == "arrived":
                 run.state = KinematicState(run.state.east_m, run.state.north_m, run.state.heading_deg, 0.0)
             else:
                 run.state = step(run.state, sp.heading_deg, sp.speed_mps, dt, run.limits)
-        for i, run in enumerate(runs):
-            if i not in commands:
-                continue
+        moved = list(commands)
+        grounded = grid.is_occupied(np.array([runs[i].state.east_m for i in moved], dtype=float),
+                                    np.array([runs[i].state.north_m for i in moved], dtype=float))
+        for i, aground in zip(moved, np.atleast_1d(grounded).tolist()):
+            run = runs[i]
             s = run.state
-            if grid.is_occupied(s.east_m, s.north_m):
+            if aground:
                 run.grounded = True
             elif run.guided and not grid.contains(s.east_m, s.north_m):
                 run.left_grid = True
             goal = run.spec.goal_m
-            on_last_leg = run.guidance.index >= len(run.spec.route_m) - 1
-            if (goal is not None and not run.done and on_last_leg
+            if (goal is not None and not run.done and run.guidance.index >= last_leg[i]
                     and math.hypot(goal[0] - s.east_m, goal[1] - s.north_m) <= 0.5 * grid.cell_size_m):
                 run.arrived = True
             if run.done:
                 run.time_s = t
                 run.state = KinematicState(s.east_m, s.north_m, s.heading_deg, 0.0)
             run.track.append([t, run.state.east_m, run.state.north_m, run.state.heading_deg, run.state.speed_mps])
-        for i, j in pairs:
-            if (runs[i].arrived and not runs[j].guided) or (runs[j].arrived and not runs[i].guided):
-                continue   # a berthed vessel and blind scenery: neither run is still at sea together
-            a, b = runs[i].state, runs[j].state
-            sep, tc, pa, pb = step_closest_approach(before[i], (a.east_m, a.north_m), before[j],
-                                                    (b.east_m, b.north_m), dt)
-            runs[i].min_separation_m = min(runs[i].min_separation_m, sep)
-            runs[j].min_separation_m = min(runs[j].min_separation_m, sep)
-            if sep < closest.get((i, j), (math.inf,))[0]:
-                closest[(i, j)] = (sep, t_prev + tc, pa, pb)
-            if sep < scn.collision_distance_m:
-                for r in (runs[i], runs[j]):
+        if pairs:
+            arrived = np.array([r.arrived for r in runs], dtype=bool)
+            # a berthed vessel and blind scenery: neither run is still at sea together
+            at_sea = ~((arrived[pi] & ~guided[pj]) | (arrived[pj] & ~guided[pi]))
+            after = [(r.state.east_m, r.state.north_m) for r in runs]
+            sep, tc, pa, pb = steps_closest_approach(before, after, pi, pj, dt)
+            np.minimum.at(min_sep, pi[at_sea], sep[at_sea])
+            np.minimum.at(min_sep, pj[at_sea], sep[at_sea])
+            for p in np.flatnonzero(at_sea & (sep < pair_best)).tolist():
+                pair_best[p] = sep[p]
+                closest[pairs[p]] = (float(sep[p]), t_prev + float(tc[p]), (float(pa[0][p]), float(pa[1][p])),
+                                     (float(pb[0][p]), float(pb[1][p])))
+            for p in np.flatnonzero(at_sea & (sep < scn.collision_distance_m)).tolist():
+                for r in (runs[pairs[p][0]], runs[pairs[p][1]]):
                     if not r.collided:
                         r.collided = True
                         r.time_s = t
@@ -252,4 +295,6 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
             break
         if guided_open and all(r.stalled_s >= STALL_TIMEOUT_S for r in guided_open):
             break
+    for run, sep in zip(runs, min_sep.tolist()):
+        run.min_separation_m = sep
     return SimResult(scn, runs, t, closest)
