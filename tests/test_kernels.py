@@ -166,3 +166,27 @@ def test_target_geometry_is_bit_identical(t_stop_s):
     for r, f in zip(ref, fast):
         assert same(r, f)
     assert (ref[2] < 0).any() and (ref[2] > 0).any()     # approaches both passed and to come
+
+
+def test_distinct_courses_is_identical():
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        raw = np.concatenate([rng.uniform(-720, 720, 20), rng.choice([0.0, 0.25, 359.8, 360.0, -0.3, 180.0], 6)])
+        raw = np.concatenate([raw, raw[:5] + rng.uniform(-0.6, 0.6, 5)])   # near-duplicates either side of 0.5
+        ref, fast = both(kernels.distinct_courses, raw)
+        assert same(ref, fast)
+        assert ((ref >= 0) & (ref < 360)).all() and len(ref) < len(raw)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_first_off_water_is_identical(seed):
+    grid = chart(seed, fill=0.03)
+    rng = np.random.default_rng(seed)
+    c, k = 30, 50
+    east = np.cumsum(rng.normal(0.3, 0.4, (c, k)), axis=1) + rng.uniform(-1, grid.width, (c, 1))
+    north = np.cumsum(rng.normal(0.3, 0.4, (c, k)), axis=1) + rng.uniform(-1, grid.height, (c, 1))
+    east[0, 7] = np.nan
+    for kk in (1, 20, 50, 51):
+        ref, fast = both(kernels.first_off_water, grid.occupied, east, north, kk, (0.0, 0.0), 1.0)
+        assert same(ref, fast)
+    assert (ref >= 0).any() and (ref == -1).any() and ref[0] <= 7

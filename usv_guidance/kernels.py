@@ -76,7 +76,9 @@ def warm() -> None:
         turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, 10.0)
+    distinct_courses(np.array([1.0, 361.2, 90.0]))
     grid_occ = np.zeros((3, 3), dtype=bool)
+    first_off_water(grid_occ, np.ones((2, 3)), np.ones((2, 3)), 2, (0.0, 0.0), 1.0)
     idx = np.zeros((3, 3), dtype=np.int64)
     obstacle_distance(one, one, idx, idx, np.zeros((5, 5), dtype=bool), 1)
     segments_free(grid_occ, 0.5, 0.5, one, one, False)
@@ -171,6 +173,22 @@ def target_geometry(te, tn, cog_deg, sog, radius, e0: float, n0: float, ove: flo
         closing = np.where(rng > 0, -(rx * vx + ry * vy) / np.where(rng > 0, rng, 1.0), 0.0)
     return rng - radius, cpa - radius, tcpa, closing
 
+
+def distinct_courses(raw_deg):
+    """The courses ``raw_deg`` [C] (any angle) in [0, 360), in order, each dropped that lies within
+    half a degree of one already kept (``prediction.make_candidates``)."""
+    if not _reference:
+        return _compiled().distinct_courses(np.ascontiguousarray(raw_deg, dtype=float))
+    heads: list[float] = []
+    for h in np.asarray(raw_deg, dtype=float).tolist():
+        h = h % 360.0
+        for k in heads:
+            if abs((h - k + 180.0) % 360.0 - 180.0) <= 0.5:
+                break
+        else:
+            heads.append(h)
+    return np.array(heads)
+
 # --- the chart: distance to the nearest rock, and straight segments through the cells -----------
 FAR_OVERESTIMATE_CELLS = 1.5 * math.sqrt(2.0)   # the most the far-field distance can overestimate
 
@@ -211,6 +229,25 @@ def obstacle_distance(fx, fy, nx, ny, pad, r: int):
     result = far.copy()
     result[near_mask] = np.minimum(np.sqrt(d2), result[near_mask])
     return result
+
+
+
+def first_off_water(occ, east, north, kk: int, origin_m, cell_m: float):
+    """[C] the first of the samples ``east``/``north`` [C, K] (world metres; only the first ``kk``)
+    of each track that lies on a rock or off the chart (``occ``, its origin and cell size), -1
+    where none does (``prediction.predict``'s grounding time)."""
+    kk = min(int(kk), east.shape[1])
+    if not _reference:
+        return _compiled().first_off_water(occ, east, north, kk, float(origin_m[0]), float(origin_m[1]),
+                                           float(cell_m))
+    w, h = occ.shape
+    fx, fy = (east[:, :kk] - origin_m[0]) / cell_m, (north[:, :kk] - origin_m[1]) / cell_m
+    on = (fx >= 0) & (fx < w) & (fy >= 0) & (fy < h)
+    with np.errstate(invalid="ignore"):
+        ix = np.clip(np.floor(fx).astype(int), 0, w - 1)
+        iy = np.clip(np.floor(fy).astype(int), 0, h - 1)
+    bad = ~on | (occ[ix, iy] & on)
+    return np.where(bad.any(axis=1), np.argmax(bad, axis=1), -1)
 
 
 def segments_free(occ, fx0: float, fy0: float, fx1, fy1, allow_off_grid: bool):

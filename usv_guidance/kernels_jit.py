@@ -310,9 +310,14 @@ def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s, accel
         sd, ad = _sign(delta_deg[i]), abs(delta_deg[i])
         sv, av = _sign(dv[i]), abs(dv[i])
         travel = ce = cn = 0.0
+        last = math.nan
+        sin_h = cos_h = 0.0
         for k in range(k_n):
             turned = sd * _minimum(turn_rate_deg_s * t_mid[k], ad)
             heading = math.radians(head_deg[i] + turned)
+            if heading != last:      # once the turn is done the heading repeats: so do its sine and cosine
+                last = heading
+                sin_h, cos_h = math.sin(heading), math.cos(heading)
             step = (v0[i] + sv * _minimum(accel_mps2 * t_mid[k], av)) * dt
             travel = step if k == 0 else travel + step       # np.cumsum: the first term as it is
             before = travel - step
@@ -324,8 +329,8 @@ def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s, accel
                 else:
                     x = x if x > 0.0 else 0.0
                     step = x if x < step else step
-            de = step * math.sin(heading)
-            dn = step * math.cos(heading)
+            de = step * sin_h
+            dn = step * cos_h
             ce = de if k == 0 else ce + de
             cn = dn if k == 0 else cn + dn
             east[i, k] = e0[i] + ce
@@ -372,3 +377,35 @@ def target_geometry(te, tn, cog_deg, sog, radius, e0, n0, ove, ovn, t_stop_s):
         cpa_out[i] = cpa - radius[i]
         tcpa_out[i] = tcpa
     return rng_out, cpa_out, tcpa_out, closing
+
+
+@numba.njit(cache=True, nogil=True)
+def first_off_water(occ, east, north, kk, origin_e, origin_n, cell_m):
+    c_n = east.shape[0]
+    w, h = occ.shape
+    out = np.full(c_n, -1, dtype=np.int64)
+    for c in range(c_n):
+        for k in range(kk):
+            fx = (east[c, k] - origin_e) / cell_m
+            fy = (north[c, k] - origin_n) / cell_m
+            if not (fx >= 0 and fx < w and fy >= 0 and fy < h) or occ[int(math.floor(fx)), int(math.floor(fy))]:
+                out[c] = k
+                break
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def distinct_courses(raw_deg):
+    out = np.empty(raw_deg.shape[0])
+    n = 0
+    for i in range(raw_deg.shape[0]):
+        h = raw_deg[i] % 360.0
+        keep = True
+        for j in range(n):
+            if abs((h - out[j] + 180.0) % 360.0 - 180.0) <= 0.5:
+                keep = False
+                break
+        if keep:
+            out[n] = h
+            n += 1
+    return out[:n].copy()

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_guidance.grid import OccupancyGrid
-from usv_guidance.kernels import closest_approach
+from usv_guidance.kernels import closest_approach, distinct_courses, first_off_water
 from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks, straight_positions
 from usv_guidance.messages import OwnShip, Target
 
@@ -54,18 +54,10 @@ class Prediction:
 
 def make_candidates(base_deg: float, offsets_deg: Sequence[float], extra_deg: Sequence[float],
                     speed_factors: Sequence[float], cruise_mps: float) -> Candidates:
-    """Every course ``base + offset`` and each ``extra`` course, at every speed factor."""
-    heads: list[float] = []
-    for h in [base_deg + o for o in offsets_deg] + list(extra_deg):
-        h = float(h) % 360.0
-        # no course within half a degree of one already there (plain float arithmetic: this runs
-        # ~20 x 20 times a decision: 306 -> 115 us a call against wrap_deg_180 per pair)
-        for k in heads:
-            if abs((h - k + 180.0) % 360.0 - 180.0) <= 0.5:
-                break
-        else:
-            heads.append(h)
-    hh, ff = np.meshgrid(np.array(heads), np.array(speed_factors, dtype=float), indexing="ij")
+    """Every course ``base + offset`` and each ``extra`` course, at every speed factor; no course
+    within half a degree of one already there (``kernels.distinct_courses``)."""
+    heads = distinct_courses(np.array([base_deg + o for o in offsets_deg] + [float(h) for h in extra_deg], dtype=float))
+    hh, ff = np.meshgrid(heads, np.array(speed_factors, dtype=float), indexing="ij")
     return Candidates(hh.ravel(), ff.ravel(), ff.ravel() * cruise_mps)
 
 
@@ -106,8 +98,6 @@ def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Seque
     if grid is not None:
         within = horizon_s if ground_within_s is None else min(horizon_s, ground_within_s)
         kk = max(1, int(math.ceil(within / dt)))
-        e, nn = east[:, :kk], north[:, :kk]
-        bad = grid.is_occupied(e, nn) | ~grid.contains(e, nn)
-        hit = bad.any(axis=1)
-        t_ground[hit] = t[np.argmax(bad[hit], axis=1)]
+        first = first_off_water(grid.occupied, east, north, kk, grid.origin_m, grid.cell_size_m)
+        t_ground = np.where(first >= 0, t[np.maximum(first, 0)], np.inf)
     return Prediction(t, east, north, cpa, tcpa, rel_e, rel_n, t_ground, horizon_s, intrusion, now - radius)
