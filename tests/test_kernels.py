@@ -190,3 +190,30 @@ def test_first_off_water_is_identical(seed):
         ref, fast = both(kernels.first_off_water, grid.occupied, east, north, kk, (0.0, 0.0), 1.0)
         assert same(ref, fast)
     assert (ref >= 0).any() and (ref == -1).any() and ref[0] <= 7
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_lsda_potential_is_bit_identical(seed):
+    grid = chart(seed, fill=0.03)
+    rng = np.random.default_rng(seed)
+    fx = np.concatenate([rng.uniform(-2, grid.width + 2, 300), [5.0, 5.5]])
+    fy = np.concatenate([rng.uniform(-2, grid.height + 2, 300), [5.0, 5.5]])
+    nx, ny = grid._nearest_obstacle_cells()
+    for rocks in (True, False):
+        for xi, eta, rho0 in ((1.0, 4.5, 3.0), (0.3, 500.0, 6.5)):
+            ref, fast = both(kernels.lsda_potential, fx, fy, 5.5, 5.5, nx, ny, grid._padded(4), 4, rocks, xi, eta, rho0)
+            assert same(ref, fast)
+            assert ref[-1] == 0.0 or rocks   # the goal itself: no attraction, and no repulsion without rocks
+
+
+def test_pick_descent_is_identical():
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        n = 34
+        free = rng.uniform(0, 1, n) < 0.8
+        u_end = rng.choice([1.0, 2.0, 3.0, 5.0], n) + rng.normal(0, 0.05, n) * (rng.uniform() < 0.5)
+        headings = np.concatenate([np.arange(32) * 11.25, rng.uniform(-400, 400, 2)])
+        mask = rng.uniform(0, 1, n) < 0.7 if rng.uniform() < 0.5 else None
+        args = (free, u_end, float(rng.uniform(1.5, 5.5)), headings, float(rng.uniform(-360, 720)), mask)
+        ref, fast = both(kernels.pick_descent, *args)
+        assert ref == fast

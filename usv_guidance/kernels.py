@@ -250,6 +250,45 @@ def first_off_water(occ, east, north, kk: int, origin_m, cell_m: float):
     return np.where(bad.any(axis=1), np.argmax(bad, axis=1), -1)
 
 
+def lsda_potential(fx, fy, gx: float, gy: float, nx, ny, pad, r: int, rocks: bool, xi: float, eta: float,
+                   rho0: float):
+    """Eq. (10) without vessels or a virtual term at the points ``fx``/``fy`` [P] (cells) for a goal
+    at (``gx``, ``gy``): Eq. (4)'s attraction plus Eq. (12)'s goal-weighted repulsion of the
+    nearest rock (``obstacle_distance``; none when ``rocks`` is False: beyond every rock's
+    influence, or a chart without rocks)."""
+    if not _reference:
+        return _compiled().lsda_potential(fx, fy, float(gx), float(gy), nx, ny, pad, int(r), bool(rocks), float(xi),
+                                          float(eta), float(rho0))
+    from usv_guidance.fields import attractive_potential, goal_weighted_repulsive_potential, lsda_total_potential
+
+    rho_goal = np.hypot(fx - gx, fy - gy)
+    rho_obs = obstacle_distance(fx, fy, nx, ny, pad, r) if rocks else np.full(fx.shape, np.inf)
+    u_att = attractive_potential(rho_goal, xi)
+    u_rep = goal_weighted_repulsive_potential(rho_obs, rho_goal, rho0, eta)
+    return lsda_total_potential(u_att, u_rep, 0.0)
+
+
+def pick_descent(free, u_end, u_now: float, headings_deg, own_heading_deg: float, mask=None) -> int | None:
+    """The steepest-descent candidate, of those that achieve 90 % of the best decrease the one
+    nearest the present heading (``planners.base.Planner.pick_descent``); None when no free
+    candidate (within ``mask``) lies lower than ``u_now``."""
+    if not _reference:
+        k = _compiled().pick_descent(free, u_end, float(u_now), headings_deg, float(own_heading_deg),
+                                     free if mask is None else mask)
+        return None if k < 0 else int(k)
+    from usv_guidance.geometry import wrap_deg_180
+
+    ok = free & (u_end < u_now)
+    if mask is not None:
+        ok &= mask
+    if not ok.any():
+        return None
+    dec = np.where(ok, u_now - u_end, -np.inf)
+    good = ok & (dec >= 0.9 * dec.max())
+    turn = np.where(good, np.abs(wrap_deg_180(headings_deg - own_heading_deg)), np.inf)
+    return int(np.argmin(turn))
+
+
 def segments_free(occ, fx0: float, fy0: float, fx1, fy1, allow_off_grid: bool):
     """[S] True where the segment from (fx0, fy0) to (fx1, fy1) [S] (cell coordinates) touches
     no occupied cell of ``occ`` (and, unless ``allow_off_grid``, stays on it): each segment

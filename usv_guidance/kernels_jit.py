@@ -201,36 +201,92 @@ def _cell_index(x, n):
 
 
 @numba.njit(cache=True, nogil=True)
-def obstacle_distance(fx, fy, nx, ny, pad, r):
+def _obstacle_distance_one(x, y, nx, ny, pad, r):
     w, h = nx.shape
     pw, ph = pad.shape
+    ix, iy = _cell_index(x, w), _cell_index(y, h)
+    ox, oy = float(nx[ix, iy]), float(ny[ix, iy])
+    ox = min(max(x, ox), ox + 1.0) if x == x else x
+    oy = min(max(y, oy), oy + 1.0) if y == y else y
+    far = math.hypot(x - ox, y - oy)
+    if r <= 0 or not far < r + FAR_OVERESTIMATE_CELLS + 1e-9:
+        return far
+    bx, by = int(math.floor(x)), int(math.floor(y))
+    best = np.inf
+    for a in range(-r, r + 1):
+        cx = bx + a
+        px = min(max(cx + r, 0), pw - 1)
+        dx = max(abs(x - (cx + 0.5)) - 0.5, 0.0)
+        for b in range(-r, r + 1):
+            cy = by + b
+            if pad[px, min(max(cy + r, 0), ph - 1)]:
+                dy = max(abs(y - (cy + 0.5)) - 0.5, 0.0)
+                d2 = dx * dx + dy * dy
+                if d2 < best:
+                    best = d2
+    return min(math.sqrt(best), far)
+
+
+@numba.njit(cache=True, nogil=True)
+def obstacle_distance(fx, fy, nx, ny, pad, r):
     out = np.empty(fx.shape[0])
-    reach = r + FAR_OVERESTIMATE_CELLS + 1e-9
     for p in range(fx.shape[0]):
-        x, y = fx[p], fy[p]
-        ix, iy = _cell_index(x, w), _cell_index(y, h)
-        ox, oy = float(nx[ix, iy]), float(ny[ix, iy])
-        ox = min(max(x, ox), ox + 1.0) if x == x else x
-        oy = min(max(y, oy), oy + 1.0) if y == y else y
-        far = math.hypot(x - ox, y - oy)
-        out[p] = far
-        if r <= 0 or not far < reach:
-            continue
-        bx, by = int(math.floor(x)), int(math.floor(y))
-        best = np.inf
-        for a in range(-r, r + 1):
-            cx = bx + a
-            px = min(max(cx + r, 0), pw - 1)
-            dx = max(abs(x - (cx + 0.5)) - 0.5, 0.0)
-            for b in range(-r, r + 1):
-                cy = by + b
-                if pad[px, min(max(cy + r, 0), ph - 1)]:
-                    dy = max(abs(y - (cy + 0.5)) - 0.5, 0.0)
-                    d2 = dx * dx + dy * dy
-                    if d2 < best:
-                        best = d2
-        out[p] = min(math.sqrt(best), far)
+        out[p] = _obstacle_distance_one(fx[p], fy[p], nx, ny, pad, r)
     return out
+
+
+_TINY = 1e-9   # fields._TINY
+
+
+@numba.njit(cache=True, nogil=True)
+def lsda_potential(fx, fy, gx, gy, nx, ny, pad, r, rocks, xi, eta, rho0):
+    out = np.empty(fx.shape[0])
+    half_xi, half_eta, inv_rho0 = 0.5 * xi, 0.5 * eta, 1.0 / rho0
+    for p in range(fx.shape[0]):
+        rg = math.hypot(fx[p] - gx, fy[p] - gy)
+        ro = _obstacle_distance_one(fx[p], fy[p], nx, ny, pad, r) if rocks else np.inf
+        u_att = half_xi * (rg * rg)                                   # Eq. (4)
+        rho = ro if ro != ro or ro > _TINY else _TINY
+        if rho <= rho0:                                               # Eq. (12)
+            a = 1.0 / rho - inv_rho0
+            u_rep = half_eta * (a * a) * (rg * rg)
+        else:
+            u_rep = 0.0
+        out[p] = (u_att + u_rep) + 0.0                                # Eq. (10), no virtual term
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def pick_descent(free, u_end, u_now, headings_deg, own_heading_deg, mask):
+    n = u_end.shape[0]
+    best_dec = -np.inf
+    any_ok = False
+    for i in range(n):
+        if free[i] and u_end[i] < u_now and mask[i]:
+            any_ok = True
+            d = u_now - u_end[i]
+            if d > best_dec or d != d:
+                best_dec = d
+    if not any_ok:
+        return -1
+    bound = 0.9 * best_dec
+    k = 0
+    best_turn = np.inf
+    nan = False
+    for i in range(n):
+        if free[i] and u_end[i] < u_now and mask[i] and u_now - u_end[i] >= bound:
+            turn = abs((headings_deg[i] - own_heading_deg + 180.0) % 360.0 - 180.0)
+        else:
+            turn = np.inf
+        if nan:
+            continue
+        if turn != turn:
+            nan = True
+            k = i
+        elif turn < best_turn or i == 0:
+            best_turn = turn
+            k = i
+    return k
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

@@ -31,6 +31,7 @@ from usv_guidance.encounters import EncounterParams
 from usv_guidance.fields import FieldParams
 from usv_guidance.geometry import bearing_deg, wrap_deg_180, wrap_deg_360
 from usv_guidance.grid import OccupancyGrid
+from usv_guidance.kernels import pick_descent
 from usv_guidance.kinematics import KinematicState, VesselLimits, reachable_speed, step
 from usv_guidance.messages import Move, OwnShip, Target
 from usv_guidance.timing import Timing, derive_timing, steps_for
@@ -221,17 +222,10 @@ class Planner(ABC):
         Among feasible candidates that lower the potential, those that achieve at least
         90 % of the best decrease are "as good"; of those the one closest to the
         present heading wins. That keeps the course steady (fewer inflection points,
-        Eq. 15's heading-change cost) without ever accepting an increase.
+        Eq. 15's heading-change cost) without ever accepting an increase
+        (``kernels.pick_descent``).
         """
-        ok = ring.free & (u_end < u_now)
-        if mask is not None:
-            ok &= mask
-        if not ok.any():
-            return None
-        dec = np.where(ok, u_now - u_end, -np.inf)
-        good = ok & (dec >= 0.9 * dec.max())
-        turn = np.where(good, np.abs(wrap_deg_180(ring.headings_deg - own_heading_deg)), np.inf)
-        return int(np.argmin(turn))
+        return pick_descent(ring.free, u_end, u_now, ring.headings_deg, own_heading_deg, mask)
 
     def stopping_distance_m(self, speed_mps: float) -> float:
         """Distance sailed from now until stopped, if this step runs at ``speed_mps`` and

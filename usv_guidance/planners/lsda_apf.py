@@ -58,6 +58,7 @@ from usv_guidance.encounters import EncounterBook, trigger_range_m
 from usv_guidance.fields import attractive_potential, goal_weighted_repulsive_potential, lsda_total_potential, virtual_potential
 from usv_guidance.geometry import bearing_deg, wrap_deg_180, wrap_deg_360
 from usv_guidance.grid import OccupancyGrid
+from usv_guidance.kernels import lsda_potential
 from usv_guidance.kinematics import KinematicState, step
 from usv_guidance.messages import Move, OwnShip, Target
 from usv_guidance.planners import register
@@ -66,6 +67,8 @@ from usv_guidance.planners.base import Planner, PlannerConfig, Ring
 
 # the reason a back-out (``LsdaApf._back_out``) starts with: the daemon says it when it begins
 BACKING_OUT = "inside the rocks' margin: backing out"
+
+_NO_ROCKS = np.zeros((1, 1), dtype=np.int64)   # the nearest-rock map of a chart with none (never read)
 
 # course offsets (deg, + = starboard) from the course held when the oldest open encounter began
 CANDIDATE_OFFSETS_DEG = (-90, -75, -60, -45, -30, -15, 0, 15, 30, 45, 60, 75, 90, 120, 150, 180, -120, -150)
@@ -110,15 +113,24 @@ class LsdaApf(Planner):
         obstacle-distance query.
         """
         p = self.config.fields
+        skip = ring is not None and ring.clearance_cells > ring.radius_cells + p.rho0_cells
+        if self._virtual is None:   # Eq. (10) with no raised cell: one pass over the points
+            fx = np.ascontiguousarray(fx, dtype=float)
+            fy = np.ascontiguousarray(fy, dtype=float)
+            nx, ny = self.grid._nearest_obstacle_cells()
+            rocks = nx.size > 0
+            if not rocks:   # a chart without rocks has no nearest-rock map: nothing is looked up
+                nx = ny = _NO_ROCKS
+            r = max(int(self._exact_within), 0)
+            return lsda_potential(fx, fy, gx, gy, nx, ny, self.grid._padded(r), r, rocks and not skip, p.xi, p.eta,
+                                  p.rho0_cells)
         rho_goal = np.hypot(np.asarray(fx) - gx, np.asarray(fy) - gy)
-        if ring is not None and ring.clearance_cells > ring.radius_cells + p.rho0_cells:
+        if skip:
             rho_obs = np.full(np.shape(rho_goal), np.inf)
         else:
             rho_obs = self.grid.obstacle_distance_cells(fx, fy, self._exact_within)
         u_att = attractive_potential(rho_goal, p.xi)
         u_rep = goal_weighted_repulsive_potential(rho_obs, rho_goal, p.rho0_cells, p.eta)
-        if self._virtual is None:
-            return lsda_total_potential(u_att, u_rep, 0.0)
         ix = np.minimum(np.maximum(np.floor(fx).astype(int), 0), self.grid.width - 1)
         iy = np.minimum(np.maximum(np.floor(fy).astype(int), 0), self.grid.height - 1)
         return lsda_total_potential(u_att, u_rep, self._virtual[ix, iy])
