@@ -84,7 +84,17 @@ def test_resume_gap_is_bit_identical(k):
 
 
 def test_warm_compiles_every_kernel():
+    """A kernel first compiled inside a control step stalls it (seconds on a first run): the
+    daemon calls warm() before its loop, so warm() must reach every one."""
+    import numba
+
+    from usv_guidance import kernels_jit
+
     kernels.warm()
+    public = {name: f for name, f in vars(kernels_jit).items()
+              if isinstance(f, numba.core.registry.CPUDispatcher) and not name.startswith("_")}
+    assert len(public) >= 10
+    assert [name for name, f in public.items() if not f.signatures] == []
     assert kernels.compiled()
     with kernels.use_reference():
         assert not kernels.compiled()
@@ -217,3 +227,29 @@ def test_pick_descent_is_identical():
         args = (free, u_end, float(rng.uniform(1.5, 5.5)), headings, float(rng.uniform(-360, 720)), mask)
         ref, fast = both(kernels.pick_descent, *args)
         assert ref == fast
+
+
+
+def test_a_passage_after_warm_compiles_nothing_more():
+    """warm() compiles each kernel for the very types a passage gives it (the nearest-rock map's
+    int32 indices, bool charts, float arrays): a new signature at sea would be compiled, or
+    loaded from the cache, inside a control step."""
+    import numba
+
+    from conftest import SCENARIOS
+    from usv_guidance import kernels_jit
+    from usv_guidance.eval.imazu import imazu_scenarios
+    from usv_guidance.eval.scales import SCALES
+    from usv_guidance.scenario import load_scenario, parse_scenario
+    from usv_guidance.sim.world import simulate
+
+    from usv_guidance.planners import distance_field
+
+    kernels.warm()
+    dispatchers = [f for module in (kernels_jit, distance_field) for f in vars(module).values()
+                   if isinstance(f, numba.core.registry.CPUDispatcher)]
+    before = {f: len(f.signatures) for f in dispatchers}
+    simulate(load_scenario(SCENARIOS / "static_obstacles.toml"))      # rocks, traps
+    simulate(load_scenario(SCENARIOS / "crossing.toml"))              # an encounter
+    simulate(parse_scenario(imazu_scenarios(SCALES["model"])[20]))    # three ships at once
+    assert {f.__name__: len(f.signatures) - n for f, n in before.items() if len(f.signatures) != n} == {}

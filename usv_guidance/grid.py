@@ -211,7 +211,8 @@ class OccupancyGrid:
                 idx = ndimage.distance_transform_edt(~self.occupied, return_distances=False, return_indices=True)
                 self._nearest = (idx[0], idx[1])
             else:
-                self._nearest = (np.empty(0, int), np.empty(0, int))
+                # no rocks: an empty map of the transform's own index type and rank
+                self._nearest = (np.empty((0, 0), np.int32), np.empty((0, 0), np.int32))
         return self._nearest
 
     def nearest_obstacle_point_cells(self, fx, fy):

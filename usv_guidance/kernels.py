@@ -48,6 +48,21 @@ def use_reference(flag: bool = True):
         _reference = before
 
 
+def _f(x):
+    """A C-ordered, writeable float64 array (numba compiles one version per layout and flag: a
+    read-only broadcast or a strided slice would be a new compilation at sea)."""
+    return np.require(x, dtype=np.float64, requirements="CW")
+
+
+def _b(x):
+    return np.require(x, dtype=np.bool_, requirements="CW")
+
+
+def _i(x):
+    """An index array in its own integer type (the nearest-rock map's int32), C-ordered and writeable."""
+    return np.require(x, requirements="CW")
+
+
 def _compiled():
     global _jit
     if _jit is None:
@@ -60,28 +75,39 @@ def _compiled():
 def warm() -> None:
     """Import numba and compile (or load from the cache) every kernel now, on tiny inputs, with
     the escape's distance field (``planners.distance_field``): a first use inside a control
-    step would stall it (seconds on a machine's first run, tenths of a second from the cache)."""
+    step would stall it (seconds on a machine's first run, tenths of a second from the cache).
+    ``tests/test_kernels.py`` checks that every kernel is reached."""
     from usv_guidance.planners.distance_field import warm as warm_distance_field
 
     warm_distance_field()
     if _reference:
         return
+    from usv_guidance.grid import OccupancyGrid
+
     z = np.zeros((2, 3))
+    one = np.ones(2)
+    yes = np.ones(2, dtype=bool)
+    chart = OccupancyGrid(4, 4).mark_cells([(2, 2)])   # the nearest-rock map's own index type (int32 here)
+    occ = chart.occupied
+    idx, _ = chart._nearest_obstacle_cells()
+    pad = chart._padded(1)
     closest_approach(z, z, z, z, np.zeros(2), 50.0)
     closest_approach(z, z, z, z, np.zeros(2), 0.0)
     resume_gap(np.zeros((1, 2, 3)), np.zeros((1, 2, 3)), np.ones((1, 2, 3), bool), np.zeros((2, 1, 3)),
                np.zeros((2, 1, 3)), np.zeros(1))
-    one = np.ones(2)
     for capped in (False, True):
         turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, 10.0)
     distinct_courses(np.array([1.0, 361.2, 90.0]))
-    grid_occ = np.zeros((3, 3), dtype=bool)
-    first_off_water(grid_occ, np.ones((2, 3)), np.ones((2, 3)), 2, (0.0, 0.0), 1.0)
-    idx = np.zeros((3, 3), dtype=np.int64)
-    obstacle_distance(one, one, idx, idx, np.zeros((5, 5), dtype=bool), 1)
-    segments_free(grid_occ, 0.5, 0.5, one, one, False)
+    lsda_potential(one, one, 0.0, 0.0, idx, idx, pad, 1, True, 1.0, 1.0, 3.0)
+    none, _ = OccupancyGrid(2, 2)._nearest_obstacle_cells()   # a chart without rocks
+    lsda_potential(one, one, 0.0, 0.0, none, none, pad, 1, False, 1.0, 1.0, 3.0)
+    pick_descent(yes, one, 2.0, one, 0.0)
+    pick_descent(yes, one, 2.0, one, 0.0, yes)
+    first_off_water(occ, np.ones((2, 3)), np.ones((2, 3)), 2, (0.0, 0.0), 1.0)
+    obstacle_distance(one, one, idx, idx, pad, 1)
+    segments_free(occ, 0.5, 0.5, one, one, False)
 
 
 def closest_approach(east, north, pe, pn, radius, safe_distance_m: float):
@@ -94,8 +120,8 @@ def closest_approach(east, north, pe, pn, radius, safe_distance_m: float):
     if not _reference:
         k = _compiled()
         if safe_distance_m:
-            return k.closest_approach(east, north, pe, pn, np.asarray(radius, dtype=float), float(safe_distance_m))
-        kmin, dmin, de, dn, _ = k.closest_approach(east, north, pe, pn, np.asarray(radius, dtype=float), 0.0)
+            return k.closest_approach(_f(east), _f(north), _f(pe), _f(pn), _f(radius), float(safe_distance_m))
+        kmin, dmin, de, dn, _ = k.closest_approach(_f(east), _f(north), _f(pe), _f(pn), _f(radius), 0.0)
         return kmin, dmin, de, dn, None
     de = east[:, None, :] - pe[None, :, :]                              # [C, N, K]
     dn = north[:, None, :] - pn[None, :, :]
@@ -116,7 +142,7 @@ def resume_gap(east, north, under_way, te, tn, radius):
     tracks ``east``/``north`` [R, W, K] and M straight tracks ``te``/``tn`` [W, M, K] over the
     samples where ``under_way`` [R, W, K] holds; ``inf`` - radius where it never does."""
     if not _reference:
-        return _compiled().resume_gap(east, north, under_way, te, tn, np.asarray(radius, dtype=float))
+        return _compiled().resume_gap(_f(east), _f(north), _b(under_way), _f(te), _f(tn), _f(radius))
     apart = np.hypot(east[:, :, None, :] - te[None], north[:, :, None, :] - tn[None])
     return np.where(under_way[:, :, None, :], apart, np.inf).min(axis=-1) - radius
 
@@ -131,8 +157,8 @@ def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s: float
     [N, K] (not yet at the cap when the step began). ``kinematics.predict_tracks`` and the
     way back (``behaviours.way_back``) both fly their manoeuvres with it."""
     if not _reference:
-        return _compiled().turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, float(turn_rate_deg_s),
-                                       float(accel_mps2), t_mid, float(dt), bool(capped))
+        return _compiled().turn_tracks(_f(e0), _f(n0), _f(head_deg), _f(delta_deg), _f(v0), _f(dv), _f(cap),
+                                       float(turn_rate_deg_s), float(accel_mps2), _f(t_mid), float(dt), bool(capped))
     delta = delta_deg[:, None]
     turned = np.sign(delta) * np.minimum(turn_rate_deg_s * t_mid[None, :], np.abs(delta))
     heading = np.radians(head_deg[:, None] + turned)
@@ -153,7 +179,7 @@ def target_geometry(te, tn, cog_deg, sog, radius, e0: float, n0: float, ove: flo
     (``e0``, ``n0``) sailing (``ove``, ``ovn``) until ``t_stop_s`` and lying stopped after it
     (at her waypoint; ``inf``: she sails on)."""
     if not _reference:
-        return _compiled().target_geometry(te, tn, cog_deg, sog, radius, float(e0), float(n0), float(ove),
+        return _compiled().target_geometry(_f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius), float(e0), float(n0), float(ove),
                                            float(ovn), float(t_stop_s))
     from usv_guidance.colregs import cpa_tcpa
 
@@ -178,7 +204,7 @@ def distinct_courses(raw_deg):
     """The courses ``raw_deg`` [C] (any angle) in [0, 360), in order, each dropped that lies within
     half a degree of one already kept (``prediction.make_candidates``)."""
     if not _reference:
-        return _compiled().distinct_courses(np.ascontiguousarray(raw_deg, dtype=float))
+        return _compiled().distinct_courses(_f(raw_deg))
     heads: list[float] = []
     for h in np.asarray(raw_deg, dtype=float).tolist():
         h = h % 360.0
@@ -200,7 +226,7 @@ def obstacle_distance(fx, fy, nx, ny, pad, r: int):
     (the distance transform's nearest to each cell) -- ``OccupancyGrid.obstacle_distance_cells``
     says why that is an upper bound and by how much."""
     if not _reference:
-        return _compiled().obstacle_distance(fx, fy, nx, ny, pad, int(r))
+        return _compiled().obstacle_distance(_f(fx), _f(fy), _i(nx), _i(ny), _b(pad), int(r))
     w, h = nx.shape
     with np.errstate(invalid="ignore"):   # a NaN's cell is the least int64, clipped to 0 (as the twin)
         ix = np.minimum(np.maximum(np.floor(fx).astype(int), 0), w - 1)
@@ -238,7 +264,7 @@ def first_off_water(occ, east, north, kk: int, origin_m, cell_m: float):
     where none does (``prediction.predict``'s grounding time)."""
     kk = min(int(kk), east.shape[1])
     if not _reference:
-        return _compiled().first_off_water(occ, east, north, kk, float(origin_m[0]), float(origin_m[1]),
+        return _compiled().first_off_water(_b(occ), _f(east), _f(north), kk, float(origin_m[0]), float(origin_m[1]),
                                            float(cell_m))
     w, h = occ.shape
     fx, fy = (east[:, :kk] - origin_m[0]) / cell_m, (north[:, :kk] - origin_m[1]) / cell_m
@@ -257,7 +283,7 @@ def lsda_potential(fx, fy, gx: float, gy: float, nx, ny, pad, r: int, rocks: boo
     nearest rock (``obstacle_distance``; none when ``rocks`` is False: beyond every rock's
     influence, or a chart without rocks)."""
     if not _reference:
-        return _compiled().lsda_potential(fx, fy, float(gx), float(gy), nx, ny, pad, int(r), bool(rocks), float(xi),
+        return _compiled().lsda_potential(_f(fx), _f(fy), float(gx), float(gy), _i(nx), _i(ny), _b(pad), int(r), bool(rocks), float(xi),
                                           float(eta), float(rho0))
     from usv_guidance.fields import attractive_potential, goal_weighted_repulsive_potential, lsda_total_potential
 
@@ -273,8 +299,8 @@ def pick_descent(free, u_end, u_now: float, headings_deg, own_heading_deg: float
     nearest the present heading (``planners.base.Planner.pick_descent``); None when no free
     candidate (within ``mask``) lies lower than ``u_now``."""
     if not _reference:
-        k = _compiled().pick_descent(free, u_end, float(u_now), headings_deg, float(own_heading_deg),
-                                     free if mask is None else mask)
+        k = _compiled().pick_descent(_b(free), _f(u_end), float(u_now), _f(headings_deg), float(own_heading_deg),
+                                     _b(free if mask is None else mask))
         return None if k < 0 else int(k)
     from usv_guidance.geometry import wrap_deg_180
 
@@ -298,7 +324,7 @@ def segments_free(occ, fx0: float, fy0: float, fx1, fy1, allow_off_grid: bool):
     n = max(2, int(math.ceil(float(length.max(initial=0.0)) / 0.5)) + 1)
     t = np.linspace(0.0, 1.0, n)
     if not _reference:
-        return _compiled().segments_free(occ, float(fx0), float(fy0), fx1, fy1, bool(allow_off_grid), t)
+        return _compiled().segments_free(_b(occ), float(fx0), float(fy0), _f(fx1), _f(fy1), bool(allow_off_grid), _f(t))
     width, height = occ.shape
     t = t[None, :]
     sx = fx0 + (fx1[:, None] - fx0) * t

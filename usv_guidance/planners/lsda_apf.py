@@ -68,8 +68,6 @@ from usv_guidance.planners.base import Planner, PlannerConfig, Ring
 # the reason a back-out (``LsdaApf._back_out``) starts with: the daemon says it when it begins
 BACKING_OUT = "inside the rocks' margin: backing out"
 
-_NO_ROCKS = np.zeros((1, 1), dtype=np.int64)   # the nearest-rock map of a chart with none (never read)
-
 # course offsets (deg, + = starboard) from the course held when the oldest open encounter began
 CANDIDATE_OFFSETS_DEG = (-90, -75, -60, -45, -30, -15, 0, 15, 30, 45, 60, 75, 90, 120, 150, 180, -120, -150)
 
@@ -118,9 +116,7 @@ class LsdaApf(Planner):
             fx = np.ascontiguousarray(fx, dtype=float)
             fy = np.ascontiguousarray(fy, dtype=float)
             nx, ny = self.grid._nearest_obstacle_cells()
-            rocks = nx.size > 0
-            if not rocks:   # a chart without rocks has no nearest-rock map: nothing is looked up
-                nx = ny = _NO_ROCKS
+            rocks = nx.size > 0   # a chart without rocks: an empty map, never read
             r = max(int(self._exact_within), 0)
             return lsda_potential(fx, fy, gx, gy, nx, ny, self.grid._padded(r), r, rocks and not skip, p.xi, p.eta,
                                   p.rho0_cells)
