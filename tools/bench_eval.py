@@ -1,18 +1,20 @@
 #!/usr/bin/env python3
-"""Benchmarks of the evaluation side, each printing a table:
+"""Benchmarks of the evaluation side: issue 11's acceptance figures, printed as numbers.
 
-1. planner step time vs grid size and vessel count, LSDA-APF (potentials only at the
-   34 candidate points, distance transform built once per chart) against the
-   textbook approach that recomputes the potential over the whole map every step
-   (a distance transform of the map with the vessels rasterised in, attraction and
-   repulsion for every cell, then the lowest neighbour), and their ratio;
-2. simulated steps per second of the in-process simulator (Imazu case 13);
-3. wall time of the 22 Imazu cases with 1 and 2 worker processes.
+1. simulated steps per second of the in-process simulator with 21 vessels (one guided boat
+   crossing a 2 km square of open water diagonally while 20 straight ships cross her way:
+   ``bench_planner.traffic``), and of Imazu case 13 (4 vessels);
+2. wall time of the 22 Imazu cases (ship scale, no plots) with 1 and 2 worker processes;
+3. wall time of ``--random`` (1000) random encounters with obstacles (``--scale``, usv by
+   default; seed 1) on 2 workers -- the suite ``usv-guidance evaluate random`` runs.
 
-    python tools/bench_eval.py [--steps 100]
+    python tools/bench_eval.py [--random 1000] [--scale usv|ship|model] [--table]
 
-Targets: the planner step >= 100x faster than the whole-map recompute at 200 x 200;
-22 Imazu cases in under 2 s of wall time on this machine.
+``--table`` adds the old table: the planner step against the textbook whole-map recompute
+at 50..400 cells a side and 1/20/50 vessels.
+
+Targets (issue 11): >= 3000 simulated steps/s with 21 vessels; the 22 Imazu cases in < 2 s
+on 2 workers; 1000 random encounters in < 60 s on 2 cores.
 """
 
 from __future__ import annotations
@@ -26,10 +28,12 @@ import numpy as np
 from scipy import ndimage
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_planner import CELL_M, SPEED_MPS, chart, traffic  # noqa: E402
 from bench_planner import bench as lsda_step_us  # noqa: E402
-from bench_planner import chart  # noqa: E402
 
 from usv_guidance.eval.imazu import imazu_scenarios  # noqa: E402
+from usv_guidance.eval.random_suite import random_scenarios  # noqa: E402
+from usv_guidance.eval.scales import SCALES  # noqa: E402
 from usv_guidance.eval.runner import run_suite  # noqa: E402
 from usv_guidance.fields import FieldParams, attractive_potential, goal_weighted_repulsive_potential  # noqa: E402
 from usv_guidance.scenario import parse_scenario  # noqa: E402
@@ -60,43 +64,78 @@ def whole_map_step_us(size: int, n_vessels: int, steps: int, seed: int = 1) -> f
     return float(np.median(times) * 1e6)
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description="evaluation benchmarks")
-    ap.add_argument("--steps", type=int, default=100)
-    args = ap.parse_args(argv)
+def sim21_scenario(size: int = 400, n_ships: int = 20, seed: int = 1) -> dict:
+    """One guided boat from the south-west corner to the north-east one of ``size`` 5 m cells of
+    open water, ``n_ships`` straight ships crossing her diagonal (``bench_planner.traffic``)."""
+    span = size * CELL_M
+    vessels = [{"name": "USV", "start_m": [2.5 * CELL_M, 2.5 * CELL_M],
+                "goal_m": [span - 2.5 * CELL_M, span - 2.5 * CELL_M], "speed_mps": SPEED_MPS, "heading_deg": 45.0,
+                "guidance": "lsda-apf"}]
+    for i, (e, n, cog, sog) in enumerate(traffic(size, n_ships, seed)):
+        vessels.append({"name": f"T{i + 1}", "start_m": [e, n], "heading_deg": cog, "speed_mps": sog,
+                        "guidance": "straight"})
+    return {"name": "sim21", "dt_s": 1.0, "max_time_s": 2.0 * span * 2 ** 0.5 / SPEED_MPS, "safe_distance_m": 50.0,
+            "collision_distance_m": 5.0, "grid": {"cell_size_m": CELL_M, "width": size, "height": size},
+            "vessel": vessels}
 
-    print("1. planner step, median microseconds: LSDA-APF / whole-map recompute (ratio)")
-    sizes, counts = [50, 100, 200, 400], [1, 20, 50]
-    print(f"{'grid':>9} " + " ".join(f"{f'{n} vessels':>24}" for n in counts))
-    ratio_200 = None
-    for size in sizes:
-        cells = []
-        for n in counts:
-            lsda, _, _ = lsda_step_us(size, n, args.steps)
-            whole = whole_map_step_us(size, n, max(10, args.steps // 5))
-            cells.append(f"{lsda:6.0f} / {whole:8.0f} ({whole / lsda:5.1f}x)")
-            if size == 200 and n == 20:
-                ratio_200 = whole / lsda
-        print(f"{size:>4}x{size:<4} " + " ".join(f"{c:>24}" for c in cells))
-    print(f"   target: >= 100x at 200x200 -> {ratio_200:.1f}x ({'meets' if ratio_200 >= 100 else 'misses'})")
 
-    spec = imazu_scenarios()[12]
-    scn = parse_scenario(spec)
+def steps_per_s(spec: dict) -> tuple[int, float, object]:
+    scn = parse_scenario(spec, source=spec["name"])
+    simulate(scn)                       # the kernels and the goal's field, once
     t0 = time.perf_counter()
     r = simulate(scn)
     wall = time.perf_counter() - t0
-    steps = int(r.t_end_s / scn.dt_s)
-    print(f"2. simulator: {steps} steps of {scn.name} ({len(scn.vessels)} vessels) in {wall:.2f} s = "
-          f"{steps / wall:.0f} steps/s")
+    return int(round(r.t_end_s / scn.dt_s)), wall, r
+
+
+def planner_table(steps: int) -> None:
+    print("planner step, median microseconds: LSDA-APF / whole-map recompute (ratio)")
+    sizes, counts = [50, 100, 200, 400], [1, 20, 50]
+    print(f"{'grid':>9} " + " ".join(f"{f'{n} vessels':>24}" for n in counts))
+    for size in sizes:
+        cells = []
+        for n in counts:
+            lsda, _, _ = lsda_step_us(size, n, steps)
+            whole = whole_map_step_us(size, n, max(10, steps // 5))
+            cells.append(f"{lsda:6.0f} / {whole:8.0f} ({whole / lsda:5.1f}x)")
+        print(f"{size:>4}x{size:<4} " + " ".join(f"{c:>24}" for c in cells))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="evaluation benchmarks: issue 11's acceptance figures")
+    ap.add_argument("--random", type=int, default=1000, metavar="N", help="random encounters to time (0: skip)")
+    ap.add_argument("--scale", choices=sorted(SCALES), default="usv", help="scale of the random encounters")
+    ap.add_argument("--table", action="store_true", help="also the planner vs whole-map recompute table")
+    ap.add_argument("--steps", type=int, default=100, help="planner steps per case of --table")
+    args = ap.parse_args(argv)
+
+    steps, wall, r = steps_per_s(sim21_scenario())
+    own = r.vessels[0]
+    verdict = "meets" if steps / wall >= 3000 else "misses"
+    print(f"1. simulator, 1 guided + 20 straight ships: {steps} steps in {wall:.2f} s = {steps / wall:.0f} steps/s "
+          f"(target >= 3000: {verdict}); she arrived: {own.arrived}, {len(own.encounters)} encounter events")
+    steps, wall, r = steps_per_s(imazu_scenarios()[12])
+    print(f"   simulator, imazu-13 (4 vessels): {steps} steps in {wall:.2f} s = {steps / wall:.0f} steps/s")
 
     specs = imazu_scenarios()
-    print("3. the 22 Imazu cases, wall time")
+    print("2. the 22 Imazu cases (ship scale, no plots), wall time")
     for workers in (1, 2):
         t0 = time.perf_counter()
         run_suite(specs, workers=workers)
         wall = time.perf_counter() - t0
         verdict = "meets" if wall < 2.0 else "misses"
-        print(f"   {workers} worker(s): {wall:.2f} s (target < 2 s: {verdict})")
+        print(f"   {workers} worker(s): {wall:.2f} s (target < 2 s on 2: {verdict})")
+
+    if args.random:
+        specs = random_scenarios(args.random, seed=1, obstacles=True, scale=SCALES[args.scale])
+        t0 = time.perf_counter()
+        rows = run_suite(specs, workers=2)
+        wall = time.perf_counter() - t0
+        verdict = "meets" if wall < 60.0 * args.random / 1000 else "misses"
+        print(f"3. {args.random} random encounters ({args.scale} scale, obstacles, seed 1) on 2 workers: {wall:.1f} s, "
+              f"{len(rows)} runs (target < 60 s per 1000: {verdict})")
+    if args.table:
+        planner_table(args.steps)
     return 0
 
 

@@ -255,7 +255,8 @@ class OccupancyGrid:
         scalar = np.ndim(fx) == 0 and np.ndim(fy) == 0
         fx = np.atleast_1d(np.asarray(fx, dtype=float))
         fy = np.atleast_1d(np.asarray(fy, dtype=float))
-        fx, fy = np.broadcast_arrays(fx, fy)
+        if fx.shape != fy.shape:
+            fx, fy = (np.array(a) for a in np.broadcast_arrays(fx, fy))
         nx, ny = self._nearest_obstacle_cells()
         if nx.size == 0:
             d = np.full(fx.shape, np.inf)
@@ -299,7 +300,9 @@ class OccupancyGrid:
         """
         fx1 = np.atleast_1d(np.asarray(fx1, dtype=float))
         fy1 = np.atleast_1d(np.asarray(fy1, dtype=float))
-        fx1, fy1 = (np.ascontiguousarray(a).ravel() for a in np.broadcast_arrays(fx1, fy1))
+        if fx1.shape != fy1.shape:
+            fx1, fy1 = (np.array(a) for a in np.broadcast_arrays(fx1, fy1))
+        fx1, fy1 = np.ascontiguousarray(fx1).ravel(), np.ascontiguousarray(fy1).ravel()
         return segments_free(self.occupied, float(fx0), float(fy0), fx1, fy1, allow_off_grid)
 
     def segment_free(self, start_m: Sequence[float], end_m: Sequence[float], *, allow_off_grid: bool = False) -> bool:

@@ -48,20 +48,17 @@ def use_reference(flag: bool = True):
         _reference = before
 
 
-_F64, _BOOL = np.dtype(np.float64), np.dtype(np.bool_)
-
-
 def _f(x):
     """A C-ordered, writeable float64 array (numba compiles one version per layout and flag: a
     read-only broadcast or a strided slice would be a new compilation at sea). Most already
     are: those are passed on after three attribute reads (np.require takes ~3 us a call)."""
-    if type(x) is np.ndarray and x.dtype is _F64 and x.flags.carray:
+    if type(x) is np.ndarray and x.dtype.char == "d" and x.flags.carray:
         return x
     return np.require(x, dtype=np.float64, requirements="CW")
 
 
 def _b(x):
-    if type(x) is np.ndarray and x.dtype is _BOOL and x.flags.carray:
+    if type(x) is np.ndarray and x.dtype.char == "?" and x.flags.carray:
         return x
     return np.require(x, dtype=np.bool_, requirements="CW")
 

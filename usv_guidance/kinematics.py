@@ -76,10 +76,10 @@ def predict_tracks(state: KinematicState, headings_deg, speeds_mps, limits: Vess
     t_mid = t - 0.5 * dt
     c = len(headings_deg)
     delta = np.asarray(turn_deg(state.heading_deg, headings_deg), dtype=float).reshape(c)
-    cap = np.broadcast_to(np.asarray(max_travel_m, dtype=float), (c,))
+    cap = np.array(np.broadcast_to(np.asarray(max_travel_m, dtype=float), (c,)))
     east, north, _ = turn_tracks(np.full(c, float(state.east_m)), np.full(c, float(state.north_m)),
                                  np.full(c, float(state.heading_deg)), delta, np.full(c, float(state.speed_mps)),
-                                 speeds_mps.reshape(c) - state.speed_mps, np.ascontiguousarray(cap),
+                                 speeds_mps.reshape(c) - state.speed_mps, cap,
                                  limits.max_turn_rate_deg_s, limits.max_accel_mps2, t_mid, dt,
                                  bool(np.isfinite(cap).any()))
     return t, east, north
