@@ -253,3 +253,18 @@ def test_a_passage_after_warm_compiles_nothing_more():
     simulate(load_scenario(SCENARIOS / "crossing.toml"))              # an encounter
     simulate(parse_scenario(imazu_scenarios(SCALES["model"])[20]))    # three ships at once
     assert {f.__name__: len(f.signatures) - n for f, n in before.items() if len(f.signatures) != n} == {}
+
+
+def test_pairs_closest_approach_is_bit_identical():
+    rng = np.random.default_rng(12)
+    n = 40
+    b = rng.uniform(-300, 300, (n, 2))
+    a = b + rng.normal(0, 5, (n, 2))
+    a[3] = b[3]                       # lying still
+    a[4] = a[5] - b[5] + b[4]         # the same motion as vessel 5: no relative speed
+    i, j = np.triu_indices(n, 1)
+    for dt in (1.0, 0.25, 4.0):
+        ref, fast = both(kernels.pairs_closest_approach, b, a, i, j, dt)
+        for r, f in zip(ref, fast):
+            assert same(r, f)
+        assert (ref[1] > 0).any() and (ref[1] < dt).any() and (ref[1] == dt).any()   # inside, at each end

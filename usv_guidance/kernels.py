@@ -115,6 +115,7 @@ def warm() -> None:
     first_off_water(occ, np.ones((2, 3)), np.ones((2, 3)), 2, (0.0, 0.0), 1.0)
     obstacle_distance(one, one, idx, idx, pad, 1)
     segments_free(occ, 0.5, 0.5, one, one, False)
+    pairs_closest_approach(np.zeros((2, 2)), np.ones((2, 2)), np.zeros(1, dtype=int), np.ones(1, dtype=int), 1.0)
 
 
 def closest_approach(east, north, pe, pn, radius, safe_distance_m: float):
@@ -320,6 +321,26 @@ def pick_descent(free, u_end, u_now: float, headings_deg, own_heading_deg: float
     good = ok & (dec >= 0.9 * dec.max())
     turn = np.where(good, np.abs(wrap_deg_180(headings_deg - own_heading_deg)), np.inf)
     return int(np.argmin(turn))
+
+
+def pairs_closest_approach(b, a, i, j, dt_s: float):
+    """Closest approach within one step of each pair ``i``[P], ``j``[P] of vessels moving in
+    straight lines from ``b`` to ``a`` ([n, 2] east, north) in ``dt_s``: separation [P], time into
+    the step [P], and (east, north) of vessel i and of vessel j there ([P] each):
+    ``sim.metrics.steps_closest_approach``."""
+    if not _reference:
+        return _compiled().pairs_closest_approach(_f(b), _f(a), _i(i), _i(j), float(dt_s))
+    from usv_guidance.colregs import cpa_tcpa
+
+    a0x, a0y, a1x, a1y = b[i, 0], b[i, 1], a[i, 0], a[i, 1]
+    b0x, b0y, b1x, b1y = b[j, 0], b[j, 1], a[j, 0], a[j, 1]
+    rx, ry = b0x - a0x, b0y - a0y
+    vx = ((b1x - b0x) - (a1x - a0x)) / dt_s
+    vy = ((b1y - b0y) - (a1y - a0y)) / dt_s
+    sep, tc = cpa_tcpa(rx, ry, vx, vy, horizon_s=dt_s)
+    f = np.minimum(np.maximum(tc, 0.0), dt_s) / dt_s
+    return (np.atleast_1d(sep), np.atleast_1d(f * dt_s), np.atleast_1d(a0x + (a1x - a0x) * f),
+            np.atleast_1d(a0y + (a1y - a0y) * f), np.atleast_1d(b0x + (b1x - b0x) * f), np.atleast_1d(b0y + (b1y - b0y) * f))
 
 
 def segments_free(occ, fx0: float, fy0: float, fx1, fy1, allow_off_grid: bool):

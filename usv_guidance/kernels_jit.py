@@ -465,3 +465,32 @@ def distinct_courses(raw_deg):
             out[n] = h
             n += 1
     return out[:n].copy()
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def pairs_closest_approach(b, a, pi, pj, dt_s):
+    n = pi.shape[0]
+    sep = np.empty(n)
+    tc_out = np.empty(n)
+    pax, pay = np.empty(n), np.empty(n)
+    pbx, pby = np.empty(n), np.empty(n)
+    for p in range(n):
+        i, j = pi[p], pj[p]
+        a0x, a0y, a1x, a1y = b[i, 0], b[i, 1], a[i, 0], a[i, 1]
+        b0x, b0y, b1x, b1y = b[j, 0], b[j, 1], a[j, 0], a[j, 1]
+        rx, ry = b0x - a0x, b0y - a0y
+        vx = ((b1x - b0x) - (a1x - a0x)) / dt_s
+        vy = ((b1y - b0y) - (a1y - a0y)) / dt_s
+        d, t = _cpa_tcpa(rx, ry, vx, vy, dt_s)
+        # np.minimum(np.maximum(t, 0), dt): NaN wins, ties give the second
+        if t != t:
+            f = t
+        else:
+            f = t if t > 0.0 else 0.0
+            f = f if f < dt_s else dt_s
+        f = f / dt_s
+        sep[p] = d
+        tc_out[p] = f * dt_s
+        pax[p], pay[p] = a0x + (a1x - a0x) * f, a0y + (a1y - a0y) * f
+        pbx[p], pby[p] = b0x + (b1x - b0x) * f, b0y + (b1y - b0y) * f
+    return sep, tc_out, pax, pay, pbx, pby

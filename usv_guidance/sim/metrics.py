@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from usv_guidance.colregs import cpa_tcpa
+from usv_guidance.kernels import pairs_closest_approach
 from usv_guidance.geometry import bearing_deg, wrap_deg_180
 
 #: course changes below this are "collinear" (numerical noise, not a turn)
@@ -53,16 +53,9 @@ def steps_closest_approach(before, after, i, j, dt_s: float):
     two fast vessels pass through each other unseen."""
     b = np.asarray(before, dtype=float).reshape(-1, 2)
     a = np.asarray(after, dtype=float).reshape(-1, 2)
-    a0x, a0y, a1x, a1y = b[i, 0], b[i, 1], a[i, 0], a[i, 1]
-    b0x, b0y, b1x, b1y = b[j, 0], b[j, 1], a[j, 0], a[j, 1]
-    rx, ry = b0x - a0x, b0y - a0y
-    vx = ((b1x - b0x) - (a1x - a0x)) / dt_s
-    vy = ((b1y - b0y) - (a1y - a0y)) / dt_s
-    sep, tc = cpa_tcpa(rx, ry, vx, vy, horizon_s=dt_s)
-    f = np.minimum(np.maximum(tc, 0.0), dt_s) / dt_s
-    pa = (a0x + (a1x - a0x) * f, a0y + (a1y - a0y) * f)
-    pb = (b0x + (b1x - b0x) * f, b0y + (b1y - b0y) * f)
-    return np.atleast_1d(sep), f * dt_s, pa, pb
+    sep, tc, pax, pay, pbx, pby = pairs_closest_approach(b, a, np.asarray(i, dtype=np.int64),
+                                                         np.asarray(j, dtype=np.int64), dt_s)
+    return sep, tc, (pax, pay), (pbx, pby)
 
 
 def step_closest_approach(a0, a1, b0, b1, dt_s: float) -> tuple[float, float, tuple, tuple]:
