@@ -73,14 +73,14 @@ def test_resume_gap_is_bit_identical(k):
     north = np.cumsum(rng.normal(0, 5, (r, w, k)), axis=-1)
     under_way = rng.uniform(0, 1, (r, w, k)) < 0.8
     under_way[0, 0, :] = False                          # never under way: inf - radius
-    te = np.cumsum(rng.normal(0, 5, (w, m, k)), axis=-1) + 30.0
-    tn = np.cumsum(rng.normal(0, 5, (w, m, k)), axis=-1)
-    te[3, 2, k // 2] = np.nan
-    under_way[:, 3, k // 2] = True                      # np.min keeps the NaN
+    qx, qy = rng.uniform(-40, 40, (w, m)), rng.uniform(-40, 40, (w, m))
+    vx, vy = rng.normal(0, 3, m), rng.normal(0, 3, m)
+    t = np.arange(1, k + 1) * 0.7
+    qx[3, 2] = np.nan                                   # np.min keeps the NaN
     radius = rng.uniform(0, 20, m)
-    ref, fast = both(kernels.resume_gap, east, north, under_way, te, tn, radius)
+    ref, fast = both(kernels.resume_gap, east, north, under_way, qx, qy, vx, vy, t, radius)
     assert same(ref, fast)
-    assert np.isinf(ref[0, 0]).all() and np.isfinite(ref[1:, :3]).all() and np.isnan(ref[:, 3, 2]).all()
+    assert np.isinf(ref[0, 0]).all() and np.isfinite(ref[1:, :3]).all() and np.isnan(ref[1:, 3, 2]).all()
 
 
 def test_warm_compiles_every_kernel():

@@ -100,8 +100,8 @@ def warm() -> None:
     pad = chart._padded(1)
     closest_approach(z, z, z, z, np.zeros(2), 50.0)
     closest_approach(z, z, z, z, np.zeros(2), 0.0)
-    resume_gap(np.zeros((1, 2, 3)), np.zeros((1, 2, 3)), np.ones((1, 2, 3), bool), np.zeros((2, 1, 3)),
-               np.zeros((2, 1, 3)), np.zeros(1))
+    resume_gap(np.zeros((1, 2, 3)), np.zeros((1, 2, 3)), np.ones((1, 2, 3), bool), np.zeros((2, 1)), np.zeros((2, 1)),
+               np.zeros(1), np.zeros(1), np.ones(3), np.zeros(1))
     for capped in (False, True):
         turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf)
@@ -145,15 +145,18 @@ def closest_approach(east, north, pe, pn, radius, safe_distance_m: float):
     return kmin, dmin, de_at, dn_at, intrusion
 
 
-def resume_gap(east, north, under_way, te, tn, radius):
+def resume_gap(east, north, under_way, qx, qy, vx, vy, t, radius):
     """[R, W, M] the least range (to the edge of each hull, ``radius`` [M]) between R x W own-ship
-    tracks ``east``/``north`` [R, W, K] and M straight tracks ``te``/``tn`` [W, M, K] over the
-    samples where ``under_way`` [R, W, K] holds; ``inf`` - radius where it never does."""
+    tracks ``east``/``north`` [R, W, K] and M ships sailing straight from (``qx``, ``qy``) [W, M]
+    at (``vx``, ``vy``) [M], sampled at the times ``t`` [K], over the samples where ``under_way``
+    [R, W, K] holds; ``inf`` - radius where it never does."""
     if not _reference:
-        return _compiled().resume_gap(_f(east), _f(north), _b(under_way), _f(te), _f(tn), _f(radius))
+        return _compiled().resume_gap(_f(east), _f(north), _b(under_way), _f(qx), _f(qy), _f(vx), _f(vy), _f(t),
+                                      _f(radius))
+    te = qx[..., None] + vx[None, :, None] * t                                  # [W, M, K]
+    tn = qy[..., None] + vy[None, :, None] * t
     apart = np.hypot(east[:, :, None, :] - te[None], north[:, :, None, :] - tn[None])
     return np.where(under_way[:, :, None, :], apart, np.inf).min(axis=-1) - radius
-
 
 
 def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s: float, accel_mps2: float, t_mid, dt: float,

@@ -168,9 +168,9 @@ def closest_approach(east, north, pe, pn, radius, safe_distance_m):
 
 
 @numba.njit(cache=True, nogil=True)
-def resume_gap(east, north, under_way, te, tn, radius):
+def resume_gap(east, north, under_way, qx, qy, vx, vy, t, radius):
     r_n, w_n, k_n = east.shape
-    m_n = te.shape[1]
+    m_n = qx.shape[1]
     gap = np.empty((r_n, w_n, m_n))
     for r in range(r_n):
         for w in range(w_n):
@@ -178,7 +178,8 @@ def resume_gap(east, north, under_way, te, tn, radius):
                 best = np.inf
                 for k in range(k_n):
                     if under_way[r, w, k]:
-                        d = math.hypot(east[r, w, k] - te[w, m, k], north[r, w, k] - tn[w, m, k])
+                        d = math.hypot(east[r, w, k] - (qx[w, m] + vx[m] * t[k]),
+                                       north[r, w, k] - (qy[w, m] + vy[m] * t[k]))
                         if d < best or d != d:   # np.min keeps a NaN
                             best = d
                             if d != d:

@@ -132,10 +132,8 @@ def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarra
             rel = (np.degrees(np.arctan2(rx, ry)) - head[..., None]) % 360.0
             ended &= ~beam | ((rel > 90.0) & (rel < 270.0))
     ok = ended | ~port
-    te = qx[..., None] + vx[None, :, None] * t                                  # [W, M, K]
-    tn = qy[..., None] + vy[None, :, None] * t
     # once she is at the waypoint she has arrived: what passes over it after that is not her way
-    gap = resume_gap(east, north, under_way, te, tn, radius)                    # [R, W, M]
+    gap = resume_gap(east, north, under_way, qx, qy, vx, vy, t, radius)         # [R, W, M]
     clear = (ok & (gap >= CLEAR_CPA_FACTOR * m)).all(axis=-1)                   # [R, W]
     out[todo] = np.where(clear.any(axis=1), waits[np.argmax(clear, axis=1)], waits[-1])
     return out
