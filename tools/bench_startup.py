@@ -14,8 +14,9 @@ builds the distance transform of the rocks). Printed per size:
 * ``peak MB``: the process's high-water resident memory, and ``+MB`` over the process
   after its imports (Python, numpy, scipy and numba themselves take about 100 MB).
 
-The compiled kernel is loaded from numba's cache before the clock starts (a fresh
-install compiles it once, about 2 s, on its first use).
+The compiled kernels are loaded from numba's cache before the clock starts, as the daemon
+loads them before it listens (``kernels.warm``; a fresh install compiles them once, about
+20 s, on first use).
 
     python tools/bench_startup.py [--sizes 200 500 1000 2000]
 
@@ -48,9 +49,9 @@ def one(size: int) -> dict:
     from usv_guidance.grid import OccupancyGrid
     from usv_guidance.messages import OwnShip
     from usv_guidance.planners import PlannerConfig, make_planner
-    from usv_guidance.planners.distance_field import distance_field_cells
+    from usv_guidance import kernels
 
-    distance_field_cells(np.zeros((2, 2), dtype=bool), (0, 0))   # load the compiled kernel
+    kernels.warm()   # load the compiled kernels, as the daemon does before it listens
     base_mb = _status_mb("VmRSS")
     rng = np.random.default_rng(size)
     t0 = time.perf_counter()
