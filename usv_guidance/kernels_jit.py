@@ -172,12 +172,29 @@ def resume_gap(east, north, under_way, qx, qy, vx, vy, t, radius):
     r_n, w_n, k_n = east.shape
     m_n = qx.shape[1]
     gap = np.empty((r_n, w_n, m_n))
+    sq = np.empty(k_n)
     for r in range(r_n):
         for w in range(w_n):
             for m in range(m_n):
-                best = np.inf
+                # the squares first (SURELY: only samples near the least one can be it), hypot
+                # only for those; a non-finite square takes every sample through hypot, as NumPy
+                q_min = np.inf
+                finite = True
                 for k in range(k_n):
                     if under_way[r, w, k]:
+                        dx = east[r, w, k] - (qx[w, m] + vx[m] * t[k])
+                        dy = north[r, w, k] - (qy[w, m] + vy[m] * t[k])
+                        q = dx * dx + dy * dy
+                        sq[k] = q
+                        if not q < np.inf:
+                            finite = False
+                            break
+                        if q < q_min:
+                            q_min = q
+                bound = q_min * SURELY if finite else np.inf
+                best = np.inf
+                for k in range(k_n):
+                    if under_way[r, w, k] and (not finite or sq[k] <= bound):
                         d = math.hypot(east[r, w, k] - (qx[w, m] + vx[m] * t[k]),
                                        north[r, w, k] - (qy[w, m] + vy[m] * t[k]))
                         if d < best or d != d:   # np.min keeps a NaN
