@@ -6,11 +6,15 @@ NumPy each is a handful of whole-array passes, each allocating an array that siz
 compiled twin makes one pass with no temporaries.
 
 The two give **bit-identical** results, so a decision never depends on which one ran:
-each twin does the same float64 operations in the same order (``math.hypot`` is the C
-library's, as ``np.hypot`` is; a mean is NumPy's pairwise summation, reproduced in
-``_pairwise_sum``; an argmin keeps the first least value). ``tests/test_kernels.py``
-checks every pair on random inputs, and ``tests/test_compiled_identity.py`` checks that
-whole passages choose the same moves both ways.
+each twin does the same float64 operations in the same order (``math.hypot``, ``sin`` and
+``cos`` are the C library's, as NumPy's are here; a mean is NumPy's pairwise summation,
+reproduced in ``_pairwise_sum``; an argmin keeps the first least value and the first NaN;
+``np.minimum`` of two equal values gives the second, which tells -0.0 from 0.0; no kernel
+calls ``atan2``, whose NumPy version differs from the C library's). Where a square of a
+range rules a sample out (``SURELY`` in the twins), hypot is skipped only where it provably
+could not change the answer. ``tests/test_kernels.py`` checks every pair on random inputs,
+and ``tests/test_compiled_identity.py`` checks that whole passages choose the same moves
+both ways. The kernels are geometry only: every COLREGS rule stays in plain Python.
 
 The compiled path is the default. ``use_reference()`` (a context manager) or the
 environment variable ``USV_GUIDANCE_KERNELS=reference`` (read once, at import) select the
