@@ -12,6 +12,9 @@ import math
 import numba
 import numpy as np
 
+from usv_guidance.fields import _TINY
+from usv_guidance.kernels import FAR_OVERESTIMATE_CELLS
+
 _PW_BLOCK = 128   # NumPy's pairwise-summation block (PW_BLOCKSIZE in its loops)
 
 
@@ -205,7 +208,6 @@ def resume_gap(east, north, under_way, qx, qy, vx, vy, t, radius):
     return gap
 
 
-FAR_OVERESTIMATE_CELLS = 1.5 * math.sqrt(2.0)
 _INT_SAFE = 9.2e18     # beyond it (and for NaN) NumPy's float-to-int cast gives the least int64 on x86
 
 
@@ -251,9 +253,6 @@ def obstacle_distance(fx, fy, nx, ny, pad, r):
     for p in range(fx.shape[0]):
         out[p] = _obstacle_distance_one(fx[p], fy[p], nx, ny, pad, r)
     return out
-
-
-_TINY = 1e-9   # fields._TINY
 
 
 @numba.njit(cache=True, nogil=True)

@@ -55,7 +55,7 @@ from usv_guidance.behaviours.prediction import make_candidates, predict
 from usv_guidance.behaviours.situation import Situation
 from usv_guidance.colregs import cpa_tcpa
 from usv_guidance.encounters import EncounterBook, trigger_range_m
-from usv_guidance.fields import attractive_potential, goal_weighted_repulsive_potential, lsda_total_potential, virtual_potential
+from usv_guidance.fields import virtual_potential
 from usv_guidance.geometry import bearing_deg, wrap_deg_180, wrap_deg_360
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.kernels import lsda_potential
@@ -112,24 +112,19 @@ class LsdaApf(Planner):
         """
         p = self.config.fields
         skip = ring is not None and ring.clearance_cells > ring.radius_cells + p.rho0_cells
-        if self._virtual is None:   # Eq. (10) with no raised cell: one pass over the points
-            fx = np.ascontiguousarray(fx, dtype=float)
-            fy = np.ascontiguousarray(fy, dtype=float)
-            nx, ny = self.grid._nearest_obstacle_cells()
-            rocks = nx.size > 0   # a chart without rocks: an empty map, never read
-            r = max(int(self._exact_within), 0)
-            return lsda_potential(fx, fy, gx, gy, nx, ny, self.grid._padded(r), r, rocks and not skip, p.xi, p.eta,
-                                  p.rho0_cells)
-        rho_goal = np.hypot(np.asarray(fx) - gx, np.asarray(fy) - gy)
-        if skip:
-            rho_obs = np.full(np.shape(rho_goal), np.inf)
-        else:
-            rho_obs = self.grid.obstacle_distance_cells(fx, fy, self._exact_within)
-        u_att = attractive_potential(rho_goal, p.xi)
-        u_rep = goal_weighted_repulsive_potential(rho_obs, rho_goal, p.rho0_cells, p.eta)
+        fx = np.ascontiguousarray(fx, dtype=float)
+        fy = np.ascontiguousarray(fy, dtype=float)
+        nx, ny = self.grid._nearest_obstacle_cells()
+        r = max(int(self._exact_within), 0)
+        rocks = nx.size > 0   # a chart without rocks: an empty map, never read
+        u = lsda_potential(fx, fy, gx, gy, nx, ny, self.grid._padded(r), r, rocks and not skip, p.xi, p.eta,
+                           p.rho0_cells)
+        if self._virtual is None:
+            return u
+        # Eq. (10)'s virtual term, Eq. (11), where cells were raised (the paper's escape)
         ix = np.minimum(np.maximum(np.floor(fx).astype(int), 0), self.grid.width - 1)
         iy = np.minimum(np.maximum(np.floor(fy).astype(int), 0), self.grid.height - 1)
-        return lsda_total_potential(u_att, u_rep, self._virtual[ix, iy])
+        return u + self._virtual[ix, iy]
 
     def _min_cpa(self, own: OwnShip, ring: Ring, speed_mps: float, targets) -> np.ndarray:
         """Closest approach to the nearest of ``targets`` (to the edge of its hull) if the own ship
