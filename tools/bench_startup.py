@@ -15,8 +15,8 @@ builds the distance transform of the rocks). Printed per size:
   after its imports (Python, numpy, scipy and numba themselves take about 100 MB).
 
 The compiled kernels are loaded from numba's cache before the clock starts, as the daemon
-loads them before it listens (``kernels.warm``; a fresh install compiles them once, about
-20 s, on first use).
+loads them before it listens (``kernels.warm``; a fresh install compiles them once, 12 s
+here, on first use).
 
     python tools/bench_startup.py [--sizes 200 500 1000 2000]
 

@@ -33,7 +33,7 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     """
     # the compiled kernels (the escape's Dijkstra, the planner's inner loops) are first used inside
     # the loop: compile or load them now, so that no control step waits for it (seconds on a
-    # machine's first run, ~0.4 s from numba's cache)
+    # machine's first run, 12 s here; 0.9 s from numba's cache, with its import)
     t0 = time.monotonic()
     kernels.warm()
     took_s = time.monotonic() - t0
