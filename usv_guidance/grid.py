@@ -18,7 +18,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from usv_guidance.kernels import FAR_OVERESTIMATE_CELLS, obstacle_distance, segments_free
+from usv_guidance.kernels import FAR_OVERESTIMATE_CELLS, nearest_square_point, obstacle_distance, segments_free
 
 
 class OccupancyGrid:
@@ -226,11 +226,7 @@ class OccupancyGrid:
         nx, ny = self._nearest_obstacle_cells()
         if nx.size == 0:
             return np.full(np.shape(fx), np.inf), np.full(np.shape(fy), np.inf)
-        ix = np.minimum(np.maximum(np.floor(fx).astype(int), 0), self.width - 1)
-        iy = np.minimum(np.maximum(np.floor(fy).astype(int), 0), self.height - 1)
-        ox = nx[ix, iy]
-        oy = ny[ix, iy]
-        return np.minimum(np.maximum(fx, ox), ox + 1), np.minimum(np.maximum(fy, oy), oy + 1)
+        return nearest_square_point(fx, fy, nx, ny)
 
     def _padded(self, r: int) -> np.ndarray:
         """The occupancy with ``r`` free cells of padding round it (the exact scan's window)."""

@@ -234,6 +234,19 @@ def distinct_courses(raw_deg):
 FAR_OVERESTIMATE_CELLS = 1.5 * math.sqrt(2.0)   # the most the far-field distance can overestimate
 
 
+def nearest_square_point(fx, fy, nx, ny):
+    """The point (cell coordinates) of the square of the occupied cell ``nx``/``ny`` [W, H] names
+    for each query point's cell (the distance transform's nearest), nearest to the point; points
+    off the grid take the nearest edge cell's (NumPy only: the compiled ``obstacle_distance``
+    does this per point)."""
+    w, h = nx.shape
+    with np.errstate(invalid="ignore"):   # a NaN's cell is the least int64, clipped to 0 (as the twin)
+        ix = np.minimum(np.maximum(np.floor(fx).astype(int), 0), w - 1)
+        iy = np.minimum(np.maximum(np.floor(fy).astype(int), 0), h - 1)
+    ox, oy = nx[ix, iy], ny[ix, iy]
+    return np.minimum(np.maximum(fx, ox), ox + 1), np.minimum(np.maximum(fy, oy), oy + 1)
+
+
 def obstacle_distance(fx, fy, nx, ny, pad, r: int):
     """Distance (cells) from the points ``fx``/``fy`` [P] to the nearest occupied square: exact
     within ``r`` cells (a scan of the (2r + 1)^2 window in ``pad``, the occupancy padded by r
@@ -242,12 +255,7 @@ def obstacle_distance(fx, fy, nx, ny, pad, r: int):
     says why that is an upper bound and by how much."""
     if not _reference:
         return _compiled().obstacle_distance(_f(fx), _f(fy), _i(nx), _i(ny), _b(pad), int(r))
-    w, h = nx.shape
-    with np.errstate(invalid="ignore"):   # a NaN's cell is the least int64, clipped to 0 (as the twin)
-        ix = np.minimum(np.maximum(np.floor(fx).astype(int), 0), w - 1)
-        iy = np.minimum(np.maximum(np.floor(fy).astype(int), 0), h - 1)
-    ox, oy = nx[ix, iy], ny[ix, iy]
-    ox, oy = np.minimum(np.maximum(fx, ox), ox + 1), np.minimum(np.maximum(fy, oy), oy + 1)
+    ox, oy = nearest_square_point(fx, fy, nx, ny)
     with np.errstate(invalid="ignore"):
         far = np.hypot(fx - ox, fy - oy)
     if r <= 0:

@@ -306,9 +306,17 @@ def pick_descent(free, u_end, u_now, headings_deg, own_heading_deg, mask):
     return k
 
 
+@numba.njit(cache=True, nogil=True)
+def _cell_blocks(occ, cx, cy, allow_off_grid):
+    """A cell a segment touches blocks it: occupied, or off the grid unless that is allowed."""
+    w, h = occ.shape
+    if 0 <= cx < w and 0 <= cy < h:
+        return occ[cx, cy]
+    return not allow_off_grid
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def segments_free(occ, fx0, fy0, fx1, fy1, allow_off_grid, t):
-    width, height = occ.shape
     n = t.shape[0]
     out = np.empty(fx1.shape[0], dtype=np.bool_)
     for s in range(fx1.shape[0]):
@@ -321,33 +329,17 @@ def segments_free(occ, fx0, fy0, fx1, fy1, allow_off_grid, t):
             qy = fy0 + ddy * t[j]
             bx = int(math.floor(qx)) if abs(qx) < _INT_SAFE else -(2 ** 62)
             by = int(math.floor(qy)) if abs(qy) < _INT_SAFE else -(2 ** 62)
-            inside = 0 <= bx < width and 0 <= by < height
-            if inside:
-                if occ[bx, by]:
-                    blocked = True
-                    break
-            elif not allow_off_grid:
+            if _cell_blocks(occ, bx, by, allow_off_grid):
                 blocked = True
                 break
             if j > 0 and ax != bx and ay != by:   # a diagonal step: the side cell it crosses
                 tx = (float(max(ax, bx)) - px) / (qx - px)
                 ty = (float(max(ay, by)) - py) / (qy - py)
-                if tx <= ty + 1e-12:              # the vertical border first: cell (bx, ay)
-                    if 0 <= bx < width and 0 <= ay < height:
-                        if occ[bx, ay]:
-                            blocked = True
-                            break
-                    elif not allow_off_grid:
-                        blocked = True
-                        break
-                if ty <= tx + 1e-12:              # the horizontal border first: cell (ax, by)
-                    if 0 <= ax < width and 0 <= by < height:
-                        if occ[ax, by]:
-                            blocked = True
-                            break
-                    elif not allow_off_grid:
-                        blocked = True
-                        break
+                # the vertical border first: cell (bx, ay); the horizontal first: (ax, by); a corner: both
+                if ((tx <= ty + 1e-12 and _cell_blocks(occ, bx, ay, allow_off_grid))
+                        or (ty <= tx + 1e-12 and _cell_blocks(occ, ax, by, allow_off_grid))):
+                    blocked = True
+                    break
             px, py, ax, ay = qx, qy, bx, by
         out[s] = not blocked
     return out
