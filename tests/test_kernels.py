@@ -268,3 +268,56 @@ def test_pairs_closest_approach_is_bit_identical():
         for r, f in zip(ref, fast):
             assert same(r, f)
         assert (ref[1] > 0).any() and (ref[1] < dt).any() and (ref[1] == dt).any()   # inside, at each end
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_candidate_ring_is_bit_identical(seed):
+    """The ring of candidates, the rock-free radius round the own ship, which segments are free
+    and Eq. (10) at every point: the same bits both ways, by rocks and in open water, near the
+    chart's edge, with the goal inside the ring, and on a chart without rocks."""
+    from usv_guidance.grid import OccupancyGrid
+
+    grid = chart(seed, w=60, h=50, fill=0.01 * seed)
+    empty = OccupancyGrid(60, 50)
+    rng = np.random.default_rng(seed)
+    base = np.arange(32) * 11.25
+    sin, cos = np.sin(np.radians(base)), np.cos(np.radians(base))
+    paths = {"segments": 0, "open": 0, "goal": 0}
+    for g in (grid, empty):
+        nx, ny = g._nearest_obstacle_cells()
+        for _ in range(150):
+            px, py = rng.uniform(-1, g.width + 1), rng.uniform(-1, g.height + 1)
+            near = rng.uniform() < 0.3
+            gx = px + rng.uniform(-1.4, 1.4) if near else rng.uniform(0, g.width)
+            gy = py + rng.uniform(-1.4, 1.4) if near else rng.uniform(0, g.height)
+            heading = float(rng.uniform(-30, 390))
+            bearing = float(rng.uniform(0, 360))
+            for potential in (True, False):
+                args = (px, py, gx, gy, heading, bearing, base, sin, cos, 1.5, g.occupied, nx, ny, g._padded(4), 4,
+                        potential, 1.0, 4.5, 3.0)
+                ref, fast = both(kernels.candidate_ring, *args)
+                for r, f in zip(ref, fast):
+                    assert same(r, f), (px, py, gx, gy)
+            headings, fx, fy, free, clearance, u = ref
+            assert len(u) == 0 and len(fx) == 34 and headings[32] == heading and headings[33] == bearing
+            paths["segments" if not free.all() else "open"] += 1
+            paths["goal"] += fx[-1] == gx and fy[-1] == gy
+    assert min(paths.values()) > 5, paths   # every branch ran
+
+
+def test_candidate_ring_refuses_a_position_that_is_not_finite():
+    grid = chart(1)
+    nx, ny = grid._nearest_obstacle_cells()
+    base = np.arange(8) * 45.0
+    for flag in (True, False):
+        with kernels.use_reference(flag), pytest.raises(ValueError, match="not finite"):
+            kernels.candidate_ring(np.nan, 3.0, 5.0, 5.0, 0.0, 0.0, base, np.sin(np.radians(base)),
+                                   np.cos(np.radians(base)), 1.5, grid.occupied, nx, ny, grid._padded(4), 4, True,
+                                   1.0, 4.5, 3.0)
+
+
+def test_the_compiled_linspace_is_numpys():
+    from usv_guidance import kernels_jit
+
+    for n in range(2, 3000):
+        assert same(kernels_jit._linspace01(n), np.linspace(0.0, 1.0, n)), n

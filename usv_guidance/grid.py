@@ -79,6 +79,13 @@ class OccupancyGrid:
             self.origin_m[1] + (np.asarray(iy, dtype=float) + 0.5) * self.cell_size_m,
         )
 
+    def cell_indices(self, fx, fy):
+        """Indices (arrays) of the cells that contain the points at cell coordinates ``fx``/``fy``,
+        clamped to the grid: a point off it takes the nearest edge cell."""
+        ix = np.minimum(np.maximum(np.floor(fx).astype(int), 0), self.width - 1)
+        iy = np.minimum(np.maximum(np.floor(fy).astype(int), 0), self.height - 1)
+        return ix, iy
+
     def in_bounds_cell(self, ix, iy):
         return (ix >= 0) & (ix < self.width) & (iy >= 0) & (iy < self.height)
 

@@ -118,6 +118,7 @@ def warm() -> None:
     pick_descent(yes, one, 2.0, one, 0.0, yes)
     first_off_water(occ, np.ones((2, 3)), np.ones((2, 3)), 2, (0.0, 0.0), 1.0)
     obstacle_distance(one, one, idx, idx, pad, 1)
+    candidate_ring(0.5, 0.5, 3.0, 3.0, 0.0, 45.0, one, one, one, 1.5, occ, idx, idx, pad, 1, True, 1.0, 1.0, 3.0)
     segments_free(occ, 0.5, 0.5, one, one, False)
     pairs_closest_approach(np.zeros((2, 2)), np.ones((2, 2)), np.zeros(1, dtype=int), np.ones(1, dtype=int), 1.0)
 
@@ -315,6 +316,51 @@ def lsda_potential(fx, fy, gx: float, gy: float, nx, ny, pad, r: int, rocks: boo
     u_att = attractive_potential(rho_goal, xi)
     u_rep = goal_weighted_repulsive_potential(rho_obs, rho_goal, rho0, eta)
     return lsda_total_potential(u_att, u_rep, 0.0)
+
+
+def candidate_ring(px: float, py: float, gx: float, gy: float, heading_deg: float, goal_bearing_deg: float,
+                   base_headings, base_sin, base_cos, radius: float, occ, nx, ny, pad, r: int, potential: bool,
+                   xi: float, eta: float, rho0: float):
+    """The candidate ring of ``planners.base.Planner.ring`` around the own ship at (``px``, ``py``)
+    (cells), in one pass: the fixed directions ``base_headings`` (their ``base_sin``/``base_cos``)
+    then the present heading and the bearing to the goal (``gx``, ``gy``), ``radius`` cells
+    out (the goal itself in the last slot when it lies within the ring); the rock-free radius
+    round her (``OccupancyGrid.obstacle_clearance_cells`` with ``r``, the exact window);
+    which segments to the points are free (all of them when that radius holds the ring on
+    the grid, else ``segments_free``); and with ``potential``, Eq. (10) without vessels
+    (``lsda_potential``: Table 2's ``xi``, ``eta``, ``rho0``) at every point and then at the
+    own ship, the rocks' term skipped where the clearance exceeds radius + rho0.
+    Returns (headings, fx, fy, free, clearance, u), u empty without ``potential``."""
+    if not (math.isfinite(px) and math.isfinite(py)):
+        raise ValueError(f"the own ship's position is not finite (cell {px}, {py})")
+    if not _reference:
+        h, fx, fy, free, clearance, u = _compiled().candidate_ring(
+            float(px), float(py), float(gx), float(gy), float(heading_deg), float(goal_bearing_deg),
+            _f(base_headings), _f(base_sin), _f(base_cos), float(radius), _b(occ), _i(nx), _i(ny), _b(pad), int(r),
+            bool(potential), float(xi), float(eta), float(rho0))
+        return h, fx, fy, free, float(clearance), u
+    headings = np.concatenate([base_headings, [heading_deg, goal_bearing_deg]])
+    extra = [math.radians(heading_deg), math.radians(goal_bearing_deg)]
+    sin = np.concatenate([base_sin, [math.sin(a) for a in extra]])
+    cos = np.concatenate([base_cos, [math.cos(a) for a in extra]])
+    fx = px + radius * sin
+    fy = py + radius * cos
+    if math.hypot(gx - px, gy - py) <= radius:  # the goal itself is a candidate
+        fx[-1], fy[-1] = float(gx), float(gy)
+    rocks = nx.size > 0
+    d = float(obstacle_distance(np.array([float(px)]), np.array([float(py)]), nx, ny, pad, r)[0]) if rocks else math.inf
+    rf = float(r)
+    clearance = float(np.where(d > rf, np.maximum(rf, d - FAR_OVERESTIMATE_CELLS), d))
+    w, h = occ.shape
+    if clearance > radius and radius <= px < w - radius and radius <= py < h - radius:
+        free = np.ones(fx.shape, dtype=bool)   # open water: every candidate segment is free
+    else:
+        free = segments_free(occ, float(px), float(py), fx, fy, False)
+    u = np.empty(0)
+    if potential:
+        near = rocks and not clearance > radius + rho0   # beyond every rock's influence: no query
+        u = lsda_potential(np.append(fx, px), np.append(fy, py), gx, gy, nx, ny, pad, r, near, xi, eta, rho0)
+    return headings, fx, fy, free, clearance, u
 
 
 def pick_descent(free, u_end, u_now: float, headings_deg, own_heading_deg: float, mask=None) -> int | None:

@@ -256,20 +256,25 @@ def obstacle_distance(fx, fy, nx, ny, pad, r):
 
 
 @numba.njit(cache=True, nogil=True)
+def _lsda_one(x, y, gx, gy, nx, ny, pad, r, rocks, xi, eta, rho0):
+    """Eq. (10) without vessels or a virtual term at one point."""
+    rg = math.hypot(x - gx, y - gy)
+    ro = _obstacle_distance_one(x, y, nx, ny, pad, r) if rocks else np.inf
+    u_att = (0.5 * xi) * (rg * rg)                                    # Eq. (4)
+    rho = ro if ro != ro or ro > _TINY else _TINY
+    if rho <= rho0:                                                   # Eq. (12)
+        a = 1.0 / rho - 1.0 / rho0
+        u_rep = (0.5 * eta) * (a * a) * (rg * rg)
+    else:
+        u_rep = 0.0
+    return (u_att + u_rep) + 0.0                                      # Eq. (10), no virtual term
+
+
+@numba.njit(cache=True, nogil=True)
 def lsda_potential(fx, fy, gx, gy, nx, ny, pad, r, rocks, xi, eta, rho0):
     out = np.empty(fx.shape[0])
-    half_xi, half_eta, inv_rho0 = 0.5 * xi, 0.5 * eta, 1.0 / rho0
     for p in range(fx.shape[0]):
-        rg = math.hypot(fx[p] - gx, fy[p] - gy)
-        ro = _obstacle_distance_one(fx[p], fy[p], nx, ny, pad, r) if rocks else np.inf
-        u_att = half_xi * (rg * rg)                                   # Eq. (4)
-        rho = ro if ro != ro or ro > _TINY else _TINY
-        if rho <= rho0:                                               # Eq. (12)
-            a = 1.0 / rho - inv_rho0
-            u_rep = half_eta * (a * a) * (rg * rg)
-        else:
-            u_rep = 0.0
-        out[p] = (u_att + u_rep) + 0.0                                # Eq. (10), no virtual term
+        out[p] = _lsda_one(fx[p], fy[p], gx, gy, nx, ny, pad, r, rocks, xi, eta, rho0)
     return out
 
 
@@ -503,3 +508,59 @@ def pairs_closest_approach(b, a, pi, pj, dt_s):
         pax[p], pay[p] = a0x + (a1x - a0x) * f, a0y + (a1y - a0y) * f
         pbx[p], pby[p] = b0x + (b1x - b0x) * f, b0y + (b1y - b0y) * f
     return sep, tc_out, pax, pay, pbx, pby
+
+
+@numba.njit(cache=True, nogil=True)
+def _linspace01(n):
+    """np.linspace(0.0, 1.0, n) for n >= 2: i * (1 / (n - 1)), the last exactly 1."""
+    t = np.empty(n)
+    step = 1.0 / (n - 1)
+    for i in range(n):
+        t[i] = i * step + 0.0
+    t[n - 1] = 1.0
+    return t
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def candidate_ring(px, py, gx, gy, heading_deg, goal_bearing_deg, base_headings, base_sin, base_cos, radius, occ,
+                   nx, ny, pad, r, potential, xi, eta, rho0):
+    n = base_headings.shape[0]
+    m = n + 2
+    headings = np.empty(m)
+    fx = np.empty(m)
+    fy = np.empty(m)
+    for i in range(n):
+        headings[i] = base_headings[i]
+        fx[i] = px + radius * base_sin[i]
+        fy[i] = py + radius * base_cos[i]
+    headings[n] = heading_deg
+    headings[n + 1] = goal_bearing_deg
+    for k in range(n, m):
+        rad = math.radians(headings[k])
+        fx[k] = px + radius * math.sin(rad)
+        fy[k] = py + radius * math.cos(rad)
+    if math.hypot(gx - px, gy - py) <= radius:   # the goal itself is a candidate
+        fx[m - 1] = gx
+        fy[m - 1] = gy
+    rocks = nx.size > 0
+    d = _obstacle_distance_one(px, py, nx, ny, pad, r) if rocks else np.inf
+    rf = float(r)
+    clearance = max(rf, d - FAR_OVERESTIMATE_CELLS) if d > rf else d
+    w, h = occ.shape
+    free = np.empty(m, dtype=np.bool_)
+    if clearance > radius and radius <= px < w - radius and radius <= py < h - radius:
+        free[:] = True       # open water: every candidate segment is free
+    else:
+        longest = 0.0
+        for i in range(m):
+            d_i = math.hypot(fx[i] - px, fy[i] - py)
+            if d_i > longest or d_i != d_i:
+                longest = d_i
+        free = segments_free(occ, px, py, fx, fy, False, _linspace01(max(2, int(math.ceil(longest / 0.5)) + 1)))
+    u = np.empty(m + 1 if potential else 0)
+    if potential:
+        near = rocks and not clearance > radius + rho0   # beyond every rock's influence: no query
+        for i in range(m):
+            u[i] = _lsda_one(fx[i], fy[i], gx, gy, nx, ny, pad, r, near, xi, eta, rho0)
+        u[m] = _lsda_one(px, py, gx, gy, nx, ny, pad, r, near, xi, eta, rho0)
+    return headings, fx, fy, free, clearance, u

@@ -31,7 +31,7 @@ from usv_guidance.encounters import EncounterParams
 from usv_guidance.fields import FieldParams
 from usv_guidance.geometry import bearing_deg, wrap_deg_180, wrap_deg_360
 from usv_guidance.grid import OccupancyGrid
-from usv_guidance.kernels import pick_descent
+from usv_guidance.kernels import candidate_ring, pick_descent
 from usv_guidance.kinematics import KinematicState, VesselLimits, reachable_speed, step
 from usv_guidance.messages import Move, OwnShip, Target
 from usv_guidance.timing import Timing, derive_timing, steps_for
@@ -99,6 +99,7 @@ class Ring:
     free: np.ndarray
     radius_cells: float
     clearance_cells: float   # a rock-free radius around the vessel (exact out to rho0 + 1, a lower bound beyond)
+    potential: np.ndarray = field(default_factory=lambda: np.empty(0))   # Eq. (10) at each point, then the own ship's
 
 
 class Planner(ABC):
@@ -113,10 +114,6 @@ class Planner(ABC):
         self._base_headings = base
         self._base_sin = np.sin(np.radians(base))
         self._base_cos = np.cos(np.radians(base))
-        # the ring's arrays: the fixed directions, then two slots (present heading, bearing to goal)
-        self._ring_headings = np.concatenate([base, [0.0, 0.0]])
-        self._ring_sin = np.concatenate([self._base_sin, [0.0, 0.0]])
-        self._ring_cos = np.concatenate([self._base_cos, [0.0, 0.0]])
         self._timing_memo: tuple = (None, None)
         self.restart_progress()
         # obstacle distances are exact out to beyond the influence radius rho0
@@ -168,31 +165,21 @@ class Planner(ABC):
             return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "arrived", "within half a cell of the goal", potential=0.0)
         return None
 
-    def ring(self, own: OwnShip, goal_m: tuple[float, float], cruise_speed_mps: float) -> Ring:
+    def ring(self, own: OwnShip, goal_m: tuple[float, float], cruise_speed_mps: float, potential: bool = False) -> Ring:
+        """The candidates round the own ship (``kernels.candidate_ring``, one compiled pass); with
+        ``potential``, Eq. (10) without vessels at each of them and at the own ship too."""
         grid = self.grid
         px, py = grid.world2cellf(own.east_m, own.north_m)
         gx, gy = grid.world2cellf(goal_m[0], goal_m[1])
-        radius = self.config.ring_radius_cells
-        goal_bearing = float(bearing_deg(gx - px, gy - py))
-        n = len(self._base_headings)
-        headings = self._ring_headings.copy()
-        sin, cos = self._ring_sin.copy(), self._ring_cos.copy()
-        headings[n], headings[n + 1] = own.heading_deg, goal_bearing
-        for k, h in ((n, own.heading_deg), (n + 1, goal_bearing)):
-            rad = math.radians(h)
-            sin[k], cos[k] = math.sin(rad), math.cos(rad)
-        fx = px + radius * sin
-        fy = py + radius * cos
-        rho_goal = math.hypot(gx - px, gy - py)
-        if rho_goal <= radius:  # the goal itself is a candidate
-            fx[-1], fy[-1] = float(gx), float(gy)
-        clearance = self.clearance_cells(float(px), float(py))
-        on_grid = radius <= px < grid.width - radius and radius <= py < grid.height - radius
-        if clearance > radius and on_grid:  # open water: every candidate segment is free
-            free = np.ones(fx.shape, dtype=bool)
-        else:
-            free = grid.segments_free_cells(float(px), float(py), fx, fy)
-        return Ring(headings, fx, fy, free, radius, clearance)
+        f = self.config.fields
+        nx, ny = grid._nearest_obstacle_cells()
+        r = max(int(self._exact_within), 0)
+        headings, fx, fy, free, clearance, u = candidate_ring(
+            px, py, gx, gy, own.heading_deg, float(bearing_deg(gx - px, gy - py)), self._base_headings,
+            self._base_sin, self._base_cos, self.config.ring_radius_cells, grid.occupied, nx, ny, grid._padded(r), r,
+            potential, f.xi, f.eta, f.rho0_cells)
+        self._clearance_memo = ((float(px), float(py)), clearance)
+        return Ring(headings, fx, fy, free, self.config.ring_radius_cells, clearance, u)
 
     def clearance_cells(self, px: float, py: float) -> float:
         """A radius (cells) around a point proven free of rocks -- exact near them, never more than

@@ -103,28 +103,23 @@ class LsdaApf(Planner):
                 self._distance_field(cell)
 
     # --- potentials ---------------------------------------------------------
-    def static_potential(self, fx, fy, gx: float, gy: float, ring: Ring | None = None):
-        """Eq. (10) without vessels at cell coordinates (fx, fy), for a goal at (gx, gy).
-
-        With the ``ring`` the points belong to, points that lie beyond every rock's
-        influence (the vessel's clearance exceeds ring radius + rho0) skip the
-        obstacle-distance query.
-        """
+    def static_potential(self, fx, fy, gx: float, gy: float):
+        """Eq. (10) without vessels at cell coordinates (fx, fy), for a goal at (gx, gy), with
+        Eq. (11)'s raised cells where the virtual escape raised them. (The step's own points,
+        the ring and the present point, come from ``ring(..., potential=True)`` in one pass.)"""
         p = self.config.fields
-        skip = ring is not None and ring.clearance_cells > ring.radius_cells + p.rho0_cells
         fx = np.ascontiguousarray(fx, dtype=float)
         fy = np.ascontiguousarray(fy, dtype=float)
         nx, ny = self.grid._nearest_obstacle_cells()
         r = max(int(self._exact_within), 0)
         rocks = nx.size > 0   # a chart without rocks: an empty map, never read
-        u = lsda_potential(fx, fy, gx, gy, nx, ny, self.grid._padded(r), r, rocks and not skip, p.xi, p.eta,
-                           p.rho0_cells)
-        if self._virtual is None:
-            return u
-        # Eq. (10)'s virtual term, Eq. (11), where cells were raised (the paper's escape)
-        ix = np.minimum(np.maximum(np.floor(fx).astype(int), 0), self.grid.width - 1)
-        iy = np.minimum(np.maximum(np.floor(fy).astype(int), 0), self.grid.height - 1)
-        return u + self._virtual[ix, iy]
+        u = lsda_potential(fx, fy, gx, gy, nx, ny, self.grid._padded(r), r, rocks, p.xi, p.eta, p.rho0_cells)
+        return u if self._virtual is None else u + self._raised(fx, fy)
+
+    def _raised(self, fx, fy) -> np.ndarray:
+        """Eq. (10)'s virtual term, Eq. (11), at cell coordinates (fx, fy): what the paper's escape
+        has added to their cells (``_virtual`` must exist)."""
+        return self._virtual[self.grid.cell_indices(fx, fy)]
 
     def _min_cpa(self, own: OwnShip, ring: Ring, speed_mps: float, targets) -> np.ndarray:
         """Closest approach to the nearest of ``targets`` (to the edge of its hull) if the own ship
@@ -173,10 +168,8 @@ class LsdaApf(Planner):
         return field
 
     def _geodesic(self, fx, fy, goal_cell) -> np.ndarray:
-        field = self._distance_field(goal_cell)
-        ix = np.clip(np.floor(fx).astype(int), 0, self.grid.width - 1)
-        iy = np.clip(np.floor(fy).astype(int), 0, self.grid.height - 1)
-        return field[ix, iy] + np.hypot(fx - (ix + 0.5), fy - (iy + 0.5))
+        ix, iy = self.grid.cell_indices(fx, fy)
+        return self._distance_field(goal_cell)[ix, iy] + np.hypot(fx - (ix + 0.5), fy - (iy + 0.5))
 
     # --- the step -------------------------------------------------------------
     def plan(
@@ -221,9 +214,10 @@ class LsdaApf(Planner):
         grid = self.grid
         gx, gy = grid.world2cellf(*goal_m)
         px, py = grid.world2cellf(own.east_m, own.north_m)
-        ring = self.ring(own, goal_m, cruise)
-        # the present point and the ring in one evaluation
-        u_all = self.static_potential(np.append(ring.fx, px), np.append(ring.fy, py), gx, gy, ring)
+        ring = self.ring(own, goal_m, cruise, potential=True)   # Eq. (10) at the ring, then here
+        u_all = ring.potential
+        if self._virtual is not None:   # Eq. (11)'s raised cells (the paper's escape)
+            u_all = u_all + self._raised(np.append(ring.fx, px), np.append(ring.fy, py))
         u_now, u_end = float(u_all[-1]), u_all[:-1]
         if ring.fx[-1] == gx and ring.fy[-1] == gy:
             u_end[-1] = 0.0  # Eq. (12): the goal is the global minimum
@@ -275,9 +269,7 @@ class LsdaApf(Planner):
         # point is cut off (a corridor narrower than the ring), since centre-to-centre moves
         # of the distance field are always free
         cx, cy, free_c = self._neighbour_centres(px, py)
-        geo_c = np.where(free_c, self._distance_field(goal_cell)[np.clip(np.floor(cx).astype(int), 0, grid.width - 1),
-                                                                np.clip(np.floor(cy).astype(int), 0, grid.height - 1)],
-                         np.inf)
+        geo_c = np.where(free_c, self._distance_field(goal_cell)[grid.cell_indices(cx, cy)], np.inf)
         k = int(np.argmin(geo_c))
         reason = f"escaping local minimum (U {u_now:.0f}, trap {self._u_trap:.0f})"
         if geo_c[k] < geo[best] - 0.5 or not np.isfinite(geo[best]):
@@ -331,19 +323,20 @@ class LsdaApf(Planner):
                     f"{BACKING_OUT} to open water {distance_m:.0f} m away on {heading:.0f} "
                     f"deg, {how}", False, math.nan, tuple(events))
 
+    # the 8 neighbours of a cell, (dx, dy)
+    _NEIGHBOURS = np.array([(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy])
+
     def _neighbour_centres(self, px: float, py: float):
         """Centres (cells) of the 3 x 3 block around the own cell and whether each is reachable in a straight line."""
         ix, iy = math.floor(px), math.floor(py)
-        offs = np.array([(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy])
-        cx = ix + 0.5 + offs[:, 0]
-        cy = iy + 0.5 + offs[:, 1]
         own_centre_x, own_centre_y = ix + 0.5, iy + 0.5
-        # from the own cell's centre every free neighbour centre is free (diagonals need both sides)
-        free = self.grid.segments_free_cells(own_centre_x, own_centre_y, cx, cy)
-        at_centre = math.hypot(px - own_centre_x, py - own_centre_y) < 0.05
-        if not at_centre:  # first go to the own cell's centre (always free: inside the cell)
+        if math.hypot(px - own_centre_x, py - own_centre_y) >= 0.05:
+            # first go to the own cell's centre (always free: inside the cell)
             return np.array([own_centre_x]), np.array([own_centre_y]), np.array([True])
-        return cx, cy, free
+        cx = ix + 0.5 + self._NEIGHBOURS[:, 0]
+        cy = iy + 0.5 + self._NEIGHBOURS[:, 1]
+        # from the own cell's centre every free neighbour centre is free (diagonals need both sides)
+        return cx, cy, self.grid.segments_free_cells(own_centre_x, own_centre_y, cx, cy)
 
     def _virtual_escape(self, own, goal_m, cruise, ring, u_now, u_end, gx, gy, events, circling=False) -> Move:
         """The paper's Step 4 as written: raise the trapped cell by Eq. (11) until a neighbour is lower.
