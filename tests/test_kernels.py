@@ -300,6 +300,7 @@ def test_candidate_ring_is_bit_identical(seed):
                     assert same(r, f), (px, py, gx, gy)
             headings, fx, fy, free, clearance, u = ref
             assert len(u) == 0 and len(fx) == 34 and headings[32] == heading and headings[33] == bearing
+            assert clearance == np.inf if g is empty else 0.0 <= clearance < np.inf
             paths["segments" if not free.all() else "open"] += 1
             paths["goal"] += fx[-1] == gx and fy[-1] == gy
     assert min(paths.values()) > 5, paths   # every branch ran

@@ -39,7 +39,8 @@ import numpy as np
 
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.kinematics import KinematicState, step
-from usv_guidance.messages import OwnShip, Target
+from usv_guidance.messages import OwnShip
+from usv_guidance.traffic import Traffic
 from usv_guidance.encounters import EncounterParams
 from usv_guidance.planners import PlannerConfig, make_planner
 
@@ -84,8 +85,10 @@ def sail(ships: list[list[float]], dt_s: float = 1.0) -> None:
 
 
 def timed_plan(planner, state: KinematicState, t_s: float, goal, ships) -> tuple:
-    """One ``plan()`` from ``state`` against the [east, north, cog, sog] ``ships``: (move, seconds)."""
-    targets = [Target(f"T{i}", x[0], x[1], x[2], x[3]) for i, x in enumerate(ships)]
+    """One ``plan()`` from ``state`` against the [east, north, cog, sog] ``ships``: (move, seconds).
+    The ships come as a ``Traffic`` (arrays), as the daemon's tracker and the simulator give them."""
+    targets = Traffic([f"T{i}" for i in range(len(ships))], [x[0] for x in ships], [x[1] for x in ships],
+                      [x[2] for x in ships], [x[3] for x in ships])
     own = OwnShip(state.east_m, state.north_m, state.heading_deg, state.speed_mps, t_s)
     t0 = time.perf_counter()
     move = planner.plan(own, goal, SPEED_MPS, targets)

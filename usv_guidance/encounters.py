@@ -64,6 +64,7 @@ from usv_guidance import kernels
 from usv_guidance.kinematics import KinematicState, VesselLimits, escape_cpa_m, joint_escape_m, predict_tracks
 from usv_guidance.messages import EncounterEvent, OwnShip, Target
 from usv_guidance.timing import LAST_MOMENT_MARGIN, Timing
+from usv_guidance.traffic import Traffic
 
 CLEAR_RANGE_FACTOR = 1.2
 CLEAR_CPA_FACTOR = 1.1
@@ -205,7 +206,8 @@ class EncounterBook:
         horizon = timing.horizon_s
         events: list[EncounterEvent] = []
         active: list[tuple[Encounter, TargetGeometry]] = []
-        seen = {t.target_id for t in targets}
+        traffic = Traffic.of(targets)
+        seen = set(traffic.ids)
         # the motion the own ship is about to make: back on the course to her waypoint
         planned = None
         if resume_heading_deg is not None:
@@ -215,12 +217,14 @@ class EncounterBook:
         # Eq. (14) this step, whatever the geometry
         e0, n0 = own.east_m, own.north_m
         v0 = max(own.speed_mps, planned.speed_mps if planned else 0.0)
-        if targets:   # every target at once: with 200 AIS tracks this runs 200 times a step
-            n_all = len(targets)
-            near = (np.hypot(np.fromiter((t.east_m for t in targets), float, n_all) - e0,
-                             np.fromiter((t.north_m for t in targets), float, n_all) - n0)
-                    < trigger_range_m(m, v0, v0 + np.fromiter((t.sog_mps for t in targets), float, n_all), horizon))
-            targets = [t for t, ok in zip(targets, near.tolist()) if ok or t.target_id in self.open]
+        if traffic:   # every target at once, as arrays: with 200 AIS tracks this runs 200 times a step
+            near = (np.hypot(traffic.east_m - e0, traffic.north_m - n0)
+                    < trigger_range_m(m, v0, v0 + traffic.sog_mps, horizon))
+            if self.open:
+                near |= np.fromiter((tid in self.open for tid in traffic.ids), bool, len(traffic))
+            targets = [traffic[i] for i in np.flatnonzero(near).tolist()]
+        else:
+            targets = []
         candidates: list[TargetGeometry] = []
         if targets:
             rng, cpa, tcpa, closing = _geometry_arrays(own, targets, _stop_time_s(own, goal_m, horizon))

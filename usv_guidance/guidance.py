@@ -25,10 +25,11 @@ from usv_guidance.planners.base import Planner
 
 @dataclass(frozen=True)
 class Snapshot:
-    """Everything the guidance knows at one instant: the own ship and the tracked targets."""
+    """Everything the guidance knows at one instant: the own ship and the tracked targets (a
+    tuple of ``Target``, or a ``traffic.Traffic``: the same targets as arrays)."""
 
     own: OwnShip
-    targets: tuple[Target, ...] = ()
+    targets: Sequence[Target] = ()
 
 
 @dataclass(frozen=True)

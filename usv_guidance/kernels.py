@@ -31,6 +31,11 @@ from contextlib import contextmanager
 
 import numpy as np
 
+# A square of a range, de * de + dn * dn, is within 3 ulp of the true square, and hypot (the C
+# library's or Python's) within 1 ulp of the true range: a square above SURELY x another proves
+# the range hypot gives is larger too, so a square can rule a range out before hypot runs.
+SURELY = 1.0 + 1e-6
+
 _reference = os.environ.get("USV_GUIDANCE_KERNELS", "").strip().lower() == "reference"
 _jit = None   # the compiled module, once imported
 

@@ -13,7 +13,7 @@ import numba
 import numpy as np
 
 from usv_guidance.fields import _TINY
-from usv_guidance.kernels import FAR_OVERESTIMATE_CELLS
+from usv_guidance.kernels import FAR_OVERESTIMATE_CELLS, SURELY
 
 _PW_BLOCK = 128   # NumPy's pairwise-summation block (PW_BLOCKSIZE in its loops)
 
@@ -85,12 +85,9 @@ def _pairwise_sum(a, lo, n):
     return vals[0]
 
 
-# A square of a range, de * de + dn * dn, is within 3 ulp of the true square, and hypot within
-# 1 ulp of the true range: a square above SURELY x another proves the range hypot gives is
-# larger too. So the squares (cheap) rule out most samples, and hypot (about 20 ns in glibc,
-# ten times a square) runs only where it can matter: near the least range, and within the
-# safe distance where the intrusion is counted.
-SURELY = 1.0 + 1e-6
+# The squares (cheap) rule out most samples (``kernels.SURELY``), and hypot (about 20 ns in
+# glibc, ten times a square) runs only where it can matter: near the least range, and within
+# the safe distance where the intrusion is counted.
 
 
 @numba.njit(cache=True, nogil=True)
@@ -220,7 +217,7 @@ def _cell_index(x, n):
     return min(max(i, 0), n - 1)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _obstacle_distance_one(x, y, nx, ny, pad, r):
     w, h = nx.shape
     pw, ph = pad.shape
@@ -255,7 +252,7 @@ def obstacle_distance(fx, fy, nx, ny, pad, r):
     return out
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _lsda_one(x, y, gx, gy, nx, ny, pad, r, rocks, xi, eta, rho0):
     """Eq. (10) without vessels or a virtual term at one point."""
     rg = math.hypot(x - gx, y - gy)

@@ -35,6 +35,7 @@ from filterpy.kalman import KalmanFilter
 
 from usv_guidance.geometry import bearing_deg
 from usv_guidance.messages import Target
+from usv_guidance.traffic import Traffic
 
 
 @dataclass(frozen=True)
@@ -197,7 +198,12 @@ class Tracker:
 
     def targets(self, t_s: float) -> list[Target]:
         """Every live track predicted to ``t_s``; tracks silent for longer than the timeout are dropped."""
-        out = []
+        return list(self.traffic(t_s))
+
+    def traffic(self, t_s: float) -> Traffic:
+        """``targets`` as arrays (``usv_guidance.traffic``): the planner screens them all at once and
+        makes a ``Target`` only for those near enough to look at."""
+        ids, east, north, cog, sog, mmsi, radius = [], [], [], [], [], [], []
         for tid in list(self.tracks):
             track = self.tracks[tid]
             if t_s - track.last_report_s > self.params.timeout_s:
@@ -205,11 +211,16 @@ class Tracker:
                 self.stats.expired += 1
                 continue
             dt = max(0.0, t_s - track.t_s)
-            e, n, ve, vn, cog, sog = track.state
-            size = max(track.length_m or 0.0, track.beam_m or 0.0)
+            e, n, ve, vn, c, v = track.state
             # predicted without touching the filter
-            out.append(Target(tid, e + ve * dt, n + vn * dt, cog, sog, track.mmsi, 0.5 * size))
-        return out
+            ids.append(tid)
+            east.append(e + ve * dt)
+            north.append(n + vn * dt)
+            cog.append(c)
+            sog.append(v)
+            mmsi.append(track.mmsi)
+            radius.append(0.5 * max(track.length_m or 0.0, track.beam_m or 0.0))
+        return Traffic(ids, east, north, cog, sog, radius, mmsi)
 
     def _make_room(self, t_s: float) -> None:
         """Expired tracks first, then the farthest (or stalest), down to 90 % of ``max_tracks``."""

@@ -9,8 +9,8 @@ from collections import Counter
 
 from usv_guidance.ais import AisDecoder, AisPosition, AisStatic
 from usv_guidance.geo import LocalFrame
-from usv_guidance.messages import Target
 from usv_guidance.tracking import Report, Tracker, TrackerParams
+from usv_guidance.traffic import Traffic
 
 log = logging.getLogger("usv_guidance.daemon")
 
@@ -55,9 +55,10 @@ class TrafficPicture:
                                              position.mmsi, length, beam))
         self.counters[f"{source}:{outcome}"] += 1
 
-    def targets(self, t_s: float, own_m: tuple[float, float] | None = None) -> tuple[Target, ...]:
-        """The live tracks, predicted to ``t_s``; ``own_m`` (the own ship, local metres) tells the
-        tracker which tracks to give up first when a flood fills it (``TrackerParams.max_tracks``)."""
+    def targets(self, t_s: float, own_m: tuple[float, float] | None = None) -> Traffic:
+        """The live tracks, predicted to ``t_s``, as arrays (a ``Target`` for any one of them on
+        demand); ``own_m`` (the own ship, local metres) tells the tracker which tracks to give up
+        first when a flood fills it (``TrackerParams.max_tracks``)."""
         if own_m is not None:
             self.tracker.reference_m = own_m
-        return tuple(self.tracker.targets(t_s))
+        return self.tracker.traffic(t_s)

@@ -63,6 +63,7 @@ from usv_guidance.kinematics import KinematicState, step
 from usv_guidance.messages import Move, OwnShip, Target
 from usv_guidance.planners import register
 from usv_guidance.planners.base import Planner, PlannerConfig, Ring
+from usv_guidance.traffic import Traffic
 
 
 # the reason a back-out (``LsdaApf._back_out``) starts with: the daemon says it when it begins
@@ -136,7 +137,7 @@ class LsdaApf(Planner):
                           t_sog * np.cos(t_cog) - speed_mps * np.cos(rad))
         return (cpa - radius).min(axis=0)
 
-    def _recently_passed(self, own: OwnShip, targets: Sequence[Target], events, timing) -> list[Target]:
+    def _recently_passed(self, own: OwnShip, targets: Traffic, events, timing) -> list[Target]:
         """Targets whose encounter has ended but which are still inside the Eq. (14) trigger range.
 
         The own ship must not turn back across their track while it works back to its
@@ -146,9 +147,10 @@ class LsdaApf(Planner):
             if not ev.started:
                 self._passed.add(ev.other)
         out = []
-        for t in targets:
-            if t.target_id not in self._passed:
+        for i, tid in enumerate(targets.ids):
+            if tid not in self._passed:
                 continue
+            t = targets[i]
             rng = math.hypot(t.east_m - own.east_m, t.north_m - own.north_m)
             if rng < trigger_range_m(self.config.encounters.safe_distance_m, own.speed_mps, own.speed_mps + t.sog_mps,
                                      timing.horizon_s):
@@ -181,6 +183,7 @@ class LsdaApf(Planner):
     ) -> Move:
         if goal_m is None:
             return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "arrived", "no goal")
+        targets = Traffic.of(targets)   # the arrays once, for the screening and the look round
         if goal_m != self._goal:  # a new leg: forget the traps of the old one
             self._goal = goal_m
             self._virtual = None
@@ -369,7 +372,7 @@ class LsdaApf(Planner):
         return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "stuck",
                     "local minimum: no free candidate", True, u_now, tuple(events))
 
-    def _local(self, own: OwnShip, goal_m, cruise: float, targets: Sequence[Target], active, events) -> Move:
+    def _local(self, own: OwnShip, goal_m, cruise: float, targets: Traffic, active, events) -> Move:
         """Step 5: COLREGS avoidance while any encounter is open (Eq. 14 = 1).
 
         The global mode (descent or trap escape, Steps 2-4) still runs and gives the
@@ -394,8 +397,7 @@ class LsdaApf(Planner):
                 factors.append(min(enc.ref_speed_mps / cruise, 1.0))
         cand = make_candidates(oldest.ref_heading_deg, CANDIDATE_OFFSETS_DEG, extra, sorted(set(factors)), cruise)
         reach = m + max(own.speed_mps, cruise) * horizon
-        near = [t for t in targets
-                if math.hypot(t.east_m - own.east_m, t.north_m - own.north_m) < reach + t.sog_mps * horizon]
+        near = [targets[i] for i in targets.within(own.east_m, own.north_m, reach + targets.sog_mps * horizon)]
         index = {t.target_id: k for k, t in enumerate(near)}
         d_goal = math.hypot(goal_m[0] - own.east_m, goal_m[1] - own.north_m)
         # an alteration must not lead into danger: clear of rocks until the closest approaches have

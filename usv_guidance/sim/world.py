@@ -37,12 +37,13 @@ from usv_guidance.encounters import EncounterParams
 from usv_guidance.fields import FieldParams
 from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.kinematics import KinematicState, VesselLimits, step
-from usv_guidance.messages import OwnShip, Target
+from usv_guidance.messages import OwnShip
 from usv_guidance.planners import make_planner
 from usv_guidance.planners.straight import HOLDING
 from usv_guidance.planners.base import PlannerConfig
 from usv_guidance.errors import ScenarioError
 from usv_guidance.scenario import Scenario, VesselSpec
+from usv_guidance.traffic import Traffic
 from usv_guidance.sim.metrics import inflection_points, path_length_m, steps_closest_approach, total_turn_deg
 
 STALL_TIMEOUT_S = 30.0
@@ -92,10 +93,6 @@ class VesselRun:
         so the simulator moves her without asking her planner (``planners.straight`` would
         answer her own heading at her cruise speed, every step)."""
         return self.guidance_name == "straight" and not self.spec.route_m
-
-    def as_target(self) -> Target:
-        s = self.state
-        return Target(self.spec.name, s.east_m, s.north_m, s.heading_deg, s.speed_mps, self.spec.mmsi)
 
 
 @dataclass
@@ -197,6 +194,8 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
         run = VesselRun(spec, name, guidance, VesselLimits(spec.max_turn_rate_deg_s, spec.max_accel_mps2), state)
         run.track.append([0.0, state.east_m, state.north_m, state.heading_deg, state.speed_mps])
         runs.append(run)
+    names = [r.spec.name for r in runs]
+    mmsis = [r.spec.mmsi for r in runs]
     pairs = [(i, j) for i in range(len(runs)) for j in range(i + 1, len(runs)) if runs[i].guided or runs[j].guided]
     pi = np.array([i for i, _ in pairs], dtype=int)
     pj = np.array([j for _, j in pairs], dtype=int)
@@ -212,7 +211,9 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     t = 0.0
     for k in range(1, n_steps + 1):
         t_prev, t = t, k * dt
-        targets = [r.as_target() for r in runs]
+        # every vessel as the others see her, as arrays (a Target made only for one that is looked at)
+        traffic = Traffic(names, [r.state.east_m for r in runs], [r.state.north_m for r in runs],
+                          [r.state.heading_deg for r in runs], [r.state.speed_mps for r in runs], None, mmsis)
         before = [(r.state.east_m, r.state.north_m) for r in runs]
         commands = {}
         for i, run in enumerate(runs):
@@ -223,7 +224,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
                 continue
             s = run.state
             own = OwnShip(s.east_m, s.north_m, s.heading_deg, s.speed_mps, t_prev)
-            sp = run.guidance.step(Snapshot(own, tuple(tg for j, tg in enumerate(targets) if j != i)))
+            sp = run.guidance.step(Snapshot(own, traffic.without(i)))
             commands[i] = sp
             run.last_mode, run.last_reason = sp.mode, sp.reason
             for ev in sp.events:

@@ -1,0 +1,125 @@
+"""Traffic: the other vessels of one instant as arrays, and as a sequence of ``Target``.
+
+Every step the planner screens every target against Eq. (14)'s trigger range, and only the
+few inside it are looked at closely. With 200 AIS tracks, making 200 ``Target`` objects a
+step and reading their fields back into arrays costs more than the screening itself. A
+``Traffic`` holds the fields as float64 arrays, made once by whoever knows the traffic (the
+tracker, the simulator), and makes a ``Target`` only for a vessel someone asks for
+(``traffic[i]``, iteration). ``Traffic.of`` turns any sequence of targets into one: a
+``Traffic`` is returned as it is; a list keeps its own ``Target`` objects and adds the arrays.
+
+The values are the same floats either way, so a decision does not depend on which one the
+planner was given.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+
+from usv_guidance.kernels import SURELY
+from usv_guidance.messages import Target
+
+
+class Traffic(Sequence):
+    """Targets as arrays [N]: ``ids``, ``east_m``, ``north_m``, ``cog_deg``, ``sog_mps``,
+    ``radius_m`` (float64) and ``mmsi`` (a tuple, None where unknown)."""
+
+    __slots__ = ("ids", "east_m", "north_m", "cog_deg", "sog_mps", "radius_m", "mmsi", "_objects")
+
+    def __init__(self, ids: Sequence[str], east_m, north_m, cog_deg, sog_mps, radius_m=None,
+                 mmsi: Sequence[int | None] | None = None, _objects: list | None = None) -> None:
+        self.ids = tuple(ids)
+        n = len(self.ids)
+        self.east_m = _column(east_m, n, "east_m")
+        self.north_m = _column(north_m, n, "north_m")
+        self.cog_deg = _column(cog_deg, n, "cog_deg")
+        self.sog_mps = _column(sog_mps, n, "sog_mps")
+        self.radius_m = _column(np.zeros(n) if radius_m is None else radius_m, n, "radius_m")
+        self.mmsi = tuple(mmsi) if mmsi is not None else (None,) * n
+        if len(self.mmsi) != n:
+            raise ValueError(f"mmsi has {len(self.mmsi)} entries for {n} targets")
+        self._objects = _objects if _objects is not None else [None] * n
+
+    @classmethod
+    def of(cls, targets: Sequence[Target]) -> Traffic:
+        """``targets`` as a Traffic: itself if it is one, else its arrays beside its own objects."""
+        if isinstance(targets, Traffic):
+            return targets
+        objects = list(targets)
+        n = len(objects)
+        if n == 0:
+            return _NONE
+        return cls._made(tuple([t.target_id for t in objects]),
+                         np.fromiter((t.east_m for t in objects), float, n),
+                         np.fromiter((t.north_m for t in objects), float, n),
+                         np.fromiter((t.cog_deg for t in objects), float, n),
+                         np.fromiter((t.sog_mps for t in objects), float, n),
+                         np.fromiter((t.radius_m for t in objects), float, n),
+                         tuple([t.mmsi for t in objects]), objects)
+
+    @classmethod
+    def _made(cls, ids, east, north, cog, sog, radius, mmsi, objects) -> Traffic:
+        """From columns already checked (float64 arrays [N], tuples and a list of N): no copies."""
+        tr = cls.__new__(cls)
+        tr.ids, tr.east_m, tr.north_m, tr.cog_deg, tr.sog_mps, tr.radius_m = ids, east, north, cog, sog, radius
+        tr.mmsi, tr._objects = mmsi, objects
+        return tr
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return self.take(range(len(self))[index])
+        obj = self._objects[index]
+        if obj is None:
+            i = index % len(self.ids) if index < 0 else index
+            obj = Target(self.ids[i], float(self.east_m[i]), float(self.north_m[i]), float(self.cog_deg[i]),
+                         float(self.sog_mps[i]), self.mmsi[i], float(self.radius_m[i]))
+            self._objects[i] = obj
+        return obj
+
+    def __iter__(self) -> Iterator[Target]:
+        for i in range(len(self.ids)):
+            yield self[i]
+
+    def __repr__(self) -> str:
+        return f"Traffic({len(self)} targets: {', '.join(self.ids[:5])}{', ...' if len(self) > 5 else ''})"
+
+    def within(self, east_m: float, north_m: float, reach_m) -> list[int]:
+        """Indices of the targets whose range from (``east_m``, ``north_m``) is less than ``reach_m``
+        (one for all, or one per target) -- the range as ``math.hypot`` gives it, which a loop
+        over the targets would compute; the squares first rule out those provably beyond
+        (``kernels.SURELY``), so hypot runs only for the few that may be inside."""
+        de = self.east_m - east_m
+        dn = self.north_m - north_m
+        reach = np.broadcast_to(np.asarray(reach_m, dtype=np.float64), de.shape)
+        with np.errstate(over="ignore", invalid="ignore"):   # a square past 1e308 is inf: hypot decides
+            maybe = np.flatnonzero(de * de + dn * dn <= reach * reach * SURELY).tolist()
+        return [i for i in maybe if math.hypot(de[i], dn[i]) < reach[i]]
+
+    def take(self, indices) -> Traffic:
+        """The targets at ``indices`` (in that order), as a Traffic."""
+        idx = np.asarray(indices, dtype=np.int64).reshape(-1)
+        keep = idx.tolist()
+        return self._made(tuple([self.ids[i] for i in keep]), self.east_m[idx], self.north_m[idx], self.cog_deg[idx],
+                          self.sog_mps[idx], self.radius_m[idx], tuple([self.mmsi[i] for i in keep]),
+                          [self._objects[i] for i in keep])
+
+    def without(self, index: int) -> Traffic:
+        """Every target but the one at ``index`` (a vessel does not see herself)."""
+        n = len(self.ids)
+        return self.take([i for i in range(n) if i != index])
+
+
+def _column(values, n: int, name: str) -> np.ndarray:
+    a = np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
+    if a.shape[0] != n:
+        raise ValueError(f"{name} has {a.shape[0]} values for {n} targets")
+    return a
+
+
+_NONE = Traffic((), (), (), (), ())   # no targets (its lists are never written: nothing to make)
