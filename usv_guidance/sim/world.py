@@ -204,7 +204,6 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     last_leg = [len(r.spec.route_m) - 1 for r in runs]
     drift: dict[int, tuple[float, float]] = {}   # settled scenery: (east, north) moved each step
     pair_best = np.full(len(pairs), math.inf)
-    min_sep = np.full(len(runs), math.inf)
     closest: dict = {}
     dt = scn.dt_s
     n_steps = int(math.floor(scn.max_time_s / dt + 1e-9))
@@ -279,8 +278,6 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
             at_sea = ~((arrived[pi] & ~guided[pj]) | (arrived[pj] & ~guided[pi]))
             after = [(r.state.east_m, r.state.north_m) for r in runs]
             sep, tc, pa, pb = steps_closest_approach(before, after, pi, pj, dt)
-            np.minimum.at(min_sep, pi[at_sea], sep[at_sea])
-            np.minimum.at(min_sep, pj[at_sea], sep[at_sea])
             for p in np.flatnonzero(at_sea & (sep < pair_best)).tolist():
                 pair_best[p] = sep[p]
                 closest[pairs[p]] = (float(sep[p]), t_prev + float(tc[p]), (float(pa[0][p]), float(pa[1][p])),
@@ -296,6 +293,8 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
             break
         if guided_open and all(r.stalled_s >= STALL_TIMEOUT_S for r in guided_open):
             break
-    for run, sep in zip(runs, min_sep.tolist()):
-        run.min_separation_m = sep
+    # each vessel's least separation: the least of her pairs' (each the least over the steps at sea)
+    for p, sep in enumerate(pair_best.tolist()):
+        for r in (runs[pairs[p][0]], runs[pairs[p][1]]):
+            r.min_separation_m = min(r.min_separation_m, sep)
     return SimResult(scn, runs, t, closest)
