@@ -130,13 +130,9 @@ class TargetGeometry:
 def _geometry_arrays(own: OwnShip, targets: Sequence[Target], t_stop_s: float = math.inf):
     """Range and closest approach (to the edge of each target's hull: it widens her safety
     domain), its time and the closing speed of every target (``kernels.target_geometry``)."""
-    n = len(targets)
+    tr = Traffic.of(targets)
     ove, ovn = velocity_en(own.heading_deg, own.speed_mps)
-    return kernels.target_geometry(np.fromiter((t.east_m for t in targets), float, n),
-                                   np.fromiter((t.north_m for t in targets), float, n),
-                                   np.fromiter((t.cog_deg for t in targets), float, n),
-                                   np.fromiter((t.sog_mps for t in targets), float, n),
-                                   np.fromiter((t.radius_m for t in targets), float, n),
+    return kernels.target_geometry(tr.east_m, tr.north_m, tr.cog_deg, tr.sog_mps, tr.radius_m,
                                    own.east_m, own.north_m, ove, ovn, t_stop_s)
 
 
@@ -222,9 +218,9 @@ class EncounterBook:
                     < trigger_range_m(m, v0, v0 + traffic.sog_mps, horizon))
             if self.open:
                 near |= np.fromiter((tid in self.open for tid in traffic.ids), bool, len(traffic))
-            targets = [traffic[i] for i in np.flatnonzero(near).tolist()]
+            targets = traffic.take(np.flatnonzero(near))   # a Target is made only for those looked at
         else:
-            targets = []
+            targets = traffic
         candidates: list[TargetGeometry] = []
         if targets:
             rng, cpa, tcpa, closing = _geometry_arrays(own, targets, _stop_time_s(own, goal_m, horizon))
@@ -237,7 +233,7 @@ class EncounterBook:
                 look |= ahead
             # only targets in an encounter, or about to open one, need a closer look
             if self.open:
-                look |= np.fromiter((t.target_id in self.open for t in targets), bool, len(targets))
+                look |= np.fromiter((tid in self.open for tid in targets.ids), bool, len(targets))
             on_plan = use if planned is not None else np.zeros(len(targets), dtype=bool)
             candidates = [TargetGeometry(targets[i], float(rng[i]), float(cpa[i]), float(tcpa[i]), float(closing[i]),
                                          bool(on_plan[i]))
@@ -275,9 +271,9 @@ class EncounterBook:
             events.append(EncounterEvent(own.t_s, gone, str(enc.type), "target lost", "end", math.nan, math.nan, math.nan))
         # a closed meeting is over once the target is out of Eq. (14)'s reach even on a collision
         # course (Rule 13(d): "finally past and clear"), or no longer tracked
-        where = {t.target_id: t for t in targets}
+        where = {tid: k for k, tid in enumerate(targets.ids)}
         for old in list(self.closed):
-            t = where.get(old)
+            t = targets[where[old]] if old in where else None
             if t is None or math.hypot(t.east_m - e0, t.north_m - n0) > trigger_range_m(m, v0, v0 + t.sog_mps, horizon):
                 del self.closed[old]
         return active, events

@@ -23,6 +23,7 @@ from usv_guidance.grid import OccupancyGrid
 from usv_guidance.kernels import closest_approach, distinct_courses, first_off_water
 from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks, straight_positions
 from usv_guidance.messages import OwnShip, Target
+from usv_guidance.traffic import Traffic
 
 MIN_SAMPLES = 40
 MAX_SAMPLES = 240
@@ -73,13 +74,10 @@ def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Seque
     state = KinematicState(own.east_m, own.north_m, own.heading_deg, own.speed_mps)
     t, east, north = predict_tracks(state, cand.headings_deg, cand.speeds_mps, limits, horizon_s, k, max_travel_m)
 
-    n = len(targets)
-    if n:
-        te = np.fromiter((x.east_m for x in targets), float, n)[:, None]
-        tn = np.fromiter((x.north_m for x in targets), float, n)[:, None]
-        radius = np.fromiter((x.radius_m for x in targets), float, n)
-        pe, pn = straight_positions(te[:, 0], tn[:, 0], [x.cog_deg for x in targets],
-                                    [x.sog_mps for x in targets], t)           # [N, K]
+    tr = Traffic.of(targets)
+    if len(tr):
+        te, tn, radius = tr.east_m[:, None], tr.north_m[:, None], tr.radius_m
+        pe, pn = straight_positions(tr.east_m, tr.north_m, tr.cog_deg, tr.sog_mps, t)   # [N, K]
         kmin, dmin, de_at, dn_at, intrusion = closest_approach(east, north, pe, pn, radius, safe_distance_m or 0.0)
         now = np.hypot(own.east_m - te[:, 0], own.north_m - tn[:, 0])       # [N]
         # the present range counts too: a target already at its closest has tcpa 0

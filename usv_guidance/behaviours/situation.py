@@ -3,6 +3,7 @@ encounters, the safe distance and the timing. Behaviours read it and never chang
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -15,6 +16,7 @@ from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.kinematics import VesselLimits
 from usv_guidance.messages import OwnShip, Target
 from usv_guidance.timing import Timing
+from usv_guidance.traffic import Traffic
 
 KEEP_COURSE_DEG = 1.0      # a stand-on vessel's course is "kept" within this
 PORT_TOLERANCE_DEG = 5.0   # a course more than this to port of a meeting's start is a port turn
@@ -27,7 +29,7 @@ class Situation:
     own: OwnShip
     cand: Candidates
     pred: Prediction
-    targets: tuple[Target, ...]                                  # in the order of ``pred``'s target axis
+    targets: Sequence[Target]                                    # in the order of ``pred``'s target axis
     encounters: tuple[tuple[Encounter, TargetGeometry, int], ...]  # each with its index in ``targets``
     safe_distance_m: float
     timing: Timing
@@ -138,8 +140,7 @@ class Situation:
 
     @cached_property
     def _stopped(self) -> np.ndarray:
-        sog = np.fromiter((t.sog_mps for t in self.targets), float, len(self.targets))
-        return sog < NOT_UNDER_WAY_FRACTION * self.cruise_mps
+        return Traffic.of(self.targets).sog_mps < NOT_UNDER_WAY_FRACTION * self.cruise_mps
 
     def forward_of_target_beam(self, index: int) -> bool:
         """The own ship bears less than 90 deg from the target's bow (from her course over ground)."""

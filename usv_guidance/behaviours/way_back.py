@@ -50,6 +50,7 @@ from usv_guidance.geometry import turn_deg, wrap_deg_180
 from usv_guidance.kernels import resume_gap, turn_tracks
 from usv_guidance.behaviours.stand_on import keeps
 from usv_guidance.behaviours.waypoint import W_SPEED
+from usv_guidance.traffic import Traffic
 
 WAITS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)   # in horizons
 
@@ -77,13 +78,10 @@ def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarra
     if not len(todo):
         return out
     index = [i for _, i in meetings]
-    tgs = [s.targets[i] for i in index]
-    tx = np.fromiter((x.east_m for x in tgs), float, len(tgs))
-    ty = np.fromiter((x.north_m for x in tgs), float, len(tgs))
-    cog = np.radians(np.fromiter((x.cog_deg for x in tgs), float, len(tgs)))
-    sog = np.fromiter((x.sog_mps for x in tgs), float, len(tgs))
+    met = Traffic.of(s.targets).take(index)
+    tx, ty, sog, radius = met.east_m, met.north_m, met.sog_mps, met.radius_m
+    cog = np.radians(met.cog_deg)
     vx, vy = sog * np.sin(cog), sog * np.cos(cog)
-    radius = np.fromiter((x.radius_m for x in tgs), float, len(tgs))
     # Rules 14 and 15: a head-on or crossing give-way meeting ends only with the other abaft the beam
     beam = np.fromiter((enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY) for enc, _ in meetings),
                        bool, len(meetings))

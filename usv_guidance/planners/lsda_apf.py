@@ -397,8 +397,8 @@ class LsdaApf(Planner):
                 factors.append(min(enc.ref_speed_mps / cruise, 1.0))
         cand = make_candidates(oldest.ref_heading_deg, CANDIDATE_OFFSETS_DEG, extra, sorted(set(factors)), cruise)
         reach = m + max(own.speed_mps, cruise) * horizon
-        near = [targets[i] for i in targets.within(own.east_m, own.north_m, reach + targets.sog_mps * horizon)]
-        index = {t.target_id: k for k, t in enumerate(near)}
+        near = targets.take(targets.within(own.east_m, own.north_m, reach + targets.sog_mps * horizon))
+        index = {tid: k for k, tid in enumerate(near.ids)}
         d_goal = math.hypot(goal_m[0] - own.east_m, goal_m[1] - own.north_m)
         # an alteration must not lead into danger: clear of rocks until the closest approaches have
         # passed, and for one manoeuvre time at least (room to make the next decision)
@@ -409,7 +409,7 @@ class LsdaApf(Planner):
         travel = np.where(np.abs(wrap_deg_180(cand.headings_deg - goal_bearing)) < 90.0, d_goal, np.inf)
         pred = predict(own, cand, cfg.limits, near, horizon, self.grid, max_travel_m=travel, ground_within_s=t_rocks,
                        safe_distance_m=m)
-        situation = Situation(own, cand, pred, tuple(near),
+        situation = Situation(own, cand, pred, near,
                               tuple((e, g, index[e.other]) for e, g in active if e.other in index),
                               m, timing, nominal, cruise, self._decision, goal_m, cfg.limits)
         d = decide(situation)
