@@ -322,3 +322,17 @@ def test_the_compiled_linspace_is_numpys():
 
     for n in range(2, 3000):
         assert same(kernels_jit._linspace01(n), np.linspace(0.0, 1.0, n)), n
+
+
+def test_on_rocks_is_identical():
+    grid = chart(7, fill=0.1)
+    rng = np.random.default_rng(7)
+    east = np.concatenate([rng.uniform(-20, 60, 500), [np.nan, np.inf, -np.inf, 1e300, 0.0, 40.0, -1e-300]])
+    north = np.concatenate([rng.uniform(-20, 50, 500), [1.0, 1.0, 1.0, 1.0, 30.0, 0.0, 2.0]])
+    for origin, cell in (((0.0, 0.0), 1.0), ((-3.5, 2.25), 0.75)):
+        ref, fast = both(kernels.on_rocks, grid.occupied, east, north, origin, cell)
+        assert same(ref, fast)
+        assert ref.any() and not ref.all() and not ref[500:].any()   # rocks, water, and nothing off the chart
+    # the grid's own query is the kernel's, scalars and arrays alike
+    ix, iy = np.argwhere(grid.occupied)[0]
+    assert grid.is_occupied(ix + 0.5, iy + 0.5) and grid.is_occupied(np.array([[ix + 0.5]]), iy + 0.5).shape == (1, 1)

@@ -18,7 +18,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from usv_guidance.kernels import FAR_OVERESTIMATE_CELLS, nearest_square_point, obstacle_distance, segments_free
+from usv_guidance.kernels import FAR_OVERESTIMATE_CELLS, nearest_square_point, obstacle_distance, on_rocks, segments_free
 
 
 class OccupancyGrid:
@@ -99,12 +99,12 @@ class OccupancyGrid:
         if isinstance(east_m, (int, float)) and isinstance(north_m, (int, float)):   # one point: no arrays
             ix, iy = self.world2cell(east_m, north_m)
             return 0 <= ix < self.width and 0 <= iy < self.height and bool(self.occupied[ix, iy])
-        fx, fy = self.world2cellf(east_m, north_m)
-        ix = np.floor(fx).astype(int)
-        iy = np.floor(fy).astype(int)
-        inside = self.in_bounds_cell(ix, iy)
-        hit = self.occupied[np.clip(ix, 0, self.width - 1), np.clip(iy, 0, self.height - 1)] & inside
-        return bool(hit) if np.ndim(hit) == 0 else hit
+        east = np.asarray(east_m, dtype=float)
+        north = np.asarray(north_m, dtype=float)
+        if east.shape != north.shape:
+            east, north = (np.array(a) for a in np.broadcast_arrays(east, north))
+        hit = on_rocks(self.occupied, np.ravel(east), np.ravel(north), self.origin_m, self.cell_size_m).reshape(east.shape)
+        return bool(hit) if hit.ndim == 0 else hit
 
     # --- marking ---------------------------------------------------------------
     def _changed(self) -> None:

@@ -122,6 +122,7 @@ def warm() -> None:
     pick_descent(yes, one, 2.0, one, 0.0)
     pick_descent(yes, one, 2.0, one, 0.0, yes)
     first_off_water(occ, np.ones((2, 3)), np.ones((2, 3)), 2, (0.0, 0.0), 1.0)
+    on_rocks(occ, one, one, (0.0, 0.0), 1.0)
     obstacle_distance(one, one, idx, idx, pad, 1)
     candidate_ring(0.5, 0.5, 3.0, 3.0, 0.0, 45.0, one, one, one, 1.5, occ, idx, idx, pad, 1, True, 1.0, 1.0, 3.0)
     segments_free(occ, 0.5, 0.5, one, one, False)
@@ -285,6 +286,20 @@ def obstacle_distance(fx, fy, nx, ny, pad, r: int):
     result[near_mask] = np.minimum(np.sqrt(d2), result[near_mask])
     return result
 
+
+
+def on_rocks(occ, east, north, origin_m, cell_m: float):
+    """[P] True where the world point ``east``/``north`` [P] lies in an occupied cell of ``occ``
+    (its origin and cell size); a point off the chart lies in free water
+    (``OccupancyGrid.is_occupied``)."""
+    if not _reference:
+        return _compiled().on_rocks(_b(occ), _f(east), _f(north), float(origin_m[0]), float(origin_m[1]), float(cell_m))
+    w, h = occ.shape
+    with np.errstate(invalid="ignore"):   # NaN and inf: the least int64, off the chart
+        ix = np.floor((east - origin_m[0]) / cell_m).astype(int)
+        iy = np.floor((north - origin_m[1]) / cell_m).astype(int)
+    inside = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
+    return occ[np.clip(ix, 0, w - 1), np.clip(iy, 0, h - 1)] & inside
 
 
 def first_off_water(occ, east, north, kk: int, origin_m, cell_m: float):

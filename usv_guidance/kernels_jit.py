@@ -462,6 +462,18 @@ def first_off_water(occ, east, north, kk, origin_e, origin_n, cell_m):
 
 
 @numba.njit(cache=True, nogil=True)
+def on_rocks(occ, east, north, origin_e, origin_n, cell_m):
+    w, h = occ.shape
+    out = np.zeros(east.shape[0], dtype=np.bool_)
+    for p in range(east.shape[0]):
+        fx = (east[p] - origin_e) / cell_m
+        fy = (north[p] - origin_n) / cell_m
+        if fx >= 0 and fx < w and fy >= 0 and fy < h:
+            out[p] = occ[int(math.floor(fx)), int(math.floor(fy))]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
 def distinct_courses(raw_deg):
     out = np.empty(raw_deg.shape[0])
     n = 0

@@ -201,12 +201,16 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     pj = np.array([j for _, j in pairs], dtype=int)
     guided = np.array([r.guided for r in runs], dtype=bool)
     scenery = [r.scenery for r in runs]
-    last_leg = [len(r.spec.route_m) - 1 for r in runs]
-    drift: dict[int, tuple[float, float]] = {}   # settled scenery: (east, north) moved each step
-    pair_best = np.full(len(pairs), math.inf)
-    closest: dict = {}
     dt = scn.dt_s
     n_steps = int(math.floor(scn.max_time_s / dt + 1e-9))
+    last_leg = [len(r.spec.route_m) - 1 for r in runs]
+    drift: dict[int, tuple[float, float]] = {}   # settled scenery: (east, north) moved each step
+    # each pair's closest approach so far (at sea): separation, time, where each was, and the
+    # step it was first recorded (the result's dict lists the pairs in that order)
+    pair_best = np.full(len(pairs), math.inf)
+    best_t = np.zeros(len(pairs))
+    best_at = np.zeros((4, len(pairs)))
+    first_step = np.full(len(pairs), n_steps + 1)
     t = 0.0
     for k in range(1, n_steps + 1):
         t_prev, t = t, k * dt
@@ -278,10 +282,12 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
             at_sea = ~((arrived[pi] & ~guided[pj]) | (arrived[pj] & ~guided[pi]))
             after = [(r.state.east_m, r.state.north_m) for r in runs]
             sep, tc, pa, pb = steps_closest_approach(before, after, pi, pj, dt)
-            for p in np.flatnonzero(at_sea & (sep < pair_best)).tolist():
-                pair_best[p] = sep[p]
-                closest[pairs[p]] = (float(sep[p]), t_prev + float(tc[p]), (float(pa[0][p]), float(pa[1][p])),
-                                     (float(pb[0][p]), float(pb[1][p])))
+            better = at_sea & (sep < pair_best)
+            pair_best[better] = sep[better]
+            best_t[better] = t_prev + tc[better]
+            for row, xs in enumerate((pa[0], pa[1], pb[0], pb[1])):
+                best_at[row, better] = xs[better]
+            first_step[better & (first_step > n_steps)] = k
             for p in np.flatnonzero(at_sea & (sep < scn.collision_distance_m)).tolist():
                 for r in (runs[pairs[p][0]], runs[pairs[p][1]]):
                     if not r.collided:
@@ -297,4 +303,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     for p, sep in enumerate(pair_best.tolist()):
         for r in (runs[pairs[p][0]], runs[pairs[p][1]]):
             r.min_separation_m = min(r.min_separation_m, sep)
+    seen = sorted(np.flatnonzero(first_step <= n_steps).tolist(), key=lambda q: (first_step[q], q))
+    closest = {pairs[p]: (float(pair_best[p]), float(best_t[p]), (float(best_at[0, p]), float(best_at[1, p])),
+                          (float(best_at[2, p]), float(best_at[3, p]))) for p in seen}
     return SimResult(scn, runs, t, closest)
