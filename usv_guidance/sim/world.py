@@ -217,7 +217,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
         # every vessel as the others see her, as arrays (a Target made only for one that is looked at)
         traffic = Traffic(names, [r.state.east_m for r in runs], [r.state.north_m for r in runs],
                           [r.state.heading_deg for r in runs], [r.state.speed_mps for r in runs], None, mmsis)
-        before = [(r.state.east_m, r.state.north_m) for r in runs]
+        before = np.stack([traffic.east_m, traffic.north_m], axis=1)   # where each is as the step begins
         commands = {}
         for i, run in enumerate(runs):
             if run.done:
