@@ -59,10 +59,12 @@ def test_the_range_screen_is_the_hypot_loop(rows, e0, n0):
 
 
 class TupleTraffic:
-    """What the simulator gave the planners before: a tuple of Targets, made every step."""
+    """What the simulator gave the planners before: a tuple of Targets, made every step (the
+    simulator itself still reads the step's start positions from it)."""
 
     def __init__(self, ids, east, north, cog, sog, radius, mmsi):
         self.targets = [Target(i, e, n, c, s, m) for i, e, n, c, s, m in zip(ids, east, north, cog, sog, mmsi)]
+        self.east_m, self.north_m = np.array(east, dtype=float), np.array(north, dtype=float)
 
     def without(self, index):
         return tuple(t for j, t in enumerate(self.targets) if j != index)
