@@ -18,7 +18,16 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from usv_guidance.kernels import FAR_OVERESTIMATE_CELLS, nearest_square_point, obstacle_distance, on_rocks, segments_free
+from usv_guidance.kernels import (nearest_square_point, obstacle_distance, on_rocks, proven_clearance,
+                                  segments_free)
+
+
+def _paired(a: np.ndarray, b: np.ndarray):
+    """Two coordinate arrays of one shape: broadcast against each other and copied where they
+    differ (a broadcast view is read-only, a kernel argument of its own type)."""
+    if a.shape == b.shape:
+        return a, b
+    return tuple(np.array(x) for x in np.broadcast_arrays(a, b))
 
 
 class OccupancyGrid:
@@ -99,10 +108,7 @@ class OccupancyGrid:
         if isinstance(east_m, (int, float)) and isinstance(north_m, (int, float)):   # one point: no arrays
             ix, iy = self.world2cell(east_m, north_m)
             return 0 <= ix < self.width and 0 <= iy < self.height and bool(self.occupied[ix, iy])
-        east = np.asarray(east_m, dtype=float)
-        north = np.asarray(north_m, dtype=float)
-        if east.shape != north.shape:
-            east, north = (np.array(a) for a in np.broadcast_arrays(east, north))
+        east, north = _paired(np.asarray(east_m, dtype=float), np.asarray(north_m, dtype=float))
         hit = on_rocks(self.occupied, np.ravel(east), np.ravel(north), self.origin_m, self.cell_size_m).reshape(east.shape)
         return bool(hit) if hit.ndim == 0 else hit
 
@@ -258,8 +264,7 @@ class OccupancyGrid:
         scalar = np.ndim(fx) == 0 and np.ndim(fy) == 0
         fx = np.atleast_1d(np.asarray(fx, dtype=float))
         fy = np.atleast_1d(np.asarray(fy, dtype=float))
-        if fx.shape != fy.shape:
-            fx, fy = (np.array(a) for a in np.broadcast_arrays(fx, fy))
+        fx, fy = _paired(fx, fy)
         nx, ny = self._nearest_obstacle_cells()
         if nx.size == 0:
             d = np.full(fx.shape, np.inf)
@@ -284,7 +289,7 @@ class OccupancyGrid:
         This is what a test of "is this disc free?" must use."""
         d = np.asarray(self.obstacle_distance_cells(fx, fy, exact_within_cells), dtype=float)
         r = float(max(int(exact_within_cells), 0))
-        safe = np.where(d > r, np.maximum(r, d - FAR_OVERESTIMATE_CELLS), d)
+        safe = proven_clearance(d, r)
         return float(safe) if np.ndim(safe) == 0 else safe
 
     def obstacle_distance_m(self, east_m, north_m):
@@ -303,8 +308,7 @@ class OccupancyGrid:
         """
         fx1 = np.atleast_1d(np.asarray(fx1, dtype=float))
         fy1 = np.atleast_1d(np.asarray(fy1, dtype=float))
-        if fx1.shape != fy1.shape:
-            fx1, fy1 = (np.array(a) for a in np.broadcast_arrays(fx1, fy1))
+        fx1, fy1 = _paired(fx1, fy1)
         fx1, fy1 = np.ascontiguousarray(fx1).ravel(), np.ascontiguousarray(fy1).ravel()
         return segments_free(self.occupied, float(fx0), float(fy0), fx1, fy1, allow_off_grid)
 

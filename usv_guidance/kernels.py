@@ -241,6 +241,14 @@ def distinct_courses(raw_deg):
 FAR_OVERESTIMATE_CELLS = 1.5 * math.sqrt(2.0)   # the most the far-field distance can overestimate
 
 
+def proven_clearance(d, r: float):
+    """The rock-free radius that a distance ``d`` from ``obstacle_distance`` (exact within ``r``
+    cells, beyond it an upper bound) proves: ``d`` itself within ``r``, else the far-field
+    distance less the most it can overestimate (``OccupancyGrid.obstacle_clearance_cells``
+    says why), never less than ``r``. The twin states it in ``candidate_ring``."""
+    return np.where(d > r, np.maximum(r, d - FAR_OVERESTIMATE_CELLS), d)
+
+
 def nearest_square_point(fx, fy, nx, ny):
     """The point (cell coordinates) of the square of the occupied cell ``nx``/``ny`` [W, H] names
     for each query point's cell (the distance transform's nearest), nearest to the point; points
@@ -369,8 +377,7 @@ def candidate_ring(px: float, py: float, gx: float, gy: float, heading_deg: floa
         fx[-1], fy[-1] = float(gx), float(gy)
     rocks = nx.size > 0
     d = float(obstacle_distance(np.array([float(px)]), np.array([float(py)]), nx, ny, pad, r)[0]) if rocks else math.inf
-    rf = float(r)
-    clearance = float(np.where(d > rf, np.maximum(rf, d - FAR_OVERESTIMATE_CELLS), d))
+    clearance = float(proven_clearance(d, float(r)))
     w, h = occ.shape
     if clearance > radius and radius <= px < w - radius and radius <= py < h - radius:
         free = np.ones(fx.shape, dtype=bool)   # open water: every candidate segment is free

@@ -30,7 +30,7 @@ class Traffic(Sequence):
     __slots__ = ("ids", "east_m", "north_m", "cog_deg", "sog_mps", "radius_m", "mmsi", "_objects")
 
     def __init__(self, ids: Sequence[str], east_m, north_m, cog_deg, sog_mps, radius_m=None,
-                 mmsi: Sequence[int | None] | None = None, _objects: list | None = None) -> None:
+                 mmsi: Sequence[int | None] | None = None) -> None:
         self.ids = tuple(ids)
         n = len(self.ids)
         self.east_m = _column(east_m, n, "east_m")
@@ -41,7 +41,7 @@ class Traffic(Sequence):
         self.mmsi = tuple(mmsi) if mmsi is not None else (None,) * n
         if len(self.mmsi) != n:
             raise ValueError(f"mmsi has {len(self.mmsi)} entries for {n} targets")
-        self._objects = _objects if _objects is not None else [None] * n
+        self._objects = [None] * n
 
     @classmethod
     def of(cls, targets: Sequence[Target]) -> Traffic:
