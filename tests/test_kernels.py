@@ -65,22 +65,67 @@ def test_closest_approach_ties_and_nan_follow_numpy():
     assert ref[0][0, 1] == 10 and ref[0][0, 2] == 17 and ref[0][0, 3] == 0
 
 
-@pytest.mark.parametrize("k", [3, 60, 200])
-def test_resume_gap_is_bit_identical(k):
-    rng = np.random.default_rng(100 + k)
-    r, w, m = 6, 7, 4
-    east = np.cumsum(rng.normal(0, 5, (r, w, k)), axis=-1)
-    north = np.cumsum(rng.normal(0, 5, (r, w, k)), axis=-1)
-    under_way = rng.uniform(0, 1, (r, w, k)) < 0.8
-    under_way[0, 0, :] = False                          # never under way: inf - radius
-    qx, qy = rng.uniform(-40, 40, (w, m)), rng.uniform(-40, 40, (w, m))
-    vx, vy = rng.normal(0, 3, m), rng.normal(0, 3, m)
-    t = np.arange(1, k + 1) * 0.7
-    qx[3, 2] = np.nan                                   # np.min keeps the NaN
-    radius = rng.uniform(0, 20, m)
-    ref, fast = both(kernels.resume_gap, east, north, under_way, qx, qy, vx, vy, t, radius)
-    assert same(ref, fast)
-    assert np.isinf(ref[0, 0]).all() and np.isfinite(ref[1:, :3]).all() and np.isnan(ref[1:, 3, 2]).all()
+def way_back_case(rng, c=40, n=6, k_pred=30):
+    """A random way-back question: C candidates fanned out from near the origin for a goal 400 m
+    north, N vessels about, some met (with every rule flag), some lying stopped."""
+    head = rng.uniform(0, 360, c)
+    speed = rng.uniform(0, 6, c)
+    run = np.linspace(0, 1, k_pred)
+    pe = rng.normal(0, 40, (c, 1)) + np.sin(np.radians(head))[:, None] * speed[:, None] * 60 * run
+    pn = rng.normal(0, 40, (c, 1)) + np.cos(np.radians(head))[:, None] * speed[:, None] * 60 * run
+    goal = (rng.uniform(-50, 50), 400.0)
+    pe[:3, -1], pn[:3, -1] = goal[0], goal[1]                       # three end at the goal
+    head[3:6], pe[3:6, -1], pn[3:6, -1] = 180.0, goal[0], goal[1] - 300.0   # three sail away from it: a reversal
+    tcpa = rng.uniform(-30, 200, (c, n))
+    te, tn = rng.uniform(-300, 300, n), rng.uniform(-100, 500, n)
+    cog, sog = rng.uniform(0, 360, n), rng.uniform(0, 5, n)
+    radius = rng.uniform(0, 15, n)
+    lying = rng.uniform(0, 1, n) < 0.2
+    index = rng.choice(n, size=int(rng.integers(1, n + 1)), replace=False)
+    m_n = len(index)
+    beam, no_port = rng.uniform(0, 1, m_n) < 0.5, rng.uniform(0, 1, m_n) < 0.7
+    ref = rng.uniform(0, 360, m_n)
+    return (np.arange(c), index, head, speed, pe, pn, tcpa, goal[0], goal[1], te, tn, cog, sog, radius, lying, beam,
+            no_port, ref)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_way_back_waits_is_bit_identical(seed):
+    from usv_guidance.behaviours.way_back import WAITS
+
+    rng = np.random.default_rng(300 + seed)
+    seen = set()
+    for case in range(25):
+        args = list(way_back_case(rng))
+        safe_m = float(rng.choice([20.0, 60.0, 150.0]))
+        if case == 0:
+            args[9][0] = np.nan                                    # a NaN position: no wait clears her
+        if case == 1:
+            args[0] = args[0][::3].copy()                          # some rows only
+        rest = (np.asarray(WAITS), 60.0, safe_m, 5.0, 6.0, 0.2, 60, 5.0, 1.2 * safe_m, 1.1 * safe_m)
+        ref, fast = both(kernels.way_back_waits, *args, *rest)
+        assert same(ref, fast)
+        seen.update(ref.tolist())
+        if case != 1:
+            assert (ref[:3] == 0.0).all()                          # at the goal: nothing left to do
+    # the cases reach the first wait, later ones and none at all
+    assert {0.0, WAITS[-1]} <= seen and len(seen) >= 5
+
+
+def test_atan2_deg_is_the_c_library_s():
+    """NumPy's arctan2 is its own vectorised routine on a CPU with AVX-512, and differs from
+    the C library's in a few per cent of values: the way back's bearings must not depend on
+    the machine, and its compiled twin uses the C library's."""
+    import math
+
+    rng = np.random.default_rng(5)
+    y = rng.normal(size=5000) * rng.choice([1e-3, 1.0, 1e3], 5000)
+    x = rng.normal(size=5000) * rng.choice([1e-3, 1.0, 1e3], 5000)
+    y[:6], x[:6] = [0.0, -0.0, 0.0, 1.0, np.nan, np.inf], [0.0, 0.0, -0.0, np.inf, 1.0, np.inf]
+    got = kernels.atan2_deg(y, x)
+    want = np.array([math.degrees(math.atan2(a, b)) for a, b in zip(y, x)])
+    assert same(got, want)
+    assert kernels.atan2_deg(y.reshape(50, 100), x.reshape(50, 100)).shape == (50, 100)
 
 
 def test_warm_compiles_every_kernel():

@@ -9,12 +9,16 @@ The two give **bit-identical** results, so a decision never depends on which one
 each twin does the same float64 operations in the same order (``math.hypot``, ``sin`` and
 ``cos`` are the C library's, as NumPy's are here; a mean is NumPy's pairwise summation,
 reproduced in ``_pairwise_sum``; an argmin keeps the first least value and the first NaN;
-``np.minimum`` of two equal values gives the second, which tells -0.0 from 0.0; no kernel
-calls ``atan2``, whose NumPy version differs from the C library's). Where a square of a
+``np.minimum`` of two equal values gives the second, which tells -0.0 from 0.0; ``np.mod``
+is fmod moved to the divisor's sign). An angle from ``atan2`` is the C library's on both
+paths (``atan2_deg``): NumPy's ``arctan2`` is another routine on CPUs with AVX-512, so a
+decision taken with it would depend on the machine. Where a square of a
 range rules a sample out (``SURELY`` in the twins), hypot is skipped only where it provably
 could not change the answer. ``tests/test_kernels.py`` checks every pair on random inputs,
 and ``tests/test_compiled_identity.py`` checks that whole passages choose the same moves
-both ways. The kernels are geometry only: every COLREGS rule stays in plain Python.
+both ways. The kernels are geometry: which COLREGS rule applies to a meeting, and so
+which test it must pass, is decided in plain Python (the way back's kernel is handed
+each meeting's flags).
 
 The compiled path is the default. ``use_reference()`` (a context manager) or the
 environment variable ``USV_GUIDANCE_KERNELS=reference`` (read once, at import) select the
@@ -109,8 +113,9 @@ def warm() -> None:
     pad = chart._padded(1)
     closest_approach(z, z, z, z, np.zeros(2), 50.0)
     closest_approach(z, z, z, z, np.zeros(2), 0.0)
-    resume_gap(np.zeros((1, 2, 3)), np.zeros((1, 2, 3)), np.ones((1, 2, 3), bool), np.zeros((2, 1)), np.zeros((2, 1)),
-               np.zeros(1), np.zeros(1), np.ones(3), np.zeros(1))
+    rows = np.arange(2)
+    way_back_waits(rows, rows, one, one, z, z, np.ones((2, 2)), 5.0, 5.0, one, one, one, one, np.zeros(2),
+                   ~yes, yes, yes, one, np.array([0.0, 1.0]), 10.0, 1.0, 1.0, 1.0, 1.0, 3, 5.0, 1.2, 1.1)
     for capped in (False, True):
         turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf)
@@ -156,18 +161,96 @@ def closest_approach(east, north, pe, pn, radius, safe_distance_m: float):
     return kmin, dmin, de_at, dn_at, intrusion
 
 
-def resume_gap(east, north, under_way, qx, qy, vx, vy, t, radius):
-    """[R, W, M] the least range (to the edge of each hull, ``radius`` [M]) between R x W own-ship
-    tracks ``east``/``north`` [R, W, K] and M ships sailing straight from (``qx``, ``qy``) [W, M]
-    at (``vx``, ``vy``) [M], sampled at the times ``t`` [K], over the samples where ``under_way``
-    [R, W, K] holds; ``inf`` - radius where it never does."""
+_atan2 = np.frompyfunc(math.atan2, 2, 1)
+
+
+def atan2_deg(y, x):
+    """``degrees(atan2(y, x))`` elementwise with the C library's atan2 (Python's ``math.atan2``,
+    and numba's): NumPy's ``arctan2`` is a different, vectorised routine on a CPU with AVX-512
+    (it differs from the C library's in about 2.5 % of values; on a CPU without, it *is* the C
+    library's), so a decision taken with it would depend on the machine, and no compiled twin
+    could reproduce it."""
+    return np.degrees(np.asarray(_atan2(y, x), dtype=np.float64))
+
+
+def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa_s, gx: float, gy: float, te, tn,
+                   cog_deg, sog, radius, lying, beam, no_port, ref_deg, waits, h: float, m: float, cruise: float,
+                   turn_rate_deg_s: float, accel_mps2: float, k: int, port_tol_deg: float, range_clear_m: float,
+                   cpa_clear_m: float):
+    """[R] the way back's wait (``behaviours.way_back.wait_horizons``) for the candidates ``rows``
+    [R] (indices into ``head_deg``/``speed_mps`` [C] and their predicted tracks ``pred_east``/
+    ``pred_north`` [C, K']) against the M vessels met, ``index`` [M] (indices into the traffic's
+    ``te``, ``tn``, ``cog_deg``, ``sog``, ``radius``, ``lying`` [N]), each sailing straight on:
+    the first of ``waits`` (in horizons ``h``) after which, held on from the predicted end,
+    turning for the goal (``gx``, ``gy``) at ``turn_rate_deg_s``, speeding up to ``cruise`` at
+    ``accel_mps2`` (``k`` samples over one horizon, stopping at the goal) keeps every one beyond
+    ``cpa_clear_m``; and where that turn is more than ``port_tol_deg`` to port of a meeting's
+    ``ref_deg`` [M] and the meeting forbids it (``no_port`` [M], not for a vessel ``lying``
+    stopped), that meeting has ended: passed (its closest approach, ``tcpa_s`` [C, N], came
+    within the horizon, or is behind at the wait's end), the range beyond ``range_clear_m``,
+    and where ``beam`` [M], the other abaft the beam. ``waits[-1]`` where none does; 0 for a
+    candidate that ends within 0.01 ``m`` of the goal."""
     if not _reference:
-        return _compiled().resume_gap(_f(east), _f(north), _b(under_way), _f(qx), _f(qy), _f(vx), _f(vy), _f(t),
-                                      _f(radius))
-    te = qx[..., None] + vx[None, :, None] * t                                  # [W, M, K]
-    tn = qy[..., None] + vy[None, :, None] * t
-    apart = np.hypot(east[:, :, None, :] - te[None], north[:, :, None, :] - tn[None])
-    return np.where(under_way[:, :, None, :], apart, np.inf).min(axis=-1) - radius
+        return _compiled().way_back_waits(
+            _i(rows), _i(index), _f(head_deg), _f(speed_mps), _f(pred_east), _f(pred_north), _f(tcpa_s), float(gx),
+            float(gy), _f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius), _b(lying), _b(beam), _b(no_port),
+            _f(ref_deg), _f(waits), float(h), float(m), float(cruise), float(turn_rate_deg_s), float(accel_mps2),
+            int(k), float(port_tol_deg), float(range_clear_m), float(cpa_clear_m))
+    from usv_guidance.geometry import turn_deg, wrap_deg_180
+
+    out = np.zeros(len(rows))
+    dt = h / k
+    t = dt * np.arange(1, k + 1)
+    t_mid = t - 0.5 * dt
+    todo = np.flatnonzero(np.hypot(gx - pred_east[rows, -1], gy - pred_north[rows, -1]) > 0.01 * m)
+    if not len(todo):      # every one ends at the goal: nothing is left to do
+        return out
+    c = rows[todo]
+    cog = np.radians(cog_deg[index])
+    vx, vy = sog[index] * np.sin(cog), sog[index] * np.cos(cog)
+    tx, ty, rad = te[index], tn[index], radius[index]
+    beam = beam & ~lying[index]
+    no_port = no_port & ~lying[index]
+    # axes: R candidates, W waits, M vessels met, K samples of the turn back
+    hd = head_deg[c][:, None]                                                   # [R, 1]
+    rad0 = np.radians(hd)
+    sp = speed_mps[c][:, None]
+    ve0, vn0 = sp * np.sin(rad0), sp * np.cos(rad0)
+    # where each candidate is after the horizon and each wait, held on its course and speed
+    ex = pred_east[c, -1][:, None] + ve0 * waits[None, :] * h                  # [R, W]
+    ey = pred_north[c, -1][:, None] + vn0 * waits[None, :] * h
+    to_goal = atan2_deg(gx - ex, gy - ey)
+    delta = np.broadcast_to(turn_deg(hd, to_goal), ex.shape)                  # [R, W]
+    dist = np.hypot(gx - ex, gy - ey)                                           # she stops at the waypoint
+    east, north, under_way = turn_tracks(
+        ex.ravel(), ey.ravel(), np.broadcast_to(hd, ex.shape).ravel(), np.ascontiguousarray(delta).ravel(),
+        np.broadcast_to(sp, ex.shape).ravel(), np.broadcast_to(cruise - sp, ex.shape).ravel(), dist.ravel(),
+        turn_rate_deg_s, accel_mps2, t_mid, dt, True)
+    east, north, under_way = (a.reshape(ex.shape + (k,)) for a in (east, north, under_way))   # [R, W, K]
+    # every vessel met, where the horizon and the wait leave her: [W, M]
+    later = h * (1.0 + waits)[:, None]
+    qx, qy = tx[None, :] + vx[None, :] * later, ty[None, :] + vy[None, :] * later
+    rx, ry = qx[None] - ex[..., None], qy[None] - ey[..., None]                 # [R, W, M] target minus own
+    ended = np.ones(rx.shape, dtype=bool)
+    port = (wrap_deg_180(to_goal[..., None] - ref_deg) < -port_tol_deg) & no_port   # [R, W, M]
+    if port.any():
+        wx, wy = vx - ve0[..., None], vy - vn0[..., None]                       # [R, 1, M]
+        tcpa_end = -(rx * wx + ry * wy) / np.maximum(wx * wx + wy * wy, 1e-12)
+        ended = (tcpa_s[np.ix_(c, index)] < h - 1e-9)[:, None, :] | (tcpa_end <= 0.0)
+        ended &= np.hypot(rx, ry) - rad > range_clear_m
+        if beam.any():
+            rel = (atan2_deg(rx, ry) - hd[..., None]) % 360.0
+            ended &= ~beam | ((rel > 90.0) & (rel < 270.0))
+    ok = ended | ~port
+    # the least range of each turn back to each vessel met (to her hull), over the samples
+    # before she is at the waypoint: what passes over it after that is not her way
+    px = qx[..., None] + vx[None, :, None] * t                                  # [W, M, K]
+    py = qy[..., None] + vy[None, :, None] * t
+    apart = np.hypot(east[:, :, None, :] - px[None], north[:, :, None, :] - py[None])
+    gap = np.where(under_way[:, :, None, :], apart, np.inf).min(axis=-1) - rad  # [R, W, M]
+    clear = (ok & (gap >= cpa_clear_m)).all(axis=-1)                            # [R, W]
+    out[todo] = np.where(clear.any(axis=1), waits[np.argmax(clear, axis=1)], waits[-1])
+    return out
 
 
 def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s: float, accel_mps2: float, t_mid, dt: float,

@@ -44,15 +44,15 @@ import math
 import numpy as np
 
 from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
-from usv_guidance.colregs import Action, EncounterType
-from usv_guidance.encounters import CLEAR_CPA_FACTOR, CLEAR_RANGE_FACTOR, RESUME_SAMPLES
-from usv_guidance.geometry import turn_deg, wrap_deg_180
-from usv_guidance.kernels import resume_gap, turn_tracks
 from usv_guidance.behaviours.stand_on import keeps
 from usv_guidance.behaviours.waypoint import W_SPEED
+from usv_guidance.colregs import Action, EncounterType
+from usv_guidance.encounters import CLEAR_CPA_FACTOR, CLEAR_RANGE_FACTOR, RESUME_SAMPLES
+from usv_guidance.kernels import way_back_waits
 from usv_guidance.traffic import Traffic
 
 WAITS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)   # in horizons
+_WAITS = np.asarray(WAITS)
 
 
 def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarray:
@@ -64,76 +64,27 @@ def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarra
     at its acceleration (sampled over one horizon), keeps the other beyond
     ``CLEAR_CPA_FACTOR`` x m. ``WAITS[-1]`` when none does. Only the candidates ``rows``
     (indices) are worked out; the others get 0."""
-    h = s.pred.horizon_s
+    index = np.fromiter((i for _, i in meetings), np.intp, len(meetings))
+    rules = [(enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY),
+              enc.stand_on and enc.action in (Action.RULE17_MAY, Action.RULE17_MUST), enc) for enc, _ in meetings]
+    # Rules 14 and 15: a head-on or crossing give-way meeting ends only with the other abaft the beam
+    beam = np.fromiter((sided for sided, _, _ in rules), bool, len(rules))
+    # the meetings that forbid a port turn while they last: Rules 14 and 15 until the other is
+    # past, and Rule 17(c) for a stand-on vessel acting for a vessel on her port side (neither
+    # for a vessel lying stopped: she is passed like a rock, on whichever side is best)
+    no_port = np.fromiter((sided or (acting and Situation.on_port_side_at_start(enc)) for sided, acting, enc in rules),
+                          bool, len(rules))
+    ref = np.fromiter((enc.ref_heading_deg for enc, _ in meetings), float, len(meetings))
+    traffic = Traffic.of(s.targets)
     m = s.safe_distance_m
     out = np.zeros(len(s.cand.headings_deg))
-    k = RESUME_SAMPLES
-    dt = h / k
-    t = dt * np.arange(1, k + 1)
-    t_mid = t - 0.5 * dt
-    gx, gy = s.goal_m
-    todo = np.asarray(rows, dtype=int)
-    # a candidate that ends at the waypoint has arrived: nothing is left to do
-    todo = todo[np.hypot(gx - s.pred.east_m[todo, -1], gy - s.pred.north_m[todo, -1]) > 0.01 * m]
-    if not len(todo):
-        return out
-    index = [i for _, i in meetings]
-    met = Traffic.of(s.targets).take(index)
-    tx, ty, sog, radius = met.east_m, met.north_m, met.sog_mps, met.radius_m
-    cog = np.radians(met.cog_deg)
-    vx, vy = sog * np.sin(cog), sog * np.cos(cog)
-    # Rules 14 and 15: a head-on or crossing give-way meeting ends only with the other abaft the beam
-    beam = np.fromiter((enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY) for enc, _ in meetings),
-                       bool, len(meetings))
-    # the meetings that forbid a port turn while they last: Rules 14 and 15 until the other is
-    # past, and Rule 17(c) for a stand-on vessel acting for a vessel on her port side
-    no_port = np.fromiter((sided or (enc.stand_on and enc.action in (Action.RULE17_MAY, Action.RULE17_MUST)
-                                     and Situation.on_port_side_at_start(enc))
-                           for (enc, _), sided in zip(meetings, beam)), bool, len(meetings))
-    # a vessel lying stopped is passed like a rock, on whichever side is best: no side to keep
-    lying = s.lies_stopped()[index]
-    beam &= ~lying
-    no_port &= ~lying
-    ref = np.fromiter((enc.ref_heading_deg for enc, _ in meetings), float, len(meetings))
-    waits = np.asarray(WAITS)
-    # axes: R candidates, W waits, M vessels met, K samples of the turn back
-    head = s.cand.headings_deg[todo][:, None]                               # [R, 1]
-    rad0 = np.radians(head)
-    v0 = s.cand.speeds_mps[todo][:, None]
-    ve0, vn0 = v0 * np.sin(rad0), v0 * np.cos(rad0)
-    # where each candidate is after the horizon and each wait, held on its course and speed
-    ex = s.pred.east_m[todo, -1][:, None] + ve0 * waits[None, :] * h          # [R, W]
-    ey = s.pred.north_m[todo, -1][:, None] + vn0 * waits[None, :] * h
-    to_goal = np.degrees(np.arctan2(gx - ex, gy - ey))
-    delta = np.broadcast_to(turn_deg(head, to_goal), ex.shape)                   # [R, W]
-    dist = np.hypot(gx - ex, gy - ey)                                           # she stops at the waypoint
-    east, north, under_way = turn_tracks(
-        ex.ravel(), ey.ravel(), np.broadcast_to(head, ex.shape).ravel(), np.ascontiguousarray(delta).ravel(),
-        np.broadcast_to(v0, ex.shape).ravel(), np.broadcast_to(s.cruise_mps - v0, ex.shape).ravel(), dist.ravel(),
-        limits.max_turn_rate_deg_s, limits.max_accel_mps2, t_mid, dt, True)
-    east, north, under_way = (a.reshape(ex.shape + (k,)) for a in (east, north, under_way))   # [R, W, K]
-    # every vessel met, where the horizon and the wait leave her: [W, M]
-    later = h * (1.0 + waits)[:, None]
-    qx, qy = tx[None, :] + vx[None, :] * later, ty[None, :] + vy[None, :] * later
-    rx, ry = qx[None] - ex[..., None], qy[None] - ey[..., None]                 # [R, W, M] target minus own
-    # a way back to port of a meeting that forbids it needs that meeting ended first: passed
-    # (the closest approach came within the horizon, or comes within the wait), the range
-    # opened, and for Rules 14 and 15 the other abaft the beam
-    ended = np.ones(rx.shape, dtype=bool)
-    port = (wrap_deg_180(to_goal[..., None] - ref) < -PORT_TOLERANCE_DEG) & no_port    # [R, W, M]
-    if port.any():
-        wx, wy = vx - ve0[..., None], vy - vn0[..., None]                       # [R, 1, M]
-        tcpa_end = -(rx * wx + ry * wy) / np.maximum(wx * wx + wy * wy, 1e-12)
-        ended = (s.pred.tcpa_s[np.ix_(todo, index)] < h - 1e-9)[:, None, :] | (tcpa_end <= 0.0)
-        ended &= np.hypot(rx, ry) - radius > CLEAR_RANGE_FACTOR * m
-        if beam.any():
-            rel = (np.degrees(np.arctan2(rx, ry)) - head[..., None]) % 360.0
-            ended &= ~beam | ((rel > 90.0) & (rel < 270.0))
-    ok = ended | ~port
-    # once she is at the waypoint she has arrived: what passes over it after that is not her way
-    gap = resume_gap(east, north, under_way, qx, qy, vx, vy, t, radius)         # [R, W, M]
-    clear = (ok & (gap >= CLEAR_CPA_FACTOR * m)).all(axis=-1)                   # [R, W]
-    out[todo] = np.where(clear.any(axis=1), waits[np.argmax(clear, axis=1)], waits[-1])
+    rows = np.asarray(rows, dtype=np.intp)
+    out[rows] = way_back_waits(
+        rows, index, s.cand.headings_deg, s.cand.speeds_mps, s.pred.east_m, s.pred.north_m, s.pred.tcpa_s,
+        s.goal_m[0], s.goal_m[1], traffic.east_m, traffic.north_m, traffic.cog_deg, traffic.sog_mps,
+        traffic.radius_m, s.lies_stopped(), beam, no_port, ref, _WAITS, s.pred.horizon_s, m, s.cruise_mps,
+        limits.max_turn_rate_deg_s, limits.max_accel_mps2, RESUME_SAMPLES, PORT_TOLERANCE_DEG,
+        CLEAR_RANGE_FACTOR * m, CLEAR_CPA_FACTOR * m)
     return out
 
 
