@@ -30,6 +30,10 @@ def test_a_target_from_the_arrays_is_the_target():
     assert all(a is b for a, b in zip(of, targets)) and Traffic.of(of) is of   # its own objects, not copies
     assert of.east_m.dtype == np.float64 and of.radius_m.tolist() == [12.0, 0.0, 0.0]
     assert not Traffic.of([]) and list(Traffic.of(())) == []
+    # taking every target in order is the same traffic; any other choice is a new one, in its order
+    assert made.take([0, 1, 2]) is made and made.take(np.arange(3)) is made
+    assert list(made.take([2, 1, 0])) == targets[::-1] and list(made.take([0, 2])) == [targets[0], targets[2]]
+    assert list(made.take([1, 1])) == [targets[1]] * 2 and list(made.take([])) == []
 
 
 def test_columns_of_the_wrong_length_are_refused():

@@ -102,9 +102,12 @@ class Traffic(Sequence):
         return [i for i in maybe if math.hypot(de[i], dn[i]) < reach[i]]
 
     def take(self, indices) -> Traffic:
-        """The targets at ``indices`` (in that order), as a Traffic."""
+        """The targets at ``indices`` (in that order), as a Traffic (itself when that is all of
+        them in order: most steps near a meeting keep every target)."""
         idx = np.asarray(indices, dtype=np.int64).reshape(-1)
         keep = idx.tolist()
+        if len(keep) == len(self.ids) and keep == list(range(len(keep))):
+            return self
         return self._made(tuple([self.ids[i] for i in keep]), self.east_m[idx], self.north_m[idx], self.cog_deg[idx],
                           self.sog_mps[idx], self.radius_m[idx], tuple([self.mmsi[i] for i in keep]),
                           [self._objects[i] for i in keep])
