@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_guidance.geometry import slew, slew_heading_deg, turn_deg
-from usv_guidance.kernels import turn_tracks
+from usv_guidance.kernels import closest_approach, turn_tracks
 
 
 @dataclass(frozen=True)
@@ -111,9 +111,9 @@ def escape_ranges_m(state: KinematicState, limits: VesselLimits, east_m, north_m
     t, east, north = predict_tracks(state, heads, np.full(len(heads), state.speed_mps), limits, horizon_s,
                                     ESCAPE_SAMPLES)
     pe, pn = straight_positions(east_m, north_m, cog_deg, sog_mps, t)          # [N, K]
-    dist = np.hypot(east[:, None, :] - pe[None], north[:, None, :] - pn[None])  # [C, N, K]
+    closest = closest_approach(east, north, pe, pn, np.zeros(len(east_m)), 0.0)[1]   # [C, N], centre to centre
     now = np.hypot(state.east_m - east_m, state.north_m - north_m)
-    return np.minimum(dist.min(axis=2), now[None, :]) - radius_m[None, :]
+    return np.minimum(closest, now[None, :]) - radius_m[None, :]
 
 
 def escape_cpa_m(state: KinematicState, limits: VesselLimits, east_m, north_m, cog_deg, sog_mps,

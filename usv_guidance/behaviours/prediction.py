@@ -58,8 +58,9 @@ def make_candidates(base_deg: float, offsets_deg: Sequence[float], extra_deg: Se
     """Every course ``base + offset`` and each ``extra`` course, at every speed factor; no course
     within half a degree of one already there (``kernels.distinct_courses``)."""
     heads = distinct_courses(np.array([base_deg + o for o in offsets_deg] + [float(h) for h in extra_deg], dtype=float))
-    hh, ff = np.meshgrid(heads, np.array(speed_factors, dtype=float), indexing="ij")
-    return Candidates(hh.ravel(), ff.ravel(), ff.ravel() * cruise_mps)
+    factors = np.array(speed_factors, dtype=float)
+    ff = np.tile(factors, len(heads))        # every speed for each course in turn: [course, speed] raveled
+    return Candidates(np.repeat(heads, len(factors)), ff, ff * cruise_mps)
 
 
 def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Sequence[Target], horizon_s: float,

@@ -121,8 +121,18 @@ class Situation:
         return (np.abs(wrap_deg_180(self.cand.headings_deg - self.nominal_heading_deg)) < 0.5) & (self.cand.speed_factors >= 1.0)
 
     def alteration_deg(self, enc: Encounter) -> np.ndarray:
-        """Each candidate's course relative to the course held when ``enc`` began (+ = starboard)."""
-        return wrap_deg_180(self.cand.headings_deg - enc.ref_heading_deg)
+        """Each candidate's course relative to the course held when ``enc`` began (+ = starboard;
+        worked out once per course held, read-only: several rules ask)."""
+        alt = self._alterations.get(enc.ref_heading_deg)
+        if alt is None:
+            alt = wrap_deg_180(self.cand.headings_deg - enc.ref_heading_deg)
+            alt.flags.writeable = False
+            self._alterations[enc.ref_heading_deg] = alt
+        return alt
+
+    @cached_property
+    def _alterations(self) -> dict[float, np.ndarray]:
+        return {}
 
     @staticmethod
     def on_port_side_at_start(enc: Encounter) -> bool:
