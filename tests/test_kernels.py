@@ -112,6 +112,30 @@ def test_way_back_waits_is_bit_identical(seed):
     assert {0.0, WAITS[-1]} <= seen and len(seen) >= 5
 
 
+@pytest.mark.parametrize("n", [0, 1, 5, 8, 9, 17, 130, 300])
+def test_collision_cost_is_bit_identical(n):
+    from usv_guidance.behaviours import safety
+
+    rng = np.random.default_rng(400 + n)
+    c, m = 33, 50.0
+    cpa = rng.uniform(-10, 2 * m, (c, n))
+    cpa[:, : n // 3] = rng.choice([0.0, m / 3.0, m, 1.1 * m, 1.25 * m], (c, n // 3))   # on every band's edge
+    tcpa = rng.uniform(-60, 300, (c, n))
+    tcpa[0, :] = 0.0
+    rng_m = rng.uniform(0, 3 * m, n)
+    rng_m[: n // 4] = m                                            # at the safe distance now
+    w = rng.choice([0.0, 1.0, 2.0], (c, n))
+    intrusion = rng.uniform(0, 1, (c, n)) * (rng.uniform(0, 1, (c, n)) < 0.3)
+    if n:
+        cpa[1, 0], tcpa[2, 0], rng_m[-1], intrusion[3, 0] = np.nan, np.nan, np.nan, np.nan
+    weights = (safety.W_RISK, safety.W_NEAR, safety.W_UNDER, safety.W_COLLISION, safety.W_DEPTH, safety.W_INTRUSION)
+    for inside in (None, intrusion):
+        ref, fast = both(kernels.collision_cost, cpa, tcpa, rng_m, w, inside, 240.0, m, 1.25, 1.1, *weights)
+        assert same(ref, fast) and ref.shape == (c,)
+        if n:
+            assert np.isnan(ref[1]) and np.isfinite(ref[4:]).all() and (ref[4:] > 0).any()
+
+
 def test_atan2_deg_is_the_c_library_s():
     """NumPy's arctan2 is its own vectorised routine on a CPU with AVX-512, and differs from
     the C library's in a few per cent of values: the way back's bearings must not depend on

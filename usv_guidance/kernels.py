@@ -119,6 +119,8 @@ def warm() -> None:
     for capped in (False, True):
         turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf)
+    for intrusion in (None, z):
+        collision_cost(z, z, np.zeros(3), z, intrusion, 10.0, 1.0, 1.25, 1.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, 10.0)
     distinct_courses(np.array([1.0, 361.2, 90.0]))
     lsda_potential(one, one, 0.0, 0.0, idx, idx, pad, 1, True, 1.0, 1.0, 3.0)
@@ -251,6 +253,32 @@ def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa
     clear = (ok & (gap >= cpa_clear_m)).all(axis=-1)                            # [R, W]
     out[todo] = np.where(clear.any(axis=1), waits[np.argmax(clear, axis=1)], waits[-1])
     return out
+
+
+def collision_cost(cpa, tcpa, range_m, w, intrusion, horizon_s: float, m: float, margin: float,
+                   clear_factor: float, w_risk: float, w_near: float, w_under: float, w_collision: float,
+                   w_depth: float, w_intrusion: float):
+    """[C] the safety behaviour's collision-risk cost (``behaviours.safety.collision_risk``, whose
+    docstring gives the terms) of C candidates against N targets: closest approaches ``cpa``
+    [C, N] at ``tcpa`` [C, N], present ranges ``range_m`` [N], weights ``w`` [C, N] and the
+    ``intrusion`` [C, N] (or None: none), for a safe distance ``m``."""
+    if not _reference:
+        none = intrusion is None
+        return _compiled().collision_cost(_f(cpa), _f(tcpa), _f(range_m), _f(w), _f(cpa if none else intrusion), none,
+                                          float(horizon_s), float(m), float(margin), float(clear_factor),
+                                          float(w_risk), float(w_near), float(w_under), float(w_collision),
+                                          float(w_depth), float(w_intrusion))
+    urgency = 1.0 / (1.0 + np.maximum(tcpa, 0.0) / horizon_s)
+    # inside m already, the breach is now, whatever comes later: no discount for a candidate
+    # whose approach goes on closing to the horizon's end
+    urgency = np.where(range_m[None, :] < m, 1.0, urgency)
+    shortfall = np.clip(1.0 - cpa / (margin * m), 0.0, None)
+    depth = np.clip(1.0 - cpa / m, 0.0, None)
+    inside = intrusion if intrusion is not None else 0.0
+    near = np.clip((clear_factor * m - cpa) / ((clear_factor - 1.0) * m), 0.0, 1.0)
+    cost = w * (urgency * (w_risk * shortfall ** 2 + w_near * near + w_under * (cpa < m) + w_collision * (cpa < m / 3.0))
+                + w_depth * depth + w_intrusion * inside)
+    return cost.sum(axis=1)
 
 
 def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s: float, accel_mps2: float, t_mid, dt: float,

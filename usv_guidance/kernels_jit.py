@@ -489,6 +489,43 @@ def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa
     return out
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _clip0(x):
+    """np.clip(x, 0.0, None), which is np.maximum(x, 0.0): a NaN, and -0.0, kept."""
+    return x if x >= 0.0 or x != x else 0.0
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def collision_cost(cpa, tcpa, range_m, w, intrusion, no_intrusion, horizon_s, m, margin, clear_factor, w_risk, w_near,
+                   w_under, w_collision, w_depth, w_intrusion):
+    c_n, n_n = cpa.shape
+    out = np.empty(c_n)
+    row = np.empty(n_n)
+    risk_m = margin * m
+    band_m = (clear_factor - 1.0) * m
+    clear_m = clear_factor * m
+    third_m = m / 3.0
+    for c in range(c_n):
+        for n in range(n_n):
+            x = cpa[c, n]
+            t = tcpa[c, n]
+            t = t if t >= 0.0 or t != t else 0.0                      # np.maximum(t, 0.0): a NaN, and -0.0, kept
+            urgency = 1.0 if range_m[n] < m else 1.0 / (1.0 + t / horizon_s)
+            shortfall = _clip0(1.0 - x / risk_m)
+            depth = _clip0(1.0 - x / m)
+            near = (clear_m - x) / band_m                              # np.clip(.., 0.0, 1.0): max, then min
+            if near == near:
+                near = near if near > 0.0 else 0.0
+                near = near if near < 1.0 else 1.0
+            inside = 0.0 if no_intrusion else intrusion[c, n]
+            under = 1.0 if x < m else 0.0
+            hit = 1.0 if x < third_m else 0.0
+            row[n] = w[c, n] * (urgency * (w_risk * (shortfall * shortfall) + w_near * near + w_under * under
+                                           + w_collision * hit) + w_depth * depth + w_intrusion * inside)
+        out[c] = 0.0 + _pairwise_sum(row, 0, n_n)
+    return out
+
+
 @numba.njit(cache=True, nogil=True)
 def _cpa_tcpa(rx, ry, vx, vy, horizon_s):
     """colregs.cpa_tcpa's array arithmetic for one target (np.clip's max then min)."""

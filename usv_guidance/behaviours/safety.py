@@ -39,6 +39,7 @@ from usv_guidance.behaviours.situation import MARGIN, Situation
 from usv_guidance.behaviours.stand_on import keeps
 from usv_guidance.colregs import Action
 from usv_guidance.encounters import CLEAR_CPA_FACTOR
+from usv_guidance.kernels import collision_cost
 
 W_RISK = 100.0
 W_UNDER = 200.0
@@ -61,22 +62,11 @@ def risk_weights(s: Situation) -> np.ndarray:
 
 
 def collision_risk(s: Situation) -> np.ndarray:
-    m = s.safe_distance_m
     if not s.targets:
         return np.zeros(len(s.cand.headings_deg))
-    cpa, tcpa = s.pred.cpa_m, s.pred.tcpa_s
-    urgency = 1.0 / (1.0 + np.maximum(tcpa, 0.0) / s.pred.horizon_s)
-    # inside m already, the breach is now, whatever comes later: no discount for a candidate
-    # whose approach goes on closing to the horizon's end
-    urgency = np.where(s.pred.range_m[None, :] < m, 1.0, urgency)
-    shortfall = np.clip(1.0 - cpa / (MARGIN * m), 0.0, None)
-    w = risk_weights(s)
-    depth = np.clip(1.0 - cpa / m, 0.0, None)
-    intrusion = s.pred.intrusion if s.pred.intrusion is not None else 0.0
-    near = np.clip((CLEAR_CPA_FACTOR * m - cpa) / ((CLEAR_CPA_FACTOR - 1.0) * m), 0.0, 1.0)
-    cost = w * (urgency * (W_RISK * shortfall ** 2 + W_NEAR * near + W_UNDER * (cpa < m) + W_COLLISION * (cpa < m / 3.0))
-                + W_DEPTH * depth + W_INTRUSION * intrusion)
-    return cost.sum(axis=1)
+    return collision_cost(s.pred.cpa_m, s.pred.tcpa_s, s.pred.range_m, risk_weights(s), s.pred.intrusion,
+                          s.pred.horizon_s, s.safe_distance_m, MARGIN, CLEAR_CPA_FACTOR, W_RISK, W_NEAR, W_UNDER,
+                          W_COLLISION, W_DEPTH, W_INTRUSION)
 
 
 def grounding(s: Situation) -> np.ndarray:
