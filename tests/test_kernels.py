@@ -152,6 +152,27 @@ def test_atan2_deg_is_the_c_library_s():
     assert kernels.atan2_deg(y.reshape(50, 100), x.reshape(50, 100)).shape == (50, 100)
 
 
+@pytest.mark.parametrize("k", [1, 40, 129, 240])
+@pytest.mark.parametrize("safe_m", [0.0, 80.0])
+def test_target_approach_is_bit_identical(k, safe_m):
+    rng = np.random.default_rng(500 + k)
+    c, n = 9, 7
+    east, north, _, _ = tracks(rng, c, 1, k)
+    t = np.arange(1, k + 1) * 1.5
+    te, tn = rng.uniform(-80, 80, n), rng.uniform(-80, 80, n)
+    cog, sog, radius = rng.uniform(0, 360, n), rng.uniform(0, 6, n), rng.uniform(0, 20, n)
+    sog[0] = 0.0                                          # lying stopped
+    te[1], tn[1], cog[1], sog[1] = east[0, 0] + 500.0, north[0, 0], 90.0, 60.0   # opening fast: at her closest now
+    own_e, own_n = float(east[0, 0]), float(north[0, 0])
+    tn[2] = np.nan                                        # a NaN target
+    ref, fast = both(kernels.target_approach, east, north, t, te, tn, cog, sog, radius, own_e, own_n, safe_m)
+    assert (ref[4] is None) == (fast[4] is None) == (safe_m == 0.0)
+    for r, f in zip(ref, fast):
+        if r is not None:
+            assert same(r, f)
+    assert (ref[1][:, 1] == 0.0).all() and (ref[1] > 0).any()   # at her closest now: tcpa 0; others later
+
+
 def test_warm_compiles_every_kernel():
     """A kernel first compiled inside a control step stalls it (seconds on a first run): the
     daemon calls warm() before its loop, so warm() must reach every one."""

@@ -113,6 +113,8 @@ def warm() -> None:
     pad = chart._padded(1)
     closest_approach(z, z, z, z, np.zeros(2), 50.0)
     closest_approach(z, z, z, z, np.zeros(2), 0.0)
+    for safe_m in (50.0, 0.0):
+        target_approach(z, z, np.ones(3), one, one, one, one, one, 0.0, 0.0, safe_m)
     rows = np.arange(2)
     way_back_waits(rows, rows, one, one, z, z, np.ones((2, 2)), 5.0, 5.0, one, one, one, one, np.zeros(2),
                    ~yes, yes, yes, one, np.array([0.0, 1.0]), 10.0, 1.0, 1.0, 1.0, 1.0, 3, 5.0, 1.2, 1.1)
@@ -161,6 +163,32 @@ def closest_approach(east, north, pe, pn, radius, safe_distance_m: float):
     if safe_distance_m:
         intrusion = np.clip(1.0 - (dist - radius[None, :, None]) / safe_distance_m, 0.0, None).mean(axis=2)
     return kmin, dmin, de_at, dn_at, intrusion
+
+
+def target_approach(east, north, t, te, tn, cog_deg, sog, radius, own_e: float, own_n: float, safe_distance_m: float):
+    """Every candidate's closest approach to every target sailing straight on: C own-ship tracks
+    ``east``/``north`` [C, K] at times ``t`` [K], from (``own_e``, ``own_n``) now, and N targets
+    at (``te``, ``tn``) [N] on ``cog_deg`` at ``sog`` [N] with hull ``radius`` [N]. Returns
+    ``cpa`` [C, N] (to the hull's edge), ``tcpa`` [C, N], the own ship's position relative to
+    each there (``rel_e``, ``rel_n``) [C, N], the intrusion [C, N] (``closest_approach``; None
+    when ``safe_distance_m`` is 0) and the present range [N] (to the hull's edge). The present
+    range counts too: a target already at her closest has tcpa 0."""
+    if not _reference:
+        cpa, tcpa, rel_e, rel_n, intrusion, now = _compiled().target_approach(
+            _f(east), _f(north), _f(t), _f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius), float(own_e), float(own_n),
+            float(safe_distance_m))
+        return cpa, tcpa, rel_e, rel_n, intrusion if safe_distance_m else None, now
+    from usv_guidance.kinematics import straight_positions
+
+    pe, pn = straight_positions(te, tn, cog_deg, sog, t)                       # [N, K]
+    kmin, dmin, de_at, dn_at, intrusion = closest_approach(east, north, pe, pn, radius, safe_distance_m)
+    now = np.hypot(own_e - te, own_n - tn)                                     # [N]
+    at_now = now[None, :] <= dmin
+    cpa = np.where(at_now, now[None, :], dmin) - radius[None, :]
+    tcpa = np.where(at_now, 0.0, t[kmin])
+    rel_e = np.where(at_now, (own_e - te)[None, :], de_at)
+    rel_n = np.where(at_now, (own_n - tn)[None, :], dn_at)
+    return cpa, tcpa, rel_e, rel_n, intrusion, now - radius
 
 
 _atan2 = np.frompyfunc(math.atan2, 2, 1)

@@ -167,6 +167,37 @@ def closest_approach(east, north, pe, pn, radius, safe_distance_m):
     return kmin, dmin, de_at, dn_at, intrusion
 
 
+@numba.njit(cache=True, nogil=True)
+def target_approach(east, north, t, te, tn, cog_deg, sog, radius, own_e, own_n, safe_distance_m):
+    n_n, k_n = te.shape[0], t.shape[0]
+    pe = np.empty((n_n, k_n))
+    pn = np.empty((n_n, k_n))
+    for n in range(n_n):          # kinematics.straight_positions
+        cog = math.radians(cog_deg[n])
+        ve, vn = sog[n] * math.sin(cog), sog[n] * math.cos(cog)
+        for k in range(k_n):
+            pe[n, k] = te[n] + ve * t[k]
+            pn[n, k] = tn[n] + vn * t[k]
+    kmin, dmin, de_at, dn_at, intrusion = closest_approach(east, north, pe, pn, radius, safe_distance_m)
+    c_n = east.shape[0]
+    cpa = np.empty((c_n, n_n))
+    tcpa = np.empty((c_n, n_n))
+    rel_e = np.empty((c_n, n_n))
+    rel_n = np.empty((c_n, n_n))
+    range_m = np.empty(n_n)
+    for n in range(n_n):
+        de, dn = own_e - te[n], own_n - tn[n]
+        now = math.hypot(de, dn)
+        range_m[n] = now - radius[n]
+        for c in range(c_n):
+            if now <= dmin[c, n]:     # already at her closest
+                cpa[c, n], tcpa[c, n], rel_e[c, n], rel_n[c, n] = now - radius[n], 0.0, de, dn
+            else:
+                cpa[c, n], tcpa[c, n] = dmin[c, n] - radius[n], t[kmin[c, n]]
+                rel_e[c, n], rel_n[c, n] = de_at[c, n], dn_at[c, n]
+    return cpa, tcpa, rel_e, rel_n, intrusion, range_m
+
+
 _INT_SAFE = 9.2e18     # beyond it (and for NaN) NumPy's float-to-int cast gives the least int64 on x86
 
 

@@ -44,7 +44,6 @@ import numpy as np
 from usv_guidance.behaviours import give_way, head_on, overtaking, safety, stand_on, steadiness, way_back, waypoint
 from usv_guidance.behaviours.situation import Situation
 from usv_guidance.colregs import Action, EncounterType
-from usv_guidance.geometry import wrap_deg_180
 
 RUNNERS_UP = 6                  # candidates offered to the helm when the chosen one cannot be flown
 WAY_BACK_FIRST = 6              # candidates whose way back is worked out before the rest are bounded
@@ -138,7 +137,7 @@ def decide(s: Situation) -> Decision:
     total = sum(terms.values())
     best = int(np.argmin(total))
     # the reference: follow the waypoint at cruise speed
-    nominal = np.abs(wrap_deg_180(s.cand.headings_deg - s.nominal_heading_deg)) + 1000.0 * (1.0 - s.cand.speed_factors)
+    nominal = s.off_nominal_deg + 1000.0 * (1.0 - s.cand.speed_factors)
     ref = int(np.argmin(nominal))
     rule, target = "waypoint", ""
     if best != ref:

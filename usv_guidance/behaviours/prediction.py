@@ -20,8 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_guidance.grid import OccupancyGrid
-from usv_guidance.kernels import closest_approach, distinct_courses, first_off_water
-from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks, straight_positions
+from usv_guidance.kernels import distinct_courses, first_off_water, target_approach
+from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks
 from usv_guidance.messages import OwnShip, Target
 from usv_guidance.traffic import Traffic
 
@@ -77,21 +77,14 @@ def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Seque
 
     tr = Traffic.of(targets)
     if len(tr):
-        te, tn, radius = tr.east_m[:, None], tr.north_m[:, None], tr.radius_m
-        pe, pn = straight_positions(tr.east_m, tr.north_m, tr.cog_deg, tr.sog_mps, t)   # [N, K]
-        kmin, dmin, de_at, dn_at, intrusion = closest_approach(east, north, pe, pn, radius, safe_distance_m or 0.0)
-        now = np.hypot(own.east_m - te[:, 0], own.north_m - tn[:, 0])       # [N]
-        # the present range counts too: a target already at its closest has tcpa 0
-        at_now = now[None, :] <= dmin
-        cpa = np.where(at_now, now[None, :], dmin) - radius[None, :]
-        tcpa = np.where(at_now, 0.0, t[kmin])
-        rel_e = np.where(at_now, (own.east_m - te[:, 0])[None, :], de_at)
-        rel_n = np.where(at_now, (own.north_m - tn[:, 0])[None, :], dn_at)
+        cpa, tcpa, rel_e, rel_n, intrusion, range_m = target_approach(
+            east, north, t, tr.east_m, tr.north_m, tr.cog_deg, tr.sog_mps, tr.radius_m, own.east_m, own.north_m,
+            safe_distance_m or 0.0)
         # intrusion (when safe_distance_m is given): how deep, and how long, each candidate stays inside it
     else:
         cpa = tcpa = rel_e = rel_n = np.zeros((len(cand.headings_deg), 0))
         intrusion = None
-        now, radius = np.zeros(0), np.zeros(0)
+        range_m = np.zeros(0)
 
     t_ground = np.full(len(cand.headings_deg), np.inf)
     if grid is not None:
@@ -99,4 +92,4 @@ def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Seque
         kk = max(1, int(math.ceil(within / dt)))
         first = first_off_water(grid.occupied, east, north, kk, grid.origin_m, grid.cell_size_m)
         t_ground = np.where(first >= 0, t[np.maximum(first, 0)], np.inf)
-    return Prediction(t, east, north, cpa, tcpa, rel_e, rel_n, t_ground, horizon_s, intrusion, now - radius)
+    return Prediction(t, east, north, cpa, tcpa, rel_e, rel_n, t_ground, horizon_s, intrusion, range_m)

@@ -118,7 +118,15 @@ class Situation:
 
     def follows_waypoint(self) -> np.ndarray:
         """True for the candidates that steer the global behaviour's course at full speed."""
-        return (np.abs(wrap_deg_180(self.cand.headings_deg - self.nominal_heading_deg)) < 0.5) & (self.cand.speed_factors >= 1.0)
+        return (self.off_nominal_deg < 0.5) & (self.cand.speed_factors >= 1.0)
+
+    @cached_property
+    def off_nominal_deg(self) -> np.ndarray:
+        """[C] how far each candidate's course lies off the global behaviour's, either way (deg;
+        read-only: the waypoint behaviour, the arbiter's reference and ``follows_waypoint`` ask)."""
+        off = np.abs(wrap_deg_180(self.cand.headings_deg - self.nominal_heading_deg))
+        off.flags.writeable = False
+        return off
 
     def alteration_deg(self, enc: Encounter) -> np.ndarray:
         """Each candidate's course relative to the course held when ``enc`` began (+ = starboard;

@@ -21,14 +21,13 @@ from __future__ import annotations
 import numpy as np
 
 from usv_guidance.behaviours.situation import Situation
-from usv_guidance.geometry import wrap_deg_180
 
 W_COURSE = 1.0
 W_SPEED = 2.0
 
 
 def deviation(s: Situation) -> np.ndarray:
-    course = np.abs(wrap_deg_180(s.cand.headings_deg - s.nominal_heading_deg)) / 90.0
+    course = s.off_nominal_deg / 90.0
     speed = 1.0 - s.cand.speed_factors
     if s.goal_m is not None:
         d0 = float(np.hypot(s.goal_m[0] - s.own.east_m, s.goal_m[1] - s.own.north_m))
