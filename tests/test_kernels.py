@@ -173,6 +173,29 @@ def test_target_approach_is_bit_identical(k, safe_m):
     assert (ref[1][:, 1] == 0.0).all() and (ref[1] > 0).any()   # at her closest now: tcpa 0; others later
 
 
+@pytest.mark.parametrize("capped", [False, True])
+def test_candidate_tracks_is_bit_identical(capped):
+    rng = np.random.default_rng(600 + capped)
+    for case in range(20):
+        c = int(rng.integers(1, 60))
+        head = float(rng.uniform(-30, 400))
+        headings = rng.uniform(-200, 560, c)
+        headings[0] = head + 180.0                               # an exact reversal: to starboard
+        headings[-1] = head - 180.0 + 1e-7                       # within the reversal tolerance
+        speeds = rng.uniform(0, 8, c)
+        cap = np.full(c, np.inf)
+        cap[: c // 2] = rng.choice([np.nan, -np.inf], c // 2)    # not finite: no cap (np.isfinite's test)
+        if capped:
+            cap = rng.uniform(0, 300, c)
+            cap[rng.uniform(0, 1, c) < 0.3] = np.inf
+        args = (float(rng.uniform(-1e3, 1e3)), float(rng.uniform(-1e3, 1e3)), head, float(rng.uniform(0, 6)), headings,
+                speeds, cap, float(rng.uniform(1, 20)), float(rng.uniform(0.05, 1)), float(rng.uniform(30, 600)),
+                int(rng.integers(1, 300)))
+        ref, fast = both(kernels.candidate_tracks, *args)
+        for r, f in zip(ref, fast):
+            assert same(r, f)
+
+
 def test_warm_compiles_every_kernel():
     """A kernel first compiled inside a control step stalls it (seconds on a first run): the
     daemon calls warm() before its loop, so warm() must reach every one."""

@@ -120,6 +120,7 @@ def warm() -> None:
                    ~yes, yes, yes, one, np.array([0.0, 1.0]), 10.0, 1.0, 1.0, 1.0, 1.0, 3, 5.0, 1.2, 1.1)
     for capped in (False, True):
         turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
+    candidate_tracks(0.0, 0.0, 0.0, 1.0, one, one, one, 1.0, 1.0, 10.0, 3)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf)
     for intrusion in (None, z):
         collision_cost(z, z, np.zeros(3), z, intrusion, 10.0, 1.0, 1.25, 1.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
@@ -332,6 +333,30 @@ def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s: float
     east = e0[:, None] + np.cumsum(step * np.sin(heading), axis=1)
     north = n0[:, None] + np.cumsum(step * np.cos(heading), axis=1)
     return east, north, under_way
+
+
+def candidate_tracks(e0: float, n0: float, head_deg: float, v0: float, headings_deg, speeds_mps, cap,
+                     turn_rate_deg_s: float, accel_mps2: float, horizon_s: float, samples: int):
+    """``kinematics.predict_tracks``: C courses and speeds ``headings_deg``/``speeds_mps`` [C]
+    flown from one state (``e0``, ``n0``, ``head_deg``, ``v0``), each turned the short way
+    (``geometry.turn_deg``) at ``turn_rate_deg_s`` and reached at ``accel_mps2``, travelling at
+    most ``cap`` [C] (inf: no cap), at ``samples`` times over ``horizon_s`` (``turn_tracks``).
+    Returns t [K], east [C, K], north [C, K]."""
+    if not _reference:
+        return _compiled().candidate_tracks(float(e0), float(n0), float(head_deg), float(v0), _f(headings_deg),
+                                            _f(speeds_mps), _f(cap), float(turn_rate_deg_s), float(accel_mps2),
+                                            float(horizon_s), int(samples))
+    from usv_guidance.geometry import turn_deg
+
+    dt = horizon_s / samples
+    t = dt * np.arange(1, samples + 1)
+    t_mid = t - 0.5 * dt
+    c = len(headings_deg)
+    delta = np.asarray(turn_deg(head_deg, headings_deg), dtype=float).reshape(c)
+    east, north, _ = turn_tracks(np.full(c, float(e0)), np.full(c, float(n0)), np.full(c, float(head_deg)), delta,
+                                 np.full(c, float(v0)), speeds_mps - v0, cap, turn_rate_deg_s, accel_mps2, t_mid,
+                                 dt, bool(np.isfinite(cap).any()))
+    return t, east, north
 
 
 def target_geometry(te, tn, cog_deg, sog, radius, e0: float, n0: float, ove: float, ovn: float, t_stop_s: float):

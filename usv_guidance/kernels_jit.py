@@ -13,6 +13,7 @@ import numba
 import numpy as np
 
 from usv_guidance.fields import _TINY
+from usv_guidance.geometry import REVERSAL_TOL_DEG
 from usv_guidance.kernels import FAR_OVERESTIMATE_CELLS, SURELY
 
 _PW_BLOCK = 128   # NumPy's pairwise-summation block (PW_BLOCKSIZE in its loops)
@@ -407,6 +408,30 @@ def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s, accel
     return east, north, under_way
 
 
+@numba.njit(cache=True, nogil=True)
+def candidate_tracks(e0, n0, head_deg, v0, headings_deg, speeds_mps, cap, turn_rate_deg_s, accel_mps2, horizon_s,
+                     samples):
+    c_n = headings_deg.shape[0]
+    dt = horizon_s / samples
+    t = np.empty(samples)
+    t_mid = np.empty(samples)
+    for k in range(samples):
+        t[k] = dt * (k + 1)
+        t_mid[k] = t[k] - 0.5 * dt
+    capped = False
+    for i in range(c_n):
+        if abs(cap[i]) < np.inf:
+            capped = True
+    east = np.empty((c_n, samples))
+    north = np.empty((c_n, samples))
+    under_way = np.empty((c_n, samples), dtype=np.bool_)
+    for i in range(c_n):
+        delta = _turn_deg(head_deg, headings_deg[i])
+        _turn_track(east, north, under_way, i, e0, n0, head_deg, delta, v0, speeds_mps[i] - v0, cap[i],
+                    turn_rate_deg_s, accel_mps2, t_mid, dt, capped)
+    return t, east, north
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
 def _mod(a, b):
     """np.mod (NumPy's npy_divmod remainder) for one pair: fmod, moved to the divisor's sign;
@@ -420,6 +445,13 @@ def _mod(a, b):
     else:
         mod = math.copysign(0.0, b)
     return mod
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _turn_deg(current_deg, commanded_deg):
+    """geometry.turn_deg for one pair: the short way, wrapped as np.mod wraps, a reversal to starboard."""
+    delta = _mod(commanded_deg - current_deg + 180.0, 360.0) - 180.0
+    return 180.0 if delta <= -180.0 + REVERSAL_TOL_DEG else delta
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -459,9 +491,7 @@ def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa
             ex = pe + ve0 * waits[w] * h
             ey = pn + vn0 * waits[w] * h
             to_goal = math.degrees(math.atan2(gx - ex, gy - ey))
-            delta = _mod(to_goal - head + 180.0, 360.0) - 180.0       # geometry.turn_deg
-            if delta <= -180.0 + 1e-6:
-                delta = 180.0
+            delta = _turn_deg(head, to_goal)
             dist = math.hypot(gx - ex, gy - ey)
             _turn_track(east, north, under_way, 0, ex, ey, head, delta, v0, cruise - v0, dist,
                         turn_rate_deg_s, accel_mps2, t_mid, dt, True)

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usv_guidance.geometry import slew, slew_heading_deg, turn_deg
-from usv_guidance.kernels import closest_approach, turn_tracks
+from usv_guidance.geometry import slew, slew_heading_deg
+from usv_guidance.kernels import candidate_tracks, closest_approach
 
 
 @dataclass(frozen=True)
@@ -69,20 +69,13 @@ def predict_tracks(state: KinematicState, headings_deg, speeds_mps, limits: Vess
     (``turn_deg``: a reversal to starboard) and changes speed at its acceleration limit, travelling at most
     ``max_travel_m`` (it stops at a waypoint; one for all, or one per course). Returns times [K],
     east [C, K], north [C, K]."""
-    headings_deg = np.asarray(headings_deg, dtype=float)
-    speeds_mps = np.asarray(speeds_mps, dtype=float)
-    dt = horizon_s / samples
-    t = dt * np.arange(1, samples + 1)
-    t_mid = t - 0.5 * dt
+    headings_deg = np.asarray(headings_deg, dtype=float).reshape(-1)
     c = len(headings_deg)
-    delta = np.asarray(turn_deg(state.heading_deg, headings_deg), dtype=float).reshape(c)
-    cap = np.array(np.broadcast_to(np.asarray(max_travel_m, dtype=float), (c,)))
-    east, north, _ = turn_tracks(np.full(c, float(state.east_m)), np.full(c, float(state.north_m)),
-                                 np.full(c, float(state.heading_deg)), delta, np.full(c, float(state.speed_mps)),
-                                 speeds_mps.reshape(c) - state.speed_mps, cap,
-                                 limits.max_turn_rate_deg_s, limits.max_accel_mps2, t_mid, dt,
-                                 bool(np.isfinite(cap).any()))
-    return t, east, north
+    speeds_mps = np.asarray(speeds_mps, dtype=float).reshape(c)
+    cap = max_travel_m if isinstance(max_travel_m, np.ndarray) and max_travel_m.shape == (c,) else \
+        np.array(np.broadcast_to(np.asarray(max_travel_m, dtype=float), (c,)))
+    return candidate_tracks(state.east_m, state.north_m, state.heading_deg, state.speed_mps, headings_deg, speeds_mps,
+                            cap, limits.max_turn_rate_deg_s, limits.max_accel_mps2, horizon_s, samples)
 
 
 def straight_positions(east_m, north_m, cog_deg, sog_mps, t_s):
