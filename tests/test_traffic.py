@@ -33,7 +33,7 @@ def test_a_target_from_the_arrays_is_the_target():
     # taking every target in order is the same traffic; any other choice is a new one, in its order
     assert made.take([0, 1, 2]) is made and made.take(np.arange(3)) is made
     assert list(made.take([2, 1, 0])) == targets[::-1] and list(made.take([0, 2])) == [targets[0], targets[2]]
-    assert list(made.take([1, 1])) == [targets[1]] * 2 and list(made.take([])) == []
+    assert list(made.take([1, 1])) == [targets[1]] * 2 and list(made.take([])) == [] and not made.take([])
 
 
 def test_columns_of_the_wrong_length_are_refused():

@@ -203,7 +203,6 @@ class EncounterBook:
         events: list[EncounterEvent] = []
         active: list[tuple[Encounter, TargetGeometry]] = []
         traffic = Traffic.of(targets)
-        seen = set(traffic.ids)
         # the motion the own ship is about to make: back on the course to her waypoint
         planned = None
         if resume_heading_deg is not None:
@@ -266,6 +265,7 @@ class EncounterBook:
             self._rule17(own, target, enc, geo, timing, events, limits)
             active.append((enc, geo))
         self._joint_last_moment(own, active, limits, timing, events)
+        seen = set(traffic.ids) if self.open else ()
         for gone in [k for k in self.open if k not in seen]:
             enc = self.open.pop(gone)
             events.append(EncounterEvent(own.t_s, gone, str(enc.type), "target lost", "end", math.nan, math.nan, math.nan))

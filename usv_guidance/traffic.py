@@ -103,9 +103,12 @@ class Traffic(Sequence):
 
     def take(self, indices) -> Traffic:
         """The targets at ``indices`` (in that order), as a Traffic (itself when that is all of
-        them in order: most steps near a meeting keep every target)."""
+        them in order: most steps near a meeting keep every target; and the one empty traffic
+        for none: most steps at sea keep none)."""
         idx = np.asarray(indices, dtype=np.int64).reshape(-1)
         keep = idx.tolist()
+        if not keep:
+            return _NONE
         if len(keep) == len(self.ids) and keep == list(range(len(keep))):
             return self
         return self._made(tuple([self.ids[i] for i in keep]), self.east_m[idx], self.north_m[idx], self.cog_deg[idx],

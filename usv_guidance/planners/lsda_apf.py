@@ -147,7 +147,7 @@ class LsdaApf(Planner):
             if not ev.started:
                 self._passed.add(ev.other)
         out = []
-        for i, tid in enumerate(targets.ids):
+        for i, tid in enumerate(targets.ids if self._passed else ()):
             if tid not in self._passed:
                 continue
             t = targets[i]
