@@ -15,7 +15,9 @@ def same(a, b) -> bool:
         return False
     if a.dtype.kind != "f":
         return bool(np.array_equal(a, b))
-    return bool(np.array_equal(a, b, equal_nan=True) and np.array_equal(np.signbit(a), np.signbit(b)))
+    # a NaN's sign bit means nothing (no comparison sees it; the C library and NumPy set it differently)
+    number = ~np.isnan(a)
+    return bool(np.array_equal(a, b, equal_nan=True) and np.array_equal(np.signbit(a[number]), np.signbit(b[number])))
 
 
 def both(fn, *args):
@@ -194,6 +196,30 @@ def test_candidate_tracks_is_bit_identical(capped):
         ref, fast = both(kernels.candidate_tracks, *args)
         for r, f in zip(ref, fast):
             assert same(r, f)
+
+
+@pytest.mark.parametrize("planned", [False, True])
+@pytest.mark.parametrize("t_stop_s", [np.inf, 90.0])
+def test_encounter_screen_is_bit_identical(planned, t_stop_s):
+    rng = np.random.default_rng(700 + planned)
+    for case in range(30):
+        n = int(rng.integers(1, 40))
+        te, tn = rng.uniform(-3000, 3000, n), rng.uniform(-3000, 3000, n)
+        cog, sog, radius = rng.uniform(0, 360, n), rng.uniform(0, 12, n), rng.uniform(0, 50, n)
+        if case == 0:
+            te[0], sog[1] = np.nan, np.nan
+        head, p_head = rng.uniform(0, 360, 2)
+        v, pv = rng.uniform(0, 8, 2)
+        ove, ovn = v * np.sin(np.radians(head)), v * np.cos(np.radians(head))
+        if n > 2:   # one keeping station close by: tcpa exactly 0, not ahead
+            te[2], tn[2], cog[2], sog[2] = 40.0, 30.0, head, v
+        pve, pvn = pv * np.sin(np.radians(p_head)), pv * np.cos(np.radians(p_head))
+        args = (te, tn, cog, sog, radius, 0.0, 0.0, ove, ovn, t_stop_s, v, planned, pve, pvn, t_stop_s, pv,
+                float(rng.choice([100.0, 500.0, 926.0])), 600.0)
+        ref, fast = both(kernels.encounter_screen, *args)
+        for r, f in zip(ref, fast):
+            assert same(r, f)
+        assert planned or not ref[5].any()
 
 
 def test_warm_compiles_every_kernel():

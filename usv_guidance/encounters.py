@@ -222,18 +222,17 @@ class EncounterBook:
             targets = traffic
         candidates: list[TargetGeometry] = []
         if targets:
-            rng, cpa, tcpa, closing = _geometry_arrays(own, targets, _stop_time_s(own, goal_m, horizon))
-            look = (cpa < m) & (tcpa > 0) & (rng < trigger_range_m(m, own.speed_mps, closing, horizon))
-            if planned is not None:  # a risk on the course she is about to take is a risk too
-                p_rng, p_cpa, p_tcpa, p_closing = _geometry_arrays(planned, targets, _stop_time_s(planned, goal_m, horizon))
-                ahead = (p_cpa < m) & (p_tcpa > 0) & (p_rng < trigger_range_m(m, planned.speed_mps, p_closing, horizon))
-                use = ahead & ~look
-                cpa, tcpa, closing = np.where(use, p_cpa, cpa), np.where(use, p_tcpa, tcpa), np.where(use, p_closing, closing)
-                look |= ahead
+            # Eq. (14) on the course she is on, and on the one she is about to take: a risk there is a risk too
+            ove, ovn = velocity_en(own.heading_deg, own.speed_mps)
+            pve, pvn = velocity_en(planned.heading_deg, planned.speed_mps) if planned is not None else (0.0, 0.0)
+            rng, cpa, tcpa, closing, look, on_plan = kernels.encounter_screen(
+                targets.east_m, targets.north_m, targets.cog_deg, targets.sog_mps, targets.radius_m, e0, n0, ove, ovn,
+                _stop_time_s(own, goal_m, horizon), own.speed_mps, planned is not None, pve, pvn,
+                _stop_time_s(planned, goal_m, horizon) if planned is not None else math.inf,
+                planned.speed_mps if planned is not None else 0.0, m, horizon)
             # only targets in an encounter, or about to open one, need a closer look
             if self.open:
                 look |= np.fromiter((tid in self.open for tid in targets.ids), bool, len(targets))
-            on_plan = use if planned is not None else np.zeros(len(targets), dtype=bool)
             candidates = [TargetGeometry(targets[i], float(rng[i]), float(cpa[i]), float(tcpa[i]), float(closing[i]),
                                          bool(on_plan[i]))
                           for i in np.flatnonzero(look)]

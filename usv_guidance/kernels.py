@@ -125,6 +125,9 @@ def warm() -> None:
     for intrusion in (None, z):
         collision_cost(z, z, np.zeros(3), z, intrusion, 10.0, 1.0, 1.25, 1.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, 10.0)
+    for planned in (False, True):
+        encounter_screen(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf, 1.0, planned, 1.0, 1.0, 10.0, 1.0, 5.0,
+                         60.0)
     distinct_courses(np.array([1.0, 361.2, 90.0]))
     lsda_potential(one, one, 0.0, 0.0, idx, idx, pad, 1, True, 1.0, 1.0, 3.0)
     none, _ = OccupancyGrid(2, 2)._nearest_obstacle_cells()   # a chart without rocks
@@ -384,6 +387,36 @@ def target_geometry(te, tn, cog_deg, sog, radius, e0: float, n0: float, ove: flo
     with np.errstate(invalid="ignore", divide="ignore"):
         closing = np.where(rng > 0, -(rx * vx + ry * vy) / np.where(rng > 0, rng, 1.0), 0.0)
     return rng - radius, cpa - radius, tcpa, closing
+
+
+def encounter_screen(te, tn, cog_deg, sog, radius, e0: float, n0: float, ove: float, ovn: float, t_stop_s: float,
+                     v_own: float, planned: bool, pve: float, pvn: float, p_t_stop_s: float, v_planned: float,
+                     m: float, horizon_s: float):
+    """The encounter book's look at N targets (``encounters.EncounterBook.update``): their range,
+    closest approach, its time and closing speed from the own ship (``target_geometry``; at
+    (``e0``, ``n0``) with velocity (``ove``, ``ovn``), speed ``v_own``, stopping at ``t_stop_s``),
+    and which of them Eq. (14) puts in reach of an encounter (closest approach under ``m``,
+    ahead, and within the trigger range ``m + max(v, closing) * horizon_s``). With ``planned``,
+    the same from the course she is about to take (velocity (``pve``, ``pvn``), speed
+    ``v_planned``, stopping at ``p_t_stop_s``): a target in reach there only is in reach too,
+    with that course's closest approach, time and closing speed. Returns range, cpa, tcpa,
+    closing [N], ``look`` [N] and ``use`` [N] (in reach on the planned course only)."""
+    if not _reference:
+        return _compiled().encounter_screen(_f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius), float(e0), float(n0),
+                                            float(ove), float(ovn), float(t_stop_s), float(v_own), bool(planned),
+                                            float(pve), float(pvn), float(p_t_stop_s), float(v_planned), float(m),
+                                            float(horizon_s))
+    rng, cpa, tcpa, closing = target_geometry(te, tn, cog_deg, sog, radius, e0, n0, ove, ovn, t_stop_s)
+    # Eq. (14)'s trigger range, m + v*t with v the larger of the own and the closing speed
+    look = (cpa < m) & (tcpa > 0) & (rng < m + np.maximum(v_own, closing) * horizon_s)
+    use = np.zeros(len(te), dtype=bool)
+    if planned:  # a risk on the course she is about to take is a risk too
+        p_rng, p_cpa, p_tcpa, p_closing = target_geometry(te, tn, cog_deg, sog, radius, e0, n0, pve, pvn, p_t_stop_s)
+        ahead = (p_cpa < m) & (p_tcpa > 0) & (p_rng < m + np.maximum(v_planned, p_closing) * horizon_s)
+        use = ahead & ~look
+        cpa, tcpa, closing = np.where(use, p_cpa, cpa), np.where(use, p_tcpa, tcpa), np.where(use, p_closing, closing)
+        look |= ahead
+    return rng, cpa, tcpa, closing, look, use
 
 
 def distinct_courses(raw_deg):

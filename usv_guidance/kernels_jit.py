@@ -628,6 +628,35 @@ def target_geometry(te, tn, cog_deg, sog, radius, e0, n0, ove, ovn, t_stop_s):
     return rng_out, cpa_out, tcpa_out, closing
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _maximum(a, b):
+    """np.maximum for one pair of floats: a NaN of either wins, else the first of two equal."""
+    if a != a or b != b:
+        return math.nan
+    return a if a >= b else b
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def encounter_screen(te, tn, cog_deg, sog, radius, e0, n0, ove, ovn, t_stop_s, v_own, planned, pve, pvn, p_t_stop_s,
+                     v_planned, m, horizon_s):
+    rng, cpa, tcpa, closing = target_geometry(te, tn, cog_deg, sog, radius, e0, n0, ove, ovn, t_stop_s)
+    n_n = te.shape[0]
+    look = np.empty(n_n, dtype=np.bool_)
+    use = np.zeros(n_n, dtype=np.bool_)
+    for i in range(n_n):
+        look[i] = cpa[i] < m and tcpa[i] > 0 and rng[i] < m + _maximum(v_own, closing[i]) * horizon_s
+    if planned:
+        p_rng, p_cpa, p_tcpa, p_closing = target_geometry(te, tn, cog_deg, sog, radius, e0, n0, pve, pvn, p_t_stop_s)
+        for i in range(n_n):
+            ahead = (p_cpa[i] < m and p_tcpa[i] > 0
+                     and p_rng[i] < m + _maximum(v_planned, p_closing[i]) * horizon_s)
+            if ahead and not look[i]:
+                use[i] = True
+                cpa[i], tcpa[i], closing[i] = p_cpa[i], p_tcpa[i], p_closing[i]
+            look[i] = look[i] or ahead
+    return rng, cpa, tcpa, closing, look, use
+
+
 @numba.njit(cache=True, nogil=True)
 def first_off_water(occ, east, north, kk, origin_e, origin_n, cell_m):
     c_n = east.shape[0]

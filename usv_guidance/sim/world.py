@@ -283,11 +283,12 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
             after = [(r.state.east_m, r.state.north_m) for r in runs]
             sep, tc, pa, pb = steps_closest_approach(before, after, pi, pj, dt)
             better = at_sea & (sep < pair_best)
-            pair_best[better] = sep[better]
-            best_t[better] = t_prev + tc[better]
-            for row, xs in enumerate((pa[0], pa[1], pb[0], pb[1])):
-                best_at[row, better] = xs[better]
-            first_step[better & (first_step > n_steps)] = k
+            if better.any():   # past their closest approaches most pairs improve on nothing
+                pair_best[better] = sep[better]
+                best_t[better] = t_prev + tc[better]
+                for row, xs in enumerate((pa[0], pa[1], pb[0], pb[1])):
+                    best_at[row, better] = xs[better]
+                first_step[better & (first_step > n_steps)] = k
             for p in np.flatnonzero(at_sea & (sep < scn.collision_distance_m)).tolist():
                 for r in (runs[pairs[p][0]], runs[pairs[p][1]]):
                     if not r.collided:
