@@ -222,6 +222,21 @@ def test_encounter_screen_is_bit_identical(planned, t_stop_s):
         assert planned or not ref[5].any()
 
 
+@pytest.mark.parametrize("n", [0, 1, 2, 9])
+def test_headings_cpa_is_bit_identical(n):
+    rng = np.random.default_rng(800 + n)
+    for case in range(20):
+        headings = np.concatenate([rng.uniform(0, 360, 33), [0.0, 90.0, 180.0]])
+        te, tn = rng.uniform(-2000, 2000, n), rng.uniform(-2000, 2000, n)
+        cog, sog, radius = rng.uniform(0, 360, n), rng.uniform(0, 8, n), rng.uniform(0, 60, n)
+        speed = float(rng.choice([0.0, 2.5, 6.0]))
+        if n >= 2 and case == 0:
+            sog[0], cog[1] = speed, np.nan           # one keeping pace (no relative motion at some heading), one NaN
+        ref, fast = both(kernels.headings_cpa, headings, speed, 10.0, -20.0, te, tn, cog, sog, radius)
+        assert same(ref, fast) and ref.shape == headings.shape
+        assert n or np.isinf(ref).all()
+
+
 def test_warm_compiles_every_kernel():
     """A kernel first compiled inside a control step stalls it (seconds on a first run): the
     daemon calls warm() before its loop, so warm() must reach every one."""

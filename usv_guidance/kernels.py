@@ -129,6 +129,7 @@ def warm() -> None:
         encounter_screen(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf, 1.0, planned, 1.0, 1.0, 10.0, 1.0, 5.0,
                          60.0)
     distinct_courses(np.array([1.0, 361.2, 90.0]))
+    headings_cpa(one, 1.0, 0.0, 0.0, one, one, one, one, one)
     lsda_potential(one, one, 0.0, 0.0, idx, idx, pad, 1, True, 1.0, 1.0, 3.0)
     none, _ = OccupancyGrid(2, 2)._nearest_obstacle_cells()   # a chart without rocks
     lsda_potential(one, one, 0.0, 0.0, none, none, pad, 1, False, 1.0, 1.0, 3.0)
@@ -417,6 +418,26 @@ def encounter_screen(te, tn, cog_deg, sog, radius, e0: float, n0: float, ove: fl
         cpa, tcpa, closing = np.where(use, p_cpa, cpa), np.where(use, p_tcpa, tcpa), np.where(use, p_closing, closing)
         look |= ahead
     return rng, cpa, tcpa, closing, look, use
+
+
+def headings_cpa(headings_deg, speed_mps: float, own_e: float, own_n: float, te, tn, cog_deg, sog, radius):
+    """[H] the closest approach (``colregs.cpa_tcpa``, to the edge of each hull ``radius``) to the
+    nearest of N targets (arrays [N]: position, course, speed) if the own ship, at (``own_e``,
+    ``own_n``), sails each of the H ``headings_deg`` at ``speed_mps``; inf with no target."""
+    if not _reference:
+        return _compiled().headings_cpa(_f(headings_deg), float(speed_mps), float(own_e), float(own_n), _f(te), _f(tn),
+                                        _f(cog_deg), _f(sog), _f(radius))
+    if not len(te):
+        return np.full(np.shape(headings_deg), np.inf)
+    from usv_guidance.colregs import cpa_tcpa
+
+    rad = np.radians(headings_deg)[None, :]
+    t_cog = np.radians(cog_deg)[:, None]
+    t_sog = sog[:, None]
+    rx, ry = te[:, None] - own_e, tn[:, None] - own_n
+    cpa, _ = cpa_tcpa(rx, ry, t_sog * np.sin(t_cog) - speed_mps * np.sin(rad),
+                      t_sog * np.cos(t_cog) - speed_mps * np.cos(rad))
+    return (cpa - radius[:, None]).min(axis=0)
 
 
 def distinct_courses(raw_deg):

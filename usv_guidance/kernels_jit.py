@@ -657,6 +657,25 @@ def encounter_screen(te, tn, cog_deg, sog, radius, e0, n0, ove, ovn, t_stop_s, v
     return rng, cpa, tcpa, closing, look, use
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def headings_cpa(headings_deg, speed_mps, own_e, own_n, te, tn, cog_deg, sog, radius):
+    h_n, n_n = headings_deg.shape[0], te.shape[0]
+    out = np.full(h_n, np.inf)
+    for j in range(h_n):
+        rad = math.radians(headings_deg[j])
+        ove, ovn = speed_mps * math.sin(rad), speed_mps * math.cos(rad)
+        for n in range(n_n):
+            cog = math.radians(cog_deg[n])
+            vx = sog[n] * math.sin(cog) - ove
+            vy = sog[n] * math.cos(cog) - ovn
+            d = _cpa_tcpa(te[n] - own_e, tn[n] - own_n, vx, vy, np.inf)[0] - radius[n]
+            if n == 0 or d < out[j] or d != d:     # np.min over the targets: a NaN wins
+                out[j] = d
+                if d != d:
+                    break
+    return out
+
+
 @numba.njit(cache=True, nogil=True)
 def first_off_water(occ, east, north, kk, origin_e, origin_n, cell_m):
     c_n = east.shape[0]

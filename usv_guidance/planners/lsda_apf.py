@@ -53,12 +53,11 @@ import numpy as np
 from usv_guidance.behaviours.arbiter import decide
 from usv_guidance.behaviours.prediction import make_candidates, predict
 from usv_guidance.behaviours.situation import Situation
-from usv_guidance.colregs import cpa_tcpa
 from usv_guidance.encounters import EncounterBook, trigger_range_m
 from usv_guidance.fields import virtual_potential
 from usv_guidance.geometry import bearing_deg, wrap_deg_180, wrap_deg_360
 from usv_guidance.grid import OccupancyGrid
-from usv_guidance.kernels import lsda_potential
+from usv_guidance.kernels import headings_cpa, lsda_potential
 from usv_guidance.kinematics import KinematicState, step
 from usv_guidance.messages import Move, OwnShip, Target
 from usv_guidance.planners import register
@@ -124,18 +123,10 @@ class LsdaApf(Planner):
 
     def _min_cpa(self, own: OwnShip, ring: Ring, speed_mps: float, targets) -> np.ndarray:
         """Closest approach to the nearest of ``targets`` (to the edge of its hull) if the own ship
-        sails each candidate heading: every target and heading at once."""
-        if not targets:
-            return np.full(ring.fx.shape, np.inf)
-        rad = np.radians(ring.headings_deg)[None, :]
-        t_cog = np.radians(np.fromiter((t.cog_deg for t in targets), float, len(targets)))[:, None]
-        t_sog = np.fromiter((t.sog_mps for t in targets), float, len(targets))[:, None]
-        rx = np.fromiter((t.east_m for t in targets), float, len(targets))[:, None] - own.east_m
-        ry = np.fromiter((t.north_m for t in targets), float, len(targets))[:, None] - own.north_m
-        radius = np.fromiter((t.radius_m for t in targets), float, len(targets))[:, None]
-        cpa, _ = cpa_tcpa(rx, ry, t_sog * np.sin(t_cog) - speed_mps * np.sin(rad),
-                          t_sog * np.cos(t_cog) - speed_mps * np.cos(rad))
-        return (cpa - radius).min(axis=0)
+        sails each candidate heading: every target and heading at once (``kernels.headings_cpa``)."""
+        tr = Traffic.of(targets)
+        return headings_cpa(ring.headings_deg, speed_mps, own.east_m, own.north_m, tr.east_m, tr.north_m, tr.cog_deg,
+                            tr.sog_mps, tr.radius_m)
 
     def _recently_passed(self, own: OwnShip, targets: Traffic, events, timing) -> list[Target]:
         """Targets whose encounter has ended but which are still inside the Eq. (14) trigger range.
