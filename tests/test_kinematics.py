@@ -52,3 +52,37 @@ def test_two_ships_from_both_quarters_can_leave_no_joint_escape_where_each_alone
     joint = joint_escape_m(own, lim, *args)
     assert (single >= 3.0).all() and joint < 3.0
     assert joint <= single.min()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_escape_ranges_are_the_least_range_over_the_samples_and_now(seed):
+    """escape_ranges_m takes its closest approaches from the prediction's kernel: they are the
+    least of hypot over the sampled tracks and the present range, less each hull's radius,
+    exactly (NaN where a target's position or motion is NaN)."""
+    import numpy as np
+
+    from usv_guidance.kinematics import ESCAPE_ALTERATIONS_DEG, ESCAPE_SAMPLES, escape_ranges_m, predict_tracks, \
+        straight_positions
+
+    rng = np.random.default_rng(seed)
+    n = 7
+    state = KinematicState(float(rng.uniform(-100, 100)), float(rng.uniform(-100, 100)), float(rng.uniform(0, 360)),
+                           float(rng.uniform(0, 6)))
+    limits = VesselLimits(max_turn_rate_deg_s=float(rng.uniform(1, 10)), max_accel_mps2=0.2)
+    te, tn = rng.uniform(-800, 800, n), rng.uniform(-800, 800, n)
+    cog, sog, radius = rng.uniform(0, 360, n), rng.uniform(0, 6, n), rng.uniform(0, 30, n)
+    te[0], sog[1] = np.nan, np.nan
+    te[2], tn[2], cog[2], sog[2] = state.east_m + 300.0, state.north_m, 90.0, 20.0   # opening: closest now
+    got = escape_ranges_m(state, limits, te, tn, cog, sog, 240.0, radius)
+    heads = state.heading_deg + np.asarray(ESCAPE_ALTERATIONS_DEG)
+    t, east, north = predict_tracks(state, heads, np.full(len(heads), state.speed_mps), limits, 240.0, ESCAPE_SAMPLES)
+    pe, pn = straight_positions(te, tn, cog, sog, t)
+    least = np.hypot(east[:, None, :] - pe[None], north[:, None, :] - pn[None]).min(axis=2)
+    closest = np.minimum(least, np.hypot(state.east_m - te, state.north_m - tn)[None, :])
+    want = closest - radius[None, :]
+    assert got.shape == (len(heads), n)
+    assert np.array_equal(got, want, equal_nan=True)
+    assert np.isnan(got[:, :2]).all() and np.isfinite(got[:, 2:]).all()
+    assert np.allclose(got[:, 2], np.hypot(300.0, 0.0) - radius[2])
+    # one radius for all targets, as the callers without hulls give it
+    assert np.array_equal(escape_ranges_m(state, limits, te, tn, cog, sog, 240.0), closest, equal_nan=True)

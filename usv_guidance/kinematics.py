@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_guidance.geometry import slew, slew_heading_deg
-from usv_guidance.kernels import candidate_tracks, closest_approach
+from usv_guidance.kernels import candidate_tracks, target_approach
 
 
 @dataclass(frozen=True)
@@ -103,10 +103,9 @@ def escape_ranges_m(state: KinematicState, limits: VesselLimits, east_m, north_m
     heads = state.heading_deg + np.asarray(ESCAPE_ALTERATIONS_DEG)
     t, east, north = predict_tracks(state, heads, np.full(len(heads), state.speed_mps), limits, horizon_s,
                                     ESCAPE_SAMPLES)
-    pe, pn = straight_positions(east_m, north_m, cog_deg, sog_mps, t)          # [N, K]
-    closest = closest_approach(east, north, pe, pn, np.zeros(len(east_m)), 0.0)[1]   # [C, N], centre to centre
-    now = np.hypot(state.east_m - east_m, state.north_m - north_m)
-    return np.minimum(closest, now[None, :]) - radius_m[None, :]
+    # the least over the samples and now: the closest approach the prediction gives every candidate
+    return target_approach(east, north, t, east_m, north_m, cog_deg, sog_mps, np.broadcast_to(radius_m, east_m.shape),
+                           state.east_m, state.north_m, 0.0)[0]
 
 
 def escape_cpa_m(state: KinematicState, limits: VesselLimits, east_m, north_m, cog_deg, sog_mps,
