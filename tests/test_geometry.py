@@ -3,7 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from usv_guidance.geometry import bearing_deg, heading_to_unit, slew_heading_deg, velocity_en, wrap_deg_180, wrap_deg_360
+from usv_guidance.geometry import (atan2_deg, bearing_deg, heading_to_unit, slew_heading_deg, velocity_en, wrap_deg_180,
+                                   wrap_deg_360)
 
 
 @pytest.mark.parametrize("a, expected", [(0, 0), (360, 0), (-1, 359), (725, 5), (-1e-17, 0.0)], ids=str)
@@ -59,3 +60,20 @@ def test_the_hull_and_its_prediction_turn_a_reversal_the_same_way():
         rad = math.radians(heading)
         assert (east[0, -1] * math.cos(rad) - north[0, -1] * math.sin(rad)) > 0
         assert (flown[-1].east_m * math.cos(rad) - flown[-1].north_m * math.sin(rad)) > 0
+
+
+def test_atan2_deg_is_the_c_library_s_for_arrays_too():
+    """NumPy's arctan2 is its own vectorised routine on a CPU with AVX-512, and differs from
+    the C library's in a few per cent of values: bearings on arrays (the way back's, the judge's,
+    the metrics') must not depend on the machine, and the compiled twins use the C library's."""
+    rng = np.random.default_rng(5)
+    y = rng.normal(size=5000) * rng.choice([1e-3, 1.0, 1e3], 5000)
+    x = rng.normal(size=5000) * rng.choice([1e-3, 1.0, 1e3], 5000)
+    y[:6], x[:6] = [0.0, -0.0, 0.0, 1.0, np.nan, np.inf], [0.0, 0.0, -0.0, np.inf, 1.0, np.inf]
+    got = atan2_deg(y, x)
+    want = np.array([math.degrees(math.atan2(a, b)) for a, b in zip(y, x)])
+    number = ~np.isnan(want)
+    assert np.array_equal(got, want, equal_nan=True) and np.array_equal(np.signbit(got[number]), np.signbit(want[number]))
+    assert atan2_deg(y.reshape(50, 100), x.reshape(50, 100)).shape == (50, 100)
+    # and a bearing of an array is the bearing of each of its values
+    assert bearing_deg(y[6:200], x[6:200]).tolist() == [bearing_deg(float(a), float(b)) for a, b in zip(y[6:200], x[6:200])]

@@ -138,22 +138,6 @@ def test_collision_cost_is_bit_identical(n):
             assert np.isnan(ref[1]) and np.isfinite(ref[4:]).all() and (ref[4:] > 0).any()
 
 
-def test_atan2_deg_is_the_c_library_s():
-    """NumPy's arctan2 is its own vectorised routine on a CPU with AVX-512, and differs from
-    the C library's in a few per cent of values: the way back's bearings must not depend on
-    the machine, and its compiled twin uses the C library's."""
-    import math
-
-    rng = np.random.default_rng(5)
-    y = rng.normal(size=5000) * rng.choice([1e-3, 1.0, 1e3], 5000)
-    x = rng.normal(size=5000) * rng.choice([1e-3, 1.0, 1e3], 5000)
-    y[:6], x[:6] = [0.0, -0.0, 0.0, 1.0, np.nan, np.inf], [0.0, 0.0, -0.0, np.inf, 1.0, np.inf]
-    got = kernels.atan2_deg(y, x)
-    want = np.array([math.degrees(math.atan2(a, b)) for a, b in zip(y, x)])
-    assert same(got, want)
-    assert kernels.atan2_deg(y.reshape(50, 100), x.reshape(50, 100)).shape == (50, 100)
-
-
 @pytest.mark.parametrize("k", [1, 40, 129, 240])
 @pytest.mark.parametrize("safe_m", [0.0, 80.0])
 def test_target_approach_is_bit_identical(k, safe_m):

@@ -31,11 +31,24 @@ def wrap_deg_180(angle_deg):
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
 
 
+_atan2 = np.frompyfunc(math.atan2, 2, 1)
+
+
+def atan2_deg(y, x):
+    """``degrees(atan2(y, x))`` elementwise (arrays), with the C library's atan2 -- Python's
+    ``math.atan2``, and numba's in the compiled kernels. NumPy's ``arctan2`` is a different,
+    vectorised routine on a CPU with AVX-512 (it differs from the C library's in about 2.5 % of
+    values; on a CPU without, it *is* the C library's): an angle taken with it would make a
+    decision, or a verdict, depend on the machine."""
+    return np.degrees(np.asarray(_atan2(y, x), dtype=np.float64))
+
+
 def bearing_deg(d_east_m, d_north_m):
-    """Bearing of the vector (d_east, d_north), degrees in [0, 360), 0 = north."""
+    """Bearing of the vector (d_east, d_north), degrees in [0, 360), 0 = north (the C library's
+    atan2 for scalars and arrays alike: ``atan2_deg``)."""
     if isinstance(d_east_m, (int, float)) and isinstance(d_north_m, (int, float)):
         return wrap_deg_360(math.degrees(math.atan2(d_east_m, d_north_m)))
-    return wrap_deg_360(np.degrees(np.arctan2(d_east_m, d_north_m)))
+    return wrap_deg_360(atan2_deg(d_east_m, d_north_m))
 
 
 def heading_to_unit(heading_deg):

@@ -11,7 +11,7 @@ each twin does the same float64 operations in the same order (``math.hypot``, ``
 reproduced in ``_pairwise_sum``; an argmin keeps the first least value and the first NaN;
 ``np.minimum`` of two equal values gives the second, which tells -0.0 from 0.0; ``np.mod``
 is fmod moved to the divisor's sign). An angle from ``atan2`` is the C library's on both
-paths (``atan2_deg``): NumPy's ``arctan2`` is another routine on CPUs with AVX-512, so a
+paths (``geometry.atan2_deg``): NumPy's ``arctan2`` is another routine on CPUs with AVX-512, so a
 decision taken with it would depend on the machine. Where a square of a
 range rules a sample out (``SURELY`` in the twins), hypot is skipped only where it provably
 could not change the answer. ``tests/test_kernels.py`` checks every pair on random inputs,
@@ -196,18 +196,6 @@ def target_approach(east, north, t, te, tn, cog_deg, sog, radius, own_e: float, 
     return cpa, tcpa, rel_e, rel_n, intrusion, now - radius
 
 
-_atan2 = np.frompyfunc(math.atan2, 2, 1)
-
-
-def atan2_deg(y, x):
-    """``degrees(atan2(y, x))`` elementwise with the C library's atan2 (Python's ``math.atan2``,
-    and numba's): NumPy's ``arctan2`` is a different, vectorised routine on a CPU with AVX-512
-    (it differs from the C library's in about 2.5 % of values; on a CPU without, it *is* the C
-    library's), so a decision taken with it would depend on the machine, and no compiled twin
-    could reproduce it."""
-    return np.degrees(np.asarray(_atan2(y, x), dtype=np.float64))
-
-
 def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa_s, gx: float, gy: float, te, tn,
                    cog_deg, sog, radius, lying, beam, no_port, ref_deg, waits, h: float, m: float, cruise: float,
                    turn_rate_deg_s: float, accel_mps2: float, k: int, port_tol_deg: float, range_clear_m: float,
@@ -231,7 +219,7 @@ def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa
             float(gy), _f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius), _b(lying), _b(beam), _b(no_port),
             _f(ref_deg), _f(waits), float(h), float(m), float(cruise), float(turn_rate_deg_s), float(accel_mps2),
             int(k), float(port_tol_deg), float(range_clear_m), float(cpa_clear_m))
-    from usv_guidance.geometry import turn_deg, wrap_deg_180
+    from usv_guidance.geometry import atan2_deg, turn_deg, wrap_deg_180
 
     out = np.zeros(len(rows))
     dt = h / k
