@@ -618,7 +618,6 @@ def test_spoofed_positions_that_jump_are_refused_and_a_stream_of_nonsense_stops_
     assert [t for t in texts(drv.out) if t.startswith("position refused")][0].startswith("position refused: a jump of")
     assert heading_speed(setpoints(drv.out)[-1][1]) == pytest.approx((0.0, 3.0), abs=0.5)
     drv.out.clear()
-    t0 = drv.t
     for _ in range(25):       # 5 s of nothing but fixes scattered over kilometres
         drv.t += 0.2
         if abs(drv.t - round(drv.t)) < 1e-6:

@@ -286,9 +286,8 @@ def main(argv=None) -> int:
             cells.append(f"{med:7.0f} / {p90:6.0f}")
         print(f"{size:>4}x{size:<4} " + " ".join(f"{c:>16}" for c in cells))
     med, p90, count = bench(200, 20, args.steps)
-    verdict = "meets" if med <= 100 else "misses"
-    print(f"target: median <= 100 us at 200x200 with 20 vessels -> {med:.0f} us over {count} steps "
-          f"({verdict} the target)")
+    print(f"200x200 with 20 vessels: median {med:.0f} us over {count} steps "
+          f"(issue 11's targets are judged by the run without --table)")
     return 0
 
 
