@@ -147,6 +147,16 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
         p_ais = free_udp_port()
         sitl_cmd += ["--no-ais-vessel", "--ais-nmea", f"udpout:127.0.0.1:{p_ais}"]
         daemon_cmd += ["--ais", f"udp://127.0.0.1:{p_ais}"]
+    # numba compiles the planner's kernels once per install (about 20 s) and caches them on disk:
+    # done here, before the clock starts, the daemon loads them from the cache in under a second,
+    # and a first run on a new machine sails as every later one does (not with the traffic
+    # already under way while the daemon compiles)
+    from usv_guidance import kernels
+
+    t_warm = time.monotonic()
+    kernels.warm()
+    if time.monotonic() - t_warm > 3.0:
+        echo(f"compiled the planner's kernels in {time.monotonic() - t_warm:.0f} s (once per install; cached)")
     echo(f"starting the SITL (x{speedup:g}) and the daemon on 127.0.0.1:{p_daemon}; ground-station stream on "
          f"127.0.0.1:{p_gcs} -> {tlog_path}")
     with open(log_daemon, "w") as ld, open(log_sitl, "w") as ls:
