@@ -196,6 +196,14 @@ def target_approach(east, north, t, te, tn, cog_deg, sog, radius, own_e: float, 
     return cpa, tcpa, rel_e, rel_n, intrusion, now - radius
 
 
+def _sample_times(horizon_s: float, samples: int):
+    """The step ``dt`` and the times [K] at the end and the middle of each of ``samples`` steps over
+    ``horizon_s``: the clock every predicted track (the candidates', the way back's) is sampled on."""
+    dt = horizon_s / samples
+    t = dt * np.arange(1, samples + 1)
+    return dt, t, t - 0.5 * dt
+
+
 def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa_s, gx: float, gy: float, te, tn,
                    cog_deg, sog, radius, lying, beam, no_port, ref_deg, waits, h: float, m: float, cruise: float,
                    turn_rate_deg_s: float, accel_mps2: float, k: int, port_tol_deg: float, range_clear_m: float,
@@ -222,9 +230,7 @@ def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa
     from usv_guidance.geometry import atan2_deg, turn_deg, wrap_deg_180
 
     out = np.zeros(len(rows))
-    dt = h / k
-    t = dt * np.arange(1, k + 1)
-    t_mid = t - 0.5 * dt
+    dt, t, t_mid = _sample_times(h, k)
     todo = np.flatnonzero(np.hypot(gx - pred_east[rows, -1], gy - pred_north[rows, -1]) > 0.01 * m)
     if not len(todo):      # every one ends at the goal: nothing is left to do
         return out
@@ -340,9 +346,7 @@ def candidate_tracks(e0: float, n0: float, head_deg: float, v0: float, headings_
                                             float(horizon_s), int(samples))
     from usv_guidance.geometry import turn_deg
 
-    dt = horizon_s / samples
-    t = dt * np.arange(1, samples + 1)
-    t_mid = t - 0.5 * dt
+    dt, t, t_mid = _sample_times(horizon_s, samples)
     c = len(headings_deg)
     delta = np.asarray(turn_deg(head_deg, headings_deg), dtype=float).reshape(c)
     east, north, _ = turn_tracks(np.full(c, float(e0)), np.full(c, float(n0)), np.full(c, float(head_deg)), delta,

@@ -408,16 +408,23 @@ def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s, accel
     return east, north, under_way
 
 
-@numba.njit(cache=True, nogil=True)
-def candidate_tracks(e0, n0, head_deg, v0, headings_deg, speeds_mps, cap, turn_rate_deg_s, accel_mps2, horizon_s,
-                     samples):
-    c_n = headings_deg.shape[0]
+@numba.njit(cache=True, nogil=True, inline="always")
+def _sample_times(horizon_s, samples):
+    """kernels._sample_times: the step, and the ends and middles of ``samples`` steps over ``horizon_s``."""
     dt = horizon_s / samples
     t = np.empty(samples)
     t_mid = np.empty(samples)
     for k in range(samples):
         t[k] = dt * (k + 1)
         t_mid[k] = t[k] - 0.5 * dt
+    return dt, t, t_mid
+
+
+@numba.njit(cache=True, nogil=True)
+def candidate_tracks(e0, n0, head_deg, v0, headings_deg, speeds_mps, cap, turn_rate_deg_s, accel_mps2, horizon_s,
+                     samples):
+    c_n = headings_deg.shape[0]
+    dt, t, t_mid = _sample_times(horizon_s, samples)
     capped = False
     for i in range(c_n):
         if abs(cap[i]) < np.inf:
@@ -462,12 +469,7 @@ def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa
     w_n = waits.shape[0]
     m_n = index.shape[0]
     last = pred_east.shape[1] - 1
-    dt = h / k_n
-    t = np.empty(k_n)
-    t_mid = np.empty(k_n)
-    for k in range(k_n):
-        t[k] = dt * (k + 1)
-        t_mid[k] = t[k] - 0.5 * dt
+    dt, t, t_mid = _sample_times(h, k_n)
     # every vessel met, sailing straight on
     vx, vy = np.empty(m_n), np.empty(m_n)
     for j in range(m_n):
