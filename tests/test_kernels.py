@@ -402,7 +402,8 @@ def test_pairs_closest_approach_is_bit_identical():
     a[4] = a[5] - b[5] + b[4]         # the same motion as vessel 5: no relative speed
     i, j = np.triu_indices(n, 1)
     for dt in (1.0, 0.25, 4.0):
-        ref, fast = both(kernels.pairs_closest_approach, b, a, i, j, dt)
+        columns = [np.ascontiguousarray(x) for x in (b[:, 0], b[:, 1], a[:, 0], a[:, 1])]
+        ref, fast = both(kernels.pairs_closest_approach, *columns, i, j, dt)
         for r, f in zip(ref, fast):
             assert same(r, f)
         assert (ref[1] > 0).any() and (ref[1] < dt).any() and (ref[1] == dt).any()   # inside, at each end

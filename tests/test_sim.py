@@ -109,6 +109,22 @@ def test_collision_is_counted_when_a_ship_rams_a_boat():
     assert not r.all_reached_goal
 
 
+@pytest.mark.parametrize("offset_m, hit", [(0.45, True), (0.55, False)])
+def test_a_pass_counts_as_a_collision_only_inside_the_collision_distance(offset_m, hit):
+    """A straight ship passing the boat (classic APF: she does not see it coming) on a parallel
+    course ``offset_m`` off, either side of the 0.5 m collision distance: the closest approach
+    within a step is that offset, and only inside the distance is it a collision of both."""
+    scn = parse_scenario({"name": "graze", "max_time_s": 60.0, "grid": {"width": 30, "height": 10},
+                          "vessel": [{"name": "G", "start_m": [5.5, 5.5], "goal_m": [28.5, 5.5], "speed_mps": 0.3,
+                                      "guidance": "apf"},
+                                     {"name": "S", "start_m": [29.5, 5.5 + offset_m], "heading_deg": 270.0,
+                                      "speed_mps": 3.0, "guidance": "straight"}]})
+    assert scn.collision_distance_m == 0.5
+    r = simulate(scn)
+    assert r.min_separation_m == pytest.approx(offset_m, abs=1e-9)
+    assert r.vessel("G").collided is hit and r.vessel("S").collided is hit and r.collisions == 2 * hit
+
+
 def test_a_berthed_vessel_is_not_run_down_by_blind_scenery():
     """A vessel that has arrived has finished its run: a straight ship (which cannot see) that
     later sails over the berth is not a collision of that run. The same ship meeting the

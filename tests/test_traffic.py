@@ -36,6 +36,26 @@ def test_a_target_from_the_arrays_is_the_target():
     assert list(made.take([1, 1])) == [targets[1]] * 2 and list(made.take([])) == [] and not made.take([])
 
 
+def test_without_one_is_the_others_in_order():
+    """``without`` (by slices) is ``take`` of every other index, for each vessel: its columns and
+    its Targets (those already made are shared); an index that is no vessel leaves them all."""
+    rng = np.random.default_rng(4)
+    for n in (1, 2, 3, 7):
+        made = Traffic([f"T{i}" for i in range(n)], rng.normal(size=n), rng.normal(size=n), rng.uniform(0, 360, n),
+                       rng.uniform(0, 5, n), rng.uniform(0, 20, n),
+                       [211000000 + i if i % 2 else None for i in range(n)])
+        for i in range(n):
+            others = [j for j in range(n) if j != i]
+            took, wo = made.take(others), made.without(i)
+            assert wo.ids == took.ids and wo.mmsi == took.mmsi and len(wo) == n - 1
+            for col in ("east_m", "north_m", "cog_deg", "sog_mps", "radius_m"):
+                assert getattr(wo, col).tolist() == getattr(took, col).tolist()
+            assert list(wo) == [made[j] for j in others]
+            assert all(a is made[j] for a, j in zip(made.without(i), others))   # those made already: shared
+        assert made.without(n) is made and made.without(-1) is made
+    assert not Traffic(["A"], [0.0], [0.0], [0.0], [0.0]).without(0)
+
+
 def test_columns_of_the_wrong_length_are_refused():
     with pytest.raises(ValueError, match="north_m has 1 values for 2 targets"):
         Traffic(["A", "B"], [0.0, 1.0], [0.0], [0.0, 0.0], [1.0, 1.0])

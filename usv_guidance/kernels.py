@@ -140,7 +140,8 @@ def warm() -> None:
     obstacle_distance(one, one, idx, idx, pad, 1)
     candidate_ring(0.5, 0.5, 3.0, 3.0, 0.0, 45.0, one, one, one, 1.5, occ, idx, idx, pad, 1, True, 1.0, 1.0, 3.0)
     segments_free(occ, 0.5, 0.5, one, one, False)
-    pairs_closest_approach(np.zeros((2, 2)), np.ones((2, 2)), np.zeros(1, dtype=int), np.ones(1, dtype=int), 1.0)
+    pairs_closest_approach(np.zeros(2), np.zeros(2), np.ones(2), np.ones(2), np.zeros(1, dtype=int),
+                           np.ones(1, dtype=int), 1.0)
 
 
 def closest_approach(east, north, pe, pn, radius, safe_distance_m: float):
@@ -621,17 +622,18 @@ def pick_descent(free, u_end, u_now: float, headings_deg, own_heading_deg: float
     return int(np.argmin(turn))
 
 
-def pairs_closest_approach(b, a, i, j, dt_s: float):
+def pairs_closest_approach(b_east, b_north, a_east, a_north, i, j, dt_s: float):
     """Closest approach within one step of each pair ``i``[P], ``j``[P] of vessels moving in
-    straight lines from ``b`` to ``a`` ([n, 2] east, north) in ``dt_s``: separation [P], time into
-    the step [P], and (east, north) of vessel i and of vessel j there ([P] each):
-    ``sim.metrics.steps_closest_approach``."""
+    straight lines from (``b_east``, ``b_north``) to (``a_east``, ``a_north``) ([n] each) in
+    ``dt_s``: separation [P], time into the step [P], and (east, north) of vessel i and of vessel
+    j there ([P] each): ``sim.metrics.steps_closest_approach``."""
     if not _reference:
-        return _compiled().pairs_closest_approach(_f(b), _f(a), _i(i), _i(j), float(dt_s))
+        return _compiled().pairs_closest_approach(_f(b_east), _f(b_north), _f(a_east), _f(a_north), _i(i), _i(j),
+                                                  float(dt_s))
     from usv_guidance.colregs import cpa_tcpa
 
-    a0x, a0y, a1x, a1y = b[i, 0], b[i, 1], a[i, 0], a[i, 1]
-    b0x, b0y, b1x, b1y = b[j, 0], b[j, 1], a[j, 0], a[j, 1]
+    a0x, a0y, a1x, a1y = b_east[i], b_north[i], a_east[i], a_north[i]
+    b0x, b0y, b1x, b1y = b_east[j], b_north[j], a_east[j], a_north[j]
     rx, ry = b0x - a0x, b0y - a0y
     vx = ((b1x - b0x) - (a1x - a0x)) / dt_s
     vy = ((b1y - b0y) - (a1y - a0y)) / dt_s

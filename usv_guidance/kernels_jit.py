@@ -723,7 +723,7 @@ def distinct_courses(raw_deg):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def pairs_closest_approach(b, a, pi, pj, dt_s):
+def pairs_closest_approach(b_east, b_north, a_east, a_north, pi, pj, dt_s):
     n = pi.shape[0]
     sep = np.empty(n)
     tc_out = np.empty(n)
@@ -731,8 +731,8 @@ def pairs_closest_approach(b, a, pi, pj, dt_s):
     pbx, pby = np.empty(n), np.empty(n)
     for p in range(n):
         i, j = pi[p], pj[p]
-        a0x, a0y, a1x, a1y = b[i, 0], b[i, 1], a[i, 0], a[i, 1]
-        b0x, b0y, b1x, b1y = b[j, 0], b[j, 1], a[j, 0], a[j, 1]
+        a0x, a0y, a1x, a1y = b_east[i], b_north[i], a_east[i], a_north[i]
+        b0x, b0y, b1x, b1y = b_east[j], b_north[j], a_east[j], a_north[j]
         rx, ry = b0x - a0x, b0y - a0y
         vx = ((b1x - b0x) - (a1x - a0x)) / dt_s
         vy = ((b1y - b0y) - (a1y - a0y)) / dt_s

@@ -14,6 +14,7 @@ planner was given.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterator, Sequence
 
@@ -116,9 +117,25 @@ class Traffic(Sequence):
                           [self._objects[i] for i in keep])
 
     def without(self, index: int) -> Traffic:
-        """Every target but the one at ``index`` (a vessel does not see herself)."""
+        """Every target but the one at ``index`` (a vessel does not see herself): ``take`` of the
+        others in order, by slices (the simulator asks it of every guided vessel, every step)."""
         n = len(self.ids)
-        return self.take([i for i in range(n) if i != index])
+        if not 0 <= index < n:
+            return self
+        if n == 1:
+            return _NONE
+        keep = _others(n, index)
+        return self._made(self.ids[:index] + self.ids[index + 1:], self.east_m[keep], self.north_m[keep],
+                          self.cog_deg[keep], self.sog_mps[keep], self.radius_m[keep],
+                          self.mmsi[:index] + self.mmsi[index + 1:], self._objects[:index] + self._objects[index + 1:])
+
+
+@functools.lru_cache(maxsize=4096)
+def _others(n: int, index: int) -> np.ndarray:
+    """The indices 0..n-1 but ``index`` (read-only: shared by every call)."""
+    keep = np.delete(np.arange(n, dtype=np.int64), index)
+    keep.flags.writeable = False
+    return keep
 
 
 def _column(values, n: int, name: str) -> np.ndarray:

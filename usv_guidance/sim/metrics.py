@@ -53,8 +53,9 @@ def steps_closest_approach(before, after, i, j, dt_s: float):
     two fast vessels pass through each other unseen."""
     b = np.asarray(before, dtype=float).reshape(-1, 2)
     a = np.asarray(after, dtype=float).reshape(-1, 2)
-    sep, tc, pax, pay, pbx, pby = pairs_closest_approach(b, a, np.asarray(i, dtype=np.int64),
-                                                         np.asarray(j, dtype=np.int64), dt_s)
+    sep, tc, pax, pay, pbx, pby = pairs_closest_approach(b[:, 0], b[:, 1], a[:, 0], a[:, 1],
+                                                         np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64),
+                                                         dt_s)
     return sep, tc, (pax, pay), (pbx, pby)
 
 

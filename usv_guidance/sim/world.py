@@ -44,7 +44,8 @@ from usv_guidance.planners.base import PlannerConfig
 from usv_guidance.errors import ScenarioError
 from usv_guidance.scenario import Scenario, VesselSpec
 from usv_guidance.traffic import Traffic
-from usv_guidance.sim.metrics import inflection_points, path_length_m, steps_closest_approach, total_turn_deg
+from usv_guidance.kernels import pairs_closest_approach
+from usv_guidance.sim.metrics import inflection_points, path_length_m, total_turn_deg
 
 STALL_TIMEOUT_S = 30.0
 
@@ -181,8 +182,10 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     her heading and speed have settled (the first step wraps the heading and reaches her
     speed), by the same displacement every step, worked out once as ``kinematics.step`` works
     it out. The closest approach of every pair within each step is one array computation
-    (``sim.metrics.steps_closest_approach``). Both give the results the per-vessel,
-    per-pair loops gave, exactly."""
+    (``kernels.pairs_closest_approach``, as ``sim.metrics.steps_closest_approach``). Both give
+    the results the per-vessel, per-pair loops gave, exactly. Each step reads every vessel's
+    position once, as arrays: the traffic the vessels see, the step's start and end for the
+    closest approach, and the grounding check."""
     grid = scn.grid.build()
     runs = []
     for spec in scn.vessels:
@@ -194,12 +197,16 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
         run = VesselRun(spec, name, guidance, VesselLimits(spec.max_turn_rate_deg_s, spec.max_accel_mps2), state)
         run.track.append([0.0, state.east_m, state.north_m, state.heading_deg, state.speed_mps])
         runs.append(run)
-    names = [r.spec.name for r in runs]
-    mmsis = [r.spec.mmsi for r in runs]
-    pairs = [(i, j) for i in range(len(runs)) for j in range(i + 1, len(runs)) if runs[i].guided or runs[j].guided]
-    pi = np.array([i for i, _ in pairs], dtype=int)
-    pj = np.array([j for _, j in pairs], dtype=int)
+    n = len(runs)
+    names = tuple(r.spec.name for r in runs)
+    mmsis = tuple(r.spec.mmsi for r in runs)
+    no_radius = np.zeros(n)
+    no_radius.flags.writeable = False   # shared by every step's traffic
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if runs[i].guided or runs[j].guided]
+    pi = np.array([i for i, _ in pairs], dtype=np.int64)
+    pj = np.array([j for _, j in pairs], dtype=np.int64)
     guided = np.array([r.guided for r in runs], dtype=bool)
+    any_guided = bool(guided.any())
     scenery = [r.scenery for r in runs]
     dt = scn.dt_s
     n_steps = int(math.floor(scn.max_time_s / dt + 1e-9))
@@ -211,13 +218,18 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     best_t = np.zeros(len(pairs))
     best_at = np.zeros((4, len(pairs)))
     first_step = np.full(len(pairs), n_steps + 1)
+    # a berthed vessel and blind scenery: neither run is still at sea together (changes only
+    # when a vessel arrives)
+    at_sea = np.ones(len(pairs), dtype=bool)
     t = 0.0
     for k in range(1, n_steps + 1):
         t_prev, t = t, k * dt
-        # every vessel as the others see her, as arrays (a Target made only for one that is looked at)
-        traffic = Traffic(names, [r.state.east_m for r in runs], [r.state.north_m for r in runs],
-                          [r.state.heading_deg for r in runs], [r.state.speed_mps for r in runs], None, mmsis)
-        before = np.stack([traffic.east_m, traffic.north_m], axis=1)   # where each is as the step begins
+        # every vessel as the others see her, as arrays (a Target made only for one that is looked
+        # at); her position here is where she begins the step
+        east = np.array([r.state.east_m for r in runs], dtype=float)
+        north = np.array([r.state.north_m for r in runs], dtype=float)
+        traffic = Traffic(names, east, north, np.array([r.state.heading_deg for r in runs], dtype=float),
+                          np.array([r.state.speed_mps for r in runs], dtype=float), no_radius, mmsis)
         commands = {}
         for i, run in enumerate(runs):
             if run.done:
@@ -258,45 +270,49 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
                 run.state = KinematicState(run.state.east_m, run.state.north_m, run.state.heading_deg, 0.0)
             else:
                 run.state = step(run.state, sp.heading_deg, sp.speed_mps, dt, run.limits)
-        moved = list(commands)
-        grounded = grid.is_occupied(np.array([runs[i].state.east_m for i in moved], dtype=float),
-                                    np.array([runs[i].state.north_m for i in moved], dtype=float))
-        for i, aground in zip(moved, np.atleast_1d(grounded).tolist()):
+        # where each is as the step ends (what follows changes no position: a vessel that is
+        # done stops where she is)
+        east_after = np.array([r.state.east_m for r in runs], dtype=float)
+        north_after = np.array([r.state.north_m for r in runs], dtype=float)
+        aground = grid.is_occupied(east_after, north_after).tolist()
+        arrivals = False
+        for i in commands:
             run = runs[i]
             s = run.state
-            if aground:
+            if aground[i]:
                 run.grounded = True
             elif run.guided and not grid.contains(s.east_m, s.north_m):
                 run.left_grid = True
             goal = run.spec.goal_m
             if (goal is not None and not run.done and run.guidance.index >= last_leg[i]
                     and math.hypot(goal[0] - s.east_m, goal[1] - s.north_m) <= 0.5 * grid.cell_size_m):
-                run.arrived = True
+                run.arrived = arrivals = True
             if run.done:
                 run.time_s = t
                 run.state = KinematicState(s.east_m, s.north_m, s.heading_deg, 0.0)
             run.track.append([t, run.state.east_m, run.state.north_m, run.state.heading_deg, run.state.speed_mps])
         if pairs:
-            arrived = np.array([r.arrived for r in runs], dtype=bool)
-            # a berthed vessel and blind scenery: neither run is still at sea together
-            at_sea = ~((arrived[pi] & ~guided[pj]) | (arrived[pj] & ~guided[pi]))
-            after = [(r.state.east_m, r.state.north_m) for r in runs]
-            sep, tc, pa, pb = steps_closest_approach(before, after, pi, pj, dt)
+            if arrivals:
+                arrived = np.array([r.arrived for r in runs], dtype=bool)
+                at_sea = ~((arrived[pi] & ~guided[pj]) | (arrived[pj] & ~guided[pi]))
+            sep, tc, pax, pay, pbx, pby = pairs_closest_approach(east, north, east_after, north_after, pi, pj, dt)
             better = at_sea & (sep < pair_best)
             if better.any():   # past their closest approaches most pairs improve on nothing
                 pair_best[better] = sep[better]
                 best_t[better] = t_prev + tc[better]
-                for row, xs in enumerate((pa[0], pa[1], pb[0], pb[1])):
+                for row, xs in enumerate((pax, pay, pbx, pby)):
                     best_at[row, better] = xs[better]
                 first_step[better & (first_step > n_steps)] = k
-            for p in np.flatnonzero(at_sea & (sep < scn.collision_distance_m)).tolist():
-                for r in (runs[pairs[p][0]], runs[pairs[p][1]]):
-                    if not r.collided:
-                        r.collided = True
-                        r.time_s = t
-                        r.state = KinematicState(r.state.east_m, r.state.north_m, r.state.heading_deg, 0.0)
+            touching = sep < scn.collision_distance_m
+            if touching.any():
+                for p in np.flatnonzero(at_sea & touching).tolist():
+                    for r in (runs[pairs[p][0]], runs[pairs[p][1]]):
+                        if not r.collided:
+                            r.collided = True
+                            r.time_s = t
+                            r.state = KinematicState(r.state.east_m, r.state.north_m, r.state.heading_deg, 0.0)
         guided_open = [r for r in runs if r.guided and not r.done]
-        if any(r.guided for r in runs) and not guided_open:
+        if any_guided and not guided_open:
             break
         if guided_open and all(r.stalled_s >= STALL_TIMEOUT_S for r in guided_open):
             break
