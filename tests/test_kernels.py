@@ -2,6 +2,8 @@
 (ties, NaN, long horizons that make NumPy's pairwise summation split), so a decision never
 depends on which path ran."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -204,6 +206,32 @@ def test_encounter_screen_is_bit_identical(planned, t_stop_s):
         for r, f in zip(ref, fast):
             assert same(r, f)
         assert planned or not ref[5].any()
+
+
+@pytest.mark.parametrize("n", [0, 1, 7, 200])
+def test_trigger_screen_is_bit_identical(n):
+    """The book's first cut: the same targets both ways, and the reach's edge exactly: a target
+    at the trigger range is out, one a hair inside is in; a NaN position or speed is out."""
+    rng = np.random.default_rng(900 + n)
+    m, horizon = 100.0, 600.0
+    for case in range(20):
+        te, tn = rng.uniform(-8000, 8000, n), rng.uniform(-8000, 8000, n)
+        sog = rng.uniform(0, 12, n)
+        v0 = float(rng.choice([0.0, 2.5, np.nan])) if case else 3.0
+        if n >= 4 and case == 0:
+            reach = m + max(v0, v0 + sog[0]) * horizon
+            te[0], tn[0] = reach, 0.0                               # on the edge: out
+            te[1], tn[1], sog[1] = np.nextafter(reach, 0.0), 0.0, sog[0]   # a hair inside: in
+            te[2], sog[3] = np.nan, np.nan
+        ref, fast = both(kernels.trigger_screen, te, tn, sog, 0.0, 0.0, v0, m, horizon)
+        assert same(ref, fast) and ref.shape == (n,)
+        if n >= 4 and case == 0:
+            assert ref[:4].tolist() == [False, True, False, False]
+        if v0 != v0:
+            assert not ref.any()
+        loop = [math.hypot(e, nn) < m + max(v0, v0 + s) * horizon if s == s and v0 == v0 else False
+                for e, nn, s in zip(te, tn, sog)]
+        assert ref.tolist() == loop
 
 
 @pytest.mark.parametrize("n", [0, 1, 2, 9])

@@ -213,8 +213,7 @@ class EncounterBook:
         e0, n0 = own.east_m, own.north_m
         v0 = max(own.speed_mps, planned.speed_mps if planned else 0.0)
         if traffic:   # every target at once, as arrays: with 200 AIS tracks this runs 200 times a step
-            near = (np.hypot(traffic.east_m - e0, traffic.north_m - n0)
-                    < trigger_range_m(m, v0, v0 + traffic.sog_mps, horizon))
+            near = kernels.trigger_screen(traffic.east_m, traffic.north_m, traffic.sog_mps, e0, n0, v0, m, horizon)
             if self.open:
                 near |= np.fromiter((tid in self.open for tid in traffic.ids), bool, len(traffic))
             targets = traffic.take(np.flatnonzero(near))   # a Target is made only for those looked at
@@ -270,7 +269,7 @@ class EncounterBook:
             events.append(EncounterEvent(own.t_s, gone, str(enc.type), "target lost", "end", math.nan, math.nan, math.nan))
         # a closed meeting is over once the target is out of Eq. (14)'s reach even on a collision
         # course (Rule 13(d): "finally past and clear"), or no longer tracked
-        where = {tid: k for k, tid in enumerate(targets.ids)}
+        where = {tid: k for k, tid in enumerate(targets.ids)} if self.closed else {}
         for old in list(self.closed):
             t = targets[where[old]] if old in where else None
             if t is None or math.hypot(t.east_m - e0, t.north_m - n0) > trigger_range_m(m, v0, v0 + t.sog_mps, horizon):

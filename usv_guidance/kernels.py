@@ -125,6 +125,7 @@ def warm() -> None:
     for intrusion in (None, z):
         collision_cost(z, z, np.zeros(3), z, intrusion, 10.0, 1.0, 1.25, 1.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, 10.0)
+    trigger_screen(one, one, one, 0.0, 0.0, 1.0, 5.0, 60.0)
     for planned in (False, True):
         encounter_screen(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf, 1.0, planned, 1.0, 1.0, 10.0, 1.0, 5.0,
                          60.0)
@@ -381,6 +382,17 @@ def target_geometry(te, tn, cog_deg, sog, radius, e0: float, n0: float, ove: flo
     with np.errstate(invalid="ignore", divide="ignore"):
         closing = np.where(rng > 0, -(rx * vx + ry * vy) / np.where(rng > 0, rng, 1.0), 0.0)
     return rng - radius, cpa - radius, tcpa, closing
+
+
+def trigger_screen(te, tn, sog, e0: float, n0: float, v0: float, m: float, horizon_s: float):
+    """[N] True for the targets at (``te``, ``tn``) [N] making ``sog`` [N] that lie inside Eq. (14)'s
+    trigger range from (``e0``, ``n0``) even on a collision course: the range (hypot) under
+    ``m + max(v0, v0 + sog) * horizon_s`` (``encounters.trigger_range_m``; a NaN of either
+    speed is no reach) -- the encounter book's first cut of every target, every step."""
+    if not _reference:
+        return _compiled().trigger_screen(_f(te), _f(tn), _f(sog), float(e0), float(n0), float(v0), float(m),
+                                          float(horizon_s))
+    return np.hypot(te - e0, tn - n0) < m + np.maximum(v0, v0 + sog) * horizon_s
 
 
 def encounter_screen(te, tn, cog_deg, sog, radius, e0: float, n0: float, ove: float, ovn: float, t_stop_s: float,

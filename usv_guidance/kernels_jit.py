@@ -639,6 +639,15 @@ def _maximum(a, b):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
+def trigger_screen(te, tn, sog, e0, n0, v0, m, horizon_s):
+    n_n = te.shape[0]
+    near = np.empty(n_n, dtype=np.bool_)
+    for i in range(n_n):
+        near[i] = math.hypot(te[i] - e0, tn[i] - n0) < m + _maximum(v0, v0 + sog[i]) * horizon_s
+    return near
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def encounter_screen(te, tn, cog_deg, sog, radius, e0, n0, ove, ovn, t_stop_s, v_own, planned, pve, pvn, p_t_stop_s,
                      v_planned, m, horizon_s):
     rng, cpa, tcpa, closing = target_geometry(te, tn, cog_deg, sog, radius, e0, n0, ove, ovn, t_stop_s)
