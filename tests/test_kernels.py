@@ -2,8 +2,6 @@
 (ties, NaN, long horizons that make NumPy's pairwise summation split), so a decision never
 depends on which path ran."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -209,6 +207,26 @@ def test_encounter_screen_is_bit_identical(planned, t_stop_s):
 
 
 @pytest.mark.parametrize("n", [0, 1, 7, 200])
+@pytest.mark.parametrize("one_reach", [False, True])
+def test_maybe_within_is_bit_identical(n, one_reach):
+    """The squares' first cut of ``Traffic.within``: the same indices both ways, with NaN and
+    inf positions, a square that overflows, a NaN and an infinite reach."""
+    rng = np.random.default_rng(950 + n)
+    for case in range(20):
+        te, tn = rng.uniform(-5000, 5000, n), rng.uniform(-5000, 5000, n)
+        reach = rng.uniform(0, 4000, 1 if one_reach else n)
+        if n >= 7 and case == 0:
+            te[0], tn[1], te[2], te[3] = np.nan, np.inf, 1e200, -1e200
+            if not one_reach:
+                reach[4], reach[5] = np.nan, np.inf
+        ref, fast = both(kernels.maybe_within, te, tn, 30.0, -20.0, reach)
+        assert same(ref, fast) and ref.dtype == np.int64
+        d = np.hypot(te - 30.0, tn + 20.0)
+        with np.errstate(invalid="ignore"):
+            assert set(np.flatnonzero(d < reach).tolist()) <= set(ref.tolist())   # none inside left out
+
+
+@pytest.mark.parametrize("n", [0, 1, 7, 200])
 def test_trigger_screen_is_bit_identical(n):
     """The book's first cut: the same targets both ways, and the reach's edge exactly: a target
     at the trigger range is out, one a hair inside is in; a NaN position or speed is out."""
@@ -229,7 +247,7 @@ def test_trigger_screen_is_bit_identical(n):
             assert ref[:4].tolist() == [False, True, False, False]
         if v0 != v0:
             assert not ref.any()
-        loop = [math.hypot(e, nn) < m + max(v0, v0 + s) * horizon if s == s and v0 == v0 else False
+        loop = [bool(np.hypot(e, nn) < m + max(v0, v0 + s) * horizon) if s == s and v0 == v0 else False
                 for e, nn, s in zip(te, tn, sog)]
         assert ref.tolist() == loop
 

@@ -126,6 +126,7 @@ def warm() -> None:
         collision_cost(z, z, np.zeros(3), z, intrusion, 10.0, 1.0, 1.25, 1.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, 10.0)
     trigger_screen(one, one, one, 0.0, 0.0, 1.0, 5.0, 60.0)
+    maybe_within(one, one, 0.0, 0.0, one)
     for planned in (False, True):
         encounter_screen(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf, 1.0, planned, 1.0, 1.0, 10.0, 1.0, 5.0,
                          60.0)
@@ -382,6 +383,18 @@ def target_geometry(te, tn, cog_deg, sog, radius, e0: float, n0: float, ove: flo
     with np.errstate(invalid="ignore", divide="ignore"):
         closing = np.where(rng > 0, -(rx * vx + ry * vy) / np.where(rng > 0, rng, 1.0), 0.0)
     return rng - radius, cpa - radius, tcpa, closing
+
+
+def maybe_within(te, tn, e0: float, n0: float, reach):
+    """The indices of the points (``te``, ``tn``) [N] whose square of the range from (``e0``,
+    ``n0``) is not above ``reach``'s square x ``SURELY`` (``reach`` [N], or [1] for all): every
+    point whose range (hypot) is under the reach is among them (``traffic.Traffic.within``
+    decides those few by hypot). A square past 1e308 is inf; a NaN is out."""
+    if not _reference:
+        return _compiled().maybe_within(_f(te), _f(tn), float(e0), float(n0), _f(reach))
+    de, dn = te - e0, tn - n0
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.flatnonzero(de * de + dn * dn <= reach * reach * SURELY)
 
 
 def trigger_screen(te, tn, sog, e0: float, n0: float, v0: float, m: float, horizon_s: float):

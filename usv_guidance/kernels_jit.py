@@ -639,6 +639,21 @@ def _maximum(a, b):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
+def maybe_within(te, tn, e0, n0, reach):
+    n_n = te.shape[0]
+    one = reach.shape[0] == 1
+    out = np.empty(n_n, dtype=np.int64)
+    k = 0
+    for i in range(n_n):
+        de, dn = te[i] - e0, tn[i] - n0
+        r = reach[0] if one else reach[i]
+        if de * de + dn * dn <= r * r * SURELY:
+            out[k] = i
+            k += 1
+    return out[:k]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def trigger_screen(te, tn, sog, e0, n0, v0, m, horizon_s):
     n_n = te.shape[0]
     near = np.empty(n_n, dtype=np.bool_)

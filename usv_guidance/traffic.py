@@ -20,7 +20,7 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 
-from usv_guidance.kernels import SURELY
+from usv_guidance.kernels import maybe_within
 from usv_guidance.messages import Target
 
 
@@ -95,12 +95,13 @@ class Traffic(Sequence):
         (one for all, or one per target) -- the range as ``math.hypot`` gives it, which a loop
         over the targets would compute; the squares first rule out those provably beyond
         (``kernels.SURELY``), so hypot runs only for the few that may be inside."""
-        de = self.east_m - east_m
-        dn = self.north_m - north_m
-        reach = np.broadcast_to(np.asarray(reach_m, dtype=np.float64), de.shape)
-        with np.errstate(over="ignore", invalid="ignore"):   # a square past 1e308 is inf: hypot decides
-            maybe = np.flatnonzero(de * de + dn * dn <= reach * reach * SURELY).tolist()
-        return [i for i in maybe if math.hypot(de[i], dn[i]) < reach[i]]
+        reach = np.asarray(reach_m, dtype=np.float64).reshape(-1)
+        if reach.shape[0] != 1 and reach.shape[0] != len(self.ids):
+            raise ValueError(f"reach_m has {reach.shape[0]} values for {len(self.ids)} targets")
+        maybe = maybe_within(self.east_m, self.north_m, east_m, north_m, reach).tolist()
+        one = reach.shape[0] == 1
+        e, n = self.east_m, self.north_m
+        return [i for i in maybe if math.hypot(e[i] - east_m, n[i] - north_m) < reach[0 if one else i]]
 
     def take(self, indices) -> Traffic:
         """The targets at ``indices`` (in that order), as a Traffic (itself when that is all of

@@ -120,7 +120,7 @@ def terms_of(s: Situation) -> dict[str, np.ndarray]:
     # few cheapest candidates first, then for those still cheaper than the best of them
     # (the others cannot win; they are left at 0)
     so_far = sum(terms.values())
-    order = np.argsort(so_far, kind="stable")
+    order = so_far.argsort(kind="stable")
     first = order[:WAY_BACK_FIRST]
     back = way_back.waiting(s, first)
     bound = float((so_far + back)[first].min())
@@ -135,10 +135,10 @@ def terms_of(s: Situation) -> dict[str, np.ndarray]:
 def decide(s: Situation) -> Decision:
     terms = terms_of(s)
     total = sum(terms.values())
-    best = int(np.argmin(total))
+    best = int(total.argmin())
     # the reference: follow the waypoint at cruise speed
     nominal = s.off_nominal_deg + 1000.0 * (1.0 - s.cand.speed_factors)
-    ref = int(np.argmin(nominal))
+    ref = int(nominal.argmin())
     rule, target = "waypoint", ""
     if best != ref:
         gains = {k: float(v[ref] - v[best]) for k, v in terms.items() if k != "waypoint"}
@@ -151,10 +151,12 @@ def decide(s: Situation) -> Decision:
     if s.targets:
         j = int(np.argmin(s.pred.cpa_m[best]))
         cpa, cpa_target = float(s.pred.cpa_m[best, j]), s.targets[j].target_id
-    order = np.argsort(total, kind="stable")
-    nearest = (lambda c: float(s.pred.cpa_m[c].min())) if s.targets else (lambda c: math.inf)
-    runners_up = tuple((float(s.cand.headings_deg[c]), float(s.cand.speeds_mps[c]), float(s.cand.speed_factors[c]),
-                        nearest(c)) for c in order[1:1 + RUNNERS_UP] if c != best)
+    order = total.argsort(kind="stable")
+    next_ = order[1:1 + RUNNERS_UP]
+    next_ = next_[next_ != best]
+    nearest = s.pred.cpa_m[next_].min(axis=1).tolist() if s.targets else [math.inf] * len(next_)
+    runners_up = tuple(zip(s.cand.headings_deg[next_].tolist(), s.cand.speeds_mps[next_].tolist(),
+                           s.cand.speed_factors[next_].tolist(), nearest))
     return Decision(float(s.cand.headings_deg[best]), float(s.cand.speeds_mps[best]),
                     float(s.cand.speed_factors[best]), rule, target, cpa, cpa_target,
                     {k: float(v[best]) for k, v in terms.items()}, runners_up)

@@ -59,7 +59,7 @@ def make_candidates(base_deg: float, offsets_deg: Sequence[float], extra_deg: Se
     within half a degree of one already there (``kernels.distinct_courses``)."""
     heads = distinct_courses(np.array([base_deg + o for o in offsets_deg] + [float(h) for h in extra_deg], dtype=float))
     factors = np.array(speed_factors, dtype=float)
-    ff = np.tile(factors, len(heads))        # every speed for each course in turn: [course, speed] raveled
+    ff = np.repeat(factors[None, :], len(heads), axis=0).ravel()   # every speed for each course in turn: [course, speed]
     return Candidates(np.repeat(heads, len(factors)), ff, ff * cruise_mps)
 
 

@@ -182,4 +182,4 @@ class Situation:
 
     def closeness(self, index: int, scale: float = 3.0) -> np.ndarray:
         """1 at a zero closest approach, falling to 0 at ``scale`` x m: how much a side matters."""
-        return np.clip(1.0 - self.pred.cpa_m[:, index] / (scale * self.safe_distance_m), 0.0, 1.0)
+        return np.minimum(np.maximum(1.0 - self.pred.cpa_m[:, index] / (scale * self.safe_distance_m), 0.0), 1.0)
