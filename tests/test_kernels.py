@@ -206,6 +206,28 @@ def test_encounter_screen_is_bit_identical(planned, t_stop_s):
         assert planned or not ref[5].any()
 
 
+@pytest.mark.parametrize("n", [0, 1, 3, 12])
+def test_escape_ranges_is_bit_identical(n):
+    """The full alterations' least ranges (Rule 17(b)'s last moment, the judge's too): the same
+    bits both ways, with a target keeping pace, one already at her closest, and a NaN."""
+    from usv_guidance.kinematics import ESCAPE_ALTERATIONS_DEG, ESCAPE_SAMPLES
+
+    alterations = np.asarray(ESCAPE_ALTERATIONS_DEG, dtype=float)
+    rng = np.random.default_rng(970 + n)
+    for case in range(15):
+        head, v0 = float(rng.uniform(0, 360)), float(rng.choice([0.0, 1.5, 6.0]))
+        te, tn = rng.uniform(-1500, 1500, n), rng.uniform(-1500, 1500, n)
+        cog, sog, radius = rng.uniform(0, 360, n), rng.uniform(0, 8, n), rng.uniform(0, 40, n)
+        if n >= 3 and case == 0:
+            cog[0], sog[0] = head, v0          # keeping pace
+            te[1], tn[1] = 0.0, 0.0            # on top of her: at her closest now
+            sog[2] = np.nan
+        args = (0.0, 0.0, head, v0, alterations, float(rng.choice([3.0, 10.0])), 0.5, 300.0, ESCAPE_SAMPLES,
+                te, tn, cog, sog, radius)
+        ref, fast = both(kernels.escape_ranges, *args)
+        assert same(ref, fast) and ref.shape == (len(alterations), n)
+
+
 @pytest.mark.parametrize("n", [0, 1, 7, 200])
 @pytest.mark.parametrize("one_reach", [False, True])
 def test_maybe_within_is_bit_identical(n, one_reach):

@@ -121,6 +121,7 @@ def warm() -> None:
     for capped in (False, True):
         turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
     candidate_tracks(0.0, 0.0, 0.0, 1.0, one, one, one, 1.0, 1.0, 10.0, 3)
+    escape_ranges(0.0, 0.0, 0.0, 1.0, one, 1.0, 1.0, 10.0, 3, one, one, one, one, one)
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf)
     for intrusion in (None, z):
         collision_cost(z, z, np.zeros(3), z, intrusion, 10.0, 1.0, 1.25, 1.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
@@ -197,6 +198,23 @@ def target_approach(east, north, t, te, tn, cog_deg, sog, radius, own_e: float, 
     rel_e = np.where(at_now, (own_e - te)[None, :], de_at)
     rel_n = np.where(at_now, (own_n - tn)[None, :], dn_at)
     return cpa, tcpa, rel_e, rel_n, intrusion, now - radius
+
+
+def escape_ranges(e0: float, n0: float, head_deg: float, v0: float, alterations_deg, turn_rate_deg_s: float,
+                  accel_mps2: float, horizon_s: float, samples: int, te, tn, cog_deg, sog, radius):
+    """[A, N] ``kinematics.escape_ranges_m`` in one call: the least range (to each hull's edge, now
+    included) to N straight-sailing targets of each of A full alterations ``alterations_deg`` [A]
+    off ``head_deg``, flown from (``e0``, ``n0``) at ``v0`` (``candidate_tracks``, no cap, then
+    ``target_approach``)."""
+    if not _reference:
+        return _compiled().escape_ranges(float(e0), float(n0), float(head_deg), float(v0), _f(alterations_deg),
+                                         float(turn_rate_deg_s), float(accel_mps2), float(horizon_s), int(samples),
+                                         _f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius))
+    heads = head_deg + alterations_deg
+    c = len(heads)
+    t, east, north = candidate_tracks(e0, n0, head_deg, v0, heads, np.full(c, float(v0)), np.full(c, np.inf),
+                                      turn_rate_deg_s, accel_mps2, horizon_s, samples)
+    return target_approach(east, north, t, te, tn, cog_deg, sog, radius, e0, n0, 0.0)[0]
 
 
 def _sample_times(horizon_s: float, samples: int):

@@ -439,6 +439,18 @@ def candidate_tracks(e0, n0, head_deg, v0, headings_deg, speeds_mps, cap, turn_r
     return t, east, north
 
 
+@numba.njit(cache=True, nogil=True)
+def escape_ranges(e0, n0, head_deg, v0, alterations_deg, turn_rate_deg_s, accel_mps2, horizon_s, samples, te, tn,
+                  cog_deg, sog, radius):
+    c_n = alterations_deg.shape[0]
+    heads = np.empty(c_n)
+    for i in range(c_n):
+        heads[i] = head_deg + alterations_deg[i]
+    t, east, north = candidate_tracks(e0, n0, head_deg, v0, heads, np.full(c_n, v0), np.full(c_n, np.inf),
+                                      turn_rate_deg_s, accel_mps2, horizon_s, samples)
+    return target_approach(east, north, t, te, tn, cog_deg, sog, radius, e0, n0, 0.0)[0]
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
 def _mod(a, b):
     """np.mod (NumPy's npy_divmod remainder) for one pair: fmod, moved to the divisor's sign;

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_guidance.geometry import slew, slew_heading_deg
-from usv_guidance.kernels import candidate_tracks, target_approach
+from usv_guidance.kernels import candidate_tracks, escape_ranges
 
 
 @dataclass(frozen=True)
@@ -89,6 +89,7 @@ def straight_positions(east_m, north_m, cog_deg, sog_mps, t_s):
 
 ESCAPE_ALTERATIONS_DEG = (-150.0, -120.0, -90.0, -60.0, -30.0, 30.0, 60.0, 90.0, 120.0, 150.0, 180.0)
 ESCAPE_SAMPLES = 60
+_ESCAPE_ALTERATIONS = np.asarray(ESCAPE_ALTERATIONS_DEG, dtype=float)
 
 
 def escape_ranges_m(state: KinematicState, limits: VesselLimits, east_m, north_m, cog_deg, sog_mps,
@@ -98,14 +99,15 @@ def escape_ranges_m(state: KinematicState, limits: VesselLimits, east_m, north_m
 
     The vessel turns at its full rate to each alteration off its heading and holds its speed;
     each target (arrays of N) holds her course and speed."""
-    east_m, north_m, cog_deg, sog_mps, radius_m = (np.atleast_1d(np.asarray(x, dtype=float))
-                                                   for x in (east_m, north_m, cog_deg, sog_mps, radius_m))
-    heads = state.heading_deg + np.asarray(ESCAPE_ALTERATIONS_DEG)
-    t, east, north = predict_tracks(state, heads, np.full(len(heads), state.speed_mps), limits, horizon_s,
-                                    ESCAPE_SAMPLES)
+    east_m, north_m, cog_deg, sog_mps = (np.atleast_1d(np.asarray(x, dtype=float))
+                                         for x in (east_m, north_m, cog_deg, sog_mps))
+    radius = (np.full(east_m.shape, float(radius_m)) if np.ndim(radius_m) == 0
+              else np.ascontiguousarray(np.broadcast_to(np.asarray(radius_m, dtype=float), east_m.shape)))
     # the least over the samples and now: the closest approach the prediction gives every candidate
-    return target_approach(east, north, t, east_m, north_m, cog_deg, sog_mps, np.broadcast_to(radius_m, east_m.shape),
-                           state.east_m, state.north_m, 0.0)[0]
+    # (predict_tracks, uncapped, then target_approach: one compiled call)
+    return escape_ranges(state.east_m, state.north_m, state.heading_deg, state.speed_mps, _ESCAPE_ALTERATIONS,
+                         limits.max_turn_rate_deg_s, limits.max_accel_mps2, horizon_s, ESCAPE_SAMPLES, east_m,
+                         north_m, cog_deg, sog_mps, radius)
 
 
 def escape_cpa_m(state: KinematicState, limits: VesselLimits, east_m, north_m, cog_deg, sog_mps,
