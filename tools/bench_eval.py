@@ -6,7 +6,9 @@
    ``bench_planner.traffic``), and of Imazu case 13 (4 vessels);
 2. wall time of the 22 Imazu cases (ship scale, no plots) with 1 and 2 worker processes;
 3. wall time of ``--random`` (1000) random encounters with obstacles (``--scale``, usv by
-   default; seed 1) on 2 workers -- the suite ``usv-guidance evaluate random`` runs.
+   default; seed 1) on 2 workers -- the suite ``usv-guidance evaluate random`` runs, then
+   Imazu case 13's steps/s again: on a shared VM the machine's speed drifts during a long run,
+   and the two figures show by how much.
 
     python tools/bench_eval.py [--random 1000] [--scale usv|ship|model] [--table]
 
@@ -115,7 +117,8 @@ def main(argv=None) -> int:
     print(f"1. simulator, 1 guided + 20 straight ships: {steps} steps in {wall:.2f} s = {steps / wall:.0f} steps/s "
           f"(target >= 3000: {verdict}); she arrived: {own.arrived}, {len(own.encounters)} encounter events")
     steps, wall, r = steps_per_s(imazu_scenarios()[12])
-    print(f"   simulator, imazu-13 (4 vessels): {steps} steps in {wall:.2f} s = {steps / wall:.0f} steps/s")
+    reference = steps / wall
+    print(f"   simulator, imazu-13 (4 vessels): {steps} steps in {wall:.2f} s = {reference:.0f} steps/s")
 
     specs = imazu_scenarios()
     print("2. the 22 Imazu cases (ship scale, no plots), wall time")
@@ -134,6 +137,10 @@ def main(argv=None) -> int:
         verdict = "meets" if wall < 60.0 * args.random / 1000 else "misses"
         print(f"3. {args.random} random encounters ({args.scale} scale, obstacles, seed 1) on 2 workers: {wall:.1f} s, "
               f"{len(rows)} runs (target < 60 s per 1000: {verdict})")
+        # a shared VM's speed drifts over a minute-long run: the same yardstick again, to compare runs
+        steps, wall, r = steps_per_s(imazu_scenarios()[12])
+        print(f"   simulator, imazu-13 again after it: {steps / wall:.0f} steps/s (before it: {reference:.0f}; "
+              f"the machine's speed over the run)")
     if args.table:
         planner_table(args.steps)
     return 0

@@ -18,12 +18,15 @@ The acceptance figures, all in one run (medians and 90th percentiles of ``plan()
 
 * global mode on a 200 x 200 chart of 5 m cells with 1200 rocks, with 0, 20 and 200
   targets far enough off that none opens an encounter (every step still screens them);
-* 20 open encounters: 20 ships converging on the own ship in open water;
+* 20 open encounters: 20 ships converging on the own ship in open water, and that step's
+  hypot floor: the ranges the closest-approach kernel must take the C library's hypot of
+  (every sample inside the safe distance counts towards the intrusion) times one hypot's cost;
 * the best vectorised whole-map recompute in the same run: the static potential built once,
   each step only every target's own window of repulsion added, then the lowest of the 8
   neighbours;
 * the floor: an 8-neighbour lookup in a precomputed potential;
-* the global-mode step with 20 targets at 200 to 2000 cells a side (flat in chart size?).
+* the global-mode step with 20 targets at 200 to 2000 cells a side (flat in chart size?), the
+  least of three medians each.
 
 Targets (issue 11): global mode <= 50 us at 20 targets and >= 5x faster than the
 whole-map recompute; <= 200 us with 20 open encounters; flat from 200 to 2000.
@@ -160,11 +163,15 @@ def global_mode_us(size: int, n_targets: int, steps: int, rocks: int | None = No
     return (*_percentiles(times), len(times), local)
 
 
-def encounters_us(n_targets: int, steps: int, seed: int = 5):
+def encounters_us(n_targets: int, steps: int, seed: int = 5, hypot_counts: list | None = None):
     """20 ships converging on the own ship in open water, each on a collision course that
     meets her within the encounter horizon: steps timed while all of them are open. The own
     ship holds her course and speed whatever the planner says (the meetings stay open: it is
-    the cost of a step with 20 of them that is measured, not how she resolves them)."""
+    the cost of a step with 20 of them that is measured, not how she resolves them).
+
+    With ``hypot_counts`` (a list, filled with one count per step with all of them open), an
+    untimed run instead: how many ranges the closest-approach kernel must take the C library's
+    hypot of (``hypot_floor``)."""
     size = 400
     grid = OccupancyGrid(size, size, cell_size_m=CELL_M)
     # a 100 m safe distance (a harbour USV's): meetings that open a minute or two ahead
@@ -183,16 +190,69 @@ def encounters_us(n_targets: int, steps: int, seed: int = 5):
         ships.append([meet[0] - sog * t_meet * math.sin(math.radians(cog)), meet[1] - sog * t_meet * math.cos(math.radians(cog)), cog, sog])
     state = KinematicState(centre, centre - 300.0, 0.0, SPEED_MPS)
     times, opened = [], []
-    for k in range(steps):
-        move, dt = timed_plan(planner, state, float(k), goal, ships)
-        if len(planner.book.open) >= n_targets:
-            times.append(dt)
-        opened.append(len(planner.book.open))
-        state = step(state, 0.0, SPEED_MPS, 1.0, planner.config.limits)
-        sail(ships)
+    counted: list[int] = []
+    if hypot_counts is not None:
+        from usv_guidance.behaviours import prediction
+        from usv_guidance.kinematics import straight_positions
+
+        real = prediction.target_approach
+
+        def counting(east, north, t, te, tn, cog, sog, radius, own_e, own_n, m):
+            # every sample inside the safe distance of a target counts towards the intrusion
+            # (hypot each), and each candidate's least range to each target is one more
+            pe, pn = straight_positions(te, tn, cog, sog, t)
+            d = np.hypot(east[:, None, :] - pe[None], north[:, None, :] - pn[None]) - radius[None, :, None]
+            counted.append(int((d < m).sum()) + d.shape[0] * d.shape[1])
+            return real(east, north, t, te, tn, cog, sog, radius, own_e, own_n, m)
+
+        prediction.target_approach = counting
+    try:
+        for k in range(steps):
+            move, dt = timed_plan(planner, state, float(k), goal, ships)
+            if len(planner.book.open) >= n_targets:
+                times.append(dt)
+                if hypot_counts is not None and counted:
+                    hypot_counts.append(counted[-1])
+            counted.clear()
+            opened.append(len(planner.book.open))
+            state = step(state, 0.0, SPEED_MPS, 1.0, planner.config.limits)
+            sail(ships)
+    finally:
+        if hypot_counts is not None:
+            prediction.target_approach = real
     if not times:
         return math.nan, math.nan, 0, max(opened)
     return (*_percentiles(times), len(times), max(opened))
+
+
+def hypot_floor(n_targets: int, steps: int) -> tuple[float, float, float]:
+    """A lower bound on the step with ``n_targets`` open encounters that no reordering of the
+    code can go under while it makes the same decisions: the closest-approach kernel must take
+    the C library's hypot of every sample of every candidate's track within the safe distance
+    of a target (the intrusion, mean over the horizon of max(0, 1 - range / m), counts each
+    one) and of each least range. Returns (hypot calls a step, median over the steps with all
+    of them open; ns a call, the least of 5 runs of 10^6; their product in us)."""
+    import numba
+
+    @numba.njit(cache=False)
+    def sum_hypot(x, y):
+        total = 0.0
+        for i in range(x.shape[0]):
+            total += math.hypot(x[i], y[i])
+        return total
+
+    counts: list[int] = []
+    encounters_us(n_targets, steps, hypot_counts=counts)
+    rng = np.random.default_rng(0)
+    x, y = rng.uniform(-300.0, 300.0, 1_000_000), rng.uniform(-300.0, 300.0, 1_000_000)
+    sum_hypot(x[:10], y[:10])
+    ns = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        sum_hypot(x, y)
+        ns.append((time.perf_counter() - t0) / len(x) * 1e9)
+    calls = float(np.median(counts)) if counts else math.nan
+    return calls, min(ns), calls * min(ns) / 1000.0
 
 
 def whole_map_recompute_us(size: int, n_targets: int, steps: int, seed: int = 3):
@@ -249,14 +309,22 @@ def acceptance(steps: int) -> None:
         print(f"  global mode, 200x200, 1200 rocks, {n:>3} targets: {med:7.0f} / {p90:7.0f}  ({count} steps, {local} not global)")
     med, p90, count, most = encounters_us(20, steps)
     print(f"  20 open encounters (open water):             {med:7.0f} / {p90:7.0f}  ({count} steps with {most} open)")
+    calls, ns, floor = hypot_floor(20, steps)
+    print(f"    its hypot floor: {calls:.0f} ranges a step (samples inside m, least ranges) x {ns:.1f} ns = "
+          f"{floor:.0f} us before any other work")
     wm, wm90 = whole_map_recompute_us(200, 20, steps)
     print(f"  whole-map recompute, 200x200, 20 targets:     {wm:7.0f} / {wm90:7.0f}")
     fl, fl90 = lookup_floor_us(steps)
     print(f"  8-neighbour lookup floor:                    {fl:7.1f} / {fl90:7.1f}")
-    flat = {}
-    for size in (200, 500, 1000, 2000):
-        flat[size] = global_mode_us(size, 20, min(steps, 150))[0]
-    print("  global mode, 20 targets, by chart size:      " + ", ".join(f"{k}x{k} {v:.0f}" for k, v in flat.items()))
+    # flat or not is a comparison of sizes, and this VM's speed swings within a minute: each
+    # size is the least of three runs' medians, the sizes interleaved
+    runs: dict[int, list[float]] = {size: [] for size in (200, 500, 1000, 2000)}
+    for _ in range(3):
+        for size in runs:
+            runs[size].append(global_mode_us(size, 20, min(steps, 150))[0])
+    flat = {size: min(v) for size, v in runs.items()}
+    print("  global mode, 20 targets, by chart size (least of 3 medians): "
+          + ", ".join(f"{k}x{k} {v:.0f}" for k, v in flat.items()))
 
     def verdict(ok: bool) -> str:
         return "meets" if ok else "misses"
