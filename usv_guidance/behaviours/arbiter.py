@@ -85,8 +85,10 @@ def keeps_side_past_cpa(enc) -> bool:
             and Situation.on_port_side_at_start(enc))
 
 
-def terms_of(s: Situation) -> dict[str, np.ndarray]:
-    """Every behaviour's objective over the candidates, by name (rules per encounter)."""
+def terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Every behaviour's objective over the candidates, by name (rules per encounter), and their
+    sum: ``sum(terms.values())`` in the dict's order (the way back, added last, onto the sum of
+    the others, which bounded it)."""
     terms = {
         "collision risk": safety.collision_risk(s),
         "grounding": safety.grounding(s),
@@ -129,12 +131,11 @@ def terms_of(s: Situation) -> dict[str, np.ndarray]:
     if len(rest):
         back = back + way_back.waiting(s, rest)
     terms["way back"] = back
-    return terms
+    return terms, so_far + back
 
 
 def decide(s: Situation) -> Decision:
-    terms = terms_of(s)
-    total = sum(terms.values())
+    terms, total = terms_of(s)
     best = int(total.argmin())
     # the reference: follow the waypoint at cruise speed
     nominal = s.off_nominal_deg + 1000.0 * (1.0 - s.cand.speed_factors)
