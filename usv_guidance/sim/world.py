@@ -221,13 +221,13 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     # a berthed vessel and blind scenery: neither run is still at sea together (changes only
     # when a vessel arrives)
     at_sea = np.ones(len(pairs), dtype=bool)
+    # where each vessel begins the step: the start, then where the last step ended her
+    east = np.array([r.state.east_m for r in runs], dtype=float)
+    north = np.array([r.state.north_m for r in runs], dtype=float)
     t = 0.0
     for k in range(1, n_steps + 1):
         t_prev, t = t, k * dt
-        # every vessel as the others see her, as arrays (a Target made only for one that is looked
-        # at); her position here is where she begins the step
-        east = np.array([r.state.east_m for r in runs], dtype=float)
-        north = np.array([r.state.north_m for r in runs], dtype=float)
+        # every vessel as the others see her, as arrays (a Target made only for one that is looked at)
         traffic = Traffic(names, east, north, np.array([r.state.heading_deg for r in runs], dtype=float),
                           np.array([r.state.speed_mps for r in runs], dtype=float), no_radius, mmsis)
         commands = {}
@@ -311,6 +311,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
                             r.collided = True
                             r.time_s = t
                             r.state = KinematicState(r.state.east_m, r.state.north_m, r.state.heading_deg, 0.0)
+        east, north = east_after, north_after
         guided_open = [r for r in runs if r.guided and not r.done]
         if any_guided and not guided_open:
             break
