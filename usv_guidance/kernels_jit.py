@@ -841,3 +841,135 @@ def candidate_ring(px, py, gx, gy, heading_deg, goal_bearing_deg, base_headings,
             u[i] = _lsda_one(fx[i], fy[i], gx, gy, nx, ny, pad, r, near, xi, eta, rho0)
         u[m] = _lsda_one(px, py, gx, gy, nx, ny, pad, r, near, xi, eta, rho0)
     return headings, fx, fy, free, clearance, u
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _wrap180(x):
+    """geometry.wrap_deg_180 of an array element: np.mod(x + 180, 360) - 180."""
+    return _mod(x + 180.0, 360.0) - 180.0
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _closeness(x, scale_m):
+    """Situation.closeness of one closest approach: np.minimum(np.maximum(1 - x / scale_m, 0), 1)."""
+    return _minimum(_maximum(1.0 - x / scale_m, 0.0), 1.0)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def arbiter_terms(head, factor, speed, cpa, tcpa, range_m, intrusion, t_ground, pred_e, pred_n, rel_e, rel_n, cog_deg,
+                  enc_i, enc_f, rule_i, rule_weight, scalars, wts):
+    (horizon_s, m, nominal_deg, has_prev, prev_course, prev_factor, use_end, gx, gy, d0, no_intrusion) = (
+        scalars[0], scalars[1], scalars[2], scalars[3] != 0.0, scalars[4], scalars[5], scalars[6] != 0.0, scalars[7],
+        scalars[8], scalars[9], scalars[10] != 0.0)
+    enc_index, enc_weight = enc_i[0], enc_i[1]
+    enc_ref_deg, enc_ref_speed = enc_f[0], enc_f[1]
+    rule_enc, rule_form, rule_latch = rule_i[0], rule_i[1], rule_i[2]
+    k_end = pred_e.shape[1] - 1
+    c_n = head.shape[0]
+    n_n = cpa.shape[1]
+    e_n = enc_index.shape[0]
+    r_n = rule_enc.shape[0]
+    (margin, clear_factor, w_risk, w_near, w_under, w_collision, w_depth, w_intrusion, w_ground, w_change, w_small8,
+     apparent8_deg, w_course, w_speed, port_tol_deg, keep_course_deg, w_small, min_alteration_deg, w_ahead,
+     w_starboard, w_keep) = (wts[0], wts[1], wts[2], wts[3], wts[4], wts[5], wts[6], wts[7], wts[8], wts[9], wts[10],
+                            wts[11], wts[12], wts[13], wts[14], wts[15], wts[16], wts[17], wts[18], wts[19], wts[20])
+    terms = np.zeros((4 + r_n, c_n))
+    present = np.zeros(r_n, dtype=np.bool_)
+    # the course each encounter held when it began, as each candidate alters from it
+    alt = np.empty((e_n, c_n))
+    keeps = np.empty((e_n, c_n), dtype=np.bool_)
+    for e in range(e_n):
+        ref = enc_ref_deg[e]
+        v_ref = enc_ref_speed[e]
+        tol = 0.05 * (0.1 if 0.1 > v_ref else v_ref)   # Python's max(v_ref, 0.1): the first unless the second is larger
+        for c in range(c_n):
+            a = _wrap180(head[c] - ref)
+            alt[e, c] = a
+            keeps[e, c] = abs(a) <= keep_course_deg and abs(speed[c] - enc_ref_speed[e]) <= tol
+    # collision risk (safety.risk_weights, then kernels.collision_cost)
+    if n_n:
+        w = np.ones((c_n, n_n))
+        for e in range(e_n):
+            i = enc_index[e]
+            if enc_weight[e] == 1:        # bound to keep: not charged for keeping
+                for c in range(c_n):
+                    if keeps[e, c]:
+                        w[c, i] = 0.0
+            elif enc_weight[e] == 2:      # Rule 17(b): she alone must avoid
+                for c in range(c_n):
+                    w[c, i] = 2.0
+        terms[0, :] = collision_cost(cpa, tcpa, range_m, w, intrusion, no_intrusion, horizon_s, m, margin,
+                                     clear_factor, w_risk, w_near, w_under, w_collision, w_depth, w_intrusion)
+    for c in range(c_n):
+        off = abs(_wrap180(head[c] - nominal_deg))
+        # grounding (safety.grounding): the global behaviour's own course is exempt
+        t = t_ground[c]
+        if abs(t) < np.inf and not (off < 0.5 and factor[c] >= 1.0):
+            terms[1, c] = w_ground * (2.0 - _minimum(t, horizon_s) / horizon_s)
+        # rule 8 (steadiness.change_of_decision)
+        if has_prev:
+            turn = abs(_wrap180(head[c] - prev_course))
+            small = 1.0 if turn > 1.0 and turn < apparent8_deg and factor[c] >= prev_factor else 0.0
+            terms[2, c] = w_change * (turn / 90.0 + abs(factor[c] - prev_factor)) + w_small8 * small
+        # waypoint (waypoint.deviation)
+        if use_end:
+            sp = math.hypot(gx - pred_e[c, k_end], gy - pred_n[c, k_end]) / d0
+        else:
+            sp = 1.0 - factor[c]
+        terms[3, c] = w_course * (off / 90.0) + w_speed * sp
+    # the rules, one row per open encounter that has one (give_way, head_on, overtaking, stand_on)
+    scale_m = 3.0 * m
+    for r in range(r_n):
+        e = rule_enc[r]
+        i = enc_index[e]
+        form = rule_form[r]
+        latch = rule_latch[r] != 0
+        if latch:   # past the closest approach: only on the candidates that close the range again
+            for c in range(c_n):
+                if tcpa[c, i] > 0:
+                    present[r] = True
+            if not present[r]:
+                continue
+        present[r] = True
+        rad_t = math.radians(cog_deg[i]) if n_n else 0.0
+        sin_t, cos_t = math.sin(rad_t), math.cos(rad_t)
+        for c in range(c_n):
+            a = alt[e, c]
+            port = rule_weight[r] * (1.0 if a < -port_tol_deg else 0.0)
+            if form == 5:          # stand-on, bound to keep her course and speed
+                v = w_keep * (0.0 if keeps[e, c] else 1.0)
+            elif form == 6:        # stand-on with nothing to keep
+                v = 0.0
+            elif form == 7:        # stand-on acting for a vessel on her port side: no port turn
+                v = port
+            else:
+                app = w_small * (1.0 if a > 1.0 and a < min_alteration_deg and factor[c] >= 1.0 else 0.0)
+                clos = _closeness(cpa[c, i], scale_m)
+                ahead = 0.0
+                if form == 1 or form == 4:
+                    along = rel_e[c, i] * sin_t + rel_n[c, i] * cos_t
+                    ahead = 1.0 if along > 0 else 0.0
+                if form == 1:      # crossing, give way: not to port, not ahead of her bow
+                    v = (port + (w_ahead * ahead) * clos) + app
+                elif form == 2:    # head-on: not to port, pass her port to port
+                    rad = math.radians(head[c])
+                    ex, ny = -rel_e[c, i], -rel_n[c, i]
+                    starboard = 1.0 if (ex * math.cos(rad) - ny * math.sin(rad)) > 0 else 0.0
+                    v = (port + app) + (w_starboard * starboard) * clos
+                elif form == 3:    # overtaking, still abaft her beam
+                    v = (port + app) * clos
+                else:              # overtaking, forward of her beam: astern of her no side to keep
+                    v = ((port + app) * clos) * ahead
+            if latch:
+                v = v * (1.0 if tcpa[c, i] > 0 else 0.0)
+            terms[4 + r, c] = 0.0 + v
+    total = np.zeros(c_n)
+    for c in range(c_n):
+        s = 0.0
+        for k in range(4):
+            s += terms[k, c]
+        for r in range(r_n):
+            if present[r]:
+                s += terms[4 + r, c]
+        total[c] = s
+    return terms, present, total

@@ -41,9 +41,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from usv_guidance import kernels
 from usv_guidance.behaviours import give_way, head_on, overtaking, safety, stand_on, steadiness, way_back, waypoint
-from usv_guidance.behaviours.situation import Situation
+from usv_guidance.behaviours.situation import KEEP_COURSE_DEG, MARGIN, PORT_TOLERANCE_DEG, Situation
 from usv_guidance.colregs import Action, EncounterType
+from usv_guidance.encounters import CLEAR_CPA_FACTOR
+from usv_guidance.traffic import Traffic
 
 RUNNERS_UP = 6                  # candidates offered to the helm when the chosen one cannot be flown
 WAY_BACK_FIRST = 6              # candidates whose way back is worked out before the rest are bounded
@@ -85,43 +88,61 @@ def keeps_side_past_cpa(enc) -> bool:
             and Situation.on_port_side_at_start(enc))
 
 
-def terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """Every behaviour's objective over the candidates, by name (rules per encounter), and their
-    sum: ``sum(terms.values())`` in the dict's order (the way back, added last, onto the sum of
-    the others, which bounded it)."""
+def ruled(s: Situation):
+    """The open encounters whose COLREGS rule scores the candidates now, in order, each as
+    (encounter, target index, latched): latched past the closest approach, the rule counts only
+    on the candidates that would close the range again (``keeps_side_past_cpa``)."""
+    emergency = min((geo.tcpa_s for enc, geo, _ in s.encounters
+                     if enc.action is Action.RULE17_MUST and geo.tcpa_s > 0), default=math.inf)
+    stopped = s.lies_stopped()
+    for enc, geo, i in s.encounters:
+        latched = keeps_side_past_cpa(enc)
+        # Rules 14/15 past the closest approach: only on the candidates that would close
+        # the range again (Rule 8(d): "until the other vessel is finally past and clear").
+        # Without this the side rules lapse at the closest approach, a course to port
+        # re-closes the range, and they return: a zigzag to port across the passing.
+        if not latched and geo.tcpa_s <= 0:   # the closest approach has passed: safety alone keeps her clear
+            continue
+        if geo.tcpa_s > emergency:   # Rule 2(b): the vessel that must be avoided now comes first
+            continue
+        if stopped[i]:
+            continue          # she lies stopped: an obstacle to keep clear of, no side to keep
+        yield enc, i, latched
+
+
+def behaviour_terms(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Every behaviour's objective over the candidates but the way back, by name (rules per
+    encounter), and their sum in the dict's order. The modules' own arithmetic, or with the
+    compiled kernels one pass of all of it (``_compiled_terms``): the same values, exactly."""
+    if kernels.compiled():
+        return _compiled_terms(s)
     terms = {
         "collision risk": safety.collision_risk(s),
         "grounding": safety.grounding(s),
         "rule 8": steadiness.change_of_decision(s),
         "waypoint": waypoint.deviation(s),
     }
-    emergency = min((geo.tcpa_s for enc, geo, _ in s.encounters
-                     if enc.action is Action.RULE17_MUST and geo.tcpa_s > 0), default=math.inf)
-    stopped = s.lies_stopped()
-    for enc, geo, i in s.encounters:
+    for enc, i, latched in ruled(s):
         ahead = None
-        if keeps_side_past_cpa(enc):
-            # Rules 14/15 past the closest approach: only on the candidates that would close
-            # the range again (Rule 8(d): "until the other vessel is finally past and clear").
-            # Without this the side rules lapse at the closest approach, a course to port
-            # re-closes the range, and they return: a zigzag to port across the passing.
+        if latched:
             ahead = s.pred.tcpa_s[:, i] > 0
             if not ahead.any():
                 continue
-        elif geo.tcpa_s <= 0:   # the closest approach has passed: safety alone keeps her clear
-            continue
-        if geo.tcpa_s > emergency:   # Rule 2(b): the vessel that must be avoided now comes first
-            continue
-        if stopped[i]:
-            continue          # she lies stopped: an obstacle to keep clear of, no side to keep
         name, rule = RULES[enc.type]
         key = f"{name}:{enc.other}"
         c = rule(s, enc, i)
         terms[key] = terms.get(key, 0.0) + (c if ahead is None else c * ahead)
+    return terms, sum(terms.values())
+
+
+def terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Every behaviour's objective over the candidates, by name (rules per encounter), and their
+    sum: ``sum(terms.values())`` in the dict's order (the way back, added last, onto the sum of
+    the others, which bounded it)."""
+    terms, so_far = behaviour_terms(s)
     # the way back is the dearest term to work out, and it only adds: work it out for the
     # few cheapest candidates first, then for those still cheaper than the best of them
     # (the others cannot win; they are left at 0)
-    so_far = sum(terms.values())
     order = so_far.argsort(kind="stable")
     first = order[:WAY_BACK_FIRST]
     back = way_back.waiting(s, first)
@@ -132,6 +153,80 @@ def terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
         back = back + way_back.waiting(s, rest)
     terms["way back"] = back
     return terms, so_far + back
+
+
+# The compiled pass (``kernels.arbiter_terms``) does the modules' arithmetic in their order; the
+# choices that depend on a whole meeting (which rule, which of its branches) are made here, in
+# Python, as the modules make them. A change to a behaviour's formula must be made in the kernel
+# too: tests/test_arbiter_compiled.py compares every term, bit for bit, on recorded decisions.
+_WEIGHTS = np.array([
+    MARGIN, CLEAR_CPA_FACTOR, safety.W_RISK, safety.W_NEAR, safety.W_UNDER, safety.W_COLLISION, safety.W_DEPTH,
+    safety.W_INTRUSION, safety.W_GROUND, steadiness.W_CHANGE, steadiness.W_SMALL, steadiness.APPARENT_DEG,
+    waypoint.W_COURSE, waypoint.W_SPEED, PORT_TOLERANCE_DEG, KEEP_COURSE_DEG, give_way.W_SMALL,
+    give_way.MIN_ALTERATION_DEG, give_way.W_AHEAD, head_on.W_STARBOARD_PASS, stand_on.W_KEEP], dtype=float)
+_SIDE = {   # the rules whose form is fixed by the meeting's type: (form, weight of a port turn)
+    EncounterType.CROSSING_GIVE_WAY: (1, give_way.W_PORT),
+    EncounterType.HEAD_ON: (2, give_way.W_PORT),
+}
+
+
+def _rule_form(s: Situation, enc, i: int) -> tuple[int, float]:
+    """Which of the kernel's forms ``RULES[enc.type]`` computes for this meeting, and its weight."""
+    side = _SIDE.get(enc.type)
+    if side is not None:
+        return side
+    if enc.type is EncounterType.OVERTAKING:
+        return (4 if s.forward_of_target_beam(i) else 3), overtaking.W_PORT
+    # stand_on.cost: Rule 17 for a crossing stand-on vessel and for one being overtaken
+    if s.bound_to_keep(enc):
+        return 5, 0.0
+    if (enc.action is Action.KEEP and s.past_goal(enc.ref_heading_deg)) or not s.on_port_side_at_start(enc):
+        return 6, 0.0
+    return 7, (stand_on.W_PORT if enc.action is Action.RULE17_MAY else stand_on.W_PORT_MUST)
+
+
+def _compiled_terms(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    encounters = s.encounters
+    row = {}
+    enc_i, enc_f = [[], []], [[], []]
+    for k, (enc, _, i) in enumerate(encounters):
+        row[id(enc)] = k
+        enc_i[0].append(i)
+        enc_i[1].append(1 if s.bound_to_keep(enc) else 2 if enc.action is Action.RULE17_MUST else 0)
+        enc_f[0].append(enc.ref_heading_deg)
+        enc_f[1].append(enc.ref_speed_mps)
+    keys, rule_i, rule_w = [], [[], [], []], []
+    for enc, i, latched in ruled(s):
+        keys.append(f"{RULES[enc.type][0]}:{enc.other}")
+        form, weight = _rule_form(s, enc, i)
+        rule_i[0].append(row[id(enc)])
+        rule_i[1].append(form)
+        rule_i[2].append(latched)
+        rule_w.append(weight)
+    if len(set(keys)) < len(keys):   # two meetings with one vessel: the reference adds them up
+        with kernels.use_reference():
+            return behaviour_terms(s)
+    p, cand = s.pred, s.cand
+    use_end, d0, gx, gy = False, 1.0, 0.0, 0.0
+    if s.goal_m is not None:
+        gx, gy = float(s.goal_m[0]), float(s.goal_m[1])
+        d0 = float(np.hypot(gx - s.own.east_m, gy - s.own.north_m))
+        use_end = 0.0 < d0 < s.cruise_mps * p.horizon_s and (not s.targets or not s.lies_stopped().all())
+    last = s.previous or (0.0, 0.0)
+    scalars = np.array([p.horizon_s, s.safe_distance_m, s.nominal_heading_deg, s.previous is not None, last[0], last[1],
+                        use_end, gx, gy, d0], dtype=float)
+    n_targets = p.cpa_m.shape[1]
+    terms, present, total = kernels.arbiter_terms(
+        cand.headings_deg, cand.speed_factors, cand.speeds_mps, p.cpa_m, p.tcpa_s,
+        p.range_m if p.range_m is not None else np.zeros(n_targets), p.intrusion, p.t_ground_s, p.east_m, p.north_m,
+        p.rel_east_at_cpa_m, p.rel_north_at_cpa_m, Traffic.of(s.targets).cog_deg if n_targets else np.zeros(0),
+        np.array(enc_i, dtype=np.int64).reshape(2, -1), np.array(enc_f, dtype=float).reshape(2, -1),
+        np.array(rule_i, dtype=np.int64).reshape(3, -1), np.array(rule_w, dtype=float), scalars, _WEIGHTS)
+    out = {"collision risk": terms[0], "grounding": terms[1], "rule 8": terms[2], "waypoint": terms[3]}
+    for r, key in enumerate(keys):
+        if present[r]:
+            out[key] = terms[4 + r]
+    return out, total
 
 
 def decide(s: Situation) -> Decision:
