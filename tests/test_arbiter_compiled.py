@@ -1,6 +1,6 @@
-"""The arbiter's compiled pass (``kernels.arbiter_terms``) gives every behaviour's term exactly as
-the behaviour modules compute it: the same names in the same order, the same float64 bits, and
-the same sum, on the decisions of recorded passages (the paper's head-on, crossing and
+"""The arbiter's compiled pass (``kernels.arbiter_terms``) gives every behaviour's term, the way
+back included, exactly as the behaviour modules compute it: the same names in the same order,
+the same float64 bits, and the same total, on the decisions of recorded passages (the paper's head-on, crossing and
 overtaking, every Imazu case at model scale, random encounters with rocks at two scales). Each
 situation is copied as it is decided (the encounter book goes on changing its meetings), and
 every form the kernel knows must occur, latched and not, so a rule cannot drift unseen."""
@@ -56,20 +56,23 @@ def bits(a) -> np.ndarray:
 def test_compiled_terms_equal_the_behaviour_modules_bit_for_bit(situations):
     assert len(situations) > 1000
     forms = set()
+    waited = 0
     for s in situations:
         with kernels.use_reference(True):
-            ref, ref_sum = arbiter.behaviour_terms(s)
-        fast, fast_sum = arbiter.behaviour_terms(s)
+            ref, ref_sum = arbiter.terms_of(s)
+        fast, fast_sum = arbiter.terms_of(s)
         assert list(fast) == list(ref)
         for name, value in ref.items():
             assert np.array_equal(bits(fast[name]), bits(np.broadcast_to(value, fast[name].shape))), name
         assert np.array_equal(bits(fast_sum), bits(ref_sum))
+        waited += int((ref["way back"] > 0).any())
         forms |= {(arbiter._rule_form(s, enc, i)[0], latched) for enc, i, latched in arbiter.ruled(s)}
     # every form of the kernel: crossing give-way (1), head-on (2), overtaking abaft (3) and
     # forward of the other's beam (4), stand-on bound to keep (5), with nothing to keep (6), no
     # port turn (7); the side rules latched past the closest approach too
     assert {f for f, _ in forms} == {1, 2, 3, 4, 5, 6, 7}
     assert {(1, True), (2, True), (7, True)} <= forms
+    assert waited > 100, "the way back was never charged: its part of the kernel went untested"
 
 
 def test_a_latched_rule_with_no_candidate_closing_is_left_out(situations):
@@ -81,9 +84,9 @@ def test_a_latched_rule_with_no_candidate_closing_is_left_out(situations):
             if latched and not (s.pred.tcpa_s[:, i] > 0).any():
                 dropped += 1
                 key = f"{arbiter.RULES[enc.type][0]}:{enc.other}"
-                assert key not in arbiter.behaviour_terms(s)[0]
+                assert key not in arbiter.terms_of(s)[0]
                 with kernels.use_reference(True):
-                    assert key not in arbiter.behaviour_terms(s)[0]
+                    assert key not in arbiter.terms_of(s)[0]
     assert dropped > 0, "no latched rule without a closing candidate: the case was never exercised"
 
 
@@ -112,11 +115,25 @@ def test_thresholds_hit_exactly_agree_too(situations):
         previous = (float(rng.choice(heads) + rng.choice([-30.0, -1.0, 1.0, 30.0])), 1.0)
         s = replace(s, cand=cand, previous=previous, nominal_heading_deg=float(np.round(s.nominal_heading_deg)))
         with kernels.use_reference(True):
-            ref, ref_sum = arbiter.behaviour_terms(s)
-        fast, fast_sum = arbiter.behaviour_terms(s)
+            ref, ref_sum = arbiter.terms_of(s)
+        fast, fast_sum = arbiter.terms_of(s)
         assert list(fast) == list(ref)
         for name, value in ref.items():
             assert np.array_equal(bits(fast[name]), bits(np.broadcast_to(value, fast[name].shape))), name
         assert np.array_equal(bits(fast_sum), bits(ref_sum))
         on_edge += int(np.any(np.abs(np.abs(heads - previous[0]) - 1.0) == 0.0))
     assert on_edge > 50
+
+
+def test_the_kernels_stable_order_is_numpys():
+    """The way back is worked out first for the cheapest candidates in ``argsort(kind="stable")``'s
+    order: ties keep their index order, NaNs come last, -0.0 ties with 0.0."""
+    from usv_guidance.kernels_jit import _stable_argsort
+
+    rng = np.random.default_rng(5)
+    for n in (1, 2, 7, 60, 200):
+        for _ in range(30):
+            a = rng.choice([0.0, -0.0, 1.0, 2.5, np.nan, np.inf, -np.inf, 1e-300], n)
+            spread = rng.random(n) < 0.5
+            a[spread] = rng.random(int(spread.sum()))   # and distinct values among the ties
+            assert np.array_equal(_stable_argsort(a), np.argsort(a, kind="stable")), a

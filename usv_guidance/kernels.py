@@ -127,8 +127,9 @@ def warm() -> None:
         collision_cost(z, z, np.zeros(3), z, intrusion, 10.0, 1.0, 1.25, 1.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
     three, pair = np.ones(3), np.zeros((2, 2), dtype=np.int64)   # 3 candidates, 2 targets, 2 encounters
     for intrusion in (None, z.T):
-        arbiter_terms(three, three, three, z.T, z.T, one, intrusion, three, z.T, z.T, z.T, z.T, one, pair,
-                      np.ones((2, 2)), np.ones((3, 2), dtype=np.int64), one, np.ones(10), np.ones(21))
+        arbiter_terms(three, three, three, z.T, z.T, one, intrusion, three, z.T, z.T, z.T, z.T, one, one, one, one,
+                      one, ~yes, pair, np.ones((2, 2)), np.ones((3, 2), dtype=np.int64), one,
+                      np.zeros((3, 1), dtype=np.int64), np.array([0.0, 1.0]), np.ones(17), np.ones(21))
     target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, 10.0)
     trigger_screen(one, one, one, 0.0, 0.0, 1.0, 5.0, 60.0)
     maybe_within(one, one, 0.0, 0.0, one)
@@ -308,31 +309,38 @@ def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa
 
 
 def arbiter_terms(head_deg, factor, speed_mps, cpa, tcpa, range_m, intrusion, t_ground_s, pred_east, pred_north,
-                  rel_east, rel_north, cog_deg, enc_i, enc_f, rule_i, rule_weight, scalars, weights):
-    """The behaviours' terms but the way back, for C candidates, in one compiled pass (compiled
-    only: the reference is the behaviour modules themselves, ``behaviours.arbiter.behaviour_terms``
-    under ``use_reference``; ``tests/test_arbiter_compiled.py`` compares the two bit for bit).
+                  rel_east, rel_north, cog_deg, te, tn, sog, radius, lying, enc_i, enc_f, rule_i, rule_weight, meet_i,
+                  waits, scalars, weights):
+    """Every behaviour's term for C candidates in one compiled pass, the way back included
+    (``behaviours.arbiter.terms_of``; compiled only: the reference is the behaviour modules
+    themselves, ``terms_of`` under ``use_reference``; ``tests/test_arbiter_compiled.py``
+    compares the two bit for bit).
 
     The candidates' courses, speed factors and speeds [C]; the prediction's ``cpa``/``tcpa``/
     ``rel_east``/``rel_north`` [C, N], ``range_m`` [N], ``intrusion`` [C, N] or None,
-    ``t_ground_s`` [C] and tracks ``pred_east``/``pred_north`` [C, K]; the targets' ``cog_deg``
-    [N]; each encounter's target index and risk weight (``enc_i`` [2, E]; weight 0 plain, 1
-    bound to keep: none on the candidates that keep, 2 Rule 17(b)) and course and speed at its
-    start (``enc_f`` [2, E]); each rule row's encounter, form and latch (``rule_i`` [3, R];
-    forms: 1 crossing give-way, 2 head-on, 3 overtaking abaft the other's beam, 4 forward of it,
-    5 stand-on bound to keep, 6 stand-on with nothing to keep, 7 stand-on, no port turn) and
-    the weight of a port turn (``rule_weight`` [R]); ``scalars``: horizon, m, the nominal
-    course, whether there is a previous decision, its course and speed factor, whether the
-    waypoint term measures the distance left at the end, the goal east and north, the distance
-    to it now; ``weights`` as ``behaviours.arbiter._WEIGHTS`` lists them. Returns the terms
-    [4 + R, C] (collision risk, grounding, rule 8, waypoint, then each rule), which rules are
-    present [R] (a latched rule with no candidate still closing is not) and the sum of those
-    present [C], in that order."""
+    ``t_ground_s`` [C] and tracks ``pred_east``/``pred_north`` [C, K]; the targets' ``cog_deg``,
+    ``te``/``tn``, ``sog``, ``radius`` and ``lying`` (stopped) [N]; each encounter's target
+    index and risk weight (``enc_i`` [2, E]; weight 0 plain, 1 bound to keep: none on the
+    candidates that keep, 2 Rule 17(b)) and course and speed at its start (``enc_f`` [2, E]);
+    each rule row's encounter, form and latch (``rule_i`` [3, R]; forms: 1 crossing give-way,
+    2 head-on, 3 overtaking abaft the other's beam, 4 forward of it, 5 stand-on bound to keep,
+    6 stand-on with nothing to keep, 7 stand-on, no port turn) and the weight of a port turn
+    (``rule_weight`` [R]); the way back's meetings: encounter, abaft-the-beam test, no port turn
+    (``meet_i`` [3, M]; none: no way back) and ``waits`` (in horizons); ``scalars``: horizon,
+    m, the nominal course, whether there is a previous decision, its course and speed factor,
+    whether the waypoint term measures the distance left at the end, the goal east and north,
+    the distance to it now, cruise speed, turn rate, acceleration, the turn back's samples, the
+    range and closest approach that clear a meeting, how many of the cheapest candidates have
+    their way back worked out first; ``weights`` as ``behaviours.arbiter._WEIGHTS`` lists
+    them. Returns the terms [5 + R, C] (collision risk, grounding, rule 8, waypoint, each rule,
+    the way back), which rules are present [R] (a latched rule with no candidate still closing
+    is not) and the total [C]: the sum of those present in that order, then the way back."""
     none = intrusion is None
     return _compiled().arbiter_terms(
         _f(head_deg), _f(factor), _f(speed_mps), _f(cpa), _f(tcpa), _f(range_m), _f(cpa if none else intrusion),
-        _f(t_ground_s), _f(pred_east), _f(pred_north), _f(rel_east), _f(rel_north), _f(cog_deg), _i(enc_i), _f(enc_f),
-        _i(rule_i), _f(rule_weight), _f(np.append(scalars, 1.0 if none else 0.0)), _f(weights))
+        _f(t_ground_s), _f(pred_east), _f(pred_north), _f(rel_east), _f(rel_north), _f(cog_deg), _f(te), _f(tn),
+        _f(sog), _f(radius), _b(lying), _i(enc_i), _f(enc_f), _i(rule_i), _f(rule_weight), _i(meet_i), _f(waits),
+        _f(np.append(scalars, 1.0 if none else 0.0)), _f(weights))
 
 
 def collision_cost(cpa, tcpa, range_m, w, intrusion, horizon_s: float, m: float, margin: float,

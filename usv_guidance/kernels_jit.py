@@ -857,10 +857,12 @@ def _closeness(x, scale_m):
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def arbiter_terms(head, factor, speed, cpa, tcpa, range_m, intrusion, t_ground, pred_e, pred_n, rel_e, rel_n, cog_deg,
-                  enc_i, enc_f, rule_i, rule_weight, scalars, wts):
-    (horizon_s, m, nominal_deg, has_prev, prev_course, prev_factor, use_end, gx, gy, d0, no_intrusion) = (
+                  te, tn, sog, radius, lying, enc_i, enc_f, rule_i, rule_weight, meet_i, waits, scalars, wts):
+    (horizon_s, m, nominal_deg, has_prev, prev_course, prev_factor, use_end, gx, gy, d0, cruise, turn_rate_deg_s,
+     accel_mps2, resume_samples, range_clear_m, cpa_clear_m, first_n, no_intrusion) = (
         scalars[0], scalars[1], scalars[2], scalars[3] != 0.0, scalars[4], scalars[5], scalars[6] != 0.0, scalars[7],
-        scalars[8], scalars[9], scalars[10] != 0.0)
+        scalars[8], scalars[9], scalars[10], scalars[11], scalars[12], int(scalars[13]), scalars[14], scalars[15],
+        int(scalars[16]), scalars[17] != 0.0)
     enc_index, enc_weight = enc_i[0], enc_i[1]
     enc_ref_deg, enc_ref_speed = enc_f[0], enc_f[1]
     rule_enc, rule_form, rule_latch = rule_i[0], rule_i[1], rule_i[2]
@@ -873,7 +875,7 @@ def arbiter_terms(head, factor, speed, cpa, tcpa, range_m, intrusion, t_ground, 
      apparent8_deg, w_course, w_speed, port_tol_deg, keep_course_deg, w_small, min_alteration_deg, w_ahead,
      w_starboard, w_keep) = (wts[0], wts[1], wts[2], wts[3], wts[4], wts[5], wts[6], wts[7], wts[8], wts[9], wts[10],
                             wts[11], wts[12], wts[13], wts[14], wts[15], wts[16], wts[17], wts[18], wts[19], wts[20])
-    terms = np.zeros((4 + r_n, c_n))
+    terms = np.zeros((5 + r_n, c_n))
     present = np.zeros(r_n, dtype=np.bool_)
     # the course each encounter held when it began, as each candidate alters from it
     alt = np.empty((e_n, c_n))
@@ -963,7 +965,7 @@ def arbiter_terms(head, factor, speed, cpa, tcpa, range_m, intrusion, t_ground, 
             if latch:
                 v = v * (1.0 if tcpa[c, i] > 0 else 0.0)
             terms[4 + r, c] = 0.0 + v
-    total = np.zeros(c_n)
+    so_far = np.zeros(c_n)
     for c in range(c_n):
         s = 0.0
         for k in range(4):
@@ -971,5 +973,87 @@ def arbiter_terms(head, factor, speed, cpa, tcpa, range_m, intrusion, t_ground, 
         for r in range(r_n):
             if present[r]:
                 s += terms[4 + r, c]
-        total[c] = s
+        so_far[c] = s
+    # the way back (way_back.waiting), worked out first for the ``first_n`` cheapest candidates, then
+    # for the others still no dearer than the best of those (arbiter.terms_of)
+    back = terms[4 + r_n]
+    m_n = meet_i.shape[1]
+    if m_n:
+        order = _stable_argsort(so_far)
+        n_first = min(first_n, c_n)
+        _way_back(order[:n_first], back, meet_i, enc_index, enc_f[0], enc_weight, keeps, head, speed, pred_e, pred_n,
+                  tcpa, gx, gy, te, tn, cog_deg, sog, radius, lying, waits, horizon_s, m, cruise, turn_rate_deg_s,
+                  accel_mps2, resume_samples, port_tol_deg, range_clear_m, cpa_clear_m, w_speed)
+        bound = np.inf
+        for q in range(n_first):
+            c = order[q]
+            v = so_far[c] + back[c]
+            if v != v or bound != bound:
+                bound = np.nan
+            elif v < bound:
+                bound = v
+        rest = np.empty(c_n - n_first, dtype=np.int64)
+        k = 0
+        for q in range(n_first, c_n):
+            if so_far[order[q]] <= bound:
+                rest[k] = order[q]
+                k += 1
+        if k:
+            _way_back(rest[:k], back, meet_i, enc_index, enc_f[0], enc_weight, keeps, head, speed, pred_e, pred_n,
+                      tcpa, gx, gy, te, tn, cog_deg, sog, radius, lying, waits, horizon_s, m, cruise,
+                      turn_rate_deg_s, accel_mps2, resume_samples, port_tol_deg, range_clear_m, cpa_clear_m, w_speed)
+    total = np.empty(c_n)
+    for c in range(c_n):
+        total[c] = so_far[c] + back[c]
     return terms, present, total
+
+
+@numba.njit(cache=True, nogil=True)
+def _stable_argsort(a):
+    """np.argsort(a, kind="stable"): ties in index order, NaNs last (an insertion sort: a few
+    dozen candidates)."""
+    n = a.shape[0]
+    order = np.arange(n)
+    for q in range(1, n):
+        j = order[q]
+        x = a[j]
+        p = q - 1
+        while p >= 0:
+            y = a[order[p]]
+            if x < y or (y != y and x == x):   # x sorts before y
+                order[p + 1] = order[p]
+                p -= 1
+            else:
+                break
+        order[p + 1] = j
+    return order
+
+
+@numba.njit(cache=True, nogil=True)
+def _way_back(rows, back, meet_i, enc_index, enc_ref, enc_weight, keeps, head, speed, pred_e, pred_n, tcpa, gx, gy, te,
+              tn, cog_deg, sog, radius, lying, waits, horizon_s, m, cruise, turn_rate_deg_s, accel_mps2,
+              resume_samples, port_tol_deg, range_clear_m, cpa_clear_m, w_speed):
+    """way_back.waiting for the candidates ``rows``, added onto ``back``: W_SPEED x the wait, none
+    for a candidate that keeps the course and speed of a stand-on vessel bound to keep them."""
+    m_n = meet_i.shape[1]
+    index = np.empty(m_n, dtype=np.int64)
+    ref = np.empty(m_n)
+    beam = np.empty(m_n, dtype=np.bool_)
+    no_port = np.empty(m_n, dtype=np.bool_)
+    for j in range(m_n):
+        e = meet_i[0, j]
+        index[j] = enc_index[e]
+        ref[j] = enc_ref[e]
+        beam[j] = meet_i[1, j] != 0
+        no_port[j] = meet_i[2, j] != 0
+    waited = way_back_waits(rows, index, head, speed, pred_e, pred_n, tcpa, gx, gy, te, tn, cog_deg, sog, radius, lying,
+                            beam, no_port, ref, waits, horizon_s, m, cruise, turn_rate_deg_s, accel_mps2,
+                            resume_samples, port_tol_deg, range_clear_m, cpa_clear_m)
+    for q in range(rows.shape[0]):
+        c = rows[q]
+        cost = w_speed * waited[q]
+        for j in range(m_n):
+            e = meet_i[0, j]
+            if enc_weight[e] == 1 and keeps[e, c]:
+                cost = 0.0
+        back[c] = back[c] + cost

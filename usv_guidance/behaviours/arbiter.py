@@ -45,7 +45,7 @@ from usv_guidance import kernels
 from usv_guidance.behaviours import give_way, head_on, overtaking, safety, stand_on, steadiness, way_back, waypoint
 from usv_guidance.behaviours.situation import KEEP_COURSE_DEG, MARGIN, PORT_TOLERANCE_DEG, Situation
 from usv_guidance.colregs import Action, EncounterType
-from usv_guidance.encounters import CLEAR_CPA_FACTOR
+from usv_guidance.encounters import CLEAR_CPA_FACTOR, CLEAR_RANGE_FACTOR, RESUME_SAMPLES
 from usv_guidance.traffic import Traffic
 
 RUNNERS_UP = 6                  # candidates offered to the helm when the chosen one cannot be flown
@@ -112,10 +112,7 @@ def ruled(s: Situation):
 
 def behaviour_terms(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Every behaviour's objective over the candidates but the way back, by name (rules per
-    encounter), and their sum in the dict's order. The modules' own arithmetic, or with the
-    compiled kernels one pass of all of it (``_compiled_terms``): the same values, exactly."""
-    if kernels.compiled():
-        return _compiled_terms(s)
+    encounter), and their sum in the dict's order: the modules' own arithmetic."""
     terms = {
         "collision risk": safety.collision_risk(s),
         "grounding": safety.grounding(s),
@@ -138,7 +135,10 @@ def behaviour_terms(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
 def terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Every behaviour's objective over the candidates, by name (rules per encounter), and their
     sum: ``sum(terms.values())`` in the dict's order (the way back, added last, onto the sum of
-    the others, which bounded it)."""
+    the others, which bounded it). The modules' own arithmetic, or with the compiled kernels
+    one pass of all of it (``_compiled_terms_of``): the same values, exactly."""
+    if kernels.compiled():
+        return _compiled_terms_of(s)
     terms, so_far = behaviour_terms(s)
     # the way back is the dearest term to work out, and it only adds: work it out for the
     # few cheapest candidates first, then for those still cheaper than the best of them
@@ -185,7 +185,7 @@ def _rule_form(s: Situation, enc, i: int) -> tuple[int, float]:
     return 7, (stand_on.W_PORT if enc.action is Action.RULE17_MAY else stand_on.W_PORT_MUST)
 
 
-def _compiled_terms(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
+def _compiled_terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
     encounters = s.encounters
     row = {}
     enc_i, enc_f = [[], []], [[], []]
@@ -205,27 +205,47 @@ def _compiled_terms(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
         rule_w.append(weight)
     if len(set(keys)) < len(keys):   # two meetings with one vessel: the reference adds them up
         with kernels.use_reference():
-            return behaviour_terms(s)
-    p, cand = s.pred, s.cand
+            return terms_of(s)
+    p, cand, limits = s.pred, s.cand, s.limits
     use_end, d0, gx, gy = False, 1.0, 0.0, 0.0
+    meet_i = [[], [], []]
     if s.goal_m is not None:
         gx, gy = float(s.goal_m[0]), float(s.goal_m[1])
         d0 = float(np.hypot(gx - s.own.east_m, gy - s.own.north_m))
         use_end = 0.0 < d0 < s.cruise_mps * p.horizon_s and (not s.targets or not s.lies_stopped().all())
+        if limits is not None and encounters:
+            # way_back.waiting's meetings: all of them, or within the horizon's reach of the
+            # waypoint only the vessels lying stopped; each with wait_horizons' flags
+            near = math.hypot(gx - s.own.east_m, gy - s.own.north_m) < s.cruise_mps * p.horizon_s
+            stopped = s.lies_stopped()
+            for k, (enc, _, i) in enumerate(encounters):
+                if stopped[i] or not near:
+                    sided = enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY)
+                    acting = enc.stand_on and enc.action in (Action.RULE17_MAY, Action.RULE17_MUST)
+                    meet_i[0].append(k)
+                    meet_i[1].append(sided)
+                    meet_i[2].append(sided or (acting and Situation.on_port_side_at_start(enc)))
     last = s.previous or (0.0, 0.0)
-    scalars = np.array([p.horizon_s, s.safe_distance_m, s.nominal_heading_deg, s.previous is not None, last[0], last[1],
-                        use_end, gx, gy, d0], dtype=float)
+    m = s.safe_distance_m
+    turn_rate, accel = (limits.max_turn_rate_deg_s, limits.max_accel_mps2) if limits is not None else (1.0, 1.0)
+    scalars = np.array([p.horizon_s, m, s.nominal_heading_deg, s.previous is not None, last[0], last[1],
+                        use_end, gx, gy, d0, s.cruise_mps, turn_rate, accel, RESUME_SAMPLES, CLEAR_RANGE_FACTOR * m,
+                        CLEAR_CPA_FACTOR * m, WAY_BACK_FIRST], dtype=float)
+    traffic = Traffic.of(s.targets)
     n_targets = p.cpa_m.shape[1]
     terms, present, total = kernels.arbiter_terms(
         cand.headings_deg, cand.speed_factors, cand.speeds_mps, p.cpa_m, p.tcpa_s,
         p.range_m if p.range_m is not None else np.zeros(n_targets), p.intrusion, p.t_ground_s, p.east_m, p.north_m,
-        p.rel_east_at_cpa_m, p.rel_north_at_cpa_m, Traffic.of(s.targets).cog_deg if n_targets else np.zeros(0),
+        p.rel_east_at_cpa_m, p.rel_north_at_cpa_m, traffic.cog_deg, traffic.east_m, traffic.north_m, traffic.sog_mps,
+        traffic.radius_m, s.lies_stopped() if n_targets else np.zeros(0, dtype=bool),
         np.array(enc_i, dtype=np.int64).reshape(2, -1), np.array(enc_f, dtype=float).reshape(2, -1),
-        np.array(rule_i, dtype=np.int64).reshape(3, -1), np.array(rule_w, dtype=float), scalars, _WEIGHTS)
+        np.array(rule_i, dtype=np.int64).reshape(3, -1), np.array(rule_w, dtype=float),
+        np.array(meet_i, dtype=np.int64).reshape(3, -1), way_back.WAITS_ARRAY, scalars, _WEIGHTS)
     out = {"collision risk": terms[0], "grounding": terms[1], "rule 8": terms[2], "waypoint": terms[3]}
     for r, key in enumerate(keys):
         if present[r]:
             out[key] = terms[4 + r]
+    out["way back"] = terms[4 + len(keys)]
     return out, total
 
 

@@ -52,7 +52,7 @@ from usv_guidance.kernels import way_back_waits
 from usv_guidance.traffic import Traffic
 
 WAITS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)   # in horizons
-_WAITS = np.asarray(WAITS)
+WAITS_ARRAY = np.asarray(WAITS)
 
 
 def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarray:
@@ -82,7 +82,7 @@ def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarra
     out[rows] = way_back_waits(
         rows, index, s.cand.headings_deg, s.cand.speeds_mps, s.pred.east_m, s.pred.north_m, s.pred.tcpa_s,
         s.goal_m[0], s.goal_m[1], traffic.east_m, traffic.north_m, traffic.cog_deg, traffic.sog_mps,
-        traffic.radius_m, s.lies_stopped(), beam, no_port, ref, _WAITS, s.pred.horizon_s, m, s.cruise_mps,
+        traffic.radius_m, s.lies_stopped(), beam, no_port, ref, WAITS_ARRAY, s.pred.horizon_s, m, s.cruise_mps,
         limits.max_turn_rate_deg_s, limits.max_accel_mps2, RESUME_SAMPLES, PORT_TOLERANCE_DEG,
         CLEAR_RANGE_FACTOR * m, CLEAR_CPA_FACTOR * m)
     return out
