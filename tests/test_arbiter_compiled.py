@@ -75,6 +75,19 @@ def test_compiled_terms_equal_the_behaviour_modules_bit_for_bit(situations):
     assert waited > 100, "the way back was never charged: its part of the kernel went untested"
 
 
+def test_the_decision_is_the_same_both_ways(situations):
+    """``decide`` takes its picks (the cheapest, the reference, the nearest target, the
+    runners-up) from the same compiled pass: the same Decision."""
+    changed = 0
+    for s in situations:
+        with kernels.use_reference(True):
+            ref = arbiter.decide(s)
+        fast = arbiter.decide(s)
+        assert fast == ref
+        changed += int(ref.rule != "waypoint")
+    assert changed > 100
+
+
 def test_a_latched_rule_with_no_candidate_closing_is_left_out(situations):
     """Past the closest approach a latched side rule only scores the candidates that close the
     range again; with none, the reference drops the rule, and so does the compiled pass."""
@@ -123,6 +136,18 @@ def test_thresholds_hit_exactly_agree_too(situations):
         assert np.array_equal(bits(fast_sum), bits(ref_sum))
         on_edge += int(np.any(np.abs(np.abs(heads - previous[0]) - 1.0) == 0.0))
     assert on_edge > 50
+
+
+def test_the_kernels_argmin_is_numpys():
+    from usv_guidance.kernels_jit import _argmin
+
+    rng = np.random.default_rng(6)
+    for n in (1, 2, 7, 60):
+        for _ in range(50):
+            a = rng.choice([0.0, -0.0, 1.0, np.nan, np.inf, -np.inf], n)
+            spread = rng.random(n) < 0.5
+            a[spread] = rng.random(int(spread.sum()))
+            assert _argmin(a) == np.argmin(a), a
 
 
 def test_the_kernels_stable_order_is_numpys():

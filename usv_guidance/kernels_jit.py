@@ -859,10 +859,10 @@ def _closeness(x, scale_m):
 def arbiter_terms(head, factor, speed, cpa, tcpa, range_m, intrusion, t_ground, pred_e, pred_n, rel_e, rel_n, cog_deg,
                   te, tn, sog, radius, lying, enc_i, enc_f, rule_i, rule_weight, meet_i, waits, scalars, wts):
     (horizon_s, m, nominal_deg, has_prev, prev_course, prev_factor, use_end, gx, gy, d0, cruise, turn_rate_deg_s,
-     accel_mps2, resume_samples, range_clear_m, cpa_clear_m, first_n, no_intrusion) = (
+     accel_mps2, resume_samples, range_clear_m, cpa_clear_m, first_n, runners_up, no_intrusion) = (
         scalars[0], scalars[1], scalars[2], scalars[3] != 0.0, scalars[4], scalars[5], scalars[6] != 0.0, scalars[7],
         scalars[8], scalars[9], scalars[10], scalars[11], scalars[12], int(scalars[13]), scalars[14], scalars[15],
-        int(scalars[16]), scalars[17] != 0.0)
+        int(scalars[16]), int(scalars[17]), scalars[18] != 0.0)
     enc_index, enc_weight = enc_i[0], enc_i[1]
     enc_ref_deg, enc_ref_speed = enc_f[0], enc_f[1]
     rule_enc, rule_form, rule_latch = rule_i[0], rule_i[1], rule_i[2]
@@ -1005,7 +1005,39 @@ def arbiter_terms(head, factor, speed, cpa, tcpa, range_m, intrusion, t_ground, 
     total = np.empty(c_n)
     for c in range(c_n):
         total[c] = so_far[c] + back[c]
-    return terms, present, total
+    # arbiter.decide's picks: the cheapest, the reference (the waypoint's course at cruise
+    # speed), the target nearest to the cheapest, and the runners-up
+    best = _argmin(total)
+    nominal = np.empty(c_n)
+    for c in range(c_n):
+        nominal[c] = abs(_wrap180(head[c] - nominal_deg)) + 1000.0 * (1.0 - factor[c])
+    picks = np.full(4 + runners_up, -1, dtype=np.int64)
+    picks[0] = best
+    picks[1] = _argmin(nominal)
+    if n_n:
+        picks[2] = _argmin(cpa[best])
+    order = _stable_argsort(total)
+    k = 0
+    for q in range(1, min(1 + runners_up, c_n)):
+        c = order[q]
+        if c == best:
+            continue
+        picks[4 + k] = c
+        k += 1
+    picks[3] = k
+    return terms, present, total, picks
+
+
+@numba.njit(cache=True, nogil=True)
+def _argmin(a):
+    """np.argmin: the first least value, or the first NaN."""
+    best = 0
+    for i in range(a.shape[0]):
+        if a[i] != a[i]:
+            return i
+        if a[i] < a[best]:
+            best = i
+    return best
 
 
 @numba.njit(cache=True, nogil=True)

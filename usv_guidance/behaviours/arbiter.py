@@ -138,7 +138,7 @@ def terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
     the others, which bounded it). The modules' own arithmetic, or with the compiled kernels
     one pass of all of it (``_compiled_terms_of``): the same values, exactly."""
     if kernels.compiled():
-        return _compiled_terms_of(s)
+        return _compiled_terms_of(s)[:2]
     terms, so_far = behaviour_terms(s)
     # the way back is the dearest term to work out, and it only adds: work it out for the
     # few cheapest candidates first, then for those still cheaper than the best of them
@@ -185,7 +185,9 @@ def _rule_form(s: Situation, enc, i: int) -> tuple[int, float]:
     return 7, (stand_on.W_PORT if enc.action is Action.RULE17_MAY else stand_on.W_PORT_MUST)
 
 
-def _compiled_terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
+def _compiled_terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray, list | None]:
+    """``terms_of`` in one compiled pass, and ``_picks``'s indices from the same pass (None when
+    the reference had to do it)."""
     encounters = s.encounters
     row = {}
     enc_i, enc_f = [[], []], [[], []]
@@ -205,7 +207,7 @@ def _compiled_terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]
         rule_w.append(weight)
     if len(set(keys)) < len(keys):   # two meetings with one vessel: the reference adds them up
         with kernels.use_reference():
-            return terms_of(s)
+            return (*terms_of(s), None)
     p, cand, limits = s.pred, s.cand, s.limits
     use_end, d0, gx, gy = False, 1.0, 0.0, 0.0
     meet_i = [[], [], []]
@@ -230,10 +232,10 @@ def _compiled_terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]
     turn_rate, accel = (limits.max_turn_rate_deg_s, limits.max_accel_mps2) if limits is not None else (1.0, 1.0)
     scalars = np.array([p.horizon_s, m, s.nominal_heading_deg, s.previous is not None, last[0], last[1],
                         use_end, gx, gy, d0, s.cruise_mps, turn_rate, accel, RESUME_SAMPLES, CLEAR_RANGE_FACTOR * m,
-                        CLEAR_CPA_FACTOR * m, WAY_BACK_FIRST], dtype=float)
+                        CLEAR_CPA_FACTOR * m, WAY_BACK_FIRST, RUNNERS_UP], dtype=float)
     traffic = Traffic.of(s.targets)
     n_targets = p.cpa_m.shape[1]
-    terms, present, total = kernels.arbiter_terms(
+    terms, present, total, picks = kernels.arbiter_terms(
         cand.headings_deg, cand.speed_factors, cand.speeds_mps, p.cpa_m, p.tcpa_s,
         p.range_m if p.range_m is not None else np.zeros(n_targets), p.intrusion, p.t_ground_s, p.east_m, p.north_m,
         p.rel_east_at_cpa_m, p.rel_north_at_cpa_m, traffic.cog_deg, traffic.east_m, traffic.north_m, traffic.sog_mps,
@@ -246,30 +248,41 @@ def _compiled_terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]
         if present[r]:
             out[key] = terms[4 + r]
     out["way back"] = terms[4 + len(keys)]
-    return out, total
+    return out, total, picks.tolist()
+
+
+def _picks(s: Situation, total: np.ndarray) -> list:
+    """The cheapest candidate, the reference (the waypoint's course at cruise speed), the target
+    nearest to the cheapest (-1: none), how many runners-up, then the runners-up (the next
+    cheapest, in order)."""
+    best = int(total.argmin())
+    nominal = s.off_nominal_deg + 1000.0 * (1.0 - s.cand.speed_factors)
+    j = int(np.argmin(s.pred.cpa_m[best])) if s.targets else -1
+    order = total.argsort(kind="stable")
+    next_ = order[1:1 + RUNNERS_UP]
+    next_ = next_[next_ != best]
+    return [best, int(nominal.argmin()), j, len(next_), *next_.tolist()]
 
 
 def decide(s: Situation) -> Decision:
-    terms, total = terms_of(s)
-    best = int(total.argmin())
-    # the reference: follow the waypoint at cruise speed
-    nominal = s.off_nominal_deg + 1000.0 * (1.0 - s.cand.speed_factors)
-    ref = int(nominal.argmin())
+    if kernels.compiled():
+        terms, total, picks = _compiled_terms_of(s)
+    else:
+        (terms, total), picks = terms_of(s), None
+    best, ref, j, n_next, *next_ = picks or _picks(s, total)
+    next_ = next_[:n_next]
     rule, target = "waypoint", ""
-    if best != ref:
+    if best != ref:   # the reference: follow the waypoint at cruise speed
         gains = {k: float(v[ref] - v[best]) for k, v in terms.items() if k != "waypoint"}
         key = max(gains, key=gains.get)
         if gains[key] > 0:
             rule, _, target = key.partition(":")
-    if not target and rule == "collision risk" and s.targets:
-        target = s.targets[int(np.argmin(s.pred.cpa_m[best]))].target_id
     cpa, cpa_target = math.inf, ""
     if s.targets:
-        j = int(np.argmin(s.pred.cpa_m[best]))
         cpa, cpa_target = float(s.pred.cpa_m[best, j]), s.targets[j].target_id
-    order = total.argsort(kind="stable")
-    next_ = order[1:1 + RUNNERS_UP]
-    next_ = next_[next_ != best]
+        if not target and rule == "collision risk":
+            target = cpa_target
+    # each runner-up's nearest approach by NumPy's own min (which of -0.0 and 0.0 it keeps is its own)
     nearest = s.pred.cpa_m[next_].min(axis=1).tolist() if s.targets else [math.inf] * len(next_)
     runners_up = tuple(zip(s.cand.headings_deg[next_].tolist(), s.cand.speeds_mps[next_].tolist(),
                            s.cand.speed_factors[next_].tolist(), nearest))
