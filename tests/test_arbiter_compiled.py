@@ -75,6 +75,22 @@ def test_compiled_terms_equal_the_behaviour_modules_bit_for_bit(situations):
     assert waited > 100, "the way back was never charged: its part of the kernel went untested"
 
 
+def test_a_prediction_without_intrusion_agrees_too(situations):
+    """A prediction made without a safe distance has no intrusion (``Prediction.intrusion`` None):
+    the collision-risk term then has no intrusion part, on both paths."""
+    from dataclasses import replace
+
+    for s in situations[::25]:
+        s = replace(s, pred=replace(s.pred, intrusion=None))
+        with kernels.use_reference(True):
+            ref, ref_sum = arbiter.terms_of(s)
+        fast, fast_sum = arbiter.terms_of(s)
+        assert list(fast) == list(ref)
+        for name, value in ref.items():
+            assert np.array_equal(bits(fast[name]), bits(np.broadcast_to(value, fast[name].shape))), name
+        assert np.array_equal(bits(fast_sum), bits(ref_sum))
+
+
 def test_the_decision_is_the_same_both_ways(situations):
     """``decide`` takes its picks (the cheapest, the reference, the nearest target, the
     runners-up) from the same compiled pass: the same Decision."""

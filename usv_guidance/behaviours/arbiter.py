@@ -31,6 +31,15 @@ the safety behaviour, and their rules return once the danger has passed.
 
 The decision carries why: the term that most separates it from simply following the
 waypoint, the encounter it serves, and the predicted closest approach.
+
+The behaviour modules are the definition of every term. With the compiled kernels (the
+default) the arithmetic of all of them -- the terms, their sum, the way back for the
+candidates that can still win, and the picks -- is one pass of ``kernels.arbiter_terms``;
+which rule applies to each meeting and which of its branches (``ruled``, ``_rule_form``),
+and which meetings the way back must wait for, are still chosen here, in Python, as the
+modules choose them. The two give the same terms to the bit, and so the same decision
+(``tests/test_arbiter_compiled.py``); a change to a behaviour's formula is a change to the
+kernel too, and that test fails until both agree.
 """
 
 from __future__ import annotations
@@ -232,7 +241,7 @@ def _compiled_terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray,
     turn_rate, accel = (limits.max_turn_rate_deg_s, limits.max_accel_mps2) if limits is not None else (1.0, 1.0)
     scalars = np.array([p.horizon_s, m, s.nominal_heading_deg, s.previous is not None, last[0], last[1],
                         use_end, gx, gy, d0, s.cruise_mps, turn_rate, accel, RESUME_SAMPLES, CLEAR_RANGE_FACTOR * m,
-                        CLEAR_CPA_FACTOR * m, WAY_BACK_FIRST, RUNNERS_UP], dtype=float)
+                        CLEAR_CPA_FACTOR * m, WAY_BACK_FIRST, RUNNERS_UP, p.intrusion is None], dtype=float)
     traffic = Traffic.of(s.targets)
     n_targets = p.cpa_m.shape[1]
     terms, present, total, picks = kernels.arbiter_terms(
