@@ -218,29 +218,19 @@ def _compiled_terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray,
         with kernels.use_reference():
             return (*terms_of(s), None)
     p, cand, limits = s.pred, s.cand, s.limits
-    use_end, d0, gx, gy = False, 1.0, 0.0, 0.0
+    d_left = waypoint.distance_left_from_m(s)
+    gx, gy = (float(s.goal_m[0]), float(s.goal_m[1])) if s.goal_m is not None else (0.0, 0.0)
     meet_i = [[], [], []]
-    if s.goal_m is not None:
-        gx, gy = float(s.goal_m[0]), float(s.goal_m[1])
-        d0 = float(np.hypot(gx - s.own.east_m, gy - s.own.north_m))
-        use_end = 0.0 < d0 < s.cruise_mps * p.horizon_s and (not s.targets or not s.lies_stopped().all())
-        if limits is not None and encounters:
-            # way_back.waiting's meetings: all of them, or within the horizon's reach of the
-            # waypoint only the vessels lying stopped; each with wait_horizons' flags
-            near = math.hypot(gx - s.own.east_m, gy - s.own.north_m) < s.cruise_mps * p.horizon_s
-            stopped = s.lies_stopped()
-            for k, (enc, _, i) in enumerate(encounters):
-                if stopped[i] or not near:
-                    sided = enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY)
-                    acting = enc.stand_on and enc.action in (Action.RULE17_MAY, Action.RULE17_MUST)
-                    meet_i[0].append(k)
-                    meet_i[1].append(sided)
-                    meet_i[2].append(sided or (acting and Situation.on_port_side_at_start(enc)))
+    for enc, _ in way_back.meetings(s):
+        beam, no_port = way_back.meeting_flags(enc)
+        meet_i[0].append(row[id(enc)])
+        meet_i[1].append(beam)
+        meet_i[2].append(no_port)
     last = s.previous or (0.0, 0.0)
     m = s.safe_distance_m
     turn_rate, accel = (limits.max_turn_rate_deg_s, limits.max_accel_mps2) if limits is not None else (1.0, 1.0)
     scalars = np.array([p.horizon_s, m, s.nominal_heading_deg, s.previous is not None, last[0], last[1],
-                        use_end, gx, gy, d0, s.cruise_mps, turn_rate, accel, RESUME_SAMPLES, CLEAR_RANGE_FACTOR * m,
+                        d_left is not None, gx, gy, d_left or 1.0, s.cruise_mps, turn_rate, accel, RESUME_SAMPLES, CLEAR_RANGE_FACTOR * m,
                         CLEAR_CPA_FACTOR * m, WAY_BACK_FIRST, RUNNERS_UP, p.intrusion is None], dtype=float)
     traffic = Traffic.of(s.targets)
     n_targets = p.cpa_m.shape[1]

@@ -55,6 +55,27 @@ WAITS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)   # in horizons
 WAITS_ARRAY = np.asarray(WAITS)
 
 
+def meetings(s: Situation) -> list:
+    """The meetings the way back waits for, as (encounter, target index): every open one; within
+    the horizon's reach of the waypoint (cruise speed x horizon) only those with a vessel lying
+    stopped -- the horizon itself sees the rest. None without a waypoint or the hull's limits."""
+    if s.goal_m is None or s.limits is None or not s.encounters:
+        return []
+    near = math.hypot(s.goal_m[0] - s.own.east_m, s.goal_m[1] - s.own.north_m) < s.cruise_mps * s.pred.horizon_s
+    stopped = s.lies_stopped()
+    return [(enc, i) for enc, _, i in s.encounters if stopped[i] or not near]
+
+
+def meeting_flags(enc) -> tuple[bool, bool]:
+    """(beam, no_port) of a meeting: a head-on or crossing give-way meeting ends only with the
+    other abaft the beam (Rules 14 and 15); the meetings that forbid a port turn while they last
+    are those, until the other is past, and a stand-on vessel acting for a vessel on her port
+    side (Rule 17(c))."""
+    sided = enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY)
+    acting = enc.stand_on and enc.action in (Action.RULE17_MAY, Action.RULE17_MUST)
+    return sided, sided or (acting and Situation.on_port_side_at_start(enc))
+
+
 def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarray:
     """[C] the least of ``WAITS`` for which holding each candidate that much longer after the
     horizon leaves every meeting of ``meetings`` ((encounter, target index) pairs) ready to
@@ -65,15 +86,10 @@ def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarra
     ``CLEAR_CPA_FACTOR`` x m. ``WAITS[-1]`` when none does. Only the candidates ``rows``
     (indices) are worked out; the others get 0."""
     index = np.fromiter((i for _, i in meetings), np.intp, len(meetings))
-    rules = [(enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY),
-              enc.stand_on and enc.action in (Action.RULE17_MAY, Action.RULE17_MUST), enc) for enc, _ in meetings]
-    # Rules 14 and 15: a head-on or crossing give-way meeting ends only with the other abaft the beam
-    beam = np.fromiter((sided for sided, _, _ in rules), bool, len(rules))
-    # the meetings that forbid a port turn while they last: Rules 14 and 15 until the other is
-    # past, and Rule 17(c) for a stand-on vessel acting for a vessel on her port side (neither
-    # for a vessel lying stopped: she is passed like a rock, on whichever side is best)
-    no_port = np.fromiter((sided or (acting and Situation.on_port_side_at_start(enc)) for sided, acting, enc in rules),
-                          bool, len(rules))
+    # (neither flag holds for a vessel lying stopped: she is passed like a rock, on whichever
+    # side is best; the kernel drops them for her)
+    flags = np.array([meeting_flags(enc) for enc, _ in meetings], dtype=bool).reshape(-1, 2)
+    beam, no_port = flags[:, 0].copy(), flags[:, 1].copy()
     ref = np.fromiter((enc.ref_heading_deg for enc, _ in meetings), float, len(meetings))
     traffic = Traffic.of(s.targets)
     m = s.safe_distance_m
@@ -92,18 +108,14 @@ def waiting(s: Situation, rows: np.ndarray | None = None) -> np.ndarray:
     """[C] the cost of the wait the way back would need, for the candidates ``rows`` (indices;
     all when None; 0 for the others)."""
     cost = np.zeros(len(s.cand.headings_deg))
-    if s.goal_m is None or s.limits is None or not s.encounters:
-        return cost
     # within the horizon's reach of the waypoint the horizon sees the rest -- but not the way
     # round a vessel lying stopped on it: waiting for her opens nothing
-    near = math.hypot(s.goal_m[0] - s.own.east_m, s.goal_m[1] - s.own.north_m) < s.cruise_mps * s.pred.horizon_s
-    stopped = s.lies_stopped()
-    meetings = [(enc, i) for enc, _, i in s.encounters if stopped[i] or not near]
-    if not meetings:
+    met = meetings(s)
+    if not met:
         return cost
     rows = np.arange(len(cost)) if rows is None else np.asarray(rows, dtype=int)
-    cost = W_SPEED * wait_horizons(s, meetings, s.limits, rows)
-    for enc, _ in meetings:
+    cost = W_SPEED * wait_horizons(s, met, s.limits, rows)
+    for enc, _ in met:
         if s.bound_to_keep(enc):
             cost = np.where(keeps(s, enc), 0.0, cost)
     return cost
