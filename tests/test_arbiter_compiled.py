@@ -53,18 +53,25 @@ def bits(a) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
 
 
+def same_terms_both_ways(s) -> dict:
+    """The terms of ``s`` from the modules and from the compiled pass: the same names in the
+    same order, every value and the total the same to the bit. Returns the modules' terms."""
+    with kernels.use_reference(True):
+        ref, ref_sum = arbiter.terms_of(s)
+    fast, fast_sum = arbiter.terms_of(s)
+    assert list(fast) == list(ref)
+    for name, value in ref.items():
+        assert np.array_equal(bits(fast[name]), bits(np.broadcast_to(value, fast[name].shape))), name
+    assert np.array_equal(bits(fast_sum), bits(ref_sum))
+    return ref
+
+
 def test_compiled_terms_equal_the_behaviour_modules_bit_for_bit(situations):
     assert len(situations) > 1000
     forms = set()
     waited = 0
     for s in situations:
-        with kernels.use_reference(True):
-            ref, ref_sum = arbiter.terms_of(s)
-        fast, fast_sum = arbiter.terms_of(s)
-        assert list(fast) == list(ref)
-        for name, value in ref.items():
-            assert np.array_equal(bits(fast[name]), bits(np.broadcast_to(value, fast[name].shape))), name
-        assert np.array_equal(bits(fast_sum), bits(ref_sum))
+        ref = same_terms_both_ways(s)
         waited += int((ref["way back"] > 0).any())
         forms |= {(arbiter._rule_form(s, enc, i)[0], latched) for enc, i, latched in arbiter.ruled(s)}
     # every form of the kernel: crossing give-way (1), head-on (2), overtaking abaft (3) and
@@ -82,13 +89,7 @@ def test_a_prediction_without_intrusion_agrees_too(situations):
 
     for s in situations[::25]:
         s = replace(s, pred=replace(s.pred, intrusion=None))
-        with kernels.use_reference(True):
-            ref, ref_sum = arbiter.terms_of(s)
-        fast, fast_sum = arbiter.terms_of(s)
-        assert list(fast) == list(ref)
-        for name, value in ref.items():
-            assert np.array_equal(bits(fast[name]), bits(np.broadcast_to(value, fast[name].shape))), name
-        assert np.array_equal(bits(fast_sum), bits(ref_sum))
+        same_terms_both_ways(s)
 
 
 def test_the_decision_is_the_same_both_ways(situations):
@@ -143,13 +144,7 @@ def test_thresholds_hit_exactly_agree_too(situations):
         cand = Candidates(heads, s.cand.speed_factors, speeds)
         previous = (float(rng.choice(heads) + rng.choice([-30.0, -1.0, 1.0, 30.0])), 1.0)
         s = replace(s, cand=cand, previous=previous, nominal_heading_deg=float(np.round(s.nominal_heading_deg)))
-        with kernels.use_reference(True):
-            ref, ref_sum = arbiter.terms_of(s)
-        fast, fast_sum = arbiter.terms_of(s)
-        assert list(fast) == list(ref)
-        for name, value in ref.items():
-            assert np.array_equal(bits(fast[name]), bits(np.broadcast_to(value, fast[name].shape))), name
-        assert np.array_equal(bits(fast_sum), bits(ref_sum))
+        same_terms_both_ways(s)
         on_edge += int(np.any(np.abs(np.abs(heads - previous[0]) - 1.0) == 0.0))
     assert on_edge > 50
 
