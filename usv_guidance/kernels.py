@@ -333,16 +333,15 @@ def arbiter_terms(head_deg, factor, speed_mps, cpa, tcpa, range_m, intrusion, t_
     the distance to it now, cruise speed, turn rate, acceleration, the turn back's samples, the
     range and closest approach that clear a meeting, how many of the cheapest candidates have
     their way back worked out first, how many runners-up, and 1.0 when ``intrusion`` is None
-    (else 0.0); ``weights`` as
-    ``behaviours.arbiter._WEIGHTS`` lists them. Returns the terms [5 + R, C] (collision risk,
+    (else 0.0); ``weights`` as ``behaviours.arbiter._WEIGHTS`` lists them. Returns the terms [5 + R, C] (collision risk,
     grounding, rule 8, waypoint, each rule, the way back), which rules are present [R] (a
     latched rule with no candidate still closing is not), the total [C] (the sum of those
     present in that order, then the way back), and ``arbiter._picks``: [best, reference, the
     target nearest to the best or -1, how many runners-up, the runners-up...]."""
     return _compiled().arbiter_terms(
         _f(head_deg), _f(factor), _f(speed_mps), _f(cpa), _f(tcpa), _f(range_m),
-        _f(cpa if intrusion is None else intrusion), _f(t_ground_s), _f(pred_east), _f(pred_north), _f(rel_east), _f(rel_north), _f(cog_deg), _f(te), _f(tn),
-        _f(sog), _f(radius), _b(lying), _i(enc_i), _f(enc_f), _i(rule_i), _f(rule_weight), _i(meet_i), _f(waits),
+        _f(cpa if intrusion is None else intrusion), _f(t_ground_s), _f(pred_east), _f(pred_north), _f(rel_east),
+        _f(rel_north), _f(cog_deg), _f(te), _f(tn), _f(sog), _f(radius), _b(lying), _i(enc_i), _f(enc_f), _i(rule_i), _f(rule_weight), _i(meet_i), _f(waits),
         _f(scalars), _f(weights))
 
 

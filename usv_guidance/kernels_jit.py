@@ -887,7 +887,7 @@ def arbiter_terms(head, factor, speed, cpa, tcpa, range_m, intrusion, t_ground, 
         for c in range(c_n):
             a = _wrap180(head[c] - ref)
             alt[e, c] = a
-            keeps[e, c] = abs(a) <= keep_course_deg and abs(speed[c] - enc_ref_speed[e]) <= tol
+            keeps[e, c] = abs(a) <= keep_course_deg and abs(speed[c] - v_ref) <= tol
     # collision risk (safety.risk_weights, then kernels.collision_cost)
     if n_n:
         w = np.ones((c_n, n_n))
@@ -902,8 +902,10 @@ def arbiter_terms(head, factor, speed, cpa, tcpa, range_m, intrusion, t_ground, 
                     w[c, i] = 2.0
         terms[0, :] = collision_cost(cpa, tcpa, range_m, w, intrusion, no_intrusion, horizon_s, m, margin,
                                      clear_factor, w_risk, w_near, w_under, w_collision, w_depth, w_intrusion)
+    off_nominal = np.empty(c_n)   # Situation.off_nominal_deg: grounding, the waypoint and the reference ask
     for c in range(c_n):
         off = abs(_wrap180(head[c] - nominal_deg))
+        off_nominal[c] = off
         # grounding (safety.grounding): the global behaviour's own course is exempt
         t = t_ground[c]
         if abs(t) < np.inf and not (off < 0.5 and factor[c] >= 1.0):
@@ -1010,7 +1012,7 @@ def arbiter_terms(head, factor, speed, cpa, tcpa, range_m, intrusion, t_ground, 
     best = _argmin(total)
     nominal = np.empty(c_n)
     for c in range(c_n):
-        nominal[c] = abs(_wrap180(head[c] - nominal_deg)) + 1000.0 * (1.0 - factor[c])
+        nominal[c] = off_nominal[c] + 1000.0 * (1.0 - factor[c])
     picks = np.full(4 + runners_up, -1, dtype=np.int64)
     picks[0] = best
     picks[1] = _argmin(nominal)

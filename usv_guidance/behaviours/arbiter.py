@@ -230,15 +230,15 @@ def _compiled_terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray,
     m = s.safe_distance_m
     turn_rate, accel = (limits.max_turn_rate_deg_s, limits.max_accel_mps2) if limits is not None else (1.0, 1.0)
     scalars = np.array([p.horizon_s, m, s.nominal_heading_deg, s.previous is not None, last[0], last[1],
-                        d_left is not None, gx, gy, d_left or 1.0, s.cruise_mps, turn_rate, accel, RESUME_SAMPLES, CLEAR_RANGE_FACTOR * m,
-                        CLEAR_CPA_FACTOR * m, WAY_BACK_FIRST, RUNNERS_UP, p.intrusion is None], dtype=float)
+                        d_left is not None, gx, gy, d_left or 1.0, s.cruise_mps, turn_rate, accel, RESUME_SAMPLES,
+                        CLEAR_RANGE_FACTOR * m, CLEAR_CPA_FACTOR * m, WAY_BACK_FIRST, RUNNERS_UP,
+                        p.intrusion is None], dtype=float)
     traffic = Traffic.of(s.targets)
-    n_targets = p.cpa_m.shape[1]
     terms, present, total, picks = kernels.arbiter_terms(
         cand.headings_deg, cand.speed_factors, cand.speeds_mps, p.cpa_m, p.tcpa_s,
-        p.range_m if p.range_m is not None else np.zeros(n_targets), p.intrusion, p.t_ground_s, p.east_m, p.north_m,
+        p.range_m if p.range_m is not None else np.zeros(p.cpa_m.shape[1]), p.intrusion, p.t_ground_s, p.east_m, p.north_m,
         p.rel_east_at_cpa_m, p.rel_north_at_cpa_m, traffic.cog_deg, traffic.east_m, traffic.north_m, traffic.sog_mps,
-        traffic.radius_m, s.lies_stopped() if n_targets else np.zeros(0, dtype=bool),
+        traffic.radius_m, s.lies_stopped(),
         np.array(enc_i, dtype=np.int64).reshape(2, -1), np.array(enc_f, dtype=float).reshape(2, -1),
         np.array(rule_i, dtype=np.int64).reshape(3, -1), np.array(rule_w, dtype=float),
         np.array(meet_i, dtype=np.int64).reshape(3, -1), way_back.WAITS_ARRAY, scalars, _WEIGHTS)
