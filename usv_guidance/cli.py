@@ -154,6 +154,29 @@ def create_parser() -> argparse.ArgumentParser:
     demo.add_argument("--ais-nmea", action="store_true",
                       help="send the traffic as NMEA !AIVDM over UDP to the daemon's --ais, not as AIS_VESSEL")
     demo.set_defaults(handler=cmd_demo)
+
+    chart = sub.add_parser(
+        "chart",
+        help="read S-57 chart cells for a draft: summary, point queries, plot",
+        description="Read IHO S-57 ENC cells (NAME.000; GDAL applies the updates NAME.001, ... beside it) for a "
+        "vessel's draft, under-keel clearance and air draft, and say what each point is: land, shallow (less "
+        "than draft + clearance, or depth unknown), hazard (rock, wreck, obstruction, construction, a bridge or "
+        "cable too low) or water, with the depth range or the object. NOT FOR NAVIGATION. Exit 2 with one line "
+        "on a bad cell or argument.",
+        epilog="Cells: NOAA's ENC download pages (US waters) or your country's hydrographic office.",
+    )
+    chart.add_argument("cells", nargs="+", type=Path, metavar="CELL", help="S-57 cells (.000; updates are applied)")
+    chart.add_argument("--draft-m", type=float, required=True, help="her draft: keel below the waterline, metres")
+    chart.add_argument("--ukc-m", type=float, default=0.5, help="under-keel clearance kept (default 0.5 m)")
+    chart.add_argument("--air-draft-m", type=float,
+                       help="mast top above the waterline; bridges and cables lower than it are hazards "
+                            "(default: overhead clearances are not judged)")
+    chart.add_argument("--query", nargs="+", default=[], metavar="LAT,LON",
+                       help="points to classify, decimal degrees (north and east positive)")
+    chart.add_argument("--query-file", type=Path, metavar="FILE.csv", help="one 'lat,lon' per line ('#' comments)")
+    chart.add_argument("--plot", type=Path, metavar="OUT.png", help="draw the chart (S-52-like day colours)")
+    chart.add_argument("--bbox", metavar="S,W,N,E", help="the plot's extent, decimal degrees")
+    chart.set_defaults(handler=cmd_chart)
     return parser
 
 
@@ -413,6 +436,75 @@ def cmd_demo(args: argparse.Namespace) -> int:
     for e in s["encounters"]:
         print(f"  t={e['t_s']:>5.0f} s  {e['text']}")
     print(f"wrote {s.get('plot', '(no plot)')}, {s['tlog']}")
+    return 0
+
+
+def _lat_lon(text: str, where: str) -> tuple[float, float]:
+    """A 'lat,lon' pair in decimal degrees, or one line saying what is wrong with it."""
+    import math
+
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        lat, lon = (float(p) for p in parts)
+    except ValueError:
+        raise UsvGuidanceError(f"{text.strip()!r} is not LAT,LON in decimal degrees", source=where) from None
+    if not (math.isfinite(lat) and math.isfinite(lon) and -90 <= lat <= 90 and -180 <= lon <= 180):
+        raise UsvGuidanceError(f"{text.strip()!r}: latitude must be in [-90, 90] and longitude in [-180, 180]",
+                               source=where)
+    return lat, lon
+
+
+def _hemi(deg: float, letters: str) -> str:
+    """38.9712 N, 76.4503 W: degrees as a seaman reads them."""
+    return f"{abs(deg):.4f} {letters[0] if deg >= 0 else letters[1]}"
+
+
+def cmd_chart(args: argparse.Namespace) -> int:
+    from collections import Counter
+
+    from usv_guidance.charts import ChartVessel, chart_store
+
+    points = [_lat_lon(q, "--query") for q in args.query]
+    if args.query_file is not None:
+        try:
+            text = args.query_file.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise UsvGuidanceError("file not found", source=str(args.query_file)) from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise UsvGuidanceError(f"cannot read: {exc}", source=str(args.query_file)) from None
+        for k, line in enumerate(text.splitlines(), start=1):
+            if line.strip() and not line.lstrip().startswith("#"):
+                points.append(_lat_lon(line, f"{args.query_file}: line {k}"))
+    bbox = None
+    if args.bbox is not None:
+        try:
+            bbox = tuple(float(v) for v in args.bbox.split(","))
+        except ValueError:
+            bbox = ()
+        if len(bbox) != 4 or not (bbox[0] < bbox[2] and bbox[1] < bbox[3]):
+            raise UsvGuidanceError(f"{args.bbox!r} is not S,W,N,E with S < N and W < E", source="--bbox")
+    store = chart_store(args.cells, ChartVessel(args.draft_m, args.ukc_m, args.air_draft_m))
+    f = store.features
+    if points:
+        lat, lon = zip(*points)
+        for (la, lo), c in zip(points, store.classify_deg(lat, lon)):
+            print(f"{la:.6f},{lo:.6f} {c.klass} {c.detail}")
+    else:
+        counts = Counter(f.klass)
+        print(f"chart {f.cells.describe()}: NOT FOR NAVIGATION")
+        print(f"  read for draft {args.draft_m:g} m + clearance {args.ukc_m:g} m = safety depth "
+              f"{f.vessel.safety_depth_m:g} m; " + (f"air draft {args.air_draft_m:g} m" if args.air_draft_m
+                                                     is not None else "no air draft: bridges and cables not judged"))
+        print("  features: " + ", ".join(f"{counts[k]} {k}" for k in ("land", "shallow", "hazard", "water")))
+        w, s, e, n = store.bounds_m()
+        (s_lat, w_lon), (n_lat, e_lon) = store.frame.enu2geodetic(w, s), store.frame.enu2geodetic(e, n)
+        print(f"  extent: {_hemi(s_lat, 'NS')} to {_hemi(n_lat, 'NS')}, {_hemi(w_lon, 'EW')} to {_hemi(e_lon, 'EW')} "
+              f"({(e - w) / 1000:.1f} x {(n - s) / 1000:.1f} km)")
+    if args.plot:
+        from usv_guidance.charts.plot import plot_chart
+
+        out = plot_chart(f, args.plot, bbox_deg=bbox, route_deg=points or None)
+        print(f"wrote {out}", file=sys.stderr if points else sys.stdout)
     return 0
 
 
