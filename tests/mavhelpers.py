@@ -44,3 +44,19 @@ def ais(mmsi, east_m, north_m, cog_deg, sog_mps, mav=AP, *, tslc=0, flags=None, 
                                       int(round(cog_deg * 100)) % 36000, int(round(cog_deg * 100)) % 36000,
                                       int(round(sog_mps * 100)) if velocity is None else velocity, 0, 0, 70, 30, 10, 4,
                                       4, b"", b"SHIP", tslc, flags), mav)
+
+
+def texts(out):
+    """The STATUSTEXTs sent, long ones joined from their MAVLink 2 chunks (as MAVProxy joins them)."""
+    joined, pending = [], {}
+    for _, m in out:
+        if m.get_type() != "STATUSTEXT":
+            continue
+        text = m.text.decode() if isinstance(m.text, bytes) else m.text
+        if m.id == 0:
+            joined.append(text)
+            continue
+        pending.setdefault(m.id, []).append(text)
+        if len(text) < 50:
+            joined.append("".join(pending.pop(m.id)))
+    return joined

@@ -124,7 +124,7 @@ def said(out, since=-1.0):
 
 @pytest.mark.parametrize("takeover", ["HOLD", "MANUAL", "disarm"])
 def test_daemon_with_arm_obeys_an_operator_and_resumes_on_guided(takeover):
-    d = GuidanceDaemon(DaemonConfig(arm=True), mission=MissionSpec(ORIGIN, (FRAME.enu2geodetic(0.0, 2000.0),), 2.0))
+    d = GuidanceDaemon(DaemonConfig(arm=True, open_water=True), mission=MissionSpec(ORIGIN, (FRAME.enu2geodetic(0.0, 2000.0),), 2.0))
     boat, out = Boat(), []
     t = sail(d, boat, 0.0, 5.0, out)
     assert boat.armed and boat.mode == MODE_GUIDED and kinds(out, "SET_POSITION_TARGET_GLOBAL_INT")

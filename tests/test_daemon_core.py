@@ -4,7 +4,7 @@ import math
 import re
 
 import pytest
-from mavhelpers import AP, FRAME, GCS, ORIGIN, ais, heartbeat, position, wire
+from mavhelpers import AP, FRAME, GCS, ORIGIN, ais, heartbeat, position, texts, wire
 
 from usv_guidance.daemon.core import DaemonConfig, GuidanceDaemon, MissionSpec
 from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, mavlink
@@ -17,22 +17,6 @@ def mission(*route_m, speed=3.0):
 
 def setpoints(out):
     return [(link, m) for link, m in out if m.get_type() == "SET_POSITION_TARGET_GLOBAL_INT"]
-
-
-def texts(out):
-    """The STATUSTEXTs sent, long ones joined from their MAVLink 2 chunks (as MAVProxy joins them)."""
-    joined, pending = [], {}
-    for _, m in out:
-        if m.get_type() != "STATUSTEXT":
-            continue
-        text = m.text.decode() if isinstance(m.text, bytes) else m.text
-        if m.id == 0:
-            joined.append(text)
-            continue
-        pending.setdefault(m.id, []).append(text)
-        if len(text) < 50:
-            joined.append("".join(pending.pop(m.id)))
-    return joined
 
 
 def heading_speed(msg):
@@ -90,7 +74,7 @@ def test_waits_for_guided_unless_asked_to_arm():
         drv.out.extend(d.tick(drv.t))
     assert not setpoints(drv.out)
     assert not [m for _, m in drv.out if m.get_type() == "COMMAND_LONG"]
-    d2 = GuidanceDaemon(DaemonConfig(arm=True), mission=mission((0, 500)))
+    d2 = GuidanceDaemon(DaemonConfig(arm=True, open_water=True), mission=mission((0, 500)))
     out = []
     for k in range(10):
         t = 0.2 * (k + 1)

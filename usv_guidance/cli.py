@@ -23,6 +23,32 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"usv-guidance: error: {message}\n")
 
 
+def _chart_flags(p: argparse.ArgumentParser) -> None:
+    """--chart and the vessel's depths, the same on every subcommand that sails or checks a route."""
+    p.add_argument("--chart", nargs="+", type=Path, default=[], metavar="CELL.000",
+                   help="S-57 chart cells (updates .001, ... beside them are applied): land, shoal water for "
+                        "--draft-m and hazards become rocks for the planner")
+    p.add_argument("--draft-m", type=float, help="her draft, metres (required with --chart)")
+    p.add_argument("--ukc-m", type=float, default=0.5, help="under-keel clearance kept (default 0.5 m)")
+    p.add_argument("--air-draft-m", type=float, help="mast top above the waterline: lower bridges and cables are "
+                                                     "hazards (default: not judged)")
+    p.add_argument("--chart-margin-m", type=float, help="water kept from charted dangers (default: half the fence "
+                                                        "margin)")
+
+
+def chart_features_of(args: argparse.Namespace):
+    """The chart's features for the vessel the flags describe, or None without --chart."""
+    if not args.chart:
+        return None
+    from usv_guidance.charts import ChartVessel, read_chart
+
+    if args.draft_m is None:
+        raise UsvGuidanceError("--chart needs --draft-m (her draft in metres)", field="--draft-m")
+    if args.chart_margin_m is not None and not args.chart_margin_m >= 0:
+        raise UsvGuidanceError(f"must be 0 or more metres, not {args.chart_margin_m:g}", field="--chart-margin-m")
+    return read_chart(args.chart, ChartVessel(args.draft_m, args.ukc_m, args.air_draft_m))
+
+
 def create_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="usv-guidance", description="LSDA-APF guidance for unmanned surface vessels.")
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -83,6 +109,10 @@ def create_parser() -> argparse.ArgumentParser:
     run.add_argument("--max-time-s", type=float, help="stop after this many wall-clock seconds")
     run.add_argument("--tlog", type=Path, metavar="FILE.tlog",
                      help="record every MAVLink frame received and sent (MAVProxy's .tlog format)")
+    _chart_flags(run)
+    run.add_argument("--open-water", action="store_true", default=None,
+                     help="with no --chart and no fence, --arm still sails: the operator says the water is open "
+                          "(without it the daemon refuses to arm a boat that cannot see the rocks)")
     run.set_defaults(handler=cmd_run)
 
     mis = sub.add_parser(
@@ -99,6 +129,7 @@ def create_parser() -> argparse.ArgumentParser:
     mis.add_argument("--cell-size-m", type=float, help="chart cell size (default: from the mission's scale)")
     mis.add_argument("--speed-mps", type=float, default=2.0, help="speed where the file sets none (default 2)")
     mis.add_argument("--save", type=Path, metavar="OUT.plan", help="write the mission as a QGroundControl .plan")
+    _chart_flags(mis)
     mis.set_defaults(handler=cmd_mission)
 
     ais = sub.add_parser(
@@ -243,12 +274,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     endpoints = [parse_endpoint(u, args.baud) for u in args.connect]
     config = load_config(args.config, rate_hz=args.rate_hz, safe_distance_m=args.safe_distance_m, arm=args.arm,
                          fence_margin_m=args.fence_margin_m, system_id=args.system_id,
-                         signing_key_file=str(args.signing_key) if args.signing_key is not None else None)
-    mission = mission_from_file(args.mission, config) if args.mission is not None else None
+                         signing_key_file=str(args.signing_key) if args.signing_key is not None else None,
+                         chart_margin_m=args.chart_margin_m, open_water=args.open_water)
+    enc = chart_features_of(args)
+    if enc is not None:
+        log.info("chart: %s, read for a safety depth of %g m (draft %g m + clearance %g m)", enc.cells.describe(),
+                 enc.vessel.safety_depth_m, enc.vessel.draft_m, enc.vessel.ukc_m)
+    mission = mission_from_file(args.mission, config, enc) if args.mission is not None else None
     from usv_guidance.daemon.ais_sources import open_ais_source, parse_ais_source
 
     ais = [open_ais_source(parse_ais_source(s), args.ais_replay_speed) for s in args.ais]
-    daemon = GuidanceDaemon(config, n_links=len(endpoints), mission=mission)
+    daemon = GuidanceDaemon(config, n_links=len(endpoints), mission=mission, chart=enc)
     tlog = None
     if args.tlog is not None:
         from usv_guidance.link.tlog import TlogWriter
@@ -266,18 +302,45 @@ def cmd_mission(args: argparse.Namespace) -> int:
     from usv_guidance.mission.global_path import plan_global_path
     from usv_guidance.mission.report import mission_json, mission_text
 
+    from usv_guidance.mission.chart import chart_problems
+    from usv_guidance.mission.model import MissionError
+
+    if not args.margin_m >= 0:
+        raise UsvGuidanceError(f"must be 0 or more metres, not {args.margin_m:g}", field="--margin-m")
+    enc = chart_features_of(args)
     m = load_mission(args.file)
     route, route_warnings = m.route(args.speed_mps)
     chart = path = None
+    problems: list[str] = []
+    no_path = None
     if route or not m.fences.empty:
-        chart = build_chart(m, margin_m=args.margin_m, cell_size_m=args.cell_size_m, default_speed_mps=args.speed_mps)
+        chart = build_chart(m, margin_m=args.margin_m, cell_size_m=args.cell_size_m, default_speed_mps=args.speed_mps,
+                            enc=enc, chart_margin_m=args.chart_margin_m)
+        problems, chart_warnings = chart_problems(chart)
+        route_warnings = route_warnings + chart_warnings
         if route:
-            path = plan_global_path(chart)
+            try:
+                path = plan_global_path(chart)
+            except MissionError as exc:
+                if not problems:
+                    raise
+                no_path = exc.message if not exc.field else f"{exc.field}: {exc.message}"
     data = mission_json(m, route_warnings, chart, path, args.speed_mps)
+    if enc is not None:
+        data["chart"] = {"cells": enc.cells.describe(), "safety_depth_m": enc.vessel.safety_depth_m,
+                         "problems": problems, "no_path_around": no_path}
     if args.json:
         print(json.dumps(data, indent=1, allow_nan=False, default=str))
     else:
         print(mission_text(data))
+        if enc is not None:
+            print(f"  chart: {enc.cells.describe()}, safety depth {enc.vessel.safety_depth_m:g} m: "
+                  + (f"{len(problems)} problem(s)" if problems else "every waypoint and leg in water"))
+            for text in problems:
+                print(f"  {text}")
+            if problems:
+                print(f"  path around: {no_path}" if no_path else
+                      f"  path around (A* on the chart): {path.length_m:.0f} m, {len(path.points_m)} legs")
     if args.save:
         print(f"wrote {save_plan(m, args.save)}", file=sys.stderr if args.json else sys.stdout)
     if args.plot:
@@ -287,7 +350,7 @@ def cmd_mission(args: argparse.Namespace) -> int:
 
         out = plot_mission(chart, path, args.plot, title=f"{args.file.name}: {len(route)} waypoints")
         print(f"wrote {out}", file=sys.stderr if args.json else sys.stdout)
-    return 0
+    return 1 if problems else 0
 
 
 def cmd_ais(args: argparse.Namespace) -> int:

@@ -91,6 +91,11 @@ class Authority:
         self._engaged_once = False
         self._waiting_said = False
 
+    def forbid_arming(self) -> None:
+        """The daemon may not arm the boat itself (``water``: it does not know its water);
+        the operator still may, and is then obeyed."""
+        self.arm = False
+
     def observe(self, armed: bool, guided: bool, mode_name: str, now_s: float, link_rtt_s: float = 0.0) -> Step:
         """The autopilot's latest state (from its heartbeat) at ``now_s``. ``link_rtt_s``, the
         measured round trip, lengthens the engage timeout by two of it: on a slow link each

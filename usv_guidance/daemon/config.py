@@ -71,13 +71,15 @@ def load_config(path: Path | None, **overrides) -> DaemonConfig:
         raise ConfigError(str(exc), source=str(path) if path else "flags") from exc
 
 
-def mission_from_file(path: Path, config: DaemonConfig) -> MissionSpec:
+def mission_from_file(path: Path, config: DaemonConfig, enc=None) -> MissionSpec:
     """A mission from a scenario (.toml) or a QGroundControl file (.plan or QGC WPL 110).
 
     For a QGroundControl file the fences become the chart (inflated by
-    ``fence_margin_m``, default the safe distance) and the global path around them
-    (A*, line of sight) gives the waypoints the planner sails, with the speeds and
-    holds of the route points they lead to.
+    ``fence_margin_m``, default the safe distance), with the nautical chart ``enc`` if
+    given (``charts.rules.ChartFeatures``; a mission that crosses what it says is no water
+    is refused, with the line ``usv-guidance mission --chart`` prints), and the global path
+    around them (A*, line of sight) gives the waypoints the planner sails, with the speeds
+    and holds of the route points they lead to.
     """
     if Path(path).suffix.lower() == ".toml":
         return mission_from_scenario(path)
@@ -89,8 +91,18 @@ def mission_from_file(path: Path, config: DaemonConfig) -> MissionSpec:
     route, warnings = m.route(config.cruise_speed_mps)
     if not route:
         raise ConfigError("the mission has no waypoint a boat can sail", source=str(path), field="mission.items")
+    from usv_guidance.daemon.guidance_setup import chart_margin_m
+    from usv_guidance.mission.chart import chart_problems
+
     margin = config.fence_margin_m if config.fence_margin_m is not None else config.safe_distance_m
-    chart = build_chart(m, margin_m=margin, cell_size_m=config.cell_size_m, default_speed_mps=config.cruise_speed_mps)
+    chart = build_chart(m, margin_m=margin, cell_size_m=config.cell_size_m, default_speed_mps=config.cruise_speed_mps,
+                        enc=enc, chart_margin_m=chart_margin_m(config) if enc is not None else None)
+    problems, chart_warnings = chart_problems(chart)
+    for w in chart_warnings:
+        log.warning("%s: %s", path, w)
+    if problems:
+        more = f" (and {len(problems) - 1} more: usv-guidance mission --chart lists them)" if len(problems) > 1 else ""
+        raise ConfigError(f"refused: {problems[0]}{more}", source=str(path), field="mission")
     gp = plan_global_path(chart)
     wps = tuple(chart.frame.enu2geodetic(e, n) for e, n in gp.points_m)
     last_of_leg = {k: i for i, k in enumerate(gp.route_index)}
@@ -100,7 +112,7 @@ def mission_from_file(path: Path, config: DaemonConfig) -> MissionSpec:
     for w in m.warnings + warnings:
         log.warning("%s: %s", path, w)
     return MissionSpec((chart.frame.lat0_deg, chart.frame.lon0_deg), wps, route[0].speed_mps, chart.grid, str(path),
-                       speeds, holds, accepts)
+                       speeds, holds, accepts, world_known=enc is not None or not m.fences.empty)
 
 
 def mission_from_scenario(path: Path) -> MissionSpec:
@@ -117,5 +129,6 @@ def mission_from_scenario(path: Path) -> MissionSpec:
     frame = LocalFrame(*scn.grid.geo_origin)
     wps = tuple(frame.enu2geodetic(e, n) for e, n in boats[0].route_m)
     # the first leg starts where the boat does, not at the grid's geodetic origin
+    # a scenario's grid is the world its author declared, open water or not
     return MissionSpec(scn.grid.geo_origin, wps, boats[0].speed_mps, scn.grid.build(), str(path),
-                       home_deg=frame.enu2geodetic(*boats[0].start_m))
+                       home_deg=frame.enu2geodetic(*boats[0].start_m), world_known=True)

@@ -33,13 +33,14 @@ from dataclasses import dataclass
 from usv_guidance.daemon import inbound, outbound
 from usv_guidance.daemon.authority import Authority, State
 from usv_guidance.daemon.autopilot_params import AutopilotParams
-from usv_guidance.daemon.guidance_setup import build_guidance
+from usv_guidance.daemon.guidance_setup import MissionRefused, build_guidance
 from usv_guidance.daemon.latency import LinkDelay, delay_response
 from usv_guidance.daemon.links import AutopilotLink
 from usv_guidance.daemon.mission_client import MissionSpec
 from usv_guidance.daemon.mission_source import MissionSource
 from usv_guidance.daemon.plausibility import PositionGate
 from usv_guidance.daemon.traffic import TrafficPicture
+from usv_guidance.daemon.water import WaterWatch
 from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.link import signing
@@ -77,6 +78,9 @@ class DaemonConfig:
     stopped_warn_s: float = 60.0        # the planner at zero speed (no hold asked) this long -> a STATUSTEXT
     max_link_delay_s: float = 2.5       # one-way link delay (TIMESYNC) above which she slows; twice it: holds
     signing_key_file: str | None = None  # MAVLink 2 signing (link.signing): sign ours, accept only signed frames
+    chart_margin_m: float | None = None  # water kept from charted dangers; default: half the fence margin
+    open_water: bool = False            # the operator says the water is open: --arm sails with no chart, no fence
+    blind_warn_s: float = 60.0          # with no chart and no fence, say so this often
 
     def __post_init__(self) -> None:
         if not (self.safe_distance_m > 0 and self.rate_hz > 0 and self.cruise_speed_mps > 0
@@ -108,8 +112,14 @@ def _encounter_text(ev, decision: str = "") -> str:
 
 
 class GuidanceDaemon:
-    def __init__(self, config: DaemonConfig | None = None, n_links: int = 1, mission: MissionSpec | None = None):
+    def __init__(self, config: DaemonConfig | None = None, n_links: int = 1, mission: MissionSpec | None = None,
+                 chart=None):
+        """``chart``: the nautical chart's features for her draft (``charts.rules.ChartFeatures``),
+        the static world of every mission downloaded from the autopilot (a mission file's chart
+        is already in its grid)."""
         self.config = config or DaemonConfig()
+        self.chart = chart
+        self.water = WaterWatch(chart is not None, self.config.open_water, self.config.blind_warn_s)
         # a companion shares its vehicle's system id, from the first packet it sends
         # until an autopilot is pinned (``system_id`` None) the daemon speaks as system 1
         self.mav = encoder(self.config.system_id or 1, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
@@ -206,9 +216,9 @@ class GuidanceDaemon:
             self._retell_progress = True     # and it forgot the item it was told we sail for
             # a restarted autopilot comes back disarmed: not an operator's takeover. With --arm
             # the daemon engages again, as at start; without, it waits for the operator
-            self.authority = Authority(self.config.arm)
+            self.authority = Authority(self.water.may_arm(self.config.arm))
             self.say("autopilot restarted: " + ("arming and selecting GUIDED again to go on with the mission"
-                                                 if self.config.arm else
+                                                 if self.authority.arm else
                                                  "waiting for the operator to arm and select GUIDED"), "warning")
         if kind == "GLOBAL_POSITION_INT":
             fix = inbound.own_fix(msg)
@@ -317,13 +327,30 @@ class GuidanceDaemon:
         if self.guidance is None:
             if self.fix is None:
                 return
-            self.traffic.frame, self.guidance = build_guidance(self.config, self.mission, self.fix.lat_deg,
-                                                               self.fix.lon_deg, self._ap_mission_seq)
+            try:
+                self.traffic.frame, self.guidance = build_guidance(self.config, self.mission, self.fix.lat_deg,
+                                                                   self.fix.lon_deg, self._ap_mission_seq,
+                                                                   enc=self.chart)
+            except MissionRefused as refused:
+                more = len(refused.problems) - 1
+                self.say(f"mission refused: {refused.problems[0]}" + (f" (and {more} more)" if more else ""),
+                         "critical")
+                for text in refused.problems[1:]:
+                    log.warning("mission refused: %s", text)
+                self.missions.refuse(ap_now)
+                return
+            for text, severity in self.water.on_mission(self.mission.world_known, self.authority.arm, ap_now):
+                self.say(text, severity)
+            if not self.water.may_arm(self.authority.arm):
+                self.authority.forbid_arming()
             self.guidance.default_acceptance_m = self.params.values.get("WP_RADIUS")
             self._sailing_index = self.guidance.index
             if self.guidance.index > 0:
                 self.say(f"picking the mission up at waypoint {self.guidance.index + 1} of "
                          f"{len(self.guidance.waypoints_m)}, not at the first")
+        reminder = self.water.poll(ap_now)
+        if reminder:
+            self.say(reminder, "warning")
         # a fresh position is acted on at once (low latency; at most 5x the rate when positions
         # bunch up), otherwise once a period (so the failsafes run without positions)
         period = 1.0 / self.config.rate_hz

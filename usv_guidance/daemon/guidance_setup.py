@@ -6,7 +6,6 @@ parameters, and the per-waypoint speeds, holds and acceptance radii."""
 from __future__ import annotations
 
 import logging
-import math
 
 import numpy as np
 
@@ -15,7 +14,6 @@ from usv_guidance.encounters import EncounterParams
 from usv_guidance.fields import FieldParams
 from usv_guidance.geo import LocalFrame
 from usv_guidance.geometry import segment_distance
-from usv_guidance.grid import OccupancyGrid
 from usv_guidance.guidance import Guidance
 from usv_guidance.kinematics import VesselLimits
 from usv_guidance.planners import make_planner
@@ -53,22 +51,51 @@ def resume_index(waypoints_m, own_m: tuple[float, float], seqs=None, current_seq
     return best, "the nearest leg"
 
 
+class MissionRefused(Exception):
+    """The mission crosses what the chart says is no water for her: each line says where."""
+
+    def __init__(self, problems: list[str]):
+        super().__init__(problems[0])
+        self.problems = problems
+
+
+def chart_margin_m(cfg) -> float:
+    """Water kept from charted dangers: ``chart_margin_m``, by default half the fence margin
+    (which is the safe distance unless given)."""
+    if cfg.chart_margin_m is not None:
+        return cfg.chart_margin_m
+    return 0.5 * (cfg.fence_margin_m if cfg.fence_margin_m is not None else cfg.safe_distance_m)
+
+
 def build_guidance(cfg, m: MissionSpec, own_lat_deg: float, own_lon_deg: float,
-                   current_seq: int | None = None) -> tuple[LocalFrame, Guidance]:
+                   current_seq: int | None = None, enc=None) -> tuple[LocalFrame, Guidance]:
     """(frame, guidance) for mission ``m`` with the daemon's config ``cfg`` (``DaemonConfig``),
     picking the mission up where ``resume_index`` says (``current_seq``: the autopilot's
-    MISSION_CURRENT, if heard)."""
+    MISSION_CURRENT, if heard). A mission with no grid of its own (downloaded) gets one round
+    its waypoints and the boat, ``margin_m`` wide: open water, but for the nautical chart
+    ``enc`` (``charts.rules.ChartFeatures``) if given, against which it is checked first
+    (``MissionRefused``)."""
     frame = LocalFrame(*m.origin_deg)
     wps_m = [frame.geodetic2enu(lat, lon) for lat, lon in m.waypoints_deg]
     grid = m.grid
     if grid is None:
+        from usv_guidance.mission.chart import chart_around, chart_problems
+
         own = frame.geodetic2enu(own_lat_deg, own_lon_deg)
         pts = np.array(wps_m + [own, (0.0, 0.0)])
-        lo, hi = pts.min(axis=0) - cfg.margin_m, pts.max(axis=0) + cfg.margin_m
-        extent = float((hi - lo).max())
-        cell = cfg.cell_size_m or max(2.0, min(extent / 200.0, cfg.safe_distance_m / 2.0))
-        w, h = (int(math.ceil(v / cell)) for v in hi - lo)
-        grid = OccupancyGrid(w, h, cell, (float(lo[0]), float(lo[1])))
+        extent = float((pts.max(axis=0) - pts.min(axis=0) + 2 * cfg.margin_m).max())
+        finest = cfg.safe_distance_m / 2.0 if enc is None else min(cfg.safe_distance_m, chart_margin_m(cfg)) / 2.0
+        cell = cfg.cell_size_m or max(2.0, min(extent / 200.0, finest))
+        home_m = frame.geodetic2enu(*m.home_deg) if m.home_deg is not None else (0.0, 0.0)
+        chart = chart_around(frame, wps_m, home_m, border_m=cfg.margin_m, cell_size_m=cell, enc=enc,
+                             chart_margin_m=chart_margin_m(cfg), source=m.source, extra_points_m=[own])
+        if enc is not None:
+            problems, warnings = chart_problems(chart)
+            for w in warnings:
+                log.warning("%s", w)
+            if problems:
+                raise MissionRefused(problems)
+        grid = chart.grid
     planner_cfg = PlannerConfig(
         fields=FieldParams(cfg.xi, cfg.eta, cfg.rho0_cells),
         encounters=EncounterParams(cfg.safe_distance_m, cfg.lookahead_s),

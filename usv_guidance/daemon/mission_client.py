@@ -43,6 +43,8 @@ class MissionSpec:
     acceptances_m: tuple[float | None, ...] | None = None  # per waypoint, its own acceptance radius (param2)
     seqs: tuple[int, ...] | None = None   # per waypoint, its item number in the autopilot's mission (downloaded)
     home_deg: tuple[float, float] | None = None   # where the first leg starts, if not at origin_deg (a scenario's start)
+    # the static world is known: a scenario's grid, a plan's fences or a nautical chart (daemon.water)
+    world_known: bool = field(default=False, compare=False)
 
 
 @dataclass

@@ -15,12 +15,23 @@ log = logging.getLogger("usv_guidance.daemon")
 
 
 class MissionSource:
+    REFUSED_RETRY_S = 5.0   # a refused mission: how often the autopilot's is downloaded again
+
     def __init__(self, mission: MissionSpec | None, cruise_speed_mps: float) -> None:
         self.mission = mission
         self.download: MissionDownload | None = None
         self.cruise_speed_mps = cruise_speed_mps
         self.rechecking = False     # downloading again after an autopilot restart
         self.changed = False        # the recheck found another mission (the daemon takes it and clears this)
+        self.refused: MissionSpec | None = None   # the last mission refused (the chart): not taken again
+        self._next_download_s = -1e18
+
+    def refuse(self, ap_now_s: float) -> None:
+        """The mission crosses what the chart says is no water: drop it, and download the
+        autopilot's again every ``REFUSED_RETRY_S`` until a ground station has sent another."""
+        self.refused, self.mission, self.download = self.mission, None, None
+        self.rechecking = False
+        self._next_download_s = ap_now_s + self.REFUSED_RETRY_S
 
     @property
     def ready(self) -> bool:
@@ -38,6 +49,8 @@ class MissionSource:
 
     def poll(self, mav, system: int, component: int, ap_now_s: float) -> tuple[list, str | None]:
         """(messages to send, a text for the operator or None): start, repeat or finish the download."""
+        if self.download is None and ap_now_s < self._next_download_s:
+            return [], None
         if self.download is None or self.download.failed:
             if self.download is not None:
                 log.warning("mission download failed; retrying")
@@ -61,6 +74,9 @@ class MissionSource:
         if spec is None:
             log.warning("the autopilot's mission has no waypoints; asking again in a while")
             self.download = None
+            return out, None
+        if self.refused is not None and spec == self.refused:     # still the one refused: wait for another
+            self.download, self._next_download_s = None, ap_now_s + self.REFUSED_RETRY_S
             return out, None
         self.mission = spec
         return out, f"mission: {len(spec.waypoints_deg)} waypoints from the autopilot"

@@ -7,9 +7,14 @@
   (or circle), everything outside it is occupied too.
 * Then every occupied cell is inflated by ``margin_m`` (default: the safe
   distance), so the boat keeps that much water from every fence.
+* With a nautical chart (``enc``: the features ``charts.rules`` keeps for her draft), the
+  chart's cells that are no water for her (land, shallow, hazards, uncharted) are occupied
+  too, inflated by ``chart_margin_m`` (default: half the fence margin: a charted edge is
+  surveyed ground, a fence is a line someone drew round it). The fences keep their own
+  margin.
 * The grid covers home, every route point and every fence plus ``border_m`` of
   open water; unless given, the cell size follows the mission's scale: its
-  extent / 250, no coarser than half the margin, within [1, 25] m.
+  extent / 250, no coarser than half the smallest margin, within [1, 25] m.
 """
 
 from __future__ import annotations
@@ -37,6 +42,8 @@ class Chart:
     home_m: tuple[float, float]
     margin_m: float
     source: str = ""
+    store: object | None = None        # charts.store.ChartStore in this frame, when a chart was given
+    chart_margin_m: float = 0.0
 
 
 def _origin(m: Mission, route: list[RoutePoint]) -> tuple[float, float]:
@@ -57,8 +64,16 @@ def choose_cell_size_m(extent_m: float, margin_m: float) -> float:
     return float(min(25.0, max(1.0, min(extent_m / 250.0, margin_m / 2.0 if margin_m > 0 else 25.0))))
 
 
+def _inflate(occ: np.ndarray, margin_m: float, cell: float) -> np.ndarray:
+    """Every cell within ``margin_m`` of an occupied one (centre to centre, half a cell of slack)."""
+    if margin_m > 0 and occ.any():
+        return occ | (ndimage.distance_transform_edt(~occ) * cell <= margin_m + 0.5 * cell)
+    return occ
+
+
 def build_chart(m: Mission, *, margin_m: float = 50.0, cell_size_m: float | None = None, border_m: float | None = None,
-                default_speed_mps: float = 2.0, extra_points_deg=()) -> Chart:
+                default_speed_mps: float = 2.0, extra_points_deg=(), enc=None,
+                chart_margin_m: float | None = None) -> Chart:
     route, _ = m.route(default_speed_mps)
     frame = LocalFrame(*_origin(m, route))
     pts = [frame.geodetic2enu(p.lat_deg, p.lon_deg) for p in route] + [(0.0, 0.0)]
@@ -77,7 +92,8 @@ def build_chart(m: Mission, *, margin_m: float = 50.0, cell_size_m: float | None
     arr = np.array(pts, dtype=float)
     lo, hi = arr.min(axis=0), arr.max(axis=0)
     extent = float(max((hi - lo).max(), 1.0))
-    cell = cell_size_m or choose_cell_size_m(extent, margin_m)
+    chart_margin = (0.5 * margin_m if chart_margin_m is None else chart_margin_m) if enc is not None else margin_m
+    cell = cell_size_m or choose_cell_size_m(extent, min(margin_m, chart_margin) if enc is not None else margin_m)
     border = border_m if border_m is not None else max(2.0 * margin_m, 0.1 * extent, 10.0 * cell)
     lo, hi = lo - border, hi + border
     w, h = (int(math.ceil(v / cell)) for v in (hi - lo))
@@ -99,10 +115,97 @@ def build_chart(m: Mission, *, margin_m: float = 50.0, cell_size_m: float | None
         for e, n, r in circles_m["in"]:
             centre_inside |= np.hypot(ce - e, cn - n) <= r
         raw = OccupancyGrid.from_array(raw.occupied | ~centre_inside, cell, raw.origin_m)
-    occ = raw.occupied
-    if margin_m > 0 and occ.any():
-        dist_cells = ndimage.distance_transform_edt(~occ)
-        occ = occ | (dist_cells * cell <= margin_m + 0.5 * cell)
-    grid = OccupancyGrid.from_array(occ, cell, raw.origin_m)
     route_m = [frame.geodetic2enu(p.lat_deg, p.lon_deg) for p in route]
-    return Chart(frame, grid, raw, route, route_m, (0.0, 0.0), margin_m, m.source)
+    return _with_chart(Chart(frame, raw, raw, route, route_m, (0.0, 0.0), margin_m, m.source), enc, chart_margin)
+
+
+def _with_chart(chart: Chart, enc, chart_margin_m: float) -> Chart:
+    """The chart's grid: the fences (``chart.raw``) inflated by the fence margin, and the
+    nautical chart's cells that are no water (``enc``, if any) inflated by ``chart_margin_m``."""
+    raw = chart.raw
+    cell = raw.cell_size_m
+    occ = _inflate(raw.occupied, chart.margin_m, cell)
+    store = None
+    if enc is not None:
+        from usv_guidance.charts.store import ChartStore
+
+        store = ChartStore(enc, chart.frame)
+        lo = raw.origin_m
+        hi = (lo[0] + raw.width * cell, lo[1] + raw.height * cell)
+        if not store.covers_m(lo, hi):
+            from usv_guidance.charts.enc import ChartError
+
+            raise ChartError("no chart cell covers the mission's waters", source=enc.cells.describe())
+        charted = store.rasterise(raw.width, raw.height, cell, lo)
+        raw = OccupancyGrid.from_array(raw.occupied | charted, cell, lo)
+        occ = occ | _inflate(charted, chart_margin_m, cell)
+    grid = OccupancyGrid.from_array(occ, cell, raw.origin_m)
+    return Chart(chart.frame, grid, raw, chart.route, chart.route_m, chart.home_m, chart.margin_m, chart.source, store,
+                 chart_margin_m)
+
+
+def chart_around(frame: LocalFrame, route_m, home_m, *, border_m: float, cell_size_m: float, enc=None,
+                 chart_margin_m: float = 0.0, source: str = "", extra_points_m=()) -> Chart:
+    """The chart of a route known only by its points (a mission downloaded from an autopilot):
+    the box round ``route_m``, ``home_m`` and ``extra_points_m`` (the boat) plus ``border_m``,
+    open water but for the nautical chart ``enc``. Its route points are labelled "waypoint k"."""
+    pts = np.array(list(route_m) + [tuple(home_m)] + [tuple(p) for p in extra_points_m], dtype=float)
+    lo, hi = pts.min(axis=0) - border_m, pts.max(axis=0) + border_m
+    w, h = (int(math.ceil(v / cell_size_m)) for v in (hi - lo))
+    problem = grid_problem(w, h, cell_size_m)
+    if problem:
+        raise MissionError(f"the chart: {problem}", source=source)
+    raw = OccupancyGrid(w, h, cell_size_m, (float(lo[0]), float(lo[1])))
+    route = [RoutePoint(*frame.enu2geodetic(*p), speed_mps=1.0, label=f"waypoint {k}")
+             for k, p in enumerate(route_m, start=1)]
+    chart = Chart(frame, raw, raw, route, [tuple(p) for p in route_m], tuple(home_m), 0.0, source)
+    return _with_chart(chart, enc, chart_margin_m)
+
+
+def _where(frame: LocalFrame, point_m) -> str:
+    lat, lon = frame.enu2geodetic(*point_m)
+    return f"{abs(lat):.4f} {'N' if lat >= 0 else 'S'} {abs(lon):.4f} {'E' if lon >= 0 else 'W'}"
+
+
+def chart_problems(chart: Chart) -> tuple[list[str], list[str]]:
+    """(problems, warnings) of the mission against the nautical chart, in the words an operator
+    reads: each waypoint that is no water for her and each leg that crosses land, shoal water,
+    a hazard or uncharted water (the first thing it meets), e.g. "leg 3 crosses a depth area
+    0.0-1.8 m at 38.9712 N 76.4503 W". Leg k runs from waypoint k-1 (home, for the first) to
+    waypoint k. What the start of a leg already lies in is not counted again for that leg
+    (the waypoint's own line says it); home on or beside a hazard is only a warning: she is
+    there, and leaving is the way out."""
+    store = chart.store
+    if store is None:
+        return [], []
+    problems, warnings = [], []
+    ends = [chart.home_m] + list(chart.route_m)
+    classes = store.classify_m([p[0] for p in ends], [p[1] for p in ends])
+    article = {"land": "on land", "shallow": "in shallow water", "hazard": "on a hazard",
+               "uncharted": "in uncharted water"}
+    for k, (p, c) in enumerate(zip(ends, classes)):
+        if c.klass == "water":
+            continue
+        text = f"{article[c.klass]}: {c.detail} at {_where(chart.frame, p)}"
+        if k == 0:
+            warnings.append(f"home is {text}")
+        else:
+            label = chart.route[k - 1].label
+            problems.append(f"waypoint {k}{'' if label == f'waypoint {k}' else f' ({label})'} lies {text}")
+    for k in range(1, len(ends)):
+        a, b = ends[k - 1], ends[k]
+        start = {c.feature for c in store.crossings(a, a)}
+        for cr in store.crossings(a, b):
+            if cr.feature in start:
+                continue
+            klass, detail = store.describe(cr.feature)
+            problems.append(f"leg {k} crosses {_a(detail)} at {_where(chart.frame, cr.point_m)}")
+            break
+    return problems, warnings
+
+
+def _a(detail: str) -> str:
+    """'a depth area 0.0-1.8 m', 'an obstruction, depth unknown', 'land area' -> 'land'."""
+    if detail.startswith("land area"):
+        return "land" + detail[len("land area"):]
+    return ("an " if detail[:1] in "aeiou" else "a ") + detail

@@ -30,9 +30,10 @@ class GlobalPath:
 def plan_global_path(chart: Chart, start_m: tuple[float, float] | None = None) -> GlobalPath:
     grid, raw = chart.grid, chart.raw
     src = chart.source
+    charted = " or on land, shoal water or a hazard of the chart" if chart.store is not None else ""
     for k, (p, rp) in enumerate(zip(chart.route_m, chart.route)):
         if bool(raw.is_occupied(*p)):
-            raise MissionError("lies inside an exclusion zone (or outside the inclusion fence)", source=src,
+            raise MissionError(f"lies inside an exclusion zone (or outside the inclusion fence){charted}", source=src,
                                field=rp.label)
         if bool(grid.is_occupied(*p)):
             raise MissionError(f"lies within {chart.margin_m:g} m of a fence; move it or give a smaller margin",
@@ -48,8 +49,8 @@ def plan_global_path(chart: Chart, start_m: tuple[float, float] | None = None) -
     for k, (p, rp) in enumerate(zip(chart.route_m, chart.route)):
         cells = astar_path(grid, grid.world2cell(*prev), grid.world2cell(*p))
         if cells is None:
-            raise MissionError("cannot be reached from the previous point without crossing a fence", source=src,
-                               field=rp.label)
+            raise MissionError(f"cannot be reached from the previous point without crossing a fence{charted}",
+                               source=src, field=rp.label)
         full = polyline_from_cells(grid, cells, prev, p)
         legs.append(tuple(map(tuple, full)))
         simple = simplify_line_of_sight(grid, full)
