@@ -44,8 +44,11 @@ class Sitl:
     """The whole simulated world: the boat's autopilot and the traffic, in simulated time."""
 
     def __init__(self, scenario_path: str | Path, seed: int = 0, position_noise_m: float = 3.0,
-                 params_path: Path | None = None) -> None:
+                 params_path: Path | None = None, chart=None) -> None:
+        """``chart``: a ``ChartSpec`` for a scenario without a [chart] of its own (``--chart``)."""
         scn = load_scenario(scenario_path)
+        if chart is not None:
+            scn = with_chart(scn, chart)
         boats = [v for v in scn.vessels if v.guidance == "mavlink"]
         if len(boats) != 1:
             raise ScenarioError(f"needs exactly one vessel with guidance = \"mavlink\", found {len(boats)}",
@@ -61,6 +64,8 @@ class Sitl:
         self.boat_spec = boats[0]
         self.frame = LocalFrame(*scn.grid.geo_origin)
         self.grid = scn.grid.build()
+        # where she grounds: the chart's no-water cells themselves (the margin is the planners')
+        self.hard = self.grid if scn.grid.chart is None else scn.grid.build_hard()
         b = self.boat_spec
         # the parameters: the scenario's boat gives the defaults, a --params file what was saved
         params = ParamTable(rover_table(b.speed_mps, b.max_turn_rate_deg_s, b.max_accel_mps2), params_path)
@@ -102,7 +107,7 @@ class Sitl:
             self.traffic_t_s += PHYSICS_DT_S
         self.t_s += PHYSICS_DT_S
         s = self.autopilot.state
-        if not self.grounded and bool(self.grid.is_occupied(s.east_m, s.north_m)):
+        if not self.grounded and bool(self.hard.is_occupied(s.east_m, s.north_m)):
             self.grounded = True
             self.autopilot.say("GROUNDED", mavlink.MAV_SEVERITY_CRITICAL)
         if int(round(self.t_s / PHYSICS_DT_S)) % 5 == 0:  # record at 2 Hz
@@ -163,8 +168,27 @@ def create_parser() -> argparse.ArgumentParser:
     p.add_argument("--lockstep-timeout-s", type=float, default=2.0, metavar="S",
                    help="--lockstep: wall seconds to wait for a setpoint before time goes on (default 2: a "
                         "companion that stopped still trips the guided timeout)")
+    p.add_argument("--chart", nargs="+", type=Path, default=[], metavar="CELL.000",
+                   help="S-57 cells for a scenario without a [chart]: she grounds where they are too shallow for "
+                        "--draft-m, on land and on hazards")
+    p.add_argument("--draft-m", type=float, help="her draft with --chart, metres")
     p.add_argument("-v", "--verbose", action="count", default=0)
     return p
+
+
+def with_chart(scn, chart):
+    """The scenario with ``chart`` (a ``ChartSpec``) as its grid's chart; its grid must have a
+    geodetic origin and overlap a cell."""
+    import dataclasses
+
+    if scn.grid.geo_origin is None:
+        raise ScenarioError("--chart needs grid.geo_origin in the scenario", source=scn.source, field="grid.geo_origin")
+    grid = dataclasses.replace(scn.grid, chart=chart)
+    lo = grid.origin_m
+    hi = (lo[0] + grid.width * grid.cell_size_m, lo[1] + grid.height * grid.cell_size_m)
+    if not chart.store(grid.geo_origin).covers_m(lo, hi):
+        raise ScenarioError("no cell of the chart overlaps the scenario's grid", source=scn.source, field="--chart")
+    return dataclasses.replace(scn, grid=grid)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -174,7 +198,15 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if not args.speedup > 0:
             raise UsvGuidanceError("--speedup must be positive")
-        sitl = Sitl(args.scenario, args.seed, args.ais_noise_m, args.params)
+        chart = None
+        if args.chart:
+            from usv_guidance.charts.scenario_chart import ChartSpec
+
+            if args.draft_m is None:
+                raise UsvGuidanceError("--chart needs --draft-m (her draft in metres)")
+            chart = ChartSpec(tuple(str(p.resolve()) for p in args.chart), args.draft_m)
+            chart.features()     # a bad cell is said here, in one line
+        sitl = Sitl(args.scenario, args.seed, args.ais_noise_m, args.params, chart)
         endpoints = [parse_endpoint(u) for u in args.out]
         nmea_targets = []
         for url in args.ais_nmea:

@@ -17,6 +17,7 @@ from usv_guidance.charts import ChartStore, ChartVessel, read_chart
 from usv_guidance.cli import main
 from usv_guidance.daemon.config import ConfigError, mission_from_file
 from usv_guidance.daemon.core import DaemonConfig, GuidanceDaemon
+from usv_guidance.daemon.guidance_setup import chart_margin_m
 from usv_guidance.daemon.water import BLIND, WaterWatch
 from usv_guidance.geo import LocalFrame
 from usv_guidance.kinematics import VesselLimits
@@ -124,13 +125,14 @@ def test_a_downloaded_mission_across_the_shoal_is_refused_until_another_is_sent(
     taken, _ = sail(d, autopilot(SAFE), t, 12.0, armed=False, mode=MODE_HOLD)
     grid = d.guidance.planner.grid
     assert grid.occupied.any()                      # the chart's shoal west of the last leg is rocks to the planner
-    # every rock on the planner's grid is the chart's: no water, or within the chart margin (25 m) of it
+    # every rock on the planner's grid is the chart's: no water, or within the chart margin of it
     store = ChartStore(chart, d.frame)
     ix, iy = np.nonzero(grid.occupied)
     e, n = grid.cell2world(ix, iy)
     blocking = shapely.STRtree(store.geoms_m[store.blocks])
     near = np.zeros(len(e), dtype=bool)
-    near[blocking.query(shapely.points(e, n), predicate="dwithin", distance=25.0 + grid.cell_size_m)[0]] = True
+    margin_m = chart_margin_m(d.config, grid.cell_size_m)
+    near[blocking.query(shapely.points(e, n), predicate="dwithin", distance=margin_m + grid.cell_size_m)[0]] = True
     assert near.all()
     assert not grid.is_occupied(*d.frame.geodetic2enu(*SAFE[-1]))
     assert not any(s.startswith("no chart") for s in texts(taken))

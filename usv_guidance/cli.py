@@ -32,8 +32,8 @@ def _chart_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ukc-m", type=float, default=0.5, help="under-keel clearance kept (default 0.5 m)")
     p.add_argument("--air-draft-m", type=float, help="mast top above the waterline: lower bridges and cables are "
                                                      "hazards (default: not judged)")
-    p.add_argument("--chart-margin-m", type=float, help="water kept from charted dangers (default: half the fence "
-                                                        "margin)")
+    p.add_argument("--chart-margin-m", type=float, help="water kept from charted dangers (default: her turning "
+                                                        "radius at cruise speed, at least one grid cell)")
 
 
 def chart_features_of(args: argparse.Namespace):

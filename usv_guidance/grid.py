@@ -30,6 +30,16 @@ def _paired(a: np.ndarray, b: np.ndarray):
     return tuple(np.array(x) for x in np.broadcast_arrays(a, b))
 
 
+def inflate_cells(occ: np.ndarray, margin_m: float, cell_size_m: float) -> np.ndarray:
+    """Every cell within ``margin_m`` of an occupied one (centre to centre, half a cell of
+    slack: a margin of one cell takes the eight neighbours' edge-sharers), as a new array."""
+    if margin_m > 0 and occ.any():
+        from scipy import ndimage
+
+        return occ | (ndimage.distance_transform_edt(~occ) * cell_size_m <= margin_m + 0.5 * cell_size_m)
+    return occ.copy()
+
+
 class OccupancyGrid:
     """Binary occupancy grid with fast obstacle-distance and segment queries."""
 

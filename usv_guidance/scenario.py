@@ -53,6 +53,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from usv_guidance.charts.scenario_chart import ChartSpec
 from usv_guidance.errors import ScenarioError
 from usv_guidance.geometry import bearing_deg
 from usv_guidance.grid import OccupancyGrid
@@ -74,8 +77,9 @@ class GridSpec:
     obstacle_circles: tuple[tuple[float, float, float], ...] = ()
     obstacle_polygons: tuple[tuple[tuple[float, float], ...], ...] = ()
     geo_origin: tuple[float, float] | None = None
+    chart: "ChartSpec | None" = None     # a [chart]: S-57 cells as rocks (charts.scenario_chart)
 
-    def build(self) -> OccupancyGrid:
+    def _obstacles(self) -> OccupancyGrid:
         grid = OccupancyGrid(self.width, self.height, self.cell_size_m, self.origin_m)
         grid.mark_cells(self.obstacles)
         for e, n, r in self.obstacle_circles:
@@ -83,6 +87,25 @@ class GridSpec:
         for poly in self.obstacle_polygons:
             grid.mark_polygon(poly)
         return grid
+
+    def _charted(self, inflated: bool) -> OccupancyGrid:
+        grid = self._obstacles()
+        if self.chart is not None:
+            aground, planned = self.chart.rasters(self.geo_origin, self.width, self.height, self.cell_size_m,
+                                                  self.origin_m)
+            return OccupancyGrid.from_array(grid.occupied | (planned if inflated else aground), self.cell_size_m,
+                                            self.origin_m)
+        return grid
+
+    def build(self) -> OccupancyGrid:
+        """The grid the planners see: the obstacles, and a chart's dangers with its margin."""
+        return self._charted(inflated=True)
+
+    def build_hard(self) -> OccupancyGrid:
+        """The grid a vessel grounds on: the obstacles, and where the chart is no water for her
+        draft alone (the clearance and the margin are the planner's prudence, not the sea bed).
+        Without a chart, ``build()``."""
+        return self._charted(inflated=False)
 
 
 @dataclass(frozen=True)
@@ -211,7 +234,7 @@ def load_scenario(path: str | Path) -> Scenario:
 def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
     r = _Reader(source)
     r.keys(data, {"name", "description", "dt_s", "max_time_s", "safe_distance_m", "collision_distance_m",
-                  "lookahead_s", "grid", "vessel", "planner"}, "")
+                  "lookahead_s", "grid", "vessel", "planner", "chart"}, "")
     name = data.get("name", Path(source).stem)
     if not isinstance(name, str) or not name:
         raise r.fail("name", "must be a non-empty string")
@@ -231,10 +254,16 @@ def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
         raise r.fail("collision_distance_m", f"must be smaller than safe_distance_m ({safe:g})")
 
     grid_table = data.get("grid")
-    if not isinstance(grid_table, dict):
+    vessel_tables = data.get("vessel")
+    chart = None
+    if "chart" in data:
+        if not isinstance(vessel_tables, list) or not vessel_tables:
+            raise r.fail("vessel", "at least one [[vessel]] is required")
+        chart, grid_table, vessel_tables = _parse_chart(r, data["chart"], grid_table, vessel_tables, safe)
+    elif not isinstance(grid_table, dict):
         raise r.fail("grid", "a [grid] table is required")
-    grid = _parse_grid(r, grid_table)
-    occ = grid.build()
+    grid = _parse_grid(r, grid_table, chart)
+    occ = grid.build_hard()      # a vessel may start or sail to within the planner's margin, not on a rock
 
     planner = data.get("planner", {})
     if not isinstance(planner, dict):
@@ -250,7 +279,6 @@ def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
             r.number(planner, key, f"planner.{key}", positive=key in {"xi", "rho0_cells", "escape_exit_fraction"},
                      minimum=0.0)
 
-    vessel_tables = data.get("vessel")
     if not isinstance(vessel_tables, list) or not vessel_tables:
         raise r.fail("vessel", "at least one [[vessel]] is required")
     vessels = []
@@ -261,11 +289,111 @@ def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
             raise r.fail(f"vessel[{i}].name", f"duplicate vessel name {v.name!r}")
         names.add(v.name)
         vessels.append(v)
+    if grid.chart is not None and grid.chart.margin_m is None:
+        import dataclasses
+
+        from usv_guidance.charts.rules import default_margin_m
+
+        first = next((v for v in vessels if v.guided), vessels[0])
+        margin = default_margin_m(first.speed_mps, first.max_turn_rate_deg_s, grid.cell_size_m)
+        grid = dataclasses.replace(grid, chart=dataclasses.replace(grid.chart, margin_m=margin))
     return Scenario(name, grid, tuple(vessels), dt_s, max_time_s, safe, coll, lookahead, dict(planner),
                     description, source)
 
 
-def _parse_grid(r: _Reader, t: dict) -> GridSpec:
+_DEG_KEYS = {"start_deg": "start_m", "goal_deg": "goal_m", "waypoints_deg": "waypoints_m"}
+
+
+def _parse_chart(r: _Reader, t, grid_table, vessel_tables: list, safe_m: float):
+    """(ChartSpec, the [grid] table, the vessel tables in metres) of a scenario with a [chart]:
+    cells resolved against the scenario's folder and read now (a bad cell is this file's
+    error), positions in degrees projected into the frame at the geodetic origin, and the
+    grid sized round them unless a [grid] gives width and height."""
+    from usv_guidance.charts.enc import ChartError
+    from usv_guidance.geo import LocalFrame
+
+    if not isinstance(t, dict):
+        raise r.fail("chart", "must be a table")
+    r.keys(t, {"enc", "draft_m", "ukc_m", "air_draft_m", "cell_size_m", "margin_m", "border_m"}, "chart")
+    enc = t.get("enc")
+    if isinstance(enc, str):
+        enc = [enc]
+    if not isinstance(enc, list) or not enc or not all(isinstance(e, str) and e for e in enc):
+        raise r.fail("chart.enc", "must be a list of S-57 cell paths (.000)")
+    here = Path(r.source).parent if r.source and not r.source.startswith("<") else Path(".")
+    cells = tuple(str(p if p.is_absolute() else (here / p).resolve()) for p in (Path(e) for e in enc))
+    draft = r.number(t, "draft_m", "chart.draft_m", minimum=0.0, maximum=100.0)
+    ukc = r.number(t, "ukc_m", "chart.ukc_m", 0.5, minimum=0.0, maximum=100.0)
+    air = r.number(t, "air_draft_m", "chart.air_draft_m", minimum=0.0, maximum=1000.0) if "air_draft_m" in t else None
+    cell = r.number(t, "cell_size_m", "chart.cell_size_m", 10.0, positive=True, maximum=MAX_DISTANCE_M)
+    margin = (r.number(t, "margin_m", "chart.margin_m", minimum=0.0, maximum=MAX_DISTANCE_M) if "margin_m" in t
+              else None)    # derived from the first guided vessel once the vessels are read
+    border = r.number(t, "border_m", "chart.border_m", 500.0, minimum=0.0, maximum=MAX_DISTANCE_M)
+    spec = ChartSpec(cells, draft, ukc, air, cell, margin, border)
+    try:
+        spec.features()
+    except ChartError as exc:
+        raise r.fail("chart.enc", str(exc)) from None
+    grid_table = dict(grid_table) if isinstance(grid_table, dict) else {}
+    if "geo_origin" in grid_table:
+        origin = r.pair(grid_table["geo_origin"], "grid.geo_origin")
+    else:
+        first = vessel_tables[0] if isinstance(vessel_tables[0], dict) else {}
+        if "start_deg" not in first:
+            raise r.fail("vessel[0].start_deg", "a scenario with a [chart] and no grid.geo_origin needs the first "
+                                                "vessel's start_deg = [lat, lon]")
+        origin = _lat_lon(r, first["start_deg"], "vessel[0].start_deg")
+    frame = LocalFrame(*origin)
+    out_tables, points = [], []
+    for i, vt in enumerate(vessel_tables):
+        if not isinstance(vt, dict):
+            raise r.fail(f"vessel[{i}]", "must be a table")
+        vt = dict(vt)
+        for deg_key, m_key in _DEG_KEYS.items():
+            if deg_key not in vt:
+                continue
+            if m_key in vt:
+                raise r.fail(f"vessel[{i}].{deg_key}", f"give {deg_key} or {m_key}, not both")
+            value = vt.pop(deg_key)
+            if deg_key == "waypoints_deg":
+                if not isinstance(value, list):
+                    raise r.fail(f"vessel[{i}].waypoints_deg", "must be a list of [lat, lon]")
+                vt[m_key] = [list(frame.geodetic2enu(*_lat_lon(r, w, f"vessel[{i}].waypoints_deg[{k}]")))
+                             for k, w in enumerate(value)]
+            else:
+                vt[m_key] = list(frame.geodetic2enu(*_lat_lon(r, value, f"vessel[{i}].{deg_key}")))
+        for key in ("start_m", "goal_m"):
+            if key in vt:
+                points.append(r.pair(vt[key], f"vessel[{i}].{key}"))
+        for k, w in enumerate(vt.get("waypoints_m", []) if isinstance(vt.get("waypoints_m"), list) else []):
+            points.append(r.pair(w, f"vessel[{i}].waypoints_m[{k}]"))
+        out_tables.append(vt)
+    if points:
+        store = spec.store(origin)
+        if not any(store.covers_m((e - border, n - border), (e + border, n + border)) for e, n in points):
+            raise r.fail("chart.enc", f"no cell of the chart ({spec.features().cells.describe()}) overlaps the "
+                                      "scenario's waters")
+    grid_table["geo_origin"] = list(origin)
+    grid_table.setdefault("cell_size_m", cell)
+    if "width" not in grid_table or "height" not in grid_table:
+        pts = np.array(points, dtype=float)
+        c = float(grid_table["cell_size_m"]) if isinstance(grid_table["cell_size_m"], (int, float)) else cell
+        lo, hi = pts.min(axis=0) - border, pts.max(axis=0) + border
+        grid_table.setdefault("origin_m", [float(lo[0]), float(lo[1])])
+        ox, oy = (float(v) for v in grid_table["origin_m"])
+        grid_table["width"] = max(1, int(math.ceil((hi[0] - ox) / c)))
+        grid_table["height"] = max(1, int(math.ceil((hi[1] - oy) / c)))
+    return spec, grid_table, out_tables
+
+
+def _lat_lon(r: _Reader, value, fld: str) -> tuple[float, float]:
+    lat, lon = r.pair(value, fld)
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        raise r.fail(fld, f"must be [lat, lon] with lat in [-90, 90] and lon in [-180, 180], not {[lat, lon]}")
+    return lat, lon
+
+
+def _parse_grid(r: _Reader, t: dict, chart: ChartSpec | None = None) -> GridSpec:
     r.keys(t, {"cell_size_m", "width", "height", "origin_m", "obstacles", "obstacle_circles",
                "obstacle_polygons", "geo_origin"}, "grid")
     cell = r.number(t, "cell_size_m", "grid.cell_size_m", 1.0, positive=True, maximum=MAX_DISTANCE_M)
@@ -313,7 +441,13 @@ def _parse_grid(r: _Reader, t: dict) -> GridSpec:
         geo = r.pair(t["geo_origin"], "grid.geo_origin")
         if not (-90 <= geo[0] <= 90 and -180 <= geo[1] <= 180):
             raise r.fail("grid.geo_origin", f"lat must be in [-90, 90] and lon in [-180, 180], not {list(geo)}")
-    return GridSpec(cell, width, height, origin, tuple(obstacles), tuple(circles), tuple(polygons), geo)
+    if chart is not None:
+        store = chart.store(geo)
+        hi = (origin[0] + width * cell, origin[1] + height * cell)
+        if not store.covers_m(origin, hi):
+            raise r.fail("chart.enc", f"no cell of the chart ({store.features.cells.describe()}) overlaps the "
+                                      "scenario's grid")
+    return GridSpec(cell, width, height, origin, tuple(obstacles), tuple(circles), tuple(polygons), geo, chart)
 
 
 def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:

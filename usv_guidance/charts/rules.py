@@ -69,6 +69,16 @@ LAYERS: dict[str, list[str]] = {
 }
 
 
+def default_margin_m(speed_mps: float, turn_rate_deg_s: float, cell_size_m: float) -> float:
+    """The water kept from a charted danger when none is given: her turning radius at speed
+    (v / r: room to turn away from a shoal she is heading for), and never less than one grid
+    cell (the raster's own resolution). A 2 m/s USV turning 15 deg/s keeps 8 m (10 m on a
+    10 m grid); a 5 m/s ship turning 3 deg/s, 95 m. Derived from the vessel like every
+    threshold of ``timing``, so one default serves a survey boat and a ship."""
+    radius = speed_mps / math.radians(turn_rate_deg_s) if turn_rate_deg_s > 0 else math.inf
+    return float(max(cell_size_m, min(radius, 1e6)))
+
+
 @dataclass(frozen=True)
 class ChartVessel:
     """What the chart is read for: ``draft_m`` (keel below the waterline), ``ukc_m`` (the

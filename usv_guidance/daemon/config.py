@@ -91,12 +91,11 @@ def mission_from_file(path: Path, config: DaemonConfig, enc=None) -> MissionSpec
     route, warnings = m.route(config.cruise_speed_mps)
     if not route:
         raise ConfigError("the mission has no waypoint a boat can sail", source=str(path), field="mission.items")
-    from usv_guidance.daemon.guidance_setup import chart_margin_m
     from usv_guidance.mission.chart import chart_problems
 
     margin = config.fence_margin_m if config.fence_margin_m is not None else config.safe_distance_m
     chart = build_chart(m, margin_m=margin, cell_size_m=config.cell_size_m, default_speed_mps=config.cruise_speed_mps,
-                        enc=enc, chart_margin_m=chart_margin_m(config) if enc is not None else None)
+                        enc=enc, chart_margin_m=config.chart_margin_m, turn_rate_deg_s=config.max_turn_rate_deg_s)
     problems, chart_warnings = chart_problems(chart)
     for w in chart_warnings:
         log.warning("%s: %s", path, w)

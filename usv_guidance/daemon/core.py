@@ -78,7 +78,7 @@ class DaemonConfig:
     stopped_warn_s: float = 60.0        # the planner at zero speed (no hold asked) this long -> a STATUSTEXT
     max_link_delay_s: float = 2.5       # one-way link delay (TIMESYNC) above which she slows; twice it: holds
     signing_key_file: str | None = None  # MAVLink 2 signing (link.signing): sign ours, accept only signed frames
-    chart_margin_m: float | None = None  # water kept from charted dangers; default: half the fence margin
+    chart_margin_m: float | None = None  # water kept from charted dangers; default: her turning radius, >= a cell
     open_water: bool = False            # the operator says the water is open: --arm sails with no chart, no fence
     blind_warn_s: float = 60.0          # with no chart and no fence, say so this often
 

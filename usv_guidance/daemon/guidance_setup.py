@@ -59,12 +59,14 @@ class MissionRefused(Exception):
         self.problems = problems
 
 
-def chart_margin_m(cfg) -> float:
-    """Water kept from charted dangers: ``chart_margin_m``, by default half the fence margin
-    (which is the safe distance unless given)."""
+def chart_margin_m(cfg, cell_size_m: float) -> float:
+    """Water kept from charted dangers: ``chart_margin_m``, by default her turning radius at
+    the cruise speed (``charts.rules.default_margin_m``), at least a cell."""
+    from usv_guidance.charts.rules import default_margin_m
+
     if cfg.chart_margin_m is not None:
         return cfg.chart_margin_m
-    return 0.5 * (cfg.fence_margin_m if cfg.fence_margin_m is not None else cfg.safe_distance_m)
+    return default_margin_m(cfg.cruise_speed_mps, cfg.max_turn_rate_deg_s, cell_size_m)
 
 
 def build_guidance(cfg, m: MissionSpec, own_lat_deg: float, own_lon_deg: float,
@@ -84,11 +86,12 @@ def build_guidance(cfg, m: MissionSpec, own_lat_deg: float, own_lon_deg: float,
         own = frame.geodetic2enu(own_lat_deg, own_lon_deg)
         pts = np.array(wps_m + [own, (0.0, 0.0)])
         extent = float((pts.max(axis=0) - pts.min(axis=0) + 2 * cfg.margin_m).max())
-        finest = cfg.safe_distance_m / 2.0 if enc is None else min(cfg.safe_distance_m, chart_margin_m(cfg)) / 2.0
+        # with a chart, cells fine enough for a channel: no coarser than 10 m
+        finest = cfg.safe_distance_m / 2.0 if enc is None else min(cfg.safe_distance_m / 2.0, 10.0)
         cell = cfg.cell_size_m or max(2.0, min(extent / 200.0, finest))
         home_m = frame.geodetic2enu(*m.home_deg) if m.home_deg is not None else (0.0, 0.0)
         chart = chart_around(frame, wps_m, home_m, border_m=cfg.margin_m, cell_size_m=cell, enc=enc,
-                             chart_margin_m=chart_margin_m(cfg), source=m.source, extra_points_m=[own])
+                             chart_margin_m=chart_margin_m(cfg, cell), source=m.source, extra_points_m=[own])
         if enc is not None:
             problems, warnings = chart_problems(chart)
             for w in warnings:

@@ -9,12 +9,12 @@
   distance), so the boat keeps that much water from every fence.
 * With a nautical chart (``enc``: the features ``charts.rules`` keeps for her draft), the
   chart's cells that are no water for her (land, shallow, hazards, uncharted) are occupied
-  too, inflated by ``chart_margin_m`` (default: half the fence margin: a charted edge is
-  surveyed ground, a fence is a line someone drew round it). The fences keep their own
-  margin.
+  too, inflated by ``chart_margin_m`` (default ``charts.rules.default_margin_m``: her
+  turning radius at ``default_speed_mps`` and ``turn_rate_deg_s``, at least a cell). The
+  fences keep their own margin.
 * The grid covers home, every route point and every fence plus ``border_m`` of
   open water; unless given, the cell size follows the mission's scale: its
-  extent / 250, no coarser than half the smallest margin, within [1, 25] m.
+  extent / 250, no coarser than half the fence margin, within [1, 25] m.
 """
 
 from __future__ import annotations
@@ -24,10 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from matplotlib.path import Path as MplPath
-from scipy import ndimage
 
 from usv_guidance.geo import LocalFrame
-from usv_guidance.grid import OccupancyGrid
+from usv_guidance.grid import OccupancyGrid, inflate_cells
 from usv_guidance.limits import grid_problem
 from usv_guidance.mission.model import Mission, MissionError, RoutePoint
 
@@ -64,16 +63,9 @@ def choose_cell_size_m(extent_m: float, margin_m: float) -> float:
     return float(min(25.0, max(1.0, min(extent_m / 250.0, margin_m / 2.0 if margin_m > 0 else 25.0))))
 
 
-def _inflate(occ: np.ndarray, margin_m: float, cell: float) -> np.ndarray:
-    """Every cell within ``margin_m`` of an occupied one (centre to centre, half a cell of slack)."""
-    if margin_m > 0 and occ.any():
-        return occ | (ndimage.distance_transform_edt(~occ) * cell <= margin_m + 0.5 * cell)
-    return occ
-
-
 def build_chart(m: Mission, *, margin_m: float = 50.0, cell_size_m: float | None = None, border_m: float | None = None,
                 default_speed_mps: float = 2.0, extra_points_deg=(), enc=None,
-                chart_margin_m: float | None = None) -> Chart:
+                chart_margin_m: float | None = None, turn_rate_deg_s: float = 20.0) -> Chart:
     route, _ = m.route(default_speed_mps)
     frame = LocalFrame(*_origin(m, route))
     pts = [frame.geodetic2enu(p.lat_deg, p.lon_deg) for p in route] + [(0.0, 0.0)]
@@ -92,8 +84,13 @@ def build_chart(m: Mission, *, margin_m: float = 50.0, cell_size_m: float | None
     arr = np.array(pts, dtype=float)
     lo, hi = arr.min(axis=0), arr.max(axis=0)
     extent = float(max((hi - lo).max(), 1.0))
-    chart_margin = (0.5 * margin_m if chart_margin_m is None else chart_margin_m) if enc is not None else margin_m
-    cell = cell_size_m or choose_cell_size_m(extent, min(margin_m, chart_margin) if enc is not None else margin_m)
+    cell = cell_size_m or choose_cell_size_m(extent, margin_m)
+    chart_margin = margin_m
+    if enc is not None:
+        from usv_guidance.charts.rules import default_margin_m
+
+        chart_margin = (default_margin_m(default_speed_mps, turn_rate_deg_s, cell) if chart_margin_m is None
+                        else chart_margin_m)
     border = border_m if border_m is not None else max(2.0 * margin_m, 0.1 * extent, 10.0 * cell)
     lo, hi = lo - border, hi + border
     w, h = (int(math.ceil(v / cell)) for v in (hi - lo))
@@ -124,7 +121,7 @@ def _with_chart(chart: Chart, enc, chart_margin_m: float) -> Chart:
     nautical chart's cells that are no water (``enc``, if any) inflated by ``chart_margin_m``."""
     raw = chart.raw
     cell = raw.cell_size_m
-    occ = _inflate(raw.occupied, chart.margin_m, cell)
+    occ = inflate_cells(raw.occupied, chart.margin_m, cell)
     store = None
     if enc is not None:
         from usv_guidance.charts.store import ChartStore
@@ -138,7 +135,7 @@ def _with_chart(chart: Chart, enc, chart_margin_m: float) -> Chart:
             raise ChartError("no chart cell covers the mission's waters", source=enc.cells.describe())
         charted = store.rasterise(raw.width, raw.height, cell, lo)
         raw = OccupancyGrid.from_array(raw.occupied | charted, cell, lo)
-        occ = occ | _inflate(charted, chart_margin_m, cell)
+        occ = occ | inflate_cells(charted, chart_margin_m, cell)
     grid = OccupancyGrid.from_array(occ, cell, raw.origin_m)
     return Chart(chart.frame, grid, raw, chart.route, chart.route_m, chart.home_m, chart.margin_m, chart.source, store,
                  chart_margin_m)

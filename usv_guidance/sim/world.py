@@ -7,7 +7,8 @@ then all move by the kinematic model (Eq. 1, turn-rate and acceleration limits).
 
 Rules of the count (as the scenario schema states them):
 
-* a vessel inside an occupied cell has grounded (a collision) and stops;
+* a vessel inside an occupied cell has grounded (a collision) and stops (in a chart, a
+  cell the chart says is no water for her: not its margin, which is the planner's);
 * a vessel within half a cell of its goal has arrived and stops there; its run is over
   (it has berthed): from then on ``straight`` scenery, which cannot see it, is not checked
   against it, while guided vessels still keep clear of it and any contact with them counts;
@@ -122,6 +123,12 @@ class SimResult:
         def finite(x):
             return None if x is None or not math.isfinite(x) else round(float(x), 4)
 
+        geo = self.scenario.grid.geo_origin
+        frame = None
+        if geo is not None:
+            from usv_guidance.geo import LocalFrame
+
+            frame = LocalFrame(*geo)
         out = []
         for v in self.vessels:
             pts = [(row[1], row[2]) for row in v.track]
@@ -147,6 +154,12 @@ class SimResult:
                 "encounters": v.encounters,
                 "track": [[round(x, 4) for x in row] for row in v.track],
             })
+            if frame is not None:      # the same rows with the position as latitude and longitude
+                rows = np.asarray(v.track, dtype=float).reshape(-1, 5)
+                lat, lon = frame.enu2geodetic(rows[:, 1], rows[:, 2])
+                out[-1]["track_deg"] = [[round(float(t), 4), round(float(la), 7), round(float(lo), 7), round(float(h), 4),
+                                         round(float(sp), 4)] for t, la, lo, h, sp in
+                                        zip(rows[:, 0], np.atleast_1d(lat), np.atleast_1d(lon), rows[:, 3], rows[:, 4])]
         return {
             "scenario": self.scenario.name,
             "source": self.scenario.source,
@@ -187,6 +200,8 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     position once, as arrays: the traffic the vessels see, the step's start and end for the
     closest approach, and the grounding check."""
     grid = scn.grid.build()
+    # what a vessel grounds on: the same grid, but for a chart's margin (the planner's, not the sea bed's)
+    hard = grid if scn.grid.chart is None else scn.grid.build_hard()
     runs = []
     for spec in scn.vessels:
         name, guidance = guidance_for(scn, spec, grid, planner)
@@ -274,7 +289,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
         # done stops where she is)
         east_after = np.array([r.state.east_m for r in runs], dtype=float)
         north_after = np.array([r.state.north_m for r in runs], dtype=float)
-        aground = grid.is_occupied(east_after, north_after).tolist()
+        aground = hard.is_occupied(east_after, north_after).tolist()
         arrivals = False
         for i in commands:
             run = runs[i]
