@@ -152,7 +152,10 @@ def create_parser() -> argparse.ArgumentParser:
         "COLREGS compliance of each encounter. Writes results.csv, results.json, summary plots and (unless "
         "--no-plots) a plot per scenario to --out. Exit 0 when the suite ran, whatever its outcome.",
     )
-    ev.add_argument("suite", help="paper | imazu | random | a folder of scenario files (.toml)")
+    ev.add_argument("suite", help="paper | imazu | random | real-water | a folder of scenario files (.toml)")
+    ev.add_argument("--chart", type=Path, metavar="US4MD81M.000",
+                    help="real-water suite: NOAA cell US4MD81M (Chesapeake Bay at Annapolis), the chart its passages "
+                         "sail in")
     ev.add_argument("--planner", choices=["lsda-apf", "apf"], help="replace the guidance of every guided vessel")
     ev.add_argument("--workers", type=int, default=None, help="processes on this machine (default: one per core)")
     ev.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster, e.g. tcp://10.0.0.5:8786")
@@ -424,6 +427,18 @@ def suite_specs(args: argparse.Namespace) -> list[dict]:
 
     if args.suite == "imazu":
         return imazu_scenarios(SCALES[args.scale])
+    if args.suite == "real-water":
+        from usv_guidance.charts.enc import read_cells
+        from usv_guidance.eval.real_water import real_water_scenarios
+
+        if args.chart is None:
+            raise UsvGuidanceError("the real-water suite sails in NOAA cell US4MD81M: give --chart PATH/US4MD81M.000",
+                                   field="--chart")
+        cells = read_cells([args.chart], {})      # a bad cell is said here, once, not in every worker
+        if "US4MD81M" not in cells.names[0]:
+            raise UsvGuidanceError(f"the real-water suite's passages are in NOAA cell US4MD81M, not {cells.names[0]}",
+                                   source=str(args.chart))
+        return real_water_scenarios(str(args.chart.resolve()))
     if args.suite == "random":
         if args.kind != "mixed" and args.kind not in TYPES:
             raise UsvGuidanceError(f"--kind must be mixed or one of {', '.join(TYPES)}, not {args.kind!r}")
@@ -452,7 +467,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from usv_guidance.eval.runner import run_suite
 
     specs = suite_specs(args)
-    out = args.out or Path("eval_out") / (args.suite if args.suite in ("paper", "imazu", "random") else Path(args.suite).name)
+    named = ("paper", "imazu", "random", "real-water")
+    out = args.out or Path("eval_out") / (args.suite if args.suite in named else Path(args.suite).name)
     workers = args.workers or os.cpu_count() or 1
     plot_dir = None
     if not args.no_plots:

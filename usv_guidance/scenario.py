@@ -376,9 +376,17 @@ def _parse_chart(r: _Reader, t, grid_table, vessel_tables: list, safe_m: float):
     grid_table["geo_origin"] = list(origin)
     grid_table.setdefault("cell_size_m", cell)
     if "width" not in grid_table or "height" not in grid_table:
+        from usv_guidance.mission.chart import detour_box_m
+
         pts = np.array(points, dtype=float)
         c = float(grid_table["cell_size_m"]) if isinstance(grid_table["cell_size_m"], (int, float)) else cell
-        lo, hi = pts.min(axis=0) - border, pts.max(axis=0) + border
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        for vt in out_tables:     # room for each guided vessel's way round what the chart puts in it
+            if vt.get("guidance", "lsda-apf") != "straight" and "start_m" in vt and "goal_m" in vt:
+                legs = [vt["start_m"], *vt.get("waypoints_m", []), vt["goal_m"]]
+                dlo, dhi = detour_box_m(spec.store(origin), legs)
+                lo, hi = np.minimum(lo, dlo), np.maximum(hi, dhi)
+        lo, hi = lo - border, hi + border
         grid_table.setdefault("origin_m", [float(lo[0]), float(lo[1])])
         ox, oy = (float(v) for v in grid_table["origin_m"])
         grid_table["width"] = max(1, int(math.ceil((hi[0] - ox) / c)))

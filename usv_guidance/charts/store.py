@@ -188,9 +188,11 @@ class ChartStore:
         return str(self.features.klass[k]), str(self.features.detail[k])
 
     # --- the planner's cells ------------------------------------------------------
-    def rasterise(self, width: int, height: int, cell_size_m: float, origin_m) -> np.ndarray:
+    def rasterise(self, width: int, height: int, cell_size_m: float, origin_m, *, edges: bool = True) -> np.ndarray:
         """A boolean ``[ix, iy]`` map of the window: True where the cell is no water for her
-        (the module docstring says which)."""
+        (the module docstring says which). ``edges`` False leaves out the cells that the edges of
+        areas only pass through (lines, a bridge's span, stay): an optimistic map, for sizing a
+        window, never for sailing."""
         import shapely
 
         from usv_guidance.charts import raster
@@ -215,7 +217,8 @@ class ChartStore:
             if area.any():
                 x, y, rs, pr, rings = _polygon_arrays(geoms[area])
                 raster.fill_polygons(occ, x, y, rs, pr)
-                raster.mark_paths(occ, x, y, rs)            # their edges, exactly
+                if edges:
+                    raster.mark_paths(occ, x, y, rs)            # their edges, exactly
             lines = blocks & ~polygonal
             if lines.any():
                 parts = shapely.get_parts(geoms[lines])

@@ -10,6 +10,7 @@ from pathlib import Path
 
 CSV_FIELDS = ["scenario", "vessel", "planner", "targets", "collided", "grounded", "near_miss", "min_separation_m",
               "t_min_separation_s", "reached_goal", "time_s", "path_length_m", "straight_length_m", "path_efficiency",
+              "astar_length_m",
               "inflection_points", "cost", "encounter_count", "compliant", "reopenings", "description"]
 
 
@@ -36,7 +37,7 @@ def summary(rows: list[dict]) -> dict:
     by_rule = {rule: {"judged": sum(rule in e.get("rules", {}) for e in enc),
                       "passed": sum(bool(e.get("rules", {}).get(rule)) for e in enc)} for rule in RULES}
     return {
-        "runs": n, "collisions": sum(r["collided"] for r in rows), "collision_rate": (sum(r["collided"] for r in rows) / n) if n else 0.0,
+        "runs": n, "collisions": sum(r["collided"] for r in rows), "groundings": sum(bool(r.get("grounded")) for r in rows), "collision_rate": (sum(r["collided"] for r in rows) / n) if n else 0.0,
         "near_misses": sum(r["near_miss"] for r in rows), "reached_goal": sum(r["reached_goal"] for r in rows),
         "encounters": len(enc), "compliant": sum(e["compliant"] for e in enc),
         "min_separation_m": min(seps) if seps else None, "by_type": dict(by_type), "by_rule": by_rule,
@@ -47,17 +48,27 @@ def summary(rows: list[dict]) -> dict:
 
 
 def table(rows: list[dict], s: dict) -> str:
-    lines = [f"{'scenario':<22} {'tgt':>3} {'result':<10} {'min sep m':>9} {'eff':>5} {'time s':>7} {'COLREGS':>8}"]
+    charted = any(r.get("astar_length_m") is not None for r in rows)   # a suite in a chart: her path against A*'s
+    width = max([22] + [len(r["scenario"]) for r in rows])
+    head = f"{'scenario':<{width}} {'tgt':>3} {'result':<10} {'min sep m':>9} {'eff':>5} {'time s':>7} {'COLREGS':>8}"
+    lines = [head + (f" {'path m':>7} {'A* m':>7} {'path/A*':>7}" if charted else "")]
     for r in rows:
-        res = "COLLISION" if r["collided"] else ("arrived" if r["reached_goal"] else "NOT ARRIVED")
+        res = ("GROUNDED" if r.get("grounded") else "COLLISION") if r["collided"] else (
+            "arrived" if r["reached_goal"] else "NOT ARRIVED")
         if r["near_miss"] and not r["collided"]:
             res += "*"
         sep = f"{r['min_separation_m']:.0f}" if r["min_separation_m"] is not None else "-"
         eff = f"{r['path_efficiency']:.2f}" if r["path_efficiency"] else "-"
         colregs = f"{r['compliant']}/{r['encounter_count']}"
-        lines.append(f"{r['scenario']:<22} {r['targets']:>3} {res:<10} {sep:>9} {eff:>5} {r['time_s'] or 0:>7.0f} "
-                     f"{colregs:>8}")
-    lines.append(f"{s['runs']} runs: {s['collisions']} collisions (rate {s['collision_rate']:.3f}), "
+        line = (f"{r['scenario']:<{width}} {r['targets']:>3} {res:<10} {sep:>9} {eff:>5} {r['time_s'] or 0:>7.0f} "
+                f"{colregs:>8}")
+        if charted:
+            a = r.get("astar_length_m")
+            line += (f" {r['path_length_m'] or 0:>7.0f} {a:>7.0f} {r['path_length_m'] / a:>7.2f}" if a else
+                     f" {r['path_length_m'] or 0:>7.0f} {'-':>7} {'-':>7}")
+        lines.append(line)
+    lines.append(f"{s['runs']} runs: {s['collisions']} collisions (rate {s['collision_rate']:.3f}; "
+                 f"{s['groundings']} of them groundings), "
                  f"{s['near_misses']} near misses (* under the safe distance), {s['reached_goal']} reached the goal, "
                  f"{s['compliant']}/{s['encounters']} encounters COLREGS-compliant (judged from the tracks)")
     lines.append("by rule: " + ", ".join(f"{k} {v['passed']}/{v['judged']}" for k, v in s["by_rule"].items())

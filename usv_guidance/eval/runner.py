@@ -43,6 +43,14 @@ def run_one(spec: dict, planner: str | None = None, plot_dir: str | None = None)
         goal = result.vessels[i].spec.goal_m
         straight = math.hypot(goal[0] - start[0], goal[1] - start[1]) if goal else float("nan")
         verdicts = [x.to_dict() for x in judged[v["name"]]]
+        astar = None
+        if scn.grid.chart is not None and goal is not None:     # in a chart: her path against A*'s on her grid
+            from usv_guidance.sim.reference import astar_reference
+
+            spec_v = result.vessels[i].spec
+            # the grid her planner sailed on (the chart's rasters are kept per process)
+            ref = astar_reference(scn.grid.build(), start, goal) if not spec_v.waypoints_m else None
+            astar = ref["path_length_m"] if ref else None
         rows.append({
             "scenario": scn.name, "description": scn.description, "vessel": v["name"], "planner": v["guidance"],
             "targets": len(result.vessels) - 1, "collided": v["collided"] or v["grounded"],
@@ -51,6 +59,7 @@ def run_one(spec: dict, planner: str | None = None, plot_dir: str | None = None)
             "t_min_separation_s": t_min, "reached_goal": v["reached_goal"], "time_s": v["time_s"],
             "path_length_m": v["path_length_m"], "straight_length_m": straight,
             "path_efficiency": (v["path_length_m"] / straight) if straight and straight > 0 else None,
+            "astar_length_m": astar,
             "inflection_points": v["inflection_points"], "cost": v["cost"]["total"],
             "safe_distance_m": scn.safe_distance_m, "encounters": verdicts,
             "compliant": sum(1 for e in verdicts if e["compliant"]), "encounter_count": len(verdicts),

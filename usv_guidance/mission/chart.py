@@ -141,13 +141,48 @@ def _with_chart(chart: Chart, enc, chart_margin_m: float) -> Chart:
                  chart_margin_m)
 
 
+def detour_box_m(store, points_m, coarse_cell_m: float | None = None):
+    """(lo, hi) of the box that holds ``points_m`` and a coarse way between each two in turn
+    on the chart (A* on the whole chart at ``coarse_cell_m``, default its extent / 400, with
+    the optimistic raster: ``ChartStore.rasterise(edges=False)``): a window round the
+    straight legs alone leaves out the way round a spit, and the planner cannot find a
+    detour its grid does not hold. A leg with no coarse way adds only its ends."""
+    from usv_guidance.planners.astar import astar_path
+
+    pts = [tuple(map(float, p)) for p in points_m]
+    w, s, e, n = store.bounds_m()
+    c = coarse_cell_m or max(50.0, max(e - w, n - s) / 400.0)
+    origin = (w - c, s - c)
+    width, height = int(math.ceil((e - w) / c)) + 2, int(math.ceil((n - s) / c)) + 2
+    coarse = OccupancyGrid.from_array(store.rasterise(width, height, c, origin, edges=False), c, origin)
+    every = list(pts)
+    for a, b in zip(pts, pts[1:]):
+        ca, cb = coarse.world2cell(*a), coarse.world2cell(*b)
+        if not (coarse.in_bounds_cell(*ca) and coarse.in_bounds_cell(*cb)):
+            continue
+        coarse.occupied[ca] = coarse.occupied[cb] = False     # she is there: the ends are water
+        cells = astar_path(coarse, ca, cb)
+        if cells:
+            ix, iy = np.array(cells).T
+            every.extend(zip(*coarse.cell2world(ix, iy)))
+    arr = np.array(every, dtype=float)
+    return arr.min(axis=0), arr.max(axis=0)
+
+
 def chart_around(frame: LocalFrame, route_m, home_m, *, border_m: float, cell_size_m: float, enc=None,
                  chart_margin_m: float = 0.0, source: str = "", extra_points_m=()) -> Chart:
     """The chart of a route known only by its points (a mission downloaded from an autopilot):
-    the box round ``route_m``, ``home_m`` and ``extra_points_m`` (the boat) plus ``border_m``,
-    open water but for the nautical chart ``enc``. Its route points are labelled "waypoint k"."""
+    the box round ``route_m``, ``home_m``, ``extra_points_m`` (the boat) and, with a nautical
+    chart ``enc``, the coarse way round what it puts between them (``detour_box_m``), plus
+    ``border_m``; open water but for the chart. Its route points are labelled "waypoint k"."""
     pts = np.array(list(route_m) + [tuple(home_m)] + [tuple(p) for p in extra_points_m], dtype=float)
-    lo, hi = pts.min(axis=0) - border_m, pts.max(axis=0) + border_m
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    if enc is not None:      # room for the way round what the chart puts between the waypoints
+        from usv_guidance.charts.store import ChartStore
+
+        dlo, dhi = detour_box_m(ChartStore(enc, frame), [tuple(home_m)] + [tuple(p) for p in route_m])
+        lo, hi = np.minimum(lo, dlo), np.maximum(hi, dhi)
+    lo, hi = lo - border_m, hi + border_m
     w, h = (int(math.ceil(v / cell_size_m)) for v in (hi - lo))
     problem = grid_problem(w, h, cell_size_m)
     if problem:

@@ -42,15 +42,25 @@ def plan_global_path(chart: Chart, start_m: tuple[float, float] | None = None) -
     if bool(grid.is_occupied(*start)):
         raise MissionError(f"the start ({start[0]:.0f}, {start[1]:.0f}) m lies inside a fence or its margin",
                            source=src, field="home")
+    path, k = global_route(grid, start, chart.route_m)
+    if path is None:
+        raise MissionError(f"cannot be reached from the previous point without crossing a fence{charted}",
+                           source=src, field=chart.route[k].label)
+    return path
+
+
+def global_route(grid, start_m, route_m) -> tuple[GlobalPath | None, int]:
+    """(the global path from ``start_m`` through ``route_m`` on ``grid``, -1), or (None, k) when
+    route point k cannot be reached from the one before it: A* from point to point, each leg
+    simplified by line of sight."""
     points: list[tuple[float, float]] = []
     index: list[int] = []
     legs = []
-    prev = start
-    for k, (p, rp) in enumerate(zip(chart.route_m, chart.route)):
+    prev = start_m
+    for k, p in enumerate(route_m):
         cells = astar_path(grid, grid.world2cell(*prev), grid.world2cell(*p))
         if cells is None:
-            raise MissionError(f"cannot be reached from the previous point without crossing a fence{charted}",
-                               source=src, field=rp.label)
+            return None, k
         full = polyline_from_cells(grid, cells, prev, p)
         legs.append(tuple(map(tuple, full)))
         simple = simplify_line_of_sight(grid, full)
@@ -58,4 +68,4 @@ def plan_global_path(chart: Chart, start_m: tuple[float, float] | None = None) -
             points.append((float(q[0]), float(q[1])))
             index.append(k)
         prev = p
-    return GlobalPath(tuple(points), tuple(index), tuple(legs))
+    return GlobalPath(tuple(points), tuple(index), tuple(legs)), -1

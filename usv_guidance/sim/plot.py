@@ -46,18 +46,25 @@ def plot_result(result: SimResult, out_png: str | Path, *, extra_paths: dict | N
     sep_txt = f"{sep:.2f} m" if math.isfinite(sep) else "n/a"
     title = (f"{result.scenario.name}: {result.collisions} collisions, min separation {sep_txt} "
              f"(safe {result.scenario.safe_distance_m:g} m; dashed circles of diameter m at closest approach)")
-    return plot_tracks(result.scenario.grid.build(), views, closest, result.scenario.safe_distance_m, title, out_png,
-                       extra_paths=extra_paths)
+    spec = result.scenario.grid
+    if spec.chart is not None:
+        title += f"; dark: no water for her draft, grey: the {spec.chart.margin_m:g} m margin and clearance"
+    return plot_tracks(spec.build(), views, closest, result.scenario.safe_distance_m, title, out_png,
+                       extra_paths=extra_paths, hard=spec.build_hard() if spec.chart is not None else None)
 
 
 def plot_tracks(grid, views: list[TrackView], closest, safe_distance_m: float, title: str, out_png: str | Path,
-                *, extra_paths: dict | None = None) -> Path:
-    """The drawing itself: obstacles, tracks, closest approaches ``(i, j, sep, t, pa, pb)``, encounters."""
+                *, extra_paths: dict | None = None, hard=None) -> Path:
+    """The drawing itself: obstacles, tracks, closest approaches ``(i, j, sep, t, pa, pb)``, encounters.
+    With ``hard`` (the grid a vessel grounds on, a chart's), the planner's extra cells are lighter."""
+    import numpy as np
+
     w_m, h_m = grid.size_m
     ox, oy = grid.origin_m
     aspect = h_m / w_m if w_m else 1.0
     fig, ax = plt.subplots(figsize=(8, max(4.0, min(12.0, 8 * aspect)) + 0.6), dpi=110)
-    ax.imshow(grid.occupied.T, origin="lower", extent=(ox, ox + w_m, oy, oy + h_m), cmap="Greys", vmin=0, vmax=1.4,
+    shade = grid.occupied if hard is None else np.where(hard.occupied, 1.0, np.where(grid.occupied, 0.45, 0.0))
+    ax.imshow(shade.T, origin="lower", extent=(ox, ox + w_m, oy, oy + h_m), cmap="Greys", vmin=0, vmax=1.4,
               interpolation="nearest")
     if grid.width <= 60 and grid.height <= 60:
         ax.set_xticks([ox + i * grid.cell_size_m for i in range(grid.width + 1)], minor=True)

@@ -183,9 +183,19 @@ def guidance_for(scn: Scenario, spec: VesselSpec, grid, planner_override: str | 
     if planner_override and name != "straight":
         name = planner_override
     planner = make_planner(name, grid, planner_config(scn, spec))
+    route = spec.route_m
+    if scn.grid.chart is not None and name != "straight" and route:
+        # in a chart, the paper's Step 3: the global path round what the chart puts between her
+        # waypoints (A*, line of sight), as the daemon sails a mission; where there is none (she
+        # starts within the margin), her own waypoints, and the planner says why it stops
+        from usv_guidance.mission.global_path import global_route
+
+        path, _ = global_route(grid, spec.start_m, route)
+        if path is not None:
+            route = list(path.points_m)
     # the per-goal work (the escape's distance field) now, not inside the first step that needs it
-    planner.prepare(spec.route_m)
-    return name, Guidance(planner, spec.route_m, spec.speed_mps)
+    planner.prepare(route)
+    return name, Guidance(planner, route, spec.speed_mps)
 
 
 def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
@@ -225,7 +235,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     scenery = [r.scenery for r in runs]
     dt = scn.dt_s
     n_steps = int(math.floor(scn.max_time_s / dt + 1e-9))
-    last_leg = [len(r.spec.route_m) - 1 for r in runs]
+    last_leg = [len(r.guidance.waypoints_m) - 1 for r in runs]
     drift: dict[int, tuple[float, float]] = {}   # settled scenery: (east, north) moved each step
     # each pair's closest approach so far (at sea): separation, time, where each was, and the
     # step it was first recorded (the result's dict lists the pairs in that order)
