@@ -49,8 +49,9 @@ def test_a_scenario_in_the_chart_sizes_its_grid_and_projects_degrees(tmp_path):
     assert v.start_m == pytest.approx((0.0, 0.0), abs=1e-6)
     e, n = v.goal_m
     assert e == pytest.approx(-2598, abs=5) and n == pytest.approx(1110, abs=5)
-    # the box round start and goal plus 500 m
-    assert g.origin_m[0] == pytest.approx(e - 500.0) and g.origin_m[1] == pytest.approx(-500.0)
+    # the box round start and goal (and the coarse way between them: open water here, so about the
+    # straight leg, within a coarse cell of it) plus 500 m
+    assert e - 500.0 - 200.0 <= g.origin_m[0] <= e - 500.0 and -500.0 - 200.0 <= g.origin_m[1] <= -500.0
     assert g.width * g.cell_size_m >= abs(e) + 1000.0 and g.height * g.cell_size_m >= n + 1000.0
     # the margin: her turning radius at 2 m/s and 15 deg/s (7.6 m) is under a cell: one cell
     assert g.chart.margin_m == pytest.approx(10.0)
