@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -152,8 +153,47 @@ class Gcs:
         p = list(params) + [0.0] * (7 - len(params))
         self.conn.mav.command_long_send(1, 1, cmd, 0, *p)
 
+    def upload(self, mission_type: int, rows, timeout_s: float = 20.0) -> int:
+        """Upload items ``(command, frame, p1, p2, p3, p4, lat, lon, alt)`` of a mission type as
+        a ground station does (MISSION_COUNT, then each item asked for); the MISSION_ACK's result."""
+        self.conn.mav.mission_count_send(1, 1, len(rows), mission_type)
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            m = self.conn.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True,
+                                     timeout=0.5)
+            if m is None or getattr(m, "mission_type", 0) != mission_type or m.target_system != 255:
+                continue
+            if m.get_type() == "MISSION_ACK":
+                return m.type
+            cmd, frame, p1, p2, p3, p4, lat, lon, alt = rows[m.seq]
+            x, y = (int(round(v * 1e7)) if math.isfinite(v) else 0 for v in (lat, lon))   # a command with no place
+            self.conn.mav.mission_item_int_send(1, 1, m.seq, frame, cmd, 0, 1, p1, p2, p3, p4, x, y, alt, mission_type)
+        raise TimeoutError(f"no MISSION_ACK for the upload of mission type {mission_type}")
+
     def close(self) -> None:
         self.conn.close()
+
+
+def plan_rows(mission) -> dict[int, list]:
+    """A mission (``mission.Mission``) as the items a ground station uploads: the mission (home
+    first), the fence (polygon vertices with their count, circles with their radius) and the rally
+    points, by MAVLink mission type."""
+    from usv_guidance.mission import commands as C
+
+    A = mavlink
+    home = mission.home or (0.0, 0.0, 0.0)
+    rows = [(C.NAV_WAYPOINT, A.MAV_FRAME_GLOBAL, 0, 0, 0, 0, home[0], home[1], home[2])]
+    rows += [(it.command, it.frame, *it.params, it.lat_deg, it.lon_deg, it.alt_m) for it in mission.items]
+    f = mission.fences
+    fence = []
+    for cmd, group in ((C.FENCE_POLYGON_VERTEX_INCLUSION, f.inclusion_polygons),
+                       (C.FENCE_POLYGON_VERTEX_EXCLUSION, f.exclusion_polygons)):
+        for poly in group:
+            fence += [(cmd, A.MAV_FRAME_GLOBAL, len(poly), 0, 0, 0, lat, lon, 0.0) for lat, lon in poly]
+    for cmd, group in ((C.FENCE_CIRCLE_INCLUSION, f.inclusion_circles), (C.FENCE_CIRCLE_EXCLUSION, f.exclusion_circles)):
+        fence += [(cmd, A.MAV_FRAME_GLOBAL, c.radius_m, 0, 0, 0, c.lat_deg, c.lon_deg, 0.0) for c in group]
+    rally = [(C.RALLY_POINT, A.MAV_FRAME_GLOBAL_RELATIVE_ALT, 0, 0, 0, 0, lat, lon, alt) for lat, lon, alt in mission.rally]
+    return {A.MAV_MISSION_TYPE_MISSION: rows, A.MAV_MISSION_TYPE_FENCE: fence, A.MAV_MISSION_TYPE_RALLY: rally}
 
 
 def set_position_stream(gcs: Gcs, on: bool) -> None:

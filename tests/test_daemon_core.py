@@ -265,7 +265,7 @@ def test_after_an_autopilot_restart_its_mission_is_downloaded_again_and_a_new_on
         assert d.guidance is not before and len(d.guidance.waypoints_m) == 2
         assert d.guidance.waypoints_m[-1] == pytest.approx((-200.0, 300.0), abs=0.1)
     else:
-        assert "mission unchanged across the autopilot's restart" in said
+        assert "mission unchanged across its restart" in said
         assert d.guidance is before
     told = [m for _, m in out if m.get_type() == "MISSION_SET_CURRENT"]
     assert told and told[-1].seq == d.mission.seqs[d.guidance.index]

@@ -248,6 +248,11 @@ class GuidanceDaemon:
             self.traffic.report(position, static, self.clock.now_s(wall_s) - tslc_s, "AIS_VESSEL")
         elif kind in ("MISSION_COUNT", "MISSION_ITEM_INT"):
             self._outbox.extend((None, out) for out in self.missions.on_message(self.mav, msg, self.clock.now_s(wall_s)))
+        elif kind == "MISSION_ACK":
+            self._outbox.extend((None, out) for out in self.missions.on_message(self.mav, msg, self.clock.now_s(wall_s)))
+            if msg.type == mavlink.MAV_MISSION_ACCEPTED and msg.target_system != self.mav.srcSystem:
+                # the autopilot took an upload from a ground station: its plan may have changed
+                self.missions.recheck("an upload from a ground station")
         elif kind == "PARAM_VALUE":
             if self.params.on_value(msg) == "WP_RADIUS" and self.guidance is not None:
                 self.guidance.default_acceptance_m = self.params.values["WP_RADIUS"]
@@ -257,6 +262,7 @@ class GuidanceDaemon:
             self.delay.on_timesync(msg, wall_s)
         elif kind == "MISSION_CURRENT":
             self._ap_mission_seq = int(msg.seq)
+            self.missions.on_total(int(msg.total))
         elif kind == "COMMAND_ACK":
             log.info("command %d: result %d", msg.command, msg.result)
         elif kind == "STATUSTEXT":

@@ -90,8 +90,10 @@ def build_guidance(cfg, m: MissionSpec, own_lat_deg: float, own_lon_deg: float,
         finest = cfg.safe_distance_m / 2.0 if enc is None else min(cfg.safe_distance_m / 2.0, 10.0)
         cell = cfg.cell_size_m or max(2.0, min(extent / 200.0, finest))
         home_m = frame.geodetic2enu(*m.home_deg) if m.home_deg is not None else (0.0, 0.0)
+        fence_margin = cfg.fence_margin_m if cfg.fence_margin_m is not None else cfg.safe_distance_m
         chart = chart_around(frame, wps_m, home_m, border_m=cfg.margin_m, cell_size_m=cell, enc=enc,
-                             chart_margin_m=chart_margin_m(cfg, cell), source=m.source, extra_points_m=[own])
+                             chart_margin_m=chart_margin_m(cfg, cell), source=m.source, extra_points_m=[own],
+                             fences=m.fences, fence_margin_m=fence_margin)
         if enc is not None:
             problems, warnings = chart_problems(chart)
             for w in warnings:

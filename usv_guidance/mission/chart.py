@@ -58,6 +58,45 @@ def _origin(m: Mission, route: list[RoutePoint]) -> tuple[float, float]:
     raise MissionError("has no home, no waypoint and no fence: nothing to chart", source=m.source)
 
 
+class _FencesM:
+    """A mission's fences in the local frame: exclusion and inclusion polygons and circles."""
+
+    def __init__(self, frame: LocalFrame, f) -> None:
+        self.polys = {kind: [[frame.geodetic2enu(lat, lon) for lat, lon in poly] for poly in group]
+                      for kind, group in (("in", f.inclusion_polygons), ("out", f.exclusion_polygons))}
+        self.circles = {kind: [(*frame.geodetic2enu(c.lat_deg, c.lon_deg), c.radius_m) for c in group]
+                        for kind, group in (("in", f.inclusion_circles), ("out", f.exclusion_circles))}
+
+    @property
+    def corners(self) -> list[tuple[float, float]]:
+        """Every point the grid must hold: the polygons' vertices and the circles' boxes."""
+        pts = [p for group in self.polys.values() for poly in group for p in poly]
+        for group in self.circles.values():
+            for e, n, r in group:
+                pts.extend([(e - r, n - r), (e + r, n + r)])
+        return pts
+
+    def mark(self, raw: OccupancyGrid) -> OccupancyGrid:
+        """The fences on ``raw``: exclusion zones occupied; with an inclusion zone, every cell
+        whose centre lies in none of them occupied too."""
+        w, h, cell = raw.width, raw.height, raw.cell_size_m
+        for poly in self.polys["out"]:
+            raw.mark_polygon(poly)
+        for e, n, r in self.circles["out"]:
+            raw.mark_circle((e, n), r)
+        if self.polys["in"] or self.circles["in"]:
+            # cells whose centre lies inside an inclusion zone are water; the rest is not
+            ce, cn = raw.cell2world(*np.meshgrid(np.arange(w), np.arange(h), indexing="ij"))
+            centre_inside = np.zeros((w, h), dtype=bool)
+            for poly in self.polys["in"]:
+                centre_inside |= MplPath(np.asarray(poly)).contains_points(
+                    np.column_stack([ce.ravel(), cn.ravel()])).reshape(w, h)
+            for e, n, r in self.circles["in"]:
+                centre_inside |= np.hypot(ce - e, cn - n) <= r
+            raw = OccupancyGrid.from_array(raw.occupied | ~centre_inside, cell, raw.origin_m)
+        return raw
+
+
 def choose_cell_size_m(extent_m: float, margin_m: float) -> float:
     """extent / 250 (a few hundred cells across), at most half the margin, within [1, 25] m."""
     return float(min(25.0, max(1.0, min(extent_m / 250.0, margin_m / 2.0 if margin_m > 0 else 25.0))))
@@ -70,19 +109,16 @@ def build_chart(m: Mission, *, margin_m: float = 50.0, cell_size_m: float | None
     frame = LocalFrame(*_origin(m, route))
     pts = [frame.geodetic2enu(p.lat_deg, p.lon_deg) for p in route] + [(0.0, 0.0)]
     pts += [frame.geodetic2enu(lat, lon) for lat, lon in extra_points_deg]
-    f = m.fences
-    polys_m = {kind: [[frame.geodetic2enu(lat, lon) for lat, lon in poly] for poly in group]
-               for kind, group in (("in", f.inclusion_polygons), ("out", f.exclusion_polygons))}
-    for group in polys_m.values():
-        for poly in group:
-            pts.extend(poly)
-    circles_m = {kind: [(*frame.geodetic2enu(c.lat_deg, c.lon_deg), c.radius_m) for c in group]
-                 for kind, group in (("in", f.inclusion_circles), ("out", f.exclusion_circles))}
-    for group in circles_m.values():
-        for e, n, r in group:
-            pts.extend([(e - r, n - r), (e + r, n + r)])
+    zones = _FencesM(frame, m.fences)
+    pts += zones.corners
     arr = np.array(pts, dtype=float)
     lo, hi = arr.min(axis=0), arr.max(axis=0)
+    if enc is not None:      # room for the way round what the chart puts between the route's points
+        from usv_guidance.charts.store import ChartStore
+
+        dlo, dhi = detour_box_m(ChartStore(enc, frame), [(0.0, 0.0)] + [frame.geodetic2enu(p.lat_deg, p.lon_deg)
+                                                                         for p in route])
+        lo, hi = np.minimum(lo, dlo), np.maximum(hi, dhi)
     extent = float(max((hi - lo).max(), 1.0))
     cell = cell_size_m or choose_cell_size_m(extent, margin_m)
     chart_margin = margin_m
@@ -97,21 +133,7 @@ def build_chart(m: Mission, *, margin_m: float = 50.0, cell_size_m: float | None
     problem = grid_problem(w, h, cell)
     if problem:
         raise MissionError(f"the chart: {problem}", source=m.source)
-    raw = OccupancyGrid(w, h, cell, (float(lo[0]), float(lo[1])))
-    for poly in polys_m["out"]:
-        raw.mark_polygon(poly)
-    for e, n, r in circles_m["out"]:
-        raw.mark_circle((e, n), r)
-    if polys_m["in"] or circles_m["in"]:
-        # cells whose centre lies inside an inclusion zone are water; the rest is not
-        ce, cn = raw.cell2world(*np.meshgrid(np.arange(w), np.arange(h), indexing="ij"))
-        centre_inside = np.zeros((w, h), dtype=bool)
-        for poly in polys_m["in"]:
-            centre_inside |= MplPath(np.asarray(poly)).contains_points(
-                np.column_stack([ce.ravel(), cn.ravel()])).reshape(w, h)
-        for e, n, r in circles_m["in"]:
-            centre_inside |= np.hypot(ce - e, cn - n) <= r
-        raw = OccupancyGrid.from_array(raw.occupied | ~centre_inside, cell, raw.origin_m)
+    raw = zones.mark(OccupancyGrid(w, h, cell, (float(lo[0]), float(lo[1]))))
     route_m = [frame.geodetic2enu(p.lat_deg, p.lon_deg) for p in route]
     return _with_chart(Chart(frame, raw, raw, route, route_m, (0.0, 0.0), margin_m, m.source), enc, chart_margin)
 
@@ -170,12 +192,16 @@ def detour_box_m(store, points_m, coarse_cell_m: float | None = None):
 
 
 def chart_around(frame: LocalFrame, route_m, home_m, *, border_m: float, cell_size_m: float, enc=None,
-                 chart_margin_m: float = 0.0, source: str = "", extra_points_m=()) -> Chart:
+                 chart_margin_m: float = 0.0, source: str = "", extra_points_m=(), fences=None,
+                 fence_margin_m: float = 0.0) -> Chart:
     """The chart of a route known only by its points (a mission downloaded from an autopilot):
-    the box round ``route_m``, ``home_m``, ``extra_points_m`` (the boat) and, with a nautical
-    chart ``enc``, the coarse way round what it puts between them (``detour_box_m``), plus
-    ``border_m``; open water but for the chart. Its route points are labelled "waypoint k"."""
-    pts = np.array(list(route_m) + [tuple(home_m)] + [tuple(p) for p in extra_points_m], dtype=float)
+    the box round ``route_m``, ``home_m``, ``extra_points_m`` (the boat), the autopilot's
+    ``fences`` (``Fences``, inflated by ``fence_margin_m`` as a plan's are) and, with a
+    nautical chart ``enc``, the coarse way round what it puts between them
+    (``detour_box_m``), plus ``border_m``. Its route points are labelled "waypoint k"."""
+    zones = _FencesM(frame, fences) if fences is not None and not fences.empty else None
+    pts = np.array(list(route_m) + [tuple(home_m)] + [tuple(p) for p in extra_points_m]
+                   + (zones.corners if zones else []), dtype=float)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     if enc is not None:      # room for the way round what the chart puts between the waypoints
         from usv_guidance.charts.store import ChartStore
@@ -188,9 +214,12 @@ def chart_around(frame: LocalFrame, route_m, home_m, *, border_m: float, cell_si
     if problem:
         raise MissionError(f"the chart: {problem}", source=source)
     raw = OccupancyGrid(w, h, cell_size_m, (float(lo[0]), float(lo[1])))
+    if zones:
+        raw = zones.mark(raw)
     route = [RoutePoint(*frame.enu2geodetic(*p), speed_mps=1.0, label=f"waypoint {k}")
              for k, p in enumerate(route_m, start=1)]
-    chart = Chart(frame, raw, raw, route, [tuple(p) for p in route_m], tuple(home_m), 0.0, source)
+    chart = Chart(frame, raw, raw, route, [tuple(p) for p in route_m], tuple(home_m), fence_margin_m if zones else 0.0,
+                  source)
     return _with_chart(chart, enc, chart_margin_m)
 
 

@@ -17,9 +17,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from usv_guidance.limits import MAX_DISTANCE_M
 from usv_guidance.mission import commands as C
-from usv_guidance.mission.model import read_mission_text, skipped_command_warnings, Circle, Fences, Item, Mission, MissionError
+from usv_guidance.mission.fence_items import FENCE_COMMANDS, fences_from_rows
+from usv_guidance.mission.model import read_mission_text, skipped_command_warnings, Fences, Item, Mission, MissionError
 
 HEADER = "QGC WPL 110"
 FIELDS = ("seq", "current", "frame", "command", "param1", "param2", "param3", "param4", "latitude", "longitude",
@@ -58,51 +58,23 @@ def parse_wpl(text: str, source: str) -> Mission:
     home = None
     warnings: list[str] = []
     items: list[Item] = []
-    incl_p, excl_p, incl_c, excl_c, rally = [], [], [], [], []
-    pending: list[tuple[float, float]] = []
-    pending_kind = None
-    pending_count = 0
+    fence_rows = []
     for idx, (n, v) in enumerate(rows):
         seq, current, frame, command, p1, p2, p3, p4, lat, lon, alt, auto = v
         command = int(command)
-        if command in C.NAV_WITH_POSITION or command in (C.FENCE_POLYGON_VERTEX_INCLUSION,
-                                                          C.FENCE_POLYGON_VERTEX_EXCLUSION, C.FENCE_CIRCLE_INCLUSION,
-                                                          C.FENCE_CIRCLE_EXCLUSION, C.RALLY_POINT):
+        if command in C.NAV_WITH_POSITION or command in FENCE_COMMANDS or command == C.RALLY_POINT:
             if not (-90 <= lat <= 90 and -180 <= lon <= 180):
                 raise MissionError(f"latitude/longitude {lat}, {lon} out of range", source=source, field=f"line {n}")
         if idx == 0 and command == C.NAV_WAYPOINT:
             home = None if lat == 0 and lon == 0 else (lat, lon, alt)
             continue
-        if command in (C.FENCE_POLYGON_VERTEX_INCLUSION, C.FENCE_POLYGON_VERTEX_EXCLUSION):
-            if pending_kind != command or len(pending) >= pending_count:
-                if pending:
-                    raise MissionError("fence polygon ends before all its vertices", source=source, field=f"line {n}")
-                pending_kind, pending_count = command, int(p1)
-                if pending_count < 3:
-                    raise MissionError(f"a fence polygon needs at least 3 vertices, param1 says {pending_count}",
-                                       source=source, field=f"line {n}")
-            pending.append((lat, lon))
-            if len(pending) == pending_count:
-                (incl_p if command == C.FENCE_POLYGON_VERTEX_INCLUSION else excl_p).append(tuple(pending))
-                pending, pending_kind = [], None
-            continue
-        if pending:
-            raise MissionError("fence polygon ends before all its vertices", source=source, field=f"line {n}")
-        if command in (C.FENCE_CIRCLE_INCLUSION, C.FENCE_CIRCLE_EXCLUSION):
-            if not 0 < p1 <= MAX_DISTANCE_M:
-                raise MissionError(f"fence circle radius (param1) must be positive and at most {MAX_DISTANCE_M:g} m, "
-                                   f"not {p1:g}", source=source, field=f"line {n}")
-            (incl_c if command == C.FENCE_CIRCLE_INCLUSION else excl_c).append(Circle(lat, lon, p1))
-            continue
-        if command == C.RALLY_POINT:
-            rally.append((lat, lon, alt))
+        if command in FENCE_COMMANDS or command == C.RALLY_POINT:
+            fence_rows.append((f"line {n}", idx, command, p1, lat, lon, alt))
             continue
         items.append(Item(command, int(frame), (p1, p2, p3, p4), lat, lon, alt, bool(auto), len(items) + 1))
-    if pending:
-        raise MissionError("the file ends inside a fence polygon", source=source, field=f"line {rows[-1][0]}")
+    fences, rally = fences_from_rows(fence_rows, source) if fence_rows else (Fences(), [])
     warnings.extend(skipped_command_warnings(items))
-    return Mission(source, home, items, None, Fences(tuple(incl_p), tuple(excl_p), tuple(incl_c), tuple(excl_c)),
-                   rally, warnings)
+    return Mission(source, home, items, None, fences, rally, warnings)
 
 
 def load_wpl(path: str | Path) -> Mission:
