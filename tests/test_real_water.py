@@ -65,3 +65,24 @@ def test_evaluate_real_water_needs_the_noaa_cell(capsys):
     assert main(["evaluate", "real-water", "--chart", str(S58)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "US4MD81M" in err[0] and "AA400002" in err[0]
+
+
+def test_the_chart_demo_scenario_sails_in_process(tmp_path):
+    """``demo --chart``'s passage, with the in-process planner standing in for the daemon: out of
+    Annapolis Roads, past the ferry and the cargo ship, under the Chesapeake Channel span."""
+    from usv_guidance.demo import chart_demo_scenario
+    from usv_guidance.scenario import load_scenario
+    from usv_guidance.sim.world import simulate
+
+    scn = load_scenario(chart_demo_scenario(NOAA, tmp_path))
+    assert scn.grid.chart is not None and [v.name for v in scn.vessels] == ["USV", "ferry", "cargo"]
+    r = simulate(scn)
+    usv = r.vessel("USV")
+    assert usv.arrived and not usv.grounded
+    assert r.min_separation_m >= scn.safe_distance_m
+
+
+def test_the_chart_demo_refuses_a_cell_that_does_not_chart_its_waters(tmp_path, capsys):
+    assert main(["demo", "--chart", str(S58), "--out-dir", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Annapolis Roads" in err[0] and str(S58) in err[0]

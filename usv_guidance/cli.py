@@ -180,11 +180,16 @@ def create_parser() -> argparse.ArgumentParser:
         "write demo.png, demo.tlog, record.json and summary.json.",
     )
     demo.add_argument("--out-dir", type=Path, default=Path("demo_out"), help="where to write (default ./demo_out)")
-    demo.add_argument("--speedup", type=float, default=10.0, help="simulated seconds per wall second (default 10)")
+    demo.add_argument("--speedup", type=float, default=None,
+                      help="simulated seconds per wall second (default 10; 30 with --chart, a passage of 9 km)")
     demo.add_argument("--lockstep", action="store_true",
                       help="the SITL's time waits for each of the daemon's setpoints: the same run on a busy "
                            "machine as on an idle one (default: real time x speedup, as an autopilot runs)")
     demo.add_argument("--scenario", type=Path, help="another scenario with a guidance = \"mavlink\" vessel")
+    demo.add_argument("--chart", type=Path, metavar="CELL.000",
+                      help="sail on a nautical chart: from Annapolis Roads across the Chesapeake to Kent Island on "
+                           "NOAA cell US4MD81M (NOAA's ENC download pages), with a ferry and a cargo ship; the daemon "
+                           "is given the chart and downloads its mission; also writes demo_chart.png")
     demo.add_argument("--ais-nmea", action="store_true",
                       help="send the traffic as NMEA !AIVDM over UDP to the daemon's --ais, not as AIS_VESSEL")
     demo.set_defaults(handler=cmd_demo)
@@ -501,10 +506,13 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from usv_guidance.demo import run_demo
 
-    if not args.speedup > 0:
+    speedup = args.speedup if args.speedup is not None else (30.0 if args.chart is not None else 10.0)
+    if not speedup > 0:
         raise UsvGuidanceError("--speedup must be positive")
-    s = run_demo(args.out_dir, speedup=args.speedup, scenario=args.scenario, ais_nmea=args.ais_nmea,
-                 lockstep=args.lockstep)
+    if args.chart is not None and args.scenario is not None:
+        raise UsvGuidanceError("give --chart or --scenario, not both (a scenario may have a [chart] of its own)")
+    s = run_demo(args.out_dir, speedup=speedup, scenario=args.scenario, ais_nmea=args.ais_nmea,
+                 lockstep=args.lockstep, chart=args.chart)
     print(f"ended: {s['ended_because']} after {s['t_end_s']:.0f} s simulated; "
           f"{'ARRIVED' if s['arrived'] else 'NOT arrived'} ({s['distance_to_goal_m']:.0f} m from the last waypoint)"
           f"{'; GROUNDED' if s['grounded'] else ''}")
@@ -514,7 +522,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
               f"at {ship['t_s']:.0f} s ({ok}, safe {s['safe_distance_m']:g} m)")
     for e in s["encounters"]:
         print(f"  t={e['t_s']:>5.0f} s  {e['text']}")
-    print(f"wrote {s.get('plot', '(no plot)')}, {s['tlog']}")
+    print(f"wrote {s.get('plot', '(no plot)')}, " + (f"{s['chart_plot']}, " if s.get("chart_plot") else "") + s["tlog"])
     return 0
 
 

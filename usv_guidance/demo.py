@@ -37,6 +37,56 @@ def demo_scenario_path() -> Path:
     return Path(str(resources.files("usv_guidance") / "data" / "demo_harbour.toml"))
 
 
+# The chart demo (``demo --chart CELL``): a survey USV (draft 0.5 m + 0.5 m clearance, air draft
+# 3 m) leaves Annapolis Roads -- the nearest water to the city dock that a 1:80 000 cell charts
+# deeper than her safety depth: Annapolis harbour itself is one 0.0-1.8 m area on it -- crosses
+# to the main channel, meeting a ferry head-on and a cargo ship coming up the channel from her
+# starboard hand, and passes under the Bay Bridge's Chesapeake Channel span.
+CHART_DEMO_START_DEG = (38.9661, -76.4591)
+CHART_DEMO_WAYPOINT_DEG = (38.9800, -76.3820)    # in the main channel, south of the Bay Bridge
+CHART_DEMO_GOAL_DEG = (38.9985, -76.3820)        # through the Chesapeake Channel span (55.4 m)
+# (name, MMSI, course, speed, where on her first leg they would meet if nobody gave way, how far the
+# ship sails on past it as a share of its way there: the ferry berths in Annapolis Roads)
+CHART_DEMO_SHIPS = (("ferry", 257000001, 258.0, 4.0, 0.25, 0.3), ("cargo", 257000002, 2.0, 4.0, 0.75, 1.0))
+
+
+def chart_demo_scenario(cell: Path, out_dir: Path) -> Path:
+    """The chart demo's scenario, written into ``out_dir`` (the cell named by its absolute
+    path); a cell that does not cover the passage is refused in one line."""
+    from usv_guidance.charts.scenario_chart import ChartSpec
+    from usv_guidance.eval.real_water import USV, meeting_track_deg
+    from usv_guidance.geo import LocalFrame
+    from usv_guidance.geometry import bearing_deg
+
+    cell = Path(cell).resolve()
+    spec = ChartSpec((str(cell),), USV.draft_m, USV.ukc_m, USV.air_draft_m)
+    spec.features()          # a bad cell is said here, in one line
+    frame = LocalFrame(*CHART_DEMO_START_DEG)
+    wp_m, goal_m = frame.geodetic2enu(*CHART_DEMO_WAYPOINT_DEG), frame.geodetic2enu(*CHART_DEMO_GOAL_DEG)
+    store = spec.store(CHART_DEMO_START_DEG)
+    if not all(c.klass == "water" for c in store.classify_m([0.0, wp_m[0], goal_m[0]], [0.0, wp_m[1], goal_m[1]])):
+        raise UsvGuidanceError(f"the chart demo sails from Annapolis Roads ({CHART_DEMO_START_DEG[0]:.4f} N "
+                               f"{-CHART_DEMO_START_DEG[1]:.4f} W) under the Bay Bridge: the cell does not chart that "
+                               f"as water for a 0.5 m draft (NOAA's US4MD81M does)", source=str(cell))
+    lines = ['name = "annapolis-under-the-bay-bridge"', "max_time_s = 6000.0",
+             f"safe_distance_m = {USV.safe_distance_m}", f"collision_distance_m = {USV.collision_distance_m}",
+             "[chart]", f"enc = [{json.dumps(str(cell))}]", f"draft_m = {USV.draft_m}", f"ukc_m = {USV.ukc_m}",
+             f"air_draft_m = {USV.air_draft_m}", f"cell_size_m = {USV.cell_size_m}",
+             "[[vessel]]", 'name = "USV"', f"start_deg = {list(CHART_DEMO_START_DEG)}",
+             f"waypoints_deg = [{list(CHART_DEMO_WAYPOINT_DEG)}]", f"goal_deg = {list(CHART_DEMO_GOAL_DEG)}",
+             f"speed_mps = {USV.speed_mps}", f"heading_deg = {float(bearing_deg(*wp_m)):.1f}", 'guidance = "mavlink"',
+             f"max_turn_rate_deg_s = {USV.turn_rate_deg_s}", f"max_accel_mps2 = {USV.accel_mps2}"]
+    for name, mmsi, cog, speed, fraction, beyond in CHART_DEMO_SHIPS:
+        a, b = meeting_track_deg(frame, (0.0, 0.0), wp_m, USV, cog, speed, fraction, beyond)
+        lines += ["[[vessel]]", f'name = "{name}"', f"start_deg = {a}", f"goal_deg = {b}", f"speed_mps = {speed}",
+                  f"heading_deg = {cog}", 'guidance = "straight"', f"mmsi = {mmsi}", "length_m = 90.0",
+                  "beam_m = 16.0"]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "demo_chart.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
 _GIVEN: set[int] = set()
 
 
@@ -109,13 +159,42 @@ def plot_record(record: dict, scenario_path: Path, summary: dict, out_png: Path)
     return plot_tracks(scn.grid.build(), views, closest, summary["safe_distance_m"], title, out_png)
 
 
+def plot_record_on_chart(record: dict, scn, summary: dict, out_png: Path) -> Path:
+    """The run on the nautical chart: the true tracks in degrees over the cell's land, depth
+    bands and hazards."""
+    import numpy as np
+
+    from usv_guidance.charts.plot import plot_chart
+    from usv_guidance.geo import LocalFrame
+
+    frame = LocalFrame(*scn.grid.geo_origin)
+    tracks = {}
+    for v in record["vessels"]:
+        rows = np.asarray(v["track"], dtype=float).reshape(-1, 5)
+        lat, lon = frame.enu2geodetic(rows[:, 1], rows[:, 2])
+        tracks[f"{v['name']} ({'daemon + SITL' if v['guidance'] == 'mavlink' else v['guidance']})"] = list(
+            zip(np.atleast_1d(lat), np.atleast_1d(lon)))
+    own = next(iter(tracks.values()))     # the boat's waters, a kilometre round: the ships may sail on beyond
+    pad = 0.01
+    lat_all, lon_all = [p[0] for p in own], [p[1] for p in own]
+    bbox = (min(lat_all) - pad, min(lon_all) - pad, max(lat_all) + pad, max(lon_all) + pad)
+    title = (f"{record['scenario']} over MAVLink on {scn.grid.chart.features().cells.describe()}: "
+             f"{'arrived' if summary['arrived'] else 'NOT arrived'}, min separation {summary['min_separation_m']:.0f} m "
+             f"(safe {summary['safe_distance_m']:g} m) -- NOT FOR NAVIGATION")
+    return plot_chart(scn.grid.chart.features(), out_png, bbox_deg=bbox, tracks_deg=tracks, title=title)
+
+
 def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = None, scenario: Path | None = None,
              plot: bool = True, echo=print, fence_margin_m: float = 20.0, ais_nmea: bool = False,
-             lockstep: bool = False) -> dict:
+             lockstep: bool = False, chart: Path | None = None) -> dict:
     """Run the demo; with ``ais_nmea`` the traffic goes only as NMEA over UDP (no AIS_VESSEL),
     to the daemon's ``--ais udp://`` source, as from a receiver beside the autopilot. With
     ``lockstep`` the SITL's time waits for each setpoint (``usv-sitl --lockstep``): the same
-    run on a busy machine as on an idle one."""
+    run on a busy machine as on an idle one. With ``chart`` (an S-57 cell) the chart demo:
+    the daemon is given the chart and no mission file (it downloads the autopilot's), the
+    SITL grounds her where the chart says, and the plot is drawn on the chart."""
+    if chart is not None:
+        scenario = chart_demo_scenario(chart, out_dir)
     from usv_guidance.link import tlog as tlog_file
     from usv_guidance.link.mav import StatusTextJoiner, mavutil
     from usv_guidance.daemon.mission_client import MissionDownload
@@ -141,8 +220,19 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     plan = scenario.with_suffix(".plan")
     mission = plan if plan.exists() else scenario  # the operator's QGC plan, rocks as exclusion fences
     daemon_cmd = [sys.executable, "-m", "usv_guidance.cli", "run", "--connect", f"udpin:127.0.0.1:{p_daemon}",
-                  "--mission", str(mission), "--arm", "--safe-distance-m", str(scn.safe_distance_m),
-                  "--fence-margin-m", str(fence_margin_m), "--tlog", str(daemon_tlog)]
+                  "--arm", "--safe-distance-m", str(scn.safe_distance_m), "--fence-margin-m", str(fence_margin_m),
+                  "--tlog", str(daemon_tlog)]
+    if scn.grid.chart is not None:   # the chart is the static world; the mission is the autopilot's
+        c = scn.grid.chart
+        boat = next(v for v in scn.vessels if v.guidance == "mavlink")
+        config = out_dir / "daemon.toml"     # the daemon told the boat it steers: her speed and turn rate
+        config.write_text(f"cruise_speed_mps = {boat.speed_mps}\nmax_turn_rate_deg_s = {boat.max_turn_rate_deg_s}\n"
+                          f"max_accel_mps2 = {boat.max_accel_mps2}\n")
+        daemon_cmd += ["--chart", *c.enc, "--draft-m", str(c.draft_m), "--ukc-m", str(c.ukc_m), "--config", str(config)]
+        if c.air_draft_m is not None:
+            daemon_cmd += ["--air-draft-m", str(c.air_draft_m)]
+    else:
+        daemon_cmd += ["--mission", str(mission)]
     if ais_nmea:
         p_ais = free_udp_port()
         sitl_cmd += ["--no-ais-vessel", "--ais-nmea", f"udpout:127.0.0.1:{p_ais}"]
@@ -222,6 +312,8 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     summary["ended_because"] = done_reason
     if plot:
         summary["plot"] = str(plot_record(record, scenario, summary, out_dir / "demo.png"))
+        if scn.grid.chart is not None:
+            summary["chart_plot"] = str(plot_record_on_chart(record, scn, summary, out_dir / "demo_chart.png"))
     summary["tlog"] = str(tlog_path)
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
     return summary

@@ -344,7 +344,7 @@ def _parse_chart(r: _Reader, t, grid_table, vessel_tables: list, safe_m: float):
                                                 "vessel's start_deg = [lat, lon]")
         origin = _lat_lon(r, first["start_deg"], "vessel[0].start_deg")
     frame = LocalFrame(*origin)
-    out_tables, points = [], []
+    out_tables, points, scenery = [], [], []
     for i, vt in enumerate(vessel_tables):
         if not isinstance(vt, dict):
             raise r.fail(f"vessel[{i}]", "must be a table")
@@ -362,12 +362,16 @@ def _parse_chart(r: _Reader, t, grid_table, vessel_tables: list, safe_m: float):
                              for k, w in enumerate(value)]
             else:
                 vt[m_key] = list(frame.geodetic2enu(*_lat_lon(r, value, f"vessel[{i}].{deg_key}")))
+        mine = []
         for key in ("start_m", "goal_m"):
             if key in vt:
-                points.append(r.pair(vt[key], f"vessel[{i}].{key}"))
+                mine.append(r.pair(vt[key], f"vessel[{i}].{key}"))
         for k, w in enumerate(vt.get("waypoints_m", []) if isinstance(vt.get("waypoints_m"), list) else []):
-            points.append(r.pair(w, f"vessel[{i}].waypoints_m[{k}]"))
+            mine.append(r.pair(w, f"vessel[{i}].waypoints_m[{k}]"))
+        # the grid holds the guided vessels' waters; a straight ship may sail on beyond it
+        (points if vt.get("guidance", "lsda-apf") != "straight" else scenery).extend(mine)
         out_tables.append(vt)
+    points = points or scenery
     if points:
         store = spec.store(origin)
         if not any(store.covers_m((e - border, n - border), (e + border, n + border)) for e, n in points):

@@ -12,8 +12,8 @@
                                   # vessel's turning radius, at least a cell (charts.rules.default_margin_m)
     border_m = 500.0              # optional: open water round the vessels' points on the grid; default 500
 
-With a chart the ``[grid]`` table is optional: the grid is the box round every vessel's
-start, waypoints and goal, and the coarse way round what the chart puts between a guided
+With a chart the ``[grid]`` table is optional: the grid is the box round every guided
+vessel's start, waypoints and goal (a straight ship may sail on beyond it), and the coarse way round what the chart puts between a guided
 vessel's (``mission.chart.detour_box_m``), plus ``border_m``, at ``cell_size_m``, its geodetic origin the
 first vessel's start (or ``grid.geo_origin``). Its cells that are no water for her (land,
 shallow for draft + clearance, hazards, uncharted: ``charts.store``) are rocks to the

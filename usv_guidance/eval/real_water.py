@@ -85,15 +85,17 @@ PASSAGES = [
 ]
 
 
-def _meeting(frame: LocalFrame, start_m, goal_m, boat: Boat, cog_deg: float, speed_mps: float, fraction: float):
+def meeting_track_deg(frame: LocalFrame, start_m, goal_m, boat: Boat, cog_deg: float, speed_mps: float, fraction: float,
+                      beyond: float = 1.0):
     """(start_deg, goal_deg) of a straight ship that is where she would be after ``fraction``
-    of her straight passage, at that moment, on course ``cog_deg``; it sails on as far again."""
+    of her straight passage, at that moment, on course ``cog_deg``; it sails on ``beyond`` times
+    as far again."""
     px = start_m[0] + fraction * (goal_m[0] - start_m[0])
     py = start_m[1] + fraction * (goal_m[1] - start_m[1])
     t = fraction * math.hypot(goal_m[0] - start_m[0], goal_m[1] - start_m[1]) / boat.speed_mps
     vx, vy = speed_mps * math.sin(math.radians(cog_deg)), speed_mps * math.cos(math.radians(cog_deg))
     a = frame.enu2geodetic(px - vx * t, py - vy * t)
-    b = frame.enu2geodetic(px + vx * t, py + vy * t)
+    b = frame.enu2geodetic(px + beyond * vx * t, py + beyond * vy * t)
     return [round(a[0], 6), round(a[1], 6)], [round(b[0], 6), round(b[1], 6)]
 
 
@@ -111,7 +113,7 @@ def real_water_scenarios(enc: str) -> list[dict]:
             own["waypoints_deg"] = [list(w) for w in waypoints]
         vessels = [own]
         for k, (cog, speed, fraction) in enumerate(traffic):
-            a, b = _meeting(frame, s_m, g_m, boat, cog, speed, fraction)
+            a, b = meeting_track_deg(frame, s_m, g_m, boat, cog, speed, fraction)
             vessels.append({"name": f"ship{k + 1}", "start_deg": a, "goal_deg": b, "speed_mps": speed,
                             "guidance": "straight", "mmsi": 366000001 + k, "heading_deg": cog})
         out.append({
