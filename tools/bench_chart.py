@@ -72,7 +72,7 @@ def child(cell: str, cell_m: float) -> dict:
     planner.prepare(route_m)
     t4 = time.perf_counter()
     own = OwnShip(0.0, 0.0, 180.0, 2.0, 0.0)
-    planner.plan(own, route_m[0], [])
+    planner.plan(own, route_m[0], 2.0, [])
     t5 = time.perf_counter()
     length_m = sum(((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2) ** 0.5 for a, b in zip([(0.0, 0.0)] + route_m, route_m))
     out = {"read_s": t1 - t0, "store_s": t2 - t1, "window_s": t3 - t2, "planner_s": t4 - t3, "first_plan_s": t5 - t4,
@@ -90,11 +90,11 @@ def child(cell: str, cell_m: float) -> dict:
                          PlannerConfig())
         goal = (0.0, -12000.0)
         p.prepare([goal])
-        p.plan(own, goal, [])
+        p.plan(own, goal, 2.0, [])
         steps = []
         for k in range(30):
             s = time.perf_counter()
-            p.plan(OwnShip(0.0, -10000.0 - k, 180.0, 2.0, float(k)), goal, [])
+            p.plan(OwnShip(0.0, -10000.0 - k, 180.0, 2.0, float(k)), goal, 2.0, [])
             steps.append(time.perf_counter() - s)
         sizes.append({"side_km": side_km, "cells": n * n, "rasterise_s": r, "step_us": statistics.median(steps) * 1e6})
     out["sizes"] = sizes

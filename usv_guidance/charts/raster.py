@@ -5,9 +5,9 @@ Coordinates are the grid's continuous cell coordinates (``OccupancyGrid.world2ce
 ``(i, j)`` covers ``[i, i + 1) x [j, j + 1)`` and its centre is ``(i + 0.5, j + 0.5)``.
 
 * ``fill_polygons``: the cells whose centre lies inside a polygon (even-odd over all its
-  rings, so holes stay open), one scanline per row of centres. A centre on an edge belongs
-  to the cell right of a crossing (half-open spans), so two polygons that share an edge
-  never both miss a centre on it.
+  rings, so holes stay open), one scanline per row of centres, the edges' crossings bucketed
+  by row. A centre on an edge belongs to the cell right of a crossing (half-open spans), so
+  two polygons that share an edge never both miss a centre on it.
 * ``mark_paths``: every cell a polyline passes through, exactly (a walk from cell border to
   cell border; through a corner both side cells count), as ``OccupancyGrid.segment_free``
   tests a segment.
@@ -28,9 +28,13 @@ import numpy as np
 def fill_polygons(occ, x, y, ring_start, poly_ring):
     """Mark ``occ[i, j]`` where centre (i + .5, j + .5) is inside a polygon. Vertices ``x``, ``y``
     (closed rings: last == first); ring r is ``x[ring_start[r]:ring_start[r + 1]]``; polygon p
-    is rings ``poly_ring[p]:poly_ring[p + 1]``."""
+    is rings ``poly_ring[p]:poly_ring[p + 1]``.
+
+    Each edge gives its crossing to the rows of centres it spans (a centre row j at y = j + .5
+    is crossed by an edge from ya to yb when min <= y < max: half-open, so a vertex on a row is
+    counted once), bucketed by row: the cost is the edges plus the crossings plus the cells,
+    not rows x edges."""
     w, h = occ.shape
-    xs = np.empty(64)
     for p in range(len(poly_ring) - 1):
         r0, r1 = poly_ring[p], poly_ring[p + 1]
         v0, v1 = ring_start[r0], ring_start[r1]
@@ -46,26 +50,41 @@ def fill_polygons(occ, x, y, ring_start, poly_ring):
             continue
         j0 = max(0, int(math.ceil(ymin - 0.5)))
         j1 = min(h - 1, int(math.floor(ymax - 0.5)))
-        for j in range(j0, j1 + 1):
-            yc = j + 0.5
-            n = 0
-            for r in range(r0, r1):
-                for v in range(ring_start[r], ring_start[r + 1] - 1):
-                    ya, yb = y[v], y[v + 1]
-                    if (ya <= yc < yb) or (yb <= yc < ya):
-                        if n == len(xs):
-                            more = np.empty(2 * n)
-                            more[:n] = xs
-                            xs = more
-                        xs[n] = x[v] + (yc - ya) * (x[v + 1] - x[v]) / (yb - ya)
-                        n += 1
-            if n < 2:
-                continue
-            xs[:n].sort()
-            for k in range(0, n - 1, 2):
-                # centres i + 0.5 in [xs[k], xs[k + 1])
-                i0 = max(0, int(math.ceil(xs[k] - 0.5)))
-                i1 = min(w, int(math.ceil(xs[k + 1] - 0.5)))
+        if j1 < j0:
+            continue
+        rows = j1 - j0 + 1
+        count = np.zeros(rows + 1, dtype=np.int64)
+        # pass 1: how many crossings each row gets
+        for r in range(r0, r1):
+            for v in range(ring_start[r], ring_start[r + 1] - 1):
+                lo, hi = min(y[v], y[v + 1]), max(y[v], y[v + 1])
+                a = max(j0, int(math.ceil(lo - 0.5)))
+                b = min(j1, int(math.ceil(hi - 0.5)) - 1)
+                for j in range(a, b + 1):
+                    count[j - j0 + 1] += 1
+        for k in range(rows):
+            count[k + 1] += count[k]
+        xs = np.empty(count[rows])
+        fill = count[:rows].copy()
+        # pass 2: the crossings, row by row
+        for r in range(r0, r1):
+            for v in range(ring_start[r], ring_start[r + 1] - 1):
+                ya, yb = y[v], y[v + 1]
+                lo, hi = min(ya, yb), max(ya, yb)
+                a = max(j0, int(math.ceil(lo - 0.5)))
+                b = min(j1, int(math.ceil(hi - 0.5)) - 1)
+                for j in range(a, b + 1):
+                    yc = j + 0.5
+                    xs[fill[j - j0]] = x[v] + (yc - ya) * (x[v + 1] - x[v]) / (yb - ya)
+                    fill[j - j0] += 1
+        for k in range(rows):
+            seg = xs[count[k]:count[k + 1]]
+            seg.sort()
+            j = j0 + k
+            for m in range(0, len(seg) - 1, 2):
+                # centres i + 0.5 in [seg[m], seg[m + 1])
+                i0 = max(0, int(math.ceil(seg[m] - 0.5)))
+                i1 = min(w, int(math.ceil(seg[m + 1] - 0.5)))
                 for i in range(i0, i1):
                     occ[i, j] = True
 

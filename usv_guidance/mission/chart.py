@@ -113,11 +113,12 @@ def build_chart(m: Mission, *, margin_m: float = 50.0, cell_size_m: float | None
     pts += zones.corners
     arr = np.array(pts, dtype=float)
     lo, hi = arr.min(axis=0), arr.max(axis=0)
+    store = None
     if enc is not None:      # room for the way round what the chart puts between the route's points
         from usv_guidance.charts.store import ChartStore
 
-        dlo, dhi = detour_box_m(ChartStore(enc, frame), [(0.0, 0.0)] + [frame.geodetic2enu(p.lat_deg, p.lon_deg)
-                                                                         for p in route])
+        store = ChartStore(enc, frame)
+        dlo, dhi = detour_box_m(store, [(0.0, 0.0)] + [frame.geodetic2enu(p.lat_deg, p.lon_deg) for p in route])
         lo, hi = np.minimum(lo, dlo), np.maximum(hi, dhi)
     extent = float(max((hi - lo).max(), 1.0))
     cell = cell_size_m or choose_cell_size_m(extent, margin_m)
@@ -135,20 +136,20 @@ def build_chart(m: Mission, *, margin_m: float = 50.0, cell_size_m: float | None
         raise MissionError(f"the chart: {problem}", source=m.source)
     raw = zones.mark(OccupancyGrid(w, h, cell, (float(lo[0]), float(lo[1]))))
     route_m = [frame.geodetic2enu(p.lat_deg, p.lon_deg) for p in route]
-    return _with_chart(Chart(frame, raw, raw, route, route_m, (0.0, 0.0), margin_m, m.source), enc, chart_margin)
+    return _with_chart(Chart(frame, raw, raw, route, route_m, (0.0, 0.0), margin_m, m.source), enc, chart_margin, store)
 
 
-def _with_chart(chart: Chart, enc, chart_margin_m: float) -> Chart:
+def _with_chart(chart: Chart, enc, chart_margin_m: float, store=None) -> Chart:
     """The chart's grid: the fences (``chart.raw``) inflated by the fence margin, and the
-    nautical chart's cells that are no water (``enc``, if any) inflated by ``chart_margin_m``."""
+    nautical chart's cells that are no water (``enc``, if any; ``store``, its ``ChartStore`` in
+    the chart's frame if already made) inflated by ``chart_margin_m``."""
     raw = chart.raw
     cell = raw.cell_size_m
     occ = inflate_cells(raw.occupied, chart.margin_m, cell)
-    store = None
     if enc is not None:
         from usv_guidance.charts.store import ChartStore
 
-        store = ChartStore(enc, chart.frame)
+        store = store or ChartStore(enc, chart.frame)
         lo = raw.origin_m
         hi = (lo[0] + raw.width * cell, lo[1] + raw.height * cell)
         if not store.covers_m(lo, hi):
@@ -203,10 +204,12 @@ def chart_around(frame: LocalFrame, route_m, home_m, *, border_m: float, cell_si
     pts = np.array(list(route_m) + [tuple(home_m)] + [tuple(p) for p in extra_points_m]
                    + (zones.corners if zones else []), dtype=float)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
+    store = None
     if enc is not None:      # room for the way round what the chart puts between the waypoints
         from usv_guidance.charts.store import ChartStore
 
-        dlo, dhi = detour_box_m(ChartStore(enc, frame), [tuple(home_m)] + [tuple(p) for p in route_m])
+        store = ChartStore(enc, frame)
+        dlo, dhi = detour_box_m(store, [tuple(home_m)] + [tuple(p) for p in route_m])
         lo, hi = np.minimum(lo, dlo), np.maximum(hi, dhi)
     lo, hi = lo - border_m, hi + border_m
     w, h = (int(math.ceil(v / cell_size_m)) for v in (hi - lo))
@@ -220,7 +223,7 @@ def chart_around(frame: LocalFrame, route_m, home_m, *, border_m: float, cell_si
              for k, p in enumerate(route_m, start=1)]
     chart = Chart(frame, raw, raw, route, [tuple(p) for p in route_m], tuple(home_m), fence_margin_m if zones else 0.0,
                   source)
-    return _with_chart(chart, enc, chart_margin_m)
+    return _with_chart(chart, enc, chart_margin_m, store)
 
 
 def _where(frame: LocalFrame, point_m) -> str:
