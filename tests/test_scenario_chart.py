@@ -111,8 +111,10 @@ start_deg = [38.9300, -76.4000]
 goal_deg = [38.9400, -76.4300]
 speed_mps = 2.0
 '''
-    scn = load_scenario(write(tmp_path, f'enc = ["{NOAA}"]\ndraft_m = 1.0\n[grid]\ngeo_origin = [38.95, -76.40]',
-                              boat))
+    # a straight ship may sail off a chart scenario's grid, which holds the guided vessels' waters: this
+    # grid is given, and holds the shoal
+    grid = "[grid]\ngeo_origin = [38.95, -76.40]\norigin_m = [-7000.0, -3000.0]\nwidth = 800\nheight = 600"
+    scn = load_scenario(write(tmp_path, f'enc = ["{NOAA}"]\ndraft_m = 1.0\n{grid}', boat))
     r = simulate(scn)
     assert r.vessel("blind").grounded and not r.vessel("usv").grounded
 
