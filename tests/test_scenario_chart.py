@@ -140,3 +140,31 @@ def test_bad_chart_tables_get_one_line(tmp_path, capsys, chart, vessels, says):
     assert main(["simulate", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(path) in err[0] and says in err[0], err
+
+
+def test_the_sitl_grounds_her_where_the_chart_is_too_shallow_for_her_draft(tmp_path):
+    """``usv-sitl`` on a scenario with a [chart], and with ``--chart`` on one without: in deep
+    water she floats, on the 0.0-1.8 m shoal off Greenbury Point she grounds and says so."""
+    import dataclasses
+
+    from sitl_bridge.cli import Sitl
+    from usv_guidance.charts.scenario_chart import ChartSpec
+    from usv_guidance.geo import LocalFrame
+
+    grid = ('[grid]\ncell_size_m = 10.0\nwidth = 1200\nheight = 800\norigin_m = [-8000.0, -2000.0]\n'
+            'geo_origin = [38.93, -76.40]\n')
+    boat = ('[[vessel]]\nname = "usv"\nstart_m = [0.0, 0.0]\ngoal_m = [-2598.0, 1110.0]\nspeed_mps = 2.0\n'
+            'guidance = "mavlink"\n')
+    charted = write(tmp_path, f'enc = ["{NOAA}"]\ndraft_m = 1.0\n{grid}', boat, name="charted")
+    plain = tmp_path / "plain.toml"
+    plain.write_text('name = "plain"\nsafe_distance_m = 50.0\ncollision_distance_m = 5.0\n' + grid + boat)
+    for sitl in (Sitl(charted), Sitl(plain, chart=ChartSpec((str(NOAA),), 1.0))):
+        frame = LocalFrame(*sitl.scenario.grid.geo_origin)
+        for _ in range(5):
+            sitl.advance()
+        assert not sitl.grounded
+        ap = sitl.autopilot
+        ap.state = dataclasses.replace(ap.state, **dict(zip(("east_m", "north_m"),
+                                                                frame.geodetic2enu(38.9650, -76.4700))))
+        sitl.advance()
+        assert sitl.grounded and "GROUNDED" in ap.statustexts[-1][-1]
