@@ -58,7 +58,7 @@ def chart_demo_scenario(cell: Path, out_dir: Path) -> Path:
     from usv_guidance.geo import LocalFrame
     from usv_guidance.geometry import bearing_deg
 
-    cell = Path(cell).resolve()
+    given, cell = str(cell), Path(cell).resolve()      # errors name the cell as the user gave it
     spec = ChartSpec((str(cell),), USV.draft_m, USV.ukc_m, USV.air_draft_m)
     spec.features()          # a bad cell is said here, in one line
     frame = LocalFrame(*CHART_DEMO_START_DEG)
@@ -67,7 +67,7 @@ def chart_demo_scenario(cell: Path, out_dir: Path) -> Path:
     if not all(c.klass == "water" for c in store.classify_m([0.0, wp_m[0], goal_m[0]], [0.0, wp_m[1], goal_m[1]])):
         raise UsvGuidanceError(f"the chart demo sails from Annapolis Roads ({CHART_DEMO_START_DEG[0]:.4f} N "
                                f"{-CHART_DEMO_START_DEG[1]:.4f} W) under the Bay Bridge: the cell does not chart that "
-                               f"as water for a 0.5 m draft (NOAA's US4MD81M does)", source=str(cell))
+                               f"as water for a 0.5 m draft (NOAA's US4MD81M does)", source=given)
     lines = ['name = "annapolis-under-the-bay-bridge"', "max_time_s = 6000.0",
              f"safe_distance_m = {USV.safe_distance_m}", f"collision_distance_m = {USV.collision_distance_m}",
              "[chart]", f"enc = [{json.dumps(str(cell))}]", f"draft_m = {USV.draft_m}", f"ukc_m = {USV.ukc_m}",
