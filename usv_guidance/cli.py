@@ -590,7 +590,7 @@ def cmd_chart(args: argparse.Namespace) -> int:
     if args.plot:
         from usv_guidance.charts.plot import plot_chart
 
-        out = plot_chart(f, args.plot, bbox_deg=bbox, route_deg=points or None)
+        out = plot_chart(f, args.plot, bbox_deg=bbox, points_deg=points or None)
         print(f"wrote {out}", file=sys.stderr if points else sys.stdout)
     return 0
 

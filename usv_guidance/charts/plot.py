@@ -49,9 +49,10 @@ def _depth_colour(d1: float, safety_m: float) -> str:
 
 
 def plot_chart(features: ChartFeatures, out_png: str | Path, *, bbox_deg=None, route_deg=None, tracks_deg=None,
-               title: str = "") -> Path:
+               points_deg=None, title: str = "") -> Path:
     """Draw ``features`` into ``out_png``; ``bbox_deg`` = (south, west, north, east) crops it;
-    ``route_deg`` is a list of (lat, lon); ``tracks_deg`` maps a label to (lat, lon) points."""
+    ``route_deg`` is a list of (lat, lon) joined as legs; ``tracks_deg`` maps a label to (lat,
+    lon) points; ``points_deg`` are points on their own (queries)."""
     import shapely
 
     f = features
@@ -94,6 +95,9 @@ def plot_chart(features: ChartFeatures, out_png: str | Path, *, bbox_deg=None, r
     if route_deg:
         lat, lon = zip(*route_deg)
         ax.plot(lon, lat, "-o", color="tab:red", lw=1.5, ms=4, label="route", zorder=5)
+    if points_deg:
+        lat, lon = zip(*points_deg)
+        ax.plot(lon, lat, "o", color="tab:red", ms=5, mec="k", ls="none", label="queried points", zorder=6)
     for label, pts in (tracks_deg or {}).items():
         if pts:
             lat, lon = zip(*pts)
