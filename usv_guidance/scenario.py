@@ -55,7 +55,6 @@ from typing import Any
 
 import numpy as np
 
-from usv_guidance.charts.scenario_chart import ChartSpec
 from usv_guidance.errors import ScenarioError
 from usv_guidance.geometry import bearing_deg
 from usv_guidance.grid import OccupancyGrid
@@ -310,6 +309,7 @@ def _parse_chart(r: _Reader, t, grid_table, vessel_tables: list, safe_m: float):
     error), positions in degrees projected into the frame at the geodetic origin, and the
     grid sized round them unless a [grid] gives width and height."""
     from usv_guidance.charts.enc import ChartError
+    from usv_guidance.charts.scenario_chart import ChartSpec
     from usv_guidance.geo import LocalFrame
 
     if not isinstance(t, dict):
@@ -405,7 +405,7 @@ def _lat_lon(r: _Reader, value, fld: str) -> tuple[float, float]:
     return lat, lon
 
 
-def _parse_grid(r: _Reader, t: dict, chart: ChartSpec | None = None) -> GridSpec:
+def _parse_grid(r: _Reader, t: dict, chart: "ChartSpec | None" = None) -> GridSpec:
     r.keys(t, {"cell_size_m", "width", "height", "origin_m", "obstacles", "obstacle_circles",
                "obstacle_polygons", "geo_origin"}, "grid")
     cell = r.number(t, "cell_size_m", "grid.cell_size_m", 1.0, positive=True, maximum=MAX_DISTANCE_M)
