@@ -19,13 +19,6 @@ S58 = ROOT.parent / "shared" / "testdata" / "charts" / "S58" / "AA400002.000"
 pytestmark = pytest.mark.skipif(not NOAA.exists() and not os.environ.get("CI"),
                                 reason="../shared/testdata is not beside the checkout")
 
-# a 5 m/s ship turning 3 deg/s and braking at 0.1 m/s^2, sent round the corner of Bloody Point
-# Bar by the global path's line-of-sight corner, stops short of the shoal ("no safe way ahead")
-# and never gets under way again: the planner's weakness with a sluggish hull in a bend, left
-# to the at-sea issue; strict, so that the day it arrives this says so
-KNOWN = {"ship-shoal-bloody-point-bar": "a sluggish ship stops at a line-of-sight corner of the global path"}
-
-
 @pytest.fixture(scope="module")
 def rows():
     results = run_suite(real_water_scenarios(str(NOAA)), workers=2)
@@ -43,8 +36,6 @@ def test_the_suite_has_every_kind_of_passage_at_both_drafts():
 
 @pytest.mark.parametrize("name", [p[0] for p in PASSAGES])
 def test_every_passage_arrives_without_grounding_or_collision(rows, name):
-    if name in KNOWN:
-        pytest.xfail(KNOWN[name]) if not rows[name]["reached_goal"] else pytest.fail(f"{name} arrives now")
     r = rows[name]
     assert not r["grounded"] and not r["collided"]
     assert r["reached_goal"], r
@@ -52,11 +43,6 @@ def test_every_passage_arrives_without_grounding_or_collision(rows, name):
         assert r["min_separation_m"] >= r["safe_distance_m"], r
     # she sails about as far as A* on her grid, never much further (A* is 8-connected: a little long)
     assert r["path_length_m"] <= 1.25 * r["astar_length_m"], r
-
-
-def test_no_known_failure_grounds_or_collides(rows):
-    for name in KNOWN:
-        assert not rows[name]["grounded"] and not rows[name]["collided"]
 
 
 def test_evaluate_real_water_needs_the_noaa_cell(capsys):

@@ -49,10 +49,27 @@ def plan_global_path(chart: Chart, start_m: tuple[float, float] | None = None) -
     return path
 
 
-def global_route(grid, start_m, route_m) -> tuple[GlobalPath | None, int]:
+def global_route(grid, start_m, route_m, keep_off_m: float = 0.0) -> tuple[GlobalPath | None, int]:
     """(the global path from ``start_m`` through ``route_m`` on ``grid``, -1), or (None, k) when
     route point k cannot be reached from the one before it: A* from point to point, each leg
-    simplified by line of sight."""
+    simplified by line of sight.
+
+    Line of sight puts the path's corners on the edge of the rocks' margin, and a vessel cuts a
+    corner by up to her turning radius: with ``keep_off_m`` (her turning radius) the path is
+    planned that much further off the rocks (the route's own points and cells excepted), and on
+    ``grid`` itself where that closes the way."""
+    if keep_off_m > 0:
+        from usv_guidance.grid import OccupancyGrid, inflate_cells
+
+        wide = OccupancyGrid.from_array(inflate_cells(grid.occupied, keep_off_m, grid.cell_size_m), grid.cell_size_m,
+                                        grid.origin_m)
+        for p in [start_m, *route_m]:
+            ix, iy = wide.world2cell(*p)
+            if wide.in_bounds_cell(ix, iy):
+                wide.occupied[ix, iy] = grid.occupied[ix, iy]
+        path, k = global_route(wide, start_m, route_m)
+        if path is not None:
+            return path, k
     points: list[tuple[float, float]] = []
     index: list[int] = []
     legs = []

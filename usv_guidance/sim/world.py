@@ -190,7 +190,8 @@ def guidance_for(scn: Scenario, spec: VesselSpec, grid, planner_override: str | 
         # starts within the margin), her own waypoints, and the planner says why it stops
         from usv_guidance.mission.global_path import global_route
 
-        path, _ = global_route(grid, spec.start_m, route)
+        turning_radius_m = spec.speed_mps / math.radians(spec.max_turn_rate_deg_s)
+        path, _ = global_route(grid, spec.start_m, route, keep_off_m=turning_radius_m)
         if path is not None:
             route = list(path.points_m)
     # the per-goal work (the escape's distance field) now, not inside the first step that needs it
