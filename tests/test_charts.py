@@ -292,3 +292,39 @@ def test_bad_query_arguments_get_one_line(capsys, tmp_path):
     _one_line_exit_2(capsys, ["chart", str(NOAA), "--draft-m", "-1"], "draft_m")
     _one_line_exit_2(capsys, ["chart", str(NOAA), "--draft-m", "2", "--plot", str(tmp_path / "x.png"),
                               "--bbox", "39,-76,38,-75"], "--bbox")
+
+
+@pytest.mark.parametrize("layer, detail", [("PILPNT", "pile"), ("OFSPLF", "offshore platform"),
+                                           ("MORFAC", "mooring facility"), ("SLCONS", "shoreline construction")])
+def test_fixed_structures_are_hazards_at_any_draft(layer, detail):
+    """Piles, platforms, dolphins and shoreline constructions of the real cell: hazards for a boat
+    drawing 0.1 m (their points and lines have no depth to clear), within the hazard radius."""
+    store = noaa(ChartVessel(0.1, 0.0))
+    geoms, _ = raw_layer(layer)
+    picks = [g for g in geoms if shapely.get_type_id(g) in (0, 1)][:5]
+    assert picks
+    for g in picks:
+        p = shapely.line_interpolate_point(g, 0.5, normalized=True) if shapely.get_type_id(g) == 1 else g
+        c = store.classify_deg([p.y], [p.x])[0]
+        assert c.klass == "land" or (c.klass == "hazard" and c.detail == detail), (layer, c)
+
+
+def test_overhead_cables_by_their_charted_clearance():
+    geoms, attrs = raw_layer("CBLOHD", "VERCLR")
+    k = next(i for i, v in enumerate(attrs["VERCLR"]) if v > 5.0)
+    v = float(attrs["VERCLR"][k])
+    mid = shapely.line_interpolate_point(geoms[k], 0.5, normalized=True)
+    under = noaa(ChartVessel(0.5, 0.5, v - 1.0)).classify_deg([mid.y], [mid.x])[0]
+    over = noaa(ChartVessel(0.5, 0.5, v + 1.0)).classify_deg([mid.y], [mid.x])[0]
+    assert "overhead cable" not in under.detail
+    assert over.klass in ("hazard", "land") and (over.klass == "land" or f"overhead cable, {v:.1f} m clearance" in
+                                                 over.detail)
+
+
+def test_a_land_area_is_land_and_its_islets_too():
+    store = noaa(ChartVessel(0.5))
+    geoms, attrs = raw_layer("LNDARE", "OBJNAM")
+    inside = [shapely.point_on_surface(g) for g in geoms if shapely.get_type_id(g) == 3][:20]
+    assert all(c.klass == "land" for c in store.classify_deg([p.y for p in inside], [p.x for p in inside]))
+    islets = [g for g in geoms if shapely.get_type_id(g) == 0][:10]      # LNDARE points: islets too small to draw
+    assert islets and all(c.klass == "land" for c in store.classify_deg([p.y for p in islets], [p.x for p in islets]))
