@@ -23,15 +23,22 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"usv-guidance: error: {message}\n")
 
 
+def _vessel_depth_flags(p: argparse.ArgumentParser, *, draft_required: bool) -> None:
+    """What a chart is read for: her draft, under-keel clearance and air draft."""
+    p.add_argument("--draft-m", type=float, required=draft_required,
+                   help="her draft: keel below the waterline, metres" + ("" if draft_required else
+                                                                        " (required with --chart)"))
+    p.add_argument("--ukc-m", type=float, default=0.5, help="under-keel clearance kept (default 0.5 m)")
+    p.add_argument("--air-draft-m", type=float, help="mast top above the waterline: lower bridges and cables are "
+                                                     "hazards (default: overhead clearances are not judged)")
+
+
 def _chart_flags(p: argparse.ArgumentParser) -> None:
     """--chart and the vessel's depths, the same on every subcommand that sails or checks a route."""
     p.add_argument("--chart", nargs="+", type=Path, default=[], metavar="CELL.000",
                    help="S-57 chart cells (updates .001, ... beside them are applied): land, shoal water for "
                         "--draft-m and hazards become rocks for the planner")
-    p.add_argument("--draft-m", type=float, help="her draft, metres (required with --chart)")
-    p.add_argument("--ukc-m", type=float, default=0.5, help="under-keel clearance kept (default 0.5 m)")
-    p.add_argument("--air-draft-m", type=float, help="mast top above the waterline: lower bridges and cables are "
-                                                     "hazards (default: not judged)")
+    _vessel_depth_flags(p, draft_required=False)
     p.add_argument("--chart-margin-m", type=float, help="water kept from charted dangers (default: her turning "
                                                         "radius at cruise speed, at least one grid cell)")
 
@@ -205,11 +212,7 @@ def create_parser() -> argparse.ArgumentParser:
         epilog="Cells: NOAA's ENC download pages (US waters) or your country's hydrographic office.",
     )
     chart.add_argument("cells", nargs="+", type=Path, metavar="CELL", help="S-57 cells (.000; updates are applied)")
-    chart.add_argument("--draft-m", type=float, required=True, help="her draft: keel below the waterline, metres")
-    chart.add_argument("--ukc-m", type=float, default=0.5, help="under-keel clearance kept (default 0.5 m)")
-    chart.add_argument("--air-draft-m", type=float,
-                       help="mast top above the waterline; bridges and cables lower than it are hazards "
-                            "(default: overhead clearances are not judged)")
+    _vessel_depth_flags(chart, draft_required=True)
     chart.add_argument("--query", nargs="+", default=[], metavar="LAT,LON",
                        help="points to classify, decimal degrees (north and east positive)")
     chart.add_argument("--query-file", type=Path, metavar="FILE.csv", help="one 'lat,lon' per line ('#' comments)")
