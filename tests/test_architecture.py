@@ -45,3 +45,55 @@ def test_the_sitl_uses_the_public_link_module_not_the_daemon():
 def test_the_product_never_imports_the_sitl():
     for path in files("usv_guidance"):
         assert not {m for m in imports(path) if m.split(".")[0] == "sitl_bridge"}, path
+
+
+def module_graph() -> dict[str, set[str]]:
+    """Every package module's imports of other package modules, at module level and inside
+    functions alike; ``from package import submodule`` is an import of the submodule."""
+    mods = {}
+    for root in ("usv_guidance", "sitl_bridge"):
+        for path in files(root):
+            name = ".".join(path.relative_to(ROOT).with_suffix("").parts)
+            mods[name.removesuffix(".__init__")] = path
+    graph = {}
+    for name, path in mods.items():
+        out = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                out.update(a.name for a in node.names if a.name in mods)
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                for a in node.names:
+                    sub = f"{node.module}.{a.name}"
+                    out.add(sub if sub in mods else node.module)
+        graph[name] = {m for m in out if m in mods and m != name}
+    return graph
+
+
+def test_no_import_circle():
+    """Every import points to a lower layer: no module reaches, directly or round a circle,
+    back to itself (a kernel is a leaf; the grid does not import a planner)."""
+    graph = module_graph()
+    state: dict[str, int] = {}
+    circles = []
+
+    def visit(m, path):
+        state[m] = 1
+        for n in sorted(graph[m]):
+            if state.get(n) == 1:
+                circles.append(path[path.index(n):] + [n])
+            elif n not in state:
+                visit(n, path + [n])
+        state[m] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
+    assert circles == []
+
+
+def test_the_kernels_are_leaves():
+    """The compiled kernels take arrays and numbers: they import nothing of the domain."""
+    graph = module_graph()
+    for name, deps in graph.items():
+        if name.startswith("usv_guidance.kernels"):
+            assert {d for d in deps if not d.startswith("usv_guidance.kernels")} == set(), name

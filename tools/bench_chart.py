@@ -47,7 +47,7 @@ def _peak_mb() -> float:
 
 
 def child(cell: str, cell_m: float) -> dict:
-    from usv_guidance import kernels
+    from usv_guidance.warm import warm
     from usv_guidance.charts import ChartVessel, raster, read_chart
     from usv_guidance.charts.store import ChartStore
     from usv_guidance.geo import LocalFrame
@@ -55,7 +55,7 @@ def child(cell: str, cell_m: float) -> dict:
     from usv_guidance.planners import PlannerConfig, make_planner
     from usv_guidance.messages import OwnShip
 
-    kernels.warm()
+    warm()
     raster.warm()
     base_mb = _peak_mb()
     t0 = time.perf_counter()

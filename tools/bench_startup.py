@@ -15,7 +15,7 @@ builds the distance transform of the rocks). Printed per size:
   after its imports (Python, numpy, scipy and numba themselves take about 100 MB).
 
 The compiled kernels are loaded from numba's cache before the clock starts, as the daemon
-loads them before it listens (``kernels.warm``; a fresh install compiles them once, 12 s
+loads them before it listens (``usv_guidance.warm``; a fresh install compiles them once, 12 s
 here, on first use).
 
     python tools/bench_startup.py [--sizes 200 500 1000 2000]
@@ -49,9 +49,9 @@ def one(size: int) -> dict:
     from usv_guidance.grid import OccupancyGrid
     from usv_guidance.messages import OwnShip
     from usv_guidance.planners import PlannerConfig, make_planner
-    from usv_guidance import kernels
+    from usv_guidance.warm import warm
 
-    kernels.warm()   # load the compiled kernels, as the daemon does before it listens
+    warm()   # load the compiled kernels, as the daemon does before it listens
     base_mb = _status_mb("VmRSS")
     rng = np.random.default_rng(size)
     t0 = time.perf_counter()

@@ -43,6 +43,12 @@ class EncounterType(str, Enum):
     def __str__(self) -> str:
         return self.value
 
+    @property
+    def sided(self) -> bool:
+        """Rules 14 and 15 fix the side: head-on and crossing give-way meetings forbid a turn to
+        port until the other is finally past, and end only with her abaft the beam."""
+        return self in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY)
+
 
 class Action(str, Enum):
     STARBOARD = "alter to starboard"

@@ -241,10 +241,10 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     # done here, before the clock starts, the daemon loads them from the cache in under a second,
     # and a first run on a new machine sails as every later one does (not with the traffic
     # already under way while the daemon compiles)
-    from usv_guidance import kernels
+    from usv_guidance.warm import warm
 
     t_warm = time.monotonic()
-    kernels.warm()
+    warm()
     if time.monotonic() - t_warm > 3.0:
         echo(f"compiled the planner's kernels in {time.monotonic() - t_warm:.0f} s (once per install; cached)")
     echo(f"starting the SITL (x{speedup:g}) and the daemon on 127.0.0.1:{p_daemon}; ground-station stream on "

@@ -373,7 +373,7 @@ class EncounterBook:
         # Rules 14 and 15 forbid the port turn until she is past: abaft the own beam -- or gone
         # out of Eq. (14)'s reach even on a collision course (a ship that crossed ahead and
         # sails on away in much the own direction may never come abaft the beam)
-        if (enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY) and not abaft_beam(own, target)
+        if (enc.type.sided and not abaft_beam(own, target)
                 and geo.range_m <= trigger_range_m(self.params.safe_distance_m, own.speed_mps,
                                                    own.speed_mps + target.sog_mps, reach_horizon_s)):
             return False

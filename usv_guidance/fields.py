@@ -30,7 +30,7 @@ class FieldParams:
             raise ValueError("xi and rho0 must be positive and eta non-negative")
 
 
-_TINY = 1e-9  # keeps 1/rho finite on an obstacle's boundary
+from usv_guidance.kernels.constants import TINY_RHO as _TINY  # noqa: E402
 
 
 def attractive_potential(rho_goal, xi):

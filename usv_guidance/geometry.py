@@ -81,7 +81,7 @@ def slew(current: float, commanded: float, max_step: float) -> float:
     return commanded
 
 
-REVERSAL_TOL_DEG = 1e-6
+from usv_guidance.kernels.constants import REVERSAL_TOL_DEG  # noqa: E402 (one definition, with the kernels)
 
 
 def turn_deg(current_deg, commanded_deg):

@@ -18,15 +18,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from usv_guidance.behaviours import give_way
+from usv_guidance.behaviours.give_way import apparent, not_to_port
+from usv_guidance.behaviours.rule import Rule
 from usv_guidance.behaviours.situation import Situation
+from usv_guidance.colregs import EncounterType
 from usv_guidance.encounters import Encounter
 
-W_PORT = 8.0
 
+class Overtaking(Rule):
+    name = "rule 13"
+    governs = (EncounterType.OVERTAKING,)
+    W_PORT = 8.0
 
-def cost(s: Situation, enc: Encounter, index: int) -> np.ndarray:
-    cost = (give_way.not_to_port(s, enc, W_PORT) + give_way.apparent(s, enc)) * s.closeness(index)
-    if s.forward_of_target_beam(index):
-        cost = cost * s.ahead_of_target(index)   # astern of her: no side to keep
-    return cost
+    def cost(self, s: Situation, enc: Encounter, index: int) -> np.ndarray:
+        cost = (not_to_port(s, enc, self.W_PORT) + apparent(s, enc)) * s.closeness(index)
+        if s.forward_of_target_beam(index):
+            cost = cost * s.ahead_of_target(index)   # astern of her: no side to keep
+        return cost

@@ -10,7 +10,7 @@ from functools import cached_property
 import numpy as np
 
 from usv_guidance.behaviours.prediction import Candidates, Prediction
-from usv_guidance.colregs import Action, EncounterType, relative_bearing_deg
+from usv_guidance.colregs import Action, relative_bearing_deg
 from usv_guidance.encounters import Encounter, TargetGeometry
 from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.kinematics import VesselLimits
@@ -68,7 +68,7 @@ class Situation:
         for enc, geo, i in self.encounters:
             if enc.stand_on:
                 continue
-            sided = enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY)
+            sided = enc.type.sided
             if not keep.any():
                 if geo.tcpa_s > 0 and not (sided and enc.past_cpa and geo.cpa_m >= enc.closest_m):
                     return True

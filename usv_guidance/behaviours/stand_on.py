@@ -18,27 +18,38 @@ from __future__ import annotations
 
 import numpy as np
 
-from usv_guidance.behaviours import give_way
+from usv_guidance.behaviours.give_way import not_to_port
+from usv_guidance.behaviours.rule import Rule
 from usv_guidance.behaviours.situation import Situation
-from usv_guidance.colregs import Action
+from usv_guidance.colregs import Action, EncounterType
 from usv_guidance.encounters import Encounter
 
-W_KEEP = 60.0
-W_PORT = 30.0
-W_PORT_MUST = 6.0
+
+class StandOn(Rule):
+    name = "rule 17"
+    governs = (EncounterType.CROSSING_STAND_ON, EncounterType.OVERTAKEN)
+    W_KEEP = 60.0
+    W_PORT = 30.0
+    W_PORT_MUST = 6.0
+
+    def latched(self, enc: Encounter) -> bool:
+        """Acting for a vessel on her port side (Rule 17(c)), the no-port-turn holds past the
+        closest approach too: a turn back to port for her waypoint would close the other again."""
+        return enc.past_cpa and acting_for_port_side(enc)
+
+    def cost(self, s: Situation, enc: Encounter, index: int) -> np.ndarray:
+        if s.bound_to_keep(enc):
+            return self.W_KEEP * ~s.keeps(enc)
+        if enc.action is Action.KEEP and s.past_goal(enc.ref_heading_deg):
+            return np.zeros(len(s.cand.headings_deg))    # arrived: no course left to keep
+        if not s.on_port_side_at_start(enc):
+            return np.zeros(len(s.cand.headings_deg))
+        weight = self.W_PORT if enc.action is Action.RULE17_MAY else self.W_PORT_MUST
+        return not_to_port(s, enc, weight)
 
 
-def keeps(s: Situation, enc: Encounter) -> np.ndarray:
-    """True for the candidates that hold the course and speed of the encounter's start."""
-    return s.keeps(enc)
-
-
-def cost(s: Situation, enc: Encounter, index: int) -> np.ndarray:
-    if s.bound_to_keep(enc):
-        return W_KEEP * ~keeps(s, enc)
-    if enc.action is Action.KEEP and s.past_goal(enc.ref_heading_deg):
-        return np.zeros(len(s.cand.headings_deg))    # arrived: no course left to keep
-    if not s.on_port_side_at_start(enc):
-        return np.zeros(len(s.cand.headings_deg))
-    weight = W_PORT if enc.action is Action.RULE17_MAY else W_PORT_MUST
-    return give_way.not_to_port(s, enc, weight)
+def acting_for_port_side(enc: Encounter) -> bool:
+    """A stand-on vessel that Rule 17(a)(ii) or (b) lets act, for a vessel that bore on her port
+    side when the meeting began: Rule 17(c) forbids her a turn to port."""
+    return (enc.stand_on and enc.action in (Action.RULE17_MAY, Action.RULE17_MUST)
+            and Situation.on_port_side_at_start(enc))

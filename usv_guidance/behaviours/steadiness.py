@@ -15,15 +15,17 @@ import numpy as np
 from usv_guidance.behaviours.situation import Situation
 from usv_guidance.geometry import wrap_deg_180
 
-W_CHANGE = 0.5
-W_SMALL = 3.0
-APPARENT_DEG = 30.0
 
+class Steadiness:
+    name = "rule 8"
+    W_CHANGE = 0.5
+    W_SMALL = 3.0
+    APPARENT_DEG = 30.0
 
-def change_of_decision(s: Situation) -> np.ndarray:
-    if s.previous is None:
-        return np.zeros(len(s.cand.headings_deg))
-    last_course, last_factor = s.previous
-    turn = np.abs(wrap_deg_180(s.cand.headings_deg - last_course))
-    small = (turn > 1.0) & (turn < APPARENT_DEG) & (s.cand.speed_factors >= last_factor)
-    return W_CHANGE * (turn / 90.0 + np.abs(s.cand.speed_factors - last_factor)) + W_SMALL * small
+    def cost(self, s: Situation) -> np.ndarray:
+        if s.previous is None:
+            return np.zeros(len(s.cand.headings_deg))
+        last_course, last_factor = s.previous
+        turn = np.abs(wrap_deg_180(s.cand.headings_deg - last_course))
+        small = (turn > 1.0) & (turn < self.APPARENT_DEG) & (s.cand.speed_factors >= last_factor)
+        return self.W_CHANGE * (turn / 90.0 + np.abs(s.cand.speed_factors - last_factor)) + self.W_SMALL * small

@@ -19,7 +19,7 @@ her port side), that meeting must also have ended first: passed, the range opene
 ``CLEAR_RANGE_FACTOR`` x m, and for Rules 14 and 15 the other abaft the beam.
 
 It costs as much as lying stopped for that long would cost the waypoint behaviour:
-``W_SPEED * wait / horizon`` (``waypoint.W_SPEED``; a wait of the whole horizon costs as much
+``W_SPEED * wait / horizon`` (``Waypoint.W_SPEED``; a wait of the whole horizon costs as much
 as a stop over it), and a way back that no wait up to ``WAITS[-1]`` horizons opens costs
 that much.
 
@@ -44,9 +44,8 @@ import math
 import numpy as np
 
 from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
-from usv_guidance.behaviours.stand_on import keeps
-from usv_guidance.behaviours.waypoint import W_SPEED
-from usv_guidance.colregs import Action, EncounterType
+from usv_guidance.behaviours.stand_on import acting_for_port_side
+from usv_guidance.behaviours.waypoint import Waypoint
 from usv_guidance.encounters import CLEAR_CPA_FACTOR, CLEAR_RANGE_FACTOR, RESUME_SAMPLES
 from usv_guidance.kernels import way_back_waits
 from usv_guidance.traffic import Traffic
@@ -71,27 +70,32 @@ def meeting_flags(enc) -> tuple[bool, bool]:
     other abaft the beam (Rules 14 and 15); the meetings that forbid a port turn while they last
     are those, until the other is past, and a stand-on vessel acting for a vessel on her port
     side (Rule 17(c))."""
-    sided = enc.type in (EncounterType.HEAD_ON, EncounterType.CROSSING_GIVE_WAY)
-    acting = enc.stand_on and enc.action in (Action.RULE17_MAY, Action.RULE17_MUST)
-    return sided, sided or (acting and Situation.on_port_side_at_start(enc))
+    sided = enc.type.sided
+    return sided, sided or acting_for_port_side(enc)
 
 
-def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarray:
-    """[C] the least of ``WAITS`` for which holding each candidate that much longer after the
-    horizon leaves every meeting of ``meetings`` ((encounter, target index) pairs) ready to
-    end, by the encounter book's own test: the closest approach has passed, the range
-    exceeds ``CLEAR_RANGE_FACTOR`` x m, a head-on or crossing give-way vessel has the other
-    abaft her beam, and turning for the waypoint at the hull's rate, speeding up to cruise
-    at its acceleration (sampled over one horizon), keeps the other beyond
-    ``CLEAR_CPA_FACTOR`` x m. ``WAITS[-1]`` when none does. Only the candidates ``rows``
-    (indices) are worked out; the others get 0."""
+def meeting_arrays(s: Situation, meetings) -> tuple:
+    """The kernel's view of ``meetings`` ((encounter, target index) pairs): their target
+    indices, abaft-the-beam and no-port-turn flags (``meeting_flags``) and courses at their
+    start; with the traffic's arrays. Worked out once per decision."""
     index = np.fromiter((i for _, i in meetings), np.intp, len(meetings))
     # (neither flag holds for a vessel lying stopped: she is passed like a rock, on whichever
     # side is best; the kernel drops them for her)
     flags = np.array([meeting_flags(enc) for enc, _ in meetings], dtype=bool).reshape(-1, 2)
     beam, no_port = flags[:, 0].copy(), flags[:, 1].copy()
     ref = np.fromiter((enc.ref_heading_deg for enc, _ in meetings), float, len(meetings))
-    traffic = Traffic.of(s.targets)
+    return index, beam, no_port, ref, Traffic.of(s.targets)
+
+
+def wait_horizons(s: Situation, arrays: tuple, limits, rows: np.ndarray) -> np.ndarray:
+    """[C] the least of ``WAITS`` for which holding each candidate that much longer after the
+    horizon leaves every meeting (``meeting_arrays``) ready to end, by the encounter book's
+    own test: the closest approach has passed, the range exceeds ``CLEAR_RANGE_FACTOR`` x m,
+    a head-on or crossing give-way vessel has the other abaft her beam, and turning for the
+    waypoint at the hull's rate, speeding up to cruise at its acceleration (sampled over one
+    horizon), keeps the other beyond ``CLEAR_CPA_FACTOR`` x m. ``WAITS[-1]`` when none does.
+    Only the candidates ``rows`` (indices) are worked out; the others get 0."""
+    index, beam, no_port, ref, traffic = arrays
     m = s.safe_distance_m
     out = np.zeros(len(s.cand.headings_deg))
     rows = np.asarray(rows, dtype=np.intp)
@@ -104,18 +108,35 @@ def wait_horizons(s: Situation, meetings, limits, rows: np.ndarray) -> np.ndarra
     return out
 
 
-def waiting(s: Situation, rows: np.ndarray | None = None) -> np.ndarray:
-    """[C] the cost of the wait the way back would need, for the candidates ``rows`` (indices;
-    all when None; 0 for the others)."""
-    cost = np.zeros(len(s.cand.headings_deg))
-    # within the horizon's reach of the waypoint the horizon sees the rest -- but not the way
-    # round a vessel lying stopped on it: waiting for her opens nothing
-    met = meetings(s)
-    if not met:
+class WayBack:
+    name = "way back"
+    W_SPEED = Waypoint.W_SPEED   # a wait of the whole horizon costs as much as a stop over it
+
+    def cost(self, s: Situation, rows: np.ndarray | None = None, meetings_=None) -> np.ndarray:
+        """[C] the cost of the wait the way back would need, for the candidates ``rows`` (indices;
+        all when None; 0 for the others). ``meetings_``: ``self.meetings(s)``, when the caller
+        asks for several sets of rows in one decision."""
+        cost = np.zeros(len(s.cand.headings_deg))
+        met = self.meetings(s) if meetings_ is None else meetings_
+        if met is None:
+            return cost
+        rows = np.arange(len(cost)) if rows is None else np.asarray(rows, dtype=int)
+        met, arrays, keeping = met
+        cost = self.W_SPEED * wait_horizons(s, arrays, s.limits, rows)
+        for keeps in keeping:
+            cost = np.where(keeps, 0.0, cost)
         return cost
-    rows = np.arange(len(cost)) if rows is None else np.asarray(rows, dtype=int)
-    cost = W_SPEED * wait_horizons(s, met, s.limits, rows)
-    for enc, _ in met:
-        if s.bound_to_keep(enc):
-            cost = np.where(keeps(s, enc), 0.0, cost)
-    return cost
+
+    @staticmethod
+    def meetings(s: Situation):
+        """What one decision's way back waits for: the meetings (``meetings``), their arrays
+        for the kernel, and the candidates that keep the course and speed of each stand-on
+        meeting still bound to keep them (not charged, as in the collision-risk term); None
+        with no meeting to wait for. Within the horizon's reach of the waypoint the horizon
+        sees the rest -- but not the way round a vessel lying stopped on it: waiting for her
+        opens nothing."""
+        met = meetings(s)
+        if not met:
+            return None
+        keeping = [s.keeps(enc) for enc, _ in met if s.bound_to_keep(enc)]
+        return met, meeting_arrays(s, met), keeping

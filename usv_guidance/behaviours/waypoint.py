@@ -22,26 +22,27 @@ import numpy as np
 
 from usv_guidance.behaviours.situation import Situation
 
-W_COURSE = 1.0
-W_SPEED = 2.0
+class Waypoint:
+    name = "waypoint"
+    W_COURSE = 1.0
+    W_SPEED = 2.0
 
-
-def distance_left_from_m(s: Situation) -> float | None:
-    """The distance to the waypoint now, d0, when the speed term measures the distance left at
-    the horizon's end instead (within the horizon's reach of it, some nearby vessel under way);
-    else None."""
-    if s.goal_m is None:
+    @staticmethod
+    def distance_left_from_m(s: Situation) -> float | None:
+        """The distance to the waypoint now, d0, when the speed term measures the distance left at
+        the horizon's end instead (within the horizon's reach of it, some nearby vessel under way);
+        else None."""
+        if s.goal_m is None:
+            return None
+        d0 = float(np.hypot(s.goal_m[0] - s.own.east_m, s.goal_m[1] - s.own.north_m))
+        if 0.0 < d0 < s.cruise_mps * s.pred.horizon_s and (not s.targets or not s.lies_stopped().all()):
+            return d0
         return None
-    d0 = float(np.hypot(s.goal_m[0] - s.own.east_m, s.goal_m[1] - s.own.north_m))
-    if 0.0 < d0 < s.cruise_mps * s.pred.horizon_s and (not s.targets or not s.lies_stopped().all()):
-        return d0
-    return None
 
-
-def deviation(s: Situation) -> np.ndarray:
-    course = s.off_nominal_deg / 90.0
-    speed = 1.0 - s.cand.speed_factors
-    d0 = distance_left_from_m(s)
-    if d0 is not None:
-        speed = np.hypot(s.goal_m[0] - s.pred.east_m[:, -1], s.goal_m[1] - s.pred.north_m[:, -1]) / d0
-    return W_COURSE * course + W_SPEED * speed
+    def cost(self, s: Situation) -> np.ndarray:
+        course = s.off_nominal_deg / 90.0
+        speed = 1.0 - s.cand.speed_factors
+        d0 = self.distance_left_from_m(s)
+        if d0 is not None:
+            speed = np.hypot(s.goal_m[0] - s.pred.east_m[:, -1], s.goal_m[1] - s.pred.north_m[:, -1]) / d0
+        return self.W_COURSE * course + self.W_SPEED * speed

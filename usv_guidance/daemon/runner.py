@@ -10,7 +10,7 @@ import threading
 import time
 from collections import deque
 
-from usv_guidance import kernels
+from usv_guidance.warm import warm
 from usv_guidance.daemon.core import GuidanceDaemon
 from usv_guidance.link.endpoints import Endpoint
 from usv_guidance.link.mav import LinkSequencer
@@ -35,7 +35,7 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     # the loop: compile or load them now, so that no control step waits for it (seconds on a
     # machine's first run, 12 s here; 0.9 s from numba's cache, with its import)
     t0 = time.monotonic()
-    kernels.warm()
+    warm()
     took_s = time.monotonic() - t0
     if took_s > 1.0:
         log.info("compiled the planner's kernels in %.1f s (a first run: numba caches them)", took_s)

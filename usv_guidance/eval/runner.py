@@ -13,7 +13,7 @@ import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from usv_guidance import kernels
+from usv_guidance.warm import warm
 from usv_guidance.eval.judge import judge_run
 from usv_guidance.scenario import parse_scenario
 from usv_guidance.sim.world import simulate
@@ -97,7 +97,7 @@ def run_suite(specs: list[dict], *, planner: str | None = None, workers: int = 1
         return results
     # the compiled kernels once, here: forked workers inherit them instead of each importing
     # numba and loading every kernel from its cache (about half a second a worker)
-    kernels.warm()
+    warm()
     with ProcessPoolExecutor(max_workers=min(workers, os.cpu_count() or workers)) as pool:
         futures = {pool.submit(run_one, s, planner, plot_dir): k for k, s in enumerate(specs)}
         for done, fut in enumerate(as_completed(futures), start=1):

@@ -1,5 +1,5 @@
-"""The safety behaviours: keep the predicted closest approach to every target at least m, and
-keep off the rocks. These weigh every nearby target, in an encounter or not.
+"""Collision risk: keep the predicted closest approach to every nearby target at least m, in
+an encounter or not.
 
 * Collision risk, per target: ``W_RISK * w * max(0, 1 - CPA / (MARGIN m))^2 * u``, where
   u = 1 / (1 + TCPA / horizon) makes a near approach soon worse than one later, and
@@ -25,10 +25,6 @@ keep off the rocks. These weigh every nearby target, in an encounter or not.
   ship alone must avoid the collision; it is 0 for the one candidate that keeps the course
   and speed of a stand-on vessel still bound to keep them (Rule 17(a)(i): the other vessel
   is to act) -- a stand-on vessel that leaves her course for any reason answers for it.
-* Grounding: a candidate whose predicted path touches a rock or leaves the chart before the
-  closest approaches have passed costs ``W_GROUND * (1 + 1 - t_hit / horizon)``. The
-  global behaviour's own course is exempt: it is no straight line but a descent of Eq. (13)
-  around the rocks (or the escape from a trap), whose every step the planner proves free.
 """
 
 from __future__ import annotations
@@ -36,40 +32,34 @@ from __future__ import annotations
 import numpy as np
 
 from usv_guidance.behaviours.situation import MARGIN, Situation
-from usv_guidance.behaviours.stand_on import keeps
 from usv_guidance.colregs import Action
 from usv_guidance.encounters import CLEAR_CPA_FACTOR
 from usv_guidance.kernels import collision_cost
 
-W_RISK = 100.0
-W_UNDER = 200.0
-W_NEAR = 20.0
-W_COLLISION = 500.0
-W_DEPTH = 400.0
-W_INTRUSION = 400.0
-W_GROUND = 200.0
 
+class CollisionRisk:
+    name = "collision risk"
+    W_RISK = 100.0
+    W_UNDER = 200.0
+    W_NEAR = 20.0
+    W_COLLISION = 500.0
+    W_DEPTH = 400.0
+    W_INTRUSION = 400.0
 
-def risk_weights(s: Situation) -> np.ndarray:
-    """[C, N] weight of each target's risk for each candidate."""
-    w = np.ones((len(s.cand.headings_deg), len(s.targets)))
-    for enc, _, i in s.encounters:
-        if s.bound_to_keep(enc):   # not while giving way to a third, nor past her waypoint
-            w[keeps(s, enc), i] = 0.0
-        elif enc.action is Action.RULE17_MUST:
-            w[:, i] = 2.0
-    return w
+    @staticmethod
+    def weights(s: Situation) -> np.ndarray:
+        """[C, N] weight of each target's risk for each candidate."""
+        w = np.ones((len(s.cand.headings_deg), len(s.targets)))
+        for enc, _, i in s.encounters:
+            if s.bound_to_keep(enc):   # not while giving way to a third, nor past her waypoint
+                w[s.keeps(enc), i] = 0.0
+            elif enc.action is Action.RULE17_MUST:
+                w[:, i] = 2.0
+        return w
 
-
-def collision_risk(s: Situation) -> np.ndarray:
-    if not s.targets:
-        return np.zeros(len(s.cand.headings_deg))
-    return collision_cost(s.pred.cpa_m, s.pred.tcpa_s, s.pred.range_m, risk_weights(s), s.pred.intrusion,
-                          s.pred.horizon_s, s.safe_distance_m, MARGIN, CLEAR_CPA_FACTOR, W_RISK, W_NEAR, W_UNDER,
-                          W_COLLISION, W_DEPTH, W_INTRUSION)
-
-
-def grounding(s: Situation) -> np.ndarray:
-    t_hit = s.pred.t_ground_s
-    cost = np.where(np.isfinite(t_hit), W_GROUND * (2.0 - np.minimum(t_hit, s.pred.horizon_s) / s.pred.horizon_s), 0.0)
-    return np.where(s.follows_waypoint(), 0.0, cost)
+    def cost(self, s: Situation) -> np.ndarray:
+        if not s.targets:
+            return np.zeros(len(s.cand.headings_deg))
+        return collision_cost(s.pred.cpa_m, s.pred.tcpa_s, s.pred.range_m, self.weights(s), s.pred.intrusion,
+                              s.pred.horizon_s, s.safe_distance_m, MARGIN, CLEAR_CPA_FACTOR, self.W_RISK,
+                              self.W_NEAR, self.W_UNDER, self.W_COLLISION, self.W_DEPTH, self.W_INTRUSION)

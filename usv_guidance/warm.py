@@ -1,0 +1,58 @@
+"""Compile (or load from numba's cache) every kernel ahead of a control loop."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from usv_guidance import kernels
+from usv_guidance.grid import OccupancyGrid
+from usv_guidance.planners.distance_field import warm as warm_distance_field
+
+
+def warm() -> None:
+    """Import numba and compile (or load from the cache) every kernel now, on tiny inputs, with
+    the escape's distance field (``planners.distance_field``): a first use inside a control
+    step would stall it (seconds on a machine's first run, tenths of a second from the cache).
+    ``tests/test_kernels.py`` checks that every kernel is reached."""
+    warm_distance_field()
+    z = np.zeros((2, 3))
+    one = np.ones(2)
+    yes = np.ones(2, dtype=bool)
+    chart = OccupancyGrid(4, 4).mark_cells([(2, 2)])   # the nearest-rock map's own index type (int32 here)
+    occ = chart.occupied
+    idx, _ = chart._nearest_obstacle_cells()
+    pad = chart._padded(1)
+    kernels.closest_approach(z, z, z, z, np.zeros(2), 50.0)
+    kernels.closest_approach(z, z, z, z, np.zeros(2), 0.0)
+    for safe_m in (50.0, 0.0):
+        kernels.target_approach(z, z, np.ones(3), one, one, one, one, one, 0.0, 0.0, safe_m)
+    rows = np.arange(2)
+    kernels.way_back_waits(rows, rows, one, one, z, z, np.ones((2, 2)), 5.0, 5.0, one, one, one, one, np.zeros(2),
+                   ~yes, yes, yes, one, np.array([0.0, 1.0]), 10.0, 1.0, 1.0, 1.0, 1.0, 3, 5.0, 1.2, 1.1)
+    for capped in (False, True):
+        kernels.turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
+    kernels.candidate_tracks(0.0, 0.0, 0.0, 1.0, one, one, one, 1.0, 1.0, 10.0, 3)
+    kernels.escape_ranges(0.0, 0.0, 0.0, 1.0, one, 1.0, 1.0, 10.0, 3, one, one, one, one, one)
+    kernels.target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf)
+    for intrusion in (None, z):
+        kernels.collision_cost(z, z, np.zeros(3), z, intrusion, 10.0, 1.0, 1.25, 1.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+    kernels.target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, 10.0)
+    kernels.trigger_screen(one, one, one, 0.0, 0.0, 1.0, 5.0, 60.0)
+    kernels.maybe_within(one, one, 0.0, 0.0, one)
+    for planned in (False, True):
+        kernels.encounter_screen(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf, 1.0, planned, 1.0, 1.0, 10.0, 1.0, 5.0,
+                         60.0)
+    kernels.distinct_courses(np.array([1.0, 361.2, 90.0]))
+    kernels.headings_cpa(one, 1.0, 0.0, 0.0, one, one, one, one, one)
+    kernels.lsda_potential(one, one, 0.0, 0.0, idx, idx, pad, 1, True, 1.0, 1.0, 3.0)
+    none, _ = OccupancyGrid(2, 2)._nearest_obstacle_cells()   # a chart without rocks
+    kernels.lsda_potential(one, one, 0.0, 0.0, none, none, pad, 1, False, 1.0, 1.0, 3.0)
+    kernels.pick_descent(yes, one, 2.0, one, 0.0)
+    kernels.pick_descent(yes, one, 2.0, one, 0.0, yes)
+    kernels.first_off_water(occ, np.ones((2, 3)), np.ones((2, 3)), 2, (0.0, 0.0), 1.0)
+    kernels.on_rocks(occ, one, one, (0.0, 0.0), 1.0)
+    kernels.obstacle_distance(one, one, idx, idx, pad, 1)
+    kernels.candidate_ring(0.5, 0.5, 3.0, 3.0, 0.0, 45.0, one, one, one, 1.5, occ, idx, idx, pad, 1, True, 1.0, 1.0, 3.0)
+    kernels.segments_free(occ, 0.5, 0.5, one, one, False)
+    kernels.pairs_closest_approach(np.zeros(2), np.zeros(2), np.ones(2), np.ones(2), np.zeros(1, dtype=int),
+                           np.ones(1, dtype=int), 1.0)
