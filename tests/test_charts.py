@@ -160,6 +160,7 @@ def _brute(lat, lon, safety_m):
     return [rank[b] for b in best], [shapely.boundary(g) for g, _ in polys]
 
 
+@pytest.mark.slow
 def test_2000_random_points_agree_with_brute_force(store2):
     rng = np.random.default_rng(27)
     lat = rng.uniform(38.37, 39.03, 4000)

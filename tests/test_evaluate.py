@@ -54,6 +54,7 @@ def test_paper_and_imazu_suites_no_collision_every_own_ship_arrives(suite, tmp_p
     assert "collision rate 0.000" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_random_200_seed_1_no_collision_in_single_target_encounters(tmp_path, capsys):
     """At the paper's scale (``model``): the same 200 geometries as at ship scale, in units of
     the safe distance, in a sixth of the time (the ship and usv scales have their 1000-run
@@ -142,6 +143,7 @@ def test_scenario_plots_and_a_folder_suite(tmp_path):
     assert main(["evaluate", str(folder), "--out", str(out)]) == 2
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_local_results_result_for_result():
     distributed = pytest.importorskip("dask.distributed")
     specs = random_scenarios(6, seed=11)

@@ -15,6 +15,8 @@ from hypothesis import HealthCheck, example, given, settings, strategies as st
 
 from usv_guidance.cli import main
 
+pytestmark = pytest.mark.slow
+
 SECONDS = 60
 
 NASTY = st.one_of(

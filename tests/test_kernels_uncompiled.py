@@ -27,10 +27,9 @@ PAPER = ["local_optimum", "head_on", "crossing", "overtaking", "static_obstacles
 
 # the child: simulate the named passages and print one fingerprint per passage
 CHILD = r"""
-import hashlib, json, sys
-sys.path.insert(0, sys.argv[1])
+import sys
 from test_kernels_uncompiled import cases, fingerprint
-wanted = set(sys.argv[2:])
+wanted = set(sys.argv[1:])
 for name, scn in cases():
     if name in wanted:
         print(name, fingerprint(scn), flush=True)
@@ -60,8 +59,8 @@ def cases():
 def test_compiled_and_uncompiled_choose_the_same_moves():
     here = os.path.dirname(os.path.abspath(__file__))
     compiled = {name: fingerprint(scn) for name, scn in cases()}
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run([sys.executable, "-c", CHILD, here, *compiled], env=env, capture_output=True, text=True,
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1", PYTHONPATH=os.pathsep.join([here, os.environ.get("PYTHONPATH", "")]))
+    out = subprocess.run([sys.executable, "-c", CHILD, *compiled], env=env, capture_output=True, text=True,
                          timeout=1500, cwd=here)
     assert out.returncode == 0, out.stderr[-2000:]
     uncompiled = dict(line.split(" ", 1) for line in out.stdout.splitlines())

@@ -34,6 +34,7 @@ def test_the_suite_has_every_kind_of_passage_at_both_drafts():
         assert (kind, "ship") in kinds, kind
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", [p[0] for p in PASSAGES])
 def test_every_passage_arrives_without_grounding_or_collision(rows, name):
     r = rows[name]
@@ -53,6 +54,7 @@ def test_evaluate_real_water_needs_the_noaa_cell(capsys):
     assert len(err) == 1 and "US4MD81M" in err[0] and "AA400002" in err[0]
 
 
+@pytest.mark.slow
 def test_the_chart_demo_scenario_sails_in_process(tmp_path):
     """``demo --chart``'s passage, with the in-process planner standing in for the daemon: out of
     Annapolis Roads, past the ferry and the cargo ship, under the Chesapeake Channel span."""

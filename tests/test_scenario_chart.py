@@ -57,6 +57,7 @@ def test_a_scenario_in_the_chart_sizes_its_grid_and_projects_degrees(tmp_path):
     assert g.chart.margin_m == pytest.approx(10.0)
 
 
+@pytest.mark.slow
 def test_the_planner_keeps_the_margin_and_she_grounds_only_on_the_chart(tmp_path):
     # draft 1.5 m + clearance 0.5 m: the 1.8-3.6 m band is too shallow to plan through (2.0 m) but she
     # would not touch it (1.5 m); the 0.0-1.8 m band she would
