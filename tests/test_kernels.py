@@ -135,6 +135,15 @@ def way_back_case(rng, c=40, n=6, k_pred=30):
             no_port, ref)
 
 
+def way_back_packed(args, rest):
+    """``way_back_case``'s question as ``kernels.way_back_waits`` takes it: rows, and the inputs."""
+    rows, index, head, speed, pe, pn, tcpa, gx, gy, te, tn, cog, sog, radius, lying, beam, no_port, ref = args
+    waits, h, m, cruise, turn_rate, accel, k, port_tol, range_clear, cpa_clear = rest
+    return rows, kernels.way_back_inputs(index, head, speed, pe, pn, tcpa, (gx, gy), (te, tn, cog, sog, radius), lying,
+                                         beam, no_port, ref, waits,
+                                         (h, m, cruise, turn_rate, accel, port_tol, range_clear, cpa_clear, k))
+
+
 @pytest.mark.parametrize("seed", range(12))
 def test_way_back_waits_is_bit_identical(seed):
     from usv_guidance.behaviours.way_back import WAITS
@@ -149,7 +158,7 @@ def test_way_back_waits_is_bit_identical(seed):
         if case == 1:
             args[0] = args[0][::3].copy()                          # some rows only
         rest = (np.asarray(WAITS), 60.0, safe_m, 5.0, 6.0, 0.2, 60, 5.0, 1.2 * safe_m, 1.1 * safe_m)
-        ref, fast = both(kernels.way_back_waits, *args, *rest)
+        ref, fast = both(kernels.way_back_waits, *way_back_packed(args, rest))
         assert agree(ref, fast)
         seen.update(ref.tolist())
         if case != 1:
@@ -488,10 +497,13 @@ def test_a_passage_after_warm_compiles_nothing_more():
 
     from usv_guidance.planners import distance_field
 
+    from usv_guidance.behaviours import give_way, grounding, head_on, overtaking, steadiness, waypoint
     from usv_guidance.kernels import approach, cells, numeric, tracks
 
     warm()
-    dispatchers = [f for module in (approach, cells, numeric, tracks, distance_field) for f in vars(module).values()
+    modules = (approach, cells, numeric, tracks, distance_field, give_way, grounding, head_on, overtaking, steadiness,
+               waypoint)
+    dispatchers = [f for module in modules for f in vars(module).values()
                    if isinstance(f, numba.core.registry.CPUDispatcher)]
     before = {f: len(f.signatures) for f in dispatchers}
     simulate(load_scenario(SCENARIOS / "static_obstacles.toml"))      # rocks, traps

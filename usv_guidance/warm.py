@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from usv_guidance import kernels
+from usv_guidance.behaviours import give_way, grounding, head_on, overtaking, steadiness, waypoint
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.planners.distance_field import warm as warm_distance_field
 
@@ -27,8 +28,9 @@ def warm() -> None:
     for safe_m in (50.0, 0.0):
         kernels.target_approach(z, z, np.ones(3), one, one, one, one, one, 0.0, 0.0, safe_m)
     rows = np.arange(2)
-    kernels.way_back_waits(rows, rows, one, one, z, z, np.ones((2, 2)), 5.0, 5.0, one, one, one, one, np.zeros(2),
-                   ~yes, yes, yes, one, np.array([0.0, 1.0]), 10.0, 1.0, 1.0, 1.0, 1.0, 3, 5.0, 1.2, 1.1)
+    kernels.way_back_waits(rows, kernels.way_back_inputs(rows, one, one, z, z, np.ones((2, 2)), (5.0, 5.0),
+                                                         (one, one, one, one, np.zeros(2)), ~yes, yes, yes, one,
+                                                         np.array([0.0, 1.0]), (10.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.2, 1.1, 3)))
     for capped in (False, True):
         kernels.turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
     kernels.candidate_tracks(0.0, 0.0, 0.0, 1.0, one, one, one, 1.0, 1.0, 10.0, 3)
@@ -56,3 +58,13 @@ def warm() -> None:
     kernels.segments_free(occ, 0.5, 0.5, one, one, False)
     kernels.pairs_closest_approach(np.zeros(2), np.zeros(2), np.ones(2), np.ones(2), np.zeros(1, dtype=int),
                            np.ones(1, dtype=int), 1.0)
+    # the behaviours' own kernels (one per rule's cost)
+    c2 = np.zeros((2, 2))
+    give_way._cost(one, one, c2, c2, c2, 0, 10.0, 3.0, (1.0, 1.0, 1.0, 1.0, 1.0))
+    head_on._cost(one, one, c2, c2, c2, 0, one, 3.0, (1.0, 1.0, 1.0, 1.0, 1.0))
+    for forward in (False, True):
+        overtaking._cost(one, one, c2, c2, c2, 0, 10.0, 3.0, (1.0, 1.0, 1.0, 1.0), forward)
+    steadiness._cost(one, one, 1.0, 1.0, (1.0, 1.0, 1.0))
+    grounding._cost(one, one, one, 10.0, 1.0)
+    for to_end in (False, True):
+        waypoint._cost(one, one, c2, c2, to_end, 0.0, 0.0, 1.0, (1.0, 1.0))

@@ -16,23 +16,22 @@ again, until the meeting ends: she does not come back to port across the passing
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
-from usv_guidance.behaviours.rule import Rule
+from usv_guidance.behaviours.rule import Rule, ahead_of_bow, meeting_arrays, port_turn, small_alteration
 from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
 from usv_guidance.colregs import EncounterType
 from usv_guidance.encounters import Encounter
+from usv_guidance.kernels.numeric import _closeness
+from usv_guidance.traffic import Traffic
 
 
 def not_to_port(s: Situation, enc: Encounter, weight: float) -> np.ndarray:
     """``weight`` for each candidate more than ``PORT_TOLERANCE_DEG`` to port of the meeting's start."""
     return weight * (s.alteration_deg(enc) < -PORT_TOLERANCE_DEG)
-
-
-def apparent(s: Situation, enc: Encounter) -> np.ndarray:
-    """``GiveWay.W_SMALL`` for a starboard alteration too small to be readily apparent (Rule 8)."""
-    alt = s.alteration_deg(enc)
-    return GiveWay.W_SMALL * ((alt > 1.0) & (alt < GiveWay.MIN_ALTERATION_DEG) & (s.cand.speed_factors >= 1.0))
 
 
 class GiveWay(Rule):
@@ -47,5 +46,21 @@ class GiveWay(Rule):
         return enc.past_cpa
 
     def cost(self, s: Situation, enc: Encounter, index: int) -> np.ndarray:
-        return (not_to_port(s, enc, self.W_PORT) + self.W_AHEAD * s.ahead_of_target(index) * s.closeness(index)
-                + apparent(s, enc))
+        alt, factor, cpa, rel_e, rel_n, scale_m = meeting_arrays(s, enc)
+        w = (self.W_PORT, PORT_TOLERANCE_DEG, self.W_SMALL, self.MIN_ALTERATION_DEG, self.W_AHEAD)
+        return _cost(alt, factor, cpa, rel_e, rel_n, int(index), float(Traffic.of(s.targets).cog_deg[index]),
+                     scale_m, w)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _cost(alt, factor, cpa, rel_e, rel_n, index, cog_deg, scale_m, w):
+    """[C] ``GiveWay.cost``: (port turn + ahead of her bow x closeness) + small alteration."""
+    w_port, port_tol_deg, w_small, min_alteration_deg, w_ahead = w
+    rad = math.radians(cog_deg)
+    sin_t, cos_t = math.sin(rad), math.cos(rad)
+    out = np.empty(alt.shape[0])
+    for c in range(alt.shape[0]):
+        ahead = ahead_of_bow(rel_e[c, index], rel_n[c, index], sin_t, cos_t)
+        out[c] = ((port_turn(alt[c], w_port, port_tol_deg) + (w_ahead * ahead) * _closeness(cpa[c, index], scale_m))
+                  + small_alteration(alt[c], factor[c], w_small, min_alteration_deg))
+    return out

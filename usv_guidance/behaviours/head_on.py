@@ -9,11 +9,14 @@ closeness. Latched past the closest approach as Rule 15 is.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-from usv_guidance.behaviours.give_way import GiveWay, apparent, not_to_port
-from usv_guidance.behaviours.rule import Rule
-from usv_guidance.behaviours.situation import Situation
+from usv_guidance.behaviours.give_way import GiveWay
+from usv_guidance.behaviours.rule import Rule, meeting_arrays, on_starboard_hand, port_turn, small_alteration
+from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
+from usv_guidance.kernels import _f
+from usv_guidance.kernels.numeric import _closeness
 from usv_guidance.colregs import EncounterType
 from usv_guidance.encounters import Encounter
 
@@ -27,5 +30,19 @@ class HeadOn(Rule):
         return enc.past_cpa
 
     def cost(self, s: Situation, enc: Encounter, index: int) -> np.ndarray:
-        return (not_to_port(s, enc, GiveWay.W_PORT) + apparent(s, enc)
-                + self.W_STARBOARD_PASS * s.target_to_starboard_at_cpa(index) * s.closeness(index))
+        alt, factor, cpa, rel_e, rel_n, scale_m = meeting_arrays(s, enc)
+        w = (GiveWay.W_PORT, PORT_TOLERANCE_DEG, GiveWay.W_SMALL, GiveWay.MIN_ALTERATION_DEG, self.W_STARBOARD_PASS)
+        return _cost(alt, factor, cpa, rel_e, rel_n, int(index), _f(s.cand.headings_deg), scale_m, w)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _cost(alt, factor, cpa, rel_e, rel_n, index, head_deg, scale_m, w):
+    """[C] ``HeadOn.cost``: (port turn + small alteration) + starboard pass x closeness."""
+    w_port, port_tol_deg, w_small, min_alteration_deg, w_starboard = w
+    out = np.empty(alt.shape[0])
+    for c in range(alt.shape[0]):
+        starboard = on_starboard_hand(rel_e[c, index], rel_n[c, index], head_deg[c])
+        out[c] = ((port_turn(alt[c], w_port, port_tol_deg) + small_alteration(alt[c], factor[c], w_small,
+                                                                               min_alteration_deg))
+                  + (w_starboard * starboard) * _closeness(cpa[c, index], scale_m))
+    return out

@@ -9,13 +9,18 @@ its cost and adds them; it knows no rule's arithmetic.
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
+import numba
 import numpy as np
 
 from usv_guidance.behaviours.situation import Situation
 from usv_guidance.colregs import EncounterType
 from usv_guidance.encounters import Encounter
+from usv_guidance.kernels import _f
+
+CLOSENESS_SCALE = 3.0   # a side matters from a zero closest approach (1) to this x m out (0)
 
 
 class Rule:
@@ -30,3 +35,44 @@ class Rule:
 
     def cost(self, s: Situation, enc: Encounter, index: int) -> np.ndarray:
         raise NotImplementedError
+
+
+
+# The per-candidate facts the side rules weigh, one value at a time (each rule's kernel adds
+# them in its own order). ``a``: the candidate's course off the meeting's start (+ starboard).
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def port_turn(a, w_port, port_tol_deg):
+    """``w_port`` for a course more than ``port_tol_deg`` to port of the meeting's start."""
+    return w_port * (1.0 if a < -port_tol_deg else 0.0)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def small_alteration(a, speed_factor, w_small, min_alteration_deg):
+    """``w_small`` for a starboard alteration under ``min_alteration_deg`` with the speed kept:
+    not readily apparent (Rule 8)."""
+    return w_small * (1.0 if a > 1.0 and a < min_alteration_deg and speed_factor >= 1.0 else 0.0)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def ahead_of_bow(rel_e, rel_n, sin_cog, cos_cog):
+    """1 where the own ship passes ahead of the other's bow (``rel``: own minus other at the
+    closest approach, along her course over ground), else 0."""
+    return 1.0 if rel_e * sin_cog + rel_n * cos_cog > 0 else 0.0
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def on_starboard_hand(rel_e, rel_n, head_deg):
+    """1 where the other lies on the own starboard hand at the closest approach, else 0."""
+    rad = math.radians(head_deg)
+    ex, ny = -rel_e, -rel_n        # other minus own, crossed with the own heading
+    return 1.0 if (ex * math.cos(rad) - ny * math.sin(rad)) > 0 else 0.0
+
+
+def meeting_arrays(s: Situation, enc: Encounter) -> tuple:
+    """What a side rule's kernel reads of one meeting: each candidate's course off the meeting's
+    start [C], speed factor [C], and the prediction's closest approach and own-minus-other
+    offsets there [C, N]; and the closeness scale (``CLOSENESS_SCALE`` x m)."""
+    p = s.pred
+    return (_f(s.alteration_deg(enc)), _f(s.cand.speed_factors), _f(p.cpa_m), _f(p.rel_east_at_cpa_m),
+            _f(p.rel_north_at_cpa_m), CLOSENESS_SCALE * s.safe_distance_m)

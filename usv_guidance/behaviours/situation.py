@@ -123,18 +123,16 @@ class Situation:
     @cached_property
     def off_nominal_deg(self) -> np.ndarray:
         """[C] how far each candidate's course lies off the global behaviour's, either way (deg;
-        read-only: the waypoint behaviour, the arbiter's reference and ``follows_waypoint`` ask)."""
+        shared, not to be written: the waypoint behaviour, the arbiter's reference and ``follows_waypoint`` ask)."""
         off = np.abs(wrap_deg_180(self.cand.headings_deg - self.nominal_heading_deg))
-        off.flags.writeable = False
         return off
 
     def alteration_deg(self, enc: Encounter) -> np.ndarray:
         """Each candidate's course relative to the course held when ``enc`` began (+ = starboard;
-        worked out once per course held, read-only: several rules ask)."""
+        worked out once per course held, shared, not to be written: several rules ask)."""
         alt = self._alterations.get(enc.ref_heading_deg)
         if alt is None:
             alt = wrap_deg_180(self.cand.headings_deg - enc.ref_heading_deg)
-            alt.flags.writeable = False
             self._alterations[enc.ref_heading_deg] = alt
         return alt
 
@@ -165,21 +163,3 @@ class Situation:
         t = self.targets[index]
         rel = relative_bearing_deg(t.east_m, t.north_m, t.cog_deg, self.own.east_m, self.own.north_m)
         return rel < 90.0 or rel > 270.0
-
-    def ahead_of_target(self, index: int) -> np.ndarray:
-        """True where the own ship passes the target ahead of her bow (at the closest approach)."""
-        t = self.targets[index]
-        rad = np.radians(t.cog_deg)
-        along = self.pred.rel_east_at_cpa_m[:, index] * np.sin(rad) + self.pred.rel_north_at_cpa_m[:, index] * np.cos(rad)
-        return along > 0
-
-    def target_to_starboard_at_cpa(self, index: int) -> np.ndarray:
-        """True where the target lies on the own ship's starboard hand at the closest approach."""
-        rad = np.radians(self.cand.headings_deg)
-        # target minus own, crossed with the own heading: positive when the target is to starboard
-        ex, ny = -self.pred.rel_east_at_cpa_m[:, index], -self.pred.rel_north_at_cpa_m[:, index]
-        return (ex * np.cos(rad) - ny * np.sin(rad)) > 0
-
-    def closeness(self, index: int, scale: float = 3.0) -> np.ndarray:
-        """1 at a zero closest approach, falling to 0 at ``scale`` x m: how much a side matters."""
-        return np.minimum(np.maximum(1.0 - self.pred.cpa_m[:, index] / (scale * self.safe_distance_m), 0.0), 1.0)

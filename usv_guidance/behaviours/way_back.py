@@ -47,6 +47,7 @@ from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
 from usv_guidance.behaviours.stand_on import acting_for_port_side
 from usv_guidance.behaviours.waypoint import Waypoint
 from usv_guidance.encounters import CLEAR_CPA_FACTOR, CLEAR_RANGE_FACTOR, RESUME_SAMPLES
+from usv_guidance.kernels import way_back_inputs as way_back_inputs_packed
 from usv_guidance.kernels import way_back_waits
 from usv_guidance.traffic import Traffic
 
@@ -74,37 +75,37 @@ def meeting_flags(enc) -> tuple[bool, bool]:
     return sided, sided or acting_for_port_side(enc)
 
 
-def meeting_arrays(s: Situation, meetings) -> tuple:
-    """The kernel's view of ``meetings`` ((encounter, target index) pairs): their target
-    indices, abaft-the-beam and no-port-turn flags (``meeting_flags``) and courses at their
-    start; with the traffic's arrays. Worked out once per decision."""
-    index = np.fromiter((i for _, i in meetings), np.intp, len(meetings))
+def way_back_inputs(s: Situation, meetings, limits) -> tuple:
+    """The kernel's inputs for ``meetings`` ((encounter, target index) pairs), once per decision:
+    their target indices, abaft-the-beam and no-port-turn flags (``meeting_flags``) and courses
+    at their start, the candidates and their prediction, the traffic, the waits and the
+    thresholds of the encounter book's test for ending: the closest approach has passed, the
+    range exceeds ``CLEAR_RANGE_FACTOR`` x m, a head-on or crossing give-way vessel has the
+    other abaft her beam, and turning for the waypoint at the hull's rate, speeding up to
+    cruise at its acceleration (``RESUME_SAMPLES`` over one horizon), keeps the other beyond
+    ``CLEAR_CPA_FACTOR`` x m."""
     # (neither flag holds for a vessel lying stopped: she is passed like a rock, on whichever
     # side is best; the kernel drops them for her)
-    flags = np.array([meeting_flags(enc) for enc, _ in meetings], dtype=bool).reshape(-1, 2)
-    beam, no_port = flags[:, 0].copy(), flags[:, 1].copy()
-    ref = np.fromiter((enc.ref_heading_deg for enc, _ in meetings), float, len(meetings))
-    return index, beam, no_port, ref, Traffic.of(s.targets)
-
-
-def wait_horizons(s: Situation, arrays: tuple, limits, rows: np.ndarray) -> np.ndarray:
-    """[C] the least of ``WAITS`` for which holding each candidate that much longer after the
-    horizon leaves every meeting (``meeting_arrays``) ready to end, by the encounter book's
-    own test: the closest approach has passed, the range exceeds ``CLEAR_RANGE_FACTOR`` x m,
-    a head-on or crossing give-way vessel has the other abaft her beam, and turning for the
-    waypoint at the hull's rate, speeding up to cruise at its acceleration (sampled over one
-    horizon), keeps the other beyond ``CLEAR_CPA_FACTOR`` x m. ``WAITS[-1]`` when none does.
-    Only the candidates ``rows`` (indices) are worked out; the others get 0."""
-    index, beam, no_port, ref, traffic = arrays
+    flags = [meeting_flags(enc) for enc, _ in meetings]
+    traffic = Traffic.of(s.targets)
     m = s.safe_distance_m
+    return way_back_inputs_packed(
+        np.array([i for _, i in meetings], dtype=np.intp), s.cand.headings_deg, s.cand.speeds_mps, s.pred.east_m,
+        s.pred.north_m, s.pred.tcpa_s, s.goal_m,
+        (traffic.east_m, traffic.north_m, traffic.cog_deg, traffic.sog_mps, traffic.radius_m), s.lies_stopped(),
+        np.array([f[0] for f in flags], dtype=bool), np.array([f[1] for f in flags], dtype=bool),
+        np.array([enc.ref_heading_deg for enc, _ in meetings], dtype=float), WAITS_ARRAY,
+        (s.pred.horizon_s, m, s.cruise_mps, limits.max_turn_rate_deg_s, limits.max_accel_mps2, PORT_TOLERANCE_DEG,
+         CLEAR_RANGE_FACTOR * m, CLEAR_CPA_FACTOR * m, RESUME_SAMPLES))
+
+
+def wait_horizons(s: Situation, inputs: tuple, rows: np.ndarray) -> np.ndarray:
+    """[C] the least of ``WAITS`` for which holding each candidate that much longer after the
+    horizon leaves every meeting ready to end (``way_back_inputs``); ``WAITS[-1]`` when none
+    does. Only the candidates ``rows`` (indices) are worked out; the others get 0."""
     out = np.zeros(len(s.cand.headings_deg))
     rows = np.asarray(rows, dtype=np.intp)
-    out[rows] = way_back_waits(
-        rows, index, s.cand.headings_deg, s.cand.speeds_mps, s.pred.east_m, s.pred.north_m, s.pred.tcpa_s,
-        s.goal_m[0], s.goal_m[1], traffic.east_m, traffic.north_m, traffic.cog_deg, traffic.sog_mps,
-        traffic.radius_m, s.lies_stopped(), beam, no_port, ref, WAITS_ARRAY, s.pred.horizon_s, m, s.cruise_mps,
-        limits.max_turn_rate_deg_s, limits.max_accel_mps2, RESUME_SAMPLES, PORT_TOLERANCE_DEG,
-        CLEAR_RANGE_FACTOR * m, CLEAR_CPA_FACTOR * m)
+    out[rows] = way_back_waits(rows, inputs)
     return out
 
 
@@ -122,7 +123,7 @@ class WayBack:
             return cost
         rows = np.arange(len(cost)) if rows is None else np.asarray(rows, dtype=int)
         met, arrays, keeping = met
-        cost = self.W_SPEED * wait_horizons(s, arrays, s.limits, rows)
+        cost = self.W_SPEED * wait_horizons(s, arrays, rows)
         for keeps in keeping:
             cost = np.where(keeps, 0.0, cost)
         return cost
@@ -139,4 +140,4 @@ class WayBack:
         if not met:
             return None
         keeping = [s.keeps(enc) for enc, _ in met if s.bound_to_keep(enc)]
-        return met, meeting_arrays(s, met), keeping
+        return met, way_back_inputs(s, met, s.limits), keeping

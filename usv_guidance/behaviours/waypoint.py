@@ -18,9 +18,13 @@ detour as sailing away) instead of waiting for her for ever.
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 from usv_guidance.behaviours.situation import Situation
+from usv_guidance.kernels import _f
 
 class Waypoint:
     name = "waypoint"
@@ -40,9 +44,23 @@ class Waypoint:
         return None
 
     def cost(self, s: Situation) -> np.ndarray:
-        course = s.off_nominal_deg / 90.0
-        speed = 1.0 - s.cand.speed_factors
         d0 = self.distance_left_from_m(s)
-        if d0 is not None:
-            speed = np.hypot(s.goal_m[0] - s.pred.east_m[:, -1], s.goal_m[1] - s.pred.north_m[:, -1]) / d0
-        return self.W_COURSE * course + self.W_SPEED * speed
+        gx, gy = (float(s.goal_m[0]), float(s.goal_m[1])) if d0 is not None else (0.0, 0.0)
+        return _cost(_f(s.off_nominal_deg), _f(s.cand.speed_factors), _f(s.pred.east_m), _f(s.pred.north_m),
+                     d0 is not None, gx, gy, d0 or 1.0, (self.W_COURSE, self.W_SPEED))
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _cost(off_nominal_deg, factor, east, north, to_end, gx, gy, d0, w):
+    """[C] ``Waypoint.cost``: W_COURSE x off / 90 deg + W_SPEED x (1 - speed factor), or with
+    ``to_end`` x the distance left at the horizon's end (``east``/``north`` [C, K]) over ``d0``."""
+    w_course, w_speed = w
+    last = east.shape[1] - 1
+    out = np.empty(factor.shape[0])
+    for c in range(factor.shape[0]):
+        if to_end:
+            sp = math.hypot(gx - east[c, last], gy - north[c, last]) / d0
+        else:
+            sp = 1.0 - factor[c]
+        out[c] = w_course * (off_nominal_deg[c] / 90.0) + w_speed * sp
+    return out

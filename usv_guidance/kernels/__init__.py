@@ -111,12 +111,26 @@ def escape_ranges(e0: float, n0: float, head_deg: float, v0: float, alterations_
                                      _f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius))
 
 
-def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa_s, gx: float, gy: float, te, tn,
-                   cog_deg, sog, radius, lying, beam, no_port, ref_deg, waits, h: float, m: float, cruise: float,
-                   turn_rate_deg_s: float, accel_mps2: float, k: int, port_tol_deg: float, range_clear_m: float,
-                   cpa_clear_m: float):
+def way_back_inputs(index, head_deg, speed_mps, pred_east, pred_north, tcpa_s, goal_m, traffic, lying, beam, no_port,
+                    ref_deg, waits, scalars) -> tuple:
+    """The way back's inputs but the candidates, converted and packed once per decision for
+    ``way_back_waits``: the meetings (``index``, ``beam``, ``no_port``, ``ref_deg`` [M]), the
+    candidates' courses and speeds [C] with their predicted tracks and closest approaches, the
+    traffic's arrays (``traffic``: te, tn, cog_deg, sog, radius [N]; ``lying`` [N]), ``waits``,
+    and ``scalars``: (h, m, cruise, turn_rate_deg_s, accel_mps2, port_tol_deg, range_clear_m,
+    cpa_clear_m, k) with ``goal_m`` (gx, gy)."""
+    te, tn, cog_deg, sog, radius = traffic
+    h, m, cruise, turn_rate_deg_s, accel_mps2, port_tol_deg, range_clear_m, cpa_clear_m, k = scalars
+    return ((_i(index), _b(beam), _b(no_port), _f(ref_deg)),
+            (_f(head_deg), _f(speed_mps), _f(pred_east), _f(pred_north), _f(tcpa_s)),
+            (_f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius), _b(lying)), _f(waits),
+            (float(goal_m[0]), float(goal_m[1]), float(h), float(m), float(cruise), float(turn_rate_deg_s),
+             float(accel_mps2), float(port_tol_deg), float(range_clear_m), float(cpa_clear_m)), int(k))
+
+
+def way_back_waits(rows, inputs: tuple):
     """[R] the way back's wait (``behaviours.way_back.wait_horizons``) for the candidates ``rows``
-    [R] (indices into ``head_deg``/``speed_mps`` [C] and their predicted tracks ``pred_east``/
+    [R] (``inputs`` from ``way_back_inputs``; indices into ``head_deg``/``speed_mps`` [C] and their predicted tracks ``pred_east``/
     ``pred_north`` [C, K']) against the M vessels met, ``index`` [M] (indices into the traffic's
     ``te``, ``tn``, ``cog_deg``, ``sog``, ``radius``, ``lying`` [N]), each sailing straight on:
     the first of ``waits`` (in horizons ``h``) after which, held on from the predicted end,
@@ -128,11 +142,7 @@ def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa
     within the horizon, or is behind at the wait's end), the range beyond ``range_clear_m``,
     and where ``beam`` [M], the other abaft the beam. ``waits[-1]`` where none does; 0 for a
     candidate that ends within 0.01 ``m`` of the goal."""
-    return _compiled().way_back_waits(
-        _i(rows), _i(index), _f(head_deg), _f(speed_mps), _f(pred_east), _f(pred_north), _f(tcpa_s), float(gx),
-        float(gy), _f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius), _b(lying), _b(beam), _b(no_port),
-        _f(ref_deg), _f(waits), float(h), float(m), float(cruise), float(turn_rate_deg_s), float(accel_mps2),
-        int(k), float(port_tol_deg), float(range_clear_m), float(cpa_clear_m))
+    return _compiled().way_back_waits(_i(rows), *inputs)
 
 
 def collision_cost(cpa, tcpa, range_m, w, intrusion, horizon_s: float, m: float, margin: float,

@@ -158,3 +158,16 @@ def _linspace01(n):
         t[i] = i * step + 0.0
     t[n - 1] = 1.0
     return t
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _wrap180(x):
+    """geometry.wrap_deg_180 of one value: np.mod(x + 180, 360) - 180."""
+    return _mod(x + 180.0, 360.0) - 180.0
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _closeness(x, scale_m):
+    """np.minimum(np.maximum(1 - x / scale_m, 0), 1) of one closest approach: 1 at zero, 0 from
+    ``scale_m`` out (``behaviours.rule.closeness``)."""
+    return _minimum(_maximum(1.0 - x / scale_m, 0.0), 1.0)

@@ -105,9 +105,11 @@ def escape_ranges(e0, n0, head_deg, v0, alterations_deg, turn_rate_deg_s, accel_
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def way_back_waits(rows, index, head_deg, speed_mps, pred_east, pred_north, tcpa_s, gx, gy, te, tn, cog_deg, sog,
-                   radius, lying, beam, no_port, ref_deg, waits, h, m, cruise, turn_rate_deg_s, accel_mps2, k_n,
-                   port_tol_deg, range_clear_m, cpa_clear_m):
+def way_back_waits(rows, met, tracks, traffic, waits, scalars, k_n):
+    index, beam, no_port, ref_deg = met
+    head_deg, speed_mps, pred_east, pred_north, tcpa_s = tracks
+    te, tn, cog_deg, sog, radius, lying = traffic
+    gx, gy, h, m, cruise, turn_rate_deg_s, accel_mps2, port_tol_deg, range_clear_m, cpa_clear_m = scalars
     r_n = rows.shape[0]
     w_n = waits.shape[0]
     m_n = index.shape[0]
