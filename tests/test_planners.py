@@ -196,7 +196,7 @@ def test_a_boat_carried_into_the_rocks_margin_backs_out_the_shortest_way_and_sai
             assert not inside, (k, move)       # once out, kept out as any other rock
     else:
         pytest.fail("never arrived")
-    assert "backing out" in first.reason and first.speed_mps == 0.0     # the open water lies astern: turn first
+    assert first.backing_out and "backing out" in first.reason and first.speed_mps == 0.0     # the open water lies astern: turn first
     # out within a half-turn on the spot, the speed-up, and the way to the centre of a free
     # cell past the band's edge at half speed
     bound_s = 180.0 / 20.0 + 3.0 / 0.5 + (band_m - depth0 + 1.5 * cell) / 1.5

@@ -46,6 +46,7 @@ class Setpoint:
     rule: str = ""                          # the rule or behaviour that decided (local mode)
     rule_target: str = ""                   # the vessel it is about
     predicted_cpa_m: float = float("nan")   # closest approach to the nearest vessel, as decided
+    backing_out: bool = False               # backing out of the rocks' margin (``Move.backing_out``)
 
 
 class Guidance:
@@ -103,7 +104,12 @@ class Guidance:
                     continue
             return Setpoint(move.heading_deg, move.speed_mps, move.mode, move.reason, move.target_east_m,
                             move.target_north_m, min(self.index, max(len(self.waypoints_m) - 1, 0)),
-                            move.discrimination, tuple(events), move.rule, move.rule_target, move.predicted_cpa_m)
+                            move.discrimination, tuple(events), move.rule, move.rule_target, move.predicted_cpa_m,
+                            move.backing_out)
+
+    def set_default_acceptance(self, radius_m: float | None) -> None:
+        """The autopilot's WP_RADIUS: waypoints without a radius of their own count as reached within it."""
+        self.default_acceptance_m = radius_m
 
     def _within_acceptance(self, own: OwnShip) -> bool:
         """Inside the current waypoint's acceptance radius: its own, else ``default_acceptance_m``

@@ -63,7 +63,9 @@ class Move:
     ``mode`` is one of ``global`` (Eq. 14 = 0: following the goal / global path),
     ``local`` (Eq. 14 = 1: avoiding another vessel), ``arrived``, ``stuck`` (the
     planner cannot make progress and says so honestly) or ``blocked`` (no
-    collision-free move exists this step; the vessel holds position).
+    collision-free move exists this step; the vessel holds position). ``backing_out``:
+    found inside the rocks' margin (a late command, a current, a poor fix), the move
+    takes her out of it by the shortest way to open water (still Eq. 14 = 0: ``global``).
     ``discrimination`` is the paper's v_status: true while escaping a local minimum.
     """
 
@@ -79,3 +81,4 @@ class Move:
     rule: str = ""                   # the rule or behaviour that decided a local move
     rule_target: str = ""            # the vessel it is about
     predicted_cpa_m: float = float("nan")   # closest approach to the nearest vessel, as decided
+    backing_out: bool = False        # found inside the rocks' margin, she is backing out of it (mode global)

@@ -27,26 +27,27 @@ from __future__ import annotations
 
 import logging
 import math
-from collections import Counter, deque
+from collections import Counter
 from dataclasses import dataclass
 
 from usv_guidance.daemon import inbound, outbound
 from usv_guidance.daemon.authority import Authority, State
 from usv_guidance.daemon.autopilot_params import AutopilotParams
 from usv_guidance.daemon.guidance_setup import MissionRefused, build_guidance
-from usv_guidance.daemon.latency import LinkDelay, delay_response
 from usv_guidance.daemon.links import AutopilotLink
 from usv_guidance.daemon.mission_client import MissionSpec
 from usv_guidance.daemon.mission_source import MissionSource
-from usv_guidance.daemon.plausibility import PositionGate
+from usv_guidance.daemon.outbox import Outbox
+from usv_guidance.daemon.own_fix import OwnFix
+from usv_guidance.daemon.progress import Pace, Progress
 from usv_guidance.daemon.traffic import TrafficPicture
+from usv_guidance.daemon.watchers import BackOut, Delay, Failsafe, Stopped
 from usv_guidance.daemon.water import WaterWatch
 from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.link import signing
 from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
 from usv_guidance.messages import OwnShip
-from usv_guidance.planners.lsda_apf import BACKING_OUT
 
 log = logging.getLogger("usv_guidance.daemon")
 
@@ -111,52 +112,43 @@ def _encounter_text(ev, decision: str = "") -> str:
     return f"{text}; {decision}" if decision else text
 
 
+class Watch:
+    """The daemon's watchers (``watchers``), one of each."""
+
+    def __init__(self, cfg: DaemonConfig, counters: Counter) -> None:
+        self.failsafe = Failsafe(cfg.failsafe_s)
+        self.stopped = Stopped(cfg.stopped_warn_s, counters)
+        self.back_out = BackOut(counters)
+        self.delay = Delay(cfg.max_link_delay_s)
+
+
 class GuidanceDaemon:
     def __init__(self, config: DaemonConfig | None = None, n_links: int = 1, mission: MissionSpec | None = None,
                  chart=None):
         """``chart``: the nautical chart's features for her draft (``charts.rules.ChartFeatures``),
         the static world of every mission downloaded from the autopilot (a mission file's chart
         is already in its grid)."""
-        self.config = config or DaemonConfig()
-        self.chart = chart
-        self.water = WaterWatch(chart is not None, self.config.open_water, self.config.blind_warn_s)
+        self.config = cfg = config or DaemonConfig()
+        self.water = WaterWatch(chart is not None, cfg.open_water, cfg.blind_warn_s)
         # a companion shares its vehicle's system id, from the first packet it sends
         # until an autopilot is pinned (``system_id`` None) the daemon speaks as system 1
-        self.mav = encoder(self.config.system_id or 1, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
-        self.signing_key = (signing.load_key(self.config.signing_key_file)
-                            if self.config.signing_key_file is not None else None)
-        if self.signing_key is not None:
-            signing.enable(self.mav, self.signing_key, sign_outgoing=True)
+        self.mav = encoder(cfg.system_id or 1, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
+        key = signing.load_key(cfg.signing_key_file) if cfg.signing_key_file is not None else None
+        if key is not None:
+            signing.enable(self.mav, key, sign_outgoing=True)
         self.counters: Counter = Counter()
-        self.link = AutopilotLink(self.config.system_id, n_links, self.config.failover_s, self.counters, self.say,
+        self.out = Outbox(self.mav)
+        self.link = AutopilotLink(cfg.system_id, n_links, cfg.failover_s, self.counters, self.say,
                                   on_pin=self._speak_as)
-        self.traffic = TrafficPicture(self.config.track_timeout_s, self.counters)
-        self.missions = MissionSource(mission, self.config.cruise_speed_mps)
+        self.traffic = TrafficPicture(cfg.track_timeout_s, self.counters)
+        self.missions = MissionSource(mission, cfg.cruise_speed_mps, chart)
         self.params = AutopilotParams()
         self.guidance: Guidance | None = None
-        self.fix: inbound.OwnFix | None = None
-        self.position_gate = PositionGate(self.config.cruise_speed_mps)
-        self.delay = LinkDelay()
-        self._delay_state = "ok"                  # ok | slow | hold: what the link delay has made her do
-        self._latency_told = -1.0                 # the command latency the planner was last given
-        self._in_margin = False                   # backing out of the rocks' margin (said once)
-        self._retell_progress = False             # after an autopilot restart: MISSION_SET_CURRENT again
-        self._ap_mission_seq: int | None = None   # the autopilot's MISSION_CURRENT, as last heard
-        self._sailing_index = 0                   # the waypoint the guidance sails for, as last told
-        self._heading_deg = 0.0
-        self.failsafe_active = False
-        self._stopped_since_ap: float | None = None   # the planner has asked for zero speed since (no hold)
-        self._stopped_warned = False
-        self.setpoints_sent = 0
-        self.statustexts: deque[str] = deque(maxlen=1000)   # what it said, the last 1000
-        self._outbox: list[tuple[int | None, object]] = []
-        self._last_control_ap = -math.inf
-        self._last_heartbeat_wall = -math.inf
-        self.authority = Authority(self.config.arm)
-        self._text_id = 0          # MAVLink 2 STATUSTEXT id of the last long text
-        self._last_setpoint: tuple[float, float] | None = None
-        self._fresh_fix = False
-        self.last_mode = ""
+        self.own = OwnFix(cfg.cruise_speed_mps)
+        self.watch = Watch(cfg, self.counters)
+        self.progress = Progress()
+        self.pace = Pace(cfg.rate_hz)
+        self.authority = Authority(cfg.arm)
 
     # the parts, by the names the daemon has always had for them
     autopilot = property(lambda self: self.link.autopilot)
@@ -166,6 +158,28 @@ class GuidanceDaemon:
     ais = property(lambda self: self.traffic.ais)
     frame = property(lambda self: self.traffic.frame)
     mission = property(lambda self: self.missions.mission)
+    chart = property(lambda self: self.missions.chart)
+    fix = property(lambda self: self.own.fix)
+    delay = property(lambda self: self.watch.delay.link)
+    failsafe_active = property(lambda self: self.watch.failsafe.active)
+    statustexts = property(lambda self: self.out.statustexts)
+    setpoints_sent = property(lambda self: self.out.setpoints_sent)
+    last_mode = property(lambda self: self.progress.last_mode)
+
+    @property
+    def signing_key(self) -> bytes | None:
+        """The MAVLink 2 signing key (``link.signing``) the daemon signs with, None without."""
+        return self.mav.signing.secret_key if self.mav.signing.sign_outgoing else None
+
+    @property
+    def last_setpoint(self) -> tuple[float, float] | None:
+        """(heading_deg, speed_mps) of the last setpoint sent."""
+        return self.out.last_setpoint
+
+    @property
+    def finished(self) -> bool:
+        """The mission is complete (``authority`` is in its final state)."""
+        return self.authority.state is State.FINISHED
 
     def _speak_as(self, system: int) -> None:
         """The autopilot is pinned: the daemon is a component of its system from now on."""
@@ -182,6 +196,8 @@ class GuidanceDaemon:
             log.debug("handler error on %s", getattr(msg, "get_type", lambda: "?")(), exc_info=True)
 
     def _dispatch(self, msg, link: int, wall_s: float) -> None:
+        """Any link, any sender: the checks every message passes (signature, who sent it, the
+        autopilot's clock), then the handler of its type (``_HANDLERS``)."""
         kind = msg.get_type()
         if kind == "BAD_DATA":
             self.counters["unsigned-or-bad-signature" if signing.is_signature_reject(msg) else "bad-data"] += 1
@@ -207,66 +223,83 @@ class GuidanceDaemon:
             return
         self.links.heard(link, self.clock.now_s(wall_s))   # liveness: any message counts, not only the heartbeat
         if clock == "reboot":
-            self.counters["autopilot-reboot"] += 1
-            log.warning("the autopilot restarted (time_boot_ms went back to %.1f s): the daemon's clock runs on "
-                        "across it; the last fix is dropped", msg.time_boot_ms / 1000.0)
-            self.fix = None
-            self.position_gate.reset()
-            self.missions.recheck()          # it may have come back with another mission
-            self._retell_progress = True     # and it forgot the item it was told we sail for
-            # a restarted autopilot comes back disarmed: not an operator's takeover. With --arm
-            # the daemon engages again, as at start; without, it waits for the operator
-            self.authority = Authority(self.water.may_arm(self.config.arm))
-            self.say("autopilot restarted: " + ("arming and selecting GUIDED again to go on with the mission"
-                                                 if self.authority.arm else
-                                                 "waiting for the operator to arm and select GUIDED"), "warning")
-        if kind == "GLOBAL_POSITION_INT":
-            fix = inbound.own_fix(msg)
-            if self.fix is not None and fix.time_boot_ms <= self.fix.time_boot_ms:
-                self.counters["GLOBAL_POSITION_INT:duplicate"] += 1
-                return
-            plausible = self.position_gate.check(self.clock.local_s(fix.time_boot_ms), fix.lat_deg, fix.lon_deg,
-                                                 fix.speed_mps)
-            if plausible == "jump":
-                self.counters["GLOBAL_POSITION_INT:implausible-jump"] += 1
-                if self.counters["GLOBAL_POSITION_INT:implausible-jump"] in (1, 10, 100, 1000):
-                    self.say(f"position refused: a jump of {self.position_gate.last_jump_m:.0f} m the boat cannot "
-                             f"have sailed ({self.counters['GLOBAL_POSITION_INT:implausible-jump']} so far)",
-                             "warning")
-                return
-            if plausible == "confirmed":
-                self.say(f"position jumped {self.position_gate.last_jump_m:.0f} m and the fixes since agree: "
-                         "following the new position", "warning")
-            self.fix = fix
-            self._fresh_fix = True
-            if fix.heading_deg is not None:
-                self._heading_deg = fix.heading_deg
-            elif fix.cog_deg is not None:
-                self._heading_deg = fix.cog_deg
-        elif kind == "AIS_VESSEL":
-            position, static, tslc_s = inbound.ais_vessel(msg)
-            self.traffic.report(position, static, self.clock.now_s(wall_s) - tslc_s, "AIS_VESSEL")
-        elif kind in ("MISSION_COUNT", "MISSION_ITEM_INT"):
-            self._outbox.extend((None, out) for out in self.missions.on_message(self.mav, msg, self.clock.now_s(wall_s)))
-        elif kind == "MISSION_ACK":
-            self._outbox.extend((None, out) for out in self.missions.on_message(self.mav, msg, self.clock.now_s(wall_s)))
-            if msg.type == mavlink.MAV_MISSION_ACCEPTED and msg.target_system != self.mav.srcSystem:
-                # the autopilot took an upload from a ground station: its plan may have changed
-                self.missions.recheck("an upload from a ground station")
-        elif kind == "PARAM_VALUE":
-            if self.params.on_value(msg) == "WP_RADIUS" and self.guidance is not None:
-                self.guidance.default_acceptance_m = self.params.values["WP_RADIUS"]
-                log.info("WP_RADIUS %.1f m: waypoints without a radius of their own count as reached within it",
-                         self.guidance.default_acceptance_m)
-        elif kind == "TIMESYNC":
-            self.delay.on_timesync(msg, wall_s)
-        elif kind == "MISSION_CURRENT":
-            self._ap_mission_seq = int(msg.seq)
-            self.missions.on_total(int(msg.total))
-        elif kind == "COMMAND_ACK":
-            log.info("command %d: result %d", msg.command, msg.result)
-        elif kind == "STATUSTEXT":
-            log.info("autopilot says: %s", msg.text)
+            self._on_autopilot_restart(msg)
+        handler = self._HANDLERS.get(kind)
+        if handler is not None:
+            handler(self, msg, wall_s)
+
+    def _on_autopilot_restart(self, msg) -> None:
+        self.counters["autopilot-reboot"] += 1
+        log.warning("the autopilot restarted (time_boot_ms went back to %.1f s): the daemon's clock runs on "
+                    "across it; the last fix is dropped", msg.time_boot_ms / 1000.0)
+        self.own.reset()
+        self.missions.recheck()          # it may have come back with another mission
+        self.progress.retell = True      # and it forgot the item it was told we sail for
+        # a restarted autopilot comes back disarmed: not an operator's takeover. With --arm
+        # the daemon engages again, as at start; without, it waits for the operator
+        self.authority = Authority(self.water.may_arm(self.config.arm))
+        self.say("autopilot restarted: " + ("arming and selecting GUIDED again to go on with the mission"
+                                             if self.authority.arm else
+                                             "waiting for the operator to arm and select GUIDED"), "warning")
+
+    def _on_position(self, msg, wall_s: float) -> None:
+        fix = inbound.own_fix(msg)
+        verdict = self.own.on_fix(fix, self.clock.local_s(fix.time_boot_ms))
+        if verdict == "duplicate":
+            self.counters["GLOBAL_POSITION_INT:duplicate"] += 1
+        elif verdict == "jump":
+            self.counters["GLOBAL_POSITION_INT:implausible-jump"] += 1
+            if self.counters["GLOBAL_POSITION_INT:implausible-jump"] in (1, 10, 100, 1000):
+                self.say(f"position refused: a jump of {self.own.last_jump_m:.0f} m the boat cannot "
+                         f"have sailed ({self.counters['GLOBAL_POSITION_INT:implausible-jump']} so far)", "warning")
+        elif verdict == "confirmed":
+            self.say(f"position jumped {self.own.last_jump_m:.0f} m and the fixes since agree: "
+                     "following the new position", "warning")
+
+    def _on_ais_vessel(self, msg, wall_s: float) -> None:
+        position, static, tslc_s = inbound.ais_vessel(msg)
+        self.traffic.report(position, static, self.clock.now_s(wall_s) - tslc_s, "AIS_VESSEL")
+
+    def _on_mission(self, msg, wall_s: float) -> None:
+        self.out.extend(self.missions.on_message(self.mav, msg, self.clock.now_s(wall_s)))
+
+    def _on_mission_ack(self, msg, wall_s: float) -> None:
+        self._on_mission(msg, wall_s)
+        if msg.type == mavlink.MAV_MISSION_ACCEPTED and msg.target_system != self.mav.srcSystem:
+            # the autopilot took an upload from a ground station: its plan may have changed
+            self.missions.recheck("an upload from a ground station")
+
+    def _on_param(self, msg, wall_s: float) -> None:
+        if self.params.on_value(msg) == "WP_RADIUS" and self.guidance is not None:
+            self.guidance.set_default_acceptance(self.params.values["WP_RADIUS"])
+            log.info("WP_RADIUS %.1f m: waypoints without a radius of their own count as reached within it",
+                     self.params.values["WP_RADIUS"])
+
+    def _on_timesync(self, msg, wall_s: float) -> None:
+        self.watch.delay.link.on_timesync(msg, wall_s)
+
+    def _on_mission_current(self, msg, wall_s: float) -> None:
+        self.progress.ap_seq = int(msg.seq)
+        self.missions.on_total(int(msg.total))
+
+    def _on_command_ack(self, msg, wall_s: float) -> None:
+        log.info("command %d: result %d", msg.command, msg.result)
+
+    def _on_statustext(self, msg, wall_s: float) -> None:
+        log.info("autopilot says: %s", msg.text)
+
+    _HANDLERS = {
+        "GLOBAL_POSITION_INT": _on_position,
+        "AIS_VESSEL": _on_ais_vessel,
+        "MISSION_COUNT": _on_mission,
+        "MISSION_ITEM_INT": _on_mission,
+        "MISSION_ACK": _on_mission_ack,
+        "PARAM_VALUE": _on_param,
+        "TIMESYNC": _on_timesync,
+        "MISSION_CURRENT": _on_mission_current,
+        "COMMAND_ACK": _on_command_ack,
+        "STATUSTEXT": _on_statustext,
+    }
 
     def _answer_ping(self, msg) -> None:
         """MAVLink's ping protocol: a request (target 0/0, or us) is answered to its sender with
@@ -276,8 +309,7 @@ class GuidanceDaemon:
         if not ours or (msg.get_srcSystem(), msg.get_srcComponent()) == (self.mav.srcSystem, self.mav.srcComponent):
             return
         self.counters["PING:answered"] += 1
-        self._outbox.append((None, self.mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(),
-                                                        msg.get_srcComponent())))
+        self.out.put(self.mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent()))
 
     def on_ais_line(self, line, wall_s: float) -> None:
         """One NMEA line from an AIS receiver (``!AIVDM``): same tracks as AIS_VESSEL, keyed by MMSI."""
@@ -286,10 +318,11 @@ class GuidanceDaemon:
     # --- output -----------------------------------------------------------------
     def say(self, text: str, severity: str = "info") -> None:
         """STATUSTEXT to the autopilot (and so to the ground station) plus a log line."""
-        log.log(logging.WARNING if severity in ("warning", "critical") else logging.INFO, "%s", text)
-        self.statustexts.append(text)
-        self._text_id = self._text_id % 65535 + 1
-        self._outbox.extend((None, m) for m in outbound.statustexts(self.mav, text, severity, self._text_id))
+        self.out.say(text, severity)
+
+    def _say_all(self, texts) -> None:
+        for text, severity in texts:
+            self.say(text, severity)
 
     def tick(self, wall_s: float) -> list[tuple[int, object]]:
         out: list[tuple[int, object]] = []
@@ -298,14 +331,10 @@ class GuidanceDaemon:
         except Exception:
             self.counters["tick-error"] += 1
             log.exception("guidance step failed; holding")
-        active = self.links.active
-        out.extend((active if link is None else link, msg) for link, msg in self._outbox)
-        self._outbox.clear()
-        return out
+        return out + self.out.take(self.links.active)
 
     def _tick(self, wall_s: float, out: list) -> None:
-        if wall_s - self._last_heartbeat_wall >= 1.0:
-            self._last_heartbeat_wall = wall_s
+        if self.pace.heartbeat_due(wall_s):
             for link in range(len(self.links.last_beat_ap)):
                 out.append((link, outbound.heartbeat(self.mav)))
         if self.autopilot is None:
@@ -315,105 +344,100 @@ class GuidanceDaemon:
         if changed:
             which = "primary" if active == 0 else f"backup {active}"
             self.say(f"link: switched to {which}", "warning")
-        self._outbox.extend((None, m) for m in self.params.requests(self.mav, self.autopilot.system,
-                                                                    self.autopilot.component, ap_now))
-        ask = self.delay.request(self.mav, wall_s)
+        self.out.extend(self.params.requests(self.mav, self.autopilot.system, self.autopilot.component, ap_now))
+        ask = self.watch.delay.link.request(self.mav, wall_s)
         if ask is not None:
-            self._outbox.append((None, ask))
+            self.out.put(ask)
         if self.missions.downloading:
             msgs, text = self.missions.poll(self.mav, self.autopilot.system, self.autopilot.component, ap_now)
-            self._outbox.extend((None, m) for m in msgs)
+            self.out.extend(msgs)
             if text:
                 self.say(text)
-            if self.missions.changed:   # rebuilt from the nearest leg: the old item numbers mean nothing now
-                self.missions.changed = False
-                self.guidance, self._ap_mission_seq = None, None
+            if self.missions.take_change():   # rebuilt from the nearest leg: the old item numbers mean nothing now
+                self.guidance, self.progress.ap_seq = None, None
             if not self.missions.ready:
                 return
-        if self.guidance is None:
-            if self.fix is None:
-                return
-            try:
-                self.traffic.frame, self.guidance = build_guidance(self.config, self.mission, self.fix.lat_deg,
-                                                                   self.fix.lon_deg, self._ap_mission_seq,
-                                                                   enc=self.chart)
-            except MissionRefused as refused:
-                more = len(refused.problems) - 1
-                self.say(f"mission refused: {refused.problems[0]}" + (f" (and {more} more)" if more else ""),
-                         "critical")
-                for text in refused.problems[1:]:
-                    log.warning("mission refused: %s", text)
-                self.missions.refuse(ap_now)
-                return
-            for text, severity in self.water.on_mission(self.mission.world_known, self.authority.arm, ap_now):
-                self.say(text, severity)
-            if not self.water.may_arm(self.authority.arm):
-                self.authority.forbid_arming()
-            self.guidance.default_acceptance_m = self.params.values.get("WP_RADIUS")
-            self._sailing_index = self.guidance.index
-            if self.guidance.index > 0:
-                self.say(f"picking the mission up at waypoint {self.guidance.index + 1} of "
-                         f"{len(self.guidance.waypoints_m)}, not at the first")
+        if self.guidance is None and not self._start_guidance(ap_now):
+            return
         reminder = self.water.poll(ap_now)
         if reminder:
             self.say(reminder, "warning")
-        # a fresh position is acted on at once (low latency; at most 5x the rate when positions
-        # bunch up), otherwise once a period (so the failsafes run without positions)
-        period = 1.0 / self.config.rate_hz
-        since = ap_now - self._last_control_ap
-        if (self._fresh_fix and since >= 0.2 * period) or since >= period:
-            self._last_control_ap = ap_now
-            self._fresh_fix = False
+        if self.pace.control_due(ap_now, self.own.fresh):
+            self.own.fresh = False
             self._control(ap_now)
+
+    def _start_guidance(self, ap_now: float) -> bool:
+        """The guidance for the mission, from the first fix on (False: not yet, or refused)."""
+        fix = self.own.fix
+        if fix is None:
+            return False
+        try:
+            frame, self.guidance = build_guidance(self.config, self.mission, fix.lat_deg, fix.lon_deg,
+                                                  self.progress.ap_seq, enc=self.chart)
+        except MissionRefused as refused:
+            more = len(refused.problems) - 1
+            self.say(f"mission refused: {refused.problems[0]}" + (f" (and {more} more)" if more else ""),
+                     "critical")
+            for text in refused.problems[1:]:
+                log.warning("mission refused: %s", text)
+            self.missions.refuse(ap_now)
+            return False
+        self.traffic.set_frame(frame)
+        self._say_all(self.water.on_mission(self.mission.world_known, self.authority.arm, ap_now))
+        if not self.water.may_arm(self.authority.arm):
+            self.authority.forbid_arming()
+        self.guidance.set_default_acceptance(self.params.values.get("WP_RADIUS"))
+        self.progress.started(self.guidance.index)
+        if self.guidance.index > 0:
+            self.say(f"picking the mission up at waypoint {self.guidance.index + 1} of "
+                     f"{len(self.guidance.waypoints_m)}, not at the first")
+        return True
+
+    def _command(self, command: int, *params: float) -> None:
+        ap = self.autopilot
+        self.out.put(outbound.command_long(self.mav, ap.system, ap.component, command, *params))
 
     def _control(self, ap_now: float) -> None:
         ap = self.autopilot
         cfg = self.config
         guided = ap.custom_mode == MODE_GUIDED
+        rtt = self.watch.delay.link.rtt_s(self.clock.rate)
         step = self.authority.observe(ap.armed, guided, MODE_NAMES.get(ap.custom_mode, str(ap.custom_mode)), ap_now,
-                                      self.delay.rtt_s(self.clock.rate))
+                                      rtt)
         if step.say:
             self.say(step.say, step.severity)
         if step.ask_arm:
-            self._outbox.append((None, outbound.command_long(
-                self.mav, ap.system, ap.component, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)))
+            self._command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         if step.ask_guided:
-            self._outbox.append((None, outbound.command_long(
-                self.mav, ap.system, ap.component, mavlink.MAV_CMD_DO_SET_MODE,
-                mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_GUIDED)))
+            self._command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_GUIDED)
         if step.state is State.FINISHED:
             if ap.armed and guided:   # held where she is until someone takes her
-                self._send_setpoint(ap_now, self._heading_deg, 0.0)
+                self._send_setpoint(ap_now, self.own.heading_deg, 0.0)
             return
         if not step.steering:
             return
-        fix_age = ap_now - self.clock.local_s(self.fix.time_boot_ms) if self.fix else math.inf
-        beat_age = ap_now - max(self.links.last_beat_ap)
-        if fix_age > cfg.failsafe_s or beat_age > cfg.failsafe_s:
-            if not self.failsafe_active:
-                self.failsafe_active = True
-                what = "position" if fix_age > cfg.failsafe_s else "message from the autopilot"
-                self.say(f"failsafe: no {what} for {cfg.failsafe_s:.0f} s: stopping", "critical")
-            self._send_setpoint(ap_now, self._heading_deg, 0.0)
+        fix = self.own.fix
+        fix_age = ap_now - self.clock.local_s(fix.time_boot_ms) if fix else math.inf
+        stop, texts = self.watch.failsafe.observe(fix_age, ap_now - max(self.links.last_beat_ap))
+        self._say_all(texts)
+        if stop:
+            self._send_setpoint(ap_now, self.own.heading_deg, 0.0)
             return
-        if self.failsafe_active:
-            self.failsafe_active = False
-            self.say("position back: resuming")
-        fix = self.fix
         e, n = self.frame.geodetic2enu(fix.lat_deg, fix.lon_deg)
         # dead-reckon the fix to when this step's setpoint takes effect: its age on our clock,
         # plus the link's round trip (``latency``: our clock runs a one-way delay late, and the
         # setpoint takes another to arrive); the traffic is predicted to the same moment
-        rtt = self.delay.rtt_s(self.clock.rate)
-        self._tell_latency(rtt)
+        if self.progress.latency_changed(1.0 / cfg.rate_hz + rtt):
+            # the planner checks each stopping path a control period plus the round trip long
+            self.guidance.planner.set_command_latency(self.progress.latency_told_s)
         dt = max(0.0, ap_now - self.clock.local_s(fix.time_boot_ms)) + rtt
         if fix.cog_deg is not None:
             e += fix.speed_mps * dt * math.sin(math.radians(fix.cog_deg))
             n += fix.speed_mps * dt * math.cos(math.radians(fix.cog_deg))
-        own = OwnShip(e, n, self._heading_deg, fix.speed_mps, ap_now)
+        own = OwnShip(e, n, self.own.heading_deg, fix.speed_mps, ap_now)
         targets = self.traffic.targets(ap_now + rtt, (e, n))
         sp = self.guidance.step(Snapshot(own, targets))
-        self.last_mode = f"{sp.mode}: {sp.reason}"
+        self.progress.last_mode = f"{sp.mode}: {sp.reason}"
         decision = _decision_text(own, sp) if sp.mode == "local" else ""
         for ev in sp.events:
             self.say(_encounter_text(ev, decision), "notice")
@@ -423,96 +447,18 @@ class GuidanceDaemon:
         if self.guidance.finished:
             self.say(self.authority.finish().say)
             if cfg.arm:   # our own command: not a takeover
-                self._outbox.append((None, outbound.command_long(
-                    self.mav, ap.system, ap.component, mavlink.MAV_CMD_DO_SET_MODE,
-                    mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_HOLD)))
-            self._send_setpoint(ap_now, self._heading_deg, 0.0)
+                self._command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MODE_HOLD)
+            self._send_setpoint(ap_now, self.own.heading_deg, 0.0)
             return
-        self._watch_stopped(ap_now, sp)
-        self._watch_margin(sp)
-        self._tell_progress()
-        self._send_setpoint(ap_now, sp.heading_deg, sp.speed_mps * self._delay_factor(0.5 * rtt))
-
-    def _tell_latency(self, rtt: float) -> None:
-        """The planner checks each stopping path a control period plus the round trip long."""
-        latency = 1.0 / self.config.rate_hz + rtt
-        if abs(latency - self._latency_told) > 0.05:
-            self._latency_told = latency
-            self.guidance.planner.set_command_latency(latency)
-
-    def _delay_factor(self, delay_s: float) -> float:
-        """The speed factor the one-way link delay allows (``latency``), said when it changes."""
-        bound = self.config.max_link_delay_s
-        state, factor = delay_response(delay_s, bound)
-        if state != self._delay_state:
-            self._delay_state = state
-            if state == "hold":
-                self.say(f"link delay {delay_s:.1f} s, over twice {bound:.1f} s: holding", "critical")
-            elif state == "slow":
-                self.say(f"link delay {delay_s:.1f} s over {bound:.1f} s: slowing to {factor:.0%}", "warning")
-            else:
-                self.say(f"link delay back to {delay_s:.1f} s: full speed")
-        return factor
-
-    def _tell_progress(self) -> None:
-        """A waypoint reached is logged. The waypoint sailed for, as the autopilot's current mission item (MISSION_SET_CURRENT)
-        for a mission downloaded from it: the ground station shows the progress, AUTO would go
-        on from there, and a restarted daemon picks the mission up there (``resume_index``)."""
-        k = self.guidance.index
-        if k == self._sailing_index and not self._retell_progress:
-            return
-        self._retell_progress = False
-        n = len(self.guidance.waypoints_m)
-        if k != self._sailing_index and k < n:
-            log.info("waypoint %d of %d reached: on to waypoint %d", k, n, k + 1)
-        self._sailing_index = k
-        seqs = self.mission.seqs
-        if seqs is None or k >= len(seqs) or seqs[k] is None:
-            return
-        ap = self.autopilot
-        self._outbox.append((None, self.mav.mission_set_current_encode(ap.system, ap.component, seqs[k])))
-
-    def _watch_stopped(self, ap_now: float, sp) -> None:
-        """A planner that keeps the boat stopped (a trap it cannot leave, traffic that never
-        clears, a spoofed position) is said once it has lasted ``stopped_warn_s``, and counted;
-        a hold the mission asked for is not a stop. Under way again is said too."""
-        if sp.speed_mps > 0 or sp.mode == "hold":
-            if self._stopped_warned:
-                self.say(f"planner: under way again after {ap_now - self._stopped_since_ap:.0f} s stopped")
-            self._stopped_since_ap, self._stopped_warned = None, False
-            return
-        if self._stopped_since_ap is None:
-            self._stopped_since_ap = ap_now
-        elif not self._stopped_warned and ap_now - self._stopped_since_ap >= self.config.stopped_warn_s:
-            self._stopped_warned = True
-            self.counters["planner-stopped"] += 1
-            self.say(f"planner: stopped for {ap_now - self._stopped_since_ap:.0f} s ({sp.mode}: {sp.reason})",
-                     "warning")
-
-    def _watch_margin(self, sp) -> None:
-        """Found inside the rocks' margin (a late command, a current, a poor fix): the planner
-        backs her out; said when it begins and when she is out, and counted."""
-        inside = sp.reason.startswith(BACKING_OUT)
-        if inside and not self._in_margin:
-            self.counters["inside-margin"] += 1
-            self.say(sp.reason, "warning")
-        elif self._in_margin and not inside:
-            self.say("out of the rocks' margin: sailing on")
-        self._in_margin = inside
+        self._say_all(self.watch.stopped.observe(ap_now, sp.speed_mps, sp.mode, sp.reason))
+        self._say_all(self.watch.back_out.observe(sp.backing_out, sp.reason))
+        seq = self.progress.item_to_tell(self.guidance.index, len(self.guidance.waypoints_m), self.mission.seqs)
+        if seq is not None:
+            self.out.put(self.mav.mission_set_current_encode(ap.system, ap.component, seq))
+        factor, texts = self.watch.delay.factor(0.5 * rtt)
+        self._say_all(texts)
+        self._send_setpoint(ap_now, sp.heading_deg, sp.speed_mps * factor)
 
     def _send_setpoint(self, ap_now: float, heading_deg: float, speed_mps: float) -> None:
         ap = self.autopilot
-        self._last_setpoint = (heading_deg, speed_mps)
-        self.setpoints_sent += 1
-        self._outbox.append((None, outbound.velocity_setpoint(self.mav, self.clock.autopilot_ms(ap_now), ap.system, ap.component,
-                                                              heading_deg, speed_mps)))
-
-    @property
-    def finished(self) -> bool:
-        """The mission is complete (``authority`` is in its final state)."""
-        return self.authority.state is State.FINISHED
-
-    @property
-    def last_setpoint(self) -> tuple[float, float] | None:
-        """(heading_deg, speed_mps) of the last setpoint sent."""
-        return self._last_setpoint
+        self.out.setpoint(self.clock.autopilot_ms(ap_now), ap.system, ap.component, heading_deg, speed_mps)

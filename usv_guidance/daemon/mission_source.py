@@ -21,8 +21,9 @@ _NAMES = {0: "mission", 1: "fence", 2: "rally points"}
 class MissionSource:
     REFUSED_RETRY_S = 5.0   # a refused mission: how often the autopilot's is downloaded again
 
-    def __init__(self, mission: MissionSpec | None, cruise_speed_mps: float) -> None:
+    def __init__(self, mission: MissionSpec | None, cruise_speed_mps: float, chart=None) -> None:
         self.mission = mission
+        self.chart = chart          # the static world of every mission downloaded (``charts.rules.ChartFeatures``)
         self.download: MissionDownload | None = None
         self.cruise_speed_mps = cruise_speed_mps
         self.rechecking = False     # downloading again after an autopilot restart
@@ -33,6 +34,11 @@ class MissionSource:
         self._parts: dict = {}   # mission type -> the items downloaded so far
         self._why = "its restart"
         self._total_checked: int | None = None
+
+    def take_change(self) -> bool:
+        """True once after a recheck found another mission (the daemon rebuilds its guidance)."""
+        changed, self.changed = self.changed, False
+        return changed
 
     def refuse(self, ap_now_s: float) -> None:
         """The mission crosses what the chart says is no water: drop it, and download the

@@ -23,6 +23,10 @@ class TrafficPicture:
         self.counters = counters
         self._static: dict[int, tuple[float | None, float | None]] = {}
 
+    def set_frame(self, frame) -> None:
+        """The mission's local frame (``geo.LocalFrame``): positions are tracked in it from now on."""
+        self.frame = frame
+
     def on_nmea(self, line, t_s: float) -> None:
         """One NMEA line from an AIS receiver (``!AIVDM``)."""
         try:

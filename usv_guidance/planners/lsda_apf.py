@@ -315,7 +315,7 @@ class LsdaApf(Planner):
         how = "turning to it" if speed == 0.0 else f"at {speed:.1f} m/s"
         return Move(nxt.east_m, nxt.north_m, wrap_deg_360(heading), speed, "global",
                     f"{BACKING_OUT} to open water {distance_m:.0f} m away on {heading:.0f} "
-                    f"deg, {how}", False, math.nan, tuple(events))
+                    f"deg, {how}", False, math.nan, tuple(events), backing_out=True)
 
     # the 8 neighbours of a cell, (dx, dy)
     _NEIGHBOURS = np.array([(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy])
