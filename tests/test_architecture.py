@@ -97,3 +97,23 @@ def test_the_kernels_are_leaves():
     for name, deps in graph.items():
         if name.startswith("usv_guidance.kernels"):
             assert {d for d in deps if not d.startswith("usv_guidance.kernels")} == set(), name
+
+
+def test_no_source_file_is_over_600_lines():
+    long = {str(p.relative_to(ROOT)): n for p in files("usv_guidance", "sitl_bridge")
+            if (n := len(p.read_text(encoding="utf-8").splitlines())) > 600}
+    assert long == {}
+
+
+def test_no_function_takes_more_than_12_parameters():
+    """Beyond a dozen, arguments travel in named groups (a tuple the docstring names, a dataclass)."""
+    wide = []
+    for path in files("usv_guidance", "sitl_bridge"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                a = node.args
+                names = [x.arg for x in a.posonlyargs + a.args + a.kwonlyargs]
+                n = len(names) + bool(a.vararg) + bool(a.kwarg) - (names[:1] in (["self"], ["cls"]))
+                if n > 12:
+                    wide.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name} ({n})")
+    assert wide == []

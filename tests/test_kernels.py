@@ -139,8 +139,8 @@ def way_back_packed(args, rest):
     """``way_back_case``'s question as ``kernels.way_back_waits`` takes it: rows, and the inputs."""
     rows, index, head, speed, pe, pn, tcpa, gx, gy, te, tn, cog, sog, radius, lying, beam, no_port, ref = args
     waits, h, m, cruise, turn_rate, accel, k, port_tol, range_clear, cpa_clear = rest
-    return rows, kernels.way_back_inputs(index, head, speed, pe, pn, tcpa, (gx, gy), (te, tn, cog, sog, radius), lying,
-                                         beam, no_port, ref, waits,
+    return rows, kernels.way_back_inputs((index, beam, no_port, ref), (head, speed, pe, pn, tcpa),
+                                         (te, tn, cog, sog, radius, lying), waits, (gx, gy),
                                          (h, m, cruise, turn_rate, accel, port_tol, range_clear, cpa_clear, k))
 
 
@@ -185,7 +185,7 @@ def test_collision_cost_is_bit_identical(n):
         cpa[1, 0], tcpa[2, 0], rng_m[-1], intrusion[3, 0] = np.nan, np.nan, np.nan, np.nan
     weights = (safety.W_RISK, safety.W_NEAR, safety.W_UNDER, safety.W_COLLISION, safety.W_DEPTH, safety.W_INTRUSION)
     for inside in (None, intrusion):
-        ref, fast = both(kernels.collision_cost, cpa, tcpa, rng_m, w, inside, 240.0, m, 1.25, 1.1, *weights)
+        ref, fast = both(kernels.collision_cost, cpa, tcpa, rng_m, w, inside, 240.0, m, (1.25, 1.1), weights)
         assert agree(ref, fast) and ref.shape == (c,)
         if n:
             assert np.isnan(ref[1]) and np.isfinite(ref[4:]).all() and (ref[4:] > 0).any()
@@ -251,8 +251,8 @@ def test_encounter_screen_is_bit_identical(planned, t_stop_s):
         if n > 2:   # one keeping station close by: tcpa exactly 0, not ahead
             te[2], tn[2], cog[2], sog[2] = 40.0, 30.0, head, v
         pve, pvn = pv * np.sin(np.radians(p_head)), pv * np.cos(np.radians(p_head))
-        args = (te, tn, cog, sog, radius, 0.0, 0.0, ove, ovn, t_stop_s, v, planned, pve, pvn, t_stop_s, pv,
-                float(rng.choice([100.0, 500.0, 926.0])), 600.0)
+        args = ((te, tn, cog, sog, radius), (0.0, 0.0, ove, ovn, t_stop_s, v),
+                (pve, pvn, t_stop_s, pv) if planned else None, float(rng.choice([100.0, 500.0, 926.0])), 600.0)
         ref, fast = both(kernels.encounter_screen, *args)
         for r, f in zip(ref, fast):
             assert agree(r, f)
@@ -275,8 +275,8 @@ def test_escape_ranges_is_bit_identical(n):
             cog[0], sog[0] = head, v0          # keeping pace
             te[1], tn[1] = 0.0, 0.0            # on top of her: at her closest now
             sog[2] = np.nan
-        args = (0.0, 0.0, head, v0, alterations, float(rng.choice([3.0, 10.0])), 0.5, 300.0, ESCAPE_SAMPLES,
-                te, tn, cog, sog, radius)
+        args = ((0.0, 0.0, head, v0), alterations, (float(rng.choice([3.0, 10.0])), 0.5), 300.0, ESCAPE_SAMPLES,
+                (te, tn, cog, sog, radius))
         ref, fast = both(kernels.escape_ranges, *args)
         assert agree(ref, fast) and ref.shape == (len(alterations), n)
 
@@ -551,8 +551,8 @@ def test_candidate_ring_is_bit_identical(seed):
             heading = float(rng.uniform(-30, 390))
             bearing = float(rng.uniform(0, 360))
             for potential in (True, False):
-                args = (px, py, gx, gy, heading, bearing, base, sin, cos, 1.5, g.occupied, nx, ny, g._padded(4), 4,
-                        potential, 1.0, 4.5, 3.0)
+                args = ((px, py), (gx, gy), heading, bearing, (base, sin, cos), 1.5, (g.occupied, nx, ny, g._padded(4)),
+                        4, potential, (1.0, 4.5, 3.0))
                 ref, fast = both(kernels.candidate_ring, *args)
                 for r, f in zip(ref, fast):
                     assert agree(r, f), (px, py, gx, gy)
@@ -570,9 +570,9 @@ def test_candidate_ring_refuses_a_position_that_is_not_finite():
     base = np.arange(8) * 45.0
     for flag in (True, False):
         with compiled_or_not(flag), pytest.raises(ValueError, match="not finite"):
-            kernels.candidate_ring(np.nan, 3.0, 5.0, 5.0, 0.0, 0.0, base, np.sin(np.radians(base)),
-                                   np.cos(np.radians(base)), 1.5, grid.occupied, nx, ny, grid._padded(4), 4, True,
-                                   1.0, 4.5, 3.0)
+            kernels.candidate_ring((np.nan, 3.0), (5.0, 5.0), 0.0, 0.0, (base, np.sin(np.radians(base)),
+                                   np.cos(np.radians(base))), 1.5, (grid.occupied, nx, ny, grid._padded(4)), 4, True,
+                                   (1.0, 4.5, 3.0))
 
 
 def test_the_compiled_linspace_is_numpys():

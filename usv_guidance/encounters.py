@@ -19,9 +19,9 @@ One encounter per target per meeting. Its life cycle::
   speed of that moment, until the encounter ends (Rule 13(d) for overtaking; the same for
   crossing and head-on): a give-way vessel stays give-way, an overtaking one overtaking.
 * **Closing** needs "past and clear", held for ``clear_s`` seconds: the closest approach
-  has passed, the range exceeds ``CLEAR_RANGE_FACTOR`` x m, and resuming the course to the
+  has passed, the range exceeds ``SafetyMargins.clear_range`` x m, and resuming the course to the
   waypoint -- the turn the hull would really make, at its turn rate -- would keep the target
-  beyond ``CLEAR_CPA_FACTOR`` x m over the prediction horizon, whether it holds its
+  beyond ``SafetyMargins.clear_cpa`` x m over the prediction horizon, whether it holds its
   present course or goes back to the one it held when the meeting began. The factors
   above 1 are the hysteresis against the opening test (CPA < m): no flicker at m.
   A head-on or crossing give-way vessel, which Rules 14 and 15 keep off port turns until
@@ -43,7 +43,7 @@ One encounter per target per meeting. Its life cycle::
   manoeuvring may still avoid the collision alone until then. A stage once reached is
   kept until the encounter ends. (b) also holds from the moment the hull's own best full
   alteration, which once opened the closest approach to m, can no longer open it to 1.25 m
-  (``LAST_MOMENT_MARGIN``), to this vessel alone or to all the vessels on collision courses
+  (``SafetyMargins.last_moment``), to this vessel alone or to all the vessels on collision courses
   together (two ships closing from both quarters).
 * A target's known size (AIS dimensions) widens its safety domain: ranges and closest
   approaches are measured to its hull's edge (``Target.radius_m``).
@@ -63,11 +63,10 @@ from usv_guidance.geometry import velocity_en, wrap_deg_180
 from usv_guidance import kernels
 from usv_guidance.kinematics import KinematicState, VesselLimits, escape_cpa_m, joint_escape_m, predict_tracks
 from usv_guidance.messages import EncounterEvent, OwnShip, Target
-from usv_guidance.timing import LAST_MOMENT_MARGIN, Timing
+from usv_guidance.timing import Timing
 from usv_guidance.traffic import Traffic
+from usv_guidance.margins import MARGINS
 
-CLEAR_RANGE_FACTOR = 1.2
-CLEAR_CPA_FACTOR = 1.1
 NOT_ACTING_COURSE_DEG = 5.0        # a give-way vessel whose course changed by less has not altered
 NOT_ACTING_SPEED_FRACTION = 0.1    # ... nor changed speed by more than this fraction
 RESUME_SAMPLES = 60               # samples of the resume turn over the prediction horizon
@@ -223,12 +222,13 @@ class EncounterBook:
         if targets:
             # Eq. (14) on the course she is on, and on the one she is about to take: a risk there is a risk too
             ove, ovn = velocity_en(own.heading_deg, own.speed_mps)
-            pve, pvn = velocity_en(planned.heading_deg, planned.speed_mps) if planned is not None else (0.0, 0.0)
+            course = None
+            if planned is not None:
+                pve, pvn = velocity_en(planned.heading_deg, planned.speed_mps)
+                course = (pve, pvn, _stop_time_s(planned, goal_m, horizon), planned.speed_mps)
             rng, cpa, tcpa, closing, look, on_plan = kernels.encounter_screen(
-                targets.east_m, targets.north_m, targets.cog_deg, targets.sog_mps, targets.radius_m, e0, n0, ove, ovn,
-                _stop_time_s(own, goal_m, horizon), own.speed_mps, planned is not None, pve, pvn,
-                _stop_time_s(planned, goal_m, horizon) if planned is not None else math.inf,
-                planned.speed_mps if planned is not None else 0.0, m, horizon)
+                (targets.east_m, targets.north_m, targets.cog_deg, targets.sog_mps, targets.radius_m),
+                (e0, n0, ove, ovn, _stop_time_s(own, goal_m, horizon), own.speed_mps), course, m, horizon)
             # only targets in an encounter, or about to open one, need a closer look
             if self.open:
                 look |= np.fromiter((tid in self.open for tid in targets.ids), bool, len(targets))
@@ -325,7 +325,7 @@ class EncounterBook:
     def _last_moment(self, own: OwnShip, target: Target, enc: Encounter, limits: VesselLimits | None,
                      timing: Timing) -> bool:
         """Rule 17(b) by the hull's own ability: the best full alteration begun now no longer
-        opens the closest approach to ``LAST_MOMENT_MARGIN`` x m (``kinematics.escape_cpa_m``),
+        opens the closest approach to ``SafetyMargins.last_moment`` x m (``kinematics.escape_cpa_m``),
         where it once opened at least m. A vessel that never could (slow, or met late) has no
         such moment to keep: the give-way vessel is the one able to act, and Rule 17(b) waits
         for its time thresholds."""
@@ -336,12 +336,12 @@ class EncounterBook:
         best = float(escape_cpa_m(state, limits, target.east_m, target.north_m, target.cog_deg, target.sog_mps,
                                   timing.prediction_s, target.radius_m)[0])
         enc.could_escape = enc.could_escape or best >= m
-        return enc.could_escape and best < LAST_MOMENT_MARGIN * m
+        return enc.could_escape and best < MARGINS.last_moment * m
 
     def _joint_last_moment(self, own: OwnShip, active, limits: VesselLimits | None, timing: Timing, events) -> None:
         """Rule 17(b) for several vessels at once: with two or more on collision courses, the
         best full alteration must clear them all together (``kinematics.joint_escape_m``); once
-        it no longer opens ``LAST_MOMENT_MARGIN`` x m, every stand-on meeting among them must act."""
+        it no longer opens ``SafetyMargins.last_moment`` x m, every stand-on meeting among them must act."""
         m = self.params.safe_distance_m
         risky = [(enc, geo) for enc, geo in active if geo.cpa_m < m and geo.tcpa_s > 0]
         waiting = [(enc, geo) for enc, geo in risky
@@ -356,7 +356,7 @@ class EncounterBook:
                               [t.sog_mps for t in ts], timing.prediction_s, [t.radius_m for t in ts])
         if best >= m:
             self._joint_could_escape = ids
-        if ids == self._joint_could_escape and best < LAST_MOMENT_MARGIN * m:
+        if ids == self._joint_could_escape and best < MARGINS.last_moment * m:
             for enc, geo in waiting:
                 enc.action = Action.RULE17_MUST
                 events.append(self._event(own.t_s, enc, geo, "rule17"))
@@ -368,7 +368,7 @@ class EncounterBook:
         the target beyond the CPA margin, whether it holds its present course or goes back to
         the one it held when the encounter began (it is likely resuming too). With the hull's
         ``limits`` the resume is the turn it would really make, sampled over ``horizon_s``."""
-        if geo.tcpa_s > 0 or geo.range_m <= CLEAR_RANGE_FACTOR * self.params.safe_distance_m:
+        if geo.tcpa_s > 0 or geo.range_m <= MARGINS.clear_range * self.params.safe_distance_m:
             return False
         # Rules 14 and 15 forbid the port turn until she is past: abaft the own beam -- or gone
         # out of Eq. (14)'s reach even on a collision course (a ship that crossed ahead and
@@ -377,7 +377,7 @@ class EncounterBook:
                 and geo.range_m <= trigger_range_m(self.params.safe_distance_m, own.speed_mps,
                                                    own.speed_mps + target.sog_mps, reach_horizon_s)):
             return False
-        return self._resume_clear(own, target, enc, heading_deg, speed_mps, limits, horizon_s, CLEAR_CPA_FACTOR)
+        return self._resume_clear(own, target, enc, heading_deg, speed_mps, limits, horizon_s, MARGINS.clear_cpa)
 
     def _resume_clear(self, own: OwnShip, target: Target, enc: Encounter, heading_deg, speed_mps,
                       limits: VesselLimits | None, horizon_s: float, factor: float) -> bool:

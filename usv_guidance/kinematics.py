@@ -105,9 +105,9 @@ def escape_ranges_m(state: KinematicState, limits: VesselLimits, east_m, north_m
               else np.ascontiguousarray(np.broadcast_to(np.asarray(radius_m, dtype=float), east_m.shape)))
     # the least over the samples and now: the closest approach the prediction gives every candidate
     # (predict_tracks, uncapped, then target_approach: one compiled call)
-    return escape_ranges(state.east_m, state.north_m, state.heading_deg, state.speed_mps, _ESCAPE_ALTERATIONS,
-                         limits.max_turn_rate_deg_s, limits.max_accel_mps2, horizon_s, ESCAPE_SAMPLES, east_m,
-                         north_m, cog_deg, sog_mps, radius)
+    return escape_ranges((state.east_m, state.north_m, state.heading_deg, state.speed_mps), _ESCAPE_ALTERATIONS,
+                         (limits.max_turn_rate_deg_s, limits.max_accel_mps2), horizon_s, ESCAPE_SAMPLES,
+                         (east_m, north_m, cog_deg, sog_mps, radius))
 
 
 def escape_cpa_m(state: KinematicState, limits: VesselLimits, east_m, north_m, cog_deg, sog_mps,

@@ -32,7 +32,7 @@ relative track moves sideways at about v and needs m / v to open by m. From ``T_
   at a small closing speed closes *faster* as the own ship turns away, so the last moment
   is also measured directly (``kinematics.escape_cpa_m``): Rule 17(b) holds once the best
   full alteration, begun now at the full turn rate, opens the closest approach to no more
-  than ``LAST_MOMENT_MARGIN`` (1.25) x m.
+  than ``SafetyMargins.last_moment`` (1.25) x m.
 * ``give_way_grace_s`` = T_m / 2 -- how long a give-way vessel is watched before it is
   judged "not acting": half a manoeuvre time shows the start of any alteration.
 * ``clear_s`` = 60 deg / r -- how long "past and clear" must hold before an encounter
@@ -54,7 +54,6 @@ ALTERATION_DEG = 60.0      # the "substantial alteration" that defines the manoe
 HORIZON_MANOEUVRES = 3.0
 RULE17_MAY_MANOEUVRES = 2.0
 RULE17_MUST_MANOEUVRES = 1.25
-LAST_MOMENT_MARGIN = 1.25  # Rule 17(b) once the best full alteration opens no more than this x m
 
 
 @dataclass(frozen=True)

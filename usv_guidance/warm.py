@@ -28,22 +28,23 @@ def warm() -> None:
     for safe_m in (50.0, 0.0):
         kernels.target_approach(z, z, np.ones(3), one, one, one, one, one, 0.0, 0.0, safe_m)
     rows = np.arange(2)
-    kernels.way_back_waits(rows, kernels.way_back_inputs(rows, one, one, z, z, np.ones((2, 2)), (5.0, 5.0),
-                                                         (one, one, one, one, np.zeros(2)), ~yes, yes, yes, one,
-                                                         np.array([0.0, 1.0]), (10.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.2, 1.1, 3)))
+    kernels.way_back_waits(rows, kernels.way_back_inputs((rows, yes, yes, one), (one, one, z, z, np.ones((2, 2))),
+                                                         (one, one, one, one, np.zeros(2), ~yes),
+                                                         np.array([0.0, 1.0]), (5.0, 5.0),
+                                                         (10.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.2, 1.1, 3)))
     for capped in (False, True):
         kernels.turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
     kernels.candidate_tracks(0.0, 0.0, 0.0, 1.0, one, one, one, 1.0, 1.0, 10.0, 3)
-    kernels.escape_ranges(0.0, 0.0, 0.0, 1.0, one, 1.0, 1.0, 10.0, 3, one, one, one, one, one)
+    kernels.escape_ranges((0.0, 0.0, 0.0, 1.0), one, (1.0, 1.0), 10.0, 3, (one, one, one, one, one))
     kernels.target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf)
     for intrusion in (None, z):
-        kernels.collision_cost(z, z, np.zeros(3), z, intrusion, 10.0, 1.0, 1.25, 1.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+        kernels.collision_cost(z, z, np.zeros(3), z, intrusion, 10.0, 1.0, (1.25, 1.1), (1.0, 1.0, 1.0, 1.0, 1.0, 1.0))
     kernels.target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, 10.0)
     kernels.trigger_screen(one, one, one, 0.0, 0.0, 1.0, 5.0, 60.0)
     kernels.maybe_within(one, one, 0.0, 0.0, one)
     for planned in (False, True):
-        kernels.encounter_screen(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf, 1.0, planned, 1.0, 1.0, 10.0, 1.0, 5.0,
-                         60.0)
+        kernels.encounter_screen((one, one, one, one, one), (0.0, 0.0, 1.0, 1.0, np.inf, 1.0),
+                                 (1.0, 1.0, 10.0, 1.0) if planned else None, 5.0, 60.0)
     kernels.distinct_courses(np.array([1.0, 361.2, 90.0]))
     kernels.headings_cpa(one, 1.0, 0.0, 0.0, one, one, one, one, one)
     kernels.lsda_potential(one, one, 0.0, 0.0, idx, idx, pad, 1, True, 1.0, 1.0, 3.0)
@@ -54,7 +55,8 @@ def warm() -> None:
     kernels.first_off_water(occ, np.ones((2, 3)), np.ones((2, 3)), 2, (0.0, 0.0), 1.0)
     kernels.on_rocks(occ, one, one, (0.0, 0.0), 1.0)
     kernels.obstacle_distance(one, one, idx, idx, pad, 1)
-    kernels.candidate_ring(0.5, 0.5, 3.0, 3.0, 0.0, 45.0, one, one, one, 1.5, occ, idx, idx, pad, 1, True, 1.0, 1.0, 3.0)
+    kernels.candidate_ring((0.5, 0.5), (3.0, 3.0), 0.0, 45.0, (one, one, one), 1.5, (occ, idx, idx, pad), 1, True,
+                           (1.0, 1.0, 3.0))
     kernels.segments_free(occ, 0.5, 0.5, one, one, False)
     kernels.pairs_closest_approach(np.zeros(2), np.zeros(2), np.ones(2), np.ones(2), np.zeros(1, dtype=int),
                            np.ones(1, dtype=int), 1.0)

@@ -1,10 +1,10 @@
 """Collision risk: keep the predicted closest approach to every nearby target at least m, in
 an encounter or not.
 
-* Collision risk, per target: ``W_RISK * w * max(0, 1 - CPA / (MARGIN m))^2 * u``, where
+* Collision risk, per target: ``W_RISK * w * max(0, 1 - CPA / (risk m))^2 * u``, where
   u = 1 / (1 + TCPA / horizon) makes a near approach soon worse than one later, and
-  ``MARGIN`` (1.25) asks for a quarter of m to spare so that small errors of the
-  straight-line prediction do not bring the vessel under m. Within ``CLEAR_CPA_FACTOR``
+  ``SafetyMargins.risk`` (1.25) asks for a quarter of m to spare so that small errors of the
+  straight-line prediction do not bring the vessel under m. Within ``SafetyMargins.clear_cpa``
   (1.1) x m, where the encounter book would not yet call a meeting clear, the approach also
   costs ``W_NEAR * u`` x how far into that band it reaches (``W_NEAR`` at m): the
   prediction is not the world (its turns and speed changes are smoother than a step's, the
@@ -31,10 +31,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from usv_guidance.behaviours.situation import MARGIN, Situation
+from usv_guidance.behaviours.situation import Situation
 from usv_guidance.colregs import Action
-from usv_guidance.encounters import CLEAR_CPA_FACTOR
 from usv_guidance.kernels import collision_cost
+from usv_guidance.margins import MARGINS
 
 
 class CollisionRisk:
@@ -61,5 +61,6 @@ class CollisionRisk:
         if not s.targets:
             return np.zeros(len(s.cand.headings_deg))
         return collision_cost(s.pred.cpa_m, s.pred.tcpa_s, s.pred.range_m, self.weights(s), s.pred.intrusion,
-                              s.pred.horizon_s, s.safe_distance_m, MARGIN, CLEAR_CPA_FACTOR, self.W_RISK,
-                              self.W_NEAR, self.W_UNDER, self.W_COLLISION, self.W_DEPTH, self.W_INTRUSION)
+                              s.pred.horizon_s, s.safe_distance_m, (MARGINS.risk, MARGINS.clear_cpa),
+                              (self.W_RISK, self.W_NEAR, self.W_UNDER, self.W_COLLISION, self.W_DEPTH,
+                               self.W_INTRUSION))

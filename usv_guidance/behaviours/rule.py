@@ -19,8 +19,8 @@ from usv_guidance.behaviours.situation import Situation
 from usv_guidance.colregs import EncounterType
 from usv_guidance.encounters import Encounter
 from usv_guidance.kernels import _f
+from usv_guidance.margins import MARGINS
 
-CLOSENESS_SCALE = 3.0   # a side matters from a zero closest approach (1) to this x m out (0)
 
 
 class Rule:
@@ -72,7 +72,7 @@ def on_starboard_hand(rel_e, rel_n, head_deg):
 def meeting_arrays(s: Situation, enc: Encounter) -> tuple:
     """What a side rule's kernel reads of one meeting: each candidate's course off the meeting's
     start [C], speed factor [C], and the prediction's closest approach and own-minus-other
-    offsets there [C, N]; and the closeness scale (``CLOSENESS_SCALE`` x m)."""
+    offsets there [C, N]; and the closeness scale (``SafetyMargins.closeness`` x m)."""
     p = s.pred
     return (_f(s.alteration_deg(enc)), _f(s.cand.speed_factors), _f(p.cpa_m), _f(p.rel_east_at_cpa_m),
-            _f(p.rel_north_at_cpa_m), CLOSENESS_SCALE * s.safe_distance_m)
+            _f(p.rel_north_at_cpa_m), MARGINS.closeness * s.safe_distance_m)

@@ -17,10 +17,10 @@ from usv_guidance.kinematics import VesselLimits
 from usv_guidance.messages import OwnShip, Target
 from usv_guidance.timing import Timing
 from usv_guidance.traffic import Traffic
+from usv_guidance.margins import MARGINS
 
 KEEP_COURSE_DEG = 1.0      # a stand-on vessel's course is "kept" within this
 PORT_TOLERANCE_DEG = 5.0   # a course more than this to port of a meeting's start is a port turn
-MARGIN = 1.25              # a closest approach under MARGIN x m is a risk to the safety behaviour
 NOT_UNDER_WAY_FRACTION = 0.05   # a vessel slower than this fraction of the own cruise speed lies stopped
 
 
@@ -52,7 +52,7 @@ class Situation:
 
         Only where the two duties conflict: holding the course and speed of a stand-on
         meeting would bring her toward the vessel she gives way to (that closest approach
-        ahead) under ``MARGIN`` x m (what the safety behaviour counts as a risk), or onto a course to port of the one she held when a
+        ahead) under ``SafetyMargins.risk`` x m (what the safety behaviour counts as a risk), or onto a course to port of the one she held when a
         head-on or crossing meeting began (Rules 14/15). A stand-on course that keeps her
         clear of the give-way ship is kept: a risk found only on the course back to the
         waypoint is no reason to turn away from the course she stands on with. And a vessel
@@ -64,7 +64,7 @@ class Situation:
         for enc, _, _ in self.encounters:
             if enc.stand_on and enc.action is Action.KEEP:
                 keep |= self.keeps(enc)
-        m = MARGIN * self.safe_distance_m
+        m = MARGINS.risk * self.safe_distance_m
         for enc, geo, i in self.encounters:
             if enc.stand_on:
                 continue

@@ -13,10 +13,10 @@ wait of ``WAITS`` x the horizon (0 to 2), then turns for the waypoint at the hul
 speeding up to cruise at its acceleration (sampled over one horizon, ``RESUME_SAMPLES``).
 The wait is the first one after which every open meeting passes the encounter book's own
 test for ending: the turn back keeps the other -- sailing straight on -- beyond
-``CLEAR_CPA_FACTOR`` x m. Where the way back is a port turn that a meeting forbids (Rules
+``SafetyMargins.clear_cpa`` x m. Where the way back is a port turn that a meeting forbids (Rules
 14 and 15 until the other is past; Rule 17(c) for a stand-on vessel acting for a vessel on
 her port side), that meeting must also have ended first: passed, the range opened beyond
-``CLEAR_RANGE_FACTOR`` x m, and for Rules 14 and 15 the other abaft the beam.
+``SafetyMargins.clear_range`` x m, and for Rules 14 and 15 the other abaft the beam.
 
 It costs as much as lying stopped for that long would cost the waypoint behaviour:
 ``W_SPEED * wait / horizon`` (``Waypoint.W_SPEED``; a wait of the whole horizon costs as much
@@ -46,10 +46,11 @@ import numpy as np
 from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
 from usv_guidance.behaviours.stand_on import acting_for_port_side
 from usv_guidance.behaviours.waypoint import Waypoint
-from usv_guidance.encounters import CLEAR_CPA_FACTOR, CLEAR_RANGE_FACTOR, RESUME_SAMPLES
+from usv_guidance.encounters import RESUME_SAMPLES
 from usv_guidance.kernels import way_back_inputs as way_back_inputs_packed
 from usv_guidance.kernels import way_back_waits
 from usv_guidance.traffic import Traffic
+from usv_guidance.margins import MARGINS
 
 WAITS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)   # in horizons
 WAITS_ARRAY = np.asarray(WAITS)
@@ -80,23 +81,23 @@ def way_back_inputs(s: Situation, meetings, limits) -> tuple:
     their target indices, abaft-the-beam and no-port-turn flags (``meeting_flags``) and courses
     at their start, the candidates and their prediction, the traffic, the waits and the
     thresholds of the encounter book's test for ending: the closest approach has passed, the
-    range exceeds ``CLEAR_RANGE_FACTOR`` x m, a head-on or crossing give-way vessel has the
+    range exceeds ``SafetyMargins.clear_range`` x m, a head-on or crossing give-way vessel has the
     other abaft her beam, and turning for the waypoint at the hull's rate, speeding up to
     cruise at its acceleration (``RESUME_SAMPLES`` over one horizon), keeps the other beyond
-    ``CLEAR_CPA_FACTOR`` x m."""
+    ``SafetyMargins.clear_cpa`` x m."""
     # (neither flag holds for a vessel lying stopped: she is passed like a rock, on whichever
     # side is best; the kernel drops them for her)
     flags = [meeting_flags(enc) for enc, _ in meetings]
     traffic = Traffic.of(s.targets)
     m = s.safe_distance_m
     return way_back_inputs_packed(
-        np.array([i for _, i in meetings], dtype=np.intp), s.cand.headings_deg, s.cand.speeds_mps, s.pred.east_m,
-        s.pred.north_m, s.pred.tcpa_s, s.goal_m,
-        (traffic.east_m, traffic.north_m, traffic.cog_deg, traffic.sog_mps, traffic.radius_m), s.lies_stopped(),
-        np.array([f[0] for f in flags], dtype=bool), np.array([f[1] for f in flags], dtype=bool),
-        np.array([enc.ref_heading_deg for enc, _ in meetings], dtype=float), WAITS_ARRAY,
+        (np.array([i for _, i in meetings], dtype=np.intp), np.array([f[0] for f in flags], dtype=bool),
+         np.array([f[1] for f in flags], dtype=bool), np.array([enc.ref_heading_deg for enc, _ in meetings], dtype=float)),
+        (s.cand.headings_deg, s.cand.speeds_mps, s.pred.east_m, s.pred.north_m, s.pred.tcpa_s),
+        (traffic.east_m, traffic.north_m, traffic.cog_deg, traffic.sog_mps, traffic.radius_m, s.lies_stopped()),
+        WAITS_ARRAY, s.goal_m,
         (s.pred.horizon_s, m, s.cruise_mps, limits.max_turn_rate_deg_s, limits.max_accel_mps2, PORT_TOLERANCE_DEG,
-         CLEAR_RANGE_FACTOR * m, CLEAR_CPA_FACTOR * m, RESUME_SAMPLES))
+         MARGINS.clear_range * m, MARGINS.clear_cpa * m, RESUME_SAMPLES))
 
 
 def wait_horizons(s: Situation, inputs: tuple, rows: np.ndarray) -> np.ndarray:

@@ -63,7 +63,8 @@ from usv_guidance.colregs import EncounterType, classify, cpa_tcpa, relative_bea
 from usv_guidance.encounters import trigger_range_m
 from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.kinematics import KinematicState, VesselLimits, escape_cpa_m, joint_escape_m
-from usv_guidance.timing import LAST_MOMENT_MARGIN, HORIZON_MANOEUVRES, RULE17_MAY_MANOEUVRES, RULE17_MUST_MANOEUVRES, manoeuvre_time_s
+from usv_guidance.margins import MARGINS
+from usv_guidance.timing import HORIZON_MANOEUVRES, RULE17_MAY_MANOEUVRES, RULE17_MUST_MANOEUVRES, manoeuvre_time_s
 
 EARLY_FRACTION = 0.5
 APPARENT_DEG = 30.0
@@ -149,12 +150,17 @@ def judge_pair(own_track: list, other_track: list, other: str, *, safe_distance_
         while end < n - 1 and not (rng[end] > reach0 and end > j):
             end += 1
         early_range = m + max(closing[start], 0.0) * horizon   # where the closest approach is one horizon away
-        verdicts.append(_score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m, t_m, limits))
+        verdicts.append(_score(a, b, times, (start, j, end), (rng, tcpa, closing), early_range, other, m, t_m, limits))
         k = end + 1
     return verdicts
 
 
-def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m, t_m, limits) -> Verdict:
+def _score(a, b, times, span, geometry, early_range, other, m, t_m, limits) -> Verdict:
+    """One meeting's verdict: the own track ``a`` and the other's ``b`` at ``times``, the meeting's
+    ``span`` (start, closest approach, end: sample indices) and ``geometry`` (range, tcpa,
+    closing speed at every sample)."""
+    start, j, end = span
+    rng, tcpa, closing = geometry
     kind = classify(a[start, 1], a[start, 2], a[start, 3], a[start, 4], b[start, 1], b[start, 2], b[start, 3], b[start, 4])
     v = Verdict(other, str(kind), float(times[start]), float(times[j]), float(rng[start:end + 1].min()))
     v.rules["safe distance"] = (v.min_range_m >= m, f"closest {v.min_range_m:.1f} m (safe {m:.1f} m)")
@@ -241,14 +247,14 @@ def _score(a, b, times, start, j, end, rng, tcpa, closing, early_range, other, m
 
 def _last_moment(a: np.ndarray, b: np.ndarray, m: float, t_m: float, limits: VesselLimits) -> np.ndarray:
     """Per sample: the best full alteration from the judged vessel's true state no longer opens
-    the closest approach to ``LAST_MOMENT_MARGIN`` x m within three manoeuvre times."""
+    the closest approach to ``SafetyMargins.last_moment`` x m within three manoeuvre times."""
     out = np.zeros(len(a), dtype=bool)
     could = False   # her own action has opened m at some sample: only then is there a last moment
     for k in range(len(a)):
         state = KinematicState(a[k, 1], a[k, 2], a[k, 3], a[k, 4])
         best = escape_cpa_m(state, limits, b[k, 1], b[k, 2], b[k, 3], b[k, 4], HORIZON_MANOEUVRES * t_m)[0]
         could = could or best >= m
-        if could and best < LAST_MOMENT_MARGIN * m:
+        if could and best < MARGINS.last_moment * m:
             out[k:] = True
             break
     return out
@@ -299,7 +305,7 @@ def _joint_last_moment(verdicts: list[Verdict], own_track: list, tracks: dict, m
         best = np.array([joint_escape_m(KinematicState(a[i, 1], a[i, 2], a[i, 3], a[i, 4]), limits,
                                         [r[i, 1] for r in rows], [r[i, 2] for r in rows], [r[i, 3] for r in rows],
                                         [r[i, 4] for r in rows], HORIZON_MANOEUVRES * t_m) for i in range(len(span))])
-        if len(best) and (best >= m).any() and best[-1] < LAST_MOMENT_MARGIN * m:
+        if len(best) and (best >= m).any() and best[-1] < MARGINS.last_moment * m:
             names = ", ".join(d.other for d in others)
             x.rules["rule 17"] = (True, f"acted at {x.t_action_s:.0f} s when no alteration could clear {names} "
                                         "together (Rule 17(b))")

@@ -100,29 +100,30 @@ def target_approach(east, north, t, te, tn, cog_deg, sog, radius, own_e: float, 
     return cpa, tcpa, rel_e, rel_n, intrusion if safe_distance_m else None, now
 
 
-def escape_ranges(e0: float, n0: float, head_deg: float, v0: float, alterations_deg, turn_rate_deg_s: float,
-                  accel_mps2: float, horizon_s: float, samples: int, te, tn, cog_deg, sog, radius):
+def escape_ranges(own: tuple, alterations_deg, hull: tuple, horizon_s: float, samples: int, targets: tuple):
     """[A, N] ``kinematics.escape_ranges_m`` in one call: the least range (to each hull's edge, now
-    included) to N straight-sailing targets of each of A full alterations ``alterations_deg`` [A]
-    off ``head_deg``, flown from (``e0``, ``n0``) at ``v0`` (``candidate_tracks``, no cap, then
-    ``target_approach``)."""
-    return _compiled().escape_ranges(float(e0), float(n0), float(head_deg), float(v0), _f(alterations_deg),
-                                     float(turn_rate_deg_s), float(accel_mps2), float(horizon_s), int(samples),
-                                     _f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius))
+    included) to N straight-sailing targets (``targets``: te, tn, cog_deg, sog, radius [N]) of
+    each of A full alterations ``alterations_deg`` [A] off her heading, flown from ``own`` (e0,
+    n0, head_deg, v0) with ``hull`` (turn_rate_deg_s, accel_mps2) (``candidate_tracks``, no
+    cap, then ``target_approach``)."""
+    e0, n0, head_deg, v0 = own
+    turn_rate_deg_s, accel_mps2 = hull
+    return _compiled().escape_ranges((float(e0), float(n0), float(head_deg), float(v0)), _f(alterations_deg),
+                                     (float(turn_rate_deg_s), float(accel_mps2)), float(horizon_s), int(samples),
+                                     tuple(_f(a) for a in targets))
 
 
-def way_back_inputs(index, head_deg, speed_mps, pred_east, pred_north, tcpa_s, goal_m, traffic, lying, beam, no_port,
-                    ref_deg, waits, scalars) -> tuple:
-    """The way back's inputs but the candidates, converted and packed once per decision for
-    ``way_back_waits``: the meetings (``index``, ``beam``, ``no_port``, ``ref_deg`` [M]), the
-    candidates' courses and speeds [C] with their predicted tracks and closest approaches, the
-    traffic's arrays (``traffic``: te, tn, cog_deg, sog, radius [N]; ``lying`` [N]), ``waits``,
-    and ``scalars``: (h, m, cruise, turn_rate_deg_s, accel_mps2, port_tol_deg, range_clear_m,
-    cpa_clear_m, k) with ``goal_m`` (gx, gy)."""
-    te, tn, cog_deg, sog, radius = traffic
+def way_back_inputs(meetings: tuple, candidates: tuple, traffic: tuple, waits, goal_m, scalars: tuple) -> tuple:
+    """The way back's inputs but the candidates' rows, converted and packed once per decision for
+    ``way_back_waits``: the ``meetings`` (index, beam, no_port, ref_deg [M]), the ``candidates``
+    (courses and speeds [C], predicted tracks east and north [C, K'], closest approaches' times
+    [C, N]), the ``traffic`` (te, tn, cog_deg, sog, radius, lying [N]), ``waits``, the goal
+    (gx, gy) and ``scalars``: (h, m, cruise, turn_rate_deg_s, accel_mps2, port_tol_deg,
+    range_clear_m, cpa_clear_m, k)."""
+    index, beam, no_port, ref_deg = meetings
+    te, tn, cog_deg, sog, radius, lying = traffic
     h, m, cruise, turn_rate_deg_s, accel_mps2, port_tol_deg, range_clear_m, cpa_clear_m, k = scalars
-    return ((_i(index), _b(beam), _b(no_port), _f(ref_deg)),
-            (_f(head_deg), _f(speed_mps), _f(pred_east), _f(pred_north), _f(tcpa_s)),
+    return ((_i(index), _b(beam), _b(no_port), _f(ref_deg)), tuple(_f(a) for a in candidates),
             (_f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius), _b(lying)), _f(waits),
             (float(goal_m[0]), float(goal_m[1]), float(h), float(m), float(cruise), float(turn_rate_deg_s),
              float(accel_mps2), float(port_tol_deg), float(range_clear_m), float(cpa_clear_m)), int(k))
@@ -145,18 +146,17 @@ def way_back_waits(rows, inputs: tuple):
     return _compiled().way_back_waits(_i(rows), *inputs)
 
 
-def collision_cost(cpa, tcpa, range_m, w, intrusion, horizon_s: float, m: float, margin: float,
-                   clear_factor: float, w_risk: float, w_near: float, w_under: float, w_collision: float,
-                   w_depth: float, w_intrusion: float):
+def collision_cost(cpa, tcpa, range_m, w, intrusion, horizon_s: float, m: float, margins: tuple, weights: tuple):
     """[C] the safety behaviour's collision-risk cost (``behaviours.collision_risk.CollisionRisk``, whose
     docstring gives the terms) of C candidates against N targets: closest approaches ``cpa``
     [C, N] at ``tcpa`` [C, N], present ranges ``range_m`` [N], weights ``w`` [C, N] and the
-    ``intrusion`` [C, N] (or None: none), for a safe distance ``m``."""
+    ``intrusion`` [C, N] (or None: none), for a safe distance ``m``; ``margins``: (risk,
+    clear_cpa) multiples of m (``margins.SafetyMargins``); ``weights``: (w_risk, w_near, w_under,
+    w_collision, w_depth, w_intrusion)."""
     none = intrusion is None
     return _compiled().collision_cost(_f(cpa), _f(tcpa), _f(range_m), _f(w), _f(cpa if none else intrusion), none,
-                                      float(horizon_s), float(m), float(margin), float(clear_factor),
-                                      float(w_risk), float(w_near), float(w_under), float(w_collision),
-                                      float(w_depth), float(w_intrusion))
+                                      float(horizon_s), float(m), tuple(float(x) for x in margins),
+                                      tuple(float(x) for x in weights))
 
 
 def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s: float, accel_mps2: float, t_mid, dt: float,
@@ -209,22 +209,19 @@ def trigger_screen(te, tn, sog, e0: float, n0: float, v0: float, m: float, horiz
                                       float(horizon_s))
 
 
-def encounter_screen(te, tn, cog_deg, sog, radius, e0: float, n0: float, ove: float, ovn: float, t_stop_s: float,
-                     v_own: float, planned: bool, pve: float, pvn: float, p_t_stop_s: float, v_planned: float,
-                     m: float, horizon_s: float):
+def encounter_screen(targets: tuple, own: tuple, planned: tuple | None, m: float, horizon_s: float):
     """The encounter book's look at N targets (``encounters.EncounterBook.update``): their range,
-    closest approach, its time and closing speed from the own ship (``target_geometry``; at
-    (``e0``, ``n0``) with velocity (``ove``, ``ovn``), speed ``v_own``, stopping at ``t_stop_s``),
-    and which of them Eq. (14) puts in reach of an encounter (closest approach under ``m``,
-    ahead, and within the trigger range ``m + max(v, closing) * horizon_s``). With ``planned``,
-    the same from the course she is about to take (velocity (``pve``, ``pvn``), speed
-    ``v_planned``, stopping at ``p_t_stop_s``): a target in reach there only is in reach too,
-    with that course's closest approach, time and closing speed. Returns range, cpa, tcpa,
-    closing [N], ``look`` [N] and ``use`` [N] (in reach on the planned course only)."""
-    return _compiled().encounter_screen(_f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius), float(e0), float(n0),
-                                        float(ove), float(ovn), float(t_stop_s), float(v_own), bool(planned),
-                                        float(pve), float(pvn), float(p_t_stop_s), float(v_planned), float(m),
-                                        float(horizon_s))
+    closest approach, its time and closing speed from the own ship (``target_geometry``; ``targets``:
+    te, tn, cog_deg, sog, radius [N]; ``own``: at (e0, n0) with velocity (ove, ovn), stopping at
+    t_stop_s, speed v_own), and which of them Eq. (14) puts in reach of an encounter (closest
+    approach under ``m``, ahead, and within the trigger range ``m + max(v, closing) *
+    horizon_s``). With ``planned`` (pve, pvn, p_t_stop_s, v_planned: the course she is about to
+    take; None: none), the same from it: a target in reach there only is in reach too, with
+    that course's closest approach, time and closing speed. Returns range, cpa, tcpa, closing
+    [N], ``look`` [N] and ``use`` [N] (in reach on the planned course only)."""
+    course = (0.0, 0.0, 0.0, 0.0) if planned is None else tuple(float(x) for x in planned)
+    return _compiled().encounter_screen(tuple(_f(a) for a in targets), tuple(float(x) for x in own),
+                                        planned is not None, course, float(m), float(horizon_s))
 
 
 def headings_cpa(headings_deg, speed_mps: float, own_e: float, own_n: float, te, tn, cog_deg, sog, radius):
@@ -300,25 +297,27 @@ def lsda_potential(fx, fy, gx: float, gy: float, nx, ny, pad, r: int, rocks: boo
                                       float(eta), float(rho0))
 
 
-def candidate_ring(px: float, py: float, gx: float, gy: float, heading_deg: float, goal_bearing_deg: float,
-                   base_headings, base_sin, base_cos, radius: float, occ, nx, ny, pad, r: int, potential: bool,
-                   xi: float, eta: float, rho0: float):
-    """The candidate ring of ``planners.base.Planner.ring`` around the own ship at (``px``, ``py``)
-    (cells), in one pass: the fixed directions ``base_headings`` (their ``base_sin``/``base_cos``)
-    then the present heading and the bearing to the goal (``gx``, ``gy``), ``radius`` cells
+def candidate_ring(at: tuple, goal: tuple, heading_deg: float, goal_bearing_deg: float, base: tuple, radius: float,
+                   chart: tuple, r: int, potential: bool, field: tuple):
+    """The candidate ring of ``planners.base.Planner.ring`` around the own ship ``at`` (px, py)
+    (cells), in one pass: the fixed directions ``base`` (headings, their sines, cosines) then
+    the present heading and the bearing to the ``goal`` (gx, gy), ``radius`` cells
     out (the goal itself in the last slot when it lies within the ring); the rock-free radius
     round her (``OccupancyGrid.obstacle_clearance_cells`` with ``r``, the exact window);
     which segments to the points are free (all of them when that radius holds the ring on
-    the grid, else ``segments_free``); and with ``potential``, Eq. (10) without vessels
-    (``lsda_potential``: Table 2's ``xi``, ``eta``, ``rho0``) at every point and then at the
-    own ship, the rocks' term skipped where the clearance exceeds radius + rho0.
+    the grid, else ``segments_free``; ``chart``: occ, nx, ny, pad as ``obstacle_distance`` takes
+    them); and with ``potential``, Eq. (10) without vessels (``lsda_potential``: Table 2's
+    ``field`` (xi, eta, rho0)) at every point and then at the own ship, the rocks' term skipped
+    where the clearance exceeds radius + rho0.
     Returns (headings, fx, fy, free, clearance, u), u empty without ``potential``."""
+    px, py = at
     if not (math.isfinite(px) and math.isfinite(py)):
         raise ValueError(f"the own ship's position is not finite (cell {px}, {py})")
+    occ, nx, ny, pad = chart
     h, fx, fy, free, clearance, u = _compiled().candidate_ring(
-        float(px), float(py), float(gx), float(gy), float(heading_deg), float(goal_bearing_deg),
-        _f(base_headings), _f(base_sin), _f(base_cos), float(radius), _b(occ), _i(nx), _i(ny), _b(pad), int(r),
-        bool(potential), float(xi), float(eta), float(rho0))
+        (float(px), float(py)), (float(goal[0]), float(goal[1])), float(heading_deg), float(goal_bearing_deg),
+        tuple(_f(a) for a in base), float(radius), (_b(occ), _i(nx), _i(ny), _b(pad)), int(r), bool(potential),
+        tuple(float(x) for x in field))
     return h, fx, fy, free, float(clearance), u
 
 

@@ -121,8 +121,9 @@ def target_approach(east, north, t, te, tn, cog_deg, sog, radius, own_e, own_n, 
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def collision_cost(cpa, tcpa, range_m, w, intrusion, no_intrusion, horizon_s, m, margin, clear_factor, w_risk, w_near,
-                   w_under, w_collision, w_depth, w_intrusion):
+def collision_cost(cpa, tcpa, range_m, w, intrusion, no_intrusion, horizon_s, m, margins, weights):
+    margin, clear_factor = margins
+    w_risk, w_near, w_under, w_collision, w_depth, w_intrusion = weights
     c_n, n_n = cpa.shape
     out = np.empty(c_n)
     row = np.empty(n_n)
@@ -217,8 +218,10 @@ def trigger_screen(te, tn, sog, e0, n0, v0, m, horizon_s):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def encounter_screen(te, tn, cog_deg, sog, radius, e0, n0, ove, ovn, t_stop_s, v_own, planned, pve, pvn, p_t_stop_s,
-                     v_planned, m, horizon_s):
+def encounter_screen(targets, own, planned, course, m, horizon_s):
+    te, tn, cog_deg, sog, radius = targets
+    e0, n0, ove, ovn, t_stop_s, v_own = own
+    pve, pvn, p_t_stop_s, v_planned = course
     rng, cpa, tcpa, closing = target_geometry(te, tn, cog_deg, sog, radius, e0, n0, ove, ovn, t_stop_s)
     n_n = te.shape[0]
     look = np.empty(n_n, dtype=np.bool_)

@@ -171,8 +171,12 @@ def on_rocks(occ, east, north, origin_e, origin_n, cell_m):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def candidate_ring(px, py, gx, gy, heading_deg, goal_bearing_deg, base_headings, base_sin, base_cos, radius, occ,
-                   nx, ny, pad, r, potential, xi, eta, rho0):
+def candidate_ring(at, goal, heading_deg, goal_bearing_deg, base, radius, chart, r, potential, field):
+    px, py = at
+    gx, gy = goal
+    base_headings, base_sin, base_cos = base
+    occ, nx, ny, pad = chart
+    xi, eta, rho0 = field
     n = base_headings.shape[0]
     m = n + 2
     headings = np.empty(m)

@@ -14,9 +14,14 @@ from usv_guidance.kernels.numeric import _minimum, _mod, _sign, _turn_deg
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _turn_track(east, north, under_way, i, e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s, accel_mps2,
-                t_mid, dt, capped):
-    """One vessel's track of ``turn_tracks`` into row ``i`` of ``east``/``north``/``under_way``."""
+def _turn_track(out, i, start, manoeuvre, hull, t_mid, dt, capped):
+    """One vessel's track of ``turn_tracks`` into row ``i`` of ``out`` (east, north, under_way): from
+    ``start`` (e0, n0, head_deg), the ``manoeuvre`` (delta_deg, v0, dv, cap) at the ``hull``'s
+    (turn_rate_deg_s, accel_mps2)."""
+    east, north, under_way = out
+    e0, n0, head_deg = start
+    delta_deg, v0, dv, cap = manoeuvre
+    turn_rate_deg_s, accel_mps2 = hull
     k_n = t_mid.shape[0]
     sd, ad = _sign(delta_deg), abs(delta_deg)
     sv, av = _sign(dv), abs(dv)
@@ -56,8 +61,8 @@ def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s, accel
     north = np.empty((n_n, k_n))
     under_way = np.empty((n_n, k_n), dtype=np.bool_)
     for i in range(n_n):
-        _turn_track(east, north, under_way, i, e0[i], n0[i], head_deg[i], delta_deg[i], v0[i], dv[i], cap[i],
-                    turn_rate_deg_s, accel_mps2, t_mid, dt, capped)
+        _turn_track((east, north, under_way), i, (e0[i], n0[i], head_deg[i]), (delta_deg[i], v0[i], dv[i], cap[i]),
+                    (turn_rate_deg_s, accel_mps2), t_mid, dt, capped)
     return east, north, under_way
 
 
@@ -87,14 +92,16 @@ def candidate_tracks(e0, n0, head_deg, v0, headings_deg, speeds_mps, cap, turn_r
     under_way = np.empty((c_n, samples), dtype=np.bool_)
     for i in range(c_n):
         delta = _turn_deg(head_deg, headings_deg[i])
-        _turn_track(east, north, under_way, i, e0, n0, head_deg, delta, v0, speeds_mps[i] - v0, cap[i],
-                    turn_rate_deg_s, accel_mps2, t_mid, dt, capped)
+        _turn_track((east, north, under_way), i, (e0, n0, head_deg), (delta, v0, speeds_mps[i] - v0, cap[i]),
+                    (turn_rate_deg_s, accel_mps2), t_mid, dt, capped)
     return t, east, north
 
 
 @numba.njit(cache=True, nogil=True)
-def escape_ranges(e0, n0, head_deg, v0, alterations_deg, turn_rate_deg_s, accel_mps2, horizon_s, samples, te, tn,
-                  cog_deg, sog, radius):
+def escape_ranges(own, alterations_deg, hull, horizon_s, samples, targets):
+    e0, n0, head_deg, v0 = own
+    turn_rate_deg_s, accel_mps2 = hull
+    te, tn, cog_deg, sog, radius = targets
     c_n = alterations_deg.shape[0]
     heads = np.empty(c_n)
     for i in range(c_n):
@@ -140,8 +147,8 @@ def way_back_waits(rows, met, tracks, traffic, waits, scalars, k_n):
             to_goal = math.degrees(math.atan2(gx - ex, gy - ey))
             delta = _turn_deg(head, to_goal)
             dist = math.hypot(gx - ex, gy - ey)
-            _turn_track(east, north, under_way, 0, ex, ey, head, delta, v0, cruise - v0, dist,
-                        turn_rate_deg_s, accel_mps2, t_mid, dt, True)
+            _turn_track((east, north, under_way), 0, (ex, ey, head), (delta, v0, cruise - v0, dist),
+                        (turn_rate_deg_s, accel_mps2), t_mid, dt, True)
             later = h * (1.0 + waits[w])
             clear = True
             for j in range(m_n):

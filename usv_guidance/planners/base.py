@@ -175,9 +175,9 @@ class Planner(ABC):
         nx, ny = grid._nearest_obstacle_cells()
         r = max(int(self._exact_within), 0)
         headings, fx, fy, free, clearance, u = candidate_ring(
-            px, py, gx, gy, own.heading_deg, float(bearing_deg(gx - px, gy - py)), self._base_headings,
-            self._base_sin, self._base_cos, self.config.ring_radius_cells, grid.occupied, nx, ny, grid._padded(r), r,
-            potential, f.xi, f.eta, f.rho0_cells)
+            (px, py), (gx, gy), own.heading_deg, float(bearing_deg(gx - px, gy - py)),
+            (self._base_headings, self._base_sin, self._base_cos), self.config.ring_radius_cells,
+            (grid.occupied, nx, ny, grid._padded(r)), r, potential, (f.xi, f.eta, f.rho0_cells))
         self._clearance_memo = ((float(px), float(py)), clearance)
         return Ring(headings, fx, fy, free, self.config.ring_radius_cells, clearance, u)
 
