@@ -87,7 +87,7 @@ def test_waits_for_guided_unless_asked_to_arm():
 
 
 def test_head_on_ship_from_ais_makes_it_alter_to_starboard_and_say_so():
-    d = GuidanceDaemon(DaemonConfig(safe_distance_m=50.0, lookahead_s=60.0), mission=mission((0, 2000)))
+    d = GuidanceDaemon(DaemonConfig.of(safe_distance_m=50.0, lookahead_s=60.0), mission=mission((0, 2000)))
     drv = Driver(d)
     ship = {"n": 700.0}
 
@@ -514,7 +514,7 @@ def test_an_ais_flood_of_10000_mmsis_keeps_the_near_ship_and_the_setpoints():
     import time
 
     rng = random.Random(7)
-    d = GuidanceDaemon(DaemonConfig(safe_distance_m=50.0, lookahead_s=60.0), mission=mission((0, 2000)))
+    d = GuidanceDaemon(DaemonConfig.of(safe_distance_m=50.0, lookahead_s=60.0), mission=mission((0, 2000)))
     drv = Driver(d)
     flood = []
     for k in range(10_000):     # 5 to 40 km away, all bearings

@@ -65,7 +65,7 @@ def autopilot_with_fence():
 
 
 def test_the_fence_and_rally_points_come_with_the_mission_and_the_fence_is_rock():
-    w = World(GuidanceDaemon(DaemonConfig(arm=True, safe_distance_m=20.0)), autopilot_with_fence()).run(10.0)
+    w = World(GuidanceDaemon(DaemonConfig.of(arm=True, safe_distance_m=20.0)), autopilot_with_fence()).run(10.0)
     d = w.d
     assert d.mission is not None and d.mission.fenced and len(d.mission.rally_deg) == 1
     said = texts(w.out)
@@ -88,7 +88,7 @@ def test_an_autopilot_with_no_fence_store_still_gives_its_mission():
 
 
 def test_a_new_mission_or_fence_on_the_autopilot_is_downloaded_again():
-    w = World(GuidanceDaemon(DaemonConfig(safe_distance_m=20.0)), autopilot_with_fence()).run(10.0)
+    w = World(GuidanceDaemon(DaemonConfig.of(safe_distance_m=20.0)), autopilot_with_fence()).run(10.0)
     first = w.d.guidance
     # a ground station uploads a five-waypoint mission: MISSION_CURRENT's total changes (4 items -> 5)
     home = item(0, A.MAV_MISSION_TYPE_MISSION, A.MAV_CMD_NAV_WAYPOINT, 0.0, 0.0)

@@ -50,7 +50,7 @@ def test_config_file_then_flags_win(tmp_path):
     cfg = tmp_path / "c.toml"
     cfg.write_text("safe_distance_m = 30.0\nrate_hz = 5\nescape = \"virtual\"\n")
     c = load_config(cfg, safe_distance_m=80.0, rate_hz=None)
-    assert (c.safe_distance_m, c.rate_hz, c.escape) == (80.0, 5, "virtual")
+    assert (c.safe_distance_m, c.rate_hz, c.planner.escape) == (80.0, 5, "virtual")
     cfg.write_text("rate_hz = \"fast\"\n")
     with pytest.raises(ConfigError, match="rate_hz: has the wrong type"):
         load_config(cfg)

@@ -410,7 +410,7 @@ def test_the_daemon_downloads_the_rover_mission_and_sails_the_route_the_report_p
         ap.handle(wire(GCS.mission_item_int_encode(1, 1, int(r[0]), int(r[2]), int(r[3]), 0, 1, *map(float, r[4:8]),
                                                    int(round(float(r[8]) * 1e7)), int(round(float(r[9]) * 1e7)),
                                                    float(r[10])), GCS), 0, 0.0)
-    d = GuidanceDaemon(DaemonConfig(arm=True, safe_distance_m=20.0, open_water=True))
+    d = GuidanceDaemon(DaemonConfig.of(arm=True, safe_distance_m=20.0, open_water=True))
     t, dt, reached, index = 0.0, 0.1, [], 0
     while t < 1500.0 and not d.finished:
         for _, m in ap.step(t, dt) + ap.telemetry(t):

@@ -88,9 +88,8 @@ def turn_deg(current_deg, commanded_deg):
     """The turn (deg, + to starboard) from ``current_deg`` to ``commanded_deg`` the short way,
     scalar or array; an exact reversal is a turn to starboard, as ArduPilot's ``wrap_180``
     takes it ((-180, 180]). The simulator's hull (``slew_heading_deg``) and every prediction
-    of it turn by this one rule: with a reversal predicted to starboard and flown to port, a
-    boat commanded about and about alternated between two headings 15 deg apart (usv
-    random-2-0018)."""
+    of it turn by this one rule: a reversal predicted one way and flown the other would make
+    a boat commanded about alternate between two headings."""
     if isinstance(commanded_deg, (int, float)) and isinstance(current_deg, (int, float)):
         delta = wrap_deg_180(commanded_deg - current_deg)   # plain floats: the simulator's hot path
         return 180.0 if delta <= -180.0 + REVERSAL_TOL_DEG else delta

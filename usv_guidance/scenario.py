@@ -55,9 +55,11 @@ from typing import Any
 
 import numpy as np
 
+from usv_guidance.encounters import EncounterParams
 from usv_guidance.errors import ScenarioError
 from usv_guidance.geometry import bearing_deg
 from usv_guidance.grid import OccupancyGrid
+from usv_guidance.kinematics import VesselLimits
 from usv_guidance.limits import MAX_ACCEL_MPS2, MAX_DISTANCE_M, MAX_SPEED_MPS, MAX_TURN_RATE_DEG_S, grid_problem, steps_problem
 
 KNOT_MPS = 1852.0 / 3600.0
@@ -116,8 +118,8 @@ class VesselSpec:
     heading_deg: float
     guidance: str
     mmsi: int | None = None
-    max_turn_rate_deg_s: float = 90.0
-    max_accel_mps2: float = 1.0
+    max_turn_rate_deg_s: float = VesselLimits.max_turn_rate_deg_s   # the model's defaults (kinematics)
+    max_accel_mps2: float = VesselLimits.max_accel_mps2
     waypoints_m: tuple[tuple[float, float], ...] = ()
     length_m: float | None = None
     beam_m: float | None = None
@@ -139,7 +141,7 @@ class Scenario:
     vessels: tuple[VesselSpec, ...]
     dt_s: float = 1.0
     max_time_s: float = 600.0
-    safe_distance_m: float = 3.0
+    safe_distance_m: float = EncounterParams.safe_distance_m   # the paper's m (encounters)
     collision_distance_m: float = 0.5
     lookahead_s: float | None = None   # None: derived per vessel (usv_guidance.timing)
     planner: dict[str, Any] = field(default_factory=dict)
@@ -245,7 +247,7 @@ def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
     problem = steps_problem(max_time_s, dt_s)
     if problem:
         raise r.fail("max_time_s", problem)
-    safe = r.number(data, "safe_distance_m", "safe_distance_m", 3.0, positive=True, maximum=MAX_DISTANCE_M)
+    safe = r.number(data, "safe_distance_m", "safe_distance_m", EncounterParams.safe_distance_m, positive=True, maximum=MAX_DISTANCE_M)
     coll = r.number(data, "collision_distance_m", "collision_distance_m", 0.5, positive=True)
     lookahead = (r.number(data, "lookahead_s", "lookahead_s", 0.0, minimum=0.0, maximum=max_time_s)
                  if "lookahead_s" in data else None)
@@ -522,9 +524,9 @@ def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
         mmsi = r.integer(t, "mmsi", f"{where}.mmsi", minimum=0)
         if mmsi > 999_999_999:
             raise r.fail(f"{where}.mmsi", f"must have at most 9 digits, not {mmsi}")
-    turn = r.number(t, "max_turn_rate_deg_s", f"{where}.max_turn_rate_deg_s", 90.0, positive=True,
+    turn = r.number(t, "max_turn_rate_deg_s", f"{where}.max_turn_rate_deg_s", VesselLimits.max_turn_rate_deg_s, positive=True,
                     maximum=MAX_TURN_RATE_DEG_S)
-    accel = r.number(t, "max_accel_mps2", f"{where}.max_accel_mps2", 1.0, positive=True, maximum=MAX_ACCEL_MPS2)
+    accel = r.number(t, "max_accel_mps2", f"{where}.max_accel_mps2", VesselLimits.max_accel_mps2, positive=True, maximum=MAX_ACCEL_MPS2)
     length = r.number(t, "length_m", f"{where}.length_m", positive=True, maximum=MAX_DISTANCE_M) if "length_m" in t else None
     beam = r.number(t, "beam_m", f"{where}.beam_m", positive=True, maximum=MAX_DISTANCE_M) if "beam_m" in t else None
     return VesselSpec(name, start, goal, speed, heading, guidance, mmsi, turn, accel, tuple(waypoints), length, beam)

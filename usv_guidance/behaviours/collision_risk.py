@@ -9,17 +9,15 @@ an encounter or not.
   costs ``W_NEAR * u`` x how far into that band it reaches (``W_NEAR`` at m): the
   prediction is not the world (its turns and speed changes are smoother than a step's, the
   targets may not hold on), and a plan that passes just over m to save a little of the way
-  came out under it (Imazu 20 at ship scale: a ship waiting off another's track near her
-  goal passed 927 m predicted, 925.9 m sailed, for m = 926). A closest approach under m
+  comes out under it. A closest approach under m
   adds ``W_UNDER * u``, more than any rule term can weigh (the safe distance comes before
   the side to pass on), and one under a third of m ``W_COLLISION * u`` on top. Under m the
   depth counts too, undiscounted: ``W_DEPTH * (1 - CPA / m)``. When every manoeuvre
   passes under m (a target that closed unseen, or one that broke the rules late), the one
   that passes widest wins -- urgency alone would prefer a closer approach that comes later.
   Inside m already, the breach is now: the urgency is 1 for every candidate, so one whose
-  approach goes on closing to the horizon's end is not excused for coming "later" (ship
-  random-2-0049 ran beside a crossing ship at 780 m, m = 926, rather than let the range
-  open from 914 m). Most manoeuvres' closest approach is then the present range; what tells
+  approach goes on closing to the horizon's end is not excused for coming "later" (she
+  would run on beside a ship inside m rather than open the range). Most manoeuvres' closest approach is then the present range; what tells
   them apart is how fast each opens it: the intrusion (the mean over the horizon of
   ``max(0, 1 - range / m)``) costs ``W_INTRUSION`` x it. ``w`` is 1, and 2 once Rule 17(b) says that the own
   ship alone must avoid the collision; it is 0 for the one candidate that keeps the course

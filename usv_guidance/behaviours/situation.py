@@ -90,9 +90,18 @@ class Situation:
         stand-on meeting that already lets her act (``acting_for_another``), and that course
         still leads toward her waypoint. Once it has passed abeam of the waypoint she has
         arrived, in the ordinary practice of seamen (Rule 2): she slows and turns for her
-        berth, and does not stand on past it."""
-        return (enc.stand_on and enc.action is Action.KEEP and not self.past_goal(enc.ref_heading_deg)
-                and not self.acting_for_another() and not self.giving_way())
+        berth, and does not stand on past it. Worked out once per meeting and decision."""
+        held = self._bound.get(id(enc))
+        if held is not None and held[0] is enc:
+            return held[1]
+        bound = (enc.stand_on and enc.action is Action.KEEP and not self.past_goal(enc.ref_heading_deg)
+                 and not self.acting_for_another() and not self.giving_way())
+        self._bound[id(enc)] = (enc, bound)
+        return bound
+
+    @cached_property
+    def _bound(self) -> dict[int, tuple[Encounter, bool]]:
+        return {}
 
     def acting_for_another(self) -> bool:
         """Rule 17(a)(ii) or (b) already lets her act for some stand-on meeting: an action
@@ -111,10 +120,19 @@ class Situation:
         return float(de * np.sin(rad) + dn * np.cos(rad)) <= 0.0
 
     def keeps(self, enc: Encounter) -> np.ndarray:
-        """True for the candidates that hold the course and speed of ``enc``'s start (Rule 17(a)(i))."""
-        on_course = np.abs(self.alteration_deg(enc)) <= KEEP_COURSE_DEG
-        same_speed = np.abs(self.cand.speeds_mps - enc.ref_speed_mps) <= 0.05 * max(enc.ref_speed_mps, 0.1)
-        return on_course & same_speed
+        """True for the candidates that hold the course and speed of ``enc``'s start (Rule 17(a)(i));
+        worked out once per course and speed held (shared, not to be written: several behaviours ask)."""
+        key = (enc.ref_heading_deg, enc.ref_speed_mps)
+        keep = self._keeps.get(key)
+        if keep is None:
+            on_course = np.abs(self.alteration_deg(enc)) <= KEEP_COURSE_DEG
+            same_speed = np.abs(self.cand.speeds_mps - enc.ref_speed_mps) <= 0.05 * max(enc.ref_speed_mps, 0.1)
+            keep = self._keeps[key] = on_course & same_speed
+        return keep
+
+    @cached_property
+    def _keeps(self) -> dict[tuple[float, float], np.ndarray]:
+        return {}
 
     def follows_waypoint(self) -> np.ndarray:
         """True for the candidates that steer the global behaviour's course at full speed."""

@@ -5,8 +5,8 @@ scores how far it strays from the way to the goal while it is flown. What it lea
 is scored by nobody: a stand-on vessel freed by Rule 17 that turns away just enough for the
 closest approach to clear m can end up running alongside the other on a near-parallel
 course, the goal beyond the other's track. Each step the same choice looks best, the way
-back across her bows stays shut, and the meeting never ends (usv random-3-0065 sailed 375 m
-east for a 291 m passage). A seaman slows and lets her draw ahead, then goes back astern.
+back across her bows stays shut, and the meeting never ends. A seaman slows and lets her
+draw ahead, then goes back astern (``tests/test_seamanship.py`` pins the passages).
 
 So each candidate is followed further, not flown: from its predicted end she holds on for a
 wait of ``WAITS`` x the horizon (0 to 2), then turns for the waypoint at the hull's turn rate,
@@ -28,8 +28,7 @@ Where it does not apply:
   is there do not count (what passes over a waypoint she has reached is not her way);
 * within the horizon's reach of the waypoint (cruise speed x horizon) the horizon itself
   sees the rest -- except the way round a vessel lying stopped: waiting for her opens
-  nothing, and a boat bound past one that had berthed 36 m short of her own goal stopped
-  and waited for ever, a stop costing less than going round (usv random-2-0659);
+  nothing (a stop would cost less than going round, and she would wait for ever);
 * a stand-on vessel bound to keep her course and speed (Rule 17(a)(i)) is not charged for
   keeping them, as in the collision-risk term;
 * a vessel lying stopped is passed like a rock, on whichever side is best: no side to keep.

@@ -26,7 +26,8 @@ import math
 import tomllib
 from pathlib import Path
 
-from usv_guidance.daemon.core import DaemonConfig, MissionSpec
+from usv_guidance.daemon.core import PLANNER_KEYS, DaemonConfig, MissionSpec
+from usv_guidance.planners.base import PlannerConfig
 from usv_guidance.errors import UsvGuidanceError
 from usv_guidance.geo import LocalFrame
 from usv_guidance.scenario import load_scenario
@@ -35,12 +36,27 @@ from usv_guidance.scenario import load_scenario
 log = logging.getLogger("usv_guidance.daemon")
 
 
+def _part(part: str | None):
+    """The dataclass of one part of ``PlannerConfig`` (None: PlannerConfig itself)."""
+    if part is None:
+        return PlannerConfig
+    return type(getattr(PlannerConfig(), part))
+
+
+def _index(part: str | None, name: str) -> int:
+    return [f.name for f in dataclasses.fields(_part(part))].index(name)
+
+
 class ConfigError(UsvGuidanceError):
     """A daemon configuration file or flag is wrong."""
 
 
 def load_config(path: Path | None, **overrides) -> DaemonConfig:
-    fields = {f.name: f for f in dataclasses.fields(DaemonConfig)}
+    """The configuration of a daemon.toml (flat keys: the daemon's fields and the planner's,
+    ``core.PLANNER_KEYS``; ``planner`` names the planner), the flags in ``overrides`` winning."""
+    fields = {f.name: f for f in dataclasses.fields(DaemonConfig) if f.name not in ("planner", "planner_name")}
+    fields.update({key: dataclasses.fields(_part(part))[_index(part, name)] for key, (part, name) in PLANNER_KEYS.items()})
+    fields["planner"] = dataclasses.fields(DaemonConfig)[1]   # the planner's name, in a file
     values: dict = {}
     if path is not None:
         try:
@@ -65,8 +81,10 @@ def load_config(path: Path | None, **overrides) -> DaemonConfig:
                 raise ConfigError(f"has the wrong type: {value!r}", source=str(path), field=key)
             values[key] = value
     values.update({k: v for k, v in overrides.items() if v is not None})
+    if "planner" in values:
+        values["planner_name"] = values.pop("planner")
     try:
-        return DaemonConfig(**values)
+        return DaemonConfig.of(**values)
     except (TypeError, ValueError) as exc:
         raise ConfigError(str(exc), source=str(path) if path else "flags") from exc
 

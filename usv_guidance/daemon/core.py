@@ -28,6 +28,7 @@ from __future__ import annotations
 import logging
 import math
 from collections import Counter
+import dataclasses
 from dataclasses import dataclass
 
 from usv_guidance.daemon import inbound, outbound
@@ -47,17 +48,38 @@ from usv_guidance.geometry import wrap_deg_180
 from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.link import signing
 from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
+from usv_guidance.encounters import EncounterParams
+from usv_guidance.kinematics import VesselLimits
 from usv_guidance.messages import OwnShip
+from usv_guidance.planners.base import PlannerConfig
 
 log = logging.getLogger("usv_guidance.daemon")
 
 
+# The planner's parameters for a real boat of a few metres: the safe distance 50 m (the
+# paper's m, at harbour scale), 20 deg/s and 0.5 m/s^2 (a small boat's rudder and throttle);
+# Table 2 and the rest as ``PlannerConfig`` states them. The simulator's own defaults are the
+# paper's (``PlannerConfig()``: m 3 m, a 1 m/s model boat turning 90 deg/s); the daemon's
+# step and command latency are its control period (``guidance_setup``).
+BOAT_PLANNER = PlannerConfig(encounters=EncounterParams(safe_distance_m=50.0), limits=VesselLimits(20.0, 0.5))
+
+# the flat keys of a daemon.toml (and the flags) that set the planner's: key -> (part, field)
+PLANNER_KEYS = {
+    "safe_distance_m": ("encounters", "safe_distance_m"), "lookahead_s": ("encounters", "lookahead_s"),
+    "max_turn_rate_deg_s": ("limits", "max_turn_rate_deg_s"), "max_accel_mps2": ("limits", "max_accel_mps2"),
+    "xi": ("fields", "xi"), "eta": ("fields", "eta"), "rho0_cells": ("fields", "rho0_cells"),
+    "escape": (None, "escape"),
+}
+
+
 @dataclass(frozen=True)
 class DaemonConfig:
-    """Daemon parameters; defaults sized for a real boat of a few metres."""
+    """Daemon parameters; defaults sized for a real boat of a few metres. ``planner`` holds the
+    planner's (``BOAT_PLANNER``); ``DaemonConfig.of`` takes them as the flat keys of a
+    daemon.toml (``PLANNER_KEYS``)."""
 
-    safe_distance_m: float = 50.0       # the paper's m
-    lookahead_s: float | None = None    # Eq. (14)'s t; default derived from the boat (usv_guidance.timing)
+    planner: PlannerConfig = BOAT_PLANNER
+    planner_name: str = "lsda-apf"      # the planners' registry name (``planners.make_planner``)
     rate_hz: float = 2.0                # control rate, autopilot time
     cruise_speed_mps: float = 2.0       # when the mission sets no speed
     cell_size_m: float | None = None    # default: the mission's extent / 200, at least 2 m
@@ -65,14 +87,7 @@ class DaemonConfig:
     failsafe_s: float = 3.0             # no position this long -> stop
     failover_s: float = 2.0             # primary heartbeats silent this long -> backup link
     arm: bool = False                   # arm and select GUIDED ourselves, once, at start (daemon.authority)
-    max_turn_rate_deg_s: float = 20.0
-    max_accel_mps2: float = 0.5
-    xi: float = 15.2
-    eta: float = 4.5
-    rho0_cells: float = 2.0
-    escape: str = "wavefront"
     track_timeout_s: float = 60.0
-    planner: str = "lsda-apf"
     fence_margin_m: float | None = None  # water kept from mission fences; default: the safe distance
     system_id: int | None = None        # the vehicle's MAVLink system id (its SYSID_THISMAV): the only
                                         # autopilot we serve, and ours; None: the first surface boat heard
@@ -84,12 +99,35 @@ class DaemonConfig:
     blind_warn_s: float = 60.0          # with no chart and no fence, say so this often
 
     def __post_init__(self) -> None:
-        if not (self.safe_distance_m > 0 and self.rate_hz > 0 and self.cruise_speed_mps > 0
+        if not (self.rate_hz > 0 and self.cruise_speed_mps > 0
                 and self.failsafe_s > 0 and self.failover_s > 0 and self.stopped_warn_s > 0
                 and self.max_link_delay_s > 0):
-            raise ValueError("safe distance, rate, cruise speed and timeouts must be positive")
+            raise ValueError("rate, cruise speed and timeouts must be positive")
         if self.system_id is not None and not (isinstance(self.system_id, int) and 1 <= self.system_id <= 255):
             raise ValueError(f"system_id must be an integer 1..255, not {self.system_id!r}")
+
+    @classmethod
+    def of(cls, **keys) -> DaemonConfig:
+        """A configuration from flat keys: the daemon's own fields, and the planner's by
+        ``PLANNER_KEYS`` (a ``ValueError`` names what is wrong)."""
+        parts: dict = {}
+        own = {}
+        for key, value in keys.items():
+            if key in PLANNER_KEYS:
+                part, name = PLANNER_KEYS[key]
+                parts.setdefault(part, {})[name] = value
+            else:
+                own[key] = value
+        planner = own.pop("planner", BOAT_PLANNER)
+        for part, values in parts.items():
+            if part is not None:
+                planner = dataclasses.replace(planner, **{part: dataclasses.replace(getattr(planner, part), **values)})
+        planner = dataclasses.replace(planner, **parts.get(None, {}))
+        return cls(planner=planner, **own)
+
+    # the planner's figures the daemon itself reads
+    safe_distance_m = property(lambda self: self.planner.encounters.safe_distance_m)
+    max_turn_rate_deg_s = property(lambda self: self.planner.limits.max_turn_rate_deg_s)
 
 
 def _decision_text(own: OwnShip, sp) -> str:

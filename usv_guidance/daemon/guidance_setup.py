@@ -5,19 +5,16 @@ parameters, and the per-waypoint speeds, holds and acceptance radii."""
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 
 import numpy as np
 
 from usv_guidance.daemon.mission_client import MissionSpec
-from usv_guidance.encounters import EncounterParams
-from usv_guidance.fields import FieldParams
 from usv_guidance.geo import LocalFrame
 from usv_guidance.geometry import segment_distance
 from usv_guidance.guidance import Guidance
-from usv_guidance.kinematics import VesselLimits
 from usv_guidance.planners import make_planner
-from usv_guidance.planners.base import PlannerConfig
 
 log = logging.getLogger("usv_guidance.daemon")
 
@@ -101,13 +98,10 @@ def build_guidance(cfg, m: MissionSpec, own_lat_deg: float, own_lon_deg: float,
             if problems:
                 raise MissionRefused(problems)
         grid = chart.grid
-    planner_cfg = PlannerConfig(
-        fields=FieldParams(cfg.xi, cfg.eta, cfg.rho0_cells),
-        encounters=EncounterParams(cfg.safe_distance_m, cfg.lookahead_s),
-        limits=VesselLimits(cfg.max_turn_rate_deg_s, cfg.max_accel_mps2),
-        dt_s=1.0 / cfg.rate_hz, escape=cfg.escape, latency_s=1.0 / cfg.rate_hz)
+    # the daemon steps once a control period, and a command may take effect a period late
+    planner_cfg = dataclasses.replace(cfg.planner, dt_s=1.0 / cfg.rate_hz, latency_s=1.0 / cfg.rate_hz)
     speed = m.speed_mps or cfg.cruise_speed_mps
-    planner = make_planner(cfg.planner, grid, planner_cfg)
+    planner = make_planner(cfg.planner_name, grid, planner_cfg)
     planner.prepare(wps_m)
     guidance = Guidance(planner, wps_m, speed, m.speeds_mps, m.holds_s, m.acceptances_m)
     home_m = frame.geodetic2enu(*m.home_deg) if m.home_deg is not None else (0.0, 0.0)

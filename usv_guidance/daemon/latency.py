@@ -1,5 +1,5 @@
-"""How late the daemon's world is, and what it does about it (issue 12; paper Sec. 2.4's
-satellite link).
+"""How late the daemon's world is, and what it does about it (paper Sec. 2.4's satellite
+link).
 
 The daemon's clock is the autopilot's ``time_boot_ms`` as it arrives, so it runs one link
 delay behind the autopilot, and a fix looks fresh however late it came. The delay is

@@ -38,9 +38,8 @@ class AutopilotClock:
     * ``"reboot"``: ``time_boot_ms`` went back by more than ``REBOOT_BACKSTEP_S`` on
       ``REBOOT_CONFIRM`` messages in a row -- the autopilot restarted. The clock follows the
       new boot, and runs on without a step: ``now_s`` is the autopilot's time plus an offset
-      that absorbs each reboot, so track ages, encounter times and timers carry on (before,
-      the clock kept the old time, and every position until the new boot caught up with it
-      was dropped as a duplicate). A single late frame is only "old". ``local_s`` turns a
+      that absorbs each reboot, so track ages, encounter times and timers carry on, and the
+      new boot's positions are not dropped as duplicates. A single late frame is only "old". ``local_s`` turns a
       message's ``time_boot_ms`` into this clock's time, ``autopilot_ms`` back.
     * ``"jump"``: a time further ahead than the clock can have run since the last message
       (``JUMP_AHEAD_S`` of autopilot time, or ``JUMP_AHEAD_WALL_S`` of local time at the rate

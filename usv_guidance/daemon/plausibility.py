@@ -1,4 +1,4 @@
-"""Is this own-ship fix one the boat could have sailed to? (issue 12: spoofed positions)
+"""Is this own-ship fix one the boat could have sailed to? (a spoofed or jumping position)
 
 A fix further from the last accepted one than the boat can have gone in the time between
 them is refused: ``reach = (2 x the fastest speed in play + 1 m/s) x dt + SLACK_M``, where
