@@ -25,6 +25,8 @@ def wrap_deg_360(angle_deg):
 
 def wrap_deg_180(angle_deg):
     """Wrap an angle (scalar or array) to [-180, 180)."""
+    if type(angle_deg) is np.ndarray and angle_deg.ndim and angle_deg.dtype.char == "d":   # the decision's hot path
+        return np.mod(angle_deg + 180.0, 360.0) - 180.0
     if isinstance(angle_deg, (int, float)):
         return wrap_deg_360(angle_deg + 180.0) - 180.0
     wrapped = np.mod(np.asarray(angle_deg, dtype=float) + 180.0, 360.0) - 180.0

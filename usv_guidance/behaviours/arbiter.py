@@ -42,6 +42,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from usv_guidance.behaviours.collision_risk import CollisionRisk
@@ -56,9 +57,10 @@ from usv_guidance.behaviours.steadiness import Steadiness
 from usv_guidance.behaviours.way_back import WayBack
 from usv_guidance.behaviours.waypoint import Waypoint
 from usv_guidance.colregs import Action
+from usv_guidance.kernels import _f
+from usv_guidance.kernels.numeric import _argmin, _stable_argsort
 
 RUNNERS_UP = 6                  # candidates offered to the helm when the chosen one cannot be flown
-WAY_BACK_FIRST = 6              # candidates whose way back is worked out before the rest are bounded
 
 # the terms every decision has, in the order they are added (their sum's order is part of the decision)
 ALWAYS = (CollisionRisk(), Grounding(), Steadiness(), Waypoint())
@@ -120,38 +122,42 @@ def terms_of(s: Situation) -> tuple[dict[str, np.ndarray], np.ndarray]:
     sum: ``sum(terms.values())`` in the dict's order (the way back, added last, onto the sum of
     the others, which bounded it)."""
     terms, so_far = behaviour_terms(s)
-    # the way back is the dearest term to work out, and it only adds: work it out for the
-    # few cheapest candidates first, then for those still cheaper than the best of them
-    # (the others cannot win; they are left at 0)
-    order = so_far.argsort(kind="stable")
-    first = order[:WAY_BACK_FIRST]
-    met = WAY_BACK.meetings(s)
-    back = WAY_BACK.cost(s, first, met)
-    bound = float((so_far + back)[first].min())
-    rest = order[WAY_BACK_FIRST:]
-    rest = rest[so_far[rest] <= bound]
-    if len(rest):
-        back = back + WAY_BACK.cost(s, rest, met)
+    back = WAY_BACK.cost_for(s, so_far)
     terms[WAY_BACK.name] = back
     return terms, so_far + back
 
 
-def _picks(s: Situation, total: np.ndarray) -> list:
-    """The cheapest candidate, the reference (the waypoint's course at cruise speed), the target
-    nearest to the cheapest (-1: none), how many runners-up, then the runners-up (the next
-    cheapest, in order)."""
-    best = int(total.argmin())
-    nominal = s.off_nominal_deg + 1000.0 * (1.0 - s.cand.speed_factors)
-    j = int(np.argmin(s.pred.cpa_m[best])) if s.targets else -1
-    order = total.argsort(kind="stable")
-    next_ = order[1:1 + RUNNERS_UP]
-    next_ = next_[next_ != best]
-    return [best, int(nominal.argmin()), j, len(next_), *next_.tolist()]
+@numba.njit(cache=True, nogil=True)
+def _picks(total, off_nominal_deg, factor, cpa, runners_up):
+    """The cheapest candidate (``total`` [C]), the reference (the waypoint's course at cruise
+    speed: least ``off_nominal_deg`` + 1000 x (1 - speed ``factor``)), the target nearest to the
+    cheapest (``cpa`` [C, N]; -1: none), how many runners-up, then the runners-up (the next
+    cheapest in ``argsort(kind="stable")``'s order, at most ``runners_up``)."""
+    c_n = total.shape[0]
+    best = _argmin(total)
+    nominal = np.empty(c_n)
+    for c in range(c_n):
+        nominal[c] = off_nominal_deg[c] + 1000.0 * (1.0 - factor[c])
+    picks = np.full(4 + runners_up, -1, dtype=np.int64)
+    picks[0] = best
+    picks[1] = _argmin(nominal)
+    if cpa.shape[1]:
+        picks[2] = _argmin(cpa[best])
+    order = _stable_argsort(total)
+    k = 0
+    for q in range(1, min(1 + runners_up, c_n)):
+        if order[q] != best:
+            picks[4 + k] = order[q]
+            k += 1
+    picks[3] = k
+    return picks
 
 
 def decide(s: Situation) -> Decision:
     terms, total = terms_of(s)
-    best, ref, j, n_next, *next_ = _picks(s, total)
+    cpa = s.pred.cpa_m if s.targets else np.zeros((len(total), 0))
+    best, ref, j, n_next, *next_ = _picks(_f(total), _f(s.off_nominal_deg), _f(s.cand.speed_factors), _f(cpa),
+                                          RUNNERS_UP).tolist()
     next_ = next_[:n_next]
     rule, target = "waypoint", ""
     if best != ref:   # the reference: follow the waypoint at cruise speed

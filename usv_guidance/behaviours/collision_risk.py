@@ -35,6 +35,9 @@ from usv_guidance.kernels import collision_cost
 from usv_guidance.margins import MARGINS
 
 
+_MARGINS = (MARGINS.risk, MARGINS.clear_cpa)   # the kernel's multiples of m
+
+
 class CollisionRisk:
     name = "collision risk"
     W_RISK = 100.0
@@ -43,6 +46,11 @@ class CollisionRisk:
     W_COLLISION = 500.0
     W_DEPTH = 400.0
     W_INTRUSION = 400.0
+
+    @property
+    def weights_tuple(self) -> tuple:
+        """The kernel's weights: (W_RISK, W_NEAR, W_UNDER, W_COLLISION, W_DEPTH, W_INTRUSION)."""
+        return (self.W_RISK, self.W_NEAR, self.W_UNDER, self.W_COLLISION, self.W_DEPTH, self.W_INTRUSION)
 
     @staticmethod
     def weights(s: Situation) -> np.ndarray:
@@ -59,6 +67,4 @@ class CollisionRisk:
         if not s.targets:
             return np.zeros(len(s.cand.headings_deg))
         return collision_cost(s.pred.cpa_m, s.pred.tcpa_s, s.pred.range_m, self.weights(s), s.pred.intrusion,
-                              s.pred.horizon_s, s.safe_distance_m, (MARGINS.risk, MARGINS.clear_cpa),
-                              (self.W_RISK, self.W_NEAR, self.W_UNDER, self.W_COLLISION, self.W_DEPTH,
-                               self.W_INTRUSION))
+                              s.pred.horizon_s, s.safe_distance_m, _MARGINS, self.weights_tuple)

@@ -33,13 +33,15 @@ Where it does not apply:
   keeping them, as in the collision-risk term;
 * a vessel lying stopped is passed like a rock, on whichever side is best: no side to keep.
 
-The arbiter works it out only for candidates that can still win (``arbiter.WAY_BACK_FIRST``).
+It is worked out only for the candidates that can still win (``WayBack.cost_for``): the
+``FIRST`` cheapest by the other terms, then those no dearer than the best of them.
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
@@ -47,12 +49,15 @@ from usv_guidance.behaviours.stand_on import acting_for_port_side
 from usv_guidance.behaviours.waypoint import Waypoint
 from usv_guidance.encounters import RESUME_SAMPLES
 from usv_guidance.kernels import way_back_inputs as way_back_inputs_packed
-from usv_guidance.kernels import way_back_waits
+from usv_guidance.kernels import _f, way_back_waits
+from usv_guidance.kernels.numeric import _stable_argsort
+from usv_guidance.kernels.tracks import way_back_waits as _waits
 from usv_guidance.traffic import Traffic
 from usv_guidance.margins import MARGINS
 
 WAITS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)   # in horizons
 WAITS_ARRAY = np.asarray(WAITS)
+FIRST = 6          # candidates whose way back is worked out before the rest are bounded
 
 
 def meetings(s: Situation) -> list:
@@ -141,3 +146,58 @@ class WayBack:
             return None
         keeping = [s.keeps(enc) for enc, _ in met if s.bound_to_keep(enc)]
         return met, way_back_inputs(s, met, s.limits), keeping
+
+    def cost_for(self, s: Situation, so_far: np.ndarray) -> np.ndarray:
+        """[C] the way back's cost for the candidates that can still win, 0 for the others: the
+        way back only adds, so it is worked out for the ``FIRST`` cheapest by the other terms
+        (``so_far``, in ``argsort(kind="stable")``'s order: the order decides which candidate of
+        a tie is worked out), then for those no dearer than the best of them."""
+        met = self.meetings(s)
+        if met is None:
+            return np.zeros(len(so_far))
+        _, inputs, keeping = met
+        keeps = np.array(keeping, dtype=bool).reshape(len(keeping), len(so_far))
+        return _staged(_f(so_far), FIRST, self.W_SPEED, keeps, inputs)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _staged(so_far, first_n, w_speed, keeping, inputs):
+    """``WayBack.cost_for`` in one pass: ``inputs`` as ``kernels.way_back_inputs`` packs them,
+    ``keeping`` [K, C] the candidates not charged (they keep a bound stand-on meeting's course
+    and speed)."""
+    met, tracks, traffic, waits, scalars, k_n = inputs
+    c_n = so_far.shape[0]
+    order = _stable_argsort(so_far)
+    n_first = min(first_n, c_n)
+    back = np.zeros(c_n)
+    rows = order[:n_first].copy()
+    waited = _waits(rows, met, tracks, traffic, waits, scalars, k_n)
+    bound = np.inf
+    for q in range(n_first):
+        c = rows[q]
+        cost = w_speed * waited[q]
+        for k in range(keeping.shape[0]):
+            if keeping[k, c]:
+                cost = 0.0
+        back[c] = cost
+        v = so_far[c] + cost
+        if v != v or bound != bound:      # np.min: a NaN wins
+            bound = np.nan
+        elif v < bound:
+            bound = v
+    rest = np.empty(c_n - n_first, dtype=np.int64)
+    n_rest = 0
+    for q in range(n_first, c_n):
+        if so_far[order[q]] <= bound:
+            rest[n_rest] = order[q]
+            n_rest += 1
+    if n_rest:
+        waited = _waits(rest[:n_rest].copy(), met, tracks, traffic, waits, scalars, k_n)
+        for q in range(n_rest):
+            c = rest[q]
+            cost = w_speed * waited[q]
+            for k in range(keeping.shape[0]):
+                if keeping[k, c]:
+                    cost = 0.0
+            back[c] = back[c] + cost
+    return back

@@ -36,6 +36,15 @@ from usv_guidance.kernels.constants import FAR_OVERESTIMATE_CELLS, SURELY  # noq
 _jit = None   # the compiled modules' kernels, once imported
 
 
+def _fs(arrays) -> tuple:
+    """``_f`` of each array of a group, as a tuple (spelled out: a generator costs a microsecond)."""
+    return tuple(map(_f, arrays))
+
+
+def _floats(values) -> tuple:
+    return tuple(map(float, values))
+
+
 def _f(x):
     """A C-ordered, writeable float64 array (numba compiles one version per layout and flag: a
     read-only broadcast or a strided slice would be a new compilation at sea). Most already
@@ -110,7 +119,7 @@ def escape_ranges(own: tuple, alterations_deg, hull: tuple, horizon_s: float, sa
     turn_rate_deg_s, accel_mps2 = hull
     return _compiled().escape_ranges((float(e0), float(n0), float(head_deg), float(v0)), _f(alterations_deg),
                                      (float(turn_rate_deg_s), float(accel_mps2)), float(horizon_s), int(samples),
-                                     tuple(_f(a) for a in targets))
+                                     _fs(targets))
 
 
 def way_back_inputs(meetings: tuple, candidates: tuple, traffic: tuple, waits, goal_m, scalars: tuple) -> tuple:
@@ -123,7 +132,7 @@ def way_back_inputs(meetings: tuple, candidates: tuple, traffic: tuple, waits, g
     index, beam, no_port, ref_deg = meetings
     te, tn, cog_deg, sog, radius, lying = traffic
     h, m, cruise, turn_rate_deg_s, accel_mps2, port_tol_deg, range_clear_m, cpa_clear_m, k = scalars
-    return ((_i(index), _b(beam), _b(no_port), _f(ref_deg)), tuple(_f(a) for a in candidates),
+    return ((_i(index), _b(beam), _b(no_port), _f(ref_deg)), _fs(candidates),
             (_f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius), _b(lying)), _f(waits),
             (float(goal_m[0]), float(goal_m[1]), float(h), float(m), float(cruise), float(turn_rate_deg_s),
              float(accel_mps2), float(port_tol_deg), float(range_clear_m), float(cpa_clear_m)), int(k))
@@ -152,11 +161,10 @@ def collision_cost(cpa, tcpa, range_m, w, intrusion, horizon_s: float, m: float,
     [C, N] at ``tcpa`` [C, N], present ranges ``range_m`` [N], weights ``w`` [C, N] and the
     ``intrusion`` [C, N] (or None: none), for a safe distance ``m``; ``margins``: (risk,
     clear_cpa) multiples of m (``margins.SafetyMargins``); ``weights``: (w_risk, w_near, w_under,
-    w_collision, w_depth, w_intrusion)."""
+    w_collision, w_depth, w_intrusion); floats, both."""
     none = intrusion is None
     return _compiled().collision_cost(_f(cpa), _f(tcpa), _f(range_m), _f(w), _f(cpa if none else intrusion), none,
-                                      float(horizon_s), float(m), tuple(float(x) for x in margins),
-                                      tuple(float(x) for x in weights))
+                                      float(horizon_s), float(m), margins, weights)
 
 
 def turn_tracks(e0, n0, head_deg, delta_deg, v0, dv, cap, turn_rate_deg_s: float, accel_mps2: float, t_mid, dt: float,
@@ -219,8 +227,8 @@ def encounter_screen(targets: tuple, own: tuple, planned: tuple | None, m: float
     take; None: none), the same from it: a target in reach there only is in reach too, with
     that course's closest approach, time and closing speed. Returns range, cpa, tcpa, closing
     [N], ``look`` [N] and ``use`` [N] (in reach on the planned course only)."""
-    course = (0.0, 0.0, 0.0, 0.0) if planned is None else tuple(float(x) for x in planned)
-    return _compiled().encounter_screen(tuple(_f(a) for a in targets), tuple(float(x) for x in own),
+    course = (0.0, 0.0, 0.0, 0.0) if planned is None else planned
+    return _compiled().encounter_screen(_fs(targets), own,
                                         planned is not None, course, float(m), float(horizon_s))
 
 
@@ -300,14 +308,15 @@ def lsda_potential(fx, fy, gx: float, gy: float, nx, ny, pad, r: int, rocks: boo
 def candidate_ring(at: tuple, goal: tuple, heading_deg: float, goal_bearing_deg: float, base: tuple, radius: float,
                    chart: tuple, r: int, potential: bool, field: tuple):
     """The candidate ring of ``planners.base.Planner.ring`` around the own ship ``at`` (px, py)
-    (cells), in one pass: the fixed directions ``base`` (headings, their sines, cosines) then
+    (cells), in one pass: the fixed directions ``base`` (headings, their sines, cosines: C-ordered
+    float64 arrays, as ``Planner`` keeps them) then
     the present heading and the bearing to the ``goal`` (gx, gy), ``radius`` cells
     out (the goal itself in the last slot when it lies within the ring); the rock-free radius
     round her (``OccupancyGrid.obstacle_clearance_cells`` with ``r``, the exact window);
     which segments to the points are free (all of them when that radius holds the ring on
     the grid, else ``segments_free``; ``chart``: occ, nx, ny, pad as ``obstacle_distance`` takes
     them); and with ``potential``, Eq. (10) without vessels (``lsda_potential``: Table 2's
-    ``field`` (xi, eta, rho0)) at every point and then at the own ship, the rocks' term skipped
+    ``field`` (xi, eta, rho0), floats) at every point and then at the own ship, the rocks' term skipped
     where the clearance exceeds radius + rho0.
     Returns (headings, fx, fy, free, clearance, u), u empty without ``potential``."""
     px, py = at
@@ -316,8 +325,7 @@ def candidate_ring(at: tuple, goal: tuple, heading_deg: float, goal_bearing_deg:
     occ, nx, ny, pad = chart
     h, fx, fy, free, clearance, u = _compiled().candidate_ring(
         (float(px), float(py)), (float(goal[0]), float(goal[1])), float(heading_deg), float(goal_bearing_deg),
-        tuple(_f(a) for a in base), float(radius), (_b(occ), _i(nx), _i(ny), _b(pad)), int(r), bool(potential),
-        tuple(float(x) for x in field))
+        base, float(radius), (_b(occ), _i(nx), _i(ny), _b(pad)), int(r), bool(potential), field)
     return h, fx, fy, free, float(clearance), u
 
 

@@ -171,3 +171,36 @@ def _closeness(x, scale_m):
     """np.minimum(np.maximum(1 - x / scale_m, 0), 1) of one closest approach: 1 at zero, 0 from
     ``scale_m`` out (``behaviours.rule.closeness``)."""
     return _minimum(_maximum(1.0 - x / scale_m, 0.0), 1.0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _argmin(a):
+    """np.argmin: the first least value, or the first NaN."""
+    best = 0
+    for i in range(a.shape[0]):
+        if a[i] != a[i]:
+            return i
+        if a[i] < a[best]:
+            best = i
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def _stable_argsort(a):
+    """np.argsort(a, kind="stable"): ties in index order, NaNs last (an insertion sort: a few
+    dozen candidates)."""
+    n = a.shape[0]
+    order = np.arange(n)
+    for q in range(1, n):
+        j = order[q]
+        x = a[j]
+        p = q - 1
+        while p >= 0:
+            y = a[order[p]]
+            if x < y or (y != y and x == x):   # x sorts before y
+                order[p + 1] = order[p]
+                p -= 1
+            else:
+                break
+        order[p + 1] = j
+    return order

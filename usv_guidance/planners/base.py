@@ -114,6 +114,9 @@ class Planner(ABC):
         self._base_headings = base
         self._base_sin = np.sin(np.radians(base))
         self._base_cos = np.cos(np.radians(base))
+        self._base = (self._base_headings, self._base_sin, self._base_cos)   # the ring kernel's, packed once
+        f = self.config.fields
+        self._field = (float(f.xi), float(f.eta), float(f.rho0_cells))
         self._timing_memo: tuple = (None, None)
         self.restart_progress()
         # obstacle distances are exact out to beyond the influence radius rho0
@@ -171,13 +174,12 @@ class Planner(ABC):
         grid = self.grid
         px, py = grid.world2cellf(own.east_m, own.north_m)
         gx, gy = grid.world2cellf(goal_m[0], goal_m[1])
-        f = self.config.fields
         nx, ny = grid._nearest_obstacle_cells()
         r = max(int(self._exact_within), 0)
         headings, fx, fy, free, clearance, u = candidate_ring(
             (px, py), (gx, gy), own.heading_deg, float(bearing_deg(gx - px, gy - py)),
-            (self._base_headings, self._base_sin, self._base_cos), self.config.ring_radius_cells,
-            (grid.occupied, nx, ny, grid._padded(r)), r, potential, (f.xi, f.eta, f.rho0_cells))
+            self._base, self.config.ring_radius_cells, (grid.occupied, nx, ny, grid._padded(r)), r, potential,
+            self._field)
         self._clearance_memo = ((float(px), float(py)), clearance)
         return Ring(headings, fx, fy, free, self.config.ring_radius_cells, clearance, u)
 
