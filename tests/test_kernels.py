@@ -497,12 +497,12 @@ def test_a_passage_after_warm_compiles_nothing_more():
 
     from usv_guidance.planners import distance_field
 
-    from usv_guidance.behaviours import give_way, grounding, head_on, overtaking, steadiness, waypoint
+    from usv_guidance.behaviours import arbiter, give_way, grounding, head_on, overtaking, steadiness, way_back, waypoint
     from usv_guidance.kernels import approach, cells, numeric, tracks
 
     warm()
-    modules = (approach, cells, numeric, tracks, distance_field, give_way, grounding, head_on, overtaking, steadiness,
-               waypoint)
+    modules = (approach, cells, numeric, tracks, distance_field, arbiter, give_way, grounding, head_on, overtaking,
+               steadiness, way_back, waypoint)
     dispatchers = [f for module in modules for f in vars(module).values()
                    if isinstance(f, numba.core.registry.CPUDispatcher)]
     before = {f: len(f.signatures) for f in dispatchers}

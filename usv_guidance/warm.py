@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from usv_guidance import kernels
-from usv_guidance.behaviours import give_way, grounding, head_on, overtaking, steadiness, waypoint
+from usv_guidance.behaviours import arbiter, give_way, grounding, head_on, overtaking, steadiness, way_back, waypoint
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.planners.distance_field import warm as warm_distance_field
 
@@ -70,3 +70,9 @@ def warm() -> None:
     grounding._cost(one, one, one, 10.0, 1.0)
     for to_end in (False, True):
         waypoint._cost(one, one, c2, c2, to_end, 0.0, 0.0, 1.0, (1.0, 1.0))
+    inputs = kernels.way_back_inputs((rows, yes, yes, one), (one, one, z, z, np.ones((2, 2))),
+                                     (one, one, one, one, np.zeros(2), ~yes), np.array([0.0, 1.0]), (5.0, 5.0),
+                                     (10.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.2, 1.1, 3))
+    way_back._staged(one, 1, 2.0, np.zeros((1, 2), dtype=bool), inputs)
+    for cpa in (c2, np.zeros((2, 0))):
+        arbiter._picks(one, one, one, cpa, 6)
