@@ -175,10 +175,7 @@ def _staged(so_far, first_n, w_speed, keeping, inputs):
     bound = np.inf
     for q in range(n_first):
         c = rows[q]
-        cost = w_speed * waited[q]
-        for k in range(keeping.shape[0]):
-            if keeping[k, c]:
-                cost = 0.0
+        cost = _charge(waited[q], c, w_speed, keeping)
         back[c] = cost
         v = so_far[c] + cost
         if v != v or bound != bound:      # np.min: a NaN wins
@@ -195,9 +192,15 @@ def _staged(so_far, first_n, w_speed, keeping, inputs):
         waited = _waits(rest[:n_rest].copy(), met, tracks, traffic, waits, scalars, k_n)
         for q in range(n_rest):
             c = rest[q]
-            cost = w_speed * waited[q]
-            for k in range(keeping.shape[0]):
-                if keeping[k, c]:
-                    cost = 0.0
-            back[c] = back[c] + cost
+            back[c] = back[c] + _charge(waited[q], c, w_speed, keeping)
     return back
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _charge(wait, c, w_speed, keeping):
+    """W_SPEED x the wait of candidate ``c``, none where it keeps a bound stand-on meeting's
+    course and speed (``keeping`` [K, C])."""
+    for k in range(keeping.shape[0]):
+        if keeping[k, c]:
+            return 0.0
+    return w_speed * wait
