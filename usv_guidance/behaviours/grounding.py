@@ -32,7 +32,7 @@ class Grounding:
 def _cost(t_hit_s, off_nominal_deg, factor, horizon_s, w_ground):
     """[C] ``Grounding.cost``: W_GROUND x (2 - min(t_hit, horizon) / horizon) for a path that
     touches a rock or leaves the chart within the horizon, 0 for the global behaviour's own
-    course at full speed (within 0.5 deg of it: ``Situation.follows_waypoint``)."""
+    course at full speed (within 0.5 deg of it, the speed factor 1)."""
     out = np.zeros(t_hit_s.shape[0])
     for c in range(t_hit_s.shape[0]):
         t = t_hit_s[c]

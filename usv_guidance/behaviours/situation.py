@@ -134,16 +134,11 @@ class Situation:
     def _keeps(self) -> dict[tuple[float, float], np.ndarray]:
         return {}
 
-    def follows_waypoint(self) -> np.ndarray:
-        """True for the candidates that steer the global behaviour's course at full speed."""
-        return (self.off_nominal_deg < 0.5) & (self.cand.speed_factors >= 1.0)
-
     @cached_property
     def off_nominal_deg(self) -> np.ndarray:
         """[C] how far each candidate's course lies off the global behaviour's, either way (deg;
-        shared, not to be written: the waypoint behaviour, the arbiter's reference and ``follows_waypoint`` ask)."""
-        off = np.abs(wrap_deg_180(self.cand.headings_deg - self.nominal_heading_deg))
-        return off
+        shared, not to be written: the waypoint and grounding behaviours and the arbiter's reference ask)."""
+        return np.abs(wrap_deg_180(self.cand.headings_deg - self.nominal_heading_deg))
 
     def alteration_deg(self, enc: Encounter) -> np.ndarray:
         """Each candidate's course relative to the course held when ``enc`` began (+ = starboard;

@@ -49,7 +49,7 @@ from usv_guidance.behaviours.stand_on import acting_for_port_side
 from usv_guidance.behaviours.waypoint import Waypoint
 from usv_guidance.encounters import RESUME_SAMPLES
 from usv_guidance.kernels import way_back_inputs as way_back_inputs_packed
-from usv_guidance.kernels import _f, way_back_waits
+from usv_guidance.kernels import _f
 from usv_guidance.kernels.numeric import _stable_argsort
 from usv_guidance.kernels.tracks import way_back_waits as _waits
 from usv_guidance.traffic import Traffic
@@ -104,34 +104,9 @@ def way_back_inputs(s: Situation, meetings, limits) -> tuple:
          MARGINS.clear_range * m, MARGINS.clear_cpa * m, RESUME_SAMPLES))
 
 
-def wait_horizons(s: Situation, inputs: tuple, rows: np.ndarray) -> np.ndarray:
-    """[C] the least of ``WAITS`` for which holding each candidate that much longer after the
-    horizon leaves every meeting ready to end (``way_back_inputs``); ``WAITS[-1]`` when none
-    does. Only the candidates ``rows`` (indices) are worked out; the others get 0."""
-    out = np.zeros(len(s.cand.headings_deg))
-    rows = np.asarray(rows, dtype=np.intp)
-    out[rows] = way_back_waits(rows, inputs)
-    return out
-
-
 class WayBack:
     name = "way back"
     W_SPEED = Waypoint.W_SPEED   # a wait of the whole horizon costs as much as a stop over it
-
-    def cost(self, s: Situation, rows: np.ndarray | None = None, meetings_=None) -> np.ndarray:
-        """[C] the cost of the wait the way back would need, for the candidates ``rows`` (indices;
-        all when None; 0 for the others). ``meetings_``: ``self.meetings(s)``, when the caller
-        asks for several sets of rows in one decision."""
-        cost = np.zeros(len(s.cand.headings_deg))
-        met = self.meetings(s) if meetings_ is None else meetings_
-        if met is None:
-            return cost
-        rows = np.arange(len(cost)) if rows is None else np.asarray(rows, dtype=int)
-        met, arrays, keeping = met
-        cost = self.W_SPEED * wait_horizons(s, arrays, rows)
-        for keeps in keeping:
-            cost = np.where(keeps, 0.0, cost)
-        return cost
 
     @staticmethod
     def meetings(s: Situation):

@@ -139,7 +139,7 @@ def way_back_inputs(meetings: tuple, candidates: tuple, traffic: tuple, waits, g
 
 
 def way_back_waits(rows, inputs: tuple):
-    """[R] the way back's wait (``behaviours.way_back.wait_horizons``) for the candidates ``rows``
+    """[R] the way back's wait (``behaviours.way_back.WayBack.cost_for``) for the candidates ``rows``
     [R] (``inputs`` from ``way_back_inputs``; indices into ``head_deg``/``speed_mps`` [C] and their predicted tracks ``pred_east``/
     ``pred_north`` [C, K']) against the M vessels met, ``index`` [M] (indices into the traffic's
     ``te``, ``tn``, ``cog_deg``, ``sog``, ``radius``, ``lying`` [N]), each sailing straight on:
