@@ -41,10 +41,6 @@ def _fs(arrays) -> tuple:
     return tuple(map(_f, arrays))
 
 
-def _floats(values) -> tuple:
-    return tuple(map(float, values))
-
-
 def _f(x):
     """A C-ordered, writeable float64 array (numba compiles one version per layout and flag: a
     read-only broadcast or a strided slice would be a new compilation at sea). Most already
