@@ -63,6 +63,7 @@ def warm() -> None:
     # the behaviours' own kernels (one per rule's cost)
     c2 = np.zeros((2, 2))
     give_way._cost(one, one, c2, c2, c2, 0, 10.0, 3.0, (1.0, 1.0, 1.0, 1.0, 1.0))
+    give_way._port_turns(one, 1.0, 5.0)
     head_on._cost(one, one, c2, c2, c2, 0, one, 3.0, (1.0, 1.0, 1.0, 1.0, 1.0))
     for forward in (False, True):
         overtaking._cost(one, one, c2, c2, c2, 0, 10.0, 3.0, (1.0, 1.0, 1.0, 1.0), forward)

@@ -25,13 +25,23 @@ from usv_guidance.behaviours.rule import Rule, ahead_of_bow, meeting_arrays, por
 from usv_guidance.behaviours.situation import PORT_TOLERANCE_DEG, Situation
 from usv_guidance.colregs import EncounterType
 from usv_guidance.encounters import Encounter
+from usv_guidance.kernels import _f
 from usv_guidance.kernels.numeric import _closeness
 from usv_guidance.traffic import Traffic
 
 
 def not_to_port(s: Situation, enc: Encounter, weight: float) -> np.ndarray:
-    """``weight`` for each candidate more than ``PORT_TOLERANCE_DEG`` to port of the meeting's start."""
-    return weight * (s.alteration_deg(enc) < -PORT_TOLERANCE_DEG)
+    """``weight`` for each candidate more than ``PORT_TOLERANCE_DEG`` to port of the meeting's start
+    (``rule.port_turn``, the side rules' own test)."""
+    return _port_turns(_f(s.alteration_deg(enc)), float(weight), PORT_TOLERANCE_DEG)
+
+
+@numba.njit(cache=True, nogil=True)
+def _port_turns(alt, weight, port_tol_deg):
+    out = np.empty(alt.shape[0])
+    for c in range(alt.shape[0]):
+        out[c] = port_turn(alt[c], weight, port_tol_deg)
+    return out
 
 
 class GiveWay(Rule):

@@ -36,15 +36,9 @@ from usv_guidance.scenario import load_scenario
 log = logging.getLogger("usv_guidance.daemon")
 
 
-def _part(part: str | None):
-    """The dataclass of one part of ``PlannerConfig`` (None: PlannerConfig itself)."""
-    if part is None:
-        return PlannerConfig
-    return type(getattr(PlannerConfig(), part))
-
-
-def _index(part: str | None, name: str) -> int:
-    return [f.name for f in dataclasses.fields(_part(part))].index(name)
+def _fields(cls) -> dict:
+    """A dataclass's fields by name."""
+    return {f.name: f for f in dataclasses.fields(cls)}
 
 
 class ConfigError(UsvGuidanceError):
@@ -54,9 +48,12 @@ class ConfigError(UsvGuidanceError):
 def load_config(path: Path | None, **overrides) -> DaemonConfig:
     """The configuration of a daemon.toml (flat keys: the daemon's fields and the planner's,
     ``core.PLANNER_KEYS``; ``planner`` names the planner), the flags in ``overrides`` winning."""
-    fields = {f.name: f for f in dataclasses.fields(DaemonConfig) if f.name not in ("planner", "planner_name")}
-    fields.update({key: dataclasses.fields(_part(part))[_index(part, name)] for key, (part, name) in PLANNER_KEYS.items()})
-    fields["planner"] = dataclasses.fields(DaemonConfig)[1]   # the planner's name, in a file
+    own = _fields(DaemonConfig)
+    fields = {name: f for name, f in own.items() if name not in ("planner", "planner_name")}
+    planner = PlannerConfig()
+    for key, (part, name) in PLANNER_KEYS.items():   # the planner's figures, by their flat keys
+        fields[key] = _fields(type(getattr(planner, part)) if part is not None else PlannerConfig)[name]
+    fields["planner"] = own["planner_name"]          # in a file, ``planner`` names the planner
     values: dict = {}
     if path is not None:
         try:
