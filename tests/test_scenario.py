@@ -119,3 +119,21 @@ def test_a_mavlink_boat_needs_no_goal_its_mission_comes_over_mavlink(tmp_path):
         simulate(load_scenario(path))
     with pytest.raises(ConfigError, match="no mission to sail"):
         mission_from_scenario(path)
+
+
+def test_the_sitl_boat_and_the_daemon_share_one_hull_by_default(tmp_path):
+    """The daemon plans with ``SMALL_BOAT`` and a SITL boat with no limits of its own sails
+    with it; the simulator's vessels keep the paper's ``MODEL_BOAT``. The SITL's parameter
+    table then tells a ground station the turn rate the daemon assumes."""
+    from sitl_bridge.cli import Sitl
+    from usv_guidance.daemon.core import DaemonConfig
+    from usv_guidance.kinematics import MODEL_BOAT, SMALL_BOAT
+
+    assert SMALL_BOAT != MODEL_BOAT
+    assert DaemonConfig().planner.limits == SMALL_BOAT
+    path = write(tmp_path, NO_GOAL)
+    boat = load_scenario(path).vessels[0]
+    assert (boat.max_turn_rate_deg_s, boat.max_accel_mps2) == (SMALL_BOAT.max_turn_rate_deg_s, SMALL_BOAT.max_accel_mps2)
+    assert Sitl(path).autopilot.params["ATC_STR_RAT_MAX"] == SMALL_BOAT.max_turn_rate_deg_s
+    sim = load_scenario(write(tmp_path, GOOD, "g.toml")).vessels[0]
+    assert (sim.max_turn_rate_deg_s, sim.max_accel_mps2) == (MODEL_BOAT.max_turn_rate_deg_s, MODEL_BOAT.max_accel_mps2)

@@ -1,8 +1,16 @@
 """Kinematic vessel model, Eq. (1), with bounded turn rate and acceleration.
 
-Defaults describe a small survey USV (about 2 m hull) of the size the paper's
-20 x 20 m scenarios imply: it turns at up to 90 deg/s and changes speed by up to
-1 m/s each second. A real boat is described by its own ``VesselLimits``.
+Two hulls are named here, once, and every default elsewhere points at one of them:
+
+* ``MODEL_BOAT`` (the dataclass defaults): the model boat of the size the paper's
+  20 x 20 m scenarios imply (about 2 m): it turns at up to 90 deg/s and changes speed by
+  up to 1 m/s each second. Scenarios, the simulator and the evaluation's model scale use it.
+* ``SMALL_BOAT``: a real boat of a few metres, 20 deg/s and 0.5 m/s^2 (a small boat's
+  rudder and throttle). The daemon plans with it, a mission's chart margin is sized by it,
+  and a SITL vessel (``guidance = "mavlink"``) sails with it unless its scenario says
+  otherwise, so the daemon's model and the SITL's hull agree by default.
+
+A real boat is described by its own ``VesselLimits``.
 
 One deliberate choice beyond the paper: the position advances with the heading
 and speed *after* this step's command has been applied (semi-implicit Euler),
@@ -30,6 +38,10 @@ class VesselLimits:
     def __post_init__(self) -> None:
         if not (self.max_turn_rate_deg_s > 0 and self.max_accel_mps2 > 0):
             raise ValueError("turn rate and acceleration limits must be positive")
+
+
+MODEL_BOAT = VesselLimits()
+SMALL_BOAT = VesselLimits(max_turn_rate_deg_s=20.0, max_accel_mps2=0.5)
 
 
 @dataclass(frozen=True)

@@ -36,8 +36,8 @@ typo never silently changes a run. Example and defaults::
     heading_deg = 45.0         # default: toward the goal (north for a straight vessel without one)
     guidance = "lsda-apf"      # "lsda-apf" | "apf" | "straight" | "mavlink" (SITL only)
     mmsi = 257000001
-    max_turn_rate_deg_s = 90.0
-    max_accel_mps2 = 1.0
+    max_turn_rate_deg_s = 90.0 # default: kinematics.MODEL_BOAT, or SMALL_BOAT (20) for "mavlink"
+    max_accel_mps2 = 1.0       # default: MODEL_BOAT, or SMALL_BOAT (0.5) for "mavlink"
     length_m = 12.0            # optional hull size, sent in AIS by the SITL
     beam_m = 4.0
 
@@ -59,7 +59,7 @@ from usv_guidance.encounters import EncounterParams
 from usv_guidance.errors import ScenarioError
 from usv_guidance.geometry import bearing_deg
 from usv_guidance.grid import OccupancyGrid
-from usv_guidance.kinematics import VesselLimits
+from usv_guidance.kinematics import MODEL_BOAT, SMALL_BOAT
 from usv_guidance.limits import MAX_ACCEL_MPS2, MAX_DISTANCE_M, MAX_SPEED_MPS, MAX_TURN_RATE_DEG_S, grid_problem, steps_problem
 
 KNOT_MPS = 1852.0 / 3600.0
@@ -118,8 +118,8 @@ class VesselSpec:
     heading_deg: float
     guidance: str
     mmsi: int | None = None
-    max_turn_rate_deg_s: float = VesselLimits.max_turn_rate_deg_s   # the model's defaults (kinematics)
-    max_accel_mps2: float = VesselLimits.max_accel_mps2
+    max_turn_rate_deg_s: float = MODEL_BOAT.max_turn_rate_deg_s   # the model's defaults (kinematics)
+    max_accel_mps2: float = MODEL_BOAT.max_accel_mps2
     waypoints_m: tuple[tuple[float, float], ...] = ()
     length_m: float | None = None
     beam_m: float | None = None
@@ -524,9 +524,10 @@ def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
         mmsi = r.integer(t, "mmsi", f"{where}.mmsi", minimum=0)
         if mmsi > 999_999_999:
             raise r.fail(f"{where}.mmsi", f"must have at most 9 digits, not {mmsi}")
-    turn = r.number(t, "max_turn_rate_deg_s", f"{where}.max_turn_rate_deg_s", VesselLimits.max_turn_rate_deg_s, positive=True,
+    hull = SMALL_BOAT if guidance == "mavlink" else MODEL_BOAT   # the daemon's hull for the SITL's boat
+    turn = r.number(t, "max_turn_rate_deg_s", f"{where}.max_turn_rate_deg_s", hull.max_turn_rate_deg_s, positive=True,
                     maximum=MAX_TURN_RATE_DEG_S)
-    accel = r.number(t, "max_accel_mps2", f"{where}.max_accel_mps2", VesselLimits.max_accel_mps2, positive=True, maximum=MAX_ACCEL_MPS2)
+    accel = r.number(t, "max_accel_mps2", f"{where}.max_accel_mps2", hull.max_accel_mps2, positive=True, maximum=MAX_ACCEL_MPS2)
     length = r.number(t, "length_m", f"{where}.length_m", positive=True, maximum=MAX_DISTANCE_M) if "length_m" in t else None
     beam = r.number(t, "beam_m", f"{where}.beam_m", positive=True, maximum=MAX_DISTANCE_M) if "beam_m" in t else None
     return VesselSpec(name, start, goal, speed, heading, guidance, mmsi, turn, accel, tuple(waypoints), length, beam)

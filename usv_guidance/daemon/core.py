@@ -49,7 +49,7 @@ from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.link import signing
 from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
 from usv_guidance.encounters import EncounterParams
-from usv_guidance.kinematics import VesselLimits
+from usv_guidance.kinematics import SMALL_BOAT
 from usv_guidance.messages import OwnShip
 from usv_guidance.planners.base import PlannerConfig
 
@@ -57,11 +57,11 @@ log = logging.getLogger("usv_guidance.daemon")
 
 
 # The planner's parameters for a real boat of a few metres: the safe distance 50 m (the
-# paper's m, at harbour scale), 20 deg/s and 0.5 m/s^2 (a small boat's rudder and throttle);
+# paper's m, at harbour scale), the hull ``kinematics.SMALL_BOAT`` (20 deg/s, 0.5 m/s^2);
 # Table 2 and the rest as ``PlannerConfig`` states them. The simulator's own defaults are the
 # paper's (``PlannerConfig()``: m 3 m, a 1 m/s model boat turning 90 deg/s); the daemon's
 # step and command latency are its control period (``guidance_setup``).
-BOAT_PLANNER = PlannerConfig(encounters=EncounterParams(safe_distance_m=50.0), limits=VesselLimits(20.0, 0.5))
+BOAT_PLANNER = PlannerConfig(encounters=EncounterParams(safe_distance_m=50.0), limits=SMALL_BOAT)
 
 # the flat keys of a daemon.toml (and the flags) that set the planner's: key -> (part, field)
 PLANNER_KEYS = {

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from usv_guidance.kinematics import MODEL_BOAT
+
 NM_M = 1852.0
 KNOT_MPS = NM_M / 3600.0
 
@@ -45,5 +47,5 @@ class Scale:
 SCALES = {
     "ship": Scale(),
     "usv": Scale("usv", 60.0, 2.0, 0.5, 0.1, 5.0, 1.0, 15.0, 0.5),
-    "model": Scale("model", 6.0, 2.0 * KNOT_MPS, 0.5, 0.1, 1.0, 1.0, 90.0, 1.0),
+    "model": Scale("model", 6.0, 2.0 * KNOT_MPS, 0.5, 0.1, 1.0, 1.0, MODEL_BOAT.max_turn_rate_deg_s, MODEL_BOAT.max_accel_mps2),
 }

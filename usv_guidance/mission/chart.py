@@ -27,6 +27,7 @@ from matplotlib.path import Path as MplPath
 
 from usv_guidance.geo import LocalFrame
 from usv_guidance.grid import OccupancyGrid, inflate_cells
+from usv_guidance.kinematics import SMALL_BOAT
 from usv_guidance.limits import grid_problem
 from usv_guidance.mission.model import Mission, MissionError, RoutePoint
 
@@ -104,7 +105,8 @@ def choose_cell_size_m(extent_m: float, margin_m: float) -> float:
 
 def build_chart(m: Mission, *, margin_m: float = 50.0, cell_size_m: float | None = None, border_m: float | None = None,
                 default_speed_mps: float = 2.0, extra_points_deg=(), enc=None,
-                chart_margin_m: float | None = None, turn_rate_deg_s: float = 20.0) -> Chart:
+                chart_margin_m: float | None = None,
+                turn_rate_deg_s: float = SMALL_BOAT.max_turn_rate_deg_s) -> Chart:
     route, _ = m.route(default_speed_mps)
     frame = LocalFrame(*_origin(m, route))
     pts = [frame.geodetic2enu(p.lat_deg, p.lon_deg) for p in route] + [(0.0, 0.0)]
