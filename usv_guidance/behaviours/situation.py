@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cached_property
+import math
 
 import numpy as np
 
@@ -22,6 +22,23 @@ from usv_guidance.margins import MARGINS
 KEEP_COURSE_DEG = 1.0      # a stand-on vessel's course is "kept" within this
 PORT_TOLERANCE_DEG = 5.0   # a course more than this to port of a meeting's start is a port turn
 NOT_UNDER_WAY_FRACTION = 0.05   # a vessel slower than this fraction of the own cruise speed lies stopped
+
+
+class cached_property:
+    """``functools.cached_property`` without its lock: Python 3.11's takes an RLock on every
+    first read (about 2 us; a decision makes a dozen), and a Situation lives in one thread."""
+
+    def __init__(self, fn) -> None:
+        self.fn, self.name, self.__doc__ = fn, fn.__name__, fn.__doc__
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        value = obj.__dict__[self.name] = self.fn(obj)
+        return value
 
 
 @dataclass(frozen=True)
@@ -91,11 +108,13 @@ class Situation:
         still leads toward her waypoint. Once it has passed abeam of the waypoint she has
         arrived, in the ordinary practice of seamen (Rule 2): she slows and turns for her
         berth, and does not stand on past it. Worked out once per meeting and decision."""
+        if not (enc.stand_on and enc.action is Action.KEEP):
+            return False
         held = self._bound.get(id(enc))
         if held is not None and held[0] is enc:
             return held[1]
-        bound = (enc.stand_on and enc.action is Action.KEEP and not self.past_goal(enc.ref_heading_deg)
-                 and not self.acting_for_another() and not self.giving_way())
+        bound = (not self.past_goal(enc.ref_heading_deg) and not self.acting_for_another()
+                 and not self.giving_way())
         self._bound[id(enc)] = (enc, bound)
         return bound
 
@@ -115,9 +134,9 @@ class Situation:
         abeam or abaft."""
         if self.goal_m is None:
             return False
-        rad = np.radians(heading_deg)
+        rad = math.radians(heading_deg)
         de, dn = self.goal_m[0] - self.own.east_m, self.goal_m[1] - self.own.north_m
-        return float(de * np.sin(rad) + dn * np.cos(rad)) <= 0.0
+        return float(de * math.sin(rad) + dn * math.cos(rad)) <= 0.0
 
     def keeps(self, enc: Encounter) -> np.ndarray:
         """True for the candidates that hold the course and speed of ``enc``'s start (Rule 17(a)(i));
