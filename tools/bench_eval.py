@@ -10,7 +10,7 @@
    Imazu case 13's steps/s again: on a shared VM the machine's speed drifts during a long run,
    and the two figures show by how much.
 
-    python tools/bench_eval.py [--random 1000] [--scale usv|ship|model] [--table]
+    python tools/bench_eval.py [--random 1000] [--scale usv|ship|model] [--table] [--markdown docs/bench/eval.md]
 
 ``--table`` adds the old table: the planner step against the textbook whole-map recompute
 at 50..400 cells a side and 1/20/50 vessels.
@@ -32,6 +32,7 @@ from scipy import ndimage
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_planner import CELL_M, SPEED_MPS, chart, traffic  # noqa: E402
 from bench_planner import bench as lsda_step_us  # noqa: E402
+from benchtable import Table  # noqa: E402
 
 from usv_guidance.eval.imazu import imazu_scenarios  # noqa: E402
 from usv_guidance.eval.random_suite import random_scenarios  # noqa: E402
@@ -109,16 +110,21 @@ def main(argv=None) -> int:
     ap.add_argument("--scale", choices=sorted(SCALES), default="usv", help="scale of the random encounters")
     ap.add_argument("--table", action="store_true", help="also the planner vs whole-map recompute table")
     ap.add_argument("--steps", type=int, default=100, help="planner steps per case of --table")
+    ap.add_argument("--markdown", type=Path, metavar="FILE",
+                    help="also write the figures as a Markdown table with the machine (docs/bench/eval.md)")
     args = ap.parse_args(argv)
+    table = Table("Simulator and suites (tools/bench_eval.py)")
 
     steps, wall, r = steps_per_s(sim21_scenario())
     own = r.vessels[0]
     verdict = "meets" if steps / wall >= 3000 else "misses"
     print(f"1. simulator, 1 guided + 20 straight ships: {steps} steps in {wall:.2f} s = {steps / wall:.0f} steps/s "
           f"(target >= 3000: {verdict}); she arrived: {own.arrived}, {len(own.encounters)} encounter events")
+    table.row("simulator, 1 guided + 20 straight ships", steps / wall, "steps/s", target=">= 3000", ok=steps / wall >= 3000)
     steps, wall, r = steps_per_s(imazu_scenarios()[12])
     reference = steps / wall
     print(f"   simulator, imazu-13 (4 vessels): {steps} steps in {wall:.2f} s = {reference:.0f} steps/s")
+    table.row("simulator, Imazu case 13 (4 vessels)", reference, "steps/s")
 
     specs = imazu_scenarios()
     print("2. the 22 Imazu cases (ship scale, no plots), wall time")
@@ -128,6 +134,8 @@ def main(argv=None) -> int:
         wall = time.perf_counter() - t0
         verdict = "meets" if wall < 2.0 else "misses"
         print(f"   {workers} worker(s): {wall:.2f} s (target < 2 s on 2: {verdict})")
+        table.row(f"the 22 Imazu cases, ship scale, {workers} worker(s)", f"{wall:.2f}", "s",
+                  target="< 2 s" if workers == 2 else "", ok=wall < 2.0 if workers == 2 else None)
 
     if args.random:
         specs = random_scenarios(args.random, seed=1, obstacles=True, scale=SCALES[args.scale])
@@ -137,12 +145,16 @@ def main(argv=None) -> int:
         verdict = "meets" if wall < 60.0 * args.random / 1000 else "misses"
         print(f"3. {args.random} random encounters ({args.scale} scale, obstacles, seed 1) on 2 workers: {wall:.1f} s, "
               f"{len(rows)} runs (target < 60 s per 1000: {verdict})")
+        table.row(f"{args.random} random encounters ({args.scale} scale, obstacles, seed 1), 2 workers", wall, "s",
+                  target=f"< {60.0 * args.random / 1000:.0f} s", ok=wall < 60.0 * args.random / 1000)
         # a shared VM's speed drifts over a minute-long run: the same yardstick again, to compare runs
         steps, wall, r = steps_per_s(imazu_scenarios()[12])
         print(f"   simulator, imazu-13 again after it: {steps / wall:.0f} steps/s (before it: {reference:.0f}; "
               f"the machine's speed over the run)")
+        table.row("simulator, Imazu case 13 again after them (the machine's drift)", steps / wall, "steps/s")
     if args.table:
         planner_table(args.steps)
+    table.write(args.markdown)
     return 0
 
 

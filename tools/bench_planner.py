@@ -11,7 +11,7 @@ is one ``plan()`` call, measured on every step of the passage (up to
 distance field are built once per chart and goal, before the first step, and
 are not in the step time.
 
-    python tools/bench_planner.py                 # issue 11's acceptance figures (below)
+    python tools/bench_planner.py [--markdown docs/bench/planner.md]   # issue 11's acceptance figures (below)
     python tools/bench_planner.py --table [--steps 300] [--sizes 20 50 100 200 400] [--vessels 1 5 20 50]
 
 The acceptance figures, all in one run (medians and 90th percentiles of ``plan()``):
@@ -37,8 +37,10 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from pathlib import Path
 
 import numpy as np
+from benchtable import Table
 
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.kinematics import KinematicState, step
@@ -300,22 +302,31 @@ def lookup_floor_us(steps: int, size: int = 200, seed: int = 3):
     return _percentiles(times)
 
 
-def acceptance(steps: int) -> None:
+def acceptance(steps: int, markdown: Path | None = None) -> None:
+    table = Table("Planner step (tools/bench_planner.py)")
     print(f"planner step, microseconds, median / p90 (<= {steps} steps each)")
     g = {}
     for n in (0, 20, 200):
         med, p90, count, local = global_mode_us(200, n, steps)
         g[n] = med
         print(f"  global mode, 200x200, 1200 rocks, {n:>3} targets: {med:7.0f} / {p90:7.0f}  ({count} steps, {local} not global)")
+        table.row(f"global mode, 200 x 200 cells, 1200 rocks, {n} targets: median (p90)", f"{med:.0f} ({p90:.0f})", "us",
+                  target="<= 50 us" if n == 20 else "", ok=med <= 50 if n == 20 else None)
     med, p90, count, most = encounters_us(20, steps)
     print(f"  20 open encounters (open water):             {med:7.0f} / {p90:7.0f}  ({count} steps with {most} open)")
+    table.row("20 open encounters, open water: median (p90)", f"{med:.0f} ({p90:.0f})", "us", target="<= 200 us",
+              ok=med <= 200)
     calls, ns, floor = hypot_floor(20, steps)
     print(f"    its hypot floor: {calls:.0f} ranges a step (samples inside m, least ranges) x {ns:.1f} ns = "
           f"{floor:.0f} us before any other work")
+    table.row(f"its hypot floor: {calls:.0f} ranges a step x {ns:.1f} ns", floor, "us")
     wm, wm90 = whole_map_recompute_us(200, 20, steps)
     print(f"  whole-map recompute, 200x200, 20 targets:     {wm:7.0f} / {wm90:7.0f}")
+    table.row("whole-map recompute, 200 x 200, 20 targets: median (p90)", f"{wm:.0f} ({wm90:.0f})", "us")
+    table.row("global mode's speed-up over the recompute", f"{wm / g[20]:.1f}x", "", target=">= 5x", ok=wm / g[20] >= 5)
     fl, fl90 = lookup_floor_us(steps)
     print(f"  8-neighbour lookup floor:                    {fl:7.1f} / {fl90:7.1f}")
+    table.row("8-neighbour lookup floor: median (p90)", f"{fl:.1f} ({fl90:.1f})", "us")
     # flat or not is a comparison of sizes, and this VM's speed swings within a minute: each
     # size is the least of three runs' medians, the sizes interleaved
     runs: dict[int, list[float]] = {size: [] for size in (200, 500, 1000, 2000)}
@@ -325,6 +336,10 @@ def acceptance(steps: int) -> None:
     flat = {size: min(v) for size, v in runs.items()}
     print("  global mode, 20 targets, by chart size (least of 3 medians): "
           + ", ".join(f"{k}x{k} {v:.0f}" for k, v in flat.items()))
+    for k, v in flat.items():
+        table.row(f"global mode, 20 targets, {k} x {k} cells (least of 3 medians)", v, "us")
+    table.row("2000 x 2000 over 200 x 200", f"{flat[2000] / flat[200]:.2f}", "", target="<= 1.2",
+              ok=flat[2000] / flat[200] <= 1.2)
 
     def verdict(ok: bool) -> str:
         return "meets" if ok else "misses"
@@ -332,6 +347,7 @@ def acceptance(steps: int) -> None:
           f">= 5x faster than the whole-map recompute -> {wm / g[20]:.1f}x ({verdict(wm / g[20] >= 5)}); "
           f"<= 200 us with 20 open encounters -> {med:.0f} us ({verdict(med <= 200)}); "
           f"2000x2000 / 200x200 -> {flat[2000] / flat[200]:.2f} ({verdict(flat[2000] / flat[200] <= 1.2)} flat within 20 %)")
+    table.write(markdown)
 
 
 def main(argv=None) -> int:
@@ -341,9 +357,11 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", type=int, nargs="+", default=[20, 50, 100, 200, 400], help="grid sizes (cells per side)")
     ap.add_argument("--vessels", type=int, nargs="+", default=[1, 5, 20, 50], help="other-vessel counts")
     ap.add_argument("--table", action="store_true", help="the grid size x vessel count table instead")
+    ap.add_argument("--markdown", type=Path, metavar="FILE",
+                    help="also write the acceptance figures as a Markdown table with the machine (docs/bench/planner.md)")
     args = ap.parse_args(argv)
     if not args.table:
-        acceptance(args.steps)
+        acceptance(args.steps, args.markdown)
         return 0
     print(f"LSDA-APF plan() step time in microseconds, median / p90 over the passage (<= {args.steps} steps)")
     print(f"{'grid':>9} " + " ".join(f"{f'{n} vessels':>16}" for n in args.vessels))
