@@ -14,6 +14,7 @@ markdown_extensions:
   - pymdownx.snippets:
       base_path: ["."]
       check_paths: true
+      dedent_subsections: true
 nav:
   - Home: index.md
   - Design: design.md

@@ -43,6 +43,9 @@ def create_parser() -> argparse.ArgumentParser:
     sim.add_argument("--json-indent", type=int, default=None, metavar="N",
                      help="indent the JSON by N spaces, for people (default: compact, a third the size)")
     sim.add_argument("--plot", type=Path, metavar="OUT.png", help="write a trajectory plot")
+    sim.add_argument("--sea", type=int, nargs="?", const=1, default=None, metavar="SEED",
+                     help="sail in the imperfect world (AIS through the tracker, GNSS noise, a slower hull, a current): "
+                          "the scenario's [sea] with this seed (default 1), or the sea of the scale nearest its safe distance")
     sim.add_argument("--astar", action="store_true",
                      help="compare each guided vessel's track with the A* path on the same grid (Table 3)")
     sim.set_defaults(handler=cmd_simulate)
@@ -145,6 +148,10 @@ def create_parser() -> argparse.ArgumentParser:
                     "distance, 15 deg/s) or model (the paper's 1 m cells and knots); the planner derives every time "
                     "threshold from the vessel at each")
     ev.add_argument("--no-plots", action="store_true", help="no plot per scenario (the summary plots are written)")
+    ev.add_argument("--sea", type=int, nargs="?", const=1, default=None, metavar="SEED",
+                    help="every run in the imperfect world of --scale (usv_guidance.eval.sea_suite): AIS per ITU-R "
+                         "M.1371 through the tracker, GNSS noise, a hull at 60 %% of its model, a current, targets that "
+                         "turn, turn late the wrong way or stop; seeds SEED + run index (default 1)")
     ev.set_defaults(handler=cmd_evaluate)
 
     demo = sub.add_parser(
@@ -196,7 +203,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     if args.json_indent is not None and not 0 <= args.json_indent <= 16:
         raise UsvGuidanceError(f"--json-indent must be 0 to 16, not {args.json_indent}")
-    scn = load_scenario(args.scenario)
+    if args.sea is not None:
+        from usv_guidance.eval.sea_suite import scenario_with_sea
+        from usv_guidance.scenario import parse_scenario, read_scenario_table
+
+        if args.sea < 0:
+            raise UsvGuidanceError(f"must be 0 or more, not {args.sea}", field="--sea")
+        scn = parse_scenario(scenario_with_sea(read_scenario_table(args.scenario), args.sea), source=str(args.scenario))
+    else:
+        scn = load_scenario(args.scenario)
     result = simulate(scn, planner=args.planner)
     data = result.to_json()
     astar_paths = {}
@@ -394,6 +409,18 @@ def cmd_ais(args: argparse.Namespace) -> int:
 
 
 def suite_specs(args: argparse.Namespace) -> list[dict]:
+    specs = _suite_specs(args)
+    if getattr(args, "sea", None) is not None:
+        from usv_guidance.eval.scales import SCALES
+        from usv_guidance.eval.sea_suite import with_sea
+
+        if args.sea < 0:
+            raise UsvGuidanceError(f"must be 0 or more, not {args.sea}", field="--sea")
+        specs = with_sea(specs, SCALES[args.scale], args.sea)
+    return specs
+
+
+def _suite_specs(args: argparse.Namespace) -> list[dict]:
     from importlib import resources
 
     from usv_guidance.eval.imazu import imazu_scenarios

@@ -40,6 +40,10 @@ typo never silently changes a run. Example and defaults::
     max_accel_mps2 = 1.0       # default: MODEL_BOAT, or SMALL_BOAT (0.5) for "mavlink"
     length_m = 12.0            # optional hull size, sent in AIS by the SITL
     beam_m = 4.0
+    stop_at_s = 120.0          # straight vessels only: she stops at this time (a ship that stops)
+
+    [sea]                      # optional: the imperfect world (usv_guidance.sea.spec has every key)
+    seed = 7
 
 The SITL (``usv-sitl``) flies the vessel with ``guidance = "mavlink"`` from MAVLink
 commands; it needs ``grid.geo_origin``. Every other vessel is traffic.
@@ -60,6 +64,7 @@ from usv_guidance.errors import ScenarioError
 from usv_guidance.geometry import bearing_deg
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.kinematics import MODEL_BOAT, SMALL_BOAT
+from usv_guidance.sea.spec import SeaSpec, parse_sea
 from usv_guidance.limits import MAX_ACCEL_MPS2, MAX_DISTANCE_M, MAX_SPEED_MPS, MAX_TURN_RATE_DEG_S, grid_problem, steps_problem
 
 KNOT_MPS = 1852.0 / 3600.0
@@ -123,6 +128,7 @@ class VesselSpec:
     waypoints_m: tuple[tuple[float, float], ...] = ()
     length_m: float | None = None
     beam_m: float | None = None
+    stop_at_s: float | None = None      # a straight vessel stops dead in the water at this time
 
     @property
     def guided(self) -> bool:
@@ -147,6 +153,7 @@ class Scenario:
     planner: dict[str, Any] = field(default_factory=dict)
     description: str = ""
     source: str = "<scenario>"
+    sea: SeaSpec | None = None   # a [sea]: the imperfect world (usv_guidance.sea); None: a perfect one
 
 
 # --- reading helpers: each names the field it complains about -------------------
@@ -235,7 +242,7 @@ def load_scenario(path: str | Path) -> Scenario:
 def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
     r = _Reader(source)
     r.keys(data, {"name", "description", "dt_s", "max_time_s", "safe_distance_m", "collision_distance_m",
-                  "lookahead_s", "grid", "vessel", "planner", "chart"}, "")
+                  "lookahead_s", "grid", "vessel", "planner", "chart", "sea"}, "")
     name = data.get("name", Path(source).stem)
     if not isinstance(name, str) or not name:
         raise r.fail("name", "must be a non-empty string")
@@ -298,8 +305,9 @@ def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
         first = next((v for v in vessels if v.guided), vessels[0])
         margin = default_margin_m(first.speed_mps, first.max_turn_rate_deg_s, grid.cell_size_m)
         grid = dataclasses.replace(grid, chart=dataclasses.replace(grid.chart, margin_m=margin))
+    sea = parse_sea(r, data["sea"]) if "sea" in data else None
     return Scenario(name, grid, tuple(vessels), dt_s, max_time_s, safe, coll, lookahead, dict(planner),
-                    description, source)
+                    description, source, sea)
 
 
 _DEG_KEYS = {"start_deg": "start_m", "goal_deg": "goal_m", "waypoints_deg": "waypoints_m"}
@@ -469,7 +477,7 @@ def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
     if not isinstance(t, dict):
         raise r.fail(where, "must be a table")
     r.keys(t, {"name", "start_m", "goal_m", "waypoints_m", "speed_mps", "speed_kn", "heading_deg", "guidance",
-               "mmsi", "max_turn_rate_deg_s", "max_accel_mps2", "length_m", "beam_m"}, where)
+               "mmsi", "max_turn_rate_deg_s", "max_accel_mps2", "length_m", "beam_m", "stop_at_s"}, where)
     name = t.get("name", f"V{i + 1}")
     if not isinstance(name, str) or not name:
         raise r.fail(f"{where}.name", "must be a non-empty string")
@@ -530,4 +538,10 @@ def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
     accel = r.number(t, "max_accel_mps2", f"{where}.max_accel_mps2", hull.max_accel_mps2, positive=True, maximum=MAX_ACCEL_MPS2)
     length = r.number(t, "length_m", f"{where}.length_m", positive=True, maximum=MAX_DISTANCE_M) if "length_m" in t else None
     beam = r.number(t, "beam_m", f"{where}.beam_m", positive=True, maximum=MAX_DISTANCE_M) if "beam_m" in t else None
-    return VesselSpec(name, start, goal, speed, heading, guidance, mmsi, turn, accel, tuple(waypoints), length, beam)
+    stop = None
+    if "stop_at_s" in t:
+        if guidance != "straight":
+            raise r.fail(f"{where}.stop_at_s", f"is for a straight (scripted) vessel, not guidance = {guidance!r}")
+        stop = r.number(t, "stop_at_s", f"{where}.stop_at_s", minimum=0.0)
+    return VesselSpec(name, start, goal, speed, heading, guidance, mmsi, turn, accel, tuple(waypoints), length, beam,
+                      stop)

@@ -62,6 +62,7 @@ class Report:
     mmsi: int | None = None
     length_m: float | None = None
     beam_m: float | None = None
+    rot_deg_s: float | None = None     # AIS rate of turn (Class A), deg/s, + = to starboard
 
 
 @dataclass

@@ -9,7 +9,7 @@ Rules of the count (as the scenario schema states them):
 
 * a vessel inside an occupied cell has grounded (a collision) and stops (in a chart, a
   cell the chart says is no water for her: not its margin, which is the planner's);
-* a vessel within half a cell of its goal has arrived and stops there; its run is over
+* a vessel within half a cell of its goal (at sea: plus 3 x her GNSS sigma) has arrived and stops there; its run is over
   (it has berthed): from then on ``straight`` scenery, which cannot see it, is not checked
   against it, while guided vessels still keep clear of it and any contact with them counts;
 * two vessels closer than ``collision_distance_m`` at any instant (straight-line
@@ -44,6 +44,7 @@ from usv_guidance.planners.straight import HOLDING
 from usv_guidance.planners.base import PlannerConfig
 from usv_guidance.errors import ScenarioError
 from usv_guidance.scenario import Scenario, VesselSpec
+from usv_guidance.sea.sea_world import SeaWorld
 from usv_guidance.traffic import Traffic
 from usv_guidance.kernels import pairs_closest_approach
 from usv_guidance.sim.metrics import inflection_points, path_length_m, total_turn_deg
@@ -94,7 +95,7 @@ class VesselRun:
         """A straight ship with no waypoint: she holds her course and speed and looks at nobody,
         so the simulator moves her without asking her planner (``planners.straight`` would
         answer her own heading at her cruise speed, every step)."""
-        return self.guidance_name == "straight" and not self.spec.route_m
+        return self.guidance_name == "straight" and not self.spec.route_m and self.spec.stop_at_s is None
 
 
 @dataclass
@@ -214,13 +215,18 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     # what a vessel grounds on: the same grid, but for a chart's margin (the planner's, not the sea bed's)
     hard = grid if scn.grid.chart is None else scn.grid.build_hard()
     runs = []
+    sea = None
+    if scn.sea is not None:   # the imperfect world: targets through AIS and a tracker, GNSS, a real hull
+        sea = SeaWorld(scn.sea, scn.vessels, [v.name for v in scn.vessels if v.guided],
+                       max(v.speed_mps for v in scn.vessels), scn.dt_s)
     for spec in scn.vessels:
         name, guidance = guidance_for(scn, spec, grid, planner)
         speed = spec.speed_mps
         if name != "straight":  # under way at its speed, unless it could not stop before a rock ahead
             speed = guidance.planner.safe_initial_speed_mps(spec.start_m[0], spec.start_m[1], spec.heading_deg, speed)
         state = KinematicState(spec.start_m[0], spec.start_m[1], spec.heading_deg, speed)
-        run = VesselRun(spec, name, guidance, VesselLimits(spec.max_turn_rate_deg_s, spec.max_accel_mps2), state)
+        hull = VesselLimits(spec.max_turn_rate_deg_s, spec.max_accel_mps2)
+        run = VesselRun(spec, name, guidance, sea.hull(hull) if sea is not None and spec.guided else hull, state)
         run.track.append([0.0, state.east_m, state.north_m, state.heading_deg, state.speed_mps])
         runs.append(run)
     n = len(runs)
@@ -237,6 +243,9 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     dt = scn.dt_s
     n_steps = int(math.floor(scn.max_time_s / dt + 1e-9))
     last_leg = [len(r.guidance.waypoints_m) - 1 for r in runs]
+    # within half a cell of her goal she has arrived; at sea, within that and her GNSS fix's error
+    # (3 sigma): she stops where her fix says she is there, and the fix is all she knows
+    arrival_m = 0.5 * grid.cell_size_m + (3.0 * scn.sea.gnss_sigma_m if scn.sea is not None else 0.0)
     drift: dict[int, tuple[float, float]] = {}   # settled scenery: (east, north) moved each step
     # each pair's closest approach so far (at sea): separation, time, where each was, and the
     # step it was first recorded (the result's dict lists the pairs in that order)
@@ -257,6 +266,9 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
         traffic = Traffic(names, east, north, np.array([r.state.heading_deg for r in runs], dtype=float),
                           np.array([r.state.speed_mps for r in runs], dtype=float), no_radius, mmsis)
         commands = {}
+        if sea is not None:
+            sea.transmit(t_prev, {r.spec.name: (r.state.east_m, r.state.north_m, r.state.heading_deg, r.state.speed_mps)
+                                  for r in runs})
         for i, run in enumerate(runs):
             if run.done:
                 continue
@@ -264,8 +276,14 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
                 commands[i] = None
                 continue
             s = run.state
-            own = OwnShip(s.east_m, s.north_m, s.heading_deg, s.speed_mps, t_prev)
-            sp = run.guidance.step(Snapshot(own, traffic.without(i)))
+            if sea is not None and run.guided:   # what she is told: her GNSS fix, her tracker's targets
+                fix_e, fix_n = sea.fix(run.spec.name, t_prev, s.east_m, s.north_m)
+                own = OwnShip(fix_e, fix_n, s.heading_deg, s.speed_mps, t_prev)
+                seen = sea.traffic_for(run.spec.name, t_prev)
+            else:
+                own = OwnShip(s.east_m, s.north_m, s.heading_deg, s.speed_mps, t_prev)
+                seen = traffic.without(i)
+            sp = run.guidance.step(Snapshot(own, seen))
             commands[i] = sp
             run.last_mode, run.last_reason = sp.mode, sp.reason
             for ev in sp.events:
@@ -295,7 +313,12 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
             elif sp.mode == "arrived":
                 run.state = KinematicState(run.state.east_m, run.state.north_m, run.state.heading_deg, 0.0)
             else:
-                run.state = step(run.state, sp.heading_deg, sp.speed_mps, dt, run.limits)
+                stopped = run.spec.stop_at_s is not None and t_prev >= run.spec.stop_at_s
+                run.state = step(run.state, sp.heading_deg, 0.0 if stopped else sp.speed_mps, dt, run.limits)
+                if sea is not None and run.guided:   # the current and the wind carry her
+                    s = run.state
+                    run.state = KinematicState(s.east_m + sea.drift_m[0], s.north_m + sea.drift_m[1], s.heading_deg,
+                                               s.speed_mps)
         # where each is as the step ends (what follows changes no position: a vessel that is
         # done stops where she is)
         east_after = np.array([r.state.east_m for r in runs], dtype=float)
@@ -311,7 +334,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
                 run.left_grid = True
             goal = run.spec.goal_m
             if (goal is not None and not run.done and run.guidance.index >= last_leg[i]
-                    and math.hypot(goal[0] - s.east_m, goal[1] - s.north_m) <= 0.5 * grid.cell_size_m):
+                    and math.hypot(goal[0] - s.east_m, goal[1] - s.north_m) <= arrival_m):
                 run.arrived = arrivals = True
             if run.done:
                 run.time_s = t

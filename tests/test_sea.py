@@ -1,0 +1,204 @@
+"""The imperfect world: the AIS channel, the [sea] table, the simulator's sea and the suites'."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from usv_guidance.errors import ScenarioError
+from usv_guidance.eval.imazu import imazu_scenarios
+from usv_guidance.eval.random_suite import random_scenarios
+from usv_guidance.eval.scales import SCALES
+from usv_guidance.eval.sea_suite import nearest_scale, with_sea
+from usv_guidance.scenario import parse_scenario
+from usv_guidance.sea.ais_channel import KNOT_MPS, AisChannel, Truth, class_a_interval_s, class_b_interval_s
+from usv_guidance.sea.spec import SeaSpec
+from usv_guidance.sim.world import simulate
+
+
+def test_reporting_intervals_are_itu_r_m1371_tables_1_and_2():
+    kn = KNOT_MPS
+    assert class_a_interval_s(2.0 * kn, False) == 180.0          # at anchor or moored
+    assert class_a_interval_s(10.0 * kn, False) == 10.0
+    assert class_a_interval_s(10.0 * kn, True) == pytest.approx(10.0 / 3.0)
+    assert class_a_interval_s(20.0 * kn, False) == 6.0
+    assert class_a_interval_s(20.0 * kn, True) == 2.0
+    assert class_a_interval_s(30.0 * kn, False) == 2.0
+    assert class_b_interval_s(1.0 * kn) == 180.0
+    assert class_b_interval_s(8.0 * kn) == 30.0
+
+
+def _straight_truths(t_s, speed_mps=5.0):
+    return [Truth("T", 0.0, speed_mps * t_s, 0.0, speed_mps, 0.0, 257000001), Truth("OWN", 0.0, -1000.0, 0.0, 1.0, 0.0)]
+
+
+def test_a_perfect_channel_reports_the_truth_at_its_fix_time_on_class_a_intervals():
+    spec = SeaSpec(ais_class_b_fraction=0.0, ais_position_sigma_m=0.0, ais_cog_sigma_deg=0.0, ais_sog_sigma_mps=0.0,
+                   ais_loss_fraction=0.0, ais_latency_min_s=2.0, ais_latency_max_s=2.0)
+    ch = AisChannel(spec, np.random.default_rng(1), ["T", "OWN"], ["OWN"])
+    got = []
+    for k in range(0, 301):
+        ch.transmit(float(k), _straight_truths(float(k)))
+        got += ch.deliver("OWN", float(k))
+    first, rest = got[0], got[1:]
+    assert first.t_s <= 0.0 and first.north_m == pytest.approx(5.0 * first.t_s)   # made before the start
+    fixes = [r.t_s for r in rest]
+    assert np.allclose(np.diff(fixes), 10.0)                   # 9.7 kn: Class A, every 10 s
+    assert all(r.north_m == pytest.approx(5.0 * r.t_s) and r.sog_mps == 5.0 and r.rot_deg_s == 0.0 for r in rest)
+    assert 0.0 < fixes[0] <= 10.0                               # the first after the start: one interval on
+    assert fixes[-1] + 2.0 <= 300.0 < fixes[-1] + 10.0 + 2.0    # each arrives 2 s after its fix, none lost
+
+
+def test_noise_loss_and_latency_are_as_the_spec_says():
+    spec = SeaSpec(ais_class_b_fraction=0.0, ais_position_sigma_m=10.0, ais_loss_fraction=0.2)
+    ch = AisChannel(spec, np.random.default_rng(5), ["T", "OWN"], ["OWN"])
+    got, arrivals = [], []
+    for k in range(0, 20001):
+        ch.transmit(float(k), _straight_truths(float(k)))
+        new = ch.deliver("OWN", float(k))
+        got += new
+        arrivals += [k - r.t_s for r in new[1 if k == 0 else 0:]]
+    err = np.array([r.north_m - 5.0 * r.t_s for r in got[1:]])
+    assert 9.0 < err.std() < 11.0
+    assert 0.17 < ch.lost / ch.sent < 0.23
+    assert min(arrivals) >= 1.0 and max(arrivals) < 4.0       # 1-3 s late, seen at the next whole second
+
+
+def test_class_b_ships_report_every_30_s():
+    spec = SeaSpec(ais_class_b_fraction=1.0, ais_loss_fraction=0.0)
+    ch = AisChannel(spec, np.random.default_rng(2), ["T", "OWN"], ["OWN"])
+    got = []
+    for k in range(0, 301):
+        ch.transmit(float(k), _straight_truths(float(k)))
+        got += ch.deliver("OWN", float(k))
+    assert np.allclose(np.diff([r.t_s for r in got[1:]]), 30.0)
+    assert all(r.rot_deg_s is None for r in got)             # Class B sends no rate of turn
+
+
+SCENARIO = {
+    "name": "sea-head-on", "dt_s": 1.0, "max_time_s": 400.0, "safe_distance_m": 30.0, "collision_distance_m": 6.0,
+    "grid": {"cell_size_m": 5.0, "width": 160, "height": 160, "origin_m": [-400.0, -400.0]},
+    "vessel": [
+        {"name": "OWN", "start_m": [0.0, -300.0], "goal_m": [0.0, 300.0], "speed_mps": 2.0, "heading_deg": 0.0,
+         "max_turn_rate_deg_s": 15.0, "max_accel_mps2": 0.5},
+        {"name": "T1", "start_m": [5.0, 300.0], "heading_deg": 180.0, "speed_mps": 2.0, "guidance": "straight",
+         "mmsi": 257000001},
+    ],
+}
+
+
+def _with(sea=None, **vessel0):
+    import copy
+
+    data = copy.deepcopy(SCENARIO)
+    data["vessel"][0].update(vessel0)
+    if sea is not None:
+        data["sea"] = sea
+    return parse_scenario(data)
+
+
+@pytest.mark.parametrize("edit, field, words", [
+    ({"ais_loss_fraction": 1.5}, "sea.ais_loss_fraction", "at most 1"),
+    ({"turn_rate_factor": 0.0}, "sea.turn_rate_factor", "positive"),
+    ({"gnss_sigma": 1.0}, "sea", "gnss_sigma"),
+    ({"ais_latency_min_s": 3.0, "ais_latency_max_s": 1.0}, "sea.ais_latency_max_s", "at least ais_latency_min_s"),
+    ({"seed": 1.5}, "sea.seed", "whole number"),
+])
+def test_a_bad_sea_table_names_its_field(edit, field, words):
+    with pytest.raises(ScenarioError) as err:
+        _with(sea=edit)
+    assert field in str(err.value) and words in str(err.value)
+
+
+def test_she_sees_the_target_only_through_her_tracker_and_still_passes_clear():
+    scn = _with(sea={"seed": 3, "ais_position_sigma_m": 3.0})
+    result = simulate(scn)
+    own = result.vessel("OWN")
+    assert own.arrived and not own.collided
+    assert result.min_separation_m > 30.0
+    starts = [e for e in own.encounters if e["event"] == "start"]
+    assert starts and starts[0]["other"] == "T1" and starts[0]["type"] == "head-on"
+    again = simulate(scn)                                      # the same seed, the same sea
+    assert again.to_json() == result.to_json()
+    other = simulate(_with(sea={"seed": 4, "ais_position_sigma_m": 3.0}))
+    assert other.to_json()["vessels"][0]["track"] != result.to_json()["vessels"][0]["track"]
+
+
+def test_the_real_hull_turns_slower_than_her_model_and_the_current_carries_her():
+    slow = simulate(_with(sea={"seed": 1, "turn_rate_factor": 0.5, "current_mps": 0.4, "current_toward_deg": 90.0,
+                               "gnss_sigma_m": 0.0}))
+    own = slow.vessel("OWN")
+    turns = [abs((b[3] - a[3] + 180.0) % 360.0 - 180.0) for a, b in zip(own.track, own.track[1:])]
+    assert max(turns) <= 0.5 * 15.0 + 1e-9 and max(turns) > 0.0
+    # the current sets her east: over ground she moves more east than her heading alone takes her
+    (t0, e0, n0, h0, v0), (t1, e1, n1, h1, v1) = own.track[0], own.track[1]
+    assert e1 - e0 == pytest.approx(v1 * math.sin(math.radians(h1)) + 0.4)
+
+
+def test_a_scripted_ship_steers_for_her_waypoints_and_one_stops():
+    import copy
+
+    data = copy.deepcopy(SCENARIO)
+    data["vessel"][1].update(waypoints_m=[[5.0, 200.0]], goal_m=[200.0, 200.0], max_turn_rate_deg_s=15.0)
+    data["vessel"].append({"name": "T2", "start_m": [-200.0, 100.0], "heading_deg": 90.0, "speed_mps": 1.0,
+                           "guidance": "straight", "stop_at_s": 20.0})
+    result = simulate(parse_scenario(data))
+    t1, t2 = result.vessel("T1"), result.vessel("T2")
+    assert any(abs(row[3] - 90.0) < 1.0 for row in t1.track)          # turned east at her waypoint
+    assert t1.arrived
+    after = [row for row in t2.track if row[0] >= 25.0]
+    assert after and all(row[4] == 0.0 for row in after)             # stopped dead
+
+
+def test_stop_at_s_is_for_scripted_ships_only():
+    with pytest.raises(ScenarioError, match=r"vessel\[0\].stop_at_s: is for a straight"):
+        _with(stop_at_s=10.0)
+
+
+def test_with_sea_keeps_the_suite_and_draws_its_own_manoeuvres():
+    specs = random_scenarios(20, seed=3, scale=SCALES["usv"])
+    before = repr(specs)
+    a = with_sea(specs, SCALES["usv"], 7)
+    assert repr(specs) == before                                     # the suite itself untouched
+    assert repr(a) == repr(with_sea(specs, SCALES["usv"], 7))        # reproducible
+    assert repr(a) != repr(with_sea(specs, SCALES["usv"], 8))
+    assert all(s["sea"]["seed"] == 7 + k for k, s in enumerate(a))
+    scripted = [v for s in a for v in s["vessel"] if "waypoints_m" in v or "stop_at_s" in v]
+    assert scripted                                                  # some targets manoeuvre
+    for s in a:
+        parse_scenario(s)                                            # every one a valid scenario
+
+
+def test_the_model_scale_sea_is_the_usv_sea_made_small():
+    usv = with_sea(imazu_scenarios(SCALES["usv"])[:1], SCALES["usv"], 1)[0]["sea"]
+    model = with_sea(imazu_scenarios(SCALES["model"])[:1], SCALES["model"], 1)[0]["sea"]
+    k_d = SCALES["model"].nm_m / SCALES["usv"].nm_m
+    assert model["ais_position_sigma_m"] == pytest.approx(usv["ais_position_sigma_m"] * k_d)
+    assert model["ais_time_factor"] < 1.0 and usv["ais_time_factor"] == 1.0
+    assert nearest_scale(3.0).name == "model" and nearest_scale(50.0).name == "usv" and nearest_scale(900).name == "ship"
+
+
+def test_the_cli_sails_a_file_and_a_suite_at_sea(tmp_path, scenarios_dir, capsys):
+    import json
+
+    from usv_guidance.cli import main
+
+    out = tmp_path / "sea.json"
+    from importlib import resources
+
+    harbour = Path(str(resources.files("usv_guidance") / "data" / "demo_harbour.toml"))   # 50 m: the usv sea
+    assert main(["simulate", str(harbour), "--sea", "2", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["collisions"] == 0 and data["all_reached_goal"] and data["min_separation_m"] > 50.0
+    assert main(["simulate", str(harbour), "--json", str(tmp_path / "calm.json")]) == 0
+    calm = json.loads((tmp_path / "calm.json").read_text())
+    assert calm["vessels"][0]["track"] != data["vessels"][0]["track"]       # the sea changed what she did
+    capsys.readouterr()
+    assert main(["simulate", str(scenarios_dir / "head_on.toml"), "--sea", "-1"]) == 2
+    assert capsys.readouterr().err.strip().endswith("--sea: must be 0 or more, not -1")
+    assert main(["evaluate", "imazu", "--scale", "usv", "--sea", "3", "--no-plots", "--workers", "1",
+                 "--out", str(tmp_path / "ev")]) == 0
+    runs = json.loads((tmp_path / "ev" / "results.json").read_text())["runs"]
+    assert len(runs) == 22 and all("at sea:" in r["description"] for r in runs)
+    assert any(" turns " in r["description"] or " stops " in r["description"] for r in runs)

@@ -1,0 +1,143 @@
+"""The AIS channel: when each vessel reports, and what the report says when it arrives.
+
+Reporting intervals, ITU-R M.1371-5 Annex 1, Table 1 (Class A) and Table 2 (Class B "CS",
+the carrier-sense transponder small craft carry), by speed over ground:
+
+=======================================  ===========  ==========================
+Class A                                  interval     changing course
+=======================================  ===========  ==========================
+at anchor or moored, not above 3 kn      3 min
+0-14 kn                                  10 s         3 1/3 s
+14-23 kn                                 6 s          2 s
+above 23 kn                              2 s          2 s
+Class B (CS): under 2 kn                 3 min
+Class B (CS): 2 kn and above             30 s
+=======================================  ===========  ==========================
+
+"Changing course" is not given a number by the Recommendation; here it is a rate of turn
+above ``TURNING_DEG_S`` (5 deg in 30 s), which a ship's steady helm never reaches and any
+deliberate alteration does. A vessel under 3 kn is taken as one at anchor or moored (the
+table's own threshold: AIS has no other way to know).
+
+A report is the transmitting vessel's true state at its fix, with Gaussian noise on the
+position (each axis), COG and SOG, and Class A's rate of turn; it keeps the fix's own time
+stamp and reaches each receiver after a latency drawn uniformly between the spec's least and
+most, unless lost (each receiver loses its own). Every interval is multiplied by the spec's
+``ais_time_factor`` (1 at sea; a Froude model's sensors report as much faster as its time
+runs).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from usv_guidance.sea.spec import SeaSpec
+from usv_guidance.tracking import Report
+
+KNOT_MPS = 1852.0 / 3600.0
+TURNING_DEG_S = 5.0 / 30.0
+
+
+def class_a_interval_s(sog_mps: float, turning: bool) -> float:
+    """ITU-R M.1371-5 Table 1 (see the module's table)."""
+    kn = sog_mps / KNOT_MPS
+    if kn <= 3.0 and not turning:
+        return 180.0
+    if kn <= 14.0:
+        return 10.0 / 3.0 if turning else 10.0
+    if kn <= 23.0:
+        return 2.0 if turning else 6.0
+    return 2.0
+
+
+def class_b_interval_s(sog_mps: float) -> float:
+    """ITU-R M.1371-5 Table 2, Class B "CS": 30 s at 2 kn and above, 3 min under."""
+    return 30.0 if sog_mps / KNOT_MPS >= 2.0 else 180.0
+
+
+@dataclass(frozen=True)
+class Truth:
+    """One vessel's true state at an instant, as the channel reads it."""
+
+    name: str
+    east_m: float
+    north_m: float
+    cog_deg: float
+    sog_mps: float
+    rot_deg_s: float
+    mmsi: int | None = None
+    length_m: float | None = None
+    beam_m: float | None = None
+
+
+class AisChannel:
+    """Every transmitter's schedule and every receiver's queue of reports on their way.
+
+    ``transmit(t_s, truths)`` sends the reports due at ``t_s`` (each transmitter's next is then
+    set by its interval at its present speed and turn); ``deliver(receiver, t_s)`` hands over
+    the reports that have reached ``receiver`` by ``t_s``, oldest arrival first. The first
+    report of each vessel was made before the run began, at a random phase of its interval
+    (a picture already built, not one that starts empty), and is delivered at the start."""
+
+    def __init__(self, spec: SeaSpec, rng: np.random.Generator, transmitters: list[str], receivers: list[str]) -> None:
+        self.spec = spec
+        self.rng = rng
+        self.class_b = {name: bool(rng.random() < spec.ais_class_b_fraction) for name in transmitters}
+        self._next_s: dict[str, float] = {}
+        self._queues: dict[str, list] = {name: [] for name in receivers}
+        self._order = 0
+        self.sent = 0
+        self.lost = 0
+
+    def interval_s(self, name: str, sog_mps: float, rot_deg_s: float) -> float:
+        turning = abs(rot_deg_s) > TURNING_DEG_S
+        base = class_b_interval_s(sog_mps) if self.class_b[name] else class_a_interval_s(sog_mps, turning)
+        return base * self.spec.ais_time_factor
+
+    def transmit(self, t_s: float, truths: list[Truth]) -> None:
+        for truth in truths:
+            interval = self.interval_s(truth.name, truth.sog_mps, truth.rot_deg_s)
+            due = self._next_s.get(truth.name)
+            if due is None:            # the report made before the start, at a random phase
+                age = float(self.rng.uniform(0.0, interval))
+                rad = math.radians(truth.cog_deg)
+                back = Truth(truth.name, truth.east_m - truth.sog_mps * age * math.sin(rad),
+                             truth.north_m - truth.sog_mps * age * math.cos(rad), truth.cog_deg, truth.sog_mps,
+                             truth.rot_deg_s, truth.mmsi, truth.length_m, truth.beam_m)
+                self._send(t_s - age, back, arrive_s=t_s)
+                self._next_s[truth.name] = t_s - age + interval
+                due = self._next_s[truth.name]
+            if due <= t_s:
+                self._send(t_s, truth)
+                self._next_s[truth.name] = t_s + interval
+
+    def _send(self, fix_s: float, truth: Truth, arrive_s: float | None = None) -> None:
+        s = self.spec
+        self.sent += 1
+        for receiver, queue in self._queues.items():
+            if receiver == truth.name:
+                continue
+            if self.rng.random() < s.ais_loss_fraction:
+                self.lost += 1
+                continue
+            e = truth.east_m + float(self.rng.normal(0.0, s.ais_position_sigma_m))
+            n = truth.north_m + float(self.rng.normal(0.0, s.ais_position_sigma_m))
+            cog = (truth.cog_deg + float(self.rng.normal(0.0, s.ais_cog_sigma_deg))) % 360.0
+            sog = max(0.0, truth.sog_mps + float(self.rng.normal(0.0, s.ais_sog_sigma_mps)))
+            rot = None if self.class_b[truth.name] else truth.rot_deg_s
+            report = Report(truth.name, fix_s, e, n, cog, sog, truth.mmsi, truth.length_m, truth.beam_m, rot_deg_s=rot)
+            at = arrive_s if arrive_s is not None else fix_s + float(
+                self.rng.uniform(s.ais_latency_min_s, s.ais_latency_max_s))
+            self._order += 1
+            heapq.heappush(queue, (at, self._order, report))
+
+    def deliver(self, receiver: str, t_s: float) -> list[Report]:
+        queue = self._queues[receiver]
+        out = []
+        while queue and queue[0][0] <= t_s:
+            out.append(heapq.heappop(queue)[2])
+        return out
