@@ -30,11 +30,16 @@ from benchtable import Table
 
 
 def _commit(checkout: Path) -> str:
+    """The checkout's commit, and whether its tracked files differ from it (a figure of a tree
+    that changed under the run says so)."""
     try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=checkout, capture_output=True, text=True,
-                              timeout=10).stdout.strip() or str(checkout)
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=checkout, capture_output=True, text=True,
+                             timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=checkout,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return str(checkout)
+    return f"{rev}{' with uncommitted changes' if dirty else ''}" if rev else str(checkout)
 
 
 def run_once(checkout: Path, command: list[str]) -> str:
