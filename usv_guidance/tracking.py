@@ -9,8 +9,23 @@ Choices, as a seaman would expect them:
 
 * process noise: white acceleration of ``accel_noise_mps2`` (0.05 m/s^2, a ship
   that changes speed or course gently between AIS reports);
-* measurement noise: ``pos_sigma_m`` (10 m, AIS/GNSS) and ``vel_sigma_mps``
-  (0.5 m/s, SOG/COG at sea);
+* measurement noise: ``pos_sigma_m`` (10 m, AIS/GNSS) and the velocity at AIS accuracy,
+  worked out per report from its own speed: along the course ``sog_sigma_mps`` (0.1 m/s:
+  ITU-R M.1371 reports SOG to 0.1 kn, from a GNSS good to about that), across it the COG's
+  ``cog_sigma_deg`` (2 deg) times the speed -- a fast ship's course is known far better in
+  metres per second than a drifting boat's;
+* manoeuvres: a velocity innovation beyond ``manoeuvre_nis`` (13.8, the 99.9 % point of
+  chi-square with 2 degrees of freedom) says the vessel has turned or changed speed since
+  the last report, which the white-acceleration model cannot follow in one step: the
+  filter's velocity uncertainty is raised to the innovation itself (and its position
+  uncertainty by that velocity over the time since the last report) before the update, so
+  the reported course and speed are taken at their own accuracy at once (counted in
+  ``stats.manoeuvres``). Without it a 60 deg turn was followed 14 s late with Class A reports
+  and 28 s late with Class B;
+* rate of turn: a Class A report's ROT (``Report.rot_deg_s``) is kept, and between reports the
+  track is predicted along the arc it gives (for at most ``rot_horizon_s``, 10 s: the Class A
+  interval; the next report is due by then) -- a turning ship's course now, not at her last
+  report;
 * gating: a report whose position lies more than ``gate_sigma`` (5) standard
   deviations from the prediction is rejected and counted as an outlier; after
   ``max_outliers`` (3) rejections in a row the track is restarted from the new
@@ -42,7 +57,10 @@ from usv_guidance.traffic import Traffic
 class TrackerParams:
     accel_noise_mps2: float = 0.05
     pos_sigma_m: float = 10.0
-    vel_sigma_mps: float = 0.5
+    sog_sigma_mps: float = 0.1
+    cog_sigma_deg: float = 2.0
+    manoeuvre_nis: float = 13.8
+    rot_horizon_s: float = 10.0
     gate_sigma: float = 5.0
     max_outliers: int = 3
     timeout_s: float = 60.0
@@ -76,6 +94,7 @@ class Track:
     beam_m: float | None = None
     outliers_in_row: int = 0
     updates: int = 1
+    rot_deg_s: float | None = None       # the last report's rate of turn (Class A), deg/s
     # the filter's state as plain floats (east, north, ve, vn, cog_deg, sog_mps), set whenever the
     # filter changes: ``targets`` reads it every control tick for every track, and a filter changes
     # only with a report (about one track in fifty per tick at 10 Hz)
@@ -100,6 +119,7 @@ class TrackerStats:
     restarts: int = 0
     expired: int = 0
     stale_reports: int = 0
+    manoeuvres: int = 0
     created: int = 0
     evicted: int = 0
     by_reason: dict = field(default_factory=dict)
@@ -118,11 +138,22 @@ class Tracker:
         kf = KalmanFilter(dim_x=4, dim_z=4)
         ve, vn = _velocity(r)
         kf.x = np.array([r.east_m, r.north_m, ve or 0.0, vn or 0.0])
-        vel_var = p.vel_sigma_mps**2 if ve is not None else 25.0  # unknown speed: +-5 m/s
-        kf.P = np.diag([p.pos_sigma_m**2, p.pos_sigma_m**2, vel_var, vel_var])
+        kf.P = np.eye(4) * p.pos_sigma_m**2
+        kf.P[2:, 2:] = self._velocity_noise(r) if ve is not None else np.eye(2) * 25.0  # unknown speed: +-5 m/s
         kf.H = np.eye(4)
-        kf.R = np.diag([p.pos_sigma_m**2, p.pos_sigma_m**2, p.vel_sigma_mps**2, p.vel_sigma_mps**2])
+        kf.R = np.diag([p.pos_sigma_m**2, p.pos_sigma_m**2, 1.0, 1.0])   # the velocity block: per report
         return kf
+
+    def _velocity_noise(self, r: Report) -> np.ndarray:
+        """[2, 2] (east, north) covariance of a report's velocity: ``sog_sigma_mps`` along its
+        course, ``cog_sigma_deg`` x its speed across it (at least 0.05 m/s either way)."""
+        p = self.params
+        along = max(p.sog_sigma_mps, 0.05) ** 2
+        across = max(r.sog_mps * math.radians(p.cog_sigma_deg), 0.05) ** 2
+        rad = math.radians(r.cog_deg)
+        u = np.array([math.sin(rad), math.cos(rad)])        # along the course (east, north)
+        w = np.array([math.cos(rad), -math.sin(rad)])       # across it
+        return along * np.outer(u, u) + across * np.outer(w, w)
 
     def _predict(self, track: Track, t_s: float) -> None:
         dt = t_s - track.t_s
@@ -146,7 +177,8 @@ class Tracker:
             return self._count("non-finite")
         track = self.tracks.get(r.target_id)
         if track is None:
-            self.tracks[r.target_id] = Track(r.target_id, self._new_filter(r), r.t_s, r.t_s, r.mmsi, r.length_m, r.beam_m)
+            self.tracks[r.target_id] = Track(r.target_id, self._new_filter(r), r.t_s, r.t_s, r.mmsi, r.length_m, r.beam_m,
+                                             rot_deg_s=_rot(r))
             self.stats.created += 1
             if len(self.tracks) > self.params.max_tracks:
                 self._make_room(r.t_s)
@@ -164,8 +196,10 @@ class Tracker:
             R = np.diag([self.params.pos_sigma_m**2] * 2)
             z = np.array([r.east_m, r.north_m])
         else:
-            H, R = kf.H, kf.R
+            H, R = kf.H, kf.R.copy()
+            R[2:, 2:] = self._velocity_noise(r)
             z = np.array([r.east_m, r.north_m, ve, vn])
+            self._manoeuvre(track, z[2:], R[2:, 2:], r.t_s)
         # gate on position: Mahalanobis distance of the innovation
         S = kf.P[:2, :2] + np.diag([self.params.pos_sigma_m**2] * 2)
         nu = z[:2] - kf.x[:2]
@@ -176,7 +210,7 @@ class Tracker:
             if track.outliers_in_row >= self.params.max_outliers:
                 self.tracks[r.target_id] = Track(r.target_id, self._new_filter(r), r.t_s, r.t_s,
                                                  r.mmsi or track.mmsi, r.length_m or track.length_m,
-                                                 r.beam_m or track.beam_m)
+                                                 r.beam_m or track.beam_m, rot_deg_s=_rot(r))
                 self.stats.restarts += 1
                 return "restarted"
             return "outlier"
@@ -188,7 +222,21 @@ class Tracker:
         track.mmsi = r.mmsi or track.mmsi
         track.length_m = r.length_m or track.length_m
         track.beam_m = r.beam_m or track.beam_m
+        track.rot_deg_s = _rot(r)
         return "updated"
+
+    def _manoeuvre(self, track: Track, v: np.ndarray, r_v: np.ndarray, t_s: float) -> None:
+        """Raise the filter's uncertainty where the reported velocity ``v`` cannot be the one the
+        track holds (its innovation beyond ``manoeuvre_nis``): she has manoeuvred since the last report."""
+        kf = track.kf
+        y = v - kf.x[2:]
+        s_v = kf.P[2:, 2:] + r_v
+        if float(y @ np.linalg.solve(s_v, y)) <= self.params.manoeuvre_nis:
+            return
+        dt = max(0.0, t_s - track.last_report_s)
+        kf.P[2:, 2:] += np.outer(y, y)
+        kf.P[:2, :2] += np.outer(y, y) * (0.5 * dt) ** 2
+        self.stats.manoeuvres += 1
 
     def set_static(self, target_id: str, *, length_m: float | None = None, beam_m: float | None = None) -> None:
         """Dimensions from a static report (no position): kept for the track if it exists."""
@@ -213,10 +261,22 @@ class Tracker:
                 continue
             dt = max(0.0, t_s - track.t_s)
             e, n, ve, vn, c, v = track.state
-            # predicted without touching the filter
+            # predicted without touching the filter: straight on, or along her reported turn
             ids.append(tid)
-            east.append(e + ve * dt)
-            north.append(n + vn * dt)
+            rot = track.rot_deg_s
+            if rot is not None and abs(rot) > 1e-3 and v > 0.0:
+                turning = min(dt, self.params.rot_horizon_s)
+                w = math.radians(rot)
+                h0 = math.radians(c)
+                h1 = h0 + w * turning
+                e += v / w * (math.cos(h0) - math.cos(h1)) + v * math.sin(h1) * (dt - turning)
+                n += v / w * (math.sin(h1) - math.sin(h0)) + v * math.cos(h1) * (dt - turning)
+                c = math.degrees(h1) % 360.0
+                east.append(e)
+                north.append(n)
+            else:
+                east.append(e + ve * dt)
+                north.append(n + vn * dt)
             cog.append(c)
             sog.append(v)
             mmsi.append(track.mmsi)
@@ -247,6 +307,10 @@ class Tracker:
     def _count(self, reason: str) -> str:
         self.stats.by_reason[reason] = self.stats.by_reason.get(reason, 0) + 1
         return reason
+
+
+def _rot(r: Report) -> float | None:
+    return r.rot_deg_s if r.rot_deg_s is not None and math.isfinite(r.rot_deg_s) else None
 
 
 def _velocity(r: Report) -> tuple[float | None, float | None]:

@@ -3,8 +3,8 @@
 * **Targets through the tracker.** Every vessel transmits on the ``AisChannel``; each guided
   vessel has her own ``Tracker`` (the daemon's, ``usv_guidance.tracking``) and her planner sees
   only its tracks, predicted to the step's time -- never another vessel's true state.
-  The tracker is told what the channel promises (``tracker_params``): the position noise,
-  the velocity noise the COG and SOG noise make at the run's speeds, and a timeout that
+  The tracker is told what the channel promises (``tracker_params``): the position, COG and
+  SOG noise, and a timeout that
   outlasts the longest reporting interval in force (a Class B vessel under 2 kn, 3 min:
   a vessel at anchor is no less in the way for reporting seldom).
 * **Own GNSS.** The planner reads her newest fix: her true position plus Gaussian noise of
@@ -17,8 +17,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from usv_guidance.kinematics import VesselLimits
@@ -30,18 +28,20 @@ from usv_guidance.traffic import Traffic
 LONGEST_INTERVAL_S = 180.0     # ITU-R M.1371-5: 3 min (Class A at anchor, Class B under 2 kn)
 
 
-def tracker_params(spec: SeaSpec, speed_mps: float) -> TrackerParams:
-    """The daemon's tracker, told the channel's accuracy: position ``ais_position_sigma_m``;
-    velocity the SOG noise and the COG noise at ``speed_mps`` (the run's fastest vessel)
-    together; expiry after 1.2 x the longest reporting interval (``LONGEST_INTERVAL_S`` x
-    ``ais_time_factor``)."""
-    vel = math.hypot(spec.ais_sog_sigma_mps, speed_mps * math.radians(spec.ais_cog_sigma_deg))
-    return TrackerParams(pos_sigma_m=max(spec.ais_position_sigma_m, 1e-3), vel_sigma_mps=max(vel, 1e-3),
-                         timeout_s=max(TrackerParams.timeout_s, 1.2 * LONGEST_INTERVAL_S) * spec.ais_time_factor)
+def tracker_params(spec: SeaSpec) -> TrackerParams:
+    """The daemon's tracker, told the channel's accuracy: position ``ais_position_sigma_m``,
+    SOG and COG noise as the channel's; expiry after 1.2 x the longest reporting interval
+    (``LONGEST_INTERVAL_S`` x ``ais_time_factor``), the turn carried on for one Class A
+    interval of the channel's time (``ais_time_factor``); the velocity noise the tracker works
+    out per report, from its own speed."""
+    return TrackerParams(pos_sigma_m=max(spec.ais_position_sigma_m, 1e-3), sog_sigma_mps=spec.ais_sog_sigma_mps,
+                         cog_sigma_deg=spec.ais_cog_sigma_deg,
+                         timeout_s=max(TrackerParams.timeout_s, 1.2 * LONGEST_INTERVAL_S) * spec.ais_time_factor,
+                         rot_horizon_s=TrackerParams.rot_horizon_s * spec.ais_time_factor)
 
 
 class SeaWorld:
-    def __init__(self, spec: SeaSpec, vessels, guided: list[str], speed_mps: float, dt_s: float) -> None:
+    def __init__(self, spec: SeaSpec, vessels, guided: list[str], dt_s: float) -> None:
         """``vessels``: every vessel's ``VesselSpec`` (all transmit); ``guided``: the names of those
         that receive (each with her own tracker)."""
         self.spec = spec
@@ -49,7 +49,7 @@ class SeaWorld:
         self.dt_s = dt_s
         self.statics = {v.name: (v.mmsi, v.length_m, v.beam_m) for v in vessels}
         self.channel = AisChannel(spec, self.rng, [v.name for v in vessels], guided)
-        params = tracker_params(spec, speed_mps)
+        params = tracker_params(spec)
         self.trackers = {name: Tracker(params) for name in guided}
         self._heading: dict[str, float] = {}
         self._fix: dict[str, tuple[float, float, float]] = {}   # name -> (t_s, east, north) of the newest fix

@@ -217,8 +217,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     runs = []
     sea = None
     if scn.sea is not None:   # the imperfect world: targets through AIS and a tracker, GNSS, a real hull
-        sea = SeaWorld(scn.sea, scn.vessels, [v.name for v in scn.vessels if v.guided],
-                       max(v.speed_mps for v in scn.vessels), scn.dt_s)
+        sea = SeaWorld(scn.sea, scn.vessels, [v.name for v in scn.vessels if v.guided], scn.dt_s)
     for spec in scn.vessels:
         name, guidance = guidance_for(scn, spec, grid, planner)
         speed = spec.speed_mps
