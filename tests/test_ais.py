@@ -188,3 +188,20 @@ def test_ais_cli_lists_vessels_and_drops(capsys):
     assert main(["ais", str(AIS / "pyais_mixed.txt")]) == 0
     assert "vessels from" in capsys.readouterr().out
     assert main(["ais", "udp://127.0.0.1:99999"]) == 2
+
+
+def test_rate_of_turn_is_decoded_to_deg_per_s_and_its_sentinels_to_none():
+    """ROT_AIS = 4.733 sqrt(deg/min) (ITU-R M.1371): 30 deg/min to starboard is 0.5 deg/s; 127
+    (turning, no indicator: the sign only) and -128 (not available) give no rate."""
+    d = AisDecoder()
+
+    def rot(turn):
+        line = encode_dict({"type": 1, "mmsi": 257000004, "lat": 59.9, "lon": 10.7, "speed": 10.0, "course": 45.0,
+                            "turn": turn}, talker_id="AI", sentence_type="VDM")[0]
+        (p,) = d.feed(line)
+        return p.rot_deg_s
+
+    assert rot(30.0) == pytest.approx(0.5)
+    assert rot(-30.0) == pytest.approx(-0.5)
+    assert rot(0.0) == 0.0
+    assert rot(127.0) is None and rot(-128.0) is None

@@ -159,3 +159,25 @@ def test_a_full_tracker_gives_up_the_farthest_and_never_the_nearest():
     for k in range(20):
         tr.update(Report(f"late{k}", 4.0, 5000.0 + k, 0.0, 0.0, 1.0))
     assert "far-away" not in tr.tracks and "near" in tr.tracks and "newcomer" in tr.tracks
+
+
+def test_ais_vessel_turn_rate_reaches_the_track():
+    """AIS_VESSEL's turn_rate (ddeg/s) is the track's rate of turn, unless the flags say it is
+    not valid or gives its sign only; the track is then predicted along it."""
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+    from usv_guidance.daemon.inbound import ais_vessel
+
+    class Msg:
+        MMSI, lat, lon, COG, heading, velocity, tslc = 257000001, 599000000, 107000000, 9000, 9000, 500, 0
+        turn_rate = 15
+        navigational_status = type = dimension_bow = dimension_stern = dimension_port = dimension_starboard = 0
+        name = b""
+        flags = mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY | mavlink.AIS_FLAGS_VALID_TURN_RATE
+
+    position, _, _ = ais_vessel(Msg)
+    assert position.rot_deg_s == pytest.approx(1.5)
+    Msg.flags |= mavlink.AIS_FLAGS_TURN_RATE_SIGN_ONLY
+    assert ais_vessel(Msg)[0].rot_deg_s is None
+    Msg.flags = mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY
+    assert ais_vessel(Msg)[0].rot_deg_s is None

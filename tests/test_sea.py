@@ -19,7 +19,9 @@ from usv_guidance.sim.world import simulate
 
 def test_reporting_intervals_are_itu_r_m1371_tables_1_and_2():
     kn = KNOT_MPS
-    assert class_a_interval_s(2.0 * kn, False) == 180.0          # at anchor or moored
+    assert class_a_interval_s(2.0 * kn, False, moored=True) == 180.0   # at anchor or moored
+    assert class_a_interval_s(4.0 * kn, False, moored=True) == 10.0
+    assert class_a_interval_s(1.0 * kn, False) == 10.0         # slow but under way (issue 29's 0-14 kn)
     assert class_a_interval_s(10.0 * kn, False) == 10.0
     assert class_a_interval_s(10.0 * kn, True) == pytest.approx(10.0 / 3.0)
     assert class_a_interval_s(20.0 * kn, False) == 6.0

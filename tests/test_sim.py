@@ -142,3 +142,19 @@ def test_a_berthed_vessel_is_not_run_down_by_blind_scenery():
     assert g.arrived and g.time_s < 10.0      # berthed long before S comes by at about 80 s
     assert not g.collided and r.collisions == 0
     assert r.vessel("S").track[-1][2] > 42.0   # S did sail through the berth
+
+
+def test_reversals_count_a_turn_back_within_one_manoeuvre_time():
+    from usv_guidance.sim.metrics import reversals, turns
+
+    def track(headings):
+        return [[float(t), 0.0, 0.0, h, 1.0] for t, h in enumerate(headings)]
+
+    zigzag = [0, 10, 20, 30, 30, 20, 10, 0, -10, 0, 10, 20]      # +30, then -40 at t=4, then +30 at t=8
+    assert [round(a) for _, a in turns(track(zigzag))] == [30, -40, 30]
+    assert reversals(track(zigzag), manoeuvre_s=10.0) == 2
+    assert reversals(track(zigzag), manoeuvre_s=3.0) == 0        # each turn back came later than that
+    held = [0, 10, 20, 30] + [30] * 20 + [20, 10, 0]               # altered, held, came back after it
+    assert reversals(track(held), manoeuvre_s=10.0) == 0
+    wobble = [0, 2, 0, 2, 0, 2, 0]                                 # under 10 deg: not a turn
+    assert reversals(track(wobble), manoeuvre_s=10.0) == 0

@@ -19,6 +19,7 @@ heading 511. Speeds are converted from knots to m/s.
 
 from __future__ import annotations
 
+import enum
 import math
 from collections import Counter, OrderedDict
 from dataclasses import dataclass
@@ -41,6 +42,7 @@ class AisPosition:
     sog_mps: float | None
     heading_deg: float | None
     msg_type: int
+    rot_deg_s: float | None = None     # rate of turn (+ = to starboard), when the report gives one
 
 
 @dataclass(frozen=True)
@@ -85,7 +87,17 @@ def _position(msg, t: int) -> AisPosition | None:
     heading = _float_or_none(getattr(msg, "heading", None))
     if heading is not None and heading >= 360.0:
         heading = None
-    return AisPosition(int(msg.mmsi), lat, lon, cog, None if sog is None else sog * KNOT_MPS, heading, t)
+    return AisPosition(int(msg.mmsi), lat, lon, cog, None if sog is None else sog * KNOT_MPS, heading, t, _rot(msg))
+
+
+def _rot(msg) -> float | None:
+    """A Class A report's rate of turn in deg/s: pyais gives deg/min (ITU-R M.1371's
+    ROT_AIS = 4.733 sqrt(ROT), decoded); +-127 (turning, no turn indicator: the sign only) and
+    -128 (none) are no rate."""
+    turn = getattr(msg, "turn", None)
+    if isinstance(turn, enum.Enum) or not isinstance(turn, (int, float)) or not math.isfinite(turn) or abs(turn) >= 127:
+        return None
+    return float(turn) / 60.0
 
 
 def _static(msg, t: int) -> AisStatic | None:

@@ -130,7 +130,9 @@ def create_parser() -> argparse.ArgumentParser:
         "COLREGS compliance of each encounter. Writes results.csv, results.json, summary plots and (unless "
         "--no-plots) a plot per scenario to --out. Exit 0 when the suite ran, whatever its outcome.",
     )
-    ev.add_argument("suite", help="paper | imazu | random | real-water | a folder of scenario files (.toml)")
+    ev.add_argument("suite", help="paper | imazu | random | real-water | trafficgen DIR | a folder of scenario files (.toml)")
+    ev.add_argument("folder", nargs="?", type=Path, metavar="DIR",
+                    help="trafficgen: a folder of maritime-schema traffic situations (*.json, DNV trafficgen's output)")
     ev.add_argument("--chart", type=Path, metavar="US4MD81M.000",
                     help="real-water suite: NOAA cell US4MD81M (Chesapeake Bay at Annapolis), the chart its passages "
                          "sail in")
@@ -148,6 +150,8 @@ def create_parser() -> argparse.ArgumentParser:
                     "distance, 15 deg/s) or model (the paper's 1 m cells and knots); the planner derives every time "
                     "threshold from the vessel at each")
     ev.add_argument("--no-plots", action="store_true", help="no plot per scenario (the summary plots are written)")
+    ev.add_argument("--markdown", type=Path, metavar="FILE.md",
+                    help="also write the table as Markdown, headed by the command that made it")
     ev.add_argument("--sea", type=int, nargs="?", const=1, default=None, metavar="SEED",
                     help="every run in the imperfect world of --scale (usv_guidance.eval.sea_suite): AIS per ITU-R "
                          "M.1371 through the tracker, GNSS noise, a hull at 60 %% of its model, a current, targets that "
@@ -442,6 +446,16 @@ def _suite_specs(args: argparse.Namespace) -> list[dict]:
             raise UsvGuidanceError(f"the real-water suite's passages are in NOAA cell US4MD81M, not {cells.names[0]}",
                                    source=str(args.chart))
         return real_water_scenarios(str(args.chart.resolve()))
+    if args.suite == "trafficgen":
+        from usv_guidance.eval.trafficgen import trafficgen_scenarios
+
+        if args.folder is None:
+            raise UsvGuidanceError("give the folder of situations: evaluate trafficgen DIR", field="trafficgen")
+        if not args.folder.is_dir():
+            raise UsvGuidanceError("not a folder of traffic situations (*.json)", source=str(args.folder))
+        return trafficgen_scenarios(args.folder, SCALES[args.scale], args.planner or "lsda-apf")
+    if args.folder is not None:
+        raise UsvGuidanceError(f"a folder is for the trafficgen suite, not {args.suite}", field=str(args.folder))
     if args.suite == "random":
         if args.kind != "mixed" and args.kind not in TYPES:
             raise UsvGuidanceError(f"--kind must be mixed or one of {', '.join(TYPES)}, not {args.kind!r}")
@@ -470,7 +484,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from usv_guidance.eval.runner import run_suite
 
     specs = suite_specs(args)
-    named = ("paper", "imazu", "random", "real-water")
+    named = ("paper", "imazu", "random", "real-water", "trafficgen")
     out = args.out or Path("eval_out") / (args.suite if args.suite in named else Path(args.suite).name)
     workers = args.workers or os.cpu_count() or 1
     plot_dir = None
@@ -494,8 +508,14 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     rows = rows_of(results)
     s = summary(rows)
     s["wall_time_s"] = round(wall, 3)
-    print(table(rows, s))
+    text = table(rows, s)
+    print(text)
     print(f"collision rate {s['collision_rate']:.3f}; wall time {wall:.1f} s")
+    if args.markdown:
+        shown = " ".join(["usv-guidance", *args.argv])
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        args.markdown.write_text(f"`{shown}`\n\n```text\n{text}\n```\n")
+        print(f"wrote {args.markdown}")
     written = write(out, results, s)
     print(f"wrote {', '.join(str(p) for p in written)}")
     return 0
@@ -527,6 +547,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = create_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)   # the command as given (a --markdown table says it)
     default_level = logging.INFO if args.command == "run" else logging.WARNING
     level = [default_level, logging.INFO, logging.DEBUG][min(args.verbose, 2)]
     logging.basicConfig(level=min(level, default_level), format="%(asctime)s %(levelname)s %(name)s: %(message)s")

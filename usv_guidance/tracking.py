@@ -30,8 +30,10 @@ Choices, as a seaman would expect them:
   deviations from the prediction is rejected and counted as an outlier; after
   ``max_outliers`` (3) rejections in a row the track is restarted from the new
   report (the old one was wrong, or the target jumped);
-* expiry: a track with no report for ``timeout_s`` (60 s: six missed class A
-  reports at 10 s) is dropped.
+* expiry: a track with no report for ``timeout_s`` (216 s, 1.2 x the longest interval
+  ITU-R M.1371 allows: a Class B boat under 2 kn, or a Class A ship at anchor, reports
+  every 3 min -- and is no less in the way for it; 60 s dropped such a vessel between every
+  two of her reports) is dropped.
 * a bounded picture: at most ``max_tracks`` (2,000; a busy port holds a few hundred).
   When a new vessel would exceed it, the expired tracks go first, then the farthest from
   ``reference_m`` (the own ship, set by the caller; the stalest when it is unknown) until
@@ -63,7 +65,7 @@ class TrackerParams:
     rot_horizon_s: float = 10.0
     gate_sigma: float = 5.0
     max_outliers: int = 3
-    timeout_s: float = 60.0
+    timeout_s: float = 216.0
     max_tracks: int = 2000
 
 

@@ -52,6 +52,7 @@ from usv_guidance.encounters import EncounterParams
 from usv_guidance.kinematics import SMALL_BOAT
 from usv_guidance.messages import OwnShip
 from usv_guidance.planners.base import PlannerConfig
+from usv_guidance.tracking import TrackerParams
 
 log = logging.getLogger("usv_guidance.daemon")
 
@@ -87,7 +88,7 @@ class DaemonConfig:
     failsafe_s: float = 3.0             # no position this long -> stop
     failover_s: float = 2.0             # primary heartbeats silent this long -> backup link
     arm: bool = False                   # arm and select GUIDED ourselves, once, at start (daemon.authority)
-    track_timeout_s: float = 60.0
+    track_timeout_s: float = TrackerParams.timeout_s   # 1.2 x AIS's longest interval (tracking)
     fence_margin_m: float | None = None  # water kept from mission fences; default: the safe distance
     system_id: int | None = None        # the vehicle's MAVLink system id (its SYSID_THISMAV): the only
                                         # autopilot we serve, and ours; None: the first surface boat heard

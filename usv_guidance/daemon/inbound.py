@@ -94,7 +94,9 @@ def ais_vessel(msg) -> tuple[AisPosition, AisStatic | None, float]:
         static = AisStatic(int(msg.MMSI), name.strip("\x00 @") or None,
                            float(msg.dimension_bow + msg.dimension_stern) or None,
                            float(msg.dimension_port + msg.dimension_starboard) or None, int(msg.type) or None, 0)
-    return AisPosition(int(msg.MMSI), lat, lon, cog, sog, heading, 0), static, float(msg.tslc)
+    rot = (msg.turn_rate / 10.0 if (flags & mavlink.AIS_FLAGS_VALID_TURN_RATE)
+           and not (flags & mavlink.AIS_FLAGS_TURN_RATE_SIGN_ONLY) else None)   # ddeg/s; sign only: no rate
+    return AisPosition(int(msg.MMSI), lat, lon, cog, sog, heading, 0, rot), static, float(msg.tslc)
 
 
 def autopilot_beat(msg) -> AutopilotBeat | None:

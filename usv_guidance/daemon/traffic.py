@@ -56,7 +56,7 @@ class TrafficPicture:
         e, n = self.frame.geodetic2enu(position.lat_deg, position.lon_deg)
         length, beam = self._static.get(position.mmsi, (None, None))
         outcome = self.tracker.update(Report(str(position.mmsi), t_s, e, n, position.cog_deg, position.sog_mps,
-                                             position.mmsi, length, beam))
+                                             position.mmsi, length, beam, position.rot_deg_s))
         self.counters[f"{source}:{outcome}"] += 1
 
     def targets(self, t_s: float, own_m: tuple[float, float] | None = None) -> Traffic:

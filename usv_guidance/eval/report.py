@@ -8,10 +8,12 @@ import math
 from collections import defaultdict
 from pathlib import Path
 
+import numpy as np
+
 CSV_FIELDS = ["scenario", "vessel", "planner", "targets", "collided", "grounded", "near_miss", "min_separation_m",
               "t_min_separation_s", "reached_goal", "time_s", "path_length_m", "straight_length_m", "path_efficiency",
               "astar_length_m",
-              "inflection_points", "cost", "encounter_count", "compliant", "reopenings", "description"]
+              "inflection_points", "cost", "encounter_count", "compliant", "reopenings", "reversals", "description"]
 
 
 def rows_of(results: list[dict]) -> list[dict]:
@@ -44,6 +46,11 @@ def summary(rows: list[dict]) -> dict:
         "close_quarters": sum(bool(e.get("close_quarters")) for e in enc),
         "reopenings": sum(r.get("reopenings", 0) for r in rows),
         "not_arrived": [r["scenario"] + ":" + r["vessel"] for r in rows if not r["reached_goal"]],
+        "reversals": sum(r.get("reversals", 0) for r in rows),
+        # the margin kept: the 5th percentile of (least separation / m) over the runs
+        "separation_p5_over_m": (float(np.percentile([r["min_separation_m"] / r["safe_distance_m"] for r in rows
+                                                      if r["min_separation_m"] is not None], 5))
+                                 if seps else None),
     }
 
 
@@ -73,6 +80,10 @@ def table(rows: list[dict], s: dict) -> str:
                  f"{s['compliant']}/{s['encounters']} encounters COLREGS-compliant (judged from the tracks)")
     lines.append("by rule: " + ", ".join(f"{k} {v['passed']}/{v['judged']}" for k, v in s["by_rule"].items())
                  + f"; {s['close_quarters']} met at close quarters; {s['reopenings']} re-opened encounters")
+    p5 = s.get("separation_p5_over_m")
+    lines.append(f"margin: 5th percentile of least separation / m {'-' if p5 is None else f'{p5:.2f}'}; "
+                 f"{s.get('reversals', 0)} reversals (a turn back within one manoeuvre time: "
+                 f"{100.0 * s.get('reversals', 0) / max(1, s['runs']):.1f} per 100 runs)")
     return "\n".join(lines)
 
 

@@ -16,7 +16,9 @@ from pathlib import Path
 from usv_guidance.warm import warm
 from usv_guidance.eval.judge import judge_run
 from usv_guidance.scenario import parse_scenario
+from usv_guidance.sim.metrics import reversals
 from usv_guidance.sim.world import simulate
+from usv_guidance.timing import manoeuvre_time_s
 
 
 def run_one(spec: dict, planner: str | None = None, plot_dir: str | None = None) -> dict:
@@ -65,6 +67,8 @@ def run_one(spec: dict, planner: str | None = None, plot_dir: str | None = None)
             "compliant": sum(1 for e in verdicts if e["compliant"]), "encounter_count": len(verdicts),
             "reopenings": sum(1 for e in v["encounters"] if e["event"] == "reopen"),
             "planner_encounters": sum(1 for e in v["encounters"] if e["event"] == "start"),
+            "reversals": reversals(result.vessels[i].track, manoeuvre_time_s(
+                scn.safe_distance_m, result.vessels[i].spec.speed_mps, result.vessels[i].spec.max_turn_rate_deg_s)),
         })
     if plot_dir:
         from usv_guidance.sim.plot import plot_result

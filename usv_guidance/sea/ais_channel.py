@@ -6,7 +6,7 @@ the carrier-sense transponder small craft carry), by speed over ground:
 =======================================  ===========  ==========================
 Class A                                  interval     changing course
 =======================================  ===========  ==========================
-at anchor or moored, not above 3 kn      3 min
+at anchor or moored, not above 3 kn      3 min        (moving faster: 10 s)
 0-14 kn                                  10 s         3 1/3 s
 14-23 kn                                 6 s          2 s
 above 23 kn                              2 s          2 s
@@ -16,8 +16,12 @@ Class B (CS): 2 kn and above             30 s
 
 "Changing course" is not given a number by the Recommendation; here it is a rate of turn
 above ``TURNING_DEG_S`` (5 deg in 30 s), which a ship's steady helm never reaches and any
-deliberate alteration does. A vessel under 3 kn is taken as one at anchor or moored (the
-table's own threshold: AIS has no other way to know).
+deliberate alteration does. The 3 min of a Class A ship is for one whose navigational
+status says she is at anchor or moored, not for one that is merely slow: every vessel the
+simulator moves is under way (one that has stopped lies drifting, still reporting every
+10 s), so ``moored`` is False unless a caller says otherwise. A Class B "CS" transponder
+has no such status and reports every 3 min below 2 kn, whatever she is doing: a slow
+Class B boat is seldom heard, as at sea.
 
 A report is the transmitting vessel's true state at its fix, with Gaussian noise on the
 position (each axis), COG and SOG, and Class A's rate of turn; it keeps the fix's own time
@@ -42,11 +46,12 @@ KNOT_MPS = 1852.0 / 3600.0
 TURNING_DEG_S = 5.0 / 30.0
 
 
-def class_a_interval_s(sog_mps: float, turning: bool) -> float:
-    """ITU-R M.1371-5 Table 1 (see the module's table)."""
+def class_a_interval_s(sog_mps: float, turning: bool, moored: bool = False) -> float:
+    """ITU-R M.1371-5 Table 1 (see the module's table); ``moored``: her navigational status
+    is at anchor or moored."""
     kn = sog_mps / KNOT_MPS
-    if kn <= 3.0 and not turning:
-        return 180.0
+    if moored:
+        return 180.0 if kn <= 3.0 else 10.0
     if kn <= 14.0:
         return 10.0 / 3.0 if turning else 10.0
     if kn <= 23.0:
@@ -117,10 +122,10 @@ class AisChannel:
 
     def _send(self, fix_s: float, truth: Truth, arrive_s: float | None = None) -> None:
         s = self.spec
-        self.sent += 1
         for receiver, queue in self._queues.items():
             if receiver == truth.name:
                 continue
+            self.sent += 1            # one copy per receiver, each lost or delivered on its own
             if self.rng.random() < s.ais_loss_fraction:
                 self.lost += 1
                 continue

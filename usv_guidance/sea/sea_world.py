@@ -36,7 +36,7 @@ def tracker_params(spec: SeaSpec) -> TrackerParams:
     out per report, from its own speed."""
     return TrackerParams(pos_sigma_m=max(spec.ais_position_sigma_m, 1e-3), sog_sigma_mps=spec.ais_sog_sigma_mps,
                          cog_sigma_deg=spec.ais_cog_sigma_deg,
-                         timeout_s=max(TrackerParams.timeout_s, 1.2 * LONGEST_INTERVAL_S) * spec.ais_time_factor,
+                         timeout_s=1.2 * LONGEST_INTERVAL_S * spec.ais_time_factor,
                          rot_horizon_s=TrackerParams.rot_horizon_s * spec.ais_time_factor)
 
 

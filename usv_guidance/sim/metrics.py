@@ -64,3 +64,36 @@ def step_closest_approach(a0, a1, b0, b1, dt_s: float) -> tuple[float, float, tu
     ``b1``: (separation m, time into the step s, position of a, position of b)."""
     sep, tc, pa, pb = steps_closest_approach([a0, b0], [a1, b1], [0], [1], dt_s)
     return float(sep[0]), float(tc[0]), (float(pa[0][0]), float(pa[1][0])), (float(pb[0][0]), float(pb[1][0]))
+
+
+#: a turn of the hull is one run of heading changes of one sign totalling at least this
+REVERSAL_MIN_TURN_DEG = 10.0
+
+
+def turns(track) -> list[tuple[float, float]]:
+    """The hull's turns from a track (rows ``[t_s, east, north, heading_deg, speed]``): each
+    run of heading changes of one sign, as (start time s, total deg, + = starboard); a step
+    with no change ends a run."""
+    rows = np.asarray(track, dtype=float).reshape(-1, 5)
+    out: list[tuple[float, float]] = []
+    start, total = 0.0, 0.0
+    for k in range(1, len(rows)):
+        d = float(wrap_deg_180(rows[k, 3] - rows[k - 1, 3]))
+        if d != 0.0 and total != 0.0 and (d > 0) == (total > 0):
+            total += d
+            continue
+        if total != 0.0:
+            out.append((start, total))
+        start, total = float(rows[k - 1, 0]), d
+    if total != 0.0:
+        out.append((start, total))
+    return out
+
+
+def reversals(track, manoeuvre_s: float, min_turn_deg: float = REVERSAL_MIN_TURN_DEG) -> int:
+    """How often the hull turned back: a turn of at least ``min_turn_deg`` followed by one of
+    at least as much the other way that begins within one manoeuvre time (``timing``) of the
+    first's start -- an alteration not held, the alternation of issue 29 (60 -> 30 -> 90 deg
+    within 6 s). A turn back after the meeting has passed comes later than that."""
+    big = [(t, a) for t, a in turns(track) if abs(a) >= min_turn_deg]
+    return sum(1 for (t0, a0), (t1, a1) in zip(big, big[1:]) if (a0 > 0) != (a1 > 0) and t1 - t0 < manoeuvre_s)

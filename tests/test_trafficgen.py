@@ -1,0 +1,99 @@
+"""DNV trafficgen's 55 baseline situations (maritime-schema 0.2 JSON in ../shared/testdata/trafficgen)
+as scenarios: the own ship's route and the targets in a local frame from their lat/lon, the scale
+table's safe distance and hull, targets that follow their waypoints."""
+
+import json
+import math
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+
+from usv_guidance.errors import ScenarioError
+from usv_guidance.eval.scales import SCALES
+from usv_guidance.eval.trafficgen import situation_scenario, trafficgen_scenarios
+from usv_guidance.scenario import parse_scenario
+from usv_guidance.sim.world import simulate
+
+TRAFFICGEN = Path(__file__).resolve().parent.parent.parent / "shared" / "testdata" / "trafficgen"
+pytestmark = pytest.mark.skipif(not TRAFFICGEN.exists() and not os.environ.get("CI"),
+                                reason="../shared/testdata is not beside the checkout")
+KN = 1852.0 / 3600.0
+
+
+def test_situation_10_in_the_local_frame():
+    """HO, OT-SO: a ferry at 10 kn north 5 NM; a ship head-on at 9.9 kn; a faster one astern."""
+    s = situation_scenario(TRAFFICGEN / "traffic_situation_10.json")
+    own, ho, ot = s["vessel"]
+    assert own["name"] == "BASTO VI" and own["guidance"] == "lsda-apf"
+    assert own["start_m"] == [0.0, 0.0] and abs(own["goal_m"][0]) < 1.0
+    assert own["goal_m"][1] == pytest.approx((58.8465724 - 58.763449) * 111_400, rel=0.01)   # ~5 NM north
+    assert own["speed_mps"] == pytest.approx(10.0 * KN) and own["length_m"] == 122.0 and own["beam_m"] == 20.0
+    assert own["max_turn_rate_deg_s"] == SCALES["ship"].max_turn_rate_deg_s
+    assert ho["guidance"] == "straight" and ho["speed_mps"] == pytest.approx(9.9 * KN)
+    assert ho["heading_deg"] == pytest.approx(180.0, abs=0.1) and ho["length_m"] == 178.0
+    assert ot["speed_mps"] == pytest.approx(16.9 * KN) and ot["start_m"][1] < 0.0      # astern of her, faster
+    assert s["safe_distance_m"] == pytest.approx(926.0) and s["grid"]["geo_origin"] == [58.763449, 10.490654]
+    passage = own["goal_m"][1] / own["speed_mps"]
+    assert s["max_time_s"] == pytest.approx(1.5 * passage + 10.0, rel=1e-3)
+    parse_scenario(s)
+
+
+def test_a_smaller_scale_keeps_the_geometry():
+    ship = situation_scenario(TRAFFICGEN / "traffic_situation_10.json")
+    usv = situation_scenario(TRAFFICGEN / "traffic_situation_10.json", SCALES["usv"])
+    k_d, k_v = 60.0 / 1852.0, 2.0 / 5.0
+    for a, b in zip(ship["vessel"], usv["vessel"]):
+        assert b["start_m"] == pytest.approx([x * k_d for x in a["start_m"]])
+        assert b["speed_mps"] == pytest.approx(a["speed_mps"] * k_v)
+        assert b["heading_deg"] == pytest.approx(a["heading_deg"])
+    assert usv["safe_distance_m"] == pytest.approx(30.0) and "geo_origin" not in usv["grid"]
+    parse_scenario(usv)
+
+
+def test_the_targets_follow_their_waypoints_and_she_keeps_clear():
+    result = simulate(parse_scenario(situation_scenario(TRAFFICGEN / "traffic_situation_01.json")))
+    own = result.vessels[0]
+    target = result.vessels[1]
+    assert own.arrived and not own.collided and result.min_separation_m > 926.0
+    end = target.track[-1]
+    goal = target.spec.goal_m
+    assert math.hypot(end[1] - goal[0], end[2] - goal[1]) <= 50.0        # she sailed her leg to its end
+
+
+@pytest.mark.parametrize("edit, field, words", [
+    (lambda d: d["ownShip"]["waypoints"][0]["position"].pop("lat"), "ownShip.waypoints[0].position.lat", "is required"),
+    (lambda d: d["targetShips"][0]["waypoints"][0]["leg"].update(sog=-3), "targetShips[0].waypoints[0].leg.sog",
+     "must be positive"),
+    (lambda d: d["ownShip"]["waypoints"].pop(), "ownShip.waypoints", "at least two waypoints"),
+    (lambda d: d.update(targetShips=[]), "targetShips", "at least one target ship"),
+])
+def test_a_bad_situation_names_its_file_and_field(tmp_path, edit, field, words):
+    data = json.loads((TRAFFICGEN / "traffic_situation_01.json").read_text())
+    edit(data)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    with pytest.raises(ScenarioError) as err:
+        situation_scenario(bad)
+    assert str(err.value).startswith(f"{bad}: {field}: ") and words in str(err.value)
+    (tmp_path / "junk.json").write_text("{not json")
+    with pytest.raises(ScenarioError, match="junk.json: is not JSON"):
+        situation_scenario(tmp_path / "junk.json")
+
+
+def test_the_cli_evaluates_a_folder_of_situations(tmp_path, capsys):
+    from usv_guidance.cli import main
+
+    folder = tmp_path / "situations"
+    folder.mkdir()
+    for k in (1, 10, 17):
+        shutil.copy(TRAFFICGEN / f"traffic_situation_{k:02d}.json", folder)
+    assert main(["evaluate", "trafficgen", str(folder), "--no-plots", "--workers", "1", "--out", str(tmp_path / "o")]) == 0
+    runs = json.loads((tmp_path / "o" / "results.json").read_text())["runs"]
+    assert [r["scenario"] for r in runs] == ["traffic_situation_01", "traffic_situation_10", "traffic_situation_17"]
+    assert sum(r["collided"] for r in runs) == 0
+    capsys.readouterr()
+    assert main(["evaluate", "trafficgen"]) == 2
+    assert "give the folder of situations" in capsys.readouterr().err
+    assert len(trafficgen_scenarios(TRAFFICGEN)) == 55
