@@ -76,3 +76,20 @@ def test_a_report_that_cannot_be_the_tracked_velocity_is_taken_as_a_manoeuvre():
     assert tracker.stats.manoeuvres == 1
     seen = tracker.traffic(40.0)
     assert abs(float(seen.cog_deg[0]) - 90.0) < 5.0 and abs(float(seen.sog_mps[0]) - 5.14) < 0.3
+
+
+def test_the_room_kept_grows_with_the_age_of_the_report_and_shrinks_with_the_next():
+    """A target's radius (added to the safe distance) is her hull plus 2 sigma of where she
+    may be: small on a fresh report, large on an old one, small again after a new one."""
+    from usv_guidance.tracking import Report
+
+    tracker = Tracker()
+    for k in range(3):
+        tracker.update(Report("T", 10.0 * k, 0.0, 30.0 * k, 0.0, 3.0, length_m=20.0))
+    fresh = float(tracker.traffic(20.0).radius_m[0])
+    old = float(tracker.traffic(50.0).radius_m[0])                # a Class B interval later, no report
+    tracker.update(Report("T", 50.0, 0.0, 150.0, 0.0, 3.0))
+    again = float(tracker.traffic(50.0).radius_m[0])
+    assert 10.0 < fresh < 10.0 + 2.0 * 10.0                        # hull 10 m, within 2 sigma of the AIS noise
+    assert old > fresh + 20.0
+    assert again == pytest.approx(fresh, rel=0.3)

@@ -29,6 +29,11 @@ One encounter per target per meeting. Its life cycle::
   turning back toward the goal while she is still forward of the beam is how a boat
   breaks them (or once she is out of Eq. (14)'s reach, ``m + (v + v_target) * t``: a ship
   that crossed ahead and sails on away may never come abaft the beam).
+  A tracked target (``Target.fixed_s``: her latest report's time) is past and clear only on
+  a report made since the test first held: no stand-down, no return to course and no return
+  to speed on a picture older than that -- she waits for a fresh report that shows it. A
+  ship that turned toward her after her last report is not seen to be clear (issue 29: a
+  stand-on vessel resumed on a report 25 s old while the other had turned toward her).
 * **Re-opening**: a risk with the same target before she has left Eq. (14)'s reach
   (``m + (v + v_target) * t``) after the close is the same meeting; it counts only if the
   way back to the waypoint, flown as the hull turns, would bring her under m (the close
@@ -253,7 +258,10 @@ class EncounterBook:
                                     timing.prediction_s, timing.horizon_s):
                 if enc.clear_since_s is None:
                     enc.clear_since_s = own.t_s
-                if own.t_s - enc.clear_since_s >= timing.clear_s - 1e-9:
+                # past and clear for one alteration's time, and shown so by a report made since
+                # it began (a tracked target's picture is only as new as her latest report)
+                if own.t_s - enc.clear_since_s >= timing.clear_s - 1e-9 and (
+                        target.fixed_s is None or target.fixed_s >= enc.clear_since_s):
                     events.append(self._event(own.t_s, enc, geo, "end"))
                     del self.open[target.target_id]
                     self.closed[target.target_id] = (enc, own.t_s)

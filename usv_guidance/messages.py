@@ -27,6 +27,7 @@ class Target:
     sog_mps: float
     mmsi: int | None = None
     radius_m: float = 0.0   # half the hull's larger dimension, when known: added to the safe distance
+    fixed_s: float | None = None   # when her latest report was made (a tracker's); None: seen as she is now
 
 
 @dataclass(frozen=True)

@@ -34,6 +34,13 @@ Choices, as a seaman would expect them:
   ITU-R M.1371 allows: a Class B boat under 2 kn, or a Class A ship at anchor, reports
   every 3 min -- and is no less in the way for it; 60 s dropped such a vessel between every
   two of her reports) is dropped.
+* what is not known is room kept: each track's ``radius_m`` (which the planner adds to the
+  safe distance) is half her hull's larger dimension plus ``uncertainty_sigmas`` (2, about 95 %)
+  standard deviations of her position now (``Track.position_sigma_m``: the filter's
+  covariance grown by the time since its last update). A fresh report of a 10 m AIS
+  position keeps a few metres more; a Class B report 30 s old, or a report taken as a
+  manoeuvre, keeps tens. The planner's margin thus grows with the track's covariance and
+  with the age of its report, and shrinks again with the next report;
 * a bounded picture: at most ``max_tracks`` (2,000; a busy port holds a few hundred).
   When a new vessel would exceed it, the expired tracks go first, then the farthest from
   ``reference_m`` (the own ship, set by the caller; the stalest when it is unknown) until
@@ -62,6 +69,7 @@ class TrackerParams:
     sog_sigma_mps: float = 0.1
     cog_sigma_deg: float = 2.0
     manoeuvre_nis: float = 13.8
+    uncertainty_sigmas: float = 2.0
     rot_horizon_s: float = 10.0
     gate_sigma: float = 5.0
     max_outliers: int = 3
@@ -101,6 +109,9 @@ class Track:
     # filter changes: ``targets`` reads it every control tick for every track, and a filter changes
     # only with a report (about one track in fifty per tick at 10 Hz)
     state: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    # the filter's covariance per axis as plain floats, (P_ee, P_e,ve, P_ve,ve, P_nn, P_n,vn, P_vn,vn):
+    # how far it is from knowing where she is, grown to any later time by ``position_sigma_m``
+    spread: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         self.refresh()
@@ -112,6 +123,18 @@ class Track:
         sog = math.hypot(x[2], x[3])
         cog = float(bearing_deg(ve, vn)) if sog > 1e-6 else 0.0
         self.state = (float(x[0]), float(x[1]), ve, vn, cog, float(sog))
+        P = self.kf.P
+        self.spread = (float(P[0, 0]), float(P[0, 2]), float(P[2, 2]), float(P[1, 1]), float(P[1, 3]), float(P[3, 3]))
+
+    def position_sigma_m(self, dt_s: float, accel_noise_mps2: float) -> float:
+        """One standard deviation of her position ``dt_s`` after the filter's time, along the
+        worse axis: the filter's position and velocity uncertainty carried forward, and the
+        white acceleration's ``q dt^4 / 4``."""
+        pee, pev, pvv, pnn, pnv, pww = self.spread
+        grow = accel_noise_mps2 ** 2 * dt_s ** 4 / 4.0
+        east = pee + 2.0 * dt_s * pev + dt_s * dt_s * pvv + grow
+        north = pnn + 2.0 * dt_s * pnv + dt_s * dt_s * pww + grow
+        return math.sqrt(max(east, north, 0.0))
 
 
 @dataclass
@@ -254,7 +277,7 @@ class Tracker:
     def traffic(self, t_s: float) -> Traffic:
         """``targets`` as arrays (``usv_guidance.traffic``): the planner screens them all at once and
         makes a ``Target`` only for those near enough to look at."""
-        ids, east, north, cog, sog, mmsi, radius = [], [], [], [], [], [], []
+        ids, east, north, cog, sog, mmsi, radius, fixed = [], [], [], [], [], [], [], []
         for tid in list(self.tracks):
             track = self.tracks[tid]
             if t_s - track.last_report_s > self.params.timeout_s:
@@ -282,8 +305,11 @@ class Tracker:
             cog.append(c)
             sog.append(v)
             mmsi.append(track.mmsi)
-            radius.append(0.5 * max(track.length_m or 0.0, track.beam_m or 0.0))
-        return Traffic(ids, east, north, cog, sog, radius, mmsi)
+            # her hull, and how far from where the track puts her she may be (``uncertainty_sigmas``)
+            radius.append(0.5 * max(track.length_m or 0.0, track.beam_m or 0.0)
+                          + self.params.uncertainty_sigmas * track.position_sigma_m(dt, self.params.accel_noise_mps2))
+            fixed.append(track.last_report_s)
+        return Traffic(ids, east, north, cog, sog, radius, mmsi, fixed)
 
     def _make_room(self, t_s: float) -> None:
         """Expired tracks first, then the farthest (or stalest), down to 90 % of ``max_tracks``."""

@@ -26,12 +26,14 @@ from usv_guidance.messages import Target
 
 class Traffic(Sequence):
     """Targets as arrays [N]: ``ids``, ``east_m``, ``north_m``, ``cog_deg``, ``sog_mps``,
-    ``radius_m`` (float64) and ``mmsi`` (a tuple, None where unknown)."""
+    ``radius_m`` (float64), ``mmsi`` (a tuple, None where unknown) and ``fixed_s`` (float64, when
+    each one's latest report was made; None for a picture of the vessels as they are now: the
+    simulator's perfect world)."""
 
-    __slots__ = ("ids", "east_m", "north_m", "cog_deg", "sog_mps", "radius_m", "mmsi", "_objects")
+    __slots__ = ("ids", "east_m", "north_m", "cog_deg", "sog_mps", "radius_m", "mmsi", "fixed_s", "_objects")
 
     def __init__(self, ids: Sequence[str], east_m, north_m, cog_deg, sog_mps, radius_m=None,
-                 mmsi: Sequence[int | None] | None = None) -> None:
+                 mmsi: Sequence[int | None] | None = None, fixed_s=None) -> None:
         self.ids = tuple(ids)
         n = len(self.ids)
         self.east_m = _column(east_m, n, "east_m")
@@ -42,6 +44,7 @@ class Traffic(Sequence):
         self.mmsi = tuple(mmsi) if mmsi is not None else (None,) * n
         if len(self.mmsi) != n:
             raise ValueError(f"mmsi has {len(self.mmsi)} entries for {n} targets")
+        self.fixed_s = None if fixed_s is None else _column(fixed_s, n, "fixed_s")
         self._objects = [None] * n
 
     @classmethod
@@ -53,20 +56,23 @@ class Traffic(Sequence):
         n = len(objects)
         if n == 0:
             return _NONE
+        fixed = None
+        if any(t.fixed_s is not None for t in objects):   # a now-seen one counts as fixed now: never stale
+            fixed = np.fromiter((math.inf if t.fixed_s is None else t.fixed_s for t in objects), float, n)
         return cls._made(tuple([t.target_id for t in objects]),
                          np.fromiter((t.east_m for t in objects), float, n),
                          np.fromiter((t.north_m for t in objects), float, n),
                          np.fromiter((t.cog_deg for t in objects), float, n),
                          np.fromiter((t.sog_mps for t in objects), float, n),
                          np.fromiter((t.radius_m for t in objects), float, n),
-                         tuple([t.mmsi for t in objects]), objects)
+                         tuple([t.mmsi for t in objects]), objects, fixed)
 
     @classmethod
-    def _made(cls, ids, east, north, cog, sog, radius, mmsi, objects) -> Traffic:
+    def _made(cls, ids, east, north, cog, sog, radius, mmsi, objects, fixed=None) -> Traffic:
         """From columns already checked (float64 arrays [N], tuples and a list of N): no copies."""
         tr = cls.__new__(cls)
         tr.ids, tr.east_m, tr.north_m, tr.cog_deg, tr.sog_mps, tr.radius_m = ids, east, north, cog, sog, radius
-        tr.mmsi, tr._objects = mmsi, objects
+        tr.mmsi, tr._objects, tr.fixed_s = mmsi, objects, fixed
         return tr
 
     def __len__(self) -> int:
@@ -78,8 +84,9 @@ class Traffic(Sequence):
         obj = self._objects[index]
         if obj is None:
             i = index % len(self.ids) if index < 0 else index
+            fixed = None if self.fixed_s is None or self.fixed_s[i] == math.inf else float(self.fixed_s[i])
             obj = Target(self.ids[i], float(self.east_m[i]), float(self.north_m[i]), float(self.cog_deg[i]),
-                         float(self.sog_mps[i]), self.mmsi[i], float(self.radius_m[i]))
+                         float(self.sog_mps[i]), self.mmsi[i], float(self.radius_m[i]), fixed)
             self._objects[i] = obj
         return obj
 
@@ -115,7 +122,7 @@ class Traffic(Sequence):
             return self
         return self._made(tuple([self.ids[i] for i in keep]), self.east_m[idx], self.north_m[idx], self.cog_deg[idx],
                           self.sog_mps[idx], self.radius_m[idx], tuple([self.mmsi[i] for i in keep]),
-                          [self._objects[i] for i in keep])
+                          [self._objects[i] for i in keep], None if self.fixed_s is None else self.fixed_s[idx])
 
     def without(self, index: int) -> Traffic:
         """Every target but the one at ``index`` (a vessel does not see herself): ``take`` of the
@@ -128,7 +135,8 @@ class Traffic(Sequence):
         keep = _others(n, index)
         return self._made(self.ids[:index] + self.ids[index + 1:], self.east_m[keep], self.north_m[keep],
                           self.cog_deg[keep], self.sog_mps[keep], self.radius_m[keep],
-                          self.mmsi[:index] + self.mmsi[index + 1:], self._objects[:index] + self._objects[index + 1:])
+                          self.mmsi[:index] + self.mmsi[index + 1:], self._objects[:index] + self._objects[index + 1:],
+                          None if self.fixed_s is None else self.fixed_s[keep])
 
 
 @functools.lru_cache(maxsize=4096)
