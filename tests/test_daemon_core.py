@@ -290,8 +290,8 @@ def test_nmea_and_ais_vessel_reports_of_one_mmsi_make_one_track_sized_by_its_sta
     assert d.counters["NMEA:updated"] == 1 and d.counters["AIS_VESSEL:created"] == 1
     # half of the 80 m length widens the safe distance, and two sigma of where she may be
     track = d.tracker.tracks["257000001"]
-    sigma = track.position_sigma_m(drv.t + 1.0 - track.t_s, d.tracker.params.accel_noise_mps2)
-    assert 0.0 < sigma < 10.0 and targets[0].radius_m == pytest.approx(40.0 + 2.0 * sigma)
+    unknown = d.tracker.unknown_m(track, drv.t + 1.0 - track.t_s)
+    assert 0.0 < unknown < 20.0 and targets[0].radius_m == pytest.approx(40.0 + unknown)
     d.on_ais_line("!AIVDO,1,1,,,B>qc:003wk?8mP=18D3Q3wgTiT;T,0*13", drv.t + 1.2)
     assert d.ais.dropped["own-ship"] == 1 and len(d.tracker.tracks) == 1
 

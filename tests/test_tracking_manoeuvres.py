@@ -78,18 +78,27 @@ def test_a_report_that_cannot_be_the_tracked_velocity_is_taken_as_a_manoeuvre():
     assert abs(float(seen.cog_deg[0]) - 90.0) < 5.0 and abs(float(seen.sog_mps[0]) - 5.14) < 0.3
 
 
-def test_the_room_kept_grows_with_the_age_of_the_report_and_shrinks_with_the_next():
+def test_the_room_kept_grows_with_the_reporting_interval_and_the_age_and_holds_still_between():
     """A target's radius (added to the safe distance) is her hull plus 2 sigma of where she
-    may be: small on a fresh report, large on an old one, small again after a new one."""
-    from usv_guidance.tracking import Report
+    may be by her next report: a few metres on 10 s reports, more on 30 s ones and once she
+    is overdue; still between two reports; at most ``max_uncertainty_m``."""
+    from usv_guidance.tracking import Report, TrackerParams
+
+    def radius(tracker, t):
+        return float(tracker.traffic(t).radius_m[0])
 
     tracker = Tracker()
     for k in range(3):
         tracker.update(Report("T", 10.0 * k, 0.0, 30.0 * k, 0.0, 3.0, length_m=20.0))
-    fresh = float(tracker.traffic(20.0).radius_m[0])
-    old = float(tracker.traffic(50.0).radius_m[0])                # a Class B interval later, no report
+    fresh = radius(tracker, 20.0)
+    assert 10.0 < fresh < 10.0 + 2.0 * 10.0                         # hull 10 m, within 2 sigma of the AIS noise
+    assert radius(tracker, 29.0) == pytest.approx(fresh)           # holds still until the next is due
+    overdue = radius(tracker, 60.0)                                 # 40 s with no report
+    assert overdue > fresh + 10.0
     tracker.update(Report("T", 50.0, 0.0, 150.0, 0.0, 3.0))
-    again = float(tracker.traffic(50.0).radius_m[0])
-    assert 10.0 < fresh < 10.0 + 2.0 * 10.0                        # hull 10 m, within 2 sigma of the AIS noise
-    assert old > fresh + 20.0
-    assert again == pytest.approx(fresh, rel=0.3)
+    slow = radius(tracker, 50.0)                                    # she reports every 30 s now
+    assert fresh < slow < overdue
+    capped = Tracker(TrackerParams(max_uncertainty_m=5.0))
+    for k in range(3):
+        capped.update(Report("T", 30.0 * k, 0.0, 90.0 * k, 0.0, 3.0, length_m=20.0))
+    assert radius(capped, 200.0) == pytest.approx(10.0 + 5.0)

@@ -36,11 +36,13 @@ Choices, as a seaman would expect them:
   two of her reports) is dropped.
 * what is not known is room kept: each track's ``radius_m`` (which the planner adds to the
   safe distance) is half her hull's larger dimension plus ``uncertainty_sigmas`` (2, about 95 %)
-  standard deviations of her position now (``Track.position_sigma_m``: the filter's
-  covariance grown by the time since its last update). A fresh report of a 10 m AIS
-  position keeps a few metres more; a Class B report 30 s old, or a report taken as a
-  manoeuvre, keeps tens. The planner's margin thus grows with the track's covariance and
-  with the age of its report, and shrinks again with the next report;
+  standard deviations of her position by her next report (``Track.position_sigma_m``: the
+  filter's covariance grown over one reporting interval, or over her age once she is
+  overdue), at most ``max_uncertainty_m`` (the daemon and the simulator set it to the safe
+  distance: what is not known at most doubles the room). A Class A ship reporting every
+  10 s keeps a few metres more; a Class B boat on 30 s, or one overdue, keeps tens. The
+  planner's margin thus grows with the track's covariance and with the age of its report,
+  and holds still between reports;
 * a bounded picture: at most ``max_tracks`` (2,000; a busy port holds a few hundred).
   When a new vessel would exceed it, the expired tracks go first, then the farthest from
   ``reference_m`` (the own ship, set by the caller; the stalest when it is unknown) until
@@ -70,6 +72,7 @@ class TrackerParams:
     cog_sigma_deg: float = 2.0
     manoeuvre_nis: float = 13.8
     uncertainty_sigmas: float = 2.0
+    max_uncertainty_m: float = math.inf
     rot_horizon_s: float = 10.0
     gate_sigma: float = 5.0
     max_outliers: int = 3
@@ -105,6 +108,7 @@ class Track:
     outliers_in_row: int = 0
     updates: int = 1
     rot_deg_s: float | None = None       # the last report's rate of turn (Class A), deg/s
+    interval_s: float = 0.0              # the time between her last two reports (0: one so far)
     # the filter's state as plain floats (east, north, ve, vn, cog_deg, sog_mps), set whenever the
     # filter changes: ``targets`` reads it every control tick for every track, and a filter changes
     # only with a report (about one track in fifty per tick at 10 Hz)
@@ -242,6 +246,7 @@ class Tracker:
         kf.update(z, R=R, H=H)  # x = x + K (z - H x)
         track.refresh()
         track.outliers_in_row = 0
+        track.interval_s = r.t_s - track.last_report_s
         track.last_report_s = r.t_s
         track.updates += 1
         track.mmsi = r.mmsi or track.mmsi
@@ -306,10 +311,18 @@ class Tracker:
             sog.append(v)
             mmsi.append(track.mmsi)
             # her hull, and how far from where the track puts her she may be (``uncertainty_sigmas``)
-            radius.append(0.5 * max(track.length_m or 0.0, track.beam_m or 0.0)
-                          + self.params.uncertainty_sigmas * track.position_sigma_m(dt, self.params.accel_noise_mps2))
+            radius.append(0.5 * max(track.length_m or 0.0, track.beam_m or 0.0) + self.unknown_m(track, dt))
             fixed.append(track.last_report_s)
         return Traffic(ids, east, north, cog, sog, radius, mmsi, fixed)
+
+    def unknown_m(self, track: Track, dt_s: float) -> float:
+        """The room kept for where she may be: ``uncertainty_sigmas`` x her position's sigma by
+        her next report (at least one reporting interval on from the filter's time, more once
+        she is overdue), at most ``max_uncertainty_m``. Over one interval it holds still: room
+        that grew and shrank with every report would swing the planner's choice with it."""
+        p = self.params
+        ahead = max(dt_s, track.interval_s)
+        return min(p.max_uncertainty_m, p.uncertainty_sigmas * track.position_sigma_m(ahead, p.accel_noise_mps2))
 
     def _make_room(self, t_s: float) -> None:
         """Expired tracks first, then the farthest (or stalest), down to 90 % of ``max_tracks``."""

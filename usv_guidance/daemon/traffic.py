@@ -16,8 +16,9 @@ log = logging.getLogger("usv_guidance.daemon")
 
 
 class TrafficPicture:
-    def __init__(self, track_timeout_s: float, counters: Counter) -> None:
-        self.tracker = Tracker(TrackerParams(timeout_s=track_timeout_s))
+    def __init__(self, track_timeout_s: float, counters: Counter, safe_distance_m: float = float("inf")) -> None:
+        # what is not known about a target at most doubles the room kept from her (tracking)
+        self.tracker = Tracker(TrackerParams(timeout_s=track_timeout_s, max_uncertainty_m=safe_distance_m))
         self.ais = AisDecoder()
         self.frame: LocalFrame | None = None   # positions are tracked once the mission's frame is known
         self.counters = counters

@@ -17,6 +17,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from usv_guidance.kinematics import VesselLimits
@@ -28,20 +30,22 @@ from usv_guidance.traffic import Traffic
 LONGEST_INTERVAL_S = 180.0     # ITU-R M.1371-5: 3 min (Class A at anchor, Class B under 2 kn)
 
 
-def tracker_params(spec: SeaSpec) -> TrackerParams:
+def tracker_params(spec: SeaSpec, safe_distance_m: float = math.inf) -> TrackerParams:
     """The daemon's tracker, told the channel's accuracy: position ``ais_position_sigma_m``,
     SOG and COG noise as the channel's; expiry after 1.2 x the longest reporting interval
     (``LONGEST_INTERVAL_S`` x ``ais_time_factor``), the turn carried on for one Class A
     interval of the channel's time (``ais_time_factor``); the velocity noise the tracker works
-    out per report, from its own speed."""
+    out per report, from its own speed; the room kept for what is not known at most
+    ``safe_distance_m`` more (``TrackerParams.max_uncertainty_m``)."""
     return TrackerParams(pos_sigma_m=max(spec.ais_position_sigma_m, 1e-3), sog_sigma_mps=spec.ais_sog_sigma_mps,
                          cog_sigma_deg=spec.ais_cog_sigma_deg,
                          timeout_s=1.2 * LONGEST_INTERVAL_S * spec.ais_time_factor,
-                         rot_horizon_s=TrackerParams.rot_horizon_s * spec.ais_time_factor)
+                         rot_horizon_s=TrackerParams.rot_horizon_s * spec.ais_time_factor,
+                         max_uncertainty_m=safe_distance_m)
 
 
 class SeaWorld:
-    def __init__(self, spec: SeaSpec, vessels, guided: list[str], dt_s: float) -> None:
+    def __init__(self, spec: SeaSpec, vessels, guided: list[str], dt_s: float, safe_distance_m: float = math.inf) -> None:
         """``vessels``: every vessel's ``VesselSpec`` (all transmit); ``guided``: the names of those
         that receive (each with her own tracker)."""
         self.spec = spec
@@ -49,7 +53,7 @@ class SeaWorld:
         self.dt_s = dt_s
         self.statics = {v.name: (v.mmsi, v.length_m, v.beam_m) for v in vessels}
         self.channel = AisChannel(spec, self.rng, [v.name for v in vessels], guided)
-        params = tracker_params(spec)
+        params = tracker_params(spec, safe_distance_m)
         self.trackers = {name: Tracker(params) for name in guided}
         self._heading: dict[str, float] = {}
         self._fix: dict[str, tuple[float, float, float]] = {}   # name -> (t_s, east, north) of the newest fix

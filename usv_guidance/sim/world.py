@@ -217,7 +217,7 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     runs = []
     sea = None
     if scn.sea is not None:   # the imperfect world: targets through AIS and a tracker, GNSS, a real hull
-        sea = SeaWorld(scn.sea, scn.vessels, [v.name for v in scn.vessels if v.guided], scn.dt_s)
+        sea = SeaWorld(scn.sea, scn.vessels, [v.name for v in scn.vessels if v.guided], scn.dt_s, scn.safe_distance_m)
     for spec in scn.vessels:
         name, guidance = guidance_for(scn, spec, grid, planner)
         speed = spec.speed_mps
