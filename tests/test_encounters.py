@@ -196,3 +196,20 @@ def test_a_meeting_met_on_the_way_back_is_kept_on_that_course():
     b2 = book()
     (enc2, _), = b2.update(OwnShip(0, 0, 0, 1.0), [Target("T", -6, 6, 90, 1.0)], tm, 45.0, 1.0)[0]
     assert enc2.ref_heading_deg == 0.0
+
+
+def test_a_tracked_meeting_ends_only_on_a_report_made_since_it_was_clear():
+    """Issue 29: a stand-on vessel must not resume on a stale track. Past and clear on a picture
+    whose latest report was made before it became clear is not enough: she waits for a fresh
+    report that shows it (the perfect world's targets, fixed_s None, end as before)."""
+    b = book()
+    tm = timing()
+    b.update(OwnShip(0, 0, 0, 1.0), [Target("T", 0, 8, 180, 1.0, fixed_s=0.0)], tm)
+    b.update(OwnShip(2, 5, 0, 1.0, 3.0), [Target("T", -2, 3, 180, 1.0, fixed_s=1.0)], tm, 0.0, 1.0)
+    t_end = 3.0 + tm.clear_s
+    stale = Target("T", -2, 2, 180, 1.0, fixed_s=2.0)          # her last report before it was clear (3 s)
+    active, events = b.update(OwnShip(2, 6, 0, 1.0, t_end), [stale], tm, 0.0, 1.0)
+    assert active and events == []
+    fresh = Target("T", -2, 1.5, 180, 1.0, fixed_s=t_end + 0.5)  # a report made since: it shows her clear
+    active, events = b.update(OwnShip(2, 6.5, 0, 1.0, t_end + 1.0), [fresh], tm, 0.0, 1.0)
+    assert active == [] and [e.kind for e in events] == ["end"]

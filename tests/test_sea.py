@@ -181,6 +181,7 @@ def test_the_model_scale_sea_is_the_usv_sea_made_small():
     assert nearest_scale(3.0).name == "model" and nearest_scale(50.0).name == "usv" and nearest_scale(900).name == "ship"
 
 
+@pytest.mark.slow   # two CLI runs of whole suites
 def test_the_cli_sails_a_file_and_a_suite_at_sea(tmp_path, scenarios_dir, capsys):
     import json
 

@@ -82,6 +82,7 @@ def test_a_bad_situation_names_its_file_and_field(tmp_path, edit, field, words):
         situation_scenario(tmp_path / "junk.json")
 
 
+@pytest.mark.slow   # two CLI runs of whole suites
 def test_the_cli_evaluates_a_folder_of_situations(tmp_path, capsys):
     from usv_guidance.cli import main
 
