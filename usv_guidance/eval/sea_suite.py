@@ -20,6 +20,10 @@ same ships):
   turning across her bow, a give-way ship turning toward her);
 * 10 %: she stops, at 30-80 % of that time.
 
+A run's time is stretched by own speed / (own speed - current): the straight passage she can
+make good stemming the current, so a suite's "within 1.5 x the passage" (trafficgen) or
+"3 x" (random) means the same at sea as in still water.
+
 A turn is scripted as waypoints (a ``straight`` ship steers for each in turn): the point of
 the turn, then a point on the new course beyond the end of the run.
 """
@@ -106,6 +110,10 @@ def with_sea(specs: list[dict], scale: Scale, seed: int) -> list[dict]:
         rng = np.random.default_rng([seed, k])
         spec["sea"] = sea_table(scale, seed + k, rng)
         own = next(v for v in spec["vessel"] if v.get("guidance", "lsda-apf") != "straight")
+        # her straight passage in the current is the one she can make good: at worst stemming it
+        current = spec["sea"]["current_mps"]
+        if 0.0 < current < own["speed_mps"]:
+            spec["max_time_s"] = spec["max_time_s"] * own["speed_mps"] / (own["speed_mps"] - current)
         notes = []
         for ship in spec["vessel"]:
             if ship.get("guidance") == "straight" and "goal_m" not in ship and "waypoints_m" not in ship:
