@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 
@@ -30,12 +31,19 @@ class FieldParams:
             raise ValueError("xi and rho0 must be positive and eta non-negative")
 
 
+from usv_guidance.kernels import fields as _kfields  # noqa: E402
 from usv_guidance.kernels.constants import TINY_RHO as _TINY  # noqa: E402
 
 
+# Eq. (4) and Eq. (12) over arrays: the compiled kernels' own definitions (kernels.fields), as ufuncs
+_ATTRACTION = numba.vectorize(["float64(float64, float64)"], cache=True)(_kfields.attraction.py_func)
+_GOAL_WEIGHTED = numba.vectorize(["float64(float64, float64, float64, float64)"], cache=True)(
+    _kfields.goal_weighted_repulsion.py_func)
+
+
 def attractive_potential(rho_goal, xi):
-    # Eq. (4): U_att = 1/2 * xi * rho(q, q_goal)^2
-    return 0.5 * xi * np.square(rho_goal)
+    # Eq. (4): U_att = 1/2 * xi * rho(q, q_goal)^2 (kernels.fields.attraction)
+    return _ATTRACTION(rho_goal, xi)
 
 
 def attractive_force(d_goal, xi):
@@ -71,10 +79,8 @@ def classic_total_force(f_rep_sum, f_att):
 
 def goal_weighted_repulsive_potential(rho_obs, rho_goal, rho0, eta):
     # Eq. (12): U_vrep = 1/2 eta (1/rho_obs - 1/rho0)^2 rho_goal^2 inside rho0, else 0
-    rho = np.maximum(np.asarray(rho_obs, dtype=float), _TINY)
-    return np.where(
-        rho <= rho0, 0.5 * eta * np.square(1.0 / rho - 1.0 / rho0) * np.square(rho_goal), 0.0
-    )
+    # (kernels.fields.goal_weighted_repulsion)
+    return _GOAL_WEIGHTED(rho_obs, rho_goal, rho0, eta)
 
 
 def virtual_potential(rho_prev_goal, xi, status):

@@ -9,7 +9,7 @@ import numba
 import numpy as np
 
 from usv_guidance.kernels.constants import FAR_OVERESTIMATE_CELLS
-from usv_guidance.kernels.constants import TINY_RHO as _TINY
+from usv_guidance.kernels.fields import attraction, goal_weighted_repulsion
 from usv_guidance.kernels.numeric import _INT_SAFE, _cell_index, _linspace01
 
 
@@ -53,13 +53,8 @@ def _lsda_one(x, y, gx, gy, nx, ny, pad, r, rocks, xi, eta, rho0):
     """Eq. (10) without vessels or a virtual term at one point."""
     rg = math.hypot(x - gx, y - gy)
     ro = _obstacle_distance_one(x, y, nx, ny, pad, r) if rocks else np.inf
-    u_att = (0.5 * xi) * (rg * rg)                                    # Eq. (4)
-    rho = ro if ro != ro or ro > _TINY else _TINY
-    if rho <= rho0:                                                   # Eq. (12)
-        a = 1.0 / rho - 1.0 / rho0
-        u_rep = (0.5 * eta) * (a * a) * (rg * rg)
-    else:
-        u_rep = 0.0
+    u_att = attraction(rg, xi)                                        # Eq. (4)
+    u_rep = goal_weighted_repulsion(ro, rg, rho0, eta)                # Eq. (12)
     return (u_att + u_rep) + 0.0                                      # Eq. (10), no virtual term
 
 
