@@ -134,7 +134,7 @@ def test_the_real_hull_turns_slower_than_her_model_and_the_current_carries_her()
     turns = [abs((b[3] - a[3] + 180.0) % 360.0 - 180.0) for a, b in zip(own.track, own.track[1:])]
     assert max(turns) <= 0.5 * 15.0 + 1e-9 and max(turns) > 0.0
     # the current sets her east: over ground she moves more east than her heading alone takes her
-    (t0, e0, n0, h0, v0), (t1, e1, n1, h1, v1) = own.track[0], own.track[1]
+    (_, e0, _, _, _), (_, e1, _, h1, v1) = own.track[0], own.track[1]
     assert e1 - e0 == pytest.approx(v1 * math.sin(math.radians(h1)) + 0.4)
 
 
