@@ -36,9 +36,11 @@ from usv_guidance.kernels.constants import TINY_RHO as _TINY  # noqa: E402
 
 
 # Eq. (4) and Eq. (12) over arrays: the compiled kernels' own definitions (kernels.fields), as ufuncs
-_ATTRACTION = numba.vectorize(["float64(float64, float64)"], cache=True)(_kfields.attraction.py_func)
+# (their Python source: under NUMBA_DISABLE_JIT the kernel is that function itself)
+_ATTRACTION = numba.vectorize(["float64(float64, float64)"], cache=True)(
+    getattr(_kfields.attraction, "py_func", _kfields.attraction))
 _GOAL_WEIGHTED = numba.vectorize(["float64(float64, float64, float64, float64)"], cache=True)(
-    _kfields.goal_weighted_repulsion.py_func)
+    getattr(_kfields.goal_weighted_repulsion, "py_func", _kfields.goal_weighted_repulsion))
 
 
 def attractive_potential(rho_goal, xi):
