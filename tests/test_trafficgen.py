@@ -97,4 +97,6 @@ def test_the_cli_evaluates_a_folder_of_situations(tmp_path, capsys):
     capsys.readouterr()
     assert main(["evaluate", "trafficgen"]) == 2
     assert "give the folder of situations" in capsys.readouterr().err
+    assert main(["evaluate", "imazu", str(folder)]) == 2                 # a folder is for trafficgen alone
+    assert "a folder is for the trafficgen suite, not imazu" in capsys.readouterr().err
     assert len(trafficgen_scenarios(TRAFFICGEN)) == 55

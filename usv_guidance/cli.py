@@ -432,6 +432,8 @@ def _suite_specs(args: argparse.Namespace) -> list[dict]:
     from usv_guidance.eval.scales import SCALES
     from usv_guidance.scenario import parse_scenario, read_scenario_table
 
+    if args.folder is not None and args.suite != "trafficgen":
+        raise UsvGuidanceError(f"a folder is for the trafficgen suite, not {args.suite}", field=str(args.folder))
     if args.suite == "imazu":
         return imazu_scenarios(SCALES[args.scale])
     if args.suite == "real-water":
@@ -454,8 +456,6 @@ def _suite_specs(args: argparse.Namespace) -> list[dict]:
         if not args.folder.is_dir():
             raise UsvGuidanceError("not a folder of traffic situations (*.json)", source=str(args.folder))
         return trafficgen_scenarios(args.folder, SCALES[args.scale], args.planner or "lsda-apf")
-    if args.folder is not None:
-        raise UsvGuidanceError(f"a folder is for the trafficgen suite, not {args.suite}", field=str(args.folder))
     if args.suite == "random":
         if args.kind != "mixed" and args.kind not in TYPES:
             raise UsvGuidanceError(f"--kind must be mixed or one of {', '.join(TYPES)}, not {args.kind!r}")
