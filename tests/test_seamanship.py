@@ -440,3 +440,31 @@ def test_ship_random_2_0049_inside_the_safe_distance_she_opens_the_range_not_run
     inside = np.flatnonzero(rng < scn.safe_distance_m)
     if len(inside):   # once inside, never closer than where she came in (a hundredth of m to spare)
         assert rng[inside[0]:].min() >= rng[inside[0]] - 0.01 * scn.safe_distance_m, (rng[inside[0]], rng.min())
+
+
+def _overtaken(fast_start_north_m: float):
+    """A 2 m/s USV sailing 600 m north, and a faster ship (3.2 m/s, straight) on her own track
+    astern that catches her up -- mid-passage, or near her goal."""
+    own = {"name": "OWN", "start_m": [0.0, -300.0], "goal_m": [0.0, 300.0], "speed_mps": 2.0, "heading_deg": 0.0,
+           "max_turn_rate_deg_s": 15.0, "max_accel_mps2": 0.5}
+    fast = {"name": "FAST", "start_m": [0.0, fast_start_north_m], "heading_deg": 0.0, "speed_mps": 3.2,
+            "guidance": "straight"}
+    return simulate(parse_scenario({
+        "name": "overtaken-on-her-track", "dt_s": 1.0, "max_time_s": 900.0, "safe_distance_m": 30.0,
+        "collision_distance_m": 6.0, "vessel": [own, fast],
+        "grid": {"cell_size_m": 5.0, "width": 240, "height": 240, "origin_m": [-600.0, -600.0]}}))
+
+
+@pytest.mark.parametrize("fast_start_north_m", [-420.0, -624.0])
+def test_overtaken_on_her_own_track_she_lets_it_pass_and_arrives_without_a_detour(fast_start_north_m):
+    """Issue 29: a faster ship overtaking along her own track (it catches her at mid-passage,
+    or some 60 m short of her goal): she keeps out of its way without a detour -- never under
+    m, within 1.5 x her straight passage, her path at most 10 % longer than the straight line."""
+    result = _overtaken(fast_start_north_m)
+    own = result.vessel("OWN")
+    path = sum(math.dist(a[1:3], b[1:3]) for a, b in zip(own.track, own.track[1:]))
+    assert own.arrived and not own.collided
+    assert result.min_separation_m > 30.0
+    assert own.time_s <= 1.5 * 600.0 / 2.0
+    assert path <= 1.1 * 600.0
+    assert any(e["type"] == "overtaken" and e["event"] == "start" for e in own.encounters)
