@@ -27,7 +27,8 @@ from dataclasses import dataclass
 from pyais.exceptions import AISBaseException
 from pyais.messages import NMEAMessage, NMEASentenceFactory
 
-KNOT_MPS = 1852.0 / 3600.0
+from usv_guidance.units import KNOT_MPS
+
 POSITION_TYPES = {1, 2, 3, 18, 19, 27}
 STATIC_TYPES = {5, 19, 24}
 MAX_PENDING_GROUPS = 64

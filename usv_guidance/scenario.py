@@ -65,9 +65,9 @@ from usv_guidance.geometry import bearing_deg
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.kinematics import MODEL_BOAT, SMALL_BOAT
 from usv_guidance.sea.spec import SeaSpec, parse_sea
+from usv_guidance.units import KNOT_MPS
 from usv_guidance.limits import MAX_ACCEL_MPS2, MAX_DISTANCE_M, MAX_SPEED_MPS, MAX_TURN_RATE_DEG_S, grid_problem, steps_problem
 
-KNOT_MPS = 1852.0 / 3600.0
 GUIDANCE_KINDS = ("lsda-apf", "apf", "straight", "mavlink")
 PLANNER_KEYS = {"xi", "eta", "rho0_cells", "escape", "n_headings", "rule17_may_tcpa_s", "rule17_must_tcpa_s",
                 "escape_exit_fraction", "stall_s"}

@@ -21,9 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from usv_guidance.kinematics import MODEL_BOAT
-
-NM_M = 1852.0
-KNOT_MPS = NM_M / 3600.0
+from usv_guidance.units import KNOT_MPS, NM_M
 
 
 @dataclass(frozen=True)

@@ -30,11 +30,11 @@ import math
 from pathlib import Path
 
 from usv_guidance.errors import ScenarioError
-from usv_guidance.eval.scales import NM_M, SCALES, Scale
+from usv_guidance.eval.scales import SCALES, Scale
 from usv_guidance.geo import LocalFrame
 from usv_guidance.geometry import bearing_deg
+from usv_guidance.units import KNOT_MPS, NM_M
 
-KNOT_MPS = NM_M / 3600.0
 PASSAGE_FACTOR = 1.5
 WATERS_NM = 3.0
 

@@ -41,8 +41,8 @@ import numpy as np
 
 from usv_guidance.sea.spec import SeaSpec
 from usv_guidance.tracking import Report
+from usv_guidance.units import KNOT_MPS
 
-KNOT_MPS = 1852.0 / 3600.0
 TURNING_DEG_S = 5.0 / 30.0
 
 
