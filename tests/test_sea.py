@@ -12,9 +12,11 @@ from usv_guidance.eval.random_suite import random_scenarios
 from usv_guidance.eval.scales import SCALES
 from usv_guidance.eval.sea_suite import nearest_scale, with_sea
 from usv_guidance.scenario import parse_scenario
-from usv_guidance.sea.ais_channel import KNOT_MPS, AisChannel, Truth, class_a_interval_s, class_b_interval_s
+from usv_guidance.sea.ais_channel import AisChannel, class_a_interval_s, class_b_interval_s
 from usv_guidance.sea.spec import SeaSpec
 from usv_guidance.sim.world import simulate
+from usv_guidance.tracking import Report
+from usv_guidance.units import KNOT_MPS
 
 
 def test_reporting_intervals_are_itu_r_m1371_tables_1_and_2():
@@ -32,7 +34,8 @@ def test_reporting_intervals_are_itu_r_m1371_tables_1_and_2():
 
 
 def _straight_truths(t_s, speed_mps=5.0):
-    return [Truth("T", 0.0, speed_mps * t_s, 0.0, speed_mps, 0.0, 257000001), Truth("OWN", 0.0, -1000.0, 0.0, 1.0, 0.0)]
+    return [Report("T", t_s, 0.0, speed_mps * t_s, 0.0, speed_mps, 257000001, rot_deg_s=0.0),
+            Report("OWN", t_s, 0.0, -1000.0, 0.0, 1.0, rot_deg_s=0.0)]
 
 
 def test_a_perfect_channel_reports_the_truth_at_its_fix_time_on_class_a_intervals():

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from usv_guidance.sea.ais_channel import AisChannel, Truth
+from usv_guidance.sea.ais_channel import AisChannel
 from usv_guidance.sea.spec import SeaSpec
-from usv_guidance.tracking import Tracker
+from usv_guidance.tracking import Report, Tracker
 
 
 def _turn(class_b: bool, speed_mps: float, seed: int, turn_deg: float = 60.0, rate_deg_s: float = 3.0):
@@ -23,7 +23,8 @@ def _turn(class_b: bool, speed_mps: float, seed: int, turn_deg: float = 60.0, ra
     for k in range(0, 260):
         t = float(k)
         rot = rate_deg_s if start <= t < end else 0.0
-        channel.transmit(t, [Truth("T", e, n, h, speed_mps, rot), Truth("OWN", 0.0, -5000.0, 0.0, 0.0, 0.0)])
+        channel.transmit(t, [Report("T", t, e, n, h, speed_mps, rot_deg_s=rot),
+                             Report("OWN", t, 0.0, -5000.0, 0.0, 0.0, rot_deg_s=0.0)])
         for report in channel.deliver("OWN", t):
             tracker.update(report)
         seen = tracker.traffic(t)
@@ -51,8 +52,6 @@ def test_a_60_deg_turn_is_followed_within_one_reporting_interval(class_b, speed_
 def test_a_class_a_turn_is_predicted_along_its_reported_rate_of_turn():
     """Between two reports a turning Class A ship is carried along her ROT: her course now is
     her reported course plus the turn since, not her course at the report."""
-    from usv_guidance.tracking import Report
-
     tracker = Tracker()
     tracker.update(Report("T", 0.0, 0.0, 0.0, 0.0, 5.0, rot_deg_s=3.0))
     seen = tracker.traffic(5.0)
@@ -65,8 +64,6 @@ def test_a_class_a_turn_is_predicted_along_its_reported_rate_of_turn():
 
 
 def test_a_report_that_cannot_be_the_tracked_velocity_is_taken_as_a_manoeuvre():
-    from usv_guidance.tracking import Report
-
     tracker = Tracker()
     for k in range(4):                                           # 10 kn north, reports 10 s apart
         tracker.update(Report("T", 10.0 * k, 0.0, 51.4 * k, 0.0, 5.14))
@@ -82,7 +79,7 @@ def test_the_room_kept_grows_with_the_reporting_interval_and_the_age_and_holds_s
     """A target's radius (added to the safe distance) is her hull plus 2 sigma of where she
     may be by her next report: a few metres on 10 s reports, more on 30 s ones and once she
     is overdue; still between two reports; at most ``max_uncertainty_m``."""
-    from usv_guidance.tracking import Report, TrackerParams
+    from usv_guidance.tracking import TrackerParams
 
     def radius(tracker, t):
         return float(tracker.traffic(t).radius_m[0])

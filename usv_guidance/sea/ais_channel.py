@@ -33,9 +33,9 @@ runs).
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -64,26 +64,12 @@ def class_b_interval_s(sog_mps: float) -> float:
     return 30.0 if sog_mps / KNOT_MPS >= 2.0 else 180.0
 
 
-@dataclass(frozen=True)
-class Truth:
-    """One vessel's true state at an instant, as the channel reads it."""
-
-    name: str
-    east_m: float
-    north_m: float
-    cog_deg: float
-    sog_mps: float
-    rot_deg_s: float
-    mmsi: int | None = None
-    length_m: float | None = None
-    beam_m: float | None = None
-
-
 class AisChannel:
     """Every transmitter's schedule and every receiver's queue of reports on their way.
 
-    ``transmit(t_s, truths)`` sends the reports due at ``t_s`` (each transmitter's next is then
-    set by its interval at its present speed and turn); ``deliver(receiver, t_s)`` hands over
+    ``transmit(t_s, truths)`` sends the reports due at ``t_s`` of the vessels' true states
+    (``tracking.Report`` as a perfect receiver would have it, ``rot_deg_s`` given; each
+    transmitter's next is then set by its interval at its present speed and turn); ``deliver(receiver, t_s)`` hands over
     the reports that have reached ``receiver`` by ``t_s``, oldest arrival first. The first
     report of each vessel was made before the run began, at a random phase of its interval
     (a picture already built, not one that starts empty), and is delivered at the start."""
@@ -103,27 +89,27 @@ class AisChannel:
         base = class_b_interval_s(sog_mps) if self.class_b[name] else class_a_interval_s(sog_mps, turning)
         return base * self.spec.ais_time_factor
 
-    def transmit(self, t_s: float, truths: list[Truth]) -> None:
+    def transmit(self, t_s: float, truths: list[Report]) -> None:
         for truth in truths:
-            interval = self.interval_s(truth.name, truth.sog_mps, truth.rot_deg_s)
-            due = self._next_s.get(truth.name)
+            name = truth.target_id
+            interval = self.interval_s(name, truth.sog_mps, truth.rot_deg_s)
+            due = self._next_s.get(name)
             if due is None:            # the report made before the start, at a random phase
                 age = float(self.rng.uniform(0.0, interval))
                 rad = math.radians(truth.cog_deg)
-                back = Truth(truth.name, truth.east_m - truth.sog_mps * age * math.sin(rad),
-                             truth.north_m - truth.sog_mps * age * math.cos(rad), truth.cog_deg, truth.sog_mps,
-                             truth.rot_deg_s, truth.mmsi, truth.length_m, truth.beam_m)
+                back = dataclasses.replace(truth, east_m=truth.east_m - truth.sog_mps * age * math.sin(rad),
+                                           north_m=truth.north_m - truth.sog_mps * age * math.cos(rad))
                 self._send(t_s - age, back, arrive_s=t_s)
-                self._next_s[truth.name] = t_s - age + interval
-                due = self._next_s[truth.name]
+                self._next_s[name] = t_s - age + interval
+                due = self._next_s[name]
             if due <= t_s:
                 self._send(t_s, truth)
-                self._next_s[truth.name] = t_s + interval
+                self._next_s[name] = t_s + interval
 
-    def _send(self, fix_s: float, truth: Truth, arrive_s: float | None = None) -> None:
+    def _send(self, fix_s: float, truth: Report, arrive_s: float | None = None) -> None:
         s = self.spec
         for receiver, queue in self._queues.items():
-            if receiver == truth.name:
+            if receiver == truth.target_id:
                 continue
             self.sent += 1            # one copy per receiver, each lost or delivered on its own
             if self.rng.random() < s.ais_loss_fraction:
@@ -133,8 +119,8 @@ class AisChannel:
             n = truth.north_m + float(self.rng.normal(0.0, s.ais_position_sigma_m))
             cog = (truth.cog_deg + float(self.rng.normal(0.0, s.ais_cog_sigma_deg))) % 360.0
             sog = max(0.0, truth.sog_mps + float(self.rng.normal(0.0, s.ais_sog_sigma_mps)))
-            rot = None if self.class_b[truth.name] else truth.rot_deg_s
-            report = Report(truth.name, fix_s, e, n, cog, sog, truth.mmsi, truth.length_m, truth.beam_m, rot_deg_s=rot)
+            rot = None if self.class_b[truth.target_id] else truth.rot_deg_s
+            report = dataclasses.replace(truth, t_s=fix_s, east_m=e, north_m=n, cog_deg=cog, sog_mps=sog, rot_deg_s=rot)
             at = arrive_s if arrive_s is not None else fix_s + float(
                 self.rng.uniform(s.ais_latency_min_s, s.ais_latency_max_s))
             self._order += 1

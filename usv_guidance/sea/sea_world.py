@@ -22,9 +22,9 @@ import math
 import numpy as np
 
 from usv_guidance.kinematics import VesselLimits
-from usv_guidance.sea.ais_channel import AisChannel, Truth
+from usv_guidance.sea.ais_channel import AisChannel
 from usv_guidance.sea.spec import SeaSpec
-from usv_guidance.tracking import Tracker, TrackerParams
+from usv_guidance.tracking import Report, Tracker, TrackerParams
 from usv_guidance.traffic import Traffic
 
 LONGEST_INTERVAL_S = 180.0     # ITU-R M.1371-5: 3 min (Class A at anchor, Class B under 2 kn)
@@ -73,7 +73,7 @@ class SeaWorld:
             rot = ((h - before + 180.0) % 360.0 - 180.0) / self.dt_s
             self._heading[name] = h
             mmsi, length, beam = self.statics[name]
-            truths.append(Truth(name, e, n, h, v, rot, mmsi, length, beam))
+            truths.append(Report(name, t_s, e, n, h, v, mmsi, length, beam, rot))
         self.channel.transmit(t_s, truths)
 
     def traffic_for(self, name: str, t_s: float) -> Traffic:
