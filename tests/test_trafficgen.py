@@ -52,6 +52,17 @@ def test_a_smaller_scale_keeps_the_geometry():
     parse_scenario(usv)
 
 
+def test_static_data_that_is_not_sound_is_taken_as_unknown(tmp_path):
+    data = json.loads((TRAFFICGEN / "traffic_situation_01.json").read_text())
+    data["ownShip"]["static"]["dimensions"] = [122, 20]                 # not a table: no size
+    data["targetShips"][0]["static"] = {"dimensions": {"length": True, "width": float("nan")}, "mmsi": "x"}
+    odd = tmp_path / "odd.json"
+    odd.write_text(json.dumps(data))
+    own, target = situation_scenario(odd)["vessel"]
+    assert "length_m" not in own and "beam_m" not in own
+    assert not {"length_m", "beam_m", "mmsi"} & set(target)
+
+
 def test_the_targets_follow_their_waypoints_and_she_keeps_clear():
     result = simulate(parse_scenario(situation_scenario(TRAFFICGEN / "traffic_situation_01.json")))
     own = result.vessels[0]

@@ -78,12 +78,19 @@ def _ship(data: dict, key: list, source: str, frame: LocalFrame | None):
     points = [frame.geodetic2enu(lat, lon) for lat, lon in geo]
     sog_kn = _number(data, key + ["waypoints", 0, "leg", "sog"], source, positive=True)
     static, _ = _get(data, key + ["static"], source)
-    dims = static.get("dimensions", {}) if isinstance(static, dict) else {}
-    length = dims.get("length") if isinstance(dims.get("length"), (int, float)) and dims.get("length", 0) > 0 else None
-    width = dims.get("width") if isinstance(dims.get("width"), (int, float)) and dims.get("width", 0) > 0 else None
-    mmsi = static.get("mmsi") if isinstance(static, dict) and isinstance(static.get("mmsi"), int) else None
-    name = static.get("name") if isinstance(static, dict) and isinstance(static.get("name"), str) else None
-    return frame, points, sog_kn * KNOT_MPS, length, width, mmsi, name
+    static = static if isinstance(static, dict) else {}          # static data is optional: what is there and sound
+    dims = static.get("dimensions") if isinstance(static.get("dimensions"), dict) else {}
+    mmsi = static.get("mmsi")
+    name = static.get("name")
+    return (frame, points, sog_kn * KNOT_MPS, _size_m(dims.get("length")), _size_m(dims.get("width")),
+            mmsi if isinstance(mmsi, int) and not isinstance(mmsi, bool) else None,
+            name if isinstance(name, str) else None)
+
+
+def _size_m(value) -> float | None:
+    """A hull dimension when the file gives a positive finite number, else unknown."""
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0
+    return float(value) if ok else None
 
 
 def situation_scenario(path: Path, scale: Scale = SCALES["ship"], planner: str = "lsda-apf") -> dict:
