@@ -207,12 +207,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     if args.json_indent is not None and not 0 <= args.json_indent <= 16:
         raise UsvGuidanceError(f"--json-indent must be 0 to 16, not {args.json_indent}")
-    if args.sea is not None:
+    if _sea_seed(args) is not None:
         from usv_guidance.eval.sea_suite import scenario_with_sea
         from usv_guidance.scenario import parse_scenario, read_scenario_table
 
-        if args.sea < 0:
-            raise UsvGuidanceError(f"must be 0 or more, not {args.sea}", field="--sea")
         scn = parse_scenario(scenario_with_sea(read_scenario_table(args.scenario), args.sea), source=str(args.scenario))
     else:
         scn = load_scenario(args.scenario)
@@ -414,14 +412,20 @@ def cmd_ais(args: argparse.Namespace) -> int:
 
 def suite_specs(args: argparse.Namespace) -> list[dict]:
     specs = _suite_specs(args)
-    if getattr(args, "sea", None) is not None:
+    if _sea_seed(args) is not None:
         from usv_guidance.eval.scales import SCALES
         from usv_guidance.eval.sea_suite import with_sea
 
-        if args.sea < 0:
-            raise UsvGuidanceError(f"must be 0 or more, not {args.sea}", field="--sea")
         specs = with_sea(specs, SCALES[args.scale], args.sea)
     return specs
+
+
+def _sea_seed(args: argparse.Namespace) -> int | None:
+    """``--sea``'s seed (None: still water); a negative one is refused, naming the flag."""
+    seed = getattr(args, "sea", None)
+    if seed is not None and seed < 0:
+        raise UsvGuidanceError(f"must be 0 or more, not {seed}", field="--sea")
+    return seed
 
 
 def _suite_specs(args: argparse.Namespace) -> list[dict]:

@@ -302,11 +302,10 @@ class Tracker:
                 e += v / w * (math.cos(h0) - math.cos(h1)) + v * math.sin(h1) * (dt - turning)
                 n += v / w * (math.sin(h1) - math.sin(h0)) + v * math.cos(h1) * (dt - turning)
                 c = math.degrees(h1) % 360.0
-                east.append(e)
-                north.append(n)
             else:
-                east.append(e + ve * dt)
-                north.append(n + vn * dt)
+                e, n = e + ve * dt, n + vn * dt
+            east.append(e)
+            north.append(n)
             cog.append(c)
             sog.append(v)
             mmsi.append(track.mmsi)
