@@ -12,6 +12,7 @@ the goal-weighted gain eta of Eq. (12) both take Table 2's eta by default.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numba
@@ -35,17 +36,20 @@ from usv_guidance.kernels import fields as _kfields  # noqa: E402
 from usv_guidance.kernels.constants import TINY_RHO as _TINY  # noqa: E402
 
 
-# Eq. (4) and Eq. (12) over arrays: the compiled kernels' own definitions (kernels.fields), as ufuncs
-# (their Python source: under NUMBA_DISABLE_JIT the kernel is that function itself)
-_ATTRACTION = numba.vectorize(["float64(float64, float64)"], cache=True)(
-    getattr(_kfields.attraction, "py_func", _kfields.attraction))
-_GOAL_WEIGHTED = numba.vectorize(["float64(float64, float64, float64, float64)"], cache=True)(
-    getattr(_kfields.goal_weighted_repulsion, "py_func", _kfields.goal_weighted_repulsion))
+@functools.cache
+def _ufunc(name: str, n_args: int):
+    """The compiled kernel ``kernels.fields.<name>`` over arrays, as a ufunc made on first use
+    (its Python source: under NUMBA_DISABLE_JIT the kernel is that function itself). Loading
+    one costs about 0.1 s, which a process whose planner never draws these (the daemon's
+    LSDA-APF uses the kernels) need not pay at import."""
+    kernel = getattr(_kfields, name)
+    return numba.vectorize([f"float64({', '.join(['float64'] * n_args)})"], cache=True)(
+        getattr(kernel, "py_func", kernel))
 
 
 def attractive_potential(rho_goal, xi):
     # Eq. (4): U_att = 1/2 * xi * rho(q, q_goal)^2 (kernels.fields.attraction)
-    return _ATTRACTION(rho_goal, xi)
+    return _ufunc("attraction", 2)(rho_goal, xi)
 
 
 def attractive_force(d_goal, xi):
@@ -82,7 +86,7 @@ def classic_total_force(f_rep_sum, f_att):
 def goal_weighted_repulsive_potential(rho_obs, rho_goal, rho0, eta):
     # Eq. (12): U_vrep = 1/2 eta (1/rho_obs - 1/rho0)^2 rho_goal^2 inside rho0, else 0
     # (kernels.fields.goal_weighted_repulsion)
-    return _GOAL_WEIGHTED(rho_obs, rho_goal, rho0, eta)
+    return _ufunc("goal_weighted_repulsion", 4)(rho_obs, rho_goal, rho0, eta)
 
 
 def virtual_potential(rho_prev_goal, xi, status):
