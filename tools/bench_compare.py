@@ -26,20 +26,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from benchtable import Table
-
-
-def _commit(checkout: Path) -> str:
-    """The checkout's commit, and whether its tracked files differ from it (a figure of a tree
-    that changed under the run says so)."""
-    try:
-        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=checkout, capture_output=True, text=True,
-                             timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=checkout,
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return str(checkout)
-    return f"{rev}{' with uncommitted changes' if dirty else ''}" if rev else str(checkout)
+from benchtable import Table, commit
 
 
 def run_once(checkout: Path, command: list[str]) -> str:
@@ -57,7 +44,11 @@ def figures(output: str, wanted: list[tuple[str, re.Pattern]], where: str) -> li
         m = pattern.search(output)
         if m is None:
             raise SystemExit(f"bench_compare: figure {label!r} ({pattern.pattern}) not found in the output of {where}")
-        out.append(float(m.group(1)))
+        try:
+            out.append(float(m.group(1)))
+        except (IndexError, ValueError):
+            raise SystemExit(f"bench_compare: figure {label!r}: {pattern.pattern} found {m.group(0)!r} in the output of "
+                             f"{where}, whose first group is no number") from None
     return out
 
 
@@ -80,7 +71,7 @@ def main(argv=None) -> int:
         except re.error as exc:
             ap.error(f"--figure {label!r}: not a regular expression ({exc})")
     sides = {"before": args.before.resolve(), "after": args.after.resolve()}
-    names = {side: f"{side} ({_commit(path)})" for side, path in sides.items()}
+    names = {side: f"{side} ({commit(path)})" for side, path in sides.items()}
     table = Table(f"Before and after, alternating: {' '.join(args.command)}")
     got: dict[str, list[list[float]]] = {"before": [], "after": []}
     for k in range(args.runs):

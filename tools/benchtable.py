@@ -32,8 +32,10 @@ def _cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
-def _commit() -> str:
-    here = Path(__file__).resolve().parent.parent
+def commit(checkout: Path | None = None) -> str:
+    """The checkout's short commit (this one's by default), and whether its tracked files differ
+    from it: a figure of a tree that changed under the run says so."""
+    here = checkout or Path(__file__).resolve().parent.parent
     try:
         rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True, text=True,
                              timeout=10).stdout.strip()
@@ -75,7 +77,7 @@ class Table:
         lines = [f"### {self.title}", "",
                  f"Measured {self.started_utc} on {_cpu_model()}, {os.cpu_count()} logical cores; load average "
                  f"(1/5/15 min) {self.started_load} at the start, {_load()} at the end; {_versions()}; "
-                 f"commit {_commit()}; `{' '.join([Path(sys.argv[0]).name] + sys.argv[1:])}`.", "",
+                 f"commit {commit()}; `{' '.join([Path(sys.argv[0]).name] + sys.argv[1:])}`.", "",
                  "| figure | measured | target | verdict |", "|---|---|---|---|"]
         lines += [f"| {f} | {v} | {t} | {ok} |" for f, v, t, ok in self.rows]
         return "\n".join(lines) + "\n"
