@@ -27,19 +27,17 @@ from usv_guidance.sea.spec import SeaSpec
 from usv_guidance.tracking import Report, Tracker, TrackerParams
 from usv_guidance.traffic import Traffic
 
-LONGEST_INTERVAL_S = 180.0     # ITU-R M.1371-5: 3 min (Class A at anchor, Class B under 2 kn)
-
 
 def tracker_params(spec: SeaSpec, safe_distance_m: float = math.inf) -> TrackerParams:
     """The daemon's tracker, told the channel's accuracy: position ``ais_position_sigma_m``,
-    SOG and COG noise as the channel's; expiry after 1.2 x the longest reporting interval
-    (``LONGEST_INTERVAL_S`` x ``ais_time_factor``), the turn carried on for one Class A
-    interval of the channel's time (``ais_time_factor``); the velocity noise the tracker works
+    SOG and COG noise as the channel's; the tracker's own expiry (1.2 x AIS's longest reporting
+    interval, ``TrackerParams.timeout_s``) and its turn carried on for one Class A interval,
+    both in the channel's time (x ``ais_time_factor``); the velocity noise the tracker works
     out per report, from its own speed; the room kept for what is not known at most
     ``safe_distance_m`` more (``TrackerParams.max_uncertainty_m``)."""
     return TrackerParams(pos_sigma_m=max(spec.ais_position_sigma_m, 1e-3), sog_sigma_mps=spec.ais_sog_sigma_mps,
                          cog_sigma_deg=spec.ais_cog_sigma_deg,
-                         timeout_s=1.2 * LONGEST_INTERVAL_S * spec.ais_time_factor,
+                         timeout_s=TrackerParams.timeout_s * spec.ais_time_factor,
                          rot_horizon_s=TrackerParams.rot_horizon_s * spec.ais_time_factor,
                          max_uncertainty_m=safe_distance_m)
 
