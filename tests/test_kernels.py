@@ -80,37 +80,6 @@ def tracks(rng, c, n, k, spread=60.0):
     return east, north, pe, pn
 
 
-@pytest.mark.parametrize("k", [1, 5, 8, 40, 127, 128, 129, 240, 250, 600, 1031])
-@pytest.mark.parametrize("safe_m", [0.0, 50.0, 926.0])
-def test_closest_approach_is_bit_identical(k, safe_m):
-    rng = np.random.default_rng(k)
-    east, north, pe, pn = tracks(rng, 7, 5, k)
-    radius = rng.uniform(0, 40, 5)
-    ref, fast = both(kernels.closest_approach, east, north, pe, pn, radius, safe_m)
-    assert (ref[4] is None) == (fast[4] is None) == (safe_m == 0.0)
-    for r, f in zip(ref, fast):
-        if r is not None:
-            assert agree(r, f)
-    if safe_m:   # some candidates really are inside m: the intrusion is not all zeros
-        assert (ref[4] > 0).any()
-
-
-def test_closest_approach_ties_and_nan_follow_numpy():
-    k = 30
-    east = np.zeros((3, k))
-    north = np.zeros((3, k))
-    pe = np.tile(np.abs(np.arange(k) - 10.0), (4, 1))   # least range at samples 10, on a plateau
-    pe[1, 10:13] = 0.0                                  # a tie: the first of three
-    pn = np.zeros((4, k))
-    pe[2, 17] = np.nan                                  # a NaN after the least: argmin takes the NaN
-    pe[3, :] = np.inf                                   # never finite: sample 0
-    north[2, 4] = np.nan
-    ref, fast = both(kernels.closest_approach, east, north, pe, pn, np.zeros(4), 50.0)
-    for r, f in zip(ref, fast):
-        assert agree(r, f)
-    assert ref[0][0, 1] == 10 and ref[0][0, 2] == 17 and ref[0][0, 3] == 0
-
-
 def way_back_case(rng, c=40, n=6, k_pred=30):
     """A random way-back question: C candidates fanned out from near the origin for a goal 400 m
     north, N vessels about, some met (with every rule flag), some lying stopped."""
@@ -191,25 +160,32 @@ def test_collision_cost_is_bit_identical(n):
             assert np.isnan(ref[1]) and np.isfinite(ref[4:]).all() and (ref[4:] > 0).any()
 
 
-@pytest.mark.parametrize("k", [1, 40, 129, 240])
+@pytest.mark.parametrize("capped", [False, True])
 @pytest.mark.parametrize("safe_m", [0.0, 80.0])
-def test_target_approach_is_bit_identical(k, safe_m):
-    rng = np.random.default_rng(500 + k)
-    c, n = 9, 7
-    east, north, _, _ = tracks(rng, c, 1, k)
-    t = np.arange(1, k + 1) * 1.5
-    te, tn = rng.uniform(-80, 80, n), rng.uniform(-80, 80, n)
-    cog, sog, radius = rng.uniform(0, 360, n), rng.uniform(0, 6, n), rng.uniform(0, 20, n)
-    sog[0] = 0.0                                          # lying stopped
-    te[1], tn[1], cog[1], sog[1] = east[0, 0] + 500.0, north[0, 0], 90.0, 60.0   # opening fast: at her closest now
-    own_e, own_n = float(east[0, 0]), float(north[0, 0])
-    tn[2] = np.nan                                        # a NaN target
-    ref, fast = both(kernels.target_approach, east, north, t, te, tn, cog, sog, radius, own_e, own_n, safe_m)
-    assert (ref[4] is None) == (fast[4] is None) == (safe_m == 0.0)
-    for r, f in zip(ref, fast):
-        if r is not None:
-            assert agree(r, f)
-    assert (ref[1][:, 1] == 0.0).all() and (ref[1] > 0).any()   # at her closest now: tcpa 0; others later
+def test_candidates_approach_is_bit_identical(capped, safe_m):
+    """The closed-form prediction, compiled and as Python: a target lying stopped, one opening
+    fast (at her closest now), a NaN target, reversals, stops and caps."""
+    rng = np.random.default_rng(500 + 2 * capped + (safe_m > 0))
+    for case in range(10):
+        c, n = int(rng.integers(1, 40)), 7
+        head, v0 = float(rng.uniform(0, 360)), float(rng.choice([0.0, 1.5, 6.0]))
+        heads = rng.uniform(-200, 560, c)
+        heads[0] = head + 180.0
+        speeds = rng.uniform(0, 8, c)
+        cap = rng.uniform(0, 300, c) if capped else np.full(c, np.inf)
+        te, tn = rng.uniform(-300, 300, n), rng.uniform(-300, 300, n)
+        cog, sog, radius = rng.uniform(0, 360, n), rng.uniform(0, 6, n), rng.uniform(0, 20, n)
+        sog[0] = 0.0                                          # lying stopped
+        te[1], tn[1], cog[1], sog[1] = 500.0, 0.0, 90.0, 60.0  # opening fast: at her closest now
+        tn[2] = np.nan                                        # a NaN target
+        args = ((0.0, 0.0, head, v0), heads, speeds, cap, (float(rng.uniform(1, 20)), float(rng.uniform(0.05, 1))),
+                float(rng.uniform(30, 600)), (te, tn, cog, sog, radius), safe_m)
+        ref, fast = both(kernels.candidates_approach, *args)
+        assert (ref[4] is None) == (fast[4] is None) == (safe_m == 0.0)
+        for r, f in zip(ref, fast):
+            if r is not None:
+                assert agree(r, f)
+        assert (ref[1][:, 1] == 0.0).all() and np.isnan(ref[0][:, 2]).all()
 
 
 @pytest.mark.parametrize("capped", [False, True])
@@ -263,7 +239,7 @@ def test_encounter_screen_is_bit_identical(planned, t_stop_s):
 def test_escape_ranges_is_bit_identical(n):
     """The full alterations' least ranges (Rule 17(b)'s last moment, the judge's too): the same
     bits both ways, with a target keeping pace, one already at her closest, and a NaN."""
-    from usv_guidance.kinematics import ESCAPE_ALTERATIONS_DEG, ESCAPE_SAMPLES
+    from usv_guidance.kinematics import ESCAPE_ALTERATIONS_DEG
 
     alterations = np.asarray(ESCAPE_ALTERATIONS_DEG, dtype=float)
     rng = np.random.default_rng(970 + n)
@@ -275,7 +251,7 @@ def test_escape_ranges_is_bit_identical(n):
             cog[0], sog[0] = head, v0          # keeping pace
             te[1], tn[1] = 0.0, 0.0            # on top of her: at her closest now
             sog[2] = np.nan
-        args = ((0.0, 0.0, head, v0), alterations, (float(rng.choice([3.0, 10.0])), 0.5), 300.0, ESCAPE_SAMPLES,
+        args = ((0.0, 0.0, head, v0), alterations, (float(rng.choice([3.0, 10.0])), 0.5), 300.0,
                 (te, tn, cog, sog, radius))
         ref, fast = both(kernels.escape_ranges, *args)
         assert agree(ref, fast) and ref.shape == (len(alterations), n)

@@ -55,14 +55,14 @@ def test_two_ships_from_both_quarters_can_leave_no_joint_escape_where_each_alone
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_escape_ranges_are_the_least_range_over_the_samples_and_now(seed):
-    """escape_ranges_m takes its closest approaches from the prediction's kernel: they are the
-    least of hypot over the sampled tracks and the present range, less each hull's radius,
-    exactly (NaN where a target's position or motion is NaN)."""
+def test_escape_ranges_are_the_prediction_s_closest_approaches_and_now(seed):
+    """escape_ranges_m takes its closest approaches from the prediction's kernel (the closed form,
+    uncapped, at her present speed): exactly its numbers, the present range included, less each
+    hull's radius (NaN where a target's position or motion is NaN)."""
     import numpy as np
 
-    from usv_guidance.kinematics import ESCAPE_ALTERATIONS_DEG, ESCAPE_SAMPLES, escape_ranges_m, predict_tracks, \
-        straight_positions
+    from usv_guidance import kernels
+    from usv_guidance.kinematics import ESCAPE_ALTERATIONS_DEG, escape_ranges_m
 
     rng = np.random.default_rng(seed)
     n = 7
@@ -75,14 +75,15 @@ def test_escape_ranges_are_the_least_range_over_the_samples_and_now(seed):
     te[2], tn[2], cog[2], sog[2] = state.east_m + 300.0, state.north_m, 90.0, 20.0   # opening: closest now
     got = escape_ranges_m(state, limits, te, tn, cog, sog, 240.0, radius)
     heads = state.heading_deg + np.asarray(ESCAPE_ALTERATIONS_DEG)
-    t, east, north = predict_tracks(state, heads, np.full(len(heads), state.speed_mps), limits, 240.0, ESCAPE_SAMPLES)
-    pe, pn = straight_positions(te, tn, cog, sog, t)
-    least = np.hypot(east[:, None, :] - pe[None], north[:, None, :] - pn[None]).min(axis=2)
-    closest = np.minimum(least, np.hypot(state.east_m - te, state.north_m - tn)[None, :])
-    want = closest - radius[None, :]
+    want = kernels.candidates_approach((state.east_m, state.north_m, state.heading_deg, state.speed_mps), heads,
+                                       np.full(len(heads), state.speed_mps), np.full(len(heads), np.inf),
+                                       (limits.max_turn_rate_deg_s, limits.max_accel_mps2), 240.0,
+                                       (te, tn, cog, sog, radius), 0.0)[0]
     assert got.shape == (len(heads), n)
     assert np.array_equal(got, want, equal_nan=True)
     assert np.isnan(got[:, :2]).all() and np.isfinite(got[:, 2:]).all()
     assert np.allclose(got[:, 2], np.hypot(300.0, 0.0) - radius[2])
-    # one radius for all targets, as the callers without hulls give it
-    assert np.array_equal(escape_ranges_m(state, limits, te, tn, cog, sog, 240.0), closest, equal_nan=True)
+    # no target is further than its present range, and one radius for all, as the callers without hulls give it
+    assert (got[:, 2:] <= np.hypot(state.east_m - te, state.north_m - tn)[None, 2:] - radius[None, 2:] + 1e-9).all()
+    zero = escape_ranges_m(state, limits, te, tn, cog, sog, 240.0)
+    assert np.allclose(zero, got + radius[None, :], equal_nan=True)

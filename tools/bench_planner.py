@@ -18,9 +18,9 @@ The acceptance figures, all in one run (medians and 90th percentiles of ``plan()
 
 * global mode on a 200 x 200 chart of 5 m cells with 1200 rocks, with 0, 20 and 200
   targets far enough off that none opens an encounter (every step still screens them);
-* 20 open encounters: 20 ships converging on the own ship in open water, and that step's
-  hypot floor: the ranges the closest-approach kernel must take the C library's hypot of
-  (every sample inside the safe distance counts towards the intrusion) times one hypot's cost;
+* 20 open encounters: 20 ships converging on the own ship in open water, and the part of that
+  step that is the closed-form prediction (``kernels.candidates_approach``: every candidate's
+  chords against every target, solved exactly); the rest is the decision layer;
 * the best vectorised whole-map recompute in the same run: the static potential built once,
   each step only every target's own window of repulsion added, then the lowest of the 8
   neighbours;
@@ -165,15 +165,17 @@ def global_mode_us(size: int, n_targets: int, steps: int, rocks: int | None = No
     return (*_percentiles(times), len(times), local)
 
 
-def encounters_us(n_targets: int, steps: int, seed: int = 5, hypot_counts: list | None = None):
+def encounters_us(n_targets: int, steps: int, seed: int = 5, kernel_us: list | None = None,
+                  solves: list | None = None):
     """20 ships converging on the own ship in open water, each on a collision course that
     meets her within the encounter horizon: steps timed while all of them are open. The own
     ship holds her course and speed whatever the planner says (the meetings stay open: it is
     the cost of a step with 20 of them that is measured, not how she resolves them).
 
-    With ``hypot_counts`` (a list, filled with one count per step with all of them open), an
-    untimed run instead: how many ranges the closest-approach kernel must take the C library's
-    hypot of (``hypot_floor``)."""
+    With ``kernel_us`` (a list), each step with all of them open also appends the closed-form
+    prediction's own time in it (``kernels.candidates_approach``, one compiled call: the share of
+    the step that is the geometry, the rest is the decision layer's Python) and with
+    ``solves`` the number of segment-target pairs it solved exactly."""
     size = 400
     grid = OccupancyGrid(size, size, cell_size_m=CELL_M)
     # a 100 m safe distance (a harbour USV's): meetings that open a minute or two ahead
@@ -192,69 +194,53 @@ def encounters_us(n_targets: int, steps: int, seed: int = 5, hypot_counts: list 
         ships.append([meet[0] - sog * t_meet * math.sin(math.radians(cog)), meet[1] - sog * t_meet * math.cos(math.radians(cog)), cog, sog])
     state = KinematicState(centre, centre - 300.0, 0.0, SPEED_MPS)
     times, opened = [], []
-    counted: list[int] = []
-    if hypot_counts is not None:
+    took: list[tuple[float, int]] = []
+    if kernel_us is not None:
+        from usv_guidance import kernels
         from usv_guidance.behaviours import prediction
-        from usv_guidance.kinematics import straight_positions
 
-        real = prediction.target_approach
+        real = prediction.candidates_approach
 
-        def counting(east, north, t, te, tn, cog, sog, radius, own_e, own_n, m):
-            # every sample inside the safe distance of a target counts towards the intrusion
-            # (hypot each), and each candidate's least range to each target is one more
-            pe, pn = straight_positions(te, tn, cog, sog, t)
-            d = np.hypot(east[:, None, :] - pe[None], north[:, None, :] - pn[None]) - radius[None, :, None]
-            counted.append(int((d < m).sum()) + d.shape[0] * d.shape[1])
-            return real(east, north, t, te, tn, cog, sog, radius, own_e, own_n, m)
+        def timed(own, heads, speeds, cap, hull, horizon_s, targets, m):
+            t0 = time.perf_counter()
+            out = real(own, heads, speeds, cap, hull, horizon_s, targets, m)
+            spent = time.perf_counter() - t0
+            count = kernels.candidate_segments(own, heads, speeds, cap, hull, horizon_s)[5]
+            took.append((spent, int(count.sum()) * len(targets[0])))
+            return out
 
-        prediction.target_approach = counting
+        prediction.candidates_approach = timed
     try:
         for k in range(steps):
             move, dt = timed_plan(planner, state, float(k), goal, ships)
             if len(planner.book.open) >= n_targets:
                 times.append(dt)
-                if hypot_counts is not None and counted:
-                    hypot_counts.append(counted[-1])
-            counted.clear()
+                if kernel_us is not None and took:
+                    kernel_us.append(took[-1][0] * 1e6)
+                    if solves is not None:
+                        solves.append(took[-1][1])
+            took.clear()
             opened.append(len(planner.book.open))
             state = step(state, 0.0, SPEED_MPS, 1.0, planner.config.limits)
             sail(ships)
     finally:
-        if hypot_counts is not None:
-            prediction.target_approach = real
+        if kernel_us is not None:
+            prediction.candidates_approach = real
     if not times:
         return math.nan, math.nan, 0, max(opened)
     return (*_percentiles(times), len(times), max(opened))
 
 
-def hypot_floor(n_targets: int, steps: int) -> tuple[float, float, float]:
-    """A lower bound on the step with ``n_targets`` open encounters that no reordering of the
-    code can go under while it makes the same decisions: the closest-approach kernel must take
-    the C library's hypot of every sample of every candidate's track within the safe distance
-    of a target (the intrusion, mean over the horizon of max(0, 1 - range / m), counts each
-    one) and of each least range. Returns (hypot calls a step, median over the steps with all
-    of them open; ns a call, the least of 5 runs of 10^6; their product in us)."""
-    import numba
-
-    @numba.njit(cache=False)
-    def sum_hypot(x, y):
-        total = 0.0
-        for i in range(x.shape[0]):
-            total += math.hypot(x[i], y[i])
-        return total
-
-    counts: list[int] = []
-    encounters_us(n_targets, steps, hypot_counts=counts)
-    rng = np.random.default_rng(0)
-    x, y = rng.uniform(-300.0, 300.0, 1_000_000), rng.uniform(-300.0, 300.0, 1_000_000)
-    sum_hypot(x[:10], y[:10])
-    ns = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        sum_hypot(x, y)
-        ns.append((time.perf_counter() - t0) / len(x) * 1e9)
-    calls = float(np.median(counts)) if counts else math.nan
-    return calls, min(ns), calls * min(ns) / 1000.0
+def prediction_share(n_targets: int, steps: int) -> tuple[float, float]:
+    """The closed-form prediction's part of the step with ``n_targets`` open encounters: (segment-
+    target pairs solved exactly a step, the kernel's median time in us), over the steps with all
+    of them open (a second, untimed-step run: the timer around the kernel costs the step a little)."""
+    kernel_us: list[float] = []
+    solves: list[int] = []
+    encounters_us(n_targets, steps, kernel_us=kernel_us, solves=solves)
+    if not kernel_us:
+        return math.nan, math.nan
+    return float(np.median(solves)), float(np.median(kernel_us))
 
 
 def whole_map_recompute_us(size: int, n_targets: int, steps: int, seed: int = 3):
@@ -316,10 +302,10 @@ def acceptance(steps: int, markdown: Path | None = None) -> None:
     print(f"  20 open encounters (open water):             {med:7.0f} / {p90:7.0f}  ({count} steps with {most} open)")
     table.row("20 open encounters, open water: median (p90)", f"{med:.0f} ({p90:.0f})", "us", target="<= 200 us",
               ok=med <= 200)
-    calls, ns, floor = hypot_floor(20, steps)
-    print(f"    its hypot floor: {calls:.0f} ranges a step (samples inside m, least ranges) x {ns:.1f} ns = "
-          f"{floor:.0f} us before any other work")
-    table.row(f"its hypot floor: {calls:.0f} ranges a step x {ns:.1f} ns", floor, "us")
+    pairs, kernel = prediction_share(20, steps)
+    print(f"    of which the closed-form prediction: {kernel:.0f} us ({pairs:.0f} segment-target pairs solved exactly); "
+          f"the rest is the decision layer")
+    table.row(f"of which the closed-form prediction ({pairs:.0f} segment-target pairs a step)", f"{kernel:.0f}", "us")
     wm, wm90 = whole_map_recompute_us(200, 20, steps)
     print(f"  whole-map recompute, 200x200, 20 targets:     {wm:7.0f} / {wm90:7.0f}")
     table.row("whole-map recompute, 200 x 200, 20 targets: median (p90)", f"{wm:.0f} ({wm90:.0f})", "us")

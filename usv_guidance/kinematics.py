@@ -100,7 +100,6 @@ def straight_positions(east_m, north_m, cog_deg, sog_mps, t_s):
 
 
 ESCAPE_ALTERATIONS_DEG = (-150.0, -120.0, -90.0, -60.0, -30.0, 30.0, 60.0, 90.0, 120.0, 150.0, 180.0)
-ESCAPE_SAMPLES = 60
 _ESCAPE_ALTERATIONS = np.asarray(ESCAPE_ALTERATIONS_DEG, dtype=float)
 
 
@@ -115,10 +114,10 @@ def escape_ranges_m(state: KinematicState, limits: VesselLimits, east_m, north_m
                                          for x in (east_m, north_m, cog_deg, sog_mps))
     radius = (np.full(east_m.shape, float(radius_m)) if np.ndim(radius_m) == 0
               else np.ascontiguousarray(np.broadcast_to(np.asarray(radius_m, dtype=float), east_m.shape)))
-    # the least over the samples and now: the closest approach the prediction gives every candidate
-    # (predict_tracks, uncapped, then target_approach: one compiled call)
+    # the least over the horizon and now: the closest approach the prediction gives every candidate
+    # (kernels.candidates_approach, uncapped: one compiled call)
     return escape_ranges((state.east_m, state.north_m, state.heading_deg, state.speed_mps), _ESCAPE_ALTERATIONS,
-                         (limits.max_turn_rate_deg_s, limits.max_accel_mps2), horizon_s, ESCAPE_SAMPLES,
+                         (limits.max_turn_rate_deg_s, limits.max_accel_mps2), horizon_s,
                          (east_m, north_m, cog_deg, sog_mps, radius))
 
 

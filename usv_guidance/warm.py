@@ -23,10 +23,11 @@ def warm() -> None:
     occ = chart.occupied
     idx, _ = chart._nearest_obstacle_cells()
     pad = chart._padded(1)
-    kernels.closest_approach(z, z, z, z, np.zeros(2), 50.0)
-    kernels.closest_approach(z, z, z, z, np.zeros(2), 0.0)
     for safe_m in (50.0, 0.0):
-        kernels.target_approach(z, z, np.ones(3), one, one, one, one, one, 0.0, 0.0, safe_m)
+        kernels.candidates_approach((0.0, 0.0, 0.0, 1.0), one, one, one, (1.0, 1.0), 10.0, (one, one, one, one, one),
+                                    safe_m)
+    kernels.candidate_segments((0.0, 0.0, 0.0, 1.0), one, one, one, (1.0, 1.0), 10.0)
+    kernels.chord_error_bound_m(1.0, one, (1.0, 1.0))
     rows = np.arange(2)
     kernels.way_back_waits(rows, kernels.way_back_inputs((rows, yes, yes, one), (one, one, z, z, np.ones((2, 2))),
                                                          (one, one, one, one, np.zeros(2), ~yes),
@@ -35,7 +36,7 @@ def warm() -> None:
     for capped in (False, True):
         kernels.turn_tracks(one, one, one, one, one, one, one, 1.0, 1.0, np.ones(3), 1.0, capped)
     kernels.candidate_tracks(0.0, 0.0, 0.0, 1.0, one, one, one, 1.0, 1.0, 10.0, 3)
-    kernels.escape_ranges((0.0, 0.0, 0.0, 1.0), one, (1.0, 1.0), 10.0, 3, (one, one, one, one, one))
+    kernels.escape_ranges((0.0, 0.0, 0.0, 1.0), one, (1.0, 1.0), 10.0, (one, one, one, one, one))
     kernels.target_geometry(one, one, one, one, one, 0.0, 0.0, 1.0, 1.0, np.inf)
     for intrusion in (None, z):
         kernels.collision_cost(z, z, np.zeros(3), z, intrusion, 10.0, 1.0, (1.25, 1.1), (1.0, 1.0, 1.0, 1.0, 1.0, 1.0))

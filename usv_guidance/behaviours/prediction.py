@@ -9,6 +9,11 @@ the distance to it. The result, per candidate and target, is the closest approac
 within the horizon and its time, how deep and how long it stays inside the safe distance
 (the intrusion), and per candidate the time at which the path would first touch a rock or
 leave the chart.
+
+The targets are met in closed form (``kernels.segments``: the path as straight chords, each
+segment's closest approach and time inside m solved exactly, issue 29); the chart is met by
+samples of the same motion at most half a cell apart (a rock cannot slip between them), which
+the waypoint's and the way back's terms read too.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_guidance.grid import OccupancyGrid
-from usv_guidance.kernels import distinct_courses, first_off_water, target_approach
+from usv_guidance.kernels import candidates_approach, distinct_courses, first_off_water
 from usv_guidance.kinematics import KinematicState, VesselLimits, predict_tracks
 from usv_guidance.messages import OwnShip, Target
 from usv_guidance.traffic import Traffic
@@ -49,7 +54,7 @@ class Prediction:
     rel_north_at_cpa_m: np.ndarray  # [C, N]
     t_ground_s: np.ndarray      # [C], inf when the path stays in free water
     horizon_s: float
-    intrusion: np.ndarray | None = None   # [C, N] mean over the horizon of max(0, 1 - range / m)
+    intrusion: np.ndarray | None = None   # [C, N] mean over the horizon of max(0, 1 - (range - radius) / m)
     range_m: np.ndarray | None = None     # [N] the present range, to the edge of each target's hull
 
 
@@ -66,7 +71,8 @@ def make_candidates(base_deg: float, offsets_deg: Sequence[float], extra_deg: Se
 def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Sequence[Target], horizon_s: float,
             grid: OccupancyGrid | None, *, max_travel_m: float | np.ndarray = math.inf, ground_within_s: float | None = None,
             safe_distance_m: float | None = None) -> Prediction:
-    """Simulate every candidate against every target (vectorised over both)."""
+    """Simulate every candidate against every target (vectorised over both): the targets in
+    closed form, the chart on the samples."""
     v_max = max(float(cand.speeds_mps.max(initial=0.0)), own.speed_mps, 1e-6)
     k = MIN_SAMPLES
     if grid is not None:  # sample at most half a cell apart, so a rock cannot slip between samples
@@ -77,9 +83,12 @@ def predict(own: OwnShip, cand: Candidates, limits: VesselLimits, targets: Seque
 
     tr = Traffic.of(targets)
     if len(tr):
-        cpa, tcpa, rel_e, rel_n, intrusion, range_m = target_approach(
-            east, north, t, tr.east_m, tr.north_m, tr.cog_deg, tr.sog_mps, tr.radius_m, own.east_m, own.north_m,
-            safe_distance_m or 0.0)
+        cap = (max_travel_m if isinstance(max_travel_m, np.ndarray) and max_travel_m.shape == cand.headings_deg.shape
+               else np.full(cand.headings_deg.shape, float(max_travel_m)))
+        cpa, tcpa, rel_e, rel_n, intrusion, range_m = candidates_approach(
+            (own.east_m, own.north_m, own.heading_deg, own.speed_mps), cand.headings_deg, cand.speeds_mps, cap,
+            (limits.max_turn_rate_deg_s, limits.max_accel_mps2), horizon_s,
+            (tr.east_m, tr.north_m, tr.cog_deg, tr.sog_mps, tr.radius_m), safe_distance_m or 0.0)
         # intrusion (when safe_distance_m is given): how deep, and how long, each candidate stays inside it
     else:
         cpa = tcpa = rel_e = rel_n = np.zeros((len(cand.headings_deg), 0))

@@ -67,55 +67,61 @@ def _compiled():
     """The kernels of this package's modules, by name (imports numba on the first call)."""
     global _jit
     if _jit is None:
-        from usv_guidance.kernels import approach, cells, tracks
+        from usv_guidance.kernels import approach, cells, segments, tracks
 
         names = {}
-        for module in (approach, cells, tracks):
+        for module in (approach, cells, segments, tracks):
             names.update({k: v for k, v in vars(module).items() if not k.startswith("_") and callable(v)
                           and getattr(v, "__module__", "") == module.__name__})
         _jit = types.SimpleNamespace(**names)
     return _jit
 
 
-def closest_approach(east, north, pe, pn, radius, safe_distance_m: float):
-    """Closest approach of C own-ship tracks ``east``/``north`` [C, K] to N straight tracks
-    ``pe``/``pn`` [N, K] sampled at the same K times. Returns ``kmin`` [C, N] (the sample of
-    the least range, the first if several), ``dmin`` [C, N] (that range, centre to centre),
-    ``de``/``dn`` [C, N] (own minus target there) and, when ``safe_distance_m`` > 0,
-    ``intrusion`` [C, N]: the mean over the K samples of max(0, 1 - (range - radius) / m)
-    (else None)."""
-    k = _compiled()
-    if safe_distance_m:
-        return k.closest_approach(_f(east), _f(north), _f(pe), _f(pn), _f(radius), float(safe_distance_m))
-    kmin, dmin, de, dn, _ = k.closest_approach(_f(east), _f(north), _f(pe), _f(pn), _f(radius), 0.0)
-    return kmin, dmin, de, dn, None
-
-
-def target_approach(east, north, t, te, tn, cog_deg, sog, radius, own_e: float, own_n: float, safe_distance_m: float):
-    """Every candidate's closest approach to every target sailing straight on: C own-ship tracks
-    ``east``/``north`` [C, K] at times ``t`` [K], from (``own_e``, ``own_n``) now, and N targets
-    at (``te``, ``tn``) [N] on ``cog_deg`` at ``sog`` [N] with hull ``radius`` [N]. Returns
-    ``cpa`` [C, N] (to the hull's edge), ``tcpa`` [C, N], the own ship's position relative to
-    each there (``rel_e``, ``rel_n``) [C, N], the intrusion [C, N] (``closest_approach``; None
-    when ``safe_distance_m`` is 0) and the present range [N] (to the hull's edge). The present
-    range counts too: a target already at her closest has tcpa 0."""
-    cpa, tcpa, rel_e, rel_n, intrusion, now = _compiled().target_approach(
-        _f(east), _f(north), _f(t), _f(te), _f(tn), _f(cog_deg), _f(sog), _f(radius), float(own_e), float(own_n),
-        float(safe_distance_m))
+def candidates_approach(own: tuple, headings_deg, speeds_mps, cap, hull: tuple, horizon_s: float, targets: tuple,
+                        safe_distance_m: float):
+    """Every candidate's closest approach to every target sailing straight on, in closed form
+    (``segments``): C candidates (courses ``headings_deg``, speeds ``speeds_mps``, travel caps
+    ``cap`` [C]) flown from ``own`` (e0, n0, head_deg, v0) with ``hull`` (turn_rate_deg_s,
+    accel_mps2) over ``horizon_s``, against N ``targets`` (te, tn, cog_deg, sog, radius [N]).
+    Returns ``cpa`` [C, N] (to the hull's edge), ``tcpa`` [C, N], the own ship's position
+    relative to each there (``rel_e``, ``rel_n``) [C, N], the intrusion [C, N] (the horizon's
+    mean of max(0, 1 - (range - radius) / m); None when ``safe_distance_m`` is 0) and the present
+    range [N] (to the hull's edge). The present range counts too: a target already at her
+    closest has tcpa 0."""
+    e0, n0, head_deg, v0 = own
+    turn_rate_deg_s, accel_mps2 = hull
+    cpa, tcpa, rel_e, rel_n, intrusion, now = _compiled().candidates_approach(
+        (float(e0), float(n0), float(head_deg), float(v0)), _f(headings_deg), _f(speeds_mps), _f(cap),
+        (float(turn_rate_deg_s), float(accel_mps2)), float(horizon_s), _fs(targets), float(safe_distance_m))
     return cpa, tcpa, rel_e, rel_n, intrusion if safe_distance_m else None, now
 
 
-def escape_ranges(own: tuple, alterations_deg, hull: tuple, horizon_s: float, samples: int, targets: tuple):
+def candidate_segments(own: tuple, headings_deg, speeds_mps, cap, hull: tuple, horizon_s: float):
+    """The candidates' paths as ``segments.candidate_segments`` gives them: start times, start
+    positions east and north, velocities east and north [C, S] and the count of each [C]."""
+    e0, n0, head_deg, v0 = own
+    turn_rate_deg_s, accel_mps2 = hull
+    return _compiled().candidate_segments(float(e0), float(n0), float(head_deg), float(v0), _f(headings_deg),
+                                          _f(speeds_mps), _f(cap), float(turn_rate_deg_s), float(accel_mps2),
+                                          float(horizon_s))
+
+
+def chord_error_bound_m(v0: float, speeds_mps, hull: tuple):
+    """[C] the most each candidate's chords stray from her exact path (``segments``)."""
+    turn_rate_deg_s, accel_mps2 = hull
+    return _compiled().chord_error_bound_m(float(v0), _f(speeds_mps), float(turn_rate_deg_s), float(accel_mps2))
+
+
+def escape_ranges(own: tuple, alterations_deg, hull: tuple, horizon_s: float, targets: tuple):
     """[A, N] ``kinematics.escape_ranges_m`` in one call: the least range (to each hull's edge, now
     included) to N straight-sailing targets (``targets``: te, tn, cog_deg, sog, radius [N]) of
     each of A full alterations ``alterations_deg`` [A] off her heading, flown from ``own`` (e0,
-    n0, head_deg, v0) with ``hull`` (turn_rate_deg_s, accel_mps2) (``candidate_tracks``, no
-    cap, then ``target_approach``)."""
+    n0, head_deg, v0) with ``hull`` (turn_rate_deg_s, accel_mps2) (``candidates_approach``, no
+    cap)."""
     e0, n0, head_deg, v0 = own
     turn_rate_deg_s, accel_mps2 = hull
     return _compiled().escape_ranges((float(e0), float(n0), float(head_deg), float(v0)), _f(alterations_deg),
-                                     (float(turn_rate_deg_s), float(accel_mps2)), float(horizon_s), int(samples),
-                                     _fs(targets))
+                                     (float(turn_rate_deg_s), float(accel_mps2)), float(horizon_s), _fs(targets))
 
 
 def way_back_inputs(meetings: tuple, candidates: tuple, traffic: tuple, waits, goal_m, scalars: tuple) -> tuple:

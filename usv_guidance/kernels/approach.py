@@ -1,5 +1,5 @@
-"""Closest approach of candidate tracks and straight-sailing targets, CPA/TCPA, the encounter
-screens and the collision-risk cost: the geometry the decision layer scores."""
+"""CPA/TCPA of straight courses, the encounter screens and the collision-risk cost: the geometry
+the decision layer scores (the candidates' closest approaches are ``segments``')."""
 
 from __future__ import annotations
 
@@ -10,114 +10,6 @@ import numpy as np
 
 from usv_guidance.kernels.constants import SURELY
 from usv_guidance.kernels.numeric import _clip0, _maximum, _minimum, _pairwise_sum
-
-
-@numba.njit(cache=True, nogil=True)
-def _closest_plain(east, north, pe, pn, c, n, k_n):
-    """The least range's sample by hypot at every sample, NumPy's argmin exactly (the first
-    NaN wins, else the first least): for tracks with a non-finite square."""
-    best = np.inf
-    kb = 0
-    for k in range(k_n):
-        d = math.hypot(east[c, k] - pe[n, k], north[c, k] - pn[n, k])
-        if d != d:
-            return k
-        if d < best:
-            best = d
-            kb = k
-    return kb
-
-
-@numba.njit(cache=True, nogil=True)
-def closest_approach(east, north, pe, pn, radius, safe_distance_m):
-    c_n, k_n = east.shape
-    n_n = pe.shape[0]
-    kmin = np.zeros((c_n, n_n), dtype=np.int64)
-    dmin = np.empty((c_n, n_n))
-    de_at = np.empty((c_n, n_n))
-    dn_at = np.empty((c_n, n_n))
-    intrusion = np.zeros((c_n, n_n))
-    fill = np.empty(k_n)
-    sq = np.empty(k_n)
-    intrude = safe_distance_m != 0.0
-    for c in range(c_n):
-        for n in range(n_n):
-            q_min = np.inf
-            finite = True
-            for k in range(k_n):
-                de = east[c, k] - pe[n, k]
-                dn = north[c, k] - pn[n, k]
-                q = de * de + dn * dn
-                sq[k] = q
-                if not q < np.inf:          # NaN or inf: hypot's own rules, sample by sample
-                    finite = False
-                elif q < q_min:
-                    q_min = q
-            if finite:
-                bound = q_min * SURELY
-                best = np.inf
-                kb = 0
-                for k in range(k_n):
-                    if sq[k] <= bound:
-                        d = math.hypot(east[c, k] - pe[n, k], north[c, k] - pn[n, k])
-                        if d < best:
-                            best = d
-                            kb = k
-            else:
-                kb = _closest_plain(east, north, pe, pn, c, n, k_n)
-            kmin[c, n] = kb
-            de = east[c, kb] - pe[n, kb]
-            dn = north[c, kb] - pn[n, kb]
-            de_at[c, n] = de
-            dn_at[c, n] = dn
-            dmin[c, n] = math.hypot(de, dn)
-            if not intrude:
-                continue
-            r = radius[n]
-            reach = safe_distance_m + r     # beyond it a sample's intrusion is 0
-            reach_sq = reach * reach * SURELY if reach >= 0.0 and finite else np.inf
-            if finite and not q_min <= reach_sq:
-                continue                    # every sample beyond reach: 0, as intrusion holds
-            for k in range(k_n):
-                if sq[k] <= reach_sq or not finite:
-                    d = math.hypot(east[c, k] - pe[n, k], north[c, k] - pn[n, k])
-                    x = 1.0 - (d - r) / safe_distance_m
-                    fill[k] = x if x > 0.0 or x != x else 0.0
-                else:
-                    fill[k] = 0.0
-            intrusion[c, n] = (0.0 + _pairwise_sum(fill, 0, k_n)) / k_n
-    return kmin, dmin, de_at, dn_at, intrusion
-
-
-@numba.njit(cache=True, nogil=True)
-def target_approach(east, north, t, te, tn, cog_deg, sog, radius, own_e, own_n, safe_distance_m):
-    n_n, k_n = te.shape[0], t.shape[0]
-    pe = np.empty((n_n, k_n))
-    pn = np.empty((n_n, k_n))
-    for n in range(n_n):          # kinematics.straight_positions
-        cog = math.radians(cog_deg[n])
-        ve, vn = sog[n] * math.sin(cog), sog[n] * math.cos(cog)
-        for k in range(k_n):
-            pe[n, k] = te[n] + ve * t[k]
-            pn[n, k] = tn[n] + vn * t[k]
-    kmin, dmin, de_at, dn_at, intrusion = closest_approach(east, north, pe, pn, radius, safe_distance_m)
-    c_n = east.shape[0]
-    cpa = np.empty((c_n, n_n))
-    tcpa = np.empty((c_n, n_n))
-    rel_e = np.empty((c_n, n_n))
-    rel_n = np.empty((c_n, n_n))
-    range_m = np.empty(n_n)
-    for n in range(n_n):
-        de, dn = own_e - te[n], own_n - tn[n]
-        now = math.hypot(de, dn)
-        range_m[n] = now - radius[n]
-        for c in range(c_n):
-            if now <= dmin[c, n]:     # already at her closest
-                cpa[c, n], tcpa[c, n], rel_e[c, n], rel_n[c, n] = now - radius[n], 0.0, de, dn
-            else:
-                cpa[c, n], tcpa[c, n] = dmin[c, n] - radius[n], t[kmin[c, n]]
-                rel_e[c, n], rel_n[c, n] = de_at[c, n], dn_at[c, n]
-    return cpa, tcpa, rel_e, rel_n, intrusion, range_m
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

@@ -8,7 +8,7 @@ import math
 import numba
 import numpy as np
 
-from usv_guidance.kernels.approach import target_approach
+from usv_guidance.kernels.segments import candidates_approach
 from usv_guidance.kernels.constants import SURELY
 from usv_guidance.kernels.numeric import _minimum, _mod, _sign, _turn_deg
 
@@ -98,17 +98,13 @@ def candidate_tracks(e0, n0, head_deg, v0, headings_deg, speeds_mps, cap, turn_r
 
 
 @numba.njit(cache=True, nogil=True)
-def escape_ranges(own, alterations_deg, hull, horizon_s, samples, targets):
+def escape_ranges(own, alterations_deg, hull, horizon_s, targets):
     e0, n0, head_deg, v0 = own
-    turn_rate_deg_s, accel_mps2 = hull
-    te, tn, cog_deg, sog, radius = targets
     c_n = alterations_deg.shape[0]
     heads = np.empty(c_n)
     for i in range(c_n):
         heads[i] = head_deg + alterations_deg[i]
-    t, east, north = candidate_tracks(e0, n0, head_deg, v0, heads, np.full(c_n, v0), np.full(c_n, np.inf),
-                                      turn_rate_deg_s, accel_mps2, horizon_s, samples)
-    return target_approach(east, north, t, te, tn, cog_deg, sog, radius, e0, n0, 0.0)[0]
+    return candidates_approach(own, heads, np.full(c_n, v0), np.full(c_n, np.inf), hull, horizon_s, targets, 0.0)[0]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
