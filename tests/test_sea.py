@@ -208,3 +208,48 @@ def test_the_cli_sails_a_file_and_a_suite_at_sea(tmp_path, scenarios_dir, capsys
     runs = json.loads((tmp_path / "ev" / "results.json").read_text())["runs"]
     assert len(runs) == 22 and all("at sea:" in r["description"] for r in runs)
     assert any(" turns " in r["description"] or " stops " in r["description"] for r in runs)
+
+
+def _harbour(**changes) -> dict:
+    import tomllib
+    from importlib import resources
+
+    data = tomllib.loads((resources.files("usv_guidance") / "data" / "demo_harbour.toml").read_text())
+    for key, value in changes.items():
+        if value is None:
+            data.pop(key, None)
+        else:
+            data[key] = value
+    return data
+
+
+def test_at_sea_the_planner_keeps_the_chart_s_margin_from_a_scenario_s_rocks():
+    """In still water a scenario's obstacles are planned exactly (the paper's scenarios are drawn
+    to them); at sea the planner keeps from them what the daemon keeps from a charted danger
+    (her turning radius, at least a cell: 10 m on the harbour's 10 m grid), while she grounds on
+    the rocks alone; [grid] margin_m sets it, and a bad one is refused by name."""
+    still = parse_scenario(_harbour())
+    assert still.grid.margin_m == 0.0 and not still.grid.has_margin
+    sea = parse_scenario(_harbour(sea={"seed": 1}))
+    assert sea.grid.margin_m == pytest.approx(10.0)
+    planned, hard = sea.grid.build(), sea.grid.build_hard()
+    assert np.array_equal(hard.occupied, still.grid.build().occupied)
+    assert planned.occupied.sum() > hard.occupied.sum() and (planned.occupied >= hard.occupied).all()
+    # off the islet's southern cells: the next cell south is the planner's rock now, not the sea bed
+    assert planned.is_occupied(np.array([150.0]), np.array([-525.0]))[0]
+    assert not hard.is_occupied(np.array([150.0]), np.array([-525.0]))[0]
+    grid = dict(_harbour()["grid"], margin_m=0.0)
+    assert parse_scenario(_harbour(sea={"seed": 1}, grid=grid)).grid.margin_m == 0.0
+    with pytest.raises(ScenarioError, match="grid.margin_m"):
+        parse_scenario(_harbour(grid=dict(grid, margin_m=-3.0)))
+
+
+@pytest.mark.parametrize("seed", [2, 4])
+def test_the_harbour_at_sea_never_grounds(seed):
+    """Seeds 4 (before the closed-form prediction) and 2 (after it) ran her onto the southern
+    islet at sea: a hull at 60 % of its model's turn rate and a noisy fix grazed a rock the plan
+    passed a few metres off. With the chart's margin kept she arrives, clear of both ships."""
+    result = simulate(parse_scenario(_harbour(sea={"seed": seed})))
+    usv = next(v for v in result.vessels if v.spec.name == "USV")
+    assert not usv.grounded and usv.arrived
+    assert result.collisions == 0 and result.min_separation_m > 50.0

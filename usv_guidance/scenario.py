@@ -62,7 +62,7 @@ import numpy as np
 from usv_guidance.encounters import EncounterParams
 from usv_guidance.errors import ScenarioError
 from usv_guidance.geometry import bearing_deg
-from usv_guidance.grid import OccupancyGrid
+from usv_guidance.grid import OccupancyGrid, inflate_cells
 from usv_guidance.kinematics import MODEL_BOAT, SMALL_BOAT
 from usv_guidance.sea.spec import SeaSpec, parse_sea
 from usv_guidance.units import KNOT_MPS
@@ -84,6 +84,13 @@ class GridSpec:
     obstacle_polygons: tuple[tuple[tuple[float, float], ...], ...] = ()
     geo_origin: tuple[float, float] | None = None
     chart: "ChartSpec | None" = None     # a [chart]: S-57 cells as rocks (charts.scenario_chart)
+    # The water the planners keep from the obstacles above (their prudence, not the rock: a vessel
+    # grounds on the obstacles themselves). [grid] margin_m; when not given, 0 in still water (the
+    # paper's obstacles are known exactly and its scenarios are drawn to them) and, at sea, what
+    # the daemon keeps from a charted danger (charts.rules.default_margin_m of the first guided
+    # vessel: her turning radius, at least a cell): a hull that turns more slowly than its model and
+    # a position fix with noise must not graze a rock the plan passed at a metre.
+    margin_m: float = 0.0
 
     def _obstacles(self) -> OccupancyGrid:
         grid = OccupancyGrid(self.width, self.height, self.cell_size_m, self.origin_m)
@@ -96,6 +103,9 @@ class GridSpec:
 
     def _charted(self, inflated: bool) -> OccupancyGrid:
         grid = self._obstacles()
+        if inflated and self.margin_m > 0:
+            grid = OccupancyGrid.from_array(inflate_cells(grid.occupied, self.margin_m, self.cell_size_m),
+                                            self.cell_size_m, self.origin_m)
         if self.chart is not None:
             aground, planned = self.chart.rasters(self.geo_origin, self.width, self.height, self.cell_size_m,
                                                   self.origin_m)
@@ -104,13 +114,18 @@ class GridSpec:
         return grid
 
     def build(self) -> OccupancyGrid:
-        """The grid the planners see: the obstacles, and a chart's dangers with its margin."""
+        """The grid the planners see: the obstacles with ``margin_m``, and a chart's dangers with its margin."""
         return self._charted(inflated=True)
+
+    @property
+    def has_margin(self) -> bool:
+        """Whether the planners' grid is wider than the rocks (``build`` and ``build_hard`` differ)."""
+        return self.chart is not None or self.margin_m > 0
 
     def build_hard(self) -> OccupancyGrid:
         """The grid a vessel grounds on: the obstacles, and where the chart is no water for her
-        draft alone (the clearance and the margin are the planner's prudence, not the sea bed).
-        Without a chart, ``build()``."""
+        draft alone (the clearance and the margins are the planner's prudence, not the sea bed).
+        Without a chart or a margin, ``build()``."""
         return self._charted(inflated=False)
 
 
@@ -306,6 +321,19 @@ def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
         margin = default_margin_m(first.speed_mps, first.max_turn_rate_deg_s, grid.cell_size_m)
         grid = dataclasses.replace(grid, chart=dataclasses.replace(grid.chart, margin_m=margin))
     sea = parse_sea(r, data["sea"]) if "sea" in data else None
+    if "margin_m" in grid_table:
+        import dataclasses
+
+        margin = r.number(grid_table, "margin_m", "grid.margin_m", minimum=0.0, maximum=MAX_DISTANCE_M)
+        grid = dataclasses.replace(grid, margin_m=margin)
+    elif sea is not None and (grid.obstacles or grid.obstacle_circles or grid.obstacle_polygons):
+        import dataclasses
+
+        from usv_guidance.charts.rules import default_margin_m
+
+        first = next((v for v in vessels if v.guided), vessels[0])
+        grid = dataclasses.replace(grid, margin_m=default_margin_m(first.speed_mps, first.max_turn_rate_deg_s,
+                                                                   grid.cell_size_m))
     return Scenario(name, grid, tuple(vessels), dt_s, max_time_s, safe, coll, lookahead, dict(planner),
                     description, source, sea)
 
@@ -417,7 +445,7 @@ def _lat_lon(r: _Reader, value, fld: str) -> tuple[float, float]:
 
 def _parse_grid(r: _Reader, t: dict, chart: "ChartSpec | None" = None) -> GridSpec:
     r.keys(t, {"cell_size_m", "width", "height", "origin_m", "obstacles", "obstacle_circles",
-               "obstacle_polygons", "geo_origin"}, "grid")
+               "obstacle_polygons", "geo_origin", "margin_m"}, "grid")
     cell = r.number(t, "cell_size_m", "grid.cell_size_m", 1.0, positive=True, maximum=MAX_DISTANCE_M)
     width = r.integer(t, "width", "grid.width", minimum=1)
     height = r.integer(t, "height", "grid.height", minimum=1)

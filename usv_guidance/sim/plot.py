@@ -50,7 +50,7 @@ def plot_result(result: SimResult, out_png: str | Path, *, extra_paths: dict | N
     if spec.chart is not None:
         title += f"; dark: no water for her draft, grey: the {spec.chart.margin_m:g} m margin and clearance"
     return plot_tracks(spec.build(), views, closest, result.scenario.safe_distance_m, title, out_png,
-                       extra_paths=extra_paths, hard=spec.build_hard() if spec.chart is not None else None)
+                       extra_paths=extra_paths, hard=spec.build_hard() if spec.has_margin else None)
 
 
 def plot_tracks(grid, views: list[TrackView], closest, safe_distance_m: float, title: str, out_png: str | Path,

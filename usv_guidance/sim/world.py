@@ -212,8 +212,8 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
     position once, as arrays: the traffic the vessels see, the step's start and end for the
     closest approach, and the grounding check."""
     grid = scn.grid.build()
-    # what a vessel grounds on: the same grid, but for a chart's margin (the planner's, not the sea bed's)
-    hard = grid if scn.grid.chart is None else scn.grid.build_hard()
+    # what a vessel grounds on: the same grid, but for the margins (the planner's, not the sea bed's)
+    hard = scn.grid.build_hard() if scn.grid.has_margin else grid
     runs = []
     sea = None
     if scn.sea is not None:   # the imperfect world: targets through AIS and a tracker, GNSS, a real hull
