@@ -103,13 +103,26 @@ def sitl(tmp: Path, scenario: Path, outs: list[int], speedup: float = 10.0, reco
     return Proc(args, tmp / f"sitl-{outs[0]}.log")
 
 
+# how long a daemon may take to say "listening on": its first start on a fresh clone compiles the
+# planner's kernels (23 s idle here, 86 s with both cores busy); an event wait, so passing costs nothing
+DAEMON_READY_S = 600.0
+
+
 def daemon(tmp: Path, ports: list[int], mission: Path | None = None, *extra: str) -> Proc:
+    """The daemon, returned once it listens (or has exited). A SITL started before that runs
+    its scenario without a companion: at 20x real time a cold compile let the head-on ferry
+    sail 452 s of its passage through the boat lying idle at her start."""
     args = ["-m", "usv_guidance.cli", *(["-vv"] if os.environ.get("E2E_DAEMON_DEBUG") else []), "run", "--arm"]
     for port in ports:
         args += ["--connect", f"udpin:127.0.0.1:{port}"]
     if mission:
         args += ["--mission", str(mission)]
-    return Proc([*args, *extra], tmp / f"daemon-{ports[0]}.log")
+    proc = Proc([*args, *extra], tmp / f"daemon-{ports[0]}.log")
+    deadline = time.monotonic() + DAEMON_READY_S
+    while proc.alive() and "listening on" not in proc.output():
+        assert time.monotonic() < deadline, f"the daemon did not listen within {DAEMON_READY_S:.0f} s: {proc.output()[-2000:]}"
+        time.sleep(0.05)
+    return proc
 
 
 class Gcs:

@@ -47,8 +47,7 @@ class Rig:
         self.gcs = Gcs(self.p_gcs)
         self.mission, self.daemon_args = mission or self.scenario, daemon_args
         self.daemon = self.start_daemon()
-        if before_sitl is not None:    # e.g. a stranger heard before the autopilot
-            assert self.gcs.wait_for(lambda: "listening on" in self.daemon.output(), 30), self.daemon.output()
+        if before_sitl is not None:    # e.g. a stranger heard before the autopilot (the daemon listens)
             before_sitl(self)
         self.sitl = self.start_sitl()
 
