@@ -468,3 +468,69 @@ def test_overtaken_on_her_own_track_she_lets_it_pass_and_arrives_without_a_detou
     assert own.time_s <= 1.5 * 600.0 / 2.0
     assert path <= 1.1 * 600.0
     assert any(e["type"] == "overtaken" and e["event"] == "start" for e in own.encounters)
+
+
+def _overtaken_with_a_ship_ahead(scale: str, lane_m_per_m: float):
+    """Issue 29 (trafficgen 10, 25, 50): the own ship sails 40 m north at her speed v; a faster
+    ship (1.6 v, straight, never giving way) comes up from astern 0.2 m on her starboard
+    quarter, and a ship on the reciprocal course meets her ``lane_m_per_m`` x m to port -- a
+    port-to-port passing clear of m -- at the moment the overtaker catches her up."""
+    sc = SCALES[scale]
+    m, v = 0.5 * sc.nm_m, sc.own_speed_mps
+    half, vf = 20.0 * m, 1.6 * sc.own_speed_mps
+    t_catch = 0.3 * 2 * half / v
+    n_meet = -half + v * t_catch
+    return parse_scenario({
+        "name": "overtaken-with-a-ship-ahead", "dt_s": sc.dt_s, "max_time_s": 6 * half / v, "safe_distance_m": m,
+        "collision_distance_m": 0.2 * m,
+        "grid": {"cell_size_m": sc.cell_size_m, "width": int(3 * half / sc.cell_size_m),
+                 "height": int(3 * half / sc.cell_size_m), "origin_m": [-1.5 * half, -1.5 * half]},
+        "vessel": [{"name": "OWN", "start_m": [0.0, -half], "goal_m": [0.0, half], "speed_mps": v, "heading_deg": 0.0,
+                    "max_turn_rate_deg_s": sc.max_turn_rate_deg_s, "max_accel_mps2": sc.max_accel_mps2},
+                   {"name": "FAST", "start_m": [0.2 * m, -half - (vf - v) * t_catch], "heading_deg": 0.0,
+                    "speed_mps": vf, "guidance": "straight"},
+                   {"name": "AHEAD", "start_m": [-lane_m_per_m * m, n_meet + v * t_catch], "heading_deg": 180.0,
+                    "speed_mps": v, "guidance": "straight"}]})
+
+
+def _least_gap_to_lane_m(own, other) -> float:
+    """The least distance from her to the other's track ahead of the other, at each moment."""
+    best = math.inf
+    for a, b in zip(own.track, other.track):
+        dx, dy = a[1] - b[1], a[2] - b[2]
+        rad = math.radians(b[3])
+        if dx * math.sin(rad) + dy * math.cos(rad) > 0:
+            best = min(best, abs(dx * math.cos(rad) - dy * math.sin(rad)))
+    return best
+
+
+@pytest.mark.parametrize("scale", ["ship", "usv", "model"])
+@pytest.mark.parametrize("lane_m_per_m", [1.5, 2.5, 4.0])
+def test_overtaken_with_a_ship_meeting_her_ahead_she_keeps_clear_of_both_and_arrives(scale, lane_m_per_m):
+    """Freed by Rule 17(b) from an overtaker that does not give way, with a third ship coming
+    the other way: clear of m from both, and no detour (within 1.5 x her straight passage)."""
+    scn = _overtaken_with_a_ship_ahead(scale, lane_m_per_m)
+    result = simulate(scn)
+    own = result.vessel("OWN")
+    m, v = scn.safe_distance_m, SCALES[scale].own_speed_mps
+    assert own.arrived and not own.collided
+    assert result.min_separation_m >= m, result.min_separation_m / m
+    assert own.time_s <= 1.5 * 40.0 * m / v
+
+
+@pytest.mark.xfail(strict=True, reason="issue 29 deliver 4, open: freed by Rule 17(b) from an overtaker on her "
+                   "starboard quarter she turns to port into the lane of the ship meeting her (0.3-0.44 m from its "
+                   "track ahead of it) and has to steer out of it again")
+@pytest.mark.parametrize("scale", ["ship", "usv", "model"])
+def test_overtaken_with_a_ship_meeting_her_ahead_she_does_not_turn_into_its_lane(scale):
+    """Issue 29's acceptance: overtaken by a faster ship with a head-on ship ahead, no port turn
+    into its lane -- she never comes within m of the meeting ship's track ahead of it. A
+    behaviour that costs the lane (the own path within m of a vessel's track ahead of her, at
+    Rule 15's weight for crossing ahead) was tried and moved it only to 0.49 m at usv scale:
+    the port turn is chosen by the collision risk of the overtaker (the port side is the one
+    away from her), and the head-on meeting the turn opens was then answered by a loop to
+    starboard through south."""
+    scn = _overtaken_with_a_ship_ahead(scale, 1.5)
+    result = simulate(scn)
+    gap = _least_gap_to_lane_m(result.vessel("OWN"), result.vessel("AHEAD"))
+    assert gap >= scn.safe_distance_m, gap / scn.safe_distance_m
