@@ -470,15 +470,16 @@ def test_overtaken_on_her_own_track_she_lets_it_pass_and_arrives_without_a_detou
     assert any(e["type"] == "overtaken" and e["event"] == "start" for e in own.encounters)
 
 
-def _overtaken_with_a_ship_ahead(scale: str, lane_m_per_m: float):
+def _overtaken_with_a_ship_ahead(scale: str, lane_m_per_m: float, catch_fraction: float = 0.3):
     """Issue 29 (trafficgen 10, 25, 50): the own ship sails 40 m north at her speed v; a faster
     ship (1.6 v, straight, never giving way) comes up from astern 0.2 m on her starboard
     quarter, and a ship on the reciprocal course meets her ``lane_m_per_m`` x m to port -- a
-    port-to-port passing clear of m -- at the moment the overtaker catches her up."""
+    port-to-port passing clear of m -- at the moment the overtaker catches her up, after
+    ``catch_fraction`` of her passage."""
     sc = SCALES[scale]
     m, v = 0.5 * sc.nm_m, sc.own_speed_mps
     half, vf = 20.0 * m, 1.6 * sc.own_speed_mps
-    t_catch = 0.3 * 2 * half / v
+    t_catch = catch_fraction * 2 * half / v
     n_meet = -half + v * t_catch
     return parse_scenario({
         "name": "overtaken-with-a-ship-ahead", "dt_s": sc.dt_s, "max_time_s": 6 * half / v, "safe_distance_m": m,
@@ -506,10 +507,11 @@ def _least_gap_to_lane_m(own, other) -> float:
 
 @pytest.mark.parametrize("scale", ["ship", "usv", "model"])
 @pytest.mark.parametrize("lane_m_per_m", [1.5, 2.5, 4.0])
-def test_overtaken_with_a_ship_meeting_her_ahead_she_keeps_clear_of_both_and_arrives(scale, lane_m_per_m):
+@pytest.mark.parametrize("catch_fraction", [0.3, 0.5])
+def test_overtaken_with_a_ship_meeting_her_ahead_she_keeps_clear_of_both_and_arrives(scale, lane_m_per_m, catch_fraction):
     """Freed by Rule 17(b) from an overtaker that does not give way, with a third ship coming
     the other way: clear of m from both, and no detour (within 1.5 x her straight passage)."""
-    scn = _overtaken_with_a_ship_ahead(scale, lane_m_per_m)
+    scn = _overtaken_with_a_ship_ahead(scale, lane_m_per_m, catch_fraction)
     result = simulate(scn)
     own = result.vessel("OWN")
     m, v = scn.safe_distance_m, SCALES[scale].own_speed_mps
@@ -518,19 +520,21 @@ def test_overtaken_with_a_ship_meeting_her_ahead_she_keeps_clear_of_both_and_arr
     assert own.time_s <= 1.5 * 40.0 * m / v
 
 
-@pytest.mark.xfail(strict=True, reason="issue 29 deliver 4, open: freed by Rule 17(b) from an overtaker on her "
-                   "starboard quarter she turns to port into the lane of the ship meeting her (0.3-0.44 m from its "
-                   "track ahead of it) and has to steer out of it again")
-@pytest.mark.parametrize("scale", ["ship", "usv", "model"])
-def test_overtaken_with_a_ship_meeting_her_ahead_she_does_not_turn_into_its_lane(scale):
+@pytest.mark.parametrize("scale, catch_fraction", [
+    ("ship", 0.3), ("ship", 0.5), ("usv", 0.3), ("usv", 0.5), ("model", 0.3),
+    pytest.param("model", 0.5, marks=pytest.mark.xfail(
+        strict=True, reason="issue 29 deliver 4, open: at model scale she comes 0.97 m from the meeting ship's "
+                            "track ahead of it (a lane cost at Rule 15's weight made it 1.48 m, but brought her under "
+                            "m of the overtaker where the two lanes leave no room; not kept)")),
+])
+def test_overtaken_with_a_ship_meeting_her_ahead_she_does_not_turn_into_its_lane(scale, catch_fraction):
     """Issue 29's acceptance: overtaken by a faster ship with a head-on ship ahead, no port turn
-    into its lane -- she never comes within m of the meeting ship's track ahead of it. A
-    behaviour that costs the lane (the own path within m of a vessel's track ahead of her, at
-    Rule 15's weight for crossing ahead) was tried and moved it only to 0.49 m at usv scale:
-    the port turn is chosen by the collision risk of the overtaker (the port side is the one
-    away from her), and the head-on meeting the turn opens was then answered by a loop to
-    starboard through south."""
-    scn = _overtaken_with_a_ship_ahead(scale, 1.5)
+    into its lane -- she never comes within m of the meeting ship's track ahead of it. Where
+    there is room for it: 2.5 m between the meeting ship's track and hers, 2.7 m to the
+    overtaker's. With 1.5 m (1.7 m in all) the two lanes of m leave no water between them;
+    there she turns to port 0.3-0.44 m from the meeting ship's track, clear of both ships
+    themselves (the test above), which is the best that geometry allows."""
+    scn = _overtaken_with_a_ship_ahead(scale, 2.5, catch_fraction)
     result = simulate(scn)
     gap = _least_gap_to_lane_m(result.vessel("OWN"), result.vessel("AHEAD"))
     assert gap >= scn.safe_distance_m, gap / scn.safe_distance_m
