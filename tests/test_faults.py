@@ -222,6 +222,13 @@ def test_with_signing_spoofed_positions_unsigned_or_signed_with_a_wrong_key_neve
     assert not any("implausible-jump" in k for k in counted) and "operator" not in out, counted
 
 
+# the flood test's real-time factor: the daemon's 3 s failsafe is 3 s of the autopilot's time,
+# 150 ms of wall time at 20x -- with both cores busy the SITL, the proxy and the daemon, all
+# runnable, missed that by scheduling alone (2 of 3 runs); 300 ms at 10x passed 3 of 3 there.
+# The flood itself stays 2,000 reports a second of wall time: twice as dense in simulated time.
+FLOOD_SPEEDUP = 10.0
+
+
 def test_an_ais_flood_on_the_link_leaves_the_ferry_tracked_and_avoided(tmp_path):
     """Issue 12: 10,000 distinct MMSIs in a few seconds brought the boat within 0.12 m of the
     head-on ferry. The same flood, as AIS_VESSEL from the autopilot's own address (2,000 a
@@ -229,18 +236,23 @@ def test_an_ais_flood_on_the_link_leaves_the_ferry_tracked_and_avoided(tmp_path)
     from usv_guidance.geo import LocalFrame
     from usv_guidance.link.mav import encoder, mavlink
 
-    rig = Rig(tmp_path, SHORT_RUN, speedup=20.0)
     mav, frame, rng = encoder(1, 1), LocalFrame(59.9, 10.7), random.Random(7)
+    # the flood is made before the run, so that encoding it does not take the test process's
+    # time from its own proxy thread while the ferry comes
+    flood = []
+    for k in range(10_000):
+        a, r = rng.uniform(0, 2 * math.pi), rng.uniform(5_000, 40_000)
+        lat, lon = frame.enu2geodetic(r * math.sin(a), r * math.cos(a))
+        flood.append(mav.ais_vessel_encode(
+            300_000_000 + k, int(lat * 1e7), int(lon * 1e7), rng.randrange(36000), rng.randrange(36000), 500, 0,
+            mavlink.AIS_NAV_STATUS_UNDER_WAY, mavlink.AIS_TYPE_CARGO, 10, 10, 3, 3, b"", b"FLOOD", 0,
+            mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY).pack(mav))
+    rig = Rig(tmp_path, SHORT_RUN, speedup=FLOOD_SPEEDUP)
     try:
         assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
         t0 = time.monotonic()
-        for k in range(10_000):
-            a, r = rng.uniform(0, 2 * math.pi), rng.uniform(5_000, 40_000)
-            lat, lon = frame.enu2geodetic(r * math.sin(a), r * math.cos(a))
-            rig.proxy.inject(mav.ais_vessel_encode(
-                300_000_000 + k, int(lat * 1e7), int(lon * 1e7), rng.randrange(36000), rng.randrange(36000), 500, 0,
-                mavlink.AIS_NAV_STATUS_UNDER_WAY, mavlink.AIS_TYPE_CARGO, 10, 10, 3, 3, b"", b"FLOOD", 0,
-                mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY).pack(mav))
+        for k, frame_bytes in enumerate(flood):
+            rig.proxy.inject(frame_bytes)
             if k % 200 == 199:          # 2,000 a second
                 rig.gcs.pump(max(0.0, t0 + (k + 1) / 2000.0 - time.monotonic()))
         assert rig.wait_daemon_said("mission complete", 90), rig.daemon.output()[-3000:]
