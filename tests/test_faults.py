@@ -20,6 +20,14 @@ from usv_guidance.scenario import load_scenario
 
 pytestmark = pytest.mark.slow
 
+# the real-time factor of the runs that assert no failsafe stop under a flood or a lossy link:
+# the daemon's 3 s failsafe is 3 s of the autopilot's time, 150 ms of wall time at 20x -- with
+# both cores busy the SITL, the proxy and the daemon, all runnable, missed that by scheduling
+# alone (the flood 2 of 3 runs, the lossy link once in a full suite); at 10x (300 ms) each
+# passed 3 of 3 there. The flood stays 2,000 reports a second of wall time: twice as dense in
+# simulated time.
+FAILSAFE_SPEEDUP = 10.0
+
 
 def _counted(out: str) -> dict:
     """The daemon's report at stop: what it ignored or counted."""
@@ -79,9 +87,9 @@ class Rig:
 
 def test_a_lossy_duplicating_reordering_delaying_link_still_brings_her_in_clear_of_the_ferry(tmp_path):
     """30 % loss, 30 % duplicates, 30 % reordering and 150-250 ms (simulated) of delay with
-    jitter, both ways: she arrives, clear of the head-on ferry, with no failsafe stop. At x20
-    the proxy's wall-time delay is half what it was at x10, the same in simulated time."""
-    speedup = 20.0
+    jitter, both ways: she arrives, clear of the head-on ferry, with no failsafe stop. The
+    delay is set in simulated time; the real-time factor is ``FAILSAFE_SPEEDUP``."""
+    speedup = FAILSAFE_SPEEDUP
     rig = Rig(tmp_path, SHORT_RUN, Faults(drop=0.3, duplicate=0.3, reorder=0.3, delay_s=0.15 / speedup,
                                           jitter_s=0.1 / speedup), speedup=speedup)
     try:
@@ -222,13 +230,6 @@ def test_with_signing_spoofed_positions_unsigned_or_signed_with_a_wrong_key_neve
     assert not any("implausible-jump" in k for k in counted) and "operator" not in out, counted
 
 
-# the flood test's real-time factor: the daemon's 3 s failsafe is 3 s of the autopilot's time,
-# 150 ms of wall time at 20x -- with both cores busy the SITL, the proxy and the daemon, all
-# runnable, missed that by scheduling alone (2 of 3 runs); 300 ms at 10x passed 3 of 3 there.
-# The flood itself stays 2,000 reports a second of wall time: twice as dense in simulated time.
-FLOOD_SPEEDUP = 10.0
-
-
 def test_an_ais_flood_on_the_link_leaves_the_ferry_tracked_and_avoided(tmp_path):
     """Issue 12: 10,000 distinct MMSIs in a few seconds brought the boat within 0.12 m of the
     head-on ferry. The same flood, as AIS_VESSEL from the autopilot's own address (2,000 a
@@ -247,7 +248,7 @@ def test_an_ais_flood_on_the_link_leaves_the_ferry_tracked_and_avoided(tmp_path)
             300_000_000 + k, int(lat * 1e7), int(lon * 1e7), rng.randrange(36000), rng.randrange(36000), 500, 0,
             mavlink.AIS_NAV_STATUS_UNDER_WAY, mavlink.AIS_TYPE_CARGO, 10, 10, 3, 3, b"", b"FLOOD", 0,
             mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY).pack(mav))
-    rig = Rig(tmp_path, SHORT_RUN, speedup=FLOOD_SPEEDUP)
+    rig = Rig(tmp_path, SHORT_RUN, speedup=FAILSAFE_SPEEDUP)
     try:
         assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
         t0 = time.monotonic()
