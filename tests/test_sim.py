@@ -158,3 +158,35 @@ def test_reversals_count_a_turn_back_within_one_manoeuvre_time():
     assert reversals(track(held), manoeuvre_s=10.0) == 0
     wobble = [0, 2, 0, 2, 0, 2, 0]                                 # under 10 deg: not a turn
     assert reversals(track(wobble), manoeuvre_s=10.0) == 0
+
+
+def test_flip_flops_count_a_command_that_undoes_the_one_before():
+    from usv_guidance.sim.metrics import flip_flop
+
+    def count(commands):
+        last, n = (), 0
+        for h in commands:
+            last, k = flip_flop(last, h)
+            n += k
+        return n
+
+    assert count([0, 60, 0, 60, 0]) == 3               # 60 off, back; and again, each way
+    assert count([348, 45, 330, 45, 330]) == 2         # usv random-1-0067 at sea: 45 <-> 330 (348 -> 330 is 18 deg)
+    assert count([0, 30, 60, 90]) == 0                 # a turn in steps: never back
+    assert count([0, 60, 60, 0]) == 0                  # held for a step before coming back
+    assert count([0, 25, 0, 25]) == 0                  # under 30 deg off: not readily apparent
+    assert count([355, 40, 5]) == 1                    # across north
+    assert count([0, 60, 15]) == 0                     # back, but not within 10 deg
+
+
+def test_the_suite_report_counts_flip_flops_per_run():
+    from usv_guidance.eval.report import summary, table
+
+    base = {"scenario": "x", "vessel": "OWN", "targets": 1, "collided": False, "near_miss": False,
+            "min_separation_m": 60.0, "safe_distance_m": 30.0, "reached_goal": True, "time_s": 100.0,
+            "path_efficiency": 1.0, "compliant": 1, "encounter_count": 1, "encounters": [], "reversals": 0}
+    rows = [dict(base, flip_flops=3), dict(base, scenario="y", flip_flops=0), dict(base, scenario="z", flip_flops=2)]
+    s = summary(rows)
+    assert s["flip_flops"] == 5 and s["runs_flip_flopping"] == 2
+    assert "steadiness: 5 commands undid the one before (30 deg or more off it, then back within 10 deg) in 2 runs" \
+        in table(rows, s)

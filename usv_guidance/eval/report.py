@@ -10,10 +10,12 @@ from pathlib import Path
 
 import numpy as np
 
+from usv_guidance.sim.metrics import FLIP_FLOP_AWAY_DEG, FLIP_FLOP_BACK_DEG
+
 CSV_FIELDS = ["scenario", "vessel", "planner", "targets", "collided", "grounded", "near_miss", "min_separation_m",
               "t_min_separation_s", "reached_goal", "time_s", "path_length_m", "straight_length_m", "path_efficiency",
               "astar_length_m",
-              "inflection_points", "cost", "encounter_count", "compliant", "reopenings", "reversals", "description"]
+              "inflection_points", "cost", "encounter_count", "compliant", "reopenings", "reversals", "flip_flops", "description"]
 
 
 def rows_of(results: list[dict]) -> list[dict]:
@@ -47,6 +49,8 @@ def summary(rows: list[dict]) -> dict:
         "reopenings": sum(r.get("reopenings", 0) for r in rows),
         "not_arrived": [r["scenario"] + ":" + r["vessel"] for r in rows if not r["reached_goal"]],
         "reversals": sum(r.get("reversals", 0) for r in rows),
+        "flip_flops": sum(r.get("flip_flops", 0) for r in rows),
+        "runs_flip_flopping": sum(1 for r in rows if r.get("flip_flops", 0)),
         # the margin kept: the 5th percentile of (least separation / m) over the runs
         "separation_p5_over_m": (float(np.percentile([r["min_separation_m"] / r["safe_distance_m"] for r in rows
                                                       if r["min_separation_m"] is not None], 5))
@@ -84,6 +88,8 @@ def table(rows: list[dict], s: dict) -> str:
     lines.append(f"margin: 5th percentile of least separation / m {'-' if p5 is None else f'{p5:.2f}'}; "
                  f"{s.get('reversals', 0)} reversals (a turn back within one manoeuvre time: "
                  f"{100.0 * s.get('reversals', 0) / max(1, s['runs']):.1f} per 100 runs)")
+    lines.append(f"steadiness: {s.get('flip_flops', 0)} commands undid the one before ({FLIP_FLOP_AWAY_DEG:.0f} deg "
+                 f"or more off it, then back within {FLIP_FLOP_BACK_DEG:.0f} deg) in {s.get('runs_flip_flopping', 0)} runs")
     return "\n".join(lines)
 
 

@@ -69,6 +69,7 @@ def run_one(spec: dict, planner: str | None = None, plot_dir: str | None = None)
             "planner_encounters": sum(1 for e in v["encounters"] if e["event"] == "start"),
             "reversals": reversals(result.vessels[i].track, manoeuvre_time_s(
                 scn.safe_distance_m, result.vessels[i].spec.speed_mps, result.vessels[i].spec.max_turn_rate_deg_s)),
+            "flip_flops": result.vessels[i].flip_flops,
         })
     if plot_dir:
         from usv_guidance.sim.plot import plot_result

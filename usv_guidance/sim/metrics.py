@@ -97,3 +97,25 @@ def reversals(track, manoeuvre_s: float, min_turn_deg: float = REVERSAL_MIN_TURN
     within 6 s). A turn back after the meeting has passed comes later than that."""
     big = [(t, a) for t, a in turns(track) if abs(a) >= min_turn_deg]
     return sum(1 for (t0, a0), (t1, a1) in zip(big, big[1:]) if (a0 > 0) != (a1 > 0) and t1 - t0 < manoeuvre_s)
+
+
+#: a command that moves at least this far from the one before is an alteration (Rule 8(b)'s
+#: "readily apparent" alteration, ``Steadiness.APPARENT_DEG``) ...
+FLIP_FLOP_AWAY_DEG = 30.0
+#: ... and the next one that comes back within this of it undoes it (``REVERSAL_MIN_TURN_DEG``)
+FLIP_FLOP_BACK_DEG = REVERSAL_MIN_TURN_DEG
+
+
+def flip_flop(last: tuple[float, ...], heading_deg: float) -> tuple[tuple[float, ...], int]:
+    """The commanded course alternating from one control step to the next: ``last`` (at most
+    the two commands before, oldest first) and this step's ``heading_deg`` -> (the two to keep,
+    1 when this command undoes the last: that one moved at least ``FLIP_FLOP_AWAY_DEG`` off the
+    command before it and this one is back within ``FLIP_FLOP_BACK_DEG`` of that, else 0).
+    The hull, turning at its rate, follows neither; what ``reversals`` sees of it is muted, so
+    this counts the decision layer's own alternation (issue 29's 60 -> 30 -> 60 deg)."""
+    out = 0
+    if len(last) == 2:
+        away = abs(float(wrap_deg_180(last[1] - last[0])))
+        back = abs(float(wrap_deg_180(heading_deg - last[0])))
+        out = int(away >= FLIP_FLOP_AWAY_DEG and back <= FLIP_FLOP_BACK_DEG)
+    return (*last[-1:], heading_deg), out

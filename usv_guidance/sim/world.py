@@ -47,7 +47,7 @@ from usv_guidance.scenario import Scenario, VesselSpec
 from usv_guidance.sea.sea_world import SeaWorld
 from usv_guidance.traffic import Traffic
 from usv_guidance.kernels import pairs_closest_approach
-from usv_guidance.sim.metrics import inflection_points, path_length_m, total_turn_deg
+from usv_guidance.sim.metrics import flip_flop, inflection_points, path_length_m, total_turn_deg
 
 STALL_TIMEOUT_S = 30.0
 
@@ -79,6 +79,8 @@ class VesselRun:
     min_separation_m: float = math.inf
     stalled_s: float = 0.0
     discrimination_steps: int = 0   # steps spent escaping a local minimum (v_status true)
+    flip_flops: int = 0             # commands that undid the one before (``metrics.flip_flop``)
+    last_commands: tuple = ()       # the last two commanded courses, deg
     last_mode: str = ""
     last_reason: str = ""
 
@@ -284,6 +286,9 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
                 seen = traffic.without(i)
             sp = run.guidance.step(Snapshot(own, seen))
             commands[i] = sp
+            if sp.mode != "arrived":
+                run.last_commands, flipped = flip_flop(run.last_commands, sp.heading_deg)
+                run.flip_flops += flipped
             run.last_mode, run.last_reason = sp.mode, sp.reason
             for ev in sp.events:
                 run.encounters.append({
