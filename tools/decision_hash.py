@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Fingerprints of the planner's decisions, for a refactor that must not change one.
 
-Prints one SHA-256 prefix per suite: the full simulation record (every vessel's track,
-setpoints and encounter log, ``SimResult.to_json``) of
+Prints one SHA-256 prefix per suite: the full simulation record (every vessel's track --
+time, position, heading, speed each step -- and encounter log, ``SimResult.to_json``) of
 
 * ``random``: 120 random encounters with obstacles (seed 11, mixed, USV scale);
 * ``imazu``: the 22 Imazu cases at each of the three scales (66 runs);
