@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -312,28 +312,24 @@ def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
             raise r.fail(f"vessel[{i}].name", f"duplicate vessel name {v.name!r}")
         names.add(v.name)
         vessels.append(v)
-    if grid.chart is not None and grid.chart.margin_m is None:
-        import dataclasses
 
+    def default_margin() -> float:
+        """What the daemon keeps from a charted danger (``charts.rules.default_margin_m``), for
+        the first guided vessel: a chart's margin when the [chart] gives none, and the rocks'
+        at sea."""
         from usv_guidance.charts.rules import default_margin_m
 
         first = next((v for v in vessels if v.guided), vessels[0])
-        margin = default_margin_m(first.speed_mps, first.max_turn_rate_deg_s, grid.cell_size_m)
-        grid = dataclasses.replace(grid, chart=dataclasses.replace(grid.chart, margin_m=margin))
+        return default_margin_m(first.speed_mps, first.max_turn_rate_deg_s, grid.cell_size_m)
+
+    if grid.chart is not None and grid.chart.margin_m is None:
+        grid = replace(grid, chart=replace(grid.chart, margin_m=default_margin()))
     sea = parse_sea(r, data["sea"]) if "sea" in data else None
     if "margin_m" in grid_table:
-        import dataclasses
-
-        margin = r.number(grid_table, "margin_m", "grid.margin_m", minimum=0.0, maximum=MAX_DISTANCE_M)
-        grid = dataclasses.replace(grid, margin_m=margin)
+        grid = replace(grid, margin_m=r.number(grid_table, "margin_m", "grid.margin_m", minimum=0.0,
+                                               maximum=MAX_DISTANCE_M))
     elif sea is not None and (grid.obstacles or grid.obstacle_circles or grid.obstacle_polygons):
-        import dataclasses
-
-        from usv_guidance.charts.rules import default_margin_m
-
-        first = next((v for v in vessels if v.guided), vessels[0])
-        grid = dataclasses.replace(grid, margin_m=default_margin_m(first.speed_mps, first.max_turn_rate_deg_s,
-                                                                   grid.cell_size_m))
+        grid = replace(grid, margin_m=default_margin())
     return Scenario(name, grid, tuple(vessels), dt_s, max_time_s, safe, coll, lookahead, dict(planner),
                     description, source, sea)
 
