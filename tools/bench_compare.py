@@ -20,22 +20,14 @@ installed dependencies for both).
 from __future__ import annotations
 
 import argparse
-import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
-from benchtable import Table, commit
+from benchtable import Table, commit, run_in_checkout
 
 
 def run_once(checkout: Path, command: list[str]) -> str:
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(checkout), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep))
-    proc = subprocess.run([sys.executable, *command], cwd=checkout, env=env, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise SystemExit(f"bench_compare: {' '.join(command)} failed in {checkout} (exit {proc.returncode}): "
-                         f"{(proc.stderr.strip().splitlines() or ['no message'])[-1]}")
-    return proc.stdout
+    return run_in_checkout("bench_compare", checkout, command)
 
 
 def figures(output: str, wanted: list[tuple[str, re.Pattern]], where: str) -> list[float]:

@@ -46,6 +46,18 @@ def commit(checkout: Path | None = None) -> str:
     return f"{rev}{' (with uncommitted changes)' if dirty else ''}" if rev else "unknown"
 
 
+def run_in_checkout(tool: str, checkout: Path, argv: list[str]) -> str:
+    """``python ARGV`` in ``checkout`` with its directory first on ``PYTHONPATH`` (this interpreter
+    and its installed dependencies for every checkout): its standard output, or an exit naming
+    ``tool``, the command, the checkout and the last line the command wrote to stderr."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(checkout), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep))
+    proc = subprocess.run([sys.executable, *argv], cwd=checkout, env=env, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise SystemExit(f"{tool}: {' '.join(argv)} failed in {checkout} (exit {proc.returncode}): "
+                         f"{(proc.stderr.strip().splitlines() or ['no message'])[-1]}")
+    return proc.stdout
+
+
 def _versions() -> str:
     import numba
     import numpy

@@ -25,11 +25,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 from pathlib import Path
 
-from benchtable import _cpu_model, _load, commit
+from benchtable import _cpu_model, _load, commit, run_in_checkout
 
 SUITES = ("imazu", "random", "trafficgen")
 SCALES = ("ship", "usv", "model")
@@ -55,12 +54,8 @@ def runs_to_make(suites, scales, worlds, count: int, seed: int, trafficgen: Path
 
 def evaluate(checkout: Path, argv: list[str], out: Path, workers: int) -> dict:
     """One suite in ``checkout``: its results.json (``summary`` and ``runs``)."""
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(checkout), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep))
-    cmd = [sys.executable, "-c", CLI, "evaluate", *argv, "--no-plots", "--workers", str(workers), "--out", str(out)]
-    proc = subprocess.run(cmd, cwd=checkout, env=env, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise SystemExit(f"suite_compare: evaluate {' '.join(argv)} failed in {checkout} (exit {proc.returncode}): "
-                         f"{(proc.stderr.strip().splitlines() or ['no message'])[-1]}")
+    run_in_checkout("suite_compare", checkout,
+                    ["-c", CLI, "evaluate", *argv, "--no-plots", "--workers", str(workers), "--out", str(out)])
     return json.loads((out / "results.json").read_text())
 
 
