@@ -60,3 +60,13 @@ def test_a_folder_that_is_no_checkout_is_refused_by_name(tmp_path):
     assert out.returncode == 2
     assert f"{tmp_path}: not a usv-guidance checkout" in out.stderr.strip().splitlines()[-1]
     assert "Traceback" not in out.stderr
+
+
+def test_bench_compare_refuses_a_folder_that_is_no_checkout_by_name_too(tmp_path):
+    """The same check (benchtable.checkout_problem): it used to end in a FileNotFoundError traceback."""
+    out = subprocess.run([sys.executable, str(ROOT / "tools" / "bench_compare.py"), "--before", str(tmp_path / "none"),
+                          "--runs", "1", "--figure", "x", "([0-9]+)", "--", "tools/bench_planner.py"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert f"{tmp_path / 'none'}: not a usv-guidance checkout" in out.stderr.strip().splitlines()[-1]
+    assert "Traceback" not in out.stderr

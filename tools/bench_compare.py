@@ -23,7 +23,7 @@ import argparse
 import re
 from pathlib import Path
 
-from benchtable import Table, commit, run_in_checkout
+from benchtable import Table, checkout_problem, commit, run_in_checkout
 
 
 def run_once(checkout: Path, command: list[str]) -> str:
@@ -63,6 +63,9 @@ def main(argv=None) -> int:
         except re.error as exc:
             ap.error(f"--figure {label!r}: not a regular expression ({exc})")
     sides = {"before": args.before.resolve(), "after": args.after.resolve()}
+    for path in sides.values():
+        if checkout_problem(path):
+            ap.error(checkout_problem(path))
     names = {side: f"{side} ({commit(path)})" for side, path in sides.items()}
     table = Table(f"Before and after, alternating: {' '.join(args.command)}")
     got: dict[str, list[list[float]]] = {"before": [], "after": []}

@@ -46,6 +46,13 @@ def commit(checkout: Path | None = None) -> str:
     return f"{rev}{' (with uncommitted changes)' if dirty else ''}" if rev else "unknown"
 
 
+def checkout_problem(checkout: Path) -> str | None:
+    """Why ``checkout`` cannot be run as a usv-guidance checkout (a one-line message), or None."""
+    if not (checkout / "usv_guidance" / "__init__.py").is_file():
+        return f"{checkout}: not a usv-guidance checkout (no usv_guidance/__init__.py)"
+    return None
+
+
 def run_in_checkout(tool: str, checkout: Path, argv: list[str]) -> str:
     """``python ARGV`` in ``checkout`` with its directory first on ``PYTHONPATH`` (this interpreter
     and its installed dependencies for every checkout): its standard output, or an exit naming

@@ -28,7 +28,7 @@ import os
 import sys
 from pathlib import Path
 
-from benchtable import _cpu_model, _load, commit, run_in_checkout
+from benchtable import _cpu_model, _load, checkout_problem, commit, run_in_checkout
 
 SUITES = ("imazu", "random", "trafficgen")
 SCALES = ("ship", "usv", "model")
@@ -148,8 +148,8 @@ def main(argv=None) -> int:
         ap.error(f"--trafficgen {args.trafficgen}: no such folder")
     sides = (args.before.resolve(), args.after.resolve())
     for side in sides:
-        if not (side / "usv_guidance" / "__init__.py").is_file():
-            ap.error(f"{side}: not a usv-guidance checkout (no usv_guidance/__init__.py)")
+        if checkout_problem(side):
+            ap.error(checkout_problem(side))
     worlds = ("still", "sea") if args.world == "both" else (args.world,)
     made = runs_to_make(args.suites, args.scales, worlds, args.count, args.seed, args.trafficgen.resolve())
     results: tuple[list[dict], list[dict]] = ([], [])
