@@ -181,6 +181,23 @@ def test_the_model_scale_sea_is_the_usv_sea_made_small():
     k_d = SCALES["model"].nm_m / SCALES["usv"].nm_m
     assert model["ais_position_sigma_m"] == pytest.approx(usv["ais_position_sigma_m"] * k_d)
     assert model["ais_time_factor"] < 1.0 and usv["ais_time_factor"] == 1.0
+    # a report as often per "NM" sailed: each usv vessel's interval (Class A and B, steady and
+    # turning) is the model's standing for her, made as much shorter as the model's time runs
+    k_t = model["ais_time_factor"]
+    k_v = k_d / k_t                  # model speed per usv speed
+    assert model["ais_speed_factor"] == pytest.approx(1.0 / k_v) and usv["ais_speed_factor"] == 1.0
+    for fraction_b in (0.0, 1.0):
+        at_usv = AisChannel(SeaSpec(**{**usv, "ais_class_b_fraction": fraction_b}), np.random.default_rng(1), ["T"], [])
+        at_model = AisChannel(SeaSpec(**{**model, "ais_class_b_fraction": fraction_b}), np.random.default_rng(1), ["T"], [])
+        for sog_mps in (0.5, 1.5, 3.0, 9.0, 13.0):        # 1 to 25 kn at usv scale
+            for rot_deg_s in (0.0, 1.0):
+                usv_s = at_usv.interval_s("T", sog_mps, rot_deg_s)
+                assert at_model.interval_s("T", sog_mps * k_v, rot_deg_s / k_t) == pytest.approx(usv_s * k_t), \
+                    (fraction_b, sog_mps, rot_deg_s)
+    # the usv world's Class B ship at 1.5 m/s reports every 30 s; the model standing for her
+    # every 30 s of usv time, not every 3 min (her model speed is under 2 kn)
+    model_b = AisChannel(SeaSpec(**{**model, "ais_class_b_fraction": 1.0}), np.random.default_rng(1), ["T"], [])
+    assert 1.5 * k_v / KNOT_MPS < 2.0 and model_b.interval_s("T", 1.5 * k_v, 0.0) == pytest.approx(30.0 * k_t)
     assert nearest_scale(3.0).name == "model" and nearest_scale(50.0).name == "usv" and nearest_scale(900).name == "ship"
 
 

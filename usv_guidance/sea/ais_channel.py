@@ -28,7 +28,12 @@ position (each axis), COG and SOG, and Class A's rate of turn; it keeps the fix'
 stamp and reaches each receiver after a latency drawn uniformly between the spec's least and
 most, unless lost (each receiver loses its own). Every interval is multiplied by the spec's
 ``ais_time_factor`` (1 at sea; a Froude model's sensors report as much faster as its time
-runs).
+runs), and is chosen for the vessel a model stands for: her speed x ``ais_speed_factor`` and
+her rate of turn x ``ais_time_factor`` (both 1 at sea). Without them a model boat's speeds,
+all under 2 kn, put every Class B target on the 3-minute interval: at model scale (a time
+factor of 0.19, a speed factor of 1.94) she heard a Class B ship every 35 s -- 180 s of the
+usv world's time, against its 30 s -- and dead-reckoned one for 36 s before it turned 89 deg
+into her (model random-1-0764 at sea, a collision at 0.12 m).
 """
 
 from __future__ import annotations
@@ -85,9 +90,13 @@ class AisChannel:
         self.lost = 0
 
     def interval_s(self, name: str, sog_mps: float, rot_deg_s: float) -> float:
-        turning = abs(rot_deg_s) > TURNING_DEG_S
-        base = class_b_interval_s(sog_mps) if self.class_b[name] else class_a_interval_s(sog_mps, turning)
-        return base * self.spec.ais_time_factor
+        """The interval to ``name``'s next report at this speed and rate of turn, in the
+        channel's time (the module says how a model's are chosen)."""
+        spec = self.spec
+        turning = abs(rot_deg_s) * spec.ais_time_factor > TURNING_DEG_S
+        sog = sog_mps * spec.ais_speed_factor
+        base = class_b_interval_s(sog) if self.class_b[name] else class_a_interval_s(sog, turning)
+        return base * spec.ais_time_factor
 
     def transmit(self, t_s: float, truths: list[Report]) -> None:
         for truth in truths:

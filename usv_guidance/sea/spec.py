@@ -15,6 +15,7 @@ vessel sees every other's true position, course and speed; the hull is its model
     ais_latency_min_s = 1.0      # a report reaches the planner this much after its fix ...
     ais_latency_max_s = 3.0      # ... up to this (uniform); it keeps its own time stamp
     ais_time_factor = 1.0        # ITU-R M.1371's intervals x this (a Froude model's sensors)
+    ais_speed_factor = 1.0       # ... chosen for her speed x this (the speed a model stands for)
     gnss_sigma_m = 1.5           # the own position fix's noise (1 sigma, each axis)
     gnss_rate_hz = 5.0           # the own fixes: the planner reads the newest
     turn_rate_factor = 0.6       # the real hull turns at this x the model's rate ...
@@ -48,6 +49,7 @@ class SeaSpec:
     ais_latency_min_s: float = 1.0
     ais_latency_max_s: float = 3.0
     ais_time_factor: float = 1.0
+    ais_speed_factor: float = 1.0
     gnss_sigma_m: float = 1.5
     gnss_rate_hz: float = 5.0
     turn_rate_factor: float = 0.6
@@ -73,7 +75,7 @@ class SeaSpec:
 
 
 _FRACTIONS = {"ais_class_b_fraction", "ais_loss_fraction"}
-_FACTORS = {"ais_time_factor", "turn_rate_factor", "accel_factor", "gnss_rate_hz"}
+_FACTORS = {"ais_time_factor", "ais_speed_factor", "turn_rate_factor", "accel_factor", "gnss_rate_hz"}
 _DIRECTIONS = {"current_toward_deg", "leeway_toward_deg"}
 
 
