@@ -156,6 +156,31 @@ def test_a_scripted_ship_steers_for_her_waypoints_and_one_stops():
     assert after and all(row[4] == 0.0 for row in after)             # stopped dead
 
 
+def test_a_scripted_turn_whose_point_falls_between_steps_is_one_turn_not_a_circle():
+    """At model scale (1 m cells: half a cell is 0.5 m) a ship at 1.21 m/s scripted to turn 40 deg
+    to port at a point 10.3 m ahead comes no nearer than 0.59 m of it at any 1 s step: she is
+    there once it lies abaft her beam within one step's run, and turns 40 deg once. Before, she
+    steered back for the point and circled it (model random-1-0018 at sea)."""
+    turn = math.radians(-40.0)
+    point = (0.0, 10.3)
+    far = (point[0] + 100.0 * math.sin(turn), point[1] + 100.0 * math.cos(turn))
+    data = {
+        "name": "scripted-turn-between-steps", "dt_s": 1.0, "max_time_s": 30.0, "safe_distance_m": 3.0,
+        "collision_distance_m": 0.6,
+        "grid": {"cell_size_m": 1.0, "width": 200, "height": 200, "origin_m": [-100.0, -60.0]},
+        "vessel": [
+            {"name": "OWN", "start_m": [60.0, -50.0], "goal_m": [60.0, -20.0], "speed_mps": 1.0, "heading_deg": 0.0,
+             "max_turn_rate_deg_s": 90.0, "max_accel_mps2": 1.0},
+            {"name": "T", "start_m": [0.0, 0.0], "heading_deg": 0.0, "speed_mps": 1.21, "guidance": "straight",
+             "waypoints_m": [list(point)], "goal_m": list(far), "max_turn_rate_deg_s": 90.0, "max_accel_mps2": 1.0},
+        ]}
+    track = simulate(parse_scenario(data)).vessel("T").track
+    assert min(math.hypot(r[1] - point[0], r[2] - point[1]) for r in track) > 0.5    # never within half a cell
+    turned = sum(abs((b[3] - a[3] + 180.0) % 360.0 - 180.0) for a, b in zip(track, track[1:]))
+    assert turned == pytest.approx(40.0, abs=1.0)
+    assert track[-1][3] == pytest.approx(320.0, abs=0.5) and track[-1][4] == pytest.approx(1.21)
+
+
 def test_stop_at_s_is_for_scripted_ships_only():
     with pytest.raises(ScenarioError, match=r"vessel\[0\].stop_at_s: is for a straight"):
         _with(stop_at_s=10.0)

@@ -2,13 +2,20 @@
 
 With a waypoint (a scripted ship: ``waypoints_m``, ``goal_m``) she steers straight for it, and
 for the next once there, still ignoring everyone: a ship on her own route that alters where
-her route turns, not where the traffic would have her."""
+her route turns, not where the traffic would have her.
+
+She is there within half a cell of it, or once it lies abaft her beam within one step's run
+(ArduPilot Rover's "past the finish line"): one step's run may carry her over the point without
+coming within half a cell of it, and steering for it again she would circle it (a model-scale
+ship at 1.2 m/s, 1 m cells and 1 s steps, scripted to turn 40 deg, turned a full circle in 4 s
+round the point and ran down the own ship where she had been: model random-1-0018 at sea)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
-from usv_guidance.geometry import bearing_deg, velocity_en
+from usv_guidance.geometry import bearing_deg, velocity_en, wrap_deg_180
 from usv_guidance.messages import Move, OwnShip, Target
 from usv_guidance.planners import register
 from usv_guidance.planners.base import Planner
@@ -29,7 +36,7 @@ class Straight(Planner):
     ) -> Move:
         heading = own.heading_deg
         if goal_m is not None:
-            done = self.arrived(own, goal_m)
+            done = self.arrived(own, goal_m) or self._run_past(own, goal_m, cruise_speed_mps)
             if done is not None:
                 return done
             heading = float(bearing_deg(goal_m[0] - own.east_m, goal_m[1] - own.north_m))
@@ -38,4 +45,13 @@ class Straight(Planner):
         return Move(own.east_m + ve * dt, own.north_m + vn * dt, heading, cruise_speed_mps,
                     "global", HOLDING if heading == own.heading_deg else STEERING)
 
-
+    def _run_past(self, own: OwnShip, goal_m: tuple[float, float], cruise_speed_mps: float) -> Move | None:
+        """Her waypoint abaft her beam within one step's run at her speed: she has run past it."""
+        de, dn = goal_m[0] - own.east_m, goal_m[1] - own.north_m
+        run_m = max(own.speed_mps, cruise_speed_mps) * self.config.dt_s
+        if math.hypot(de, dn) > run_m:
+            return None
+        ahead = abs(wrap_deg_180(float(bearing_deg(de, dn)) - own.heading_deg)) < 90.0
+        if ahead:
+            return None
+        return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "arrived", "ran past her waypoint", potential=0.0)
