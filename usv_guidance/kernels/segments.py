@@ -185,8 +185,11 @@ def _range_integral(u0, u1, q):
 
 
 @numba.njit(cache=True, nogil=True)
-def segment_approach(segments, targets, own_e, own_n, safe_distance_m, horizon_s):
-    """Every candidate's closest approach to every target sailing straight on, exactly, from the
+def _segment_approach(segments, targets, own_e, own_n, safe_distance_m, horizon_s):
+    """(Private: called only from ``candidates_approach``, whose cached machine code carries it,
+    so it is never compiled on its own once the cache is warm -- and ``warm()`` need not reach
+    it; public, ``test_warm_compiles_every_kernel`` failed on every run after the first.)
+    Every candidate's closest approach to every target sailing straight on, exactly, from the
     ``segments`` (t0, pe, pn, ve, vn, count of ``candidate_segments``) and the ``targets`` (te,
     tn, cog_deg, sog, radius [N]): ``cpa`` [C, N] (to the hull's edge), ``tcpa`` [C, N], own minus
     target there ``rel_e``/``rel_n`` [C, N], the ``intrusion`` [C, N] (the horizon's mean of
@@ -288,10 +291,10 @@ def chord_error_bound_m(v0, speeds_mps, turn_rate_deg_s, accel_mps2):
 
 @numba.njit(cache=True, nogil=True)
 def candidates_approach(own, headings_deg, speeds_mps, cap, hull, horizon_s, targets, safe_distance_m):
-    """``segment_approach`` of the ``candidate_segments`` flown from ``own`` (e0, n0, head_deg,
+    """``_segment_approach`` of the ``candidate_segments`` flown from ``own`` (e0, n0, head_deg,
     v0) with ``hull`` (turn_rate_deg_s, accel_mps2): one compiled call."""
     e0, n0, head_deg, v0 = own
     turn_rate_deg_s, accel_mps2 = hull
     segments = candidate_segments(e0, n0, head_deg, v0, headings_deg, speeds_mps, cap, turn_rate_deg_s, accel_mps2,
                                   horizon_s)
-    return segment_approach(segments, targets, e0, n0, safe_distance_m, horizon_s)
+    return _segment_approach(segments, targets, e0, n0, safe_distance_m, horizon_s)
