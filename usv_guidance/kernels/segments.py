@@ -188,7 +188,8 @@ def _range_integral(u0, u1, q):
 def _segment_approach(segments, targets, own_e, own_n, safe_distance_m, horizon_s):
     """(Private: called only from ``candidates_approach``, whose cached machine code carries it,
     so it is never compiled on its own once the cache is warm -- and ``warm()`` need not reach
-    it; public, ``test_warm_compiles_every_kernel`` failed on every run after the first.)
+    it; public, ``test_warm_compiles_every_kernel`` run on its own failed on every run after the
+    first, when nothing else had compiled it.)
     Every candidate's closest approach to every target sailing straight on, exactly, from the
     ``segments`` (t0, pe, pn, ve, vn, count of ``candidate_segments``) and the ``targets`` (te,
     tn, cog_deg, sog, radius [N]): ``cpa`` [C, N] (to the hull's edge), ``tcpa`` [C, N], own minus
