@@ -23,11 +23,7 @@ import argparse
 import re
 from pathlib import Path
 
-from benchtable import Table, checkout_problem, commit, run_in_checkout
-
-
-def run_once(checkout: Path, command: list[str]) -> str:
-    return run_in_checkout("bench_compare", checkout, command)
+from benchtable import Table, commit, refuse_non_checkouts, run_in_checkout
 
 
 def figures(output: str, wanted: list[tuple[str, re.Pattern]], where: str) -> list[float]:
@@ -63,15 +59,13 @@ def main(argv=None) -> int:
         except re.error as exc:
             ap.error(f"--figure {label!r}: not a regular expression ({exc})")
     sides = {"before": args.before.resolve(), "after": args.after.resolve()}
-    for path in sides.values():
-        if checkout_problem(path):
-            ap.error(checkout_problem(path))
+    refuse_non_checkouts(ap, sides.values())
     names = {side: f"{side} ({commit(path)})" for side, path in sides.items()}
     table = Table(f"Before and after, alternating: {' '.join(args.command)}")
     got: dict[str, list[list[float]]] = {"before": [], "after": []}
     for k in range(args.runs):
         for side, path in sides.items():
-            values = figures(run_once(path, args.command), wanted, names[side])
+            values = figures(run_in_checkout("bench_compare", path, args.command), wanted, names[side])
             got[side].append(values)
             print(f"run {k + 1} {names[side]}: " + ", ".join(f"{lab} {v:g}" for (lab, _), v in zip(wanted, values)),
                   flush=True)

@@ -53,6 +53,14 @@ def checkout_problem(checkout: Path) -> str | None:
     return None
 
 
+def refuse_non_checkouts(ap, checkouts) -> None:
+    """``ap.error`` (one line, exit 2) for the first of ``checkouts`` that is no usv-guidance checkout."""
+    for checkout in checkouts:
+        problem = checkout_problem(checkout)
+        if problem:
+            ap.error(problem)
+
+
 def run_in_checkout(tool: str, checkout: Path, argv: list[str]) -> str:
     """``python ARGV`` in ``checkout`` with its directory first on ``PYTHONPATH`` (this interpreter
     and its installed dependencies for every checkout): its standard output, or an exit naming

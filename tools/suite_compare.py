@@ -28,7 +28,7 @@ import os
 import sys
 from pathlib import Path
 
-from benchtable import _cpu_model, _load, checkout_problem, commit, run_in_checkout
+from benchtable import _cpu_model, _load, commit, refuse_non_checkouts, run_in_checkout
 
 SUITES = ("imazu", "random", "trafficgen")
 SCALES = ("ship", "usv", "model")
@@ -147,9 +147,7 @@ def main(argv=None) -> int:
     if "trafficgen" in args.suites and not args.trafficgen.is_dir():
         ap.error(f"--trafficgen {args.trafficgen}: no such folder")
     sides = (args.before.resolve(), args.after.resolve())
-    for side in sides:
-        if checkout_problem(side):
-            ap.error(checkout_problem(side))
+    refuse_non_checkouts(ap, sides)
     worlds = ("still", "sea") if args.world == "both" else (args.world,)
     made = runs_to_make(args.suites, args.scales, worlds, args.count, args.seed, args.trafficgen.resolve())
     results: tuple[list[dict], list[dict]] = ([], [])
