@@ -39,6 +39,11 @@ from usv_guidance.timing import Timing, derive_timing, steps_for
 ESCAPES = ("wavefront", "virtual")
 
 
+def arrival(own: OwnShip, reason: str) -> Move:
+    """The move of a vessel that is at her goal: stopped where she is."""
+    return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "arrived", reason, potential=0.0)
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     """Parameters shared by the planners, with documented defaults.
@@ -165,7 +170,7 @@ class Planner(ABC):
 
     def arrived(self, own: OwnShip, goal_m: tuple[float, float]) -> Move | None:
         if math.hypot(goal_m[0] - own.east_m, goal_m[1] - own.north_m) <= self.arrival_radius_m():
-            return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "arrived", "within half a cell of the goal", potential=0.0)
+            return arrival(own, "within half a cell of the goal")
         return None
 
     def ring(self, own: OwnShip, goal_m: tuple[float, float], cruise_speed_mps: float, potential: bool = False) -> Ring:

@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from usv_guidance.geometry import bearing_deg, velocity_en, wrap_deg_180
 from usv_guidance.messages import Move, OwnShip, Target
 from usv_guidance.planners import register
-from usv_guidance.planners.base import Planner
+from usv_guidance.planners.base import Planner, arrival
 
 
 HOLDING = "holding course and speed"
@@ -54,4 +54,4 @@ class Straight(Planner):
         ahead = abs(wrap_deg_180(float(bearing_deg(de, dn)) - own.heading_deg)) < 90.0
         if ahead:
             return None
-        return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "arrived", "ran past her waypoint", potential=0.0)
+        return arrival(own, "ran past her waypoint")
