@@ -7,8 +7,8 @@ for a ship's AIS, 3 m for the small craft a USV meets, 1.5 m own GNSS). ``model`
 world made small: its distances x (model "NM" / usv "NM") and its times -- the reporting
 intervals and the latency -- x (model time / usv time, ``Scale.time_factor``), and each
 interval chosen for the usv vessel a model stands for (her speed x usv speed / model speed,
-``ais_speed_factor``), so that a report comes as often per "NM" sailed as at usv scale. Everywhere the real hull turns and
-accelerates at 60 % of its model, and a current of 10 % of the own speed sets in a
+``ais_speed_factor``), so that a report comes as often per "NM" sailed as at usv scale.
+Everywhere the real hull turns and accelerates at 60 % of its model, and a current of 10 % of the own speed sets in a
 direction drawn for the run.
 
 The manoeuvres (``manoeuvre``), drawn for each straight target, from the run's seed alone
@@ -52,7 +52,8 @@ def sea_table(scale: Scale, seed: int, rng: np.random.Generator) -> dict:
     return SeaSpec(seed=seed, ais_position_sigma_m=(base.ais_position_sigma_m if scale.name == "ship" else 3.0 * k_d),
                    ais_sog_sigma_mps=base.ais_sog_sigma_mps * (k_d / k_t if model else 1.0),
                    ais_latency_min_s=base.ais_latency_min_s * k_t, ais_latency_max_s=base.ais_latency_max_s * k_t,
-                   ais_time_factor=k_t, ais_speed_factor=k_t / k_d, gnss_sigma_m=base.gnss_sigma_m * k_d, gnss_rate_hz=base.gnss_rate_hz / k_t,
+                   ais_time_factor=k_t, ais_speed_factor=k_t / k_d,
+                   gnss_sigma_m=base.gnss_sigma_m * k_d, gnss_rate_hz=base.gnss_rate_hz / k_t,
                    turn_rate_factor=HULL_FACTOR, accel_factor=HULL_FACTOR,
                    current_mps=CURRENT_FRACTION * scale.own_speed_mps,
                    current_toward_deg=float(rng.uniform(0.0, 360.0))).to_table()
