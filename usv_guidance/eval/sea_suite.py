@@ -8,8 +8,8 @@ world made small: its distances x (model "NM" / usv "NM") and its times -- the r
 intervals and the latency -- x (model time / usv time, ``Scale.time_factor``), and each
 interval chosen for the usv vessel a model stands for (her speed x usv speed / model speed,
 ``ais_speed_factor``), so that a report comes as often per "NM" sailed as at usv scale.
-Everywhere the real hull turns and accelerates at 60 % of its model, and a current of 10 % of the own speed sets in a
-direction drawn for the run.
+Everywhere the real hull turns and accelerates at 60 % of its model, and a current of 10 % of
+the own speed sets in a direction drawn for the run.
 
 The manoeuvres (``manoeuvre``), drawn for each straight target, from the run's seed alone
 (the suite's own draws are untouched, so the same suite with and without ``--sea`` meets the
