@@ -399,6 +399,45 @@ def test_usv_random_1_0743_an_acting_stand_on_vessel_does_not_alternate_past_the
     assert reversals <= 30, reversals
 
 
+def test_usv_random_1_0890_a_meeting_that_ended_during_another_is_kept_clear_of_on_the_way_back():
+    """usv random-1-0890 (the README's random suite): her overtaking of a slow ship (T2) ended
+    while she was standing on for a crossing one (T3), on a local step. Only meetings that
+    ended on a global step were remembered as just passed, so once T3 was clear the descent
+    took courses 13 m and then 26 m from T2 for 50 s (the book's closed meeting re-opens only
+    on the way back to the waypoint, which was clear), and she came within 29.8 m of it. The
+    just-passed ships are now the encounter book's closed meetings: no course of the descent
+    brings one of them under m."""
+    from usv_guidance.encounters import target_geometry
+    from usv_guidance.planners import lsda_apf
+    from usv_guidance.messages import OwnShip
+
+    spec = random_scenarios(891, seed=1, scale=SCALES["usv"])[890]
+    scn = parse_scenario(spec, source=spec["name"])
+    m = scn.safe_distance_m
+    plan, descended_near = lsda_apf.LsdaApf.plan, []
+
+    def watched(self, own, goal_m, cruise_speed_mps, targets=()):
+        move = plan(self, own, goal_m, cruise_speed_mps, targets)
+        if move.mode == "global":
+            sailed = OwnShip(own.east_m, own.north_m, move.heading_deg, move.speed_mps, own.t_s)
+            for t in targets:
+                if t.target_id in self.book.closed:
+                    g = target_geometry(sailed, t)
+                    if g.tcpa_s > 0 and g.cpa_m < m:
+                        descended_near.append((own.t_s, t.target_id, round(move.heading_deg, 1), round(g.cpa_m, 1)))
+        return move
+
+    lsda_apf.LsdaApf.plan = watched
+    try:
+        r = simulate(scn)
+    finally:
+        lsda_apf.LsdaApf.plan = plan
+    own = r.vessel("OWN")
+    assert own.arrived and r.collisions == 0
+    assert descended_near == []
+    assert own.min_separation_m >= m, own.min_separation_m
+
+
 def test_usv_random_2_0018_a_boat_commanded_about_turns_about():
     """usv random-2-0018: commanded to reverse her course (240 deg from 60), she was predicted
     to turn to starboard and flown to port; from 45 the reversal (210) was to starboard

@@ -53,7 +53,7 @@ import numpy as np
 from usv_guidance.behaviours.arbiter import decide
 from usv_guidance.behaviours.prediction import make_candidates, predict
 from usv_guidance.behaviours.situation import Situation
-from usv_guidance.encounters import EncounterBook, trigger_range_m
+from usv_guidance.encounters import EncounterBook
 from usv_guidance.fields import virtual_potential
 from usv_guidance.geometry import bearing_deg, wrap_deg_180, wrap_deg_360
 from usv_guidance.grid import OccupancyGrid
@@ -89,7 +89,6 @@ class LsdaApf(Planner):
         self._escaping = False
         self._u_trap = math.inf
         self._prev_m: tuple[float, float] | None = None
-        self._passed: set[str] = set()
         self._recent_cells: deque = deque()   # the cells of the last stall_s, trimmed in _global
         self._decision: tuple[float, float] | None = None   # the arbiter's last (course, speed factor)
         self.restart_progress()
@@ -128,27 +127,21 @@ class LsdaApf(Planner):
         return headings_cpa(ring.headings_deg, speed_mps, own.east_m, own.north_m, tr.east_m, tr.north_m, tr.cog_deg,
                             tr.sog_mps, tr.radius_m)
 
-    def _recently_passed(self, own: OwnShip, targets: Traffic, events, timing) -> list[Target]:
-        """Targets whose encounter has ended but which are still inside the Eq. (14) trigger range.
+    def _recently_passed(self, targets: Traffic) -> list[Target]:
+        """Targets whose encounter has ended but which are still inside the Eq. (14) trigger range:
+        the encounter book's closed meetings (``EncounterBook.closed``, kept until the target is
+        out of that reach).
 
-        The own ship must not turn back across their track while it works back to its
-        goal; they are forgotten once the range has opened past the trigger range.
+        The own ship must not turn back across their track while it works back to its goal.
+        The book is the one record of them: a meeting that ended while another was still open
+        (a local step) is as recently passed as one that ended on a global step (usv random-1-0890:
+        an overtaking that ended while she stood on for a crossing ship was forgotten, and the
+        descent took her on a course 13 m from the slow ship she had overtaken).
         """
-        for ev in events:
-            if not ev.started:
-                self._passed.add(ev.other)
-        out = []
-        for i, tid in enumerate(targets.ids if self._passed else ()):
-            if tid not in self._passed:
-                continue
-            t = targets[i]
-            rng = math.hypot(t.east_m - own.east_m, t.north_m - own.north_m)
-            if rng < trigger_range_m(self.config.encounters.safe_distance_m, own.speed_mps, own.speed_mps + t.sog_mps,
-                                     timing.horizon_s):
-                out.append(t)
-            else:
-                self._passed.discard(t.target_id)
-        return out
+        closed = self.book.closed
+        if not closed:
+            return []
+        return [targets[i] for i, tid in enumerate(targets.ids) if tid in closed]
 
     def _distance_field(self, goal_cell: tuple[int, int]) -> np.ndarray:
         field = self._distance_fields.get(goal_cell)
@@ -193,7 +186,7 @@ class LsdaApf(Planner):
             if active:
                 return self._local(own, goal_m, cruise_speed_mps, targets, active, events)
             self._decision = None
-            return self._global(own, goal_m, cruise_speed_mps, events, self._recently_passed(own, targets, events, timing))
+            return self._global(own, goal_m, cruise_speed_mps, events, self._recently_passed(targets))
         finally:
             self._prev_m = (own.east_m, own.north_m)
 
