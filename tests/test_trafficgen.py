@@ -64,13 +64,34 @@ def test_static_data_that_is_not_sound_is_taken_as_unknown(tmp_path):
 
 
 def test_the_targets_follow_their_waypoints_and_she_keeps_clear():
-    result = simulate(parse_scenario(situation_scenario(TRAFFICGEN / "traffic_situation_01.json")))
+    spec = situation_scenario(TRAFFICGEN / "traffic_situation_01.json")
+    result = simulate(parse_scenario(spec))
     own = result.vessels[0]
     target = result.vessels[1]
     assert own.arrived and not own.collided and result.min_separation_m > 926.0
-    end = target.track[-1]
-    goal = target.spec.goal_m
-    assert math.hypot(end[1] - goal[0], end[2] - goal[1]) <= 50.0        # she sailed her leg to its end
+    end_m = (target.spec.waypoints_m or [target.spec.goal_m])[-1]    # where the file's leg ends
+    passed = min(math.hypot(x[1] - end_m[0], x[2] - end_m[1]) for x in target.track)
+    assert passed <= 50.0                                                 # she sailed her leg to its end
+    last = target.track[-1]
+    assert not target.arrived and last[4] == pytest.approx(target.spec.speed_mps)   # and sails on
+
+
+def test_a_target_sails_on_past_the_end_of_her_leg_not_stops_at_the_own_goal():
+    """usv situation 40: target_ship_3's 30-minute leg ends 10 m from the own ship's goal, and
+    the run lasts 1.5 x the own ship's passage. Stopped there, as she was, she lay at the goal
+    for the rest of the run and the own ship could not arrive (she circled north of it until
+    her time ran out). A ship on passage sails on: she passes, and the own ship arrives."""
+    spec = situation_scenario(TRAFFICGEN / "traffic_situation_40.json", SCALES["usv"])
+    goal = spec["vessel"][0]["goal_m"]
+    t3 = next(v for v in spec["vessel"] if v["name"] == "target_ship_3")
+    leg_end = (t3["waypoints_m"] or [t3["goal_m"]])[-1]     # where the file's leg ends
+    assert math.dist(leg_end, goal) < spec["safe_distance_m"]             # at the own ship's goal
+    result = simulate(parse_scenario(spec))
+    own = result.vessel(spec["vessel"][0]["name"])
+    assert own.arrived and result.collisions == 0
+    assert own.min_separation_m >= spec["safe_distance_m"]
+    ship3 = result.vessel("target_ship_3")
+    assert math.dist(ship3.track[-1][1:3], goal) > spec["safe_distance_m"]   # she sailed on
 
 
 @pytest.mark.parametrize("edit, field, words", [

@@ -8,7 +8,8 @@ width). Each becomes one scenario:
 * the local frame is centred on the own ship's first waypoint (``geo.LocalFrame``, pyproj);
 * the own ship sails her waypoints in order at her first leg's speed, guided; the targets
   are ``straight`` ships that steer for their own waypoints (ignoring everyone, as the
-  situations intend: each is on a collision course);
+  situations intend: each is on a collision course) and sail on along their last leg past
+  its end (``sail_on``: the file describes 30 minutes of their voyage, the run lasts longer);
 * the scale table (``eval.scales``) gives the safe and collision distances, the own hull's
   turn rate and acceleration, the cell and the step. At ``ship`` scale the situation is
   sailed as written; at ``usv`` or ``model`` every distance is multiplied by (the scale's
@@ -93,6 +94,26 @@ def _size_m(value) -> float | None:
     return float(value) if ok else None
 
 
+def sail_on(route: list, speed_mps: float, run_s: float) -> dict:
+    """A target's route as the scenario's ``waypoints_m`` and ``goal_m``: she steers for each of
+    its points in turn and, past the last, sails on along her last leg for as long as the run
+    can last (a goal that far beyond it).
+
+    A situation's route is the part of her voyage it describes (trafficgen: one straight
+    30-minute leg), not a passage that ends there: a ship on passage does not stop dead in the
+    sea because the file's route ends, and the run lasts longer than the leg (1.5 x the own
+    ship's passage). Stopped where her leg ended, a target lay on the own ship's track or at
+    her goal for the rest of the run (usv situation 40: 10 m from her goal), a vessel that is
+    not there. She keeps her route as waypoints, so that she stays a scripted ship: ``--sea``
+    adds no manoeuvre of its own to a ship that follows her file (``sea_suite.with_sea``)."""
+    (e0, n0), (e1, n1) = route[-2], route[-1]
+    leg = math.hypot(e1 - e0, n1 - n0)
+    if leg <= 0.0:   # a last leg of no length: no course to sail on; she stops there
+        return {"waypoints_m": route[1:-1], "goal_m": route[-1]}
+    reach = speed_mps * run_s
+    return {"waypoints_m": route[1:], "goal_m": [e1 + (e1 - e0) / leg * reach, n1 + (n1 - n0) / leg * reach]}
+
+
 def situation_scenario(path: Path, scale: Scale = SCALES["ship"], planner: str = "lsda-apf") -> dict:
     """One maritime-schema situation file as a scenario dict (``scenario.parse_scenario``'s input)."""
     source = str(path)
@@ -130,6 +151,8 @@ def situation_scenario(path: Path, scale: Scale = SCALES["ship"], planner: str =
     for key, value in (("length_m", dim(own_len)), ("beam_m", dim(own_w)), ("mmsi", own_mmsi)):
         if value is not None:
             own[key] = value
+    passage_s = sum(math.dist(a, b) for a, b in zip(own_route, own_route[1:])) / v
+    run_s = PASSAGE_FACTOR * passage_s + scale.dt_s
     vessels = [own]
     names = {own["name"]}
     for k, (pts, sog, length, width, mmsi, name) in enumerate(targets, start=1):
@@ -138,13 +161,12 @@ def situation_scenario(path: Path, scale: Scale = SCALES["ship"], planner: str =
         names.add(label)
         ship = {"name": label, "start_m": route[0], "speed_mps": sog * k_v, "guidance": "straight",
                 "heading_deg": float(bearing_deg(route[1][0] - route[0][0], route[1][1] - route[0][1])),
-                "waypoints_m": route[1:-1], "goal_m": route[-1],
+                **sail_on(route, sog * k_v, run_s),
                 "max_turn_rate_deg_s": scale.max_turn_rate_deg_s, "max_accel_mps2": scale.max_accel_mps2}
         for key, value in (("length_m", dim(length)), ("beam_m", dim(width)), ("mmsi", mmsi)):
             if value is not None:
                 ship[key] = value
         vessels.append(ship)
-    passage_s = sum(math.dist(a, b) for a, b in zip(own_route, own_route[1:])) / v
     xs, ys = [p[0] for p in own_route], [p[1] for p in own_route]
     pad = WATERS_NM * scale.nm_m
     cell = scale.cell_size_m
@@ -153,7 +175,7 @@ def situation_scenario(path: Path, scale: Scale = SCALES["ship"], planner: str =
     height_cells = int(math.ceil((max(ys) + pad - lo[1]) / cell))
     title = data.get("title") if isinstance(data.get("title"), str) else ""
     return {"name": Path(path).stem, "description": f"trafficgen {title} ({scale.name} scale)".replace("  ", " "),
-            "dt_s": scale.dt_s, "max_time_s": PASSAGE_FACTOR * passage_s + scale.dt_s,
+            "dt_s": scale.dt_s, "max_time_s": run_s,
             "safe_distance_m": scale.safe_distance_nm * scale.nm_m,
             "collision_distance_m": scale.collision_distance_nm * scale.nm_m,
             "grid": {"cell_size_m": cell, "width": width_cells, "height": height_cells, "origin_m": list(lo),
