@@ -142,9 +142,12 @@ def random_scenarios(count: int, seed: int = 1, kind: str = "mixed", obstacles: 
 
 def goal_held_s(goal_m, ships: list[dict], safe_distance_m: float, from_s: float, until_s: float) -> float:
     """How long, within ``[from_s, until_s]``, some ship sailing straight lies within the safe
-    distance of ``goal_m``: the union of the intervals in which each of them does."""
+    distance of ``goal_m``: the union of the intervals in which each of them does. A ship with
+    ``between_s`` = (t0, t1) sails that line only then (one leg of a route: ``start_m`` is
+    where the line would have put her at 0 s)."""
     spans = []
     for ship in ships:
+        t0, t1 = ship.get("between_s", (from_s, until_s))
         rad = math.radians(ship["heading_deg"])
         ux, uy = ship["speed_mps"] * math.sin(rad), ship["speed_mps"] * math.cos(rad)
         px, py = ship["start_m"][0] - goal_m[0], ship["start_m"][1] - goal_m[1]
@@ -152,13 +155,13 @@ def goal_held_s(goal_m, ships: list[dict], safe_distance_m: float, from_s: float
         a, b, c = ux * ux + uy * uy, px * ux + py * uy, px * px + py * py - safe_distance_m ** 2
         if a == 0.0:
             if c < 0.0:
-                spans.append((from_s, until_s))
+                spans.append((max(from_s, t0), min(until_s, t1)))
             continue
         disc = b * b - a * c
         if disc <= 0.0:
             continue
         root = math.sqrt(disc)
-        lo, hi = max((-b - root) / a, from_s), min((-b + root) / a, until_s)
+        lo, hi = max((-b - root) / a, from_s, t0), min((-b + root) / a, until_s, t1)
         if lo < hi:
             spans.append((lo, hi))
     held, end = 0.0, 0.0

@@ -15,8 +15,11 @@ width). Each becomes one scenario:
   sailed as written; at ``usv`` or ``model`` every distance is multiplied by (the scale's
   "NM" / 1852 m) and every speed by (its own speed / the ship scale's), so the geometry and
   the order of events stay the same;
-* the run lasts ``PASSAGE_FACTOR`` (1.5) x the own ship's straight passage time: one that has
-  not arrived by then counts as not arrived (the issue's "arrives within 1.5 x the passage");
+* the run lasts ``PASSAGE_FACTOR`` (1.5) x the own ship's straight passage time, plus the time
+  a target lies within the safe distance of her goal after she could first be there (the
+  random suite's ``goal_held_s``: she may not lawfully arrive while a ship sails over her
+  goal, and waiting for it is not lateness): one that has not arrived by then counts as not
+  arrived (the issue's "arrives within 1.5 x the passage");
 * the own ship's waters (the grid) are her route's box widened by ``WATERS_NM`` (3 NM) each
   side, in open water; targets may sail beyond it.
 
@@ -31,6 +34,7 @@ import math
 from pathlib import Path
 
 from usv_guidance.errors import ScenarioError
+from usv_guidance.eval.random_suite import goal_held_s
 from usv_guidance.eval.scales import SCALES, Scale
 from usv_guidance.geo import LocalFrame
 from usv_guidance.geometry import bearing_deg
@@ -114,6 +118,23 @@ def sail_on(route: list, speed_mps: float, run_s: float) -> dict:
     return {"waypoints_m": route[1:], "goal_m": [e1 + (e1 - e0) / leg * reach, n1 + (n1 - n0) / leg * reach]}
 
 
+def legs(route: list, speed_mps: float) -> list[dict]:
+    """A target's route as ``goal_held_s``'s straight lines: one per leg, each sailed only while
+    she is on it (``between_s``), the last for ever (``sail_on``)."""
+    out, t = [], 0.0
+    for k, (a, b) in enumerate(zip(route, route[1:])):
+        leg_m = math.dist(a, b)
+        if leg_m <= 0.0:
+            continue
+        heading = float(bearing_deg(b[0] - a[0], b[1] - a[1]))
+        rad = math.radians(heading)
+        end = math.inf if k == len(route) - 2 else t + leg_m / speed_mps
+        out.append({"start_m": [a[0] - speed_mps * t * math.sin(rad), a[1] - speed_mps * t * math.cos(rad)],
+                    "heading_deg": heading, "speed_mps": speed_mps, "between_s": (t, end)})
+        t += leg_m / speed_mps
+    return out
+
+
 def situation_scenario(path: Path, scale: Scale = SCALES["ship"], planner: str = "lsda-apf") -> dict:
     """One maritime-schema situation file as a scenario dict (``scenario.parse_scenario``'s input)."""
     source = str(path)
@@ -152,7 +173,12 @@ def situation_scenario(path: Path, scale: Scale = SCALES["ship"], planner: str =
         if value is not None:
             own[key] = value
     passage_s = sum(math.dist(a, b) for a, b in zip(own_route, own_route[1:])) / v
-    run_s = PASSAGE_FACTOR * passage_s + scale.dt_s
+    safe_m = scale.safe_distance_nm * scale.nm_m
+    lines = [line for pts, sog, *_ in targets for line in legs([scaled(q) for q in pts], sog * k_v)]
+    run_s = PASSAGE_FACTOR * passage_s
+    for _ in range(2):   # the holding over the run, and once more over the run that results
+        run_s = PASSAGE_FACTOR * passage_s + goal_held_s(own["goal_m"], lines, safe_m, passage_s, run_s)
+    run_s += scale.dt_s
     vessels = [own]
     names = {own["name"]}
     for k, (pts, sog, length, width, mmsi, name) in enumerate(targets, start=1):
@@ -176,7 +202,7 @@ def situation_scenario(path: Path, scale: Scale = SCALES["ship"], planner: str =
     title = data.get("title") if isinstance(data.get("title"), str) else ""
     return {"name": Path(path).stem, "description": f"trafficgen {title} ({scale.name} scale)".replace("  ", " "),
             "dt_s": scale.dt_s, "max_time_s": run_s,
-            "safe_distance_m": scale.safe_distance_nm * scale.nm_m,
+            "safe_distance_m": safe_m,
             "collision_distance_m": scale.collision_distance_nm * scale.nm_m,
             "grid": {"cell_size_m": cell, "width": width_cells, "height": height_cells, "origin_m": list(lo),
                      # the chart's latitude and longitude hold only for the situation as written
