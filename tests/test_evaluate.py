@@ -120,6 +120,18 @@ def test_the_time_traffic_holds_a_goal_after_she_could_be_there_is_added_to_the_
     assert goal_held_s((0.0, 0.0), [ship, other, far], m, 0.0, 1000.0) == pytest.approx(24.0)
     lying = {"start_m": [10.0, 0.0], "heading_deg": 0.0, "speed_mps": 0.0}
     assert goal_held_s((0.0, 0.0), [lying], m, 5.0, 100.0) == pytest.approx(95.0)
+    # a leg of a route counts only while she sails it: the crossing ship on a leg that ends at
+    # 45 s (and a second leg that takes her away north from there)
+    from usv_guidance.eval.trafficgen import legs
+
+    route = [[-100.0, 18.0], [-10.0, 18.0], [-10.0, 1000.0]]
+    first, second = legs(route, 2.0)
+    assert first["between_s"] == (0.0, 45.0) and second["between_s"][1] == math.inf
+    assert second["start_m"] == pytest.approx([-10.0, 18.0 - 2.0 * 45.0])    # where that line puts her at 0 s
+    # the first leg brings her to 30 m of the goal at 38 s; the second leaves it when she is
+    # 30 m from it, at 45 + (sqrt(30^2 - 10^2) - 18) / 2 s
+    held = 45.0 + (math.sqrt(30.0 ** 2 - 10.0 ** 2) - 18.0) / 2.0 - 38.0
+    assert goal_held_s((0.0, 0.0), [first, second], m, 0.0, 1000.0) == pytest.approx(held)
     # in a suite: every run lasts at least three straight passages plus what its goal is held
     for spec in random_scenarios(100, seed=2, scale=SCALES["usv"]):
         own = spec["vessel"][0]

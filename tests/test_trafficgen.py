@@ -94,6 +94,25 @@ def test_a_target_sails_on_past_the_end_of_her_leg_not_stops_at_the_own_goal():
     assert math.dist(ship3.track[-1][1:3], goal) > spec["safe_distance_m"]   # she sailed on
 
 
+def test_she_waits_for_a_ship_crossing_her_goal_and_the_run_allows_for_it():
+    """usv situation 18: two slow ships she overtakes sail on past the end of their legs and
+    cross within m of her goal after she could first be there. She may not arrive while one
+    lies there; the run allows that time (the random suite's goal_held_s), and she arrives in
+    it -- after 1.5 x her passage -- with no ship within m of the goal as she does."""
+    spec = situation_scenario(TRAFFICGEN / "traffic_situation_18.json", SCALES["usv"])
+    own_spec = spec["vessel"][0]
+    m = spec["safe_distance_m"]
+    passage_s = math.dist(own_spec["start_m"], own_spec["goal_m"]) / own_spec["speed_mps"]
+    assert spec["max_time_s"] > 1.5 * passage_s + spec["dt_s"] + 10.0
+    result = simulate(parse_scenario(spec))
+    own = result.vessel(own_spec["name"])
+    assert own.arrived and result.collisions == 0 and own.min_separation_m >= m
+    assert own.time_s > 1.5 * passage_s                       # the holding was needed
+    for ship in result.vessels[1:]:
+        at = min(ship.track, key=lambda x: abs(x[0] - own.time_s))
+        assert math.dist(at[1:3], own_spec["goal_m"]) >= m, ship.spec.name
+
+
 @pytest.mark.parametrize("edit, field, words", [
     (lambda d: d["ownShip"]["waypoints"][0]["position"].pop("lat"), "ownShip.waypoints[0].position.lat", "is required"),
     (lambda d: d["targetShips"][0]["waypoints"][0]["leg"].update(sog=-3), "targetShips[0].waypoints[0].leg.sog",
