@@ -37,6 +37,7 @@ import math
 import numpy as np
 
 from usv_guidance.eval.scales import SCALES, Scale
+from usv_guidance.planners.straight import goal_beyond_m
 from usv_guidance.sea.spec import SeaSpec
 
 HULL_FACTOR = 0.6
@@ -94,10 +95,8 @@ def manoeuvre(ship: dict, own: dict, run_time_s: float, scale: Scale, rng: np.ra
     rad = math.radians(ship["heading_deg"])
     v = ship["speed_mps"]
     te, tn = ship["start_m"][0] + v * at * math.sin(rad), ship["start_m"][1] + v * at * math.cos(rad)
-    new = math.radians(ship["heading_deg"] + turn)
-    far = 2.0 * v * run_time_s + 10.0 * scale.nm_m
     ship["waypoints_m"] = [[te, tn]]
-    ship["goal_m"] = [te + far * math.sin(new), tn + far * math.cos(new)]
+    ship["goal_m"] = goal_beyond_m((te, tn), ship["heading_deg"] + turn, v, run_time_s, scale.nm_m)
     ship["max_turn_rate_deg_s"] = scale.max_turn_rate_deg_s
     ship["max_accel_mps2"] = scale.max_accel_mps2
     return what

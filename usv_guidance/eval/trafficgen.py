@@ -38,6 +38,7 @@ from usv_guidance.eval.random_suite import goal_held_s
 from usv_guidance.eval.scales import SCALES, Scale
 from usv_guidance.geo import LocalFrame
 from usv_guidance.geometry import bearing_deg
+from usv_guidance.planners.straight import goal_beyond_m
 from usv_guidance.units import KNOT_MPS, NM_M
 
 PASSAGE_FACTOR = 1.5
@@ -98,10 +99,10 @@ def _size_m(value) -> float | None:
     return float(value) if ok else None
 
 
-def sail_on(route: list, speed_mps: float, run_s: float) -> dict:
+def sail_on(route: list, speed_mps: float, run_s: float, nm_m: float) -> dict:
     """A target's route as the scenario's ``waypoints_m`` and ``goal_m``: she steers for each of
-    its points in turn and, past the last, sails on along her last leg for as long as the run
-    can last (a goal that far beyond it).
+    its points in turn and, past the last, sails on along her last leg for the rest of the run
+    (a goal far beyond it: ``planners.straight.goal_beyond_m``).
 
     A situation's route is the part of her voyage it describes (trafficgen: one straight
     30-minute leg), not a passage that ends there: a ship on passage does not stop dead in the
@@ -111,11 +112,10 @@ def sail_on(route: list, speed_mps: float, run_s: float) -> dict:
     not there. She keeps her route as waypoints, so that she stays a scripted ship: ``--sea``
     adds no manoeuvre of its own to a ship that follows her file (``sea_suite.with_sea``)."""
     (e0, n0), (e1, n1) = route[-2], route[-1]
-    leg = math.hypot(e1 - e0, n1 - n0)
-    if leg <= 0.0:   # a last leg of no length: no course to sail on; she stops there
+    if math.hypot(e1 - e0, n1 - n0) <= 0.0:   # a last leg of no length: no course to sail on; she stops there
         return {"waypoints_m": route[1:-1], "goal_m": route[-1]}
-    reach = speed_mps * run_s
-    return {"waypoints_m": route[1:], "goal_m": [e1 + (e1 - e0) / leg * reach, n1 + (n1 - n0) / leg * reach]}
+    heading = float(bearing_deg(e1 - e0, n1 - n0))
+    return {"waypoints_m": route[1:], "goal_m": goal_beyond_m(route[-1], heading, speed_mps, run_s, nm_m)}
 
 
 def legs(route: list, speed_mps: float) -> list[dict]:
@@ -187,7 +187,7 @@ def situation_scenario(path: Path, scale: Scale = SCALES["ship"], planner: str =
         names.add(label)
         ship = {"name": label, "start_m": route[0], "speed_mps": sog * k_v, "guidance": "straight",
                 "heading_deg": float(bearing_deg(route[1][0] - route[0][0], route[1][1] - route[0][1])),
-                **sail_on(route, sog * k_v, run_s),
+                **sail_on(route, sog * k_v, run_s, scale.nm_m),
                 "max_turn_rate_deg_s": scale.max_turn_rate_deg_s, "max_accel_mps2": scale.max_accel_mps2}
         for key, value in (("length_m", dim(length)), ("beam_m", dim(width)), ("mmsi", mmsi)):
             if value is not None:

@@ -21,6 +21,15 @@ from usv_guidance.planners import register
 from usv_guidance.planners.base import Planner, arrival
 
 
+def goal_beyond_m(point_m, heading_deg: float, speed_mps: float, run_s: float, nm_m: float) -> list[float]:
+    """A goal for a scripted ship that sails on from ``point_m`` along ``heading_deg`` for the
+    rest of a run: twice as far as she can sail in ``run_s`` and 10 "NM" (``nm_m``) more, off
+    any scenario's waters -- never reached, and never drawn inside a plot as a goal."""
+    far = 2.0 * speed_mps * run_s + 10.0 * nm_m
+    rad = math.radians(heading_deg)
+    return [point_m[0] + far * math.sin(rad), point_m[1] + far * math.cos(rad)]
+
+
 HOLDING = "holding course and speed"
 STEERING = "steering for her waypoint"
 
