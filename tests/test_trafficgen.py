@@ -74,6 +74,11 @@ def test_the_targets_follow_their_waypoints_and_she_keeps_clear():
     assert passed <= 50.0                                                 # she sailed her leg to its end
     last = target.track[-1]
     assert not target.arrived and last[4] == pytest.approx(target.spec.speed_mps)   # and sails on
+    # for a goal beyond the situation's waters: never reached, never drawn on its plot as a goal
+    grid = spec["grid"]
+    (e0, n0), (w, h) = grid["origin_m"], (grid["width"] * grid["cell_size_m"], grid["height"] * grid["cell_size_m"])
+    ge, gn = target.spec.goal_m
+    assert not (e0 <= ge <= e0 + w and n0 <= gn <= n0 + h)
 
 
 def test_a_target_sails_on_past_the_end_of_her_leg_not_stops_at_the_own_goal():
