@@ -90,6 +90,12 @@ class Sitl:
         s = self.autopilot.state
         return Target(self.boat_spec.name, s.east_m, s.north_m, s.heading_deg, s.speed_mps, self.boat_spec.mmsi)
 
+    def run_time_s(self, lockstep: bool) -> float:
+        """The time ``--max-time-s`` limits: the SITL's own, or with ``lockstep`` the traffic's once a
+        companion steers -- the scenario begins then, and the time the companion took to engage
+        (longer on a busy machine: 196 s against 108 s idle) is not taken from its run."""
+        return self.traffic_t_s if lockstep and not self.traffic_waits else self.t_s
+
     def companion_steers(self) -> bool:
         """Armed in GUIDED, with a companion's setpoint heard."""
         ap = self.autopilot
@@ -154,7 +160,9 @@ def create_parser() -> argparse.ArgumentParser:
                    help="also send the traffic as NMEA !AIVDM sentences over UDP, e.g. udpout:127.0.0.1:10110 "
                    "(repeatable; OpenCPN and usv-guidance run --ais take them)")
     p.add_argument("--no-ais-vessel", action="store_true", help="do not send traffic as MAVLink AIS_VESSEL")
-    p.add_argument("--max-time-s", type=float, default=None, help="stop after this much simulated time")
+    p.add_argument("--max-time-s", type=float, default=None,
+                   help="stop after this much simulated time (with --lockstep: of the scenario's time, which "
+                        "begins when a companion steers)")
     p.add_argument("--record", type=Path, metavar="FILE.json", help="write true tracks and events when stopping")
     p.add_argument("--params", type=Path, metavar="FILE.parm",
                    help="parameter file (NAME VALUE lines): loaded at start if it exists, saved on every PARAM_SET")
@@ -288,7 +296,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         while not stop["now"]:
-            if args.max_time_s is not None and sitl.t_s >= args.max_time_s:
+            if args.max_time_s is not None and sitl.run_time_s(args.lockstep) >= args.max_time_s:
                 break
             target_t = (time.monotonic() - wall0) * args.speedup
             steps = 0

@@ -38,6 +38,11 @@ def test_the_traffic_waits_at_its_start_until_a_companion_steers(tmp_path):
         after += [m for _, m in world.advance()]
     assert ferry.state.north_m == pytest.approx(500.0 - 4.0 * 15.0, abs=0.5)
     assert any(m.get_type() == "AIS_VESSEL" for m in after)
+    # --max-time-s counts the scenario's time, which began when she was steered: the 30 s the
+    # companion took to engage (196 s on a busy machine, 108 s idle, in the NMEA e2e test, whose
+    # 900 s run then ended 168 m short) are not taken from it; without lockstep, the SITL's own
+    assert world.t_s == pytest.approx(45.0) and world.run_time_s(True) == pytest.approx(15.0)
+    assert world.run_time_s(False) == pytest.approx(45.0)
 
 
 @pytest.mark.slow
