@@ -90,11 +90,13 @@ class Sitl:
         s = self.autopilot.state
         return Target(self.boat_spec.name, s.east_m, s.north_m, s.heading_deg, s.speed_mps, self.boat_spec.mmsi)
 
-    def run_time_s(self, lockstep: bool) -> float:
-        """The time ``--max-time-s`` limits: the SITL's own, or with ``lockstep`` the traffic's once a
-        companion steers -- the scenario begins then, and the time the companion took to engage
-        (longer on a busy machine: 196 s against 108 s idle) is not taken from its run."""
-        return self.traffic_t_s if lockstep and not self.traffic_waits else self.t_s
+    @property
+    def run_time_s(self) -> float:
+        """The time ``--max-time-s`` limits: the traffic's (the scenario's), or the SITL's own while
+        the traffic waits for a companion to steer (``--lockstep``) -- the scenario begins then,
+        and the time the companion took to engage (longer on a busy machine: 196 s against 108 s
+        idle) is not taken from its run. Without lockstep the two clocks are one."""
+        return self.t_s if self.traffic_waits else self.traffic_t_s
 
     def companion_steers(self) -> bool:
         """Armed in GUIDED, with a companion's setpoint heard."""
@@ -296,7 +298,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         while not stop["now"]:
-            if args.max_time_s is not None and sitl.run_time_s(args.lockstep) >= args.max_time_s:
+            if args.max_time_s is not None and sitl.run_time_s >= args.max_time_s:
                 break
             target_t = (time.monotonic() - wall0) * args.speedup
             steps = 0

@@ -24,12 +24,17 @@ def test_the_traffic_waits_at_its_start_until_a_companion_steers(tmp_path):
 
     path = tmp_path / "lockstep.toml"
     path.write_text(SHORT_RUN)
+    free = Sitl(path)                                  # without lockstep: the SITL's own time
+    for _ in range(300):
+        free.advance()
+    assert free.run_time_s == free.t_s == pytest.approx(30.0)
     world = Sitl(path)
     world.traffic_waits = True
     ferry = world.traffic.ships[0]
     before = []
     for _ in range(300):                               # 30 s, nobody steering
         before += [m for _, m in world.advance()]
+    assert world.run_time_s == pytest.approx(30.0)     # waiting, the SITL's own time runs
     assert (ferry.state.east_m, ferry.state.north_m) == (10.0, 500.0)
     assert not any(m.get_type() == "AIS_VESSEL" for m in before)
     _engage(world.autopilot, world.t_s)
@@ -40,9 +45,8 @@ def test_the_traffic_waits_at_its_start_until_a_companion_steers(tmp_path):
     assert any(m.get_type() == "AIS_VESSEL" for m in after)
     # --max-time-s counts the scenario's time, which began when she was steered: the 30 s the
     # companion took to engage (196 s on a busy machine, 108 s idle, in the NMEA e2e test, whose
-    # 900 s run then ended 168 m short) are not taken from it; without lockstep, the SITL's own
-    assert world.t_s == pytest.approx(45.0) and world.run_time_s(True) == pytest.approx(15.0)
-    assert world.run_time_s(False) == pytest.approx(45.0)
+    # 900 s run then ended 168 m short) are not taken from it
+    assert world.t_s == pytest.approx(45.0) and world.run_time_s == pytest.approx(15.0)
 
 
 @pytest.mark.slow
