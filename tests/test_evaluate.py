@@ -132,6 +132,10 @@ def test_the_time_traffic_holds_a_goal_after_she_could_be_there_is_added_to_the_
     # 30 m from it, at 45 + (sqrt(30^2 - 10^2) - 18) / 2 s
     held = 45.0 + (math.sqrt(30.0 ** 2 - 10.0 ** 2) - 18.0) / 2.0 - 38.0
     assert goal_held_s((0.0, 0.0), [first, second], m, 0.0, 1000.0) == pytest.approx(held)
+    # a route whose last leg has no length: she stops where it ends and lies there (sail_on)
+    stopped = legs([[-100.0, 18.0], [-10.0, 18.0], [-10.0, 18.0]], 2.0)
+    assert stopped[-1] == {"start_m": [-10.0, 18.0], "heading_deg": 0.0, "speed_mps": 0.0, "between_s": (45.0, math.inf)}
+    assert goal_held_s((0.0, 0.0), stopped, m, 0.0, 1000.0) == pytest.approx(1000.0 - 38.0)
     # in a suite: every run lasts at least three straight passages plus what its goal is held
     for spec in random_scenarios(100, seed=2, scale=SCALES["usv"]):
         own = spec["vessel"][0]

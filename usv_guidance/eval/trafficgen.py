@@ -112,7 +112,7 @@ def sail_on(route: list, speed_mps: float, run_s: float, nm_m: float) -> dict:
     not there. She keeps her route as waypoints, so that she stays a scripted ship: ``--sea``
     adds no manoeuvre of its own to a ship that follows her file (``sea_suite.with_sea``)."""
     (e0, n0), (e1, n1) = route[-2], route[-1]
-    if math.hypot(e1 - e0, n1 - n0) <= 0.0:   # a last leg of no length: no course to sail on; she stops there
+    if math.hypot(e1 - e0, n1 - n0) <= 0.0:   # a last leg of no length: no course to sail on; she stops there (``legs``)
         return {"waypoints_m": route[1:-1], "goal_m": route[-1]}
     heading = float(bearing_deg(e1 - e0, n1 - n0))
     return {"waypoints_m": route[1:], "goal_m": goal_beyond_m(route[-1], heading, speed_mps, run_s, nm_m)}
@@ -120,11 +120,14 @@ def sail_on(route: list, speed_mps: float, run_s: float, nm_m: float) -> dict:
 
 def legs(route: list, speed_mps: float) -> list[dict]:
     """A target's route as ``goal_held_s``'s straight lines: one per leg, each sailed only while
-    she is on it (``between_s``), the last for ever (``sail_on``)."""
+    she is on it (``between_s``), the last for ever (``sail_on``) -- or, a last leg of no length,
+    lying where it ends, as ``sail_on`` stops her there."""
     out, t = [], 0.0
     for k, (a, b) in enumerate(zip(route, route[1:])):
         leg_m = math.dist(a, b)
         if leg_m <= 0.0:
+            if k == len(route) - 2:
+                out.append({"start_m": list(b), "heading_deg": 0.0, "speed_mps": 0.0, "between_s": (t, math.inf)})
             continue
         heading = float(bearing_deg(b[0] - a[0], b[1] - a[1]))
         rad = math.radians(heading)
@@ -174,15 +177,15 @@ def situation_scenario(path: Path, scale: Scale = SCALES["ship"], planner: str =
             own[key] = value
     passage_s = sum(math.dist(a, b) for a, b in zip(own_route, own_route[1:])) / v
     safe_m = scale.safe_distance_nm * scale.nm_m
-    lines = [line for pts, sog, *_ in targets for line in legs([scaled(q) for q in pts], sog * k_v)]
+    routes = [[scaled(q) for q in pts] for pts, *_ in targets]
+    lines = [line for route, (_, sog, *_) in zip(routes, targets) for line in legs(route, sog * k_v)]
     run_s = PASSAGE_FACTOR * passage_s
     for _ in range(2):   # the holding over the run, and once more over the run that results
         run_s = PASSAGE_FACTOR * passage_s + goal_held_s(own["goal_m"], lines, safe_m, passage_s, run_s)
     run_s += scale.dt_s
     vessels = [own]
     names = {own["name"]}
-    for k, (pts, sog, length, width, mmsi, name) in enumerate(targets, start=1):
-        route = [scaled(p) for p in pts]
+    for k, (route, (_, sog, length, width, mmsi, name)) in enumerate(zip(routes, targets), start=1):
         label = name if name and name not in names else f"T{k}"
         names.add(label)
         ship = {"name": label, "start_m": route[0], "speed_mps": sog * k_v, "guidance": "straight",
