@@ -59,6 +59,7 @@ from usv_guidance.geometry import bearing_deg, wrap_deg_180, wrap_deg_360
 from usv_guidance.grid import OccupancyGrid
 from usv_guidance.kernels import headings_cpa, lsda_potential
 from usv_guidance.kinematics import KinematicState, step
+from usv_guidance.margins import MARGINS
 from usv_guidance.messages import Move, OwnShip, Target
 from usv_guidance.planners import register
 from usv_guidance.planners.base import Planner, PlannerConfig, Ring
@@ -195,8 +196,8 @@ class LsdaApf(Planner):
 
         ``nearby`` vessels (just passed, or stand-on targets when the held course is
         blocked by rocks) constrain the choice: a candidate heading that would bring
-        one of them under m is not taken, so the vessel never turns back into a ship
-        it has just passed.
+        one of them under ``SafetyMargins.risk`` x m (the local mode's risk) is not taken, so
+        the vessel never turns back into a ship it has just passed.
         """
         grid = self.grid
         gx, gy = grid.world2cellf(*goal_m)
@@ -221,7 +222,8 @@ class LsdaApf(Planner):
             self._recent_cells.popleft()
         clear = None
         if nearby:
-            clear = self._min_cpa(own, ring, cruise, nearby) >= self.config.encounters.safe_distance_m
+            # under risk x m, as the local mode counts a risk: a descent planned to m exactly came out under it
+            clear = self._min_cpa(own, ring, cruise, nearby) >= MARGINS.risk * self.config.encounters.safe_distance_m
         if not self._escaping:
             best = self.pick_descent(ring, u_now, u_end, own.heading_deg) if moving_on else None
             if best is not None and clear is not None and not clear[best]:
