@@ -186,6 +186,8 @@ class LsdaApf(Planner):
                 return self._back_out(own, goal_m, cruise_speed_mps, events)
             if active:
                 return self._local(own, goal_m, cruise_speed_mps, targets, active, events)
+            if self._decision is not None:   # back from avoiding traffic: the way round it was no trap
+                self.restart_progress()
             self._decision = None
             return self._global(own, goal_m, cruise_speed_mps, events, self._recently_passed(targets))
         finally:
