@@ -577,3 +577,78 @@ def test_overtaken_with_a_ship_meeting_her_ahead_she_does_not_turn_into_its_lane
     result = simulate(scn)
     gap = _least_gap_to_lane_m(result.vessel("OWN"), result.vessel("AHEAD"))
     assert gap >= scn.safe_distance_m, gap / scn.safe_distance_m
+
+
+def test_an_alteration_is_held_for_one_manoeuvre_time_unless_the_situation_changes():
+    """Steadiness's hold on its own: an alteration (a command 10 deg or more off the last) is
+    recorded with its side; for one manoeuvre time a candidate that turns back the other way by
+    10 deg or more costs W_HOLD, one that goes on or steadies does not; any encounter event, a
+    vessel near her that turned 10 deg or more, stopped or is new, or the manoeuvre time run
+    out frees her."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from usv_guidance.behaviours.steadiness import Alteration, Steadiness
+    from usv_guidance.traffic import Traffic
+    from usv_guidance.messages import Target
+
+    cruise = 5.0
+    ships = Traffic.of([Target("A", 0.0, 900.0, 180.0, 4.0), Target("B", 500.0, 0.0, 0.0, 0.0)])
+    assert Alteration.of(0.0, None, 45.0, ships, cruise) is None           # nothing commanded before
+    assert Alteration.of(0.0, 40.0, 45.0, ships, cruise) is None           # 5 deg: no alteration
+    alt = Alteration.of(100.0, 0.0, 45.0, ships, cruise)
+    assert alt.side == 1 and alt.courses_deg == {"A": 180.0, "B": None}
+    assert Alteration.of(100.0, 10.0, 350.0, ships, cruise).side == -1
+    assert alt.holds(150.0, 120.0, ships, [], cruise) == 1
+    assert alt.holds(220.0, 120.0, ships, [], cruise) == 0                 # a manoeuvre time on
+    assert alt.holds(150.0, 120.0, ships, ["an event"], cruise) == 0
+    turned = Traffic.of([Target("A", 0.0, 900.0, 195.0, 4.0), Target("B", 500.0, 0.0, 0.0, 0.0)])
+    assert alt.holds(150.0, 120.0, turned, [], cruise) == 0
+    assert alt.holds(150.0, 120.0, Traffic.of([Target("A", 0.0, 900.0, 185.0, 4.0)]), [], cruise) == 1
+    stopped = Traffic.of([Target("A", 0.0, 900.0, 180.0, 0.1)])
+    assert alt.holds(150.0, 120.0, stopped, [], cruise) == 0
+    new = Traffic.of([Target("A", 0.0, 900.0, 180.0, 4.0), Target("C", 0.0, -900.0, 0.0, 4.0)])
+    assert alt.holds(150.0, 120.0, new, [], cruise) == 0
+
+    rule = Steadiness()
+    cand = SimpleNamespace(headings_deg=np.array([45.0, 30.0, 40.0, 60.0, 0.0]), speed_factors=np.ones(5))
+    own = SimpleNamespace(heading_deg=45.0)
+    held = SimpleNamespace(own=own, cand=cand, previous=(45.0, 1.0), held_side=1)
+    free = SimpleNamespace(own=own, cand=cand, previous=(45.0, 1.0), held_side=0)
+    extra = rule.cost(held) - rule.cost(free)
+    assert list(extra) == [0.0, rule.W_HOLD, 0.0, 0.0, rule.W_HOLD]     # back 15 and 45 deg to port
+    held_port = SimpleNamespace(own=own, cand=cand, previous=(45.0, 1.0), held_side=-1)
+    assert list(rule.cost(held_port) - rule.cost(free)) == [0.0, 0.0, 0.0, rule.W_HOLD, 0.0]
+    # mid-turn: 45 commanded to starboard, the hull still at 20: 30 cuts the turn short (by the
+    # command), 10 turns the hull back, 180 is a turn about to starboard from the hull (none)
+    cand = SimpleNamespace(headings_deg=np.array([45.0, 30.0, 10.0, 180.0]), speed_factors=np.ones(4))
+    turning = SimpleNamespace(own=SimpleNamespace(heading_deg=20.0), cand=cand, previous=(45.0, 1.0), held_side=1)
+    extra = rule.cost(turning) - rule.cost(SimpleNamespace(**{**vars(turning), "held_side": 0}))
+    assert list(extra) == [0.0, rule.W_HOLD, rule.W_HOLD, 0.0]
+    # after a port alteration (60 -> 0), the hull at 6: a turn about to 180 takes the hull to
+    # starboard, back across the turn she made
+    cand = SimpleNamespace(headings_deg=np.array([0.0, 180.0, 330.0]), speed_factors=np.ones(3))
+    ported = SimpleNamespace(own=SimpleNamespace(heading_deg=6.0), cand=cand, previous=(0.0, 1.0), held_side=-1)
+    extra = rule.cost(ported) - rule.cost(SimpleNamespace(**{**vars(ported), "held_side": 0}))
+    assert list(extra) == [0.0, rule.W_HOLD, 0.0]
+
+
+@pytest.mark.parametrize("scale, situation", [("ship", 52), ("ship", 43), ("usv", 43), ("usv", 49)])
+def test_trafficgen_alterations_are_held_not_alternated_step_by_step(scale, situation):
+    """DNV trafficgen situations where, on 8d85778, the command alternated between two courses
+    step after step (ship 52: 45 -> 15 -> 45 deg every 10 s for 20 minutes while she overtook
+    two slow ships, 43 commands undoing the last, as the way back of the 15 deg course flipped
+    between no wait and most of a horizon with the hull's own heading; ship 43: 29; usv 43 and
+    49: 21 and 20). Held, no command undoes the one before, and every ship is passed beyond m.
+    (usv 54 still alternates between its stand-on course and a give-way duty: the duty's own
+    test flips at risk x m, a knife edge the hold's weight does not outweigh.)"""
+    from test_trafficgen import TRAFFICGEN
+    from usv_guidance.eval.trafficgen import situation_scenario
+
+    scn = parse_scenario(situation_scenario(TRAFFICGEN / f"traffic_situation_{situation:02d}.json", SCALES[scale]),
+                         source=f"traffic_situation_{situation}")
+    result = simulate(scn)
+    own = result.vessels[0]
+    assert own.flip_flops == 0
+    assert result.min_separation_m >= scn.safe_distance_m

@@ -55,6 +55,7 @@ class Situation:
     previous: tuple[float, float] | None = None   # (heading_deg, speed factor) decided last step
     goal_m: tuple[float, float] | None = None     # the waypoint of this leg
     limits: VesselLimits | None = None            # the own hull's turn rate and acceleration
+    held_side: int = 0    # the side of an alteration held now (+1 starboard, -1 port; ``steadiness``), 0: none
 
     def giving_way(self) -> bool:
         """The own ship is keeping out of the way of some vessel and cannot also keep a

@@ -53,6 +53,7 @@ import numpy as np
 from usv_guidance.behaviours.arbiter import decide
 from usv_guidance.behaviours.prediction import make_candidates, predict
 from usv_guidance.behaviours.situation import Situation
+from usv_guidance.behaviours.steadiness import Alteration
 from usv_guidance.encounters import EncounterBook
 from usv_guidance.fields import virtual_potential
 from usv_guidance.geometry import bearing_deg, wrap_deg_180, wrap_deg_360
@@ -92,6 +93,7 @@ class LsdaApf(Planner):
         self._prev_m: tuple[float, float] | None = None
         self._recent_cells: deque = deque()   # the cells of the last stall_s, trimmed in _global
         self._decision: tuple[float, float] | None = None   # the arbiter's last (course, speed factor)
+        self._alteration: Alteration | None = None   # the last course change it made (held: ``steadiness``)
         self.restart_progress()
 
     def prepare(self, goals_m) -> None:
@@ -188,7 +190,7 @@ class LsdaApf(Planner):
                 return self._local(own, goal_m, cruise_speed_mps, targets, active, events)
             if self._decision is not None:   # back from avoiding traffic: the way round it was no trap
                 self.restart_progress()
-            self._decision = None
+            self._decision = self._alteration = None
             return self._global(own, goal_m, cruise_speed_mps, events, self._recently_passed(targets))
         finally:
             self._prev_m = (own.east_m, own.north_m)
@@ -360,6 +362,14 @@ class LsdaApf(Planner):
         return Move(own.east_m, own.north_m, own.heading_deg, 0.0, "stuck",
                     "local minimum: no free candidate", True, u_now, tuple(events))
 
+    def _decide(self, own: OwnShip, heading_deg: float, factor: float, near: Traffic, cruise: float) -> None:
+        """Remember the decision flown, and the alteration it makes from the last one (``steadiness``)."""
+        # the first decision of a meeting alters from the course she was on
+        made = Alteration.of(own.t_s, self._decision[0] if self._decision else own.heading_deg, heading_deg, near, cruise)
+        if made is not None:
+            self._alteration = made
+        self._decision = (heading_deg, factor)
+
     def _local(self, own: OwnShip, goal_m, cruise: float, targets: Traffic, active, events) -> Move:
         """Step 5: COLREGS avoidance while any encounter is open (Eq. 14 = 1).
 
@@ -397,11 +407,11 @@ class LsdaApf(Planner):
         travel = np.where(np.abs(wrap_deg_180(cand.headings_deg - goal_bearing)) < 90.0, d_goal, np.inf)
         pred = predict(own, cand, cfg.limits, near, horizon, self.grid, max_travel_m=travel, ground_within_s=t_rocks,
                        safe_distance_m=m)
+        held = self._alteration.holds(own.t_s, timing.manoeuvre_s, near, events, cruise) if self._alteration else 0
         situation = Situation(own, cand, pred, near,
                               tuple((e, g, index[e.other]) for e, g in active if e.other in index),
-                              m, timing, nominal, cruise, self._decision, goal_m, cfg.limits)
+                              m, timing, nominal, cruise, self._decision, goal_m, cfg.limits, held)
         d = decide(situation)
-        self._decision = (d.heading_deg, d.speed_factor)
         summary = "; ".join(f"{e.type} with {e.other}: {e.action}" for e, _ in active)
         why = d.rule if not d.target_id else f"{d.rule} ({d.target_id})"
         reason = (f"{summary} -> course {d.heading_deg:.0f} at {d.speed_factor:.0%} speed by {why}; "
@@ -419,6 +429,7 @@ class LsdaApf(Planner):
                                           f"{heading:.0f} at {factor:.0%} speed instead",
                                    discrimination=wish.discrimination)
                 if alt.mode != "blocked":
-                    self._decision = (heading, factor)
+                    self._decide(own, heading, factor, near, cruise)
                     return replace(alt, rule=d.rule, rule_target=d.target_id, predicted_cpa_m=cpa)
+        self._decide(own, d.heading_deg, d.speed_factor, near, cruise)
         return replace(move, rule=d.rule, rule_target=d.target_id, predicted_cpa_m=d.cpa_m)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from usv_guidance.kernels import pairs_closest_approach
+from usv_guidance.kernels.constants import MIN_TURN_DEG
 from usv_guidance.geometry import bearing_deg, wrap_deg_180
 
 #: course changes below this are "collinear" (numerical noise, not a turn)
@@ -67,7 +68,7 @@ def step_closest_approach(a0, a1, b0, b1, dt_s: float) -> tuple[float, float, tu
 
 
 #: a turn of the hull is one run of heading changes of one sign totalling at least this
-REVERSAL_MIN_TURN_DEG = 10.0
+REVERSAL_MIN_TURN_DEG = MIN_TURN_DEG
 
 
 def turns(track) -> list[tuple[float, float]]:
