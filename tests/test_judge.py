@@ -202,3 +202,29 @@ def test_a_stand_on_vessel_caught_mid_turn_keeps_the_course_her_turn_ends_on():
     (v,) = judge(own, crosser)
     assert v.type == "crossing-stand-on" and v.t_start_s == 110.0
     assert v.rules["rule 17"][0], v.detail
+
+
+@pytest.mark.parametrize("t_turn_s, excused", [(130.0, True), (150.0, True), (90.0, False)])
+def test_a_stand_on_vessel_giving_way_so_early_that_the_third_meeting_never_began_has_not_broken_rule_17(
+        t_turn_s, excused):
+    """Stand-on to a crosser from port, she turns 60 deg to starboard for a crosser from
+    starboard (both on collision courses) before the judge's meeting with that one begins (at
+    229 s, when it comes within Eq. (14)'s reach) -- and because she turned, it never does. Within
+    one manoeuvre time (120 s) of that start she was giving way, early; 139 s before it she was
+    not yet bound to, and has left her stand-on course for nothing."""
+    from usv_guidance.eval.judge import _giving_way_early, _yield_to_give_way
+
+    from_port = straight(-2400.0, 2400.0, 90.0, V, 0.0, 1500.0)
+    from_starboard = straight(3300.0, 3300.0, 270.0, V, 0.0, 1500.0)   # meets her at (0, 3300) at 660 s
+    own = manoeuvre((0.0, 0.0), 0.0, t_turn_s, 60.0, 1500.0)
+    assert judge_pair(own, from_starboard, "S", safe_distance_m=M, speed_mps=V, turn_rate_deg_s=TURN) == []
+    (stand_on,) = judge(own, from_port)
+    assert not stand_on.rules["rule 17"][0]
+    (judged,) = _giving_way_early(_yield_to_give_way([stand_on]), own, {"S": from_starboard, "T": from_port}, M, V, TURN)
+    assert judged.rules["rule 17"][0] is excused, judged.rules
+    if excused:
+        assert "keep out of the way of S (crossing-give-way" in judged.rules["rule 17"][1]
+    # a crosser from starboard that would pass clear ahead is no duty, however near
+    clear = straight(3300.0, 4500.0, 270.0, V, 0.0, 1500.0)
+    (alone,) = _giving_way_early([judge(own, from_port)[0]], own, {"S": clear, "T": from_port}, M, V, TURN)
+    assert not alone.rules["rule 17"][0]

@@ -38,7 +38,8 @@ passes:
   before (b). With several vessels about, a stand-on vessel that alters while she is keeping
   out of the way of a third vessel (that meeting begun, its closest approach ahead), or
   while Rule 17 already lets her act for a third vessel, has not broken Rule 17: one course
-  cannot be kept for one ship and changed for another. Nor has one that acted when her
+  cannot be kept for one ship and changed for another -- nor when she gave way to the third
+  so early that its meeting never began (``_giving_way_early``). Nor has one that acted when her
   best full alteration could no longer clear all the vessels of the open meetings together.
   A port turn made while Rule 17(b) held for a vessel met sooner breaks no side rule of a
   meeting whose closest approach comes later (Rule 2(b): the immediate danger first).
@@ -276,6 +277,8 @@ def judge_run(result_json: dict, scenario) -> dict[str, list[Verdict]]:
                                        speed_mps=spec.speed_mps, turn_rate_deg_s=spec.max_turn_rate_deg_s,
                                        accel_mps2=spec.max_accel_mps2)
         verdicts = _yield_to_give_way(sorted(verdicts, key=lambda x: x.t_start_s))
+        verdicts = _giving_way_early(verdicts, v["track"], {k: t for k, t in tracks.items() if k != v["name"]},
+                                     scenario.safe_distance_m, spec.speed_mps, spec.max_turn_rate_deg_s)
         limits = VesselLimits(spec.max_turn_rate_deg_s, spec.max_accel_mps2)
         t_m = manoeuvre_time_s(scenario.safe_distance_m, spec.speed_mps, spec.max_turn_rate_deg_s)
         out[v["name"]] = _joint_last_moment(verdicts, v["track"], tracks, scenario.safe_distance_m, t_m, limits)
@@ -309,6 +312,58 @@ def _joint_last_moment(verdicts: list[Verdict], own_track: list, tracks: dict, m
             names = ", ".join(d.other for d in others)
             x.rules["rule 17"] = (True, f"acted at {x.t_action_s:.0f} s when no alteration could clear {names} "
                                         "together (Rule 17(b))")
+    return verdicts
+
+
+GIVE_WAY = (EncounterType.CROSSING_GIVE_WAY, EncounterType.HEAD_ON, EncounterType.OVERTAKING)
+
+
+def _giving_way_early(verdicts: list[Verdict], own_track: list, tracks: dict, m: float, speed_mps: float,
+                      turn_rate_deg_s: float) -> list[Verdict]:
+    """A stand-on vessel that altered to keep out of the way of a third vessel before the judge's
+    meeting with it began has not broken Rule 17 either. Rule 16 asks for early action, and an
+    alteration made early enough opens the closest approach, so that meeting never begins and
+    ``_yield_to_give_way`` has no meeting to excuse her by. (Found at sea: her tracker put a
+    crosser from starboard a few metres nearer than the truth; she gave way at once, 9 s before
+    the judge's meeting would have begun, and was judged to have left her stand-on course
+    for nothing.)
+
+    The third vessel counts when, at the sample before her action and from the true states, she
+    was the give-way vessel to it (crossing from starboard, head-on or overtaking), it was on a
+    collision course (closest approach under m, still ahead), and, had both held on, the judge's
+    meeting with it would have begun within one manoeuvre time: the range under Eq. (14)'s
+    reach. A vessel further off than that does not excuse leaving the course."""
+    t_m = manoeuvre_time_s(m, speed_mps, turn_rate_deg_s)
+    horizon = HORIZON_MANOEUVRES * t_m
+    times = np.asarray([r[0] for r in own_track], dtype=float)
+    for x in verdicts:
+        ok, detail = x.rules.get("rule 17", (True, ""))
+        if ok or x.t_action_s is None or detail != f"acted at {x.t_action_s:.0f} s before Rule 17 allowed it":
+            continue
+        k = max(0, int(np.searchsorted(times, x.t_action_s - 1e-9)) - 1)
+        t = times[k:k + 1]
+        a = _resample(own_track, t)[0]
+        for name, track in tracks.items():
+            if name == x.other:
+                continue
+            b = _resample(track, t)[0]
+            kind = classify(a[1], a[2], a[3], a[4], b[1], b[2], b[3], b[4])
+            if kind not in GIVE_WAY:
+                continue
+            rx, ry = b[1] - a[1], b[2] - a[2]
+            vx = b[4] * math.sin(math.radians(b[3])) - a[4] * math.sin(math.radians(a[3]))
+            vy = b[4] * math.cos(math.radians(b[3])) - a[4] * math.cos(math.radians(a[3]))
+            cpa, tcpa = (float(q) for q in cpa_tcpa(rx, ry, vx, vy))
+            if not (cpa < m and tcpa > 0.0):
+                continue
+            tau = np.linspace(0.0, min(t_m, tcpa), 64)     # both holding on for up to one manoeuvre time
+            ex, ey = rx + vx * tau, ry + vy * tau
+            rng = np.hypot(ex, ey)
+            closing = -(ex * vx + ey * vy) / np.where(rng > 0, rng, 1.0)
+            if (rng < trigger_range_m(m, a[4], closing, horizon)).any():
+                x.rules["rule 17"] = (True, f"acted at {x.t_action_s:.0f} s to keep out of the way of {name} "
+                                            f"({kind}; closest approach {cpa:.0f} m ahead), early: that duty comes first")
+                break
     return verdicts
 
 
