@@ -228,3 +228,24 @@ def test_a_stand_on_vessel_giving_way_so_early_that_the_third_meeting_never_bega
     clear = straight(3300.0, 4500.0, 270.0, V, 0.0, 1500.0)
     (alone,) = _giving_way_early([judge(own, from_port)[0]], own, {"S": clear, "T": from_port}, M, V, TURN)
     assert not alone.rules["rule 17"][0]
+
+
+def test_a_side_the_other_vessel_forced_by_turning_to_port_is_not_hers():
+    """Head-on, she alters to starboard; the other turns 60 deg to port (breaking Rule 14) and they
+    pass starboard to starboard: her side is kept. Crossing, she gives way to starboard; the
+    stand-on crosser turns 40 deg to port (Rule 17(c)) and she ends ahead of the new bow. Her
+    own port turn is judged as before, whatever the other did."""
+    reciprocal_to_port = manoeuvre((0.0, 6000.0), 180.0, 250.0, 120.0, 1500.0)
+    own = manoeuvre((0.0, 0.0), 0.0, 200.0, 40.0, 1500.0, t_back=500.0)
+    (v,) = judge(own, reciprocal_to_port)
+    assert v.type == "head-on" and v.compliant, v.detail
+    assert "starboard to starboard after she turned to port" in v.detail
+    (port,) = judge(manoeuvre((0.0, 0.0), 0.0, 200.0, 320.0, 1500.0, t_back=500.0), reciprocal_to_port)
+    assert not port.rules["rules 13-15"][0] and "turned to port" in port.rules["rules 13-15"][1]
+    crosser_to_port = manoeuvre((3000.0, 3000.0), 270.0, 250.0, 230.0, 1500.0)
+    (x,) = judge(manoeuvre((0.0, 0.0), 0.0, 200.0, 60.0, 1500.0, t_back=700.0), crosser_to_port)
+    assert x.type == "crossing-give-way" and x.compliant, x.detail
+    assert "ahead of her bow after she turned to port" in x.detail
+    # the same passing with the other holding on is hers
+    (bad,) = judge(manoeuvre((0.0, 0.0), 0.0, 200.0, 320.0, 1500.0, t_back=500.0), straight(0.0, 6000.0, 180.0, V, 0.0, 1500.0))
+    assert "passed starboard to starboard" in bad.detail and not bad.compliant

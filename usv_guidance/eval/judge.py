@@ -28,7 +28,10 @@ passes:
   ``PORT_TOLERANCE_DEG`` (5) to port of the course at the start
   (Rule 13 lets an overtaking vessel pass on either side); a crossing give-way vessel
   does not pass ahead of the other's bow within 2 m; in a head-on meeting the other vessel
-  passes on the own port side.
+  passes on the own port side. Those two are the other vessel's doing, not hers, once the other
+  has turned more than ``PORT_TOLERANCE_DEG`` to port before the closest approach (a head-on
+  vessel breaking Rule 14, a stand-on vessel Rule 17(c): the late turn the wrong way of the
+  imperfect world); her own port turn is still judged.
 * **Rule 17** (stand-on, overtaken): course within 5 deg and speed within a tenth of the
   start until Rule 17 allows an action -- the other vessel has held her course and speed and
   the closest approach is within two manoeuvre times (a)(ii), or within 1.25 (b), in time
@@ -233,14 +236,21 @@ def _score(a, b, times, span, geometry, early_range, other, m, t_m, limits) -> V
     side_ok, d13 = not port, "turned to port" if port else (
         "passed on either side (Rule 13)" if kind is EncounterType.OVERTAKING else "kept to starboard")
     rel_e, rel_n = a[j, 1] - b[j, 1], a[j, 2] - b[j, 2]
+    # the other vessel's own port turn before the closest approach broke her rule (Rule 14 head-on;
+    # Rule 17(c) as the stand-on vessel of a crossing): the side they then passed on is hers
+    other_port = bool((wrap_deg_180(b[seg, 3] - b[start, 3]) < -PORT_TOLERANCE_DEG).any())
     if kind is EncounterType.CROSSING_GIVE_WAY:
         brad = math.radians(b[j, 3])
         ahead = rel_e * math.sin(brad) + rel_n * math.cos(brad) > 0 and rng[j] < 2 * m
-        if ahead:
+        if ahead and other_port:
+            d13 += "; crossed ahead of her bow after she turned to port"
+        elif ahead:
             side_ok, d13 = False, d13 + "; crossed ahead of her bow"
     if kind is EncounterType.HEAD_ON:
         port_pass = relative_bearing_deg(a[j, 1], a[j, 2], a[j, 3], b[j, 1], b[j, 2]) > 180.0
-        if not port_pass:
+        if not port_pass and other_port:
+            d13 += "; passed starboard to starboard after she turned to port"
+        elif not port_pass:
             side_ok, d13 = False, d13 + "; passed starboard to starboard"
     v.rules["rules 13-15"] = (side_ok, d13)
     return v
