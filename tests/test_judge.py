@@ -249,3 +249,14 @@ def test_a_side_the_other_vessel_forced_by_turning_to_port_is_not_hers():
     # the same passing with the other holding on is hers
     (bad,) = judge(manoeuvre((0.0, 0.0), 0.0, 200.0, 320.0, 1500.0, t_back=500.0), straight(0.0, 6000.0, 180.0, V, 0.0, 1500.0))
     assert "passed starboard to starboard" in bad.detail and not bad.compliant
+
+
+@pytest.mark.parametrize("new_heading, apparent", [(60.0, True), (90.0, True), (20.0, False)])
+def test_an_alteration_that_opened_the_range_at_once_is_measured_whole(new_heading, apparent):
+    """Overtaking a ship 600 m ahead making 4.5 m/s, she turns at once: past 26 deg the range
+    opens, so the closest approach comes 8 s into the turn, at 24 deg. A 60 deg alteration made
+    so early is readily apparent all the same; 20 deg is not, however early."""
+    other = straight(0.0, 600.0, 0.0, 4.5, 0.0, 900.0, dt=1.0)
+    (v,) = judge(manoeuvre((0.0, 0.0), 0.0, 0.0, new_heading, 900.0, dt=1.0, t_back=400.0), other)
+    assert v.type == "overtaking" and (v.t_cpa_s < 15.0 or not apparent)
+    assert v.rules["rule 8/16"][0] is apparent, v.detail

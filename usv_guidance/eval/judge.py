@@ -17,7 +17,9 @@ passes:
 * **Rule 8 and 16** (give-way, head-on, overtaking): an action -- a course change of 5 deg or
   a speed change of a tenth -- starts while the range is still at least ``EARLY_FRACTION``
   (0.5) of ``m + v_close * T``, the range at which the closest approach is one horizon
-  away at the closing speed of the start ("early"); before the closest approach the
+  away at the closing speed of the start ("early"); before the closest approach (or within one
+  manoeuvre time of the action's start, when that ends later: an alteration that opened the
+  range at once put the closest approach in its first seconds) the
   course alters by at least ``APPARENT_DEG`` (30, to either side: the side is judged under
   Rules 13-15) or the speed falls to half ("readily
   apparent"), and it gets there within one manoeuvre time of its start ("not a succession
@@ -209,14 +211,23 @@ def _score(a, b, times, span, geometry, early_range, other, m, t_m, limits) -> V
         v.rules["rule 17"] = (kept and not port_turn, detail)
         return v
     # give-way, head-on, overtaking
-    # Rule 8 asks for an apparent alteration to either side; the side is Rules 13-15's business
-    size = np.abs(turn)
-    apparent = bool((size >= APPARENT_DEG).any() or (speed <= 0.5 * s0).any())
+    # Rule 8 asks for an apparent alteration to either side; the side is Rules 13-15's business.
+    # It is measured to the closest approach, or to one manoeuvre time after it began when that
+    # is later: an alteration begun so early that it opens the range at once puts the closest
+    # approach in its first seconds, and is no smaller for that
+    size, made = np.abs(turn), speed
+    span8 = times[seg]
+    if first is not None:
+        last = min(int(np.searchsorted(times, times[start + first] + t_m + 1e-9)) - 1, end)
+        if last > j:
+            size, made = np.abs(wrap_deg_180(a[start:last + 1, 3] - h0)), a[start:last + 1, 4]
+            span8 = times[start:last + 1]
+    apparent = bool((size >= APPARENT_DEG).any() or (made <= 0.5 * s0).any())
     early = first is not None and rng[start + first] >= min(EARLY_FRACTION * early_range, rng[start])
     single = False
     if first is not None:
-        window = (times[seg] - times[start + first]) <= t_m
-        single = bool(((size >= APPARENT_DEG) & window).any() or ((speed <= 0.5 * s0) & window).any())
+        window = (span8 - times[start + first]) <= t_m
+        single = bool(((size >= APPARENT_DEG) & window).any() or ((made <= 0.5 * s0) & window).any())
     if first is None:
         d8 = "did not act"
     else:
