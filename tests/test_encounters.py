@@ -213,3 +213,21 @@ def test_a_tracked_meeting_ends_only_on_a_report_made_since_it_was_clear():
     fresh = Target("T", -2, 1.5, 180, 1.0, fixed_s=t_end + 0.5)  # a report made since: it shows her clear
     active, events = b.update(OwnShip(2, 6.5, 0, 1.0, t_end + 1.0), [fresh], tm, 0.0, 1.0)
     assert active == [] and [e.kind for e in events] == ["end"]
+
+
+def test_a_second_vessel_she_stands_on_for_is_kept_by_the_course_she_already_keeps():
+    """Stand-on to a crosser from port, a step later she is overtaken too, her hull yawed 1.1 deg
+    off the course she keeps: one course keeps both meetings (there is none to keep for each).
+    A second meeting met on a course plainly altered (10 deg) takes that course."""
+    b = book()
+    tm = timing(t=20.0, may=8.0, must=4.0)
+    active, _ = b.update(OwnShip(0, 0, 0.0, 1.0), [Target("P", -10, 10, 90, 1.0)], tm)
+    assert active[0][0].type is EncounterType.CROSSING_STAND_ON and active[0][0].ref_heading_deg == 0.0
+    active, _ = b.update(OwnShip(0, 1, 358.9, 1.0, 1.0), [Target("P", -9, 10, 90, 1.0), Target("O", 0, -8, 0, 2.0)], tm)
+    second = next(e for e, _ in active if e.other == "O")
+    assert second.type is EncounterType.OVERTAKEN
+    assert (second.ref_heading_deg, second.ref_speed_mps) == (0.0, 1.0)
+    b2 = book()
+    b2.update(OwnShip(0, 0, 0.0, 1.0), [Target("P", -10, 10, 90, 1.0)], tm)
+    active, _ = b2.update(OwnShip(0, 1, 350.0, 1.0, 1.0), [Target("P", -9, 10, 90, 1.0), Target("O", 0, -8, 350, 2.0)], tm)
+    assert next(e for e, _ in active if e.other == "O").ref_heading_deg == 350.0

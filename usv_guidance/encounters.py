@@ -298,15 +298,35 @@ class EncounterBook:
         # there (she is about to take it; the meeting is classed from it, and a stand-on
         # vessel keeps it, not the heading she happens to be sweeping through on her way back)
         ref = planned if geo.planned and planned is not None else own
-        kind = classify(own.east_m, own.north_m, ref.heading_deg, ref.speed_mps,
-                        target.east_m, target.north_m, target.cog_deg, target.sog_mps)
-        enc = Encounter(target.target_id, kind, planned_action(kind), own.t_s, ref.heading_deg, ref.speed_mps,
+        heading, speed = ref.heading_deg, ref.speed_mps
+        kind = classify(own.east_m, own.north_m, heading, speed, target.east_m, target.north_m, target.cog_deg,
+                        target.sog_mps)
+        kept = self._course_kept(heading, speed) if is_stand_on(kind) else None
+        if kept is not None:   # one course is kept for every vessel she stands on for
+            heading, speed = kept.ref_heading_deg, kept.ref_speed_mps
+            kind = classify(own.east_m, own.north_m, heading, speed, target.east_m, target.north_m, target.cog_deg,
+                            target.sog_mps)
+        enc = Encounter(target.target_id, kind, planned_action(kind), own.t_s, heading, speed,
                         target_ref_cog_deg=target.cog_deg, target_ref_sog_mps=target.sog_mps,
-                        start_bearing_deg=relative_bearing_deg(own.east_m, own.north_m, ref.heading_deg,
+                        start_bearing_deg=relative_bearing_deg(own.east_m, own.north_m, heading,
                                                                target.east_m, target.north_m))
         self.open[target.target_id] = enc
         events.append(self._event(own.t_s, enc, geo, "start"))
         return enc
+
+    def _course_kept(self, heading_deg: float, speed_mps: float) -> Encounter | None:
+        """The open stand-on meeting whose course and speed she is keeping (Rule 17(a)(i)), if her
+        course and speed are still that meeting's start within what counts as holding on
+        (``NOT_ACTING_COURSE_DEG``, ``NOT_ACTING_SPEED_FRACTION``): a second vessel she stands on for
+        is kept by the same course, not by the heading her hull happens to show a step later. (At
+        sea a hull yawing a degree off her command opened a second meeting 1.1 deg from the first,
+        no course kept both, and she left her course for one of them.)"""
+        for enc in self.open.values():
+            if (enc.stand_on and enc.action is Action.KEEP and not enc.passed
+                    and abs(wrap_deg_180(heading_deg - enc.ref_heading_deg)) < NOT_ACTING_COURSE_DEG
+                    and abs(speed_mps - enc.ref_speed_mps) <= NOT_ACTING_SPEED_FRACTION * max(enc.ref_speed_mps, 0.1)):
+                return enc
+        return None
 
     def _rule17(self, own: OwnShip, target: Target, enc: Encounter, geo: TargetGeometry, timing: Timing, events,
                 limits: VesselLimits | None = None) -> None:
