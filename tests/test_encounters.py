@@ -1,3 +1,5 @@
+import math
+
 import pytest
 
 from usv_guidance.colregs import Action, EncounterType
@@ -231,3 +233,29 @@ def test_a_second_vessel_she_stands_on_for_is_kept_by_the_course_she_already_kee
     b2.update(OwnShip(0, 0, 0.0, 1.0), [Target("P", -10, 10, 90, 1.0)], tm)
     active, _ = b2.update(OwnShip(0, 1, 350.0, 1.0, 1.0), [Target("P", -9, 10, 90, 1.0), Target("O", 0, -8, 350, 2.0)], tm)
     assert next(e for e, _ in active if e.other == "O").ref_heading_deg == 350.0
+
+
+@pytest.mark.parametrize("new_cog, ends", [(20.0, True), (70.0, False), (160.0, False)])
+def test_a_meeting_whose_other_vessel_turned_away_for_good_is_over_passed_or_not(new_cog, ends):
+    """A crosser from port (she stands on) turns 70 deg to port -- against Rule 15 -- and sails on
+    north-north-east on her port bow, 8 m off, ahead of her beam and never past: no risk is left
+    on either course, and the way north is clear while the other holds her new one -- the
+    meeting is over (its geometry is gone), though it would not be if she went back to east.
+    Turned only 20 deg, it is the same meeting and she is not yet past; turned 70 deg to
+    starboard, to pass astern of her, it is the give-way vessel's lawful avoidance, seen through
+    until she is past."""
+    b = book()
+    tm = timing(t=20.0, may=8.0, must=4.0)
+    active, _ = b.update(OwnShip(0, 0, 0.0, 1.0), [Target("P", -10, 10, 90, 1.0)], tm, 0.0, 1.0)
+    assert active[0][0].type is EncounterType.CROSSING_STAND_ON
+    rad = math.radians(new_cog)
+    kinds = []
+    for t in (2.0, 3.0, 4.0):
+        tgt = Target("P", -8 + (t - 2) * math.sin(rad), 10 + (t - 2) * math.cos(rad), new_cog, 1.0)
+        active, events = b.update(OwnShip(0, t, 0.0, 1.0, t), [tgt], tm, 0.0, 1.0)
+        kinds += [e.kind for e in events]
+    assert (active == [] and kinds == ["end"]) is ends, (active, kinds)
+    if ends:   # sailing on as she is, she opens nothing again (the way back was not asked of her old course)
+        tgt = Target("P", -8 + 3 * math.sin(rad), 10 + 3 * math.cos(rad), new_cog, 1.0)
+        assert b.update(OwnShip(0, 5.0, 0.0, 1.0, 5.0), [tgt], tm, 0.0, 1.0) == ([], [])
+        assert b.reopenings == 0

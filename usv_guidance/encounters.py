@@ -28,7 +28,16 @@ One encounter per target per meeting. Its life cycle::
   the other is past, is past only once the other is also abaft her beam (``abaft_beam``):
   turning back toward the goal while she is still forward of the beam is how a boat
   breaks them (or once she is out of Eq. (14)'s reach, ``m + (v + v_target) * t``: a ship
-  that crossed ahead and sails on away may never come abaft the beam).
+  that crossed ahead and sails on away may never come abaft the beam). A crossing she stands
+  on in, or a head-on meeting, whose other vessel has turned ``GEOMETRY_GONE_DEG`` (30, Rule
+  8's readily apparent alteration) or more to port since it began -- against her rule -- and
+  with which no risk remains on the courses both now
+  hold (a closest approach beyond ``clear_cpa`` x m, or passed), is over without being
+  passed once the way back is clear: its geometry is gone, and a new risk with her is a new
+  meeting, classed afresh (the sea's wrong-way turns left a stand-on vessel bound to a
+  crossing, and off every port turn, while the other sailed on beside her). The way back is
+  then checked against her present course only, and a closed meeting whose geometry has gone
+  does not re-open: a risk with her is a new meeting.
   A tracked target (``Target.fixed_s``: her latest report's time) is past and clear only on
   a report made since the test first held: no stand-down, no return to course and no return
   to speed on a picture older than that -- she waits for a fresh report that shows it. A
@@ -74,6 +83,7 @@ from usv_guidance.margins import MARGINS
 
 NOT_ACTING_COURSE_DEG = 5.0        # a give-way vessel whose course changed by less has not altered
 NOT_ACTING_SPEED_FRACTION = 0.1    # ... nor changed speed by more than this fraction
+GEOMETRY_GONE_DEG = 30.0           # the other's course this far off its start: the meeting's geometry is gone
 RESUME_SAMPLES = 60               # samples of the resume turn over the prediction horizon
 FINAL_FRACTION = 0.5               # Rule 17(b) whatever the give-way vessel does, this far into the must time
 
@@ -245,6 +255,9 @@ class EncounterBook:
             enc = self.open.get(target.target_id)
             if enc is None:
                 closed = self.closed.get(target.target_id)
+                if closed is not None and geometry_gone(target, closed[0]):
+                    del self.closed[target.target_id]   # not that meeting again: a new one, classed afresh
+                    closed = None
                 # a closed meeting re-opens only if the way back to the waypoint, flown as the
                 # hull turns, would bring her under m (under the closing margin: hysteresis)
                 if closed is not None and self._resume_clear(own, target, closed[0], resume_heading_deg,
@@ -396,36 +409,49 @@ class EncounterBook:
         the target beyond the CPA margin, whether it holds its present course or goes back to
         the one it held when the encounter began (it is likely resuming too). With the hull's
         ``limits`` the resume is the turn it would really make, sampled over ``horizon_s``."""
-        if geo.tcpa_s > 0 or geo.range_m <= MARGINS.clear_range * self.params.safe_distance_m:
+        m = self.params.safe_distance_m
+        if geo.range_m <= MARGINS.clear_range * m:
+            return False
+        # the other vessel has altered course so far since the meeting began that its geometry is
+        # gone (at sea: a ship that turned 70 deg away and sailed on beside her kept a stand-on
+        # vessel "in" a crossing, and off every port turn, for 230 s): with no risk left on the
+        # courses both now hold, it is over once the way back is clear, passed or not
+        gone = geometry_gone(target, enc) and not (geo.tcpa_s > 0 and geo.cpa_m < MARGINS.clear_cpa * m)
+        if geo.tcpa_s > 0 and not gone:
             return False
         # Rules 14 and 15 forbid the port turn until she is past: abaft the own beam -- or gone
         # out of Eq. (14)'s reach even on a collision course (a ship that crossed ahead and
         # sails on away in much the own direction may never come abaft the beam)
-        if (enc.type.sided and not abaft_beam(own, target)
+        if (enc.type.sided and not gone and not abaft_beam(own, target)
                 and geo.range_m <= trigger_range_m(self.params.safe_distance_m, own.speed_mps,
                                                    own.speed_mps + target.sog_mps, reach_horizon_s)):
             return False
-        return self._resume_clear(own, target, enc, heading_deg, speed_mps, limits, horizon_s, MARGINS.clear_cpa)
+        return self._resume_clear(own, target, enc, heading_deg, speed_mps, limits, horizon_s, MARGINS.clear_cpa,
+                                  resuming=not gone)
 
     def _resume_clear(self, own: OwnShip, target: Target, enc: Encounter, heading_deg, speed_mps,
-                      limits: VesselLimits | None, horizon_s: float, factor: float) -> bool:
+                      limits: VesselLimits | None, horizon_s: float, factor: float, resuming: bool = True) -> bool:
         """Resuming the course to the waypoint keeps the target beyond ``factor`` x m, whether she
-        holds her course or goes back to the one of the meeting's start."""
+        holds her course or (``resuming``) goes back to the one of the meeting's start -- not
+        asked of a vessel whose new course has made the meeting's geometry go: should she go
+        back to the old one, that is a new risk, and a new meeting."""
         m = factor * self.params.safe_distance_m
         if heading_deg is None:
             return True
         speed = own.speed_mps if speed_mps is None else speed_mps
+        courses = ((target.cog_deg, target.sog_mps),) + (
+            ((enc.target_ref_cog_deg, enc.target_ref_sog_mps),) if resuming else ())
         if limits is not None and horizon_s > 0:
             state = KinematicState(own.east_m, own.north_m, own.heading_deg, own.speed_mps)
             t, east, north = predict_tracks(state, [heading_deg], [speed], limits, horizon_s, RESUME_SAMPLES)
-            for cog, sog in ((target.cog_deg, target.sog_mps), (enc.target_ref_cog_deg, enc.target_ref_sog_mps)):
+            for cog, sog in courses:
                 ve, vn = velocity_en(cog, sog)
                 d = np.hypot(east[0] - (target.east_m + ve * t), north[0] - (target.north_m + vn * t))
                 if d.min() - target.radius_m < m:
                     return False
             return True
         resumed = OwnShip(own.east_m, own.north_m, heading_deg, speed, own.t_s)
-        for cog, sog in ((target.cog_deg, target.sog_mps), (enc.target_ref_cog_deg, enc.target_ref_sog_mps)):
+        for cog, sog in courses:
             g = target_geometry(resumed, Target(target.target_id, target.east_m, target.north_m, cog, sog,
                                                 radius_m=target.radius_m))
             if g.tcpa_s > 0 and g.cpa_m < m:
@@ -441,6 +467,19 @@ def abaft_beam(own: OwnShip, target: Target) -> bool:
     """The target bears more than 90 deg from the own bow: the passing has happened."""
     rel = relative_bearing_deg(own.east_m, own.north_m, own.heading_deg, target.east_m, target.north_m)
     return 90.0 < rel < 270.0
+
+
+def geometry_gone(target: Target, enc: Encounter) -> bool:
+    """The other vessel has turned ``GEOMETRY_GONE_DEG`` or more to port since the meeting began,
+    against her rule -- the give-way vessel of a crossing from the own port side (Rule 15: she
+    passes astern, to starboard), or the other of a head-on meeting (Rule 14): the geometry it
+    was classed by is gone. Not for lawful turns: a give-way vessel's turn to starboard is her
+    avoidance, to be seen through (in still water, ending the meeting on it released the
+    stand-on vessel early: random usv still 96.3 -> 95.0 % compliant); nor where the other
+    stands on (her turn is Rule 17(b)'s, whichever way), nor in an overtaking (either side)."""
+    if enc.type not in (EncounterType.CROSSING_STAND_ON, EncounterType.HEAD_ON):
+        return False
+    return wrap_deg_180(target.cog_deg - enc.target_ref_cog_deg) <= -GEOMETRY_GONE_DEG
 
 
 def not_acting(target: Target, enc: Encounter) -> bool:
