@@ -201,3 +201,16 @@ def test_a_boat_carried_into_the_rocks_margin_backs_out_the_shortest_way_and_sai
     # cell past the band's edge at half speed
     bound_s = 180.0 / 20.0 + 3.0 / 0.5 + (band_m - depth0 + 1.5 * cell) / 1.5
     assert out_at is not None and out_at <= bound_s, (out_at, bound_s)
+
+
+def test_the_local_modes_wish_never_declares_a_trap():
+    """While she keeps out of a ship's way the local mode still asks the descent which way it
+    would go. Led away from her goal for longer than the stall time, that is no local minimum:
+    the wish counts no progress and declares no trap (the descent itself, led away as far, does)."""
+    grid = OccupancyGrid(200, 200)
+    for wish, trapped in ((True, False), (False, True)):
+        planner = make_planner("lsda-apf", grid)
+        stall = planner.stall_steps(1.0)
+        for k in range(stall + 20):     # sailing south, away from a goal in the north
+            planner._global(OwnShip(100.0, 150.0 - k, 180.0, 1.0, float(k)), (100.0, 190.0), 1.0, [], wish=wish)
+        assert planner._escaping is trapped

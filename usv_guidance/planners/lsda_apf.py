@@ -195,13 +195,20 @@ class LsdaApf(Planner):
         finally:
             self._prev_m = (own.east_m, own.north_m)
 
-    def _global(self, own: OwnShip, goal_m, cruise: float, events, nearby=()) -> Move:
+    def _global(self, own: OwnShip, goal_m, cruise: float, events, nearby=(), wish: bool = False) -> Move:
         """Steps 2-4, 6: descend Eq. (13); on a local minimum, the discrimination mechanism.
 
         ``nearby`` vessels (just passed, or stand-on targets when the held course is
         blocked by rocks) constrain the choice: a candidate heading that would bring
         one of them under ``SafetyMargins.risk`` x m (the local mode's risk) is not taken, so
         the vessel never turns back into a ship it has just passed.
+
+        A ``wish`` (the local mode asking which way the descent would go) neither counts her
+        progress nor declares a trap: while she keeps out of a ship's way the COLREGS layer
+        steers her, and the potential she climbs doing so is no local minimum (a give-way
+        vessel led 130 s away from her goal was declared trapped from inside the meeting, and
+        escaped through cell centres in open water once it was over). With no way down it
+        gives the way the escape would take, as a wish.
         """
         grid = self.grid
         gx, gy = grid.world2cellf(*goal_m)
@@ -219,7 +226,7 @@ class LsdaApf(Planner):
             self._escaping = False
             self.restart_progress()
         stall = self.stall_steps(cruise)
-        moving_on = self.progress(u_now, stall) if not self._escaping else True
+        moving_on = self.progress(u_now, stall) if not (self._escaping or wish) else True
         here = grid.world2cell(own.east_m, own.north_m)
         self._recent_cells.append((min(max(here[0], 0), grid.width - 1), min(max(here[1], 0), grid.height - 1)))
         while len(self._recent_cells) > stall:
@@ -246,6 +253,7 @@ class LsdaApf(Planner):
                 return self.command(own, float(ring.headings_deg[best]), cruise, goal_m, mode="global",
                                     reason="descending the potential", potential=u_now, events=events)
             # Step 4: no lower candidate (or no new low for stall_s) -> v_status = true
+        if not self._escaping and not wish:
             if self.config.escape == "virtual":
                 return self._virtual_escape(own, goal_m, cruise, ring, u_now, u_end, gx, gy, events,
                                             circling=not moving_on)
@@ -272,10 +280,10 @@ class LsdaApf(Planner):
             d_cells = math.hypot(cx[k] - px, cy[k] - py)  # >= 0.05: see _neighbour_centres
             heading = float(bearing_deg(cx[k] - px, cy[k] - py))
             return self.command(own, heading, cruise, goal_m, mode="global", reason=reason + " via cell centres",
-                                discrimination=True, potential=u_now, events=events,
+                                discrimination=self._escaping, potential=u_now, events=events,
                                 max_distance_m=max(d_cells * grid.cell_size_m, 1e-3))
         return self.command(own, float(ring.headings_deg[best]), cruise, goal_m, mode="global",
-                            reason=reason, discrimination=True, potential=u_now, events=events)
+                            reason=reason, discrimination=self._escaping, potential=u_now, events=events)
 
     def _back_out(self, own: OwnShip, goal_m, cruise: float, events) -> Move:
         """Inside an occupied cell (the rocks' margin): head for the nearest free cell
@@ -384,7 +392,7 @@ class LsdaApf(Planner):
         m = cfg.encounters.safe_distance_m
         horizon = timing.prediction_s
         # the global behaviour's wish: Eq. (13)'s descent, or the escape from a trap (Step 4)
-        wish = self._global(own, goal_m, cruise, ())
+        wish = self._global(own, goal_m, cruise, (), wish=True)
         nominal = wish.heading_deg
         oldest = min((e for e, _ in active), key=lambda e: e.t_start_s)
         extra = [nominal, own.heading_deg] + ([self._decision[0]] if self._decision else [])
