@@ -67,7 +67,7 @@ import numpy as np
 
 from usv_guidance.colregs import EncounterType, classify, cpa_tcpa, relative_bearing_deg
 from usv_guidance.encounters import trigger_range_m
-from usv_guidance.geometry import wrap_deg_180
+from usv_guidance.geometry import velocity_en, wrap_deg_180
 from usv_guidance.kinematics import KinematicState, VesselLimits, escape_cpa_m, joint_escape_m
 from usv_guidance.margins import MARGINS
 from usv_guidance.timing import HORIZON_MANOEUVRES, RULE17_MAY_MANOEUVRES, RULE17_MUST_MANOEUVRES, manoeuvre_time_s
@@ -372,8 +372,8 @@ def _giving_way_early(verdicts: list[Verdict], own_track: list, tracks: dict, m:
             if kind not in GIVE_WAY:
                 continue
             rx, ry = b[1] - a[1], b[2] - a[2]
-            vx = b[4] * math.sin(math.radians(b[3])) - a[4] * math.sin(math.radians(a[3]))
-            vy = b[4] * math.cos(math.radians(b[3])) - a[4] * math.cos(math.radians(a[3]))
+            (bve, bvn), (ave, avn) = velocity_en(b[3], b[4]), velocity_en(a[3], a[4])
+            vx, vy = bve - ave, bvn - avn
             cpa, tcpa = (float(q) for q in cpa_tcpa(rx, ry, vx, vy))
             if not (cpa < m and tcpa > 0.0):
                 continue

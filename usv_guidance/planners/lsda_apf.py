@@ -252,7 +252,7 @@ class LsdaApf(Planner):
             if best is not None:
                 return self.command(own, float(ring.headings_deg[best]), cruise, goal_m, mode="global",
                                     reason="descending the potential", potential=u_now, events=events)
-            # Step 4: no lower candidate (or no new low for stall_s) -> v_status = true
+        # Step 4: no lower candidate (or no new low for stall_s) -> v_status = true; a wish only looks
         if not self._escaping and not wish:
             if self.config.escape == "virtual":
                 return self._virtual_escape(own, goal_m, cruise, ring, u_now, u_end, gx, gy, events,
