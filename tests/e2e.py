@@ -134,6 +134,8 @@ class Gcs:
         self.texts: list[tuple[float, int, str]] = []
         self.speed_mps = 0.0
         self.position_count = 0
+        self.armed, self.mode = False, None          # the autopilot's, from its heartbeats
+        self.lat_e7 = self.lon_e7 = 0                # the boat's last GLOBAL_POSITION_INT
 
     def pump(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -150,6 +152,11 @@ class Gcs:
                 self.speed_mps = m.groundspeed
             elif kind == "GLOBAL_POSITION_INT":
                 self.position_count += 1
+                if m.get_srcComponent() == 1:
+                    self.lat_e7, self.lon_e7 = m.lat, m.lon
+            elif kind == "HEARTBEAT" and m.get_srcSystem() == 1 and m.get_srcComponent() == 1:
+                self.armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+                self.mode = m.custom_mode
 
     def wait_for(self, predicate, timeout_s: float) -> bool:
         end = time.monotonic() + timeout_s
@@ -161,6 +168,13 @@ class Gcs:
 
     def said(self, prefix: str, since_s: float = -1.0):
         return next((t for t, _, text in self.texts if text.startswith(prefix) and t >= since_s), None)
+
+    def take(self, mode: int, arm: bool = True) -> None:
+        """The operator: arm (unless ``arm`` is False) and select ``mode``, as MAVProxy's
+        ``arm throttle`` and ``mode`` do."""
+        if arm:
+            self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        self.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mode)
 
     def command(self, cmd: int, *params: float) -> None:
         p = list(params) + [0.0] * (7 - len(params))

@@ -76,6 +76,41 @@ def test_an_operator_takeover_and_the_return_to_guided(armed, mode, why):
     assert step.steering and "resuming" in step.say
 
 
+@pytest.mark.parametrize("before", ["active", "operator"])
+def test_after_an_autopilot_reboot_it_never_asks_again_even_with_arm(before):
+    """Issue 31: --arm arms once, at start. After a reboot (real, or one a spoofer made look
+    like one) the daemon waits for the operator, whatever it did before."""
+    a = Authority(arm=True)
+    a.observe(True, True, "GUIDED", 0.0)
+    if before == "operator":
+        a.observe(True, False, "HOLD", 1.0)
+    step = a.rebooted()
+    assert step.state is State.WAITING and "waiting for the operator" in step.say
+    for t in range(2, 100):                 # back disarmed in HOLD: nothing asked, nothing said
+        step = a.observe(False, False, "HOLD", float(t))
+        assert step.state is State.WAITING and not (step.ask_arm or step.ask_guided or step.say or step.steering)
+    step = a.observe(True, True, "GUIDED", 100.0)   # the operator arms and selects GUIDED
+    assert step.steering and "GUIDED" in step.say
+
+
+@pytest.mark.parametrize("armed,mode,why", [(False, "MANUAL", "MANUAL"), (True, "HOLD", "disarmed")])
+def test_an_operator_who_takes_the_boat_while_it_engages_is_obeyed_at_once(armed, mode, why):
+    """While the daemon asks to arm and select GUIDED, the operator selects another mode, or
+    disarms the boat after it had armed: it stops asking at once and stands by."""
+    a = Authority(arm=True)
+    assert a.observe(False, False, "HOLD", 0.0).ask_guided
+    if why == "disarmed":
+        assert a.observe(True, False, "HOLD", 0.5).state is State.ENGAGING     # it armed
+        step = a.observe(False, False, "HOLD", 1.0)                            # and the operator disarmed
+    else:
+        step = a.observe(armed, False, mode, 1.0)
+    assert step.state is State.OPERATOR and why in step.say and not (step.ask_arm or step.ask_guided)
+    for t in range(2, 60):
+        step = a.observe(armed if why != "disarmed" else False, False, mode, float(t))
+        assert not (step.ask_arm or step.ask_guided or step.steering)
+    assert a.observe(True, True, "GUIDED", 60.0).steering
+
+
 def test_finished_is_final():
     a = Authority(arm=True)
     a.observe(True, True, "GUIDED", 0.0)
@@ -150,3 +185,74 @@ def test_daemon_with_arm_obeys_an_operator_and_resumes_on_guided(takeover):
     assert kinds(out, "SET_POSITION_TARGET_GLOBAL_INT", t_back)
     assert any("resuming" in s for s in said(out, t_back))
     assert d.authority.state is State.ACTIVE
+
+
+# --- issue 31: time stamps that run ahead are not a reboot, and never re-engage ----------------
+def _spoofed_ahead(d, boat, t0, seconds, out, ahead_s, walk_m, burst=1):
+    """``sail``, with a spoofer's fixes once a second beside the autopilot's five: ``burst`` of
+    them 10 ms apart, stamped ``ahead_s`` ahead of the autopilot's time, ``walk_m`` further
+    north each (0: her true position)."""
+    t, k = t0, 0
+    for _ in range(int(round(seconds / 0.2))):
+        t += 0.2
+        if abs(t - round(t)) < 1e-6:
+            d.on_message(heartbeat(armed=boat.armed, mode=boat.mode), 0, t)
+            for j in range(burst):
+                k += 1
+                d.on_message(position(t + ahead_s + 0.01 * j, 0.0, walk_m * k, 0.0, 2.0), 0, t + 0.05 + 0.01 * j)
+        d.on_message(position(t, 0.0, 0.0, 0.0, 2.0), 0, t)
+        for _, msg in d.tick(t + 0.1):
+            boat.apply(msg)
+            out.append((t, msg))
+    return t
+
+
+def _refused_or_undone(d) -> int:
+    return d.counters["time_boot_ms:implausible-jump"] + d.counters["time_boot_ms:pulled-ahead"]
+
+
+@pytest.mark.parametrize("walk_m,burst", [(0.0, 1), (10.0, 1), (0.0, 3), (10.0, 3)])
+def test_fixes_stamped_ahead_in_hold_are_no_reboot_and_the_operators_hold_stands(walk_m, burst):
+    """Issue 31: the boat in HOLD (the operator's), 25 fixes stamped 5 s ahead at her true
+    position made 18 false reboots and the daemon (--arm) sent DO_SET_MODE GUIDED 4 times.
+    Now: not one reboot, not one command, not one setpoint, and the boat stays in HOLD. One
+    such fix a second is refused and counted; a burst of three that agree is believed for a
+    moment, and undone by the genuine frames that follow (counted as pulled ahead). With
+    fixes that walk 10 m a frame as well."""
+    d = GuidanceDaemon(DaemonConfig(arm=True, open_water=True), mission=MissionSpec(ORIGIN, (FRAME.enu2geodetic(0.0, 2000.0),), 2.0))
+    boat, out = Boat(), []
+    t = sail(d, boat, 0.0, 5.0, out)
+    assert boat.mode == MODE_GUIDED
+    boat.mode = MODE_HOLD                                   # the operator takes her
+    t = sail(d, boat, t, 3.0, out)
+    assert d.authority.state is State.OPERATOR
+    t_attack = t
+    t = _spoofed_ahead(d, boat, t, 30.0, out, 5.0, walk_m, burst)
+    t = sail(d, boat, t, 1.0, out)                          # the genuine frames after the last
+    assert d.counters["autopilot-reboot"] == 0
+    if burst == 1:
+        assert d.counters["time_boot_ms:implausible-jump"] == 30 and d.counters["time_boot_ms:pulled-ahead"] == 0
+    else:    # two refused, the third believed, undone by the genuine ones
+        assert d.counters["time_boot_ms:implausible-jump"] == 60 and d.counters["time_boot_ms:pulled-ahead"] == 30
+    assert not kinds(out, "COMMAND_LONG", t_attack) and not kinds(out, "SET_POSITION_TARGET_GLOBAL_INT", t_attack)
+    assert boat.mode == MODE_HOLD and d.authority.state is State.OPERATOR
+    assert not [s for s in said(out, t_attack) if "restarted" in s]
+
+
+@pytest.mark.parametrize("burst", [1, 3])
+def test_fixes_stamped_ahead_while_sailing_do_not_stop_or_restart_her(burst):
+    """The same spoof while she sails her mission in GUIDED: no reboot, no failsafe stop, and a
+    setpoint every period from her true fixes (those stamped ahead and believed a moment are
+    withdrawn)."""
+    d = GuidanceDaemon(DaemonConfig(arm=True, open_water=True), mission=MissionSpec(ORIGIN, (FRAME.enu2geodetic(0.0, 2000.0),), 2.0))
+    boat, out = Boat(), []
+    t = sail(d, boat, 0.0, 5.0, out)
+    t_attack = t
+    t = _spoofed_ahead(d, boat, t, 30.0, out, 5.0, 0.0, burst)
+    t = sail(d, boat, t, 1.0, out)
+    assert d.counters["autopilot-reboot"] == 0 and _refused_or_undone(d) == 30 * burst
+    assert boat.mode == MODE_GUIDED and d.authority.state is State.ACTIVE
+    sps = kinds(out, "SET_POSITION_TARGET_GLOBAL_INT", t_attack)
+    assert len(sps) >= 0.9 * 31.0 * d.config.rate_hz
+    assert not [s for s in said(out, t_attack) if "failsafe" in s or "restarted" in s], said(out, t_attack)
+    assert d.own.fix.time_boot_ms <= int(round(t * 1000)) + 1     # her true fix, not one stamped ahead

@@ -423,6 +423,28 @@ def test_autopilot_clock_follows_a_reboot_without_a_step_and_refuses_a_wild_jump
     assert got == ["jump"] * (AutopilotClock.JUMP_CONFIRM - 1) + ["ok"]
 
 
+def test_autopilot_clock_refuses_a_frame_stamped_ahead_and_is_not_fooled_into_a_reboot():
+    """Issue 31: one frame 5 s ahead is refused; a run of them that agree is believed, and the
+    genuine frames after it take the clock back ("back") -- an autopilot heard 0.2 s ago cannot
+    have rebooted into an uptime of 20 s. A real reboot after a silence is still one."""
+    from usv_guidance.daemon.links import AutopilotClock
+
+    c = AutopilotClock()
+    for k in range(1, 101):                       # 20 s at 5 Hz
+        assert c.observe(k * 200, k * 0.2) == "ok"
+    assert c.observe(25_100, 20.1) == "jump"      # one frame 5 s ahead: refused
+    assert c.observe(20_200, 20.2) == "ok"        # and the next genuine one is no "going back"
+    ahead = [c.observe(25_300 + 100 * k, 20.3 + 0.1 * k) for k in range(AutopilotClock.JUMP_CONFIRM)]
+    assert ahead == ["jump"] * (AutopilotClock.JUMP_CONFIRM - 1) + ["ok"]     # believed
+    before = c.now_s(20.5)
+    assert c.observe(20_600, 20.6) == "old"
+    assert c.observe(20_800, 20.8) == "back"      # not a reboot: the clock is the autopilot's again
+    assert c.now_s(20.8) == pytest.approx(20.8, abs=0.05) and before > 25.0
+    assert c.local_s(20_800) == pytest.approx(20.8, abs=0.05)      # no offset taken on
+    # silent 5 s, then up 3 s into a new boot: a reboot
+    assert c.observe(3_000, 25.8) == "old" and c.observe(3_200, 26.0) == "reboot"
+
+
 def test_daemon_steers_on_through_an_autopilot_reboot_and_a_frame_from_the_far_future():
     """Issue 12: after the SITL was restarted (time_boot_ms back to 0) the daemon kept the old
     time and dropped 188 positions as duplicates; a single time_boot_ms of 2^32-1 threw its

@@ -139,11 +139,14 @@ def test_frames_fuzzed_from_the_autopilots_own_address_reach_the_parser_and_she_
     assert any("bad-data" in k for k in counted) and any("implausible-jump" in k for k in counted), counted
 
 
-def test_an_autopilot_restart_mid_mission_is_followed_and_she_goes_on(tmp_path):
+def test_an_autopilot_restart_mid_mission_is_followed_and_she_goes_on_when_the_operator_says(tmp_path):
     """Issue 12: after the SITL was killed and restarted (time_boot_ms back to 0) the SITL kept
     saying "guided: no setpoint for 3 s: stopping" and "setpoints back" every 5 s for about
-    100 s. Now the daemon follows the reboot, engages again (it was started with --arm) and
-    sails on to the goal."""
+    100 s. Now the daemon follows the reboot. Issue 31: it does not arm or select GUIDED again
+    on its own (``--arm`` arms once, at start): it waits, and when the operator arms and selects
+    GUIDED it sails on to the goal."""
+    from usv_guidance.link.mav import MODE_GUIDED
+
     rig = Rig(tmp_path, ALONE, speedup=20.0)
     try:
         assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
@@ -152,18 +155,92 @@ def test_an_autopilot_restart_mid_mission_is_followed_and_she_goes_on(tmp_path):
         t_wall = time.monotonic()
         rig.gcs.t_s = 0.0                       # the ground station's view of the clock starts again too
         rig.sitl = rig.start_sitl()
-        assert rig.wait_daemon_said("autopilot restarted", 20), \
+        assert rig.wait_daemon_said("autopilot restarted: waiting for the operator to arm and select GUIDED", 20), \
             rig.daemon.output()[-3000:]
+        t_up = rig.gcs.t_s
+        assert rig.gcs.wait_for(lambda: rig.gcs.t_s > t_up + 20.0, 20)          # 20 s of its time: left alone
+        assert not rig.gcs.armed and rig.gcs.mode != MODE_GUIDED, (rig.gcs.armed, rig.gcs.mode)
+        rig.gcs.take(MODE_GUIDED)                                                 # the operator
         assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.gcs.texts[-10:]
-        assert time.monotonic() - t_wall < 30
+        assert time.monotonic() - t_wall < 60
         assert rig.wait_daemon_said("mission complete", 60), rig.gcs.texts[-10:]
-        stutter = [text for _, comp, text in rig.gcs.texts if comp == 1 and text.startswith("guided: no setpoint")]
-        assert len(stutter) <= 1, stutter        # at most the one stop while it was coming up
         s = rig.finish()
         assert s["arrived"] and not s["grounded"], s
     finally:
         rig.close()
-    assert "Traceback" not in rig.daemon.output()
+    out = rig.daemon.output()
+    assert "Traceback" not in out and "armed in GUIDED: guidance steering" in out
+
+
+def _inject_ahead(rig, ahead_s: float, until, burst: int = 1, limit: int = 400) -> int:
+    """A spoofer on the autopilot's own address: once a second of the SITL's time, ``burst``
+    GLOBAL_POSITION_INT at the boat's true position stamped ``ahead_s`` ahead of its time."""
+    from usv_guidance.link.mav import encoder
+
+    mav, sent, last_t = encoder(1, 1), 0, -1.0
+    while not until() and sent < limit:
+        rig.gcs.pump(0.02)
+        if rig.gcs.t_s - last_t < 1.0 or not rig.gcs.lat_e7:
+            continue
+        last_t = rig.gcs.t_s
+        for j in range(burst):
+            t_ms = int((rig.gcs.t_s + ahead_s) * 1000) + 10 * j
+            rig.proxy.inject(mav.global_position_int_encode(t_ms, rig.gcs.lat_e7, rig.gcs.lon_e7, 0, 0, 0, 0, 0,
+                                                            0).pack(mav))
+            sent += 1
+    return sent
+
+
+@pytest.mark.parametrize("burst", [1, 3])
+def test_fixes_stamped_5_s_ahead_in_hold_never_take_the_boat_from_her_operator(tmp_path, burst):
+    """Issue 31: the boat in HOLD (the operator's) got fixes at her true position stamped 5 s
+    ahead; the daemon (--arm) took 18 "reboots" and sent DO_SET_MODE GUIDED 4 times, and she
+    sailed off. Now she stays in HOLD, stopped, through 30 s of them (one a second, or bursts
+    of three that agree), nothing is taken for a reboot, and when the operator selects GUIDED
+    again the daemon resumes and steers her."""
+    from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD
+
+    rig = Rig(tmp_path, ALONE, speedup=10.0)
+    try:
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
+        rig.gcs.take(MODE_HOLD, arm=False)
+        assert rig.wait_daemon_said("operator has the boat (HOLD)", 20), rig.daemon.output()[-3000:]
+        t0 = rig.gcs.t_s
+        sent = _inject_ahead(rig, 5.0, lambda: rig.gcs.t_s > t0 + 30.0, burst)
+        assert sent >= 25 * burst
+        rig.gcs.pump(1.0)
+        assert rig.gcs.mode == MODE_HOLD and rig.gcs.speed_mps < 0.1, (rig.gcs.mode, rig.gcs.speed_mps)
+        assert not rig.daemon_said("autopilot restarted")
+        rig.gcs.take(MODE_GUIDED, arm=False)
+        assert rig.wait_daemon_said("GUIDED again: resuming the mission", 20), rig.daemon.output()[-3000:]
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.gcs.texts[-10:]
+        rig.daemon.stop()           # its report at stop
+    finally:
+        rig.close()
+    out = rig.daemon.output()
+    assert "Traceback" not in out
+    counted = _counted(out)
+    assert "autopilot-reboot" not in counted, counted
+    assert counted.get("time_boot_ms:implausible-jump", 0) + counted.get("time_boot_ms:pulled-ahead", 0) >= 25, counted
+
+
+def test_fixes_stamped_5_s_ahead_while_sailing_neither_restart_nor_stop_her(tmp_path):
+    """Issue 31: positions stamped 5 s ahead while she sails made 283 "autopilot restarted" and
+    92 failsafe flips. Now: refused and counted, no reboot, no failsafe, and she completes the
+    mission."""
+    rig = Rig(tmp_path, ALONE, speedup=10.0)
+    try:
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
+        sent = _inject_ahead(rig, 5.0, lambda: rig.daemon_said("mission complete"), burst=2)
+        assert sent >= 60
+        assert rig.wait_daemon_said("mission complete", 60), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+    finally:
+        rig.close()
+    out = rig.daemon.output()
+    assert "Traceback" not in out and "failsafe" not in out and "restarted" not in out, out[-3000:]
+    assert _counted(out).get("time_boot_ms:implausible-jump", 0) >= sent - 2
 
 
 @pytest.mark.parametrize("one_way_s", [1.0, 2.0])

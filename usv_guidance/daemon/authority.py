@@ -24,8 +24,12 @@ States::
   to ACTIVE.
 * **ENGAGING** (``--arm`` only): the daemon asks to arm and select GUIDED, and asks again every
   ``RETRY_S`` while the autopilot has not got there (a lost packet on a radio link), for at
-  most ``ENGAGE_TIMEOUT_S``. That is the only time it ever commands arming or GUIDED. An
-  autopilot that arms first and changes mode a moment later is still engaging.
+  most ``ENGAGE_TIMEOUT_S``. That is the only time it ever commands arming or GUIDED: once,
+  at start, never again in the daemon's life. An autopilot that arms first and changes mode
+  a moment later is still engaging; one whose mode changes to anything but the one it had
+  when the daemon began asking and GUIDED (the operator chose HOLD meanwhile), or that
+  is disarmed after it had armed, has been taken by its operator: OPERATOR at once, with no
+  further ask.
 * **ACTIVE**: the daemon sends setpoints. Its own failsafe (no position, no heartbeat: a
   zero-speed setpoint) is a condition inside ACTIVE, not a state: the boat is still the
   daemon's to stop.
@@ -34,6 +38,10 @@ States::
   failsafe). No setpoint and no command is sent; a STATUSTEXT says so once. When the boat
   is armed and in GUIDED again -- the operator selected GUIDED, or re-armed in GUIDED -- the
   daemon resumes the mission where it stands.
+* **After an autopilot reboot** (``rebooted``): WAITING, and never ENGAGING again, ``--arm``
+  or not -- the daemon engages only when the operator arms and selects GUIDED (issue 31: a
+  stream of positions stamped ahead once made the real ones look like a reboot, and a
+  daemon that re-engaged on each put a boat its operator held in HOLD back into GUIDED).
 * **FINISHED**: the mission is complete. With ``--arm`` the daemon asks HOLD once (its own
   command: not a takeover). While the boat stays in GUIDED it is held with zero-speed
   setpoints; nothing else is sent.
@@ -90,6 +98,18 @@ class Authority:
         self._last_ask = -float("inf")
         self._engaged_once = False
         self._waiting_said = False
+        self._engage_mode: str | None = None      # the mode when the daemon began asking
+        self._engage_armed = False                # armed since it began asking
+
+    def rebooted(self) -> Step:
+        """The autopilot restarted (it comes back disarmed, in its initial mode): WAITING, and
+        the daemon never asks to arm or select GUIDED again -- the operator does that."""
+        self.arm = False
+        self._waiting_said = True               # said here, not again on the next heartbeat
+        if self.state is not State.FINISHED:
+            self.state = State.WAITING
+        return Step(self.state, "autopilot restarted: waiting for the operator to arm and select GUIDED",
+                    "warning")
 
     def forbid_arming(self) -> None:
         """The daemon may not arm the boat itself (``water``: it does not know its water);
@@ -128,8 +148,16 @@ class Authority:
             self._engaged_once = True
             self.state = State.ENGAGING
             self._engage_t0 = now_s
+            self._engage_mode, self._engage_armed = mode_name, armed
             return self._ask(armed, now_s, "asking the autopilot to arm and select GUIDED")
         # ENGAGING
+        if (mode_name not in (self._engage_mode, "GUIDED")) or (self._engage_armed and not armed):
+            # not what the daemon asked for: the operator took the boat while it was asking
+            self.state = State.OPERATOR
+            why = "disarmed" if self._engage_armed and not armed else mode_name
+            return Step(self.state, f"operator has the boat ({why}) while the daemon was engaging: standing by",
+                        "warning")
+        self._engage_armed = self._engage_armed or armed
         allowed_s = self.engage_timeout_s + 2.0 * max(0.0, link_rtt_s)
         if now_s - self._engage_t0 >= allowed_s:
             self.state = State.WAITING

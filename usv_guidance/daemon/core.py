@@ -263,6 +263,8 @@ class GuidanceDaemon:
         self.links.heard(link, self.clock.now_s(wall_s))   # liveness: any message counts, not only the heartbeat
         if clock == "reboot":
             self._on_autopilot_restart(msg)
+        elif clock == "back":
+            self._on_clock_pulled_ahead(msg)
         handler = self._HANDLERS.get(kind)
         if handler is not None:
             handler(self, msg, wall_s)
@@ -274,12 +276,22 @@ class GuidanceDaemon:
         self.own.reset()
         self.missions.recheck()          # it may have come back with another mission
         self.progress.retell = True      # and it forgot the item it was told we sail for
-        # a restarted autopilot comes back disarmed: not an operator's takeover. With --arm
-        # the daemon engages again, as at start; without, it waits for the operator
-        self.authority = Authority(self.water.may_arm(self.config.arm))
-        self.say("autopilot restarted: " + ("arming and selecting GUIDED again to go on with the mission"
-                                             if self.authority.arm else
-                                             "waiting for the operator to arm and select GUIDED"), "warning")
+        # a restarted autopilot comes back disarmed, in its initial mode: the daemon never
+        # re-engages on its own (--arm arms once, at start); the operator arms and selects GUIDED
+        step = self.authority.rebooted()
+        self.say(step.say, step.severity)
+
+    def _on_clock_pulled_ahead(self, msg) -> None:
+        """Frames stamped ahead of the autopilot's time had pulled the clock ahead (a spoofer's:
+        ``AutopilotClock``, "back"): the clock is the autopilot's again, and any own fix stamped
+        ahead of this frame is withdrawn, so the genuine fixes are not refused as old."""
+        key = "time_boot_ms:pulled-ahead"
+        self.counters[key] += 1
+        withdrawn = self.own.withdraw_after(msg.time_boot_ms)
+        if self.counters[key] in (1, 10, 100, 1000):
+            self.say(f"frames stamped ahead of the autopilot's time ({self.counters[key]} so far, "
+                     f"{withdrawn} position{'s' if withdrawn != 1 else ''} withdrawn): not a reboot, "
+                     "the clock follows the autopilot again", "warning")
 
     def _on_position(self, msg, wall_s: float) -> None:
         fix = inbound.own_fix(msg)

@@ -36,22 +36,43 @@ class AutopilotClock:
 
     * ``"old"``: a message older than the clock (out of order, or a duplicate): the clock keeps.
     * ``"reboot"``: ``time_boot_ms`` went back by more than ``REBOOT_BACKSTEP_S`` on
-      ``REBOOT_CONFIRM`` messages in a row -- the autopilot restarted. The clock follows the
-      new boot, and runs on without a step: ``now_s`` is the autopilot's time plus an offset
-      that absorbs each reboot, so track ages, encounter times and timers carry on, and the
-      new boot's positions are not dropped as duplicates. A single late frame is only "old". ``local_s`` turns a
-      message's ``time_boot_ms`` into this clock's time, ``autopilot_ms`` back.
+      ``REBOOT_CONFIRM`` messages in a row that agree with each other, *and* the time since
+      boot they show is one a new boot can have: no more than the silence since the clock's
+      last frame (at the rate seen), plus ``REBOOT_SLACK_S`` and the jitter allowance below
+      (``JUMP_AHEAD_WALL_S`` of local time: the old boot's last frame may have waited in the
+      socket a little longer than the new one's; a link's steady delay delays both alike)
+      -- the autopilot restarted. The clock follows the new boot, and runs on without a step: ``now_s`` is
+      the autopilot's time plus an offset that absorbs each reboot, so track ages,
+      encounter times and timers carry on, and the new boot's positions are not dropped as
+      duplicates. A single late frame is only "old". ``local_s`` turns a message's
+      ``time_boot_ms`` into this clock's time, ``autopilot_ms`` back.
+    * ``"back"``: the same run of frames behind the clock, but an uptime no new boot can have
+      shown so soon (an autopilot up 1,000 s that spoke 0.1 s ago): no reboot -- the clock
+      had been pulled ahead by frames stamped ahead of the autopilot's time (a spoofer's,
+      within the jump allowance below) and goes back to the autopilot's own. Issue 31:
+      positions stamped 5 s ahead made every genuine frame after them "a reboot" (283 of
+      them), and the daemon re-engaged a boat its operator held in HOLD. A reboot needs the
+      evidence of time: a spoofer cannot make an autopilot that has been heard all along
+      look newly booted.
     * ``"jump"``: a time further ahead than the clock can have run since the last message
       (``JUMP_AHEAD_S`` of autopilot time, or ``JUMP_AHEAD_WALL_S`` of local time at the rate
       seen, whichever is more): refused, so one frame with ``time_boot_ms`` = 2^32 - 1 cannot
-      throw the clock hours ahead. ``JUMP_CONFIRM`` such frames in a row that agree with each
+      throw the clock hours ahead, and one stamped 5 s ahead cannot make the genuine frames
+      after it look late. ``JUMP_CONFIRM`` such frames in a row that agree with each
       other are believed (the autopilot's time really moved) and the clock follows them.
+      The allowance is how far ahead a genuine frame can look: the clock runs from the last
+      frame read, which may have waited in the socket up to one frame interval of the
+      autopilot's stream (5 Hz: 0.2 s) before this one came promptly; so 0.25 s of local
+      time at the rate seen, and at least 2 s of the autopilot's (``REBOOT_BACKSTEP_S``, the
+      same allowance as behind). It was 10 s and 2 s (issue 12's 2^32 - 1 only); a genuine
+      frame refused by it costs that one frame, and the next ones agree and are believed.
     """
 
     REBOOT_BACKSTEP_S = 2.0
     REBOOT_CONFIRM = 2
-    JUMP_AHEAD_S = 10.0
-    JUMP_AHEAD_WALL_S = 2.0
+    REBOOT_SLACK_S = 2.0        # of autopilot time: a new boot's uptime beyond the silence seen
+    JUMP_AHEAD_S = 2.0
+    JUMP_AHEAD_WALL_S = 0.25
     JUMP_CONFIRM = 3
 
     def __init__(self) -> None:
@@ -73,7 +94,7 @@ class AutopilotClock:
         return self._ap_s is not None
 
     def observe(self, time_boot_ms: int, wall_s: float) -> str:
-        """Take one ``time_boot_ms``; returns "ok", "old", "reboot" or "jump" (see the class)."""
+        """Take one ``time_boot_ms``; returns "ok", "old", "reboot", "back" or "jump" (see the class)."""
         ap_s = time_boot_ms / 1000.0
         if self._ap_s is None:
             self._restart(ap_s, wall_s)
@@ -88,6 +109,9 @@ class AutopilotClock:
             self._behind.append((ap_s, wall_s))
             if len(self._behind) < self.REBOOT_CONFIRM:
                 return "old"
+            if not self._could_be_a_new_boot(*self._behind[0]):
+                self._restart(ap_s, wall_s)         # the offset stays: the time it was pulled ahead is undone
+                return "back"
             before = self.now_s(wall_s)
             self._restart(ap_s, wall_s)
             self._offset_s = before - ap_s
@@ -118,6 +142,12 @@ class AutopilotClock:
                 self._anchor = (ap_s, wall_s)
         self._ap_s, self._wall_s = ap_s, wall_s
         return "ok"
+
+    def _could_be_a_new_boot(self, ap_s: float, wall_s: float) -> bool:
+        """A frame ``ap_s`` seconds after a boot, read at ``wall_s``, can be a boot that began
+        after the clock's last frame: its uptime is no more than the silence since then."""
+        silence_ap_s = max(0.0, wall_s - self._wall_s) * self._rate
+        return ap_s <= silence_ap_s + self.REBOOT_SLACK_S + self.JUMP_AHEAD_WALL_S * self._rate
 
     def _consistent(self, last: tuple[float, float], ap_s: float, wall_s: float) -> bool:
         """``ap_s`` follows the frame ``last`` as a clock running at the seen rate would."""
@@ -229,8 +259,8 @@ class AutopilotLink:
         return ap is not None and msg.get_srcSystem() == ap.system and msg.get_srcComponent() == ap.component
 
     def observe_time(self, msg, wall_s: float) -> str:
-        """Feed the clock from ``msg``'s ``time_boot_ms``, if it has one: "ok", "old", "reboot"
-        or "jump" (``AutopilotClock.observe``)."""
+        """Feed the clock from ``msg``'s ``time_boot_ms``, if it has one: "ok", "old", "reboot",
+        "back" or "jump" (``AutopilotClock.observe``)."""
         boot_ms = getattr(msg, "time_boot_ms", None)
         if isinstance(boot_ms, int):
             return self.clock.observe(boot_ms, wall_s)

@@ -25,7 +25,9 @@ class Pace:
 
     def control_due(self, ap_now_s: float, fresh_fix: bool) -> bool:
         since = ap_now_s - self._last_control_ap
-        if (fresh_fix and since >= 0.2 * self.period_s) or since >= self.period_s:
+        # since < 0: the clock went back (it had been pulled ahead: AutopilotClock "back"), and a
+        # step is due now, not once it has caught up with the time it wrongly showed
+        if (fresh_fix and since >= 0.2 * self.period_s) or since >= self.period_s or since < 0:
             self._last_control_ap = ap_now_s
             return True
         return False
