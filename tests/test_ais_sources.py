@@ -95,3 +95,67 @@ def test_tcp_source_reconnects_when_the_peer_goes_away():
     assert got == [b"!AIVDM,line0", b"!AIVDM,line1"]
     src.close()
     server.close()
+
+
+def test_lines_longer_than_an_nmea_sentence_are_dropped_whole_across_reads():
+    """Issue 31: a 1 MB "line" is garbage; it is dropped to its end however many reads it spans,
+    counted, and the sentences around it come through whole."""
+    from usv_guidance.daemon.ais_sources import MAX_LINE_BYTES, _Lines
+
+    lines = _Lines()
+    good = b"!AIVDM,1,1,,A,15M67FC000G?ufbE`FepT@3n00Sa,0*5C"
+    got = lines.push(good + b"\r\n" + b"x" * 100_000)
+    for _ in range(10):                                   # 1 MB more of it, in reads of 100 kB
+        got += lines.push(b"y" * 100_000)
+    got += lines.push(b"z" * 10 + b"\n" + good[:20])      # its end, and the start of a sentence
+    got += lines.push(good[20:] + b"\r" + b"w" * (MAX_LINE_BYTES + 1) + b"\n" + good + b"\n")
+    assert got == [good, good, good]
+    assert lines.too_long == 2
+    assert len(lines.buf) == 0
+
+
+def test_a_tcp_flood_of_1_mb_lines_is_read_a_bounded_amount_a_poll_and_the_sentences_still_come():
+    """Issue 31: 1 MB lines over the AIS TCP input (3.1 GB in 40 s) took the daemon's CPU: each
+    poll read up to 16 MB. Now a poll reads at most MAX_BYTES_PER_POLL, the rest waits in the
+    kernel (TCP slows the sender), and a sentence sent after the flood is read."""
+    from usv_guidance.daemon.ais_sources import MAX_BYTES_PER_POLL
+
+    server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    server.bind(("127.0.0.1", 0))
+    server.listen(1)
+    port = server.getsockname()[1]
+    good = b"!AIVDM,1,1,,A,15M67FC000G?ufbE`FepT@3n00Sa,0*5C"
+    blob = b"x" * 1_000_000 + b"\r\n"
+
+    def serve():
+        conn, _ = server.accept()
+        try:
+            for _ in range(8):
+                conn.sendall(blob)
+            conn.sendall(good + b"\r\n")
+        except OSError:
+            pass
+        time.sleep(2.0)
+        conn.close()
+
+    threading.Thread(target=serve, daemon=True).start()
+    src = TcpAisSource(parse_ais_source(f"tcp://127.0.0.1:{port}"))
+    got, polls, read_most = [], 0, 0
+    deadline = time.monotonic() + 30
+    try:
+        while not got and time.monotonic() < deadline:
+            before = src.lines.too_long
+            lines = src.poll(float(polls))
+            polls += 1
+            got += lines
+            assert all(len(x) < 600 for x in lines)
+            read_most = max(read_most, src.lines.too_long - before)
+            time.sleep(0.001)
+    finally:
+        src.close()
+        server.close()
+    assert got == [good]
+    assert src.too_long == 8
+    assert polls >= 8_000_000 // MAX_BYTES_PER_POLL        # the flood took many bounded reads
+    assert read_most <= 1

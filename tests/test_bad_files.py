@@ -147,3 +147,16 @@ def test_a_wpl_fence_circle_of_absurd_radius_is_refused(tmp_path, capsys, radius
     path.write_text(WPL_HEAD + f"2\t0\t3\t5004\t{radius}\t0\t0\t0\t59.9\t10.7\t0\t1\n")
     line = refused(capsys, ["mission", str(path)])
     assert "bad.waypoints: line 4: " in line and words in line, line
+
+
+def test_a_candidate_ring_of_ten_million_headings_is_refused_with_one_line(tmp_path, capsys):
+    """Issue 31: planner.n_headings = 1e7 was taken: 1 GB and 43 s a step."""
+    from usv_guidance.cli import main
+
+    bad = tmp_path / "ring.toml"
+    bad.write_text('name = "ring"\n[grid]\ncell_size_m = 10.0\nwidth = 20\nheight = 20\n[planner]\n'
+                   'n_headings = 10000000\n[[vessel]]\nname = "A"\nstart_m = [10.0, 10.0]\n'
+                   'goal_m = [150.0, 150.0]\nspeed_mps = 2.0\n')
+    assert main(["simulate", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{bad}: planner.n_headings: must be at most 360, not 10000000" in err, err

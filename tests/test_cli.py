@@ -72,6 +72,26 @@ def test_the_daemon_tlog_holds_every_frame_in_and_out(tmp_path):
     assert kinds == ["HEARTBEAT", "STATUSTEXT", "GLOBAL_POSITION_INT"]
 
 
+def test_a_tlog_on_a_full_disk_is_closed_with_its_path_said_and_nothing_raised():
+    """Issue 31: a full disk under --tlog made the daemon exit mid-mission. The writer keeps
+    the first failure ("FILE: reason"), closes the file and drops the rest, counted."""
+    import os
+
+    from usv_guidance.link import tlog
+    from usv_guidance.link.mav import encoder
+
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full on this system")
+    a = encoder(1, 1)
+    frame = a.heartbeat_encode(11, 3, 0, 0, 0).pack(a)
+    w = tlog.TlogWriter("/dev/full")
+    for _ in range(2000):                     # 46 kB: past any write buffer
+        w.write(frame)
+    w.close()
+    assert w.error == "/dev/full: No space left on device"
+    assert 0 < w.dropped < 2000
+
+
 def test_bad_arguments_exit_2(capsys):
     with pytest.raises(SystemExit) as e:
         main(["simulate", "x.toml", "--planner", "rrt"])

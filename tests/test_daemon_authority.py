@@ -256,3 +256,29 @@ def test_fixes_stamped_ahead_while_sailing_do_not_stop_or_restart_her(burst):
     assert len(sps) >= 0.9 * 31.0 * d.config.rate_hz
     assert not [s for s in said(out, t_attack) if "failsafe" in s or "restarted" in s], said(out, t_attack)
     assert d.own.fix.time_boot_ms <= int(round(t * 1000)) + 1     # her true fix, not one stamped ahead
+
+
+def test_a_mode_flapping_every_second_is_said_a_few_times_a_minute_not_every_time(caplog):
+    """Issue 31: MANUAL <-> GUIDED every second gave 50 STATUSTEXTs a minute. Each kind goes out
+    three times at once, then once per 10 s, saying how many were held back; the log has all."""
+    import logging
+
+    from usv_guidance.daemon.outbox import BURST, REFILL_S
+
+    d = GuidanceDaemon(DaemonConfig(arm=True, open_water=True), mission=MissionSpec(ORIGIN, (FRAME.enu2geodetic(0.0, 2000.0),), 2.0))
+    boat, out = Boat(), []
+    t = sail(d, boat, 0.0, 5.0, out)
+    t0 = t
+    with caplog.at_level(logging.INFO, logger="usv_guidance.daemon"):
+        for k in range(60):                 # the operator's switch flaps for a minute
+            boat.mode = MODE_MANUAL if k % 2 == 0 else MODE_GUIDED
+            t = sail(d, boat, t, 1.0, out)
+    sent = said(out, t0)
+    taken = [x for x in sent if x.startswith("operator has the boat")]
+    back = [x for x in sent if x.startswith("GUIDED again")]
+    limit = BURST + 60.0 / REFILL_S + 1
+    assert 3 <= len(taken) <= limit and 3 <= len(back) <= limit, sent
+    assert any(x.endswith("like it not sent)") for x in d.out.statustexts), list(d.out.statustexts)[-5:]
+    logged = [r.getMessage() for r in caplog.records if r.getMessage().startswith("operator has the boat")]
+    assert len(logged) == 30                # every one in the log
+    assert d.out.suppressed == 60 - len(taken) - len(back)

@@ -173,7 +173,7 @@ def test_bad_values_are_counted_never_crash(bad):
 def test_ignores_messages_from_other_systems():
     d = GuidanceDaemon(DaemonConfig(), mission=mission((0, 2000)))
     drv = Driver(d)
-    drv.run(1.0)
+    drv.run(2.0)                         # the autopilot's second heartbeat pins it
     before = d.counters["not-from-autopilot"]
     d.on_message(position(1.1, 900, 900, 90, 9.0, mav=GCS), 0, 1.1)  # a position from a ground station
     assert d.counters["not-from-autopilot"] == before + 1
@@ -294,6 +294,29 @@ def test_nmea_and_ais_vessel_reports_of_one_mmsi_make_one_track_sized_by_its_sta
     assert 0.0 < unknown < 20.0 and targets[0].radius_m == pytest.approx(40.0 + unknown)
     d.on_ais_line("!AIVDO,1,1,,,B>qc:003wk?8mP=18D3Q3wgTiT;T,0*13", drv.t + 1.2)
     assert d.ais.dropped["own-ship"] == 1 and len(d.tracker.tracks) == 1
+
+
+def test_an_ais_hull_longer_than_ais_can_say_is_counted_and_not_used():
+    """Issue 31: an AIS_VESSEL with 16-bit distances made a 131 km hull, neither refused nor
+    counted. AIS says at most 511 + 511 m by 63 + 63 m: more is counted and the size not taken
+    (her track keeps the room a target of unknown size gets); a real 400 m ship is taken."""
+    from usv_guidance.link.mav import mavlink
+
+    def vessel(mmsi, bow, stern, port, stbd):
+        lat, lon = FRAME.enu2geodetic(100.0, 800.0)
+        return wire(AP.ais_vessel_encode(mmsi, int(round(lat * 1e7)), int(round(lon * 1e7)), 18000, 18000, 400, 0, 0,
+                                         70, bow, stern, port, stbd, b"", b"SHIP", 0,
+                                         mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY
+                                         | mavlink.AIS_FLAGS_VALID_DIMENSIONS), AP)
+
+    d = GuidanceDaemon(DaemonConfig(), mission=mission((0, 2000)))
+    drv = Driver(d)
+    drv.run(2.0)
+    d.on_message(vessel(257000001, 65535, 65535, 255, 255), 0, drv.t)
+    d.on_message(vessel(257000002, 350, 50, 30, 30), 0, drv.t)
+    assert d.counters["AIS_VESSEL:implausible-dimensions"] == 1
+    tracks = d.tracker.tracks
+    assert tracks["257000001"].length_m is None and tracks["257000002"].length_m == pytest.approx(400.0)
 
 
 def test_a_large_ship_is_given_more_room():
@@ -604,6 +627,35 @@ def test_a_second_autopilot_is_never_followed_and_is_said_loudly_once():
     assert d.counters["not-from-autopilot"] >= 100          # the strangers' positions are not ours
 
 
+@pytest.mark.parametrize("pinned", [None, 1])
+def test_two_boats_heard_in_the_first_seconds_the_daemon_does_not_guess(pinned):
+    """Issue 31: an impostor boat heard first was served. Two surface-boat autopilots heard
+    before either is pinned: unpinned, the daemon serves neither, says so once and sends no
+    setpoint; with --autopilot-sysid 1 it serves system 1 and says the other once."""
+    from usv_guidance.link.mav import encoder
+
+    d = GuidanceDaemon(DaemonConfig(rate_hz=2.0, system_id=pinned), mission=mission((0, 2000)))
+    impostor, out, t = encoder(2, 1), [], 0.0
+    for k in range(50):
+        t += 0.2
+        if k % 5 == 0:
+            d.on_message(heartbeat(mav=impostor), 0, t)                 # heard first
+            d.on_message(heartbeat(), 0, t + 0.01)
+        d.on_message(position(t, 0.0, 0.0, 0.0, 3.0, mav=impostor), 0, t)
+        d.on_message(position(t, 0.0, 0.0, 0.0, 3.0), 0, t)
+        out.extend(d.tick(t))
+    said = texts(out)
+    if pinned is None:
+        assert d.autopilot is None and not setpoints(out)
+        assert [x for x in said if "not guessing" in x] == [
+            "2 surface-boat autopilots heard (systems 1, 2): not guessing which to serve; give --autopilot-sysid"]
+        assert d.counters["heartbeat-undecided"] >= 18
+    else:
+        assert (d.autopilot.system, d.autopilot.component) == (1, 1)
+        assert setpoints(out) and all((m.target_system, m.target_component) == (1, 1) for _, m in setpoints(out))
+        assert [x for x in said if x.startswith("second autopilot heard: system 2")] and not [x for x in said if "guess" in x]
+
+
 def test_spoofed_positions_that_jump_are_refused_and_a_stream_of_nonsense_stops_the_boat():
     """Issue 12: spoofed GLOBAL_POSITION_INT on the autopilot's own address kept the mission
     from ever completing. A fix further than the boat can have sailed is refused and counted;
@@ -680,7 +732,8 @@ def test_a_restarted_daemon_picks_the_mission_up_where_the_boat_is_and_reports_p
     # a mission downloaded from the autopilot: its MISSION_CURRENT decides, and progress is told back
     spec = MissionSpec(ORIGIN, tuple(FRAME.enu2geodetic(e, n) for e, n in route), 3.0, seqs=(1, 2, 3))
     d = GuidanceDaemon(DaemonConfig(rate_hz=2.0), mission=spec)
-    d.on_message(heartbeat(), 0, 0.1)
+    d.on_message(heartbeat(), 0, 0.05)
+    d.on_message(heartbeat(), 0, 0.1)                             # pinned (AutopilotLink.CHOOSE_BEATS)
     d.on_message(wire(AP.mission_current_encode(2), AP), 0, 0.1)
     drv = Driver(d, pos=(0.0, 0.0), heading=0.0)
     drv.run(2.0)
@@ -750,3 +803,39 @@ def test_the_link_delay_is_measured_with_timesync_and_slows_then_holds_the_boat(
     run(40.0, 0.1)
     assert heading_speed(setpoints(drv.out)[-1][1])[1] == pytest.approx(3.0, abs=0.1)
     assert any(t.startswith("link delay back to") for t in texts(drv.out))
+
+
+def test_timesync_answers_that_come_in_a_burst_after_a_freeze_are_one_sample_not_a_slow_link():
+    """Issue 31: after the autopilot was frozen 4 s, the answers to the requests sent meanwhile
+    came together and counted as round trips of 1-4 s: "link delay 52.4 s ... holding". Answers
+    arriving together are one sample, the newest request's."""
+    from usv_guidance.daemon.latency import LinkDelay
+    from usv_guidance.link.mav import encoder
+
+    link, mav = LinkDelay(), encoder(1, 191)
+    answer = encoder(1, 1)
+
+    def reply(req, wall_s):
+        return link.on_timesync(answer.timesync_encode(int(wall_s * 1e9), req.ts1), wall_s)
+
+    wall = 0.0
+    for _ in range(10):                        # a healthy link: 0.1 s round trips
+        req = link.request(mav, wall)
+        assert reply(req, wall + 0.1)
+        wall += 1.0
+    frozen = [link.request(mav, wall + k) for k in range(4)]     # frozen 4 s: no answer
+    wall += 4.0
+    assert all(reply(req, wall + 0.001 * k) for k, req in enumerate(frozen))   # then all at once
+    assert link.rtt_s(10.0) == pytest.approx(1.0, abs=0.05)      # 0.1 s at x10, not tens of seconds
+    assert link.held_up == 3
+    # a link that is really slow, 3 s each way: the answers come one a second, each its own sample
+    in_flight = []
+    for step in range(400):                    # 40 s in steps of 0.1 s
+        now = wall + 0.1 * step
+        req = link.request(mav, now)
+        if req is not None:
+            in_flight.append((now + 6.0, req))
+        while in_flight and in_flight[0][0] <= now + 1e-9:
+            assert reply(in_flight.pop(0)[1], now)
+    assert link.rtt_s(1.0) == pytest.approx(6.0, abs=0.15)
+    assert link.held_up == 3

@@ -46,6 +46,21 @@ def test_run_refuses_bad_input_with_one_line(tmp_path, capsys):
     assert "file not found" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("text,says", [
+    ("max_turn_rate_deg_s = 1e-300\n", "max_turn_rate_deg_s must be 0.05 to 3600 deg/s, not 1e-300"),
+    ("max_accel_mps2 = 1e-9\n", "max_accel_mps2 must be 0.0001 to 100 m/s^2, not 1e-09"),
+])
+def test_a_config_that_asks_the_impossible_of_the_planner_or_the_hull_is_one_line_and_exit_2(tmp_path, capsys,
+                                                                                              text, says):
+    """Issue 31: n_headings = 1e7 took 1 GB and 43 s a step; a turn rate of 1e-300 was taken
+    silently."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(text)
+    assert main(["run", "--connect", "udpin:127.0.0.1:14999", "--config", str(cfg)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(cfg) in err and says in err, err
+
+
 def test_config_file_then_flags_win(tmp_path):
     cfg = tmp_path / "c.toml"
     cfg.write_text("safe_distance_m = 30.0\nrate_hz = 5\nescape = \"virtual\"\n")

@@ -243,6 +243,32 @@ def test_fixes_stamped_5_s_ahead_while_sailing_neither_restart_nor_stop_her(tmp_
     assert _counted(out).get("time_boot_ms:implausible-jump", 0) >= sent - 2
 
 
+def test_a_tlog_on_a_full_disk_stops_the_record_not_the_boat(tmp_path):
+    """Issue 31: with --tlog on a full filesystem (/dev/full) the daemon exited with code 2
+    after 11 setpoints ("usv-guidance: error: : No space left on device"). Now the tlog is
+    closed with one STATUSTEXT naming it, counted, and she sails her mission; the daemon
+    stops cleanly when told."""
+    import os
+
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full on this system")
+    rig = Rig(tmp_path, ALONE, speedup=20.0, daemon_args=("--tlog", "/dev/full"))
+    try:
+        assert rig.wait_daemon_said("mission complete", 60), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+        assert rig.daemon.alive()
+        assert rig.daemon.stop() == 0
+    finally:
+        rig.close()
+    out = rig.daemon.output()
+    assert "Traceback" not in out and "error:" not in out, out[-3000:]
+    assert out.count("tlog: /dev/full: No space left on device: recording stopped") == 1, out[-3000:]
+    assert any(text.startswith("tlog: /dev/full: No space left") for _, _, text in rig.gcs.texts), rig.gcs.texts[-10:]
+    counted = _counted(out)
+    assert counted["tlog-write-error"] == 1 and counted["tlog-frames-dropped"] > 100, counted
+
+
 @pytest.mark.parametrize("one_way_s", [1.0, 2.0])
 def test_a_link_delay_of_seconds_each_way_in_the_harbour_no_grounding_and_clear_of_the_ships(tmp_path, one_way_s):
     """Issue 12: with a one-way delay of 1 s (the paper's satellite link) the boat ran aground in
@@ -347,6 +373,71 @@ def test_an_ais_flood_on_the_link_leaves_the_ferry_tracked_and_avoided(tmp_path)
     assert counted["AIS_VESSEL:created"] > 9000 and counted["tracks-evicted"] > 5000, counted
 
 
+def test_a_flood_of_1_mb_nmea_lines_over_tcp_keeps_the_setpoint_rate(tmp_path):
+    """Issue 31: 1 MB lines over the AIS TCP input (3.1 GB in 40 s) took the daemon's CPU to
+    98 % and its setpoints from about 1,850 to 187; the longest gap was 2.9 s, just under the
+    autopilot's 3 s GUIDED timeout. Now each pass of the loop reads at most 64 kB of it and
+    drops lines longer than a sentence whole: all through the passage, with the ferry coming
+    head-on, the setpoints keep their rate (no gap of 3 s, two a second on average), she
+    arrives clear of the ferry, and the flood is counted."""
+    import socket
+
+    from usv_guidance.link import tlog
+    from usv_guidance.link.mav import encoder
+
+    server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    server.bind(("127.0.0.1", 0))
+    server.listen(1)
+    port, stop, sent = server.getsockname()[1], threading.Event(), [0]
+    blob = b"!AIVDM," + b"x" * 1_000_000 + b"\r\n"
+
+    def flood():
+        server.settimeout(1.0)
+        while not stop.is_set():
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                continue
+            try:
+                while not stop.is_set():
+                    conn.sendall(blob)
+                    sent[0] += len(blob)
+            except OSError:
+                pass
+            finally:
+                conn.close()
+
+    threading.Thread(target=flood, daemon=True).start()
+    record = tmp_path / "daemon.tlog"
+    rig = Rig(tmp_path, SHORT_RUN, speedup=FAILSAFE_SPEEDUP,
+              daemon_args=("--ais", f"tcp://127.0.0.1:{port}", "--tlog", str(record)))
+    try:
+        assert rig.wait_daemon_said("mission complete", 120), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+        assert s["min_separation_m"] >= s["safe_distance_m"], s["ships"]
+        rig.daemon.stop()
+    finally:
+        stop.set()
+        rig.close()
+        server.close()
+    out = rig.daemon.output()
+    assert "Traceback" not in out and "failsafe" not in out, out[-3000:]
+    assert not rig.gcs.said("guided: no setpoint"), rig.gcs.texts[-10:]
+    assert sent[0] > 50_000_000 and _counted(out)["nmea:line-too-long"] > 50, (sent, _counted(out))
+    # the setpoints the daemon sent, in the autopilot's time
+    parser, times_s = encoder(0, 0), []
+    for _, frame in tlog.read(record):
+        for m in parser.parse_buffer(frame) or []:
+            if m.get_type() == "SET_POSITION_TARGET_GLOBAL_INT":
+                times_s.append(m.time_boot_ms / 1000.0)
+    times_s = [t for t in times_s if t <= s["mission_complete_t_s"]]
+    gaps = [b - a for a, b in zip(times_s, times_s[1:])]
+    assert max(gaps) < 3.0, sorted(gaps)[-5:]
+    assert len(times_s) >= 0.8 * 2.0 * (times_s[-1] - times_s[0]), (len(times_s), times_s[0], times_s[-1])
+
+
 def test_a_second_autopilot_heard_first_is_never_followed(tmp_path):
     """Issue 12: a second autopilot with another system id, heard first, was followed and
     the real boat got no setpoints. Another vehicle's HOLD heartbeats and positions, from the
@@ -381,6 +472,55 @@ def test_a_second_autopilot_heard_first_is_never_followed(tmp_path):
     out = rig.daemon.output()
     assert "Traceback" not in out and out.count("second autopilot heard") == 1, out[-3000:]
     assert "autopilot found: system 1 component 1" in out
+
+
+def test_an_impostor_boat_heard_first_from_another_address_gets_nothing_when_pinned(tmp_path):
+    """Issue 31: a fake surface-boat autopilot (system 2) heartbeating from its own address
+    before the real SITL started took the daemon's UDP link even with --autopilot-sysid 1:
+    the real SITL's frames were dropped as foreign (30,186) and the boat got no setpoint.
+    Now the link's peer comes from system 1's heartbeats only: she sails her mission, and
+    the impostor, heard all through the run, receives no setpoint and no command."""
+    import socket
+
+    from usv_guidance.link.mav import encoder
+
+    rogue, stop = encoder(2, 1), threading.Event()
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(0.05)
+    heard: list[str] = []
+
+    def talk(rig):
+        parser = encoder(0, 0)
+        while not stop.is_set():
+            sock.sendto(rogue.heartbeat_encode(11, 3, 0, 4, 4).pack(rogue), ("127.0.0.1", rig.p_daemon))
+            sock.sendto(rogue.global_position_int_encode(int(time.monotonic() * 1000) % 2**31, 599_100_000,
+                                                         107_100_000, 0, 0, 0, 0, 0, 0).pack(rogue),
+                        ("127.0.0.1", rig.p_daemon))
+            try:
+                data = sock.recv(65535)
+                heard.extend(m.get_type() for m in (parser.parse_buffer(data) or []))
+            except (socket.timeout, OSError):
+                pass
+
+    def first(rig):
+        threading.Thread(target=talk, args=(rig,), daemon=True).start()
+        assert rig.wait_daemon_said("second autopilot heard: system 2", 10), rig.daemon.output()
+
+    rig = Rig(tmp_path, ALONE, speedup=20.0, before_sitl=first, daemon_args=("--autopilot-sysid", "1"))
+    try:
+        assert rig.wait_daemon_said("mission complete", 60), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+        assert s["guided_setpoints"] > 100
+    finally:
+        stop.set()
+        rig.close()
+        sock.close()
+    out = rig.daemon.output()
+    assert "Traceback" not in out and "autopilot found: system 1 component 1" in out
+    assert not {"SET_POSITION_TARGET_GLOBAL_INT", "COMMAND_LONG", "STATUSTEXT"} & set(heard), sorted(set(heard))
+    assert _counted(out)["udp:foreign-sender"] > 100
 
 
 def test_spoofed_positions_on_the_autopilots_address_are_refused_and_she_completes_the_mission(tmp_path):

@@ -77,28 +77,81 @@ def test_a_bad_signing_key_file_is_one_line_and_exit_2(tmp_path, capsys):
     assert err == [f"usv-guidance: error: {tmp_path / 'missing.key'}: signing key file not found"]
 
 
-def test_after_the_autopilots_silence_only_its_own_heartbeat_moves_the_udp_peer(monkeypatch):
-    """Issue 12: after 3 s of silence the UDP peer went to any address with a vehicle heartbeat."""
+@pytest.mark.parametrize("signed", [False, True])
+def test_after_the_autopilots_silence_a_new_address_takes_the_link_only_when_signed(monkeypatch, signed):
+    """Issue 12: after 3 s of silence the UDP peer went to any address with a vehicle heartbeat;
+    then (issue 31) to any address with our autopilot's system and component -- an impostor
+    took the link while the real autopilot was frozen for 4 s. Now a stranger never takes it,
+    and our own ids from a new address only with signing on (unsigned, counted and refused)."""
     from usv_guidance.link import transport
 
     monkeypatch.setattr(transport, "PEER_TIMEOUT_S", 0.05)
+    key = b"k" * 32 if signed else None
     port = free_udp_port()
-    tr = UdpTransport(Endpoint("udpin", "127.0.0.1", port))
+    tr = UdpTransport(Endpoint("udpin", "127.0.0.1", port), signing_key=key)
     ap, stranger, restarted = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(3))
     try:
-        ap.sendto(frames(None)[0], ("127.0.0.1", port))            # system 1 component 1
+        ap.sendto(frames(key)[0], ("127.0.0.1", port))            # system 1 component 1
         time.sleep(0.05)
         tr.recv()
         peer = tr.peer
         time.sleep(0.1)                                            # the autopilot falls silent
         other = encoder(9, 1)
+        if key is not None:
+            signing.enable(other, key, sign_outgoing=True)
         stranger.sendto(other.heartbeat_encode(11, 3, 0, 0, 0).pack(other), ("127.0.0.1", port))
         time.sleep(0.05)
         assert tr.recv() == [] and tr.peer == peer and tr.foreign == 1
-        restarted.sendto(frames(None)[0], ("127.0.0.1", port))      # ours, from a new port
+        restarted.sendto(frames(key)[0], ("127.0.0.1", port))      # ours, from a new port
         time.sleep(0.05)
-        assert [m.get_type() for m in tr.recv()] == ["HEARTBEAT"] and tr.peer == ("127.0.0.1", restarted.getsockname()[1])
+        got = [m.get_type() for m in tr.recv()]
+        if signed:
+            assert got == ["HEARTBEAT"] and tr.peer == ("127.0.0.1", restarted.getsockname()[1])
+        else:
+            assert got == [] and tr.peer == peer and tr.moved_unsigned == 1
+            ap.sendto(frames(key)[0], ("127.0.0.1", port))        # the old address speaks again: kept
+            time.sleep(0.05)
+            assert [m.get_type() for m in tr.recv()] == ["HEARTBEAT"] and tr.peer == peer
     finally:
         for s in (ap, stranger, restarted):
             s.close()
+        tr.close()
+
+
+def test_a_pinned_udp_link_takes_its_peer_only_from_the_pinned_autopilot():
+    """Issue 31: with --autopilot-sysid 1, a fake boat (system 2) heard first from another
+    address took the UDP link; the real autopilot's frames were then dropped as foreign. Now
+    the peer comes only from system 1's heartbeat, and without a pin only from a surface
+    boat's (a ground station's or a plane's heartbeat never takes it)."""
+    port = free_udp_port()
+    pin = {"system": 1}
+    tr = UdpTransport(Endpoint("udpin", "127.0.0.1", port), pinned=lambda: pin["system"])
+    fake, real = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(2))
+    rogue = encoder(2, 1)
+    try:
+        fake.sendto(rogue.heartbeat_encode(11, 3, 0, 0, 0).pack(rogue), ("127.0.0.1", port))
+        time.sleep(0.05)
+        assert [m.get_srcSystem() for m in tr.recv()] == [2] and tr.peer is None   # read (the daemon says it), not followed
+        real.sendto(frames(None)[0], ("127.0.0.1", port))
+        time.sleep(0.05)
+        assert [m.get_srcSystem() for m in tr.recv()] == [1] and tr.peer == ("127.0.0.1", real.getsockname()[1])
+        fake.sendto(rogue.heartbeat_encode(11, 3, 0, 0, 0).pack(rogue), ("127.0.0.1", port))
+        time.sleep(0.05)
+        assert tr.recv() == [] and tr.foreign == 1
+    finally:
+        fake.close()
+        real.close()
+        tr.close()
+    pin["system"] = None                       # unpinned: a plane's heartbeat is no boat's
+    port = free_udp_port()
+    tr = UdpTransport(Endpoint("udpin", "127.0.0.1", port), pinned=lambda: pin["system"])
+    plane = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        p = encoder(3, 1)
+        plane.sendto(p.heartbeat_encode(1, 3, 0, 0, 0).pack(p), ("127.0.0.1", port))
+        time.sleep(0.05)
+        tr.recv()
+        assert tr.peer is None
+    finally:
+        plane.close()
         tr.close()

@@ -46,6 +46,12 @@ class AisPosition:
     rot_deg_s: float | None = None     # rate of turn (+ = to starboard), when the report gives one
 
 
+# ITU-R M.1371 (message 5, 19, 24B): the reference point's distances to bow and stern are
+# 0-511 m and to port and starboard 0-63 m, so no AIS hull is longer or wider than these
+MAX_LENGTH_M = 511.0 + 511.0
+MAX_BEAM_M = 63.0 + 63.0
+
+
 @dataclass(frozen=True)
 class AisStatic:
     mmsi: int
@@ -54,6 +60,12 @@ class AisStatic:
     beam_m: float | None
     ship_type: int | None
     msg_type: int
+
+    @property
+    def plausible_size(self) -> bool:
+        """The hull fits in what AIS can say (``MAX_LENGTH_M``, ``MAX_BEAM_M``): a MAVLink
+        AIS_VESSEL carries 16-bit distances, and one once made a hull of 131 km."""
+        return (self.length_m or 0.0) <= MAX_LENGTH_M and (self.beam_m or 0.0) <= MAX_BEAM_M
 
 
 def _strip_metadata(line: str) -> str:

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usv_guidance.geometry import slew, slew_heading_deg
+from usv_guidance.limits import MAX_ACCEL_MPS2, MAX_TURN_RATE_DEG_S, MIN_ACCEL_MPS2, MIN_TURN_RATE_DEG_S
 from usv_guidance.kernels import candidate_tracks, escape_ranges
 
 
@@ -36,8 +37,12 @@ class VesselLimits:
     max_accel_mps2: float = 1.0
 
     def __post_init__(self) -> None:
-        if not (self.max_turn_rate_deg_s > 0 and self.max_accel_mps2 > 0):
-            raise ValueError("turn rate and acceleration limits must be positive")
+        if not (MIN_TURN_RATE_DEG_S <= self.max_turn_rate_deg_s <= MAX_TURN_RATE_DEG_S):
+            raise ValueError(f"max_turn_rate_deg_s must be {MIN_TURN_RATE_DEG_S:g} to {MAX_TURN_RATE_DEG_S:g} deg/s, "
+                             f"not {self.max_turn_rate_deg_s:g}")
+        if not (MIN_ACCEL_MPS2 <= self.max_accel_mps2 <= MAX_ACCEL_MPS2):
+            raise ValueError(f"max_accel_mps2 must be {MIN_ACCEL_MPS2:g} to {MAX_ACCEL_MPS2:g} m/s^2, "
+                             f"not {self.max_accel_mps2:g}")
 
 
 MODEL_BOAT = VesselLimits()

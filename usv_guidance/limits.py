@@ -14,6 +14,11 @@ or an overflow deep inside the planner:
   ``MAX_SPEED_MPS`` (100 m/s, 194 kn), ``MAX_TURN_RATE_DEG_S`` (3600 deg/s),
   ``MAX_ACCEL_MPS2`` (100 m/s^2), ``MAX_DISTANCE_M`` (20,000 km, half the Earth's
   circumference: any coordinate, radius or distance).
+* And below: ``MIN_TURN_RATE_DEG_S`` (0.05 deg/s, a full circle in two hours: a laden VLCC
+  turns several times faster) and ``MIN_ACCEL_MPS2`` (1e-4 m/s^2, 1 m/s gained in 2.8
+  hours): a hull slower than these cannot be steered round anything, and a 1e-300 was
+  once taken silently. ``MAX_HEADINGS`` (360, one a degree) bounds the planner's candidate
+  ring: 1e7 headings took 1 GB and 43 s a step.
 """
 
 from __future__ import annotations
@@ -24,6 +29,9 @@ MAX_STEPS = 1_000_000
 MAX_SPEED_MPS = 100.0
 MAX_TURN_RATE_DEG_S = 3600.0
 MAX_ACCEL_MPS2 = 100.0
+MIN_TURN_RATE_DEG_S = 0.05
+MIN_ACCEL_MPS2 = 1e-4
+MAX_HEADINGS = 360
 MAX_DISTANCE_M = 2.0e7
 
 

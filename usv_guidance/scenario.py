@@ -66,7 +66,8 @@ from usv_guidance.grid import OccupancyGrid, inflate_cells
 from usv_guidance.kinematics import MODEL_BOAT, SMALL_BOAT
 from usv_guidance.sea.spec import SeaSpec, parse_sea
 from usv_guidance.units import KNOT_MPS
-from usv_guidance.limits import MAX_ACCEL_MPS2, MAX_DISTANCE_M, MAX_SPEED_MPS, MAX_TURN_RATE_DEG_S, grid_problem, steps_problem
+from usv_guidance.limits import (MAX_ACCEL_MPS2, MAX_DISTANCE_M, MAX_HEADINGS, MAX_SPEED_MPS, MAX_TURN_RATE_DEG_S,
+                                 MIN_ACCEL_MPS2, MIN_TURN_RATE_DEG_S, grid_problem, steps_problem)
 
 GUIDANCE_KINDS = ("lsda-apf", "apf", "straight", "mavlink")
 PLANNER_KEYS = {"xi", "eta", "rho0_cells", "escape", "n_headings", "rule17_may_tcpa_s", "rule17_must_tcpa_s",
@@ -206,7 +207,7 @@ class _Reader:
             raise self.fail(fld, f"must be at most {maximum:g}, not {value:g}")
         return value
 
-    def integer(self, table: dict, key: str, fld: str, default=None, *, minimum=None) -> int:
+    def integer(self, table: dict, key: str, fld: str, default=None, *, minimum=None, maximum=None) -> int:
         if key not in table:
             if default is None:
                 raise self.fail(fld, "is required")
@@ -216,6 +217,8 @@ class _Reader:
             raise self.fail(fld, f"must be a whole number, not {value!r}")
         if minimum is not None and value < minimum:
             raise self.fail(fld, f"must be at least {minimum}, not {value}")
+        if maximum is not None and value > maximum:
+            raise self.fail(fld, f"must be at most {maximum}, not {value}")
         return value
 
     def pair(self, value, fld: str) -> tuple[float, float]:
@@ -297,7 +300,7 @@ def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
             if value not in ("wavefront", "virtual"):
                 raise r.fail("planner.escape", f"must be \"wavefront\" or \"virtual\", not {value!r}")
         elif key == "n_headings":
-            r.integer(planner, key, "planner.n_headings", minimum=4)
+            r.integer(planner, key, "planner.n_headings", minimum=4, maximum=MAX_HEADINGS)
         else:
             r.number(planner, key, f"planner.{key}", positive=key in {"xi", "rho0_cells", "escape_exit_fraction"},
                      minimum=0.0)
@@ -558,8 +561,9 @@ def _parse_vessel(r: _Reader, t, i: int, occ: OccupancyGrid) -> VesselSpec:
             raise r.fail(f"{where}.mmsi", f"must have at most 9 digits, not {mmsi}")
     hull = SMALL_BOAT if guidance == "mavlink" else MODEL_BOAT   # the daemon's hull for the SITL's boat
     turn = r.number(t, "max_turn_rate_deg_s", f"{where}.max_turn_rate_deg_s", hull.max_turn_rate_deg_s, positive=True,
-                    maximum=MAX_TURN_RATE_DEG_S)
-    accel = r.number(t, "max_accel_mps2", f"{where}.max_accel_mps2", hull.max_accel_mps2, positive=True, maximum=MAX_ACCEL_MPS2)
+                    minimum=MIN_TURN_RATE_DEG_S, maximum=MAX_TURN_RATE_DEG_S)
+    accel = r.number(t, "max_accel_mps2", f"{where}.max_accel_mps2", hull.max_accel_mps2, positive=True,
+                     minimum=MIN_ACCEL_MPS2, maximum=MAX_ACCEL_MPS2)
     length = r.number(t, "length_m", f"{where}.length_m", positive=True, maximum=MAX_DISTANCE_M) if "length_m" in t else None
     beam = r.number(t, "beam_m", f"{where}.beam_m", positive=True, maximum=MAX_DISTANCE_M) if "beam_m" in t else None
     stop = None

@@ -69,19 +69,49 @@ def parse_ais_source(text: str) -> AisSourceSpec:
     raise LinkError(f"{text!r} is not an AIS source; use {FORMS}", field="--ais")
 
 
+MAX_LINE_BYTES = 512        # an NMEA 0183 sentence is at most 82 characters; a 4.0 tag block adds some
+MAX_BYTES_PER_POLL = 65536  # read per source and control-loop pass: a flood waits in the kernel's buffer
+
+
 class _Lines:
-    """Bytes in, complete lines out (CR, LF or CRLF)."""
+    """Bytes in, complete lines out (CR, LF or CRLF), none longer than ``MAX_LINE_BYTES``.
+
+    A longer "line" is garbage (issue 31: a flood of 1 MB lines over TCP took 98 % of the
+    daemon's CPU and 9 setpoints in 10 with it): it is dropped whole, up to its end, however
+    many reads it spans, and counted in ``too_long``. The work is linear in the bytes pushed.
+    """
 
     def __init__(self) -> None:
         self.buf = b""
+        self._skipping = False       # inside a line already too long: drop up to its end
+        self.too_long = 0
 
     def push(self, data: bytes) -> list[bytes]:
-        self.buf += data
-        parts = re.split(rb"\r\n|\r|\n", self.buf)
-        self.buf = parts.pop()
-        if len(self.buf) > 4096:  # a "line" this long is garbage
+        out: list[bytes] = []
+        start = 0
+        n = len(data)
+        while start < n:
+            cr, lf = data.find(b"\r", start), data.find(b"\n", start)
+            end = min(x for x in (cr, lf) if x >= 0) if cr >= 0 or lf >= 0 else -1
+            if end < 0:                               # no end of line in what is left
+                if not self._skipping:
+                    if len(self.buf) + n - start > MAX_LINE_BYTES:
+                        self.buf, self._skipping = b"", True
+                        self.too_long += 1
+                    else:
+                        self.buf += data[start:]
+                break
+            if self._skipping:
+                self._skipping = False
+            else:
+                line = self.buf + data[start:end]
+                if len(line) > MAX_LINE_BYTES:
+                    self.too_long += 1
+                elif line:
+                    out.append(line)
             self.buf = b""
-        return [p for p in parts if p]
+            start = end + 1
+        return out
 
 
 class UdpAisSource:
@@ -97,6 +127,7 @@ class UdpAisSource:
         self.receiver: tuple[str, int] | None = None
         self._heard_s = -float("inf")
         self.foreign = 0
+        self.too_long = 0
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
@@ -107,13 +138,15 @@ class UdpAisSource:
 
     def poll(self, wall_s: float) -> list[bytes]:
         out = []
-        for _ in range(512):
+        taken = 0
+        while taken < MAX_BYTES_PER_POLL:
             try:
                 data, addr = self.sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
                 break
             except OSError:
                 break
+            taken += len(data)
             if self.receiver is None or wall_s - self._heard_s > self.RECEIVER_TIMEOUT_S:
                 self.receiver = addr
             if addr != self.receiver:
@@ -122,6 +155,7 @@ class UdpAisSource:
             self._heard_s = wall_s
             lines = _Lines()
             out.extend(lines.push(data + b"\n"))
+            self.too_long += lines.too_long
         return out
 
     def fileno(self) -> int:
@@ -148,7 +182,8 @@ class TcpAisSource:
             return
         sock.setblocking(False)
         self.sock, self.connected = sock, True
-        self.lines = _Lines()
+        dropped, self.lines = self.lines.too_long, _Lines()
+        self.lines.too_long = dropped
         log.info("AIS %s: connected", self.spec)
 
     def poll(self, wall_s: float) -> list[bytes]:
@@ -156,22 +191,23 @@ class TcpAisSource:
             if wall_s >= self._next_try:
                 self._connect(wall_s)
             return []
-        out = []
-        for _ in range(256):
-            try:
-                data = self.sock.recv(65536)
-            except (BlockingIOError, InterruptedError):
-                break
-            except OSError:
-                data = b""
-            if not data:  # the peer went away
-                log.warning("AIS %s: connection lost; reconnecting", self.spec)
-                self.sock.close()
-                self.sock, self.connected = None, False
-                self._next_try = wall_s + RECONNECT_S
-                break
-            out.extend(self.lines.push(data))
-        return out
+        try:
+            data = self.sock.recv(MAX_BYTES_PER_POLL)      # no more a pass: a flood waits in the kernel
+        except (BlockingIOError, InterruptedError):
+            return []
+        except OSError:
+            data = b""
+        if not data:  # the peer went away
+            log.warning("AIS %s: connection lost; reconnecting", self.spec)
+            self.sock.close()
+            self.sock, self.connected = None, False
+            self._next_try = wall_s + RECONNECT_S
+            return []
+        return self.lines.push(data)
+
+    @property
+    def too_long(self) -> int:
+        return self.lines.too_long
 
     def fileno(self) -> int:
         return self.sock.fileno() if self.sock is not None else -1
@@ -241,6 +277,10 @@ class SerialAisSource:
             log.warning("AIS %s: read failed (%s)", self.spec, exc)
             return []
         return self.lines.push(data) if data else []
+
+    @property
+    def too_long(self) -> int:
+        return self.lines.too_long
 
     def fileno(self) -> int:
         return self.port.fileno()

@@ -385,6 +385,7 @@ class GuidanceDaemon:
         return out + self.out.take(self.links.active)
 
     def _tick(self, wall_s: float, out: list) -> None:
+        self.out.now_s = self.clock.now_s(wall_s)       # the STATUSTEXT rate limit's clock
         if self.pace.heartbeat_due(wall_s):
             for link in range(len(self.links.last_beat_ap)):
                 out.append((link, outbound.heartbeat(self.mav)))

@@ -10,6 +10,12 @@ round trips, in the autopilot's seconds (times the clock's rate: a SITL at ``--s
 runs faster). With no answer at all it stays 0 -- an autopilot that does not speak
 TIMESYNC -- and nothing below changes.
 
+Answers that arrive together (within ``BURST_S`` of local time) were held up together, at
+the autopilot or on the way -- not each by its own round trip: only the newest request's,
+the shortest, is a sample. Issue 31: after an autopilot frozen for 4 s, the answers to
+the four requests sent meanwhile came at once, counted as round trips of 1-4 s (x10 at
+the SITL's rate: "link delay 52.4 s ... holding"), and she held for 0.7-2 s for nothing.
+
 What the round trip ``rtt`` does to each control step (``GuidanceDaemon._control``):
 
 * the own ship is dead-reckoned forward by the fix's age plus ``rtt``: the fix was half a
@@ -31,6 +37,7 @@ from collections import deque
 
 INTERVAL_S = 1.0
 WINDOW = 5
+BURST_S = 0.05         # answers this close together came together: one sample, the newest's
 
 
 class LinkDelay:
@@ -38,6 +45,8 @@ class LinkDelay:
         self._asked: dict[int, float] = {}      # ts1 (ns) -> local time asked
         self._rtts: deque[float] = deque(maxlen=WINDOW)
         self._last_ask_wall = -float("inf")
+        self._last_answer_wall = -float("inf")
+        self.held_up = 0                         # answers that came in a burst with a newer one
 
     def request(self, mav, wall_s: float):
         """A TIMESYNC request when one is due, else None."""
@@ -58,7 +67,13 @@ class LinkDelay:
         asked = self._asked.pop(int(msg.ts1), None)
         if asked is None:
             return False
-        self._rtts.append(max(0.0, wall_s - asked))
+        rtt = max(0.0, wall_s - asked)
+        if self._rtts and wall_s - self._last_answer_wall <= BURST_S:
+            self.held_up += 1                    # one sample for the burst: its shortest round trip
+            self._rtts[-1] = min(self._rtts[-1], rtt)
+        else:
+            self._rtts.append(rtt)
+        self._last_answer_wall = wall_s
         return True
 
     def rtt_s(self, clock_rate: float) -> float:

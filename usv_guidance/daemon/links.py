@@ -212,14 +212,38 @@ class AutopilotLink:
         self.counters = counters
         self.announce = announce          # (text, severity): a STATUSTEXT to the ground station
         self._strangers: set[tuple[int, int]] = set()
+        self._boats: Counter = Counter()          # surface-boat heartbeats by (system, link), before a pin
+        self._undecided_said = False
+
+    CHOOSE_BEATS = 2     # heartbeats of one surface boat on one link, and of no other boat, before she is pinned
 
     def on_heartbeat(self, beat: AutopilotBeat, link: int, wall_s: float) -> None:
-        """Pin the autopilot: ``system_id``, or without one the first autopilot of a surface
-        boat (MAV_TYPE_SURFACE_BOAT, as ArduPilot Rover in boat frame reports itself) heard.
-        Any other autopilot is never followed and said once (``_stranger``)."""
+        """Pin the autopilot: ``system_id``, or without one the autopilot of a surface boat
+        (MAV_TYPE_SURFACE_BOAT, as ArduPilot Rover in boat frame reports itself) once
+        ``CHOOSE_BEATS`` of her heartbeats have come on one link and no other boat's (a
+        second heartbeat, 1 s at Rover's rate: the first seconds of listening). Two boats heard
+        before that: the daemon does not guess -- it says so and serves neither until it is
+        given ``--autopilot-sysid`` (issue 31: an impostor heard first was served). Any
+        other autopilot is never followed and said once (``_stranger``)."""
         if self.system_id is None:
             if beat.vehicle_type != mavlink.MAV_TYPE_SURFACE_BOAT:
                 self._stranger(beat, link, f"not a surface boat: ignored; give --system-id {beat.system} to serve it")
+                return
+            self._boats[(beat.system, link)] += 1
+            if len({system for system, _ in self._boats}) > 1:
+                if not self._undecided_said:
+                    self._undecided_said = True
+                    systems = sorted({system for system, _ in self._boats})
+                    text = (f"{len(systems)} surface-boat autopilots heard (systems "
+                            f"{', '.join(str(x) for x in systems)}): not guessing which to serve; "
+                            "give --autopilot-sysid")
+                    if self.announce is not None:
+                        self.announce(text, "critical")
+                    else:
+                        log.warning(text)
+                self.counters["heartbeat-undecided"] += 1
+                return
+            if self._boats[(beat.system, link)] < self.CHOOSE_BEATS:
                 return
             self.system_id = beat.system
             if self.on_pin is not None:

@@ -39,7 +39,8 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     took_s = time.monotonic() - t0
     if took_s > 1.0:
         log.info("compiled the planner's kernels in %.1f s (a first run: numba caches them)", took_s)
-    transports = [open_transport(ep, daemon.signing_key) for ep in endpoints]
+    # a UDP link takes its peer's address from the heartbeats of the autopilot the daemon serves
+    transports = [open_transport(ep, daemon.signing_key, pinned=lambda: daemon.link.system_id) for ep in endpoints]
     sequencer = LinkSequencer(len(transports))
     stop = stop or threading.Event()
     previous = _stop_on_signals(stop)   # before "listening on": a signal from then on is handled
@@ -50,6 +51,8 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     latencies_ms: deque[float] = deque(maxlen=LATENCY_KEPT)
     measured = 0
     frozen = False
+    tlog_failed = False
+    moved_said = 0
     try:
         while not stop.is_set():
             if not frozen and daemon.guidance is not None:
@@ -69,7 +72,8 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                     if got_position is None and msg.get_type() == "GLOBAL_POSITION_INT":
                         got_position = time.monotonic()
                     daemon.on_message(msg, i, now)
-            for src in ais_sources:
+            t_ais = time.monotonic()
+            for src in ais_sources:       # each poll reads a bounded amount (ais_sources.MAX_BYTES_PER_POLL)
                 try:
                     lines = src.poll(now)
                 except Exception:
@@ -80,8 +84,10 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
             t_tick = time.monotonic()
             outgoing = daemon.tick(t_tick)
             took = time.monotonic() - t_tick
-            if took > 0.05:
-                log.warning("slow step: %.0f ms (mode %s)", took * 1000, daemon.last_mode)
+            ais_s = t_tick - t_ais
+            if took + ais_s > 0.05:       # the AIS input is timed with the step: a flood shows here
+                log.warning("slow step: %.0f ms (AIS input %.0f ms, planner mode %s)", (took + ais_s) * 1000,
+                            ais_s * 1000, daemon.last_mode or "not yet planning")
             for i, msg in outgoing:
                 try:
                     data = sequencer.pack(daemon.mav, msg, i)
@@ -95,6 +101,16 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                     latencies_ms.append((time.monotonic() - got_position) * 1000.0)
                     measured += 1
                     got_position = None
+            moved = sum(getattr(x, "moved_unsigned", 0) for x in transports)
+            if moved in (1, 10, 100, 1000) and moved != moved_said:
+                moved_said = moved
+                daemon.say(f"autopilot system {daemon.link.system_id} heard from a new address after a silence "
+                           f"({moved} heartbeats): not followed on an unsigned link; use --signing-key, or "
+                           "restart the daemon to take it", "critical")
+            if tlog is not None and tlog.error and not tlog_failed:
+                tlog_failed = True       # said once; the boat sails on without a record
+                daemon.counters["tlog-write-error"] += 1
+                daemon.say(f"tlog: {tlog.error}: recording stopped", "warning")
             fds = [x.fileno() for x in (*transports, *ais_sources) if x.fileno() >= 0]
             if fds:
                 select.select(fds, [], [], 0.005)
@@ -109,10 +125,20 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
             tr.close()
         if tlog is not None:
             tlog.close()
+            if tlog.dropped:
+                daemon.counters["tlog-frames-dropped"] += tlog.dropped
         for what, sources in (("udp", transports), ("nmea-udp", ais_sources)):
             foreign = sum(getattr(x, "foreign", 0) for x in sources)
             if foreign:
                 daemon.counters[f"{what}:foreign-sender"] += foreign
+        moved = sum(getattr(x, "moved_unsigned", 0) for x in transports)
+        if moved:
+            daemon.counters["udp:autopilot-new-address-unsigned"] += moved
+        if daemon.out.suppressed:        # rate-limited, logged all the same
+            daemon.counters["statustext-suppressed"] += daemon.out.suppressed
+        too_long = sum(getattr(x, "too_long", 0) for x in ais_sources)
+        if too_long:
+            daemon.counters["nmea:line-too-long"] += too_long
         evicted = daemon.traffic.tracker.stats.evicted
         if evicted:      # made room for nearer vessels (TrackerParams.max_tracks)
             daemon.counters["tracks-evicted"] += evicted

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import logging
 from collections import Counter
+from dataclasses import replace
 
 from usv_guidance.ais import AisDecoder, AisPosition, AisStatic
 from usv_guidance.geo import LocalFrame
@@ -44,6 +45,13 @@ class TrafficPicture:
 
     def report(self, position: AisPosition | None, static: AisStatic | None, t_s: float, source: str) -> None:
         """A report of an MMSI updates that MMSI's track, whatever its source."""
+        if static is not None and not static.plausible_size:     # counted, and the hull not taken
+            self.counters[f"{source}:implausible-dimensions"] += 1
+            if self.counters[f"{source}:implausible-dimensions"] in (1, 10, 100, 1000):
+                log.warning("%s: MMSI %d reports a hull of %.0f x %.0f m, more than AIS can say: its size is not "
+                            "used (%d so far)", source, static.mmsi, static.length_m or 0.0, static.beam_m or 0.0,
+                            self.counters[f"{source}:implausible-dimensions"])
+            static = replace(static, length_m=None, beam_m=None)
         if static is not None:
             self._static[static.mmsi] = (static.length_m, static.beam_m)
             self.tracker.set_static(str(static.mmsi), length_m=static.length_m, beam_m=static.beam_m)

@@ -12,17 +12,48 @@ _STAMP = struct.Struct(">Q")
 
 
 class TlogWriter:
-    """Appends frames to a ``.tlog``: what a link received and what it sent, in order."""
+    """Appends frames to a ``.tlog``: what a link received and what it sent, in order.
+
+    A log must never stop the boat (issue 31: on a full disk the daemon exited mid-mission
+    with "error: : No space left on device"). The first write that fails (disk full, the
+    file's disk removed, a permission taken away) closes the file and is kept in ``error``
+    ("FILE: reason"); every later ``write`` is dropped and counted in ``dropped``. The
+    caller says it once (the daemon: a STATUSTEXT and the ``tlog-write-error`` counter).
+    """
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self._f = open(self.path, "wb")
+        self.error: str | None = None
+        self.dropped = 0
 
     def write(self, frame: bytes, wall_s: float | None = None) -> None:
-        self._f.write(_STAMP.pack(int((time.time() if wall_s is None else wall_s) * 1e6)) + bytes(frame))
+        if self._f is None:
+            self.dropped += 1
+            return
+        try:
+            self._f.write(_STAMP.pack(int((time.time() if wall_s is None else wall_s) * 1e6)) + bytes(frame))
+        except (OSError, ValueError) as exc:     # ValueError: the file was closed under us
+            self._fail(exc)
+            self.dropped += 1
+
+    def _fail(self, exc: Exception) -> None:
+        self.error = f"{self.path}: {getattr(exc, 'strerror', None) or exc}"
+        f, self._f = self._f, None
+        try:
+            f.close()
+        except OSError:
+            pass            # what was buffered is lost with the disk
 
     def close(self) -> None:
-        self._f.close()
+        if self._f is None:
+            return
+        try:
+            self._f.close()
+        except OSError as exc:
+            self._f = None
+            self.error = self.error or f"{self.path}: {exc.strerror or exc}"
+        self._f = None
 
 
 def frame_size(data: bytes, start: int) -> int:

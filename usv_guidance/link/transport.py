@@ -5,12 +5,23 @@ UDP is handled here rather than by pymavlink's ``mavudp`` for one reason: pymavl
 the port would receive the setpoints. Here each source address has its own
 parser (garbage from one cannot corrupt another's framing), replies go to the
 address the autopilot's heartbeats come from, and once that address is known,
-messages from any other address are dropped (``foreign``) -- unless the
-autopilot has been silent for ``PEER_TIMEOUT_S`` and a heartbeat of the same
-system and component comes from a new address (the autopilot restarted on
-another port): a stranger's heartbeat never takes the link. TCP and serial
-links use pymavlink's connection classes. With a signing key every sender's
-frames must be signed with it (``signing``).
+messages from any other address are dropped (``foreign``).
+
+Which heartbeat gives the address follows the daemon's own choice of autopilot
+(``pinned``, a callable: the system id the daemon serves, or None while it has not
+chosen): the pinned system's heartbeat only, and while nothing is pinned, a surface
+boat's (the daemon pins the first surface boat heard). Issue 31: a fake boat
+(system 2) heartbeating from another address before the real autopilot took the
+link even with ``--autopilot-sysid 1``, and the real boat got no setpoint.
+
+After ``PEER_TIMEOUT_S`` of silence, the same system and component heard from a new
+address takes the link only with signing on (its frames carry the key: it is the
+autopilot, restarted on another port); unsigned, the new address is counted
+(``moved_unsigned``) and never taken -- anyone can send that heartbeat, and it once
+took the link while the real autopilot was frozen for 4 s. The old address is kept
+while it speaks. TCP and serial links use pymavlink's connection classes (one peer
+by construction). With a signing key every sender's frames must be signed with it
+(``signing``).
 """
 
 from __future__ import annotations
@@ -40,8 +51,10 @@ class Transport:
 
 
 class UdpTransport(Transport):
-    def __init__(self, ep: Endpoint, signing_key: bytes | None = None) -> None:
+    def __init__(self, ep: Endpoint, signing_key: bytes | None = None, pinned=None) -> None:
         self.ep = ep
+        self.pinned = pinned or (lambda: None)   # () -> the system id the daemon serves, or None
+        self.moved_unsigned = 0
         self.signing_key = signing_key   # MAVLink 2 signing: every sender's frames must carry it
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setblocking(False)
@@ -88,23 +101,33 @@ class UdpTransport(Transport):
             now = time.monotonic()
             for m in msgs:
                 kind = m.get_type()
-                vehicle_beat = kind == "HEARTBEAT" and m.type not in (
-                    mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER)
-                if self.ep.kind == "udpin" and vehicle_beat and (
-                        self.peer is None or addr == self.peer
-                        or (now - self._peer_seen > PEER_TIMEOUT_S
-                            and (m.get_srcSystem(), m.get_srcComponent()) == self._peer_id)):
-                    self.peer = addr
-                    self._peer_id = (m.get_srcSystem(), m.get_srcComponent())
+                if self.ep.kind == "udpin" and kind == "HEARTBEAT" and self._autopilot_beat(m):
+                    if self.peer is None or addr == self.peer:
+                        self.peer = addr
+                        self._peer_id = (m.get_srcSystem(), m.get_srcComponent())
+                    elif now - self._peer_seen > PEER_TIMEOUT_S and (m.get_srcSystem(), m.get_srcComponent()) == self._peer_id:
+                        if self.signing_key is not None:      # signed with our key: the autopilot itself
+                            self.peer = addr
+                        else:
+                            self.moved_unsigned += 1
                 if self.peer is not None and addr != self.peer:
                     self.foreign += 1
                     continue
                 if addr == self.peer and kind != "BAD_DATA":
                     self._peer_seen = now
-                if kind != "BAD_DATA" and self._fallback_peer is None:
-                    self._fallback_peer = addr
+                if kind != "BAD_DATA" and self._fallback_peer is None and self.pinned() in (None, m.get_srcSystem()):
+                    self._fallback_peer = addr      # someone to send to before the autopilot is heard
                 out.append(m)
         return out
+
+    def _autopilot_beat(self, m) -> bool:
+        """A heartbeat the daemon would serve: the pinned system's, or before a pin, a surface
+        boat's (``daemon.links.AutopilotLink.on_heartbeat`` chooses the same way)."""
+        system = self.pinned()
+        if system is not None:
+            return m.get_srcSystem() == system and m.type not in (mavlink.MAV_TYPE_GCS,
+                                                                   mavlink.MAV_TYPE_ONBOARD_CONTROLLER)
+        return m.type == mavlink.MAV_TYPE_SURFACE_BOAT
 
     def send(self, data: bytes) -> None:
         peer = self.peer or self._fallback_peer
@@ -158,8 +181,9 @@ class PymavlinkTransport(Transport):
         self.conn.close()
 
 
-def open_transport(ep: Endpoint, signing_key: bytes | None = None) -> Transport:
-    """The transport for ``ep``; with ``signing_key`` it accepts only frames signed with it."""
+def open_transport(ep: Endpoint, signing_key: bytes | None = None, pinned=None) -> Transport:
+    """The transport for ``ep``; with ``signing_key`` it accepts only frames signed with it;
+    ``pinned`` () -> the autopilot's system id the daemon serves, or None (``UdpTransport``)."""
     if ep.kind in ("udpin", "udpout"):
-        return UdpTransport(ep, signing_key)
+        return UdpTransport(ep, signing_key, pinned)
     return PymavlinkTransport(ep, signing_key)

@@ -31,6 +31,7 @@ from usv_guidance.encounters import EncounterParams
 from usv_guidance.fields import FieldParams
 from usv_guidance.geometry import bearing_deg, wrap_deg_180, wrap_deg_360
 from usv_guidance.grid import OccupancyGrid
+from usv_guidance.limits import MAX_HEADINGS
 from usv_guidance.kernels import candidate_ring, pick_descent
 from usv_guidance.kinematics import KinematicState, VesselLimits, reachable_speed, step
 from usv_guidance.messages import Move, OwnShip, Target
@@ -92,6 +93,8 @@ class PlannerConfig:
             raise ValueError(f"escape must be one of {', '.join(ESCAPES)}, not {self.escape!r}")
         if self.dt_s <= 0 or self.n_headings < 4 or self.ring_radius_cells < 1.0 or self.latency_s < 0:
             raise ValueError("dt_s must be positive, n_headings at least 4 and ring_radius_cells at least 1")
+        if self.n_headings > MAX_HEADINGS:
+            raise ValueError(f"n_headings must be at most {MAX_HEADINGS} (one a degree), not {self.n_headings}")
 
 
 @dataclass(frozen=True)
