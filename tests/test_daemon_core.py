@@ -839,3 +839,30 @@ def test_timesync_answers_that_come_in_a_burst_after_a_freeze_are_one_sample_not
             assert reply(in_flight.pop(0)[1], now)
     assert link.rtt_s(1.0) == pytest.approx(6.0, abs=0.15)
     assert link.held_up == 3
+
+
+@pytest.mark.parametrize("signed", [False, True])
+def test_an_unsigned_link_is_said_to_be_unauthenticated_when_the_autopilot_is_found(tmp_path, signed):
+    """Issue 31: every spoof was stopped by --signing-key and none by the defaults. Without a
+    key the daemon's first STATUSTEXT to the autopilot says the link is unauthenticated."""
+    key = None
+    if signed:
+        key = tmp_path / "k.key"
+        key.write_text("ab" * 32)
+    d = GuidanceDaemon(DaemonConfig(signing_key_file=key), mission=mission((0, 2000)))
+    drv = Driver(d)
+    if signed:             # frames signed with the key, as a signing autopilot sends them
+        from usv_guidance.link import signing
+        from usv_guidance.link.mav import encoder
+        signed_ap = encoder(1, 1)
+        signing.enable(signed_ap, signing.load_key(key), sign_outgoing=True)
+        for k in range(10):
+            d.on_message(heartbeat(mav=signed_ap), 0, 0.5 * k)
+            drv.out.extend(d.tick(0.5 * k))
+    else:
+        drv.run(3.0)
+    said = texts(drv.out)
+    warned = [x for x in said if x.startswith("link unauthenticated")]
+    assert d.autopilot is not None
+    assert warned == ([] if signed else ["link unauthenticated (no --signing-key): anyone on it is heard; sign it, "
+                                         "see docs/daemon.md"]), said

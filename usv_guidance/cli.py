@@ -178,6 +178,9 @@ def create_parser() -> argparse.ArgumentParser:
                            "is given the chart and downloads its mission; also writes demo_chart.png")
     demo.add_argument("--ais-nmea", action="store_true",
                       help="send the traffic as NMEA !AIVDM over UDP to the daemon's --ais, not as AIS_VESSEL")
+    demo.add_argument("--no-signing", action="store_true",
+                      help="run the link unauthenticated (default: SITL, daemon and ground station sign with a new "
+                           "key written to OUT_DIR/demo.key)")
     demo.set_defaults(handler=cmd_demo)
 
     chart = sub.add_parser(
@@ -534,7 +537,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if args.chart is not None and args.scenario is not None:
         raise UsvGuidanceError("give --chart or --scenario, not both (a scenario may have a [chart] of its own)")
     s = run_demo(args.out_dir, speedup=speedup, scenario=args.scenario, ais_nmea=args.ais_nmea,
-                 lockstep=args.lockstep, chart=args.chart)
+                 lockstep=args.lockstep, chart=args.chart, signing=not args.no_signing)
     print(f"ended: {s['ended_because']} after {s['t_end_s']:.0f} s simulated; "
           f"{'ARRIVED' if s['arrived'] else 'NOT arrived'} ({s['distance_to_goal_m']:.0f} m from the last waypoint)"
           f"{'; GROUNDED' if s['grounded'] else ''}")

@@ -186,13 +186,16 @@ def plot_record_on_chart(record: dict, scn, summary: dict, out_png: Path) -> Pat
 
 def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = None, scenario: Path | None = None,
              plot: bool = True, echo=print, fence_margin_m: float = 20.0, ais_nmea: bool = False,
-             lockstep: bool = False, chart: Path | None = None) -> dict:
+             lockstep: bool = False, chart: Path | None = None, signing: bool = True) -> dict:
     """Run the demo; with ``ais_nmea`` the traffic goes only as NMEA over UDP (no AIS_VESSEL),
     to the daemon's ``--ais udp://`` source, as from a receiver beside the autopilot. With
     ``lockstep`` the SITL's time waits for each setpoint (``usv-sitl --lockstep``): the same
     run on a busy machine as on an idle one. With ``chart`` (an S-57 cell) the chart demo:
     the daemon is given the chart and no mission file (it downloads the autopilot's), the
-    SITL grounds her where the chart says, and the plot is drawn on the chart."""
+    SITL grounds her where the chart says, and the plot is drawn on the chart. With ``signing``
+    (the default: the demo controls both ends) a fresh key is written to ``demo.key`` and the
+    SITL, the daemon and the demo's ground station sign with it (``--signing-key``), as a
+    boat should be set up; ``signing=False`` runs the link unauthenticated."""
     if chart is not None:
         scenario = chart_demo_scenario(chart, out_dir)
     from usv_guidance.link import tlog as tlog_file
@@ -210,18 +213,25 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
             p.unlink()
     p_daemon, p_gcs = free_udp_port(), free_udp_port()
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{p_gcs}")
+    key_args: list[str] = []
+    if signing:
+        from usv_guidance.link import signing as mav_signing
+
+        key_path = out_dir / "demo.key"
+        mav_signing.enable(gcs.mav, mav_signing.new_key_file(key_path), sign_outgoing=True)
+        key_args = ["--signing-key", str(key_path)]
     tlog = tlog_file.TlogWriter(tlog_path)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     sitl_cmd = [sys.executable, "-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", str(speedup),
                 "--out", f"udpout:127.0.0.1:{p_daemon}", "--out", f"udpout:127.0.0.1:{p_gcs}",
-                "--record", str(record_path), "--max-time-s", str(scn.max_time_s), "-v"]
+                "--record", str(record_path), "--max-time-s", str(scn.max_time_s), "-v", *key_args]
     if lockstep:
         sitl_cmd.append("--lockstep")
     plan = scenario.with_suffix(".plan")
     mission = plan if plan.exists() else scenario  # the operator's QGC plan, rocks as exclusion fences
     daemon_cmd = [sys.executable, "-m", "usv_guidance.cli", "run", "--connect", f"udpin:127.0.0.1:{p_daemon}",
                   "--arm", "--safe-distance-m", str(scn.safe_distance_m), "--fence-margin-m", str(fence_margin_m),
-                  "--tlog", str(daemon_tlog)]
+                  "--tlog", str(daemon_tlog), *key_args]
     if scn.grid.chart is not None:   # the chart is the static world; the mission is the autopilot's
         c = scn.grid.chart
         boat = next(v for v in scn.vessels if v.guidance == "mavlink")
@@ -248,7 +258,8 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     if time.monotonic() - t_warm > 3.0:
         echo(f"compiled the planner's kernels in {time.monotonic() - t_warm:.0f} s (once per install; cached)")
     echo(f"starting the SITL (x{speedup:g}) and the daemon on 127.0.0.1:{p_daemon}; ground-station stream on "
-         f"127.0.0.1:{p_gcs} -> {tlog_path}")
+         f"127.0.0.1:{p_gcs} -> {tlog_path}; " + (f"MAVLink 2 signed with the new key {key_args[1]}" if key_args else
+                                                  "the link unauthenticated (--no-signing)"))
     with open(log_daemon, "w") as ld, open(log_sitl, "w") as ls:
         daemon = subprocess.Popen(daemon_cmd, stdout=ld, stderr=subprocess.STDOUT, env=env)
         time.sleep(0.3)

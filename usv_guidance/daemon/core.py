@@ -247,7 +247,12 @@ class GuidanceDaemon:
         if kind == "HEARTBEAT":
             beat = inbound.autopilot_beat(msg)
             if beat is not None:
+                found_before = self.link.autopilot is not None
                 self.link.on_heartbeat(beat, link, wall_s)
+                if not found_before and self.link.autopilot is not None and self.signing_key is None:
+                    # the first thing the ground station hears of us: this link believes anyone on it
+                    self.say("link unauthenticated (no --signing-key): anyone on it is heard; sign it, see "
+                             "docs/daemon.md", "warning")
             return
         if not self.link.from_autopilot(msg):
             self.counters["not-from-autopilot"] += 1

@@ -44,7 +44,9 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     sequencer = LinkSequencer(len(transports))
     stop = stop or threading.Event()
     previous = _stop_on_signals(stop)   # before "listening on": a signal from then on is handled
-    log.info("listening on %s", ", ".join(str(ep) for ep in endpoints))
+    log.info("listening on %s%s", ", ".join(str(ep) for ep in endpoints),
+             "" if daemon.signing_key is not None else
+             " (unauthenticated: no --signing-key, so anyone on these links is heard)")
     t0 = time.monotonic()
     # a position received -> its setpoint sent, inside this process: the last LATENCY_KEPT of
     # them (a list of every one grew the daemon by 0.7 MB per hour at 5 Hz: tools/soak.py)

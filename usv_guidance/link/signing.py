@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import hashlib
 import hmac
+import os
+import secrets
 import string
 import time
 import types
@@ -40,6 +42,18 @@ def load_key(path: str | Path) -> bytes:
     if len(text) == 64 and all(c in string.hexdigits for c in text):
         return bytes.fromhex(text)
     return hashlib.sha256(text.encode("utf-8")).digest()
+
+
+def new_key_file(path: str | Path) -> bytes:
+    """A fresh random key (32 bytes from the OS's CSPRNG) written to ``path`` as 64 hex digits,
+    readable by its owner only; the key."""
+    key = secrets.token_bytes(32)
+    path = Path(path)
+    path.unlink(missing_ok=True)
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    with os.fdopen(fd, "w") as f:
+        f.write(key.hex() + "\n")
+    return key
 
 
 def enable(mav, key: bytes, *, sign_outgoing: bool, link_id: int = 0) -> None:
