@@ -102,18 +102,58 @@ def test_tracker_smooths_noise_and_predicts():
 
 
 def test_tracker_gates_outliers_restarts_and_expires():
+    """A report 90 m off her track, 2 s on, is one she could have sailed to but not one her
+    filter expects: an outlier; three in a row restart the track there."""
     tr = Tracker(TrackerParams(timeout_s=60.0, max_outliers=3))
     for k in range(5):
         tr.update(Report("A", 2.0 * k, 0.0, 2.0 * k, 0.0, 1.0))
-    assert tr.update(Report("A", 10.0, 5000.0, 10.0, 0.0, 1.0)) == "outlier"
+    assert tr.update(Report("A", 10.0, 90.0, 10.0, 0.0, 1.0)) == "outlier"
     (tgt,) = tr.targets(10.0)
     assert abs(tgt.east_m) < 10
-    assert tr.update(Report("A", 12.0, 5000.0, 12.0, 0.0, 1.0)) == "outlier"
-    assert tr.update(Report("A", 14.0, 5000.0, 14.0, 0.0, 1.0)) == "restarted"  # the old track was wrong
-    assert tr.targets(14.0)[0].east_m == pytest.approx(5000.0)
-    assert tr.update(Report("A", 13.0, 5000.0, 13.0)) == "stale"
+    assert tr.update(Report("A", 12.0, 90.0, 12.0, 0.0, 1.0)) == "outlier"
+    assert tr.update(Report("A", 14.0, 90.0, 14.0, 0.0, 1.0)) == "restarted"  # the old track was wrong
+    assert tr.targets(14.0)[0].east_m == pytest.approx(90.0)
+    assert tr.update(Report("A", 13.0, 90.0, 13.0)) == "stale"
     assert tr.update(Report("B", 14.0, math.nan, 0.0)) == "non-finite"
     assert tr.targets(14.0 + 61.0) == [] and tr.stats.expired == 1
+
+
+def test_a_report_she_cannot_have_sailed_to_is_a_second_place_for_her_not_her_new_track():
+    """Issue 31: reports for a ferry's MMSI from 5 km away restarted her track there and she
+    passed the boat at 10 m. Now the far report opens a second hypothesis; both are targets,
+    each report goes to the one it can belong to, and the near one is never given up for the
+    far one: when the far reports stop, the near one confirms itself and the far one goes."""
+    from usv_guidance.tracking import SECOND
+
+    tr = Tracker(TrackerParams(confirm_reports=5))
+    tr.reference_m = (0.0, -300.0)                    # the own ship, 300 m south of the ferry
+    t = 0.0
+    for k in range(5):                                # the ferry, heading south at 4 m/s
+        t = 2.0 * k
+        tr.update(Report("F", t, 0.0, -4.0 * t, 180.0, 4.0))
+    spoofed = [tr.update(Report("F", t + 0.5 + 2.0 * k, 5000.0, 0.0, 0.0, 0.0)) for k in range(3)]
+    assert spoofed == ["conflict", "updated", "updated"]      # opened once, then followed there
+    assert tr.stats.conflicts == 1 and set(tr.tracks) == {"F", "F" + SECOND}
+    ids = {x.target_id: x for x in tr.targets(t + 5.0)}
+    assert ids["F"].east_m == pytest.approx(0.0, abs=5.0) and ids["F" + SECOND].east_m == pytest.approx(5000.0, abs=5.0)
+    # the spoof goes on at a high rate while the real ferry is silent for 30 s: she is kept
+    for k in range(30):
+        assert tr.update(Report("F", t + 6.0 + k, 5000.0, 0.0, 0.0, 0.0)) == "updated"
+    assert "F" in tr.tracks and tr.stats.settled == 0
+    # the ferry's reports go on, the spoof stops: after five of hers the far one is given up
+    t = t + 36.0
+    for k in range(5):
+        assert tr.update(Report("F", t + 2.0 * k, 0.0, -4.0 * (t + 2.0 * k), 180.0, 4.0)) == "updated"
+    assert set(tr.tracks) == {"F"} and tr.stats.settled == 1
+    # a real vessel far off, a ghost near: the near one is kept, and the far one takes the id back
+    # only once the near one has gone quiet for five of the far one's reports and is the farther
+    tr2 = Tracker(TrackerParams(confirm_reports=5))
+    tr2.reference_m = (0.0, 0.0)
+    tr2.update(Report("G", 0.0, 50.0, 0.0, 0.0, 0.0))          # near: first heard
+    tr2.update(Report("G", 1.0, 4000.0, 0.0, 0.0, 0.0))        # far: the second hypothesis
+    for k in range(10):
+        tr2.update(Report("G", 2.0 + k, 4000.0, 0.0, 0.0, 0.0))
+    assert set(tr2.tracks) == {"G", "G" + SECOND}              # the near one is never given up for it
 
 
 def test_tracker_position_only_reports():

@@ -438,6 +438,49 @@ def test_a_flood_of_1_mb_nmea_lines_over_tcp_keeps_the_setpoint_rate(tmp_path):
     assert len(times_s) >= 0.8 * 2.0 * (times_s[-1] - times_s[0]), (len(times_s), times_s[0], times_s[-1])
 
 
+def test_ais_reports_for_the_ferrys_mmsi_from_5_km_away_do_not_hide_her(tmp_path):
+    """Issue 31: AIS_VESSEL for the head-on ferry's own MMSI, 5 km east (110 of them, on the
+    autopilot's address: a spoofer on the radio that the autopilot forwards), replaced her
+    track with the far one; no head-on was declared and she passed the boat at 10.0 m. Now
+    the far reports are a second place for her, both are avoided, the conflict is said, and
+    the boat passes the real ferry beyond the safe distance and arrives."""
+    from usv_guidance.geo import LocalFrame
+    from usv_guidance.link.mav import encoder, mavlink
+
+    mav, frame = encoder(1, 1), LocalFrame(59.9, 10.7)
+    lat, lon = frame.enu2geodetic(5000.0, 0.0)
+    spoof = mav.ais_vessel_encode(257000001, int(lat * 1e7), int(lon * 1e7), 18000, 18000, 400, 0,
+                                  mavlink.AIS_NAV_STATUS_UNDER_WAY, mavlink.AIS_TYPE_PASSENGER, 60, 20, 8, 8, b"",
+                                  b"FERRY", 0, mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY
+                                  | mavlink.AIS_FLAGS_VALID_DIMENSIONS).pack(mav)
+    rig = Rig(tmp_path, SHORT_RUN, speedup=FAILSAFE_SPEEDUP)
+    sent = 0
+    try:
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
+        last_t = -1.0
+        while not rig.daemon_said("mission complete") and sent < 400:
+            rig.gcs.pump(0.02)
+            if rig.gcs.t_s - last_t >= 1.0:       # one a second of the SITL's time, in threes
+                last_t = rig.gcs.t_s
+                for _ in range(3):
+                    rig.proxy.inject(spoof)
+                    sent += 1
+        assert rig.wait_daemon_said("mission complete", 90), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+        assert s["min_separation_m"] >= s["safe_distance_m"], s["ships"]
+    finally:
+        rig.close()
+    out = rig.daemon.output()
+    assert "Traceback" not in out and sent >= 110
+    assert "head-on with 257000001" in out, out[-3000:]
+    assert "AIS: MMSI 257000001 reported" in out and "both places kept and avoided" in out, out[-3000:]
+    counted = _counted(out)
+    # opened once and followed there: the far reports (a fixed place claiming 4 m/s) restart only
+    # the far hypothesis, never the ferry's
+    assert counted["AIS_VESSEL:conflict"] == 1, counted
+
+
 def test_a_second_autopilot_heard_first_is_never_followed(tmp_path):
     """Issue 12: a second autopilot with another system id, heard first, was followed and
     the real boat got no setpoints. Another vehicle's HOLD heartbeats and positions, from the

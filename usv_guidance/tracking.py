@@ -30,6 +30,18 @@ Choices, as a seaman would expect them:
   deviations from the prediction is rejected and counted as an outlier; after
   ``max_outliers`` (3) rejections in a row the track is restarted from the new
   report (the old one was wrong, or the target jumped);
+* two places for one vessel: a report further from her track than she can have sailed since
+  (``reach_speed_factor`` x the faster of her speeds + ``reach_margin_mps``, over the time
+  since, plus ``reach_slack_m``) is no outlier of hers: it opens a second hypothesis for that
+  MMSI (``target_id + SECOND``), and both are predicted and handed to the planner -- room is
+  kept from each -- while each later report goes to the one it can belong to. Issue 31: AIS
+  reports for a ferry's MMSI from 5 km away (a spoofer's, or a second transponder set to the
+  same number) restarted her track there twice, no head-on was declared, and she passed the
+  boat at 10 m. The conflict is counted (``stats.conflicts``); it is settled when one of them
+  has had ``confirm_reports`` reports since the other's last, and the other is not the nearer
+  to the own ship (``reference_m``): a near vessel is never given up for a far report -- it
+  expires as any track does, after ``timeout_s`` without a report. A report that fits neither
+  replaces the farther of the two;
 * expiry: a track with no report for ``timeout_s`` (216 s, 1.2 x the longest interval
   ITU-R M.1371 allows: a Class B boat under 2 kn, or a Class A ship at anchor, reports
   every 3 min -- and is no less in the way for it; 60 s dropped such a vessel between every
@@ -78,6 +90,13 @@ class TrackerParams:
     max_outliers: int = 3
     timeout_s: float = 216.0
     max_tracks: int = 2000
+    reach_speed_factor: float = 2.0      # as the own fix's plausibility gate (daemon.plausibility)
+    reach_margin_mps: float = 2.0
+    reach_slack_m: float = 100.0         # AIS positions ten metres off, a late report, a long hull's antenna
+    confirm_reports: int = 5
+
+
+SECOND = "/2"          # the second hypothesis of a vessel's id (``Tracker``: two places for one vessel)
 
 
 @dataclass(frozen=True)
@@ -109,6 +128,7 @@ class Track:
     updates: int = 1
     rot_deg_s: float | None = None       # the last report's rate of turn (Class A), deg/s
     interval_s: float = 0.0              # the time between her last two reports (0: one so far)
+    rival_reports: int = 0               # reports of her other hypothesis since her last (SECOND)
     # the filter's state as plain floats (east, north, ve, vn, cog_deg, sog_mps), set whenever the
     # filter changes: ``targets`` reads it every control tick for every track, and a filter changes
     # only with a report (about one track in fifty per tick at 10 Hz)
@@ -151,6 +171,8 @@ class TrackerStats:
     manoeuvres: int = 0
     created: int = 0
     evicted: int = 0
+    conflicts: int = 0      # reports she cannot have sailed to: a second hypothesis opened or moved
+    settled: int = 0        # conflicts settled: one hypothesis given up
     by_reason: dict = field(default_factory=dict)
 
 
@@ -214,9 +236,76 @@ class Tracker:
                 if r.target_id not in self.tracks:
                     return self._count("dropped-far")
             return "created"
-        if r.t_s < track.last_report_s:  # older than what we have: out of order, ignore
+        key = self._hypothesis(r)
+        if key is None:
+            return "conflict"
+        if r.t_s < self.tracks[key].last_report_s:  # older than what we have of her: out of order, ignore
             self.stats.stale_reports += 1
             return self._count("stale")
+        return self._fold(self.tracks[key], key, r)
+
+    def _hypothesis(self, r: Report) -> str | None:
+        """The key of the track ``r`` can belong to (its own, or its second hypothesis), or None
+        when it can belong to neither: then a second hypothesis was opened, or the farther of the
+        two moved, at ``r`` (see the module docstring)."""
+        keys = [k for k in (r.target_id, r.target_id + SECOND) if k in self.tracks]
+        fits = []
+        for k in keys:
+            tr = self.tracks[k]
+            self._predict(tr, r.t_s)       # (a report older than the filter: compared where it is now)
+            d = math.hypot(r.east_m - tr.state[0], r.north_m - tr.state[1])
+            if d <= self._reach_m(tr, r):
+                fits.append((d, k))
+        if fits:
+            return min(fits)[1]
+        self.stats.conflicts += 1
+        if len(keys) < 2:
+            key = r.target_id + SECOND
+        else:      # a third place: the farther of the two is moved there, the nearer is never given up
+            key = max(keys, key=self._range_m)
+        old = self.tracks.get(keys[0])
+        self.tracks[key] = Track(key, self._new_filter(r), r.t_s, r.t_s, r.mmsi or (old.mmsi if old else None),
+                                 r.length_m or (old.length_m if old else None), r.beam_m or (old.beam_m if old else None),
+                                 rot_deg_s=_rot(r))
+        return None
+
+    def _reach_m(self, track: Track, r: Report) -> float:
+        """How far from ``track``'s prediction the vessel can be at ``r``: she cannot have sailed
+        further since her last report."""
+        p = self.params
+        fastest = max(track.state[5], r.sog_mps if r.sog_mps is not None and math.isfinite(r.sog_mps) else 0.0)
+        dt = abs(r.t_s - track.last_report_s)
+        return (p.reach_speed_factor * fastest + p.reach_margin_mps) * dt + p.reach_slack_m
+
+    def _range_m(self, key: str) -> float:
+        """A track's distance from the own ship (``reference_m``); unknown: her report's age, so
+        that the stalest counts as the farthest."""
+        tr = self.tracks[key]
+        if self.reference_m is None:
+            return -tr.last_report_s
+        return math.hypot(tr.state[0] - self.reference_m[0], tr.state[1] - self.reference_m[1])
+
+    def _settle(self, key: str) -> None:
+        """``key`` was just updated: its rival (the other hypothesis) is given up once it has
+        gone ``confirm_reports`` of these without one of its own, unless it is the nearer."""
+        base = key[:-len(SECOND)] if key.endswith(SECOND) else key
+        other = base if key != base else base + SECOND
+        rival = self.tracks.get(other)
+        if rival is None:
+            return
+        rival.rival_reports += 1
+        self.tracks[key].rival_reports = 0
+        if rival.rival_reports < self.params.confirm_reports or self._range_m(other) < self._range_m(key):
+            return
+        del self.tracks[other]
+        self.stats.settled += 1
+        if key != base:        # the second hypothesis was the real one: it takes the vessel's id
+            track = self.tracks.pop(key)
+            track.target_id = base
+            self.tracks[base] = track
+
+    def _fold(self, track: Track, key: str, r: Report) -> str:
+        """Fold ``r`` into ``track`` (already predicted to its time)."""
         self._predict(track, r.t_s)
         kf = track.kf
         ve, vn = _velocity(r)
@@ -237,10 +326,11 @@ class Tracker:
             track.outliers_in_row += 1
             self.stats.outliers += 1
             if track.outliers_in_row >= self.params.max_outliers:
-                self.tracks[r.target_id] = Track(r.target_id, self._new_filter(r), r.t_s, r.t_s,
-                                                 r.mmsi or track.mmsi, r.length_m or track.length_m,
-                                                 r.beam_m or track.beam_m, rot_deg_s=_rot(r))
+                self.tracks[key] = Track(key, self._new_filter(r), r.t_s, r.t_s,
+                                         r.mmsi or track.mmsi, r.length_m or track.length_m,
+                                         r.beam_m or track.beam_m, rot_deg_s=_rot(r))
                 self.stats.restarts += 1
+                self._settle(key)
                 return "restarted"
             return "outlier"
         kf.update(z, R=R, H=H)  # x = x + K (z - H x)
@@ -253,6 +343,7 @@ class Tracker:
         track.length_m = r.length_m or track.length_m
         track.beam_m = r.beam_m or track.beam_m
         track.rot_deg_s = _rot(r)
+        self._settle(key)
         return "updated"
 
     def _manoeuvre(self, track: Track, v: np.ndarray, r_v: np.ndarray, t_s: float) -> None:

@@ -179,7 +179,7 @@ class GuidanceDaemon:
         self.out = Outbox(self.mav)
         self.link = AutopilotLink(cfg.system_id, n_links, cfg.failover_s, self.counters, self.say,
                                   on_pin=self._speak_as)
-        self.traffic = TrafficPicture(cfg.track_timeout_s, self.counters, cfg.safe_distance_m)
+        self.traffic = TrafficPicture(cfg.track_timeout_s, self.counters, cfg.safe_distance_m, announce=self.say)
         self.missions = MissionSource(mission, cfg.cruise_speed_mps, chart)
         self.params = AutopilotParams()
         self.guidance: Guidance | None = None

@@ -17,12 +17,14 @@ log = logging.getLogger("usv_guidance.daemon")
 
 
 class TrafficPicture:
-    def __init__(self, track_timeout_s: float, counters: Counter, safe_distance_m: float = float("inf")) -> None:
+    def __init__(self, track_timeout_s: float, counters: Counter, safe_distance_m: float = float("inf"),
+                 announce=None) -> None:
         # what is not known about a target at most doubles the room kept from her (tracking)
         self.tracker = Tracker(TrackerParams(timeout_s=track_timeout_s, max_uncertainty_m=safe_distance_m))
         self.ais = AisDecoder()
         self.frame: LocalFrame | None = None   # positions are tracked once the mission's frame is known
         self.counters = counters
+        self.announce = announce          # (text, severity): a STATUSTEXT to the ground station
         self._static: dict[int, tuple[float | None, float | None]] = {}
 
     def set_frame(self, frame) -> None:
@@ -67,6 +69,16 @@ class TrafficPicture:
         outcome = self.tracker.update(Report(str(position.mmsi), t_s, e, n, position.cog_deg, position.sog_mps,
                                              position.mmsi, length, beam, position.rot_deg_s))
         self.counters[f"{source}:{outcome}"] += 1
+        if outcome == "conflict":       # tracking: two places for one vessel, both kept and avoided
+            track = self.tracker.tracks.get(str(position.mmsi))
+            apart = (f" {((track.state[0] - e) ** 2 + (track.state[1] - n) ** 2) ** 0.5:.0f} m from her track,"
+                     if track is not None else "")
+            text = (f"AIS: MMSI {position.mmsi} reported{apart} further than she can have sailed: both places "
+                    "kept and avoided until her reports show which is real")
+            if self.announce is not None:
+                self.announce(text, "warning")
+            else:
+                log.warning(text)
 
     def targets(self, t_s: float, own_m: tuple[float, float] | None = None) -> Traffic:
         """The live tracks, predicted to ``t_s``, as arrays (a ``Target`` for any one of them on
