@@ -18,8 +18,9 @@ Behaviour, as ArduPilot Rover 4.x shows it to a ground station or a companion:
   FENCE_STATUS (1 Hz while enabled) and SYS_STATUS's geofence health, and acted on by
   FENCE_ACTION (0 report, 1 RTL, 2 HOLD);
 * PING requests and TIMESYNC requests answered to their sender; REQUEST_DATA_STREAM;
-* COMMAND_LONG (and COMMAND_INT) with COMMAND_ACK: arm/disarm, DO_SET_MODE,
-  DO_CHANGE_SPEED, MISSION_START, SET_MESSAGE_INTERVAL, REQUEST_MESSAGE;
+* COMMAND_LONG (and COMMAND_INT) with COMMAND_ACK addressed to the sender: arm/disarm,
+  DO_SET_MODE, DO_CHANGE_SPEED, MISSION_START, SET_MESSAGE_INTERVAL, REQUEST_MESSAGE,
+  DO_FENCE_ENABLE (FENCE_ENABLE), DO_SET_HOME (here, or a given place: the mission's item 0);
 * GUIDED: SET_POSITION_TARGET_GLOBAL_INT / _LOCAL_NED with velocity + yaw
   (0x09E7) or velocity only, and SET_ATTITUDE_TARGET (yaw, thrust as a fraction
   of cruise speed); with no fresh setpoint for GUID_TIMEOUT (3 s) the boat stops
@@ -90,6 +91,7 @@ class Autopilot(MissionServer):
         self.state = KinematicState(start_m[0], start_m[1], heading_deg, 0.0)
         self.armed = False
         self.mode = MODE_HOLD
+        self._asker = (0, 0)              # (system, component) of the command being answered
         self.home_deg = frame.enu2geodetic(*start_m)
         # a mission as a ground station would have uploaded it: home, the speed, the route
         self.mission: list[Item] = [self._home_item()]
@@ -215,7 +217,10 @@ class Autopilot(MissionServer):
         return self.mav.mission_current_encode(self.current_seq, total, state)
 
     def _ack(self, command: int, result: int):
-        return self.mav.command_ack_encode(command, result)
+        """COMMAND_ACK addressed to the command's sender, as ArduPilot's is (issue 31: 0/0 made
+        a ground station that filters on its own ids drop it)."""
+        system, component = self._asker
+        return self.mav.command_ack_encode(command, result, 0, 0, system, component)
 
     # --- input ------------------------------------------------------------------
     def handle(self, msg, link: int, t_s: float) -> list:
@@ -230,6 +235,7 @@ class Autopilot(MissionServer):
         # addressed to another component of this vehicle (a camera, the companion): not ours
         if getattr(msg, "target_component", 0) not in (0, self.compid):
             return out
+        self._asker = (msg.get_srcSystem(), msg.get_srcComponent())
         if kind in ("COMMAND_LONG", "COMMAND_INT"):
             out.append((link, self._command(msg, link, t_s)))
         elif kind == "SET_MODE":   # acknowledged as Rover does: COMMAND_ACK for message id 11
@@ -337,6 +343,25 @@ class Autopilot(MissionServer):
             return self._ack(c, A.MAV_RESULT_ACCEPTED)
         if c == A.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
             self._pending.append((link, self._autopilot_version()))
+            return self._ack(c, A.MAV_RESULT_ACCEPTED)
+        if c == A.MAV_CMD_DO_FENCE_ENABLE:      # MAVProxy's "fence enable|disable": FENCE_ENABLE, as Rover
+            if int(p1) not in (0, 1):
+                return self._ack(c, A.MAV_RESULT_DENIED)
+            self.params.set("FENCE_ENABLE", float(int(p1)))
+            return self._ack(c, A.MAV_RESULT_ACCEPTED)
+        if c == A.MAV_CMD_DO_SET_HOME:          # param1 1: here; else param5/6 (x/y of COMMAND_INT)
+            if p1 >= 0.5:
+                lat, lon = self.frame.enu2geodetic(self.state.east_m, self.state.north_m)
+            elif msg.get_type() == "COMMAND_INT":
+                lat, lon = msg.x / 1e7, msg.y / 1e7
+            else:
+                lat, lon = msg.param5, msg.param6
+            if not (math.isfinite(lat) and math.isfinite(lon) and -90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0) \
+                    or (lat == 0.0 and lon == 0.0):
+                return self._ack(c, A.MAV_RESULT_DENIED)
+            self.home_deg = (float(lat), float(lon))
+            self.mission[0] = self._home_item()
+            self._pending.append((None, self._stream("HOME_POSITION", t_s)))
             return self._ack(c, A.MAV_RESULT_ACCEPTED)
         return self._ack(c, A.MAV_RESULT_UNSUPPORTED)
 

@@ -373,3 +373,26 @@ def test_a_ping_request_is_answered_to_its_sender(ap):
     assert reply.get_type() == "PING" and (reply.time_usec, reply.seq) == (123456, 7)
     assert (reply.target_system, reply.target_component) == (255, 190)
     assert send(ap, GCS.ping_encode(123456, 8, 1, 1)) == []   # an answer to a ping of ours: nothing to say
+
+
+def test_command_acks_are_addressed_to_the_sender_and_fence_enable_and_set_home_are_answered(ap):
+    """Issue 31: the SITL's COMMAND_ACK carried target 0/0, and it refused MAVProxy's
+    `fence enable` (DO_FENCE_ENABLE) and DO_SET_HOME. As Rover: the ack goes to its sender,
+    DO_FENCE_ENABLE sets FENCE_ENABLE, DO_SET_HOME moves home (mission item 0) here or to a
+    given place and says where in HOME_POSITION."""
+    result, out = command(ap, A.MAV_CMD_DO_FENCE_ENABLE, 1)
+    ack = next(m for m in out if m.get_type() == "COMMAND_ACK")
+    assert (ack.target_system, ack.target_component) == (GCS.srcSystem, GCS.srcComponent)
+    assert result == A.MAV_RESULT_ACCEPTED and ap.params["FENCE_ENABLE"] == 1.0
+    assert command(ap, A.MAV_CMD_DO_FENCE_ENABLE, 0)[0] == A.MAV_RESULT_ACCEPTED and ap.params["FENCE_ENABLE"] == 0.0
+    assert command(ap, A.MAV_CMD_DO_FENCE_ENABLE, 7)[0] == A.MAV_RESULT_DENIED
+    lat, lon = FRAME.enu2geodetic(100.0, 200.0)
+    result, out = command(ap, A.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, lat, lon, 0)
+    # (COMMAND_LONG carries them as float32: within a metre or two, as on the real wire)
+    assert result == A.MAV_RESULT_ACCEPTED and ap.home_deg == pytest.approx((lat, lon), abs=2e-6)
+    home = [m for m in out if m.get_type() == "HOME_POSITION"]
+    assert home and home[0].latitude == pytest.approx(lat * 1e7, abs=20)
+    assert ap.mission[0].x == pytest.approx(lat * 1e7, abs=20)
+    assert command(ap, A.MAV_CMD_DO_SET_HOME, 1)[0] == A.MAV_RESULT_ACCEPTED     # here
+    assert ap.home_deg == pytest.approx(FRAME.enu2geodetic(0.0, 0.0))
+    assert command(ap, A.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, 0.0, 0.0, 0)[0] == A.MAV_RESULT_DENIED
