@@ -39,7 +39,7 @@ def test_demo_mission_with_a_crossing_and_a_head_on_ship(tmp_path):
     # issue 31: the demo controls both ends, so it signs (a fresh key, its owner's alone), and
     # every frame the daemon took was signed with it
     key = tmp_path / "demo" / "demo.key"
-    assert key.stat().st_mode & 0o077 == 0 and len(key.read_text().strip()) == 64
+    assert key.stat().st_mode & 0o077 == 0 and len(key.read_text().strip()) == 32   # a passphrase, as MAVProxy takes
     daemon_log = (tmp_path / "demo" / "daemon.log").read_text()
     assert "unauthenticated" not in daemon_log and "unsigned-or-bad-signature" not in daemon_log, daemon_log[-2000:]
     tlog = (tmp_path / "demo" / "demo.tlog").read_bytes()

@@ -566,6 +566,56 @@ def test_an_impostor_boat_heard_first_from_another_address_gets_nothing_when_pin
     assert _counted(out)["udp:foreign-sender"] > 100
 
 
+def test_a_same_id_heartbeat_from_a_new_address_while_the_autopilot_is_frozen_does_not_take_the_link(tmp_path):
+    """Issue 31: the SITL frozen 4 s (SIGSTOP), a heartbeat with its own system and component from
+    another address took the UDP link (the peer timeout is 3 s): 835 setpoints went to the
+    impostor and the real boat had none for 228 s. Now, unsigned, the new address is refused,
+    counted and said; the real boat is steered again when it wakes, and the impostor gets
+    nothing at all."""
+    import signal
+    import socket
+
+    from usv_guidance.link.mav import encoder
+
+    fake, stop = encoder(1, 1), threading.Event()
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(0.02)
+    heard: list[str] = []
+
+    def impostor(port):
+        parser = encoder(0, 0)
+        while not stop.is_set():
+            sock.sendto(fake.heartbeat_encode(11, 3, 0x81, 15, 4).pack(fake), ("127.0.0.1", port))   # armed, GUIDED
+            try:
+                heard.extend(m.get_type() for m in (parser.parse_buffer(sock.recv(65535)) or []))
+            except (socket.timeout, OSError):
+                pass
+
+    rig = Rig(tmp_path, ALONE, speedup=20.0)
+    try:
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
+        os_kill = __import__("os").kill
+        os_kill(rig.sitl.p.pid, signal.SIGSTOP)
+        try:
+            threading.Thread(target=impostor, args=(rig.p_daemon,), daemon=True).start()
+            assert rig.wait_daemon_said("heard from a new address after a silence", 10), rig.daemon.output()[-3000:]
+            time.sleep(1.0)                                 # 4 s and more of silence in all
+        finally:
+            os_kill(rig.sitl.p.pid, signal.SIGCONT)
+        assert rig.wait_daemon_said("mission complete", 90), rig.daemon.output()[-3000:]
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+    finally:
+        stop.set()
+        rig.close()
+        sock.close()
+    out = rig.daemon.output()
+    assert "Traceback" not in out
+    assert heard == [], sorted(set(heard))
+    assert _counted(out)["udp:autopilot-new-address-unsigned"] > 10
+
+
 def test_spoofed_positions_on_the_autopilots_address_are_refused_and_she_completes_the_mission(tmp_path):
     """Issue 12: spoofed GLOBAL_POSITION_INT on the autopilot's own address (no signing) kept
     the mission from ever completing. Between the real fixes, a spoofer's from 1-3 km away

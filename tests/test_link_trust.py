@@ -155,3 +155,14 @@ def test_a_pinned_udp_link_takes_its_peer_only_from_the_pinned_autopilot():
     finally:
         plane.close()
         tr.close()
+
+
+def test_a_new_key_file_is_a_random_passphrase_for_its_owner_alone_that_mavproxy_can_join_with(tmp_path):
+    """The demo's key (issue 31: signing by default where we control both ends): a passphrase,
+    so that MAVProxy's `signing key PASSPHRASE` (which hashes it) makes the same key."""
+    path = tmp_path / "demo.key"
+    key = signing.new_key_file(path)
+    phrase = path.read_text().strip()
+    assert path.stat().st_mode & 0o777 == 0o600 and len(phrase) == 32
+    assert key == hashlib.sha256(phrase.encode()).digest() == signing.load_key(path)
+    assert signing.new_key_file(path) != key          # a new one each time, over the old file

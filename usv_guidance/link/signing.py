@@ -45,15 +45,17 @@ def load_key(path: str | Path) -> bytes:
 
 
 def new_key_file(path: str | Path) -> bytes:
-    """A fresh random key (32 bytes from the OS's CSPRNG) written to ``path`` as 64 hex digits,
-    readable by its owner only; the key."""
-    key = secrets.token_bytes(32)
+    """A fresh random passphrase (24 bytes from the OS's CSPRNG, URL-safe base64: 32
+    characters) written to ``path``, readable by its owner only; the key it makes. A
+    passphrase rather than hex digits, so that MAVProxy joins with ``signing key
+    PASSPHRASE`` (it hashes what it is given, as ``load_key`` does)."""
+    phrase = secrets.token_urlsafe(24)
     path = Path(path)
     path.unlink(missing_ok=True)
     fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
     with os.fdopen(fd, "w") as f:
-        f.write(key.hex() + "\n")
-    return key
+        f.write(phrase + "\n")
+    return load_key(path)
 
 
 def enable(mav, key: bytes, *, sign_outgoing: bool, link_id: int = 0) -> None:
