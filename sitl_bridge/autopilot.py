@@ -20,7 +20,9 @@ Behaviour, as ArduPilot Rover 4.x shows it to a ground station or a companion:
 * PING requests and TIMESYNC requests answered to their sender; REQUEST_DATA_STREAM;
 * COMMAND_LONG (and COMMAND_INT) with COMMAND_ACK addressed to the sender: arm/disarm,
   DO_SET_MODE, DO_CHANGE_SPEED, MISSION_START, SET_MESSAGE_INTERVAL, REQUEST_MESSAGE,
-  DO_FENCE_ENABLE (FENCE_ENABLE), DO_SET_HOME (here, or a given place: the mission's item 0);
+  DO_FENCE_ENABLE (FENCE_ENABLE), DO_SET_HOME (here, or a given place: the mission's item 0),
+  PREFLIGHT_REBOOT_SHUTDOWN (refused while armed; otherwise it comes back disarmed in HOLD,
+  ``time_boot_ms`` and the packet sequence from 0);
 * GUIDED: SET_POSITION_TARGET_GLOBAL_INT / _LOCAL_NED with velocity + yaw
   (0x09E7) or velocity only, and SET_ATTITUDE_TARGET (yaw, thrust as a fraction
   of cruise speed); with no fresh setpoint for GUID_TIMEOUT (3 s) the boat stops
@@ -55,26 +57,11 @@ from usv_guidance.kinematics import KinematicState, VesselLimits, step
 from sitl_bridge.fence import Geofence
 from sitl_bridge.mission_server import Item, MissionServer
 from sitl_bridge.params import ParamTable, rover_table
+from sitl_bridge.streams import DATA_STREAMS, DEFAULT_INTERVALS
+from sitl_bridge import commands
 
 FTP_ACK, FTP_NAK, FTP_ERR_UNKNOWN_COMMAND = 128, 129, 7   # MAVFTP opcodes and error code
 
-#: default stream intervals (s), by message name
-DEFAULT_INTERVALS = {
-    "HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "GPS_RAW_INT": 1.0, "GLOBAL_POSITION_INT": 0.2, "ATTITUDE": 0.25,
-    "VFR_HUD": 0.5, "HOME_POSITION": 5.0, "MISSION_CURRENT": 1.0, "NAV_CONTROLLER_OUTPUT": 0.5,
-    "BATTERY_STATUS": 1.0, "SYSTEM_TIME": 1.0, "EKF_STATUS_REPORT": 1.0, "POSITION_TARGET_GLOBAL_INT": 0.5,
-    "FENCE_STATUS": 1.0,   # only while FENCE_ENABLE, as ArduPilot
-}
-STREAM_IDS = {getattr(mavlink, f"MAVLINK_MSG_ID_{name}"): name for name in DEFAULT_INTERVALS}
-#: REQUEST_DATA_STREAM's groups, as ArduPilot maps its SRn_ parameters
-DATA_STREAMS = {
-    mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "GPS_RAW_INT", "MISSION_CURRENT", "NAV_CONTROLLER_OUTPUT",
-                                              "POSITION_TARGET_GLOBAL_INT", "FENCE_STATUS"),
-    mavlink.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT",),
-    mavlink.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
-    mavlink.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
-    mavlink.MAV_DATA_STREAM_EXTRA3: ("SYSTEM_TIME", "BATTERY_STATUS", "EKF_STATUS_REPORT"),
-}
 
 
 class Autopilot(MissionServer):
@@ -92,6 +79,8 @@ class Autopilot(MissionServer):
         self.armed = False
         self.mode = MODE_HOLD
         self._asker = (0, 0)              # (system, component) of the command being answered
+        self.boot_s = 0.0                 # the simulated time it last booted: time_boot_ms counts from it
+        self.reboots = 0
         self.home_deg = frame.enu2geodetic(*start_m)
         # a mission as a ground station would have uploaded it: home, the speed, the route
         self.mission: list[Item] = [self._home_item()]
@@ -237,7 +226,9 @@ class Autopilot(MissionServer):
             return out
         self._asker = (msg.get_srcSystem(), msg.get_srcComponent())
         if kind in ("COMMAND_LONG", "COMMAND_INT"):
-            out.append((link, self._command(msg, link, t_s)))
+            answer = self._command(msg, link, t_s)
+            if answer is not None:        # (a reboot's ack went out before it, in _pending)
+                out.append((link, answer))
         elif kind == "SET_MODE":   # acknowledged as Rover does: COMMAND_ACK for message id 11
             ok = self.set_mode(int(msg.custom_mode)) and bool(msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
             out.append((link, self._ack(mavlink.MAVLINK_MSG_ID_SET_MODE,
@@ -276,94 +267,8 @@ class Autopilot(MissionServer):
         return out
 
     def _command(self, msg, link: int, t_s: float):
-        c = msg.command
-        p1, p2 = msg.param1, msg.param2
-        A = mavlink
-        if c == A.MAV_CMD_COMPONENT_ARM_DISARM:
-            want = p1 >= 0.5
-            if want != self.armed:
-                self.armed = want
-                self.say("Armed" if want else "Disarmed")
-            return self._ack(c, A.MAV_RESULT_ACCEPTED)
-        if c == A.MAV_CMD_DO_SET_MODE:
-            ok = self.set_mode(int(p2)) if int(p1) & A.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED else False
-            return self._ack(c, A.MAV_RESULT_ACCEPTED if ok else A.MAV_RESULT_DENIED)
-        if c == A.MAV_CMD_DO_CHANGE_SPEED:
-            if p2 > 0:
-                self.cruise_speed_mps = float(p2)
-                return self._ack(c, A.MAV_RESULT_ACCEPTED)
-            return self._ack(c, A.MAV_RESULT_DENIED)
-        if c == A.MAV_CMD_MISSION_START:
-            if not self.armed or len(self.mission) < 2:
-                return self._ack(c, A.MAV_RESULT_DENIED)
-            self.set_current(1)
-            self.set_mode(MODE_AUTO)
-            return self._ack(c, A.MAV_RESULT_ACCEPTED)
-        if c == A.MAV_CMD_SET_MESSAGE_INTERVAL:
-            name = STREAM_IDS.get(int(p1))
-            if name is None:
-                return self._ack(c, A.MAV_RESULT_DENIED)
-            if p2 < 0:
-                self.intervals[name] = math.inf
-            elif p2 == 0:
-                self.intervals[name] = DEFAULT_INTERVALS[name]
-            else:
-                self.intervals[name] = p2 / 1e6
-            self.next_due[name] = t_s
-            return self._ack(c, A.MAV_RESULT_ACCEPTED)
-        if c == A.MAV_CMD_REQUEST_MESSAGE:
-            msg_id = int(p1)
-            if msg_id == A.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-                self._pending.append((link, self._autopilot_version()))
-            elif msg_id in STREAM_IDS:
-                self._pending.append((link, self._stream(STREAM_IDS[msg_id], t_s)))
-            else:
-                return self._ack(c, A.MAV_RESULT_UNSUPPORTED)
-            return self._ack(c, A.MAV_RESULT_ACCEPTED)
-        if c == A.MAV_CMD_DO_REPOSITION:
-            if msg.get_type() == "COMMAND_INT":
-                lat, lon = msg.x / 1e7, msg.y / 1e7
-            else:
-                lat, lon = msg.param5, msg.param6
-            if self.mode != MODE_GUIDED and int(p2) & A.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE:
-                self.set_mode(MODE_GUIDED)
-            ok = self.go_to(lat, lon, p1 if p1 > 0 else None)
-            return self._ack(c, A.MAV_RESULT_ACCEPTED if ok else A.MAV_RESULT_DENIED)
-        if c == A.MAV_CMD_NAV_RETURN_TO_LAUNCH:
-            return self._ack(c, A.MAV_RESULT_ACCEPTED if self.set_mode(MODE_RTL) else A.MAV_RESULT_DENIED)
-        if c == A.MAV_CMD_GET_HOME_POSITION:
-            self._pending.append((link, self._stream("HOME_POSITION", t_s)))
-            return self._ack(c, A.MAV_RESULT_ACCEPTED)
-        if c == A.MAV_CMD_DO_SET_MISSION_CURRENT:
-            seq = int(p1)
-            if not 0 < seq < len(self.mission):
-                return self._ack(c, A.MAV_RESULT_DENIED)
-            self.set_current(seq)
-            self._pending.append((None, self._mission_current()))
-            return self._ack(c, A.MAV_RESULT_ACCEPTED)
-        if c == A.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
-            self._pending.append((link, self._autopilot_version()))
-            return self._ack(c, A.MAV_RESULT_ACCEPTED)
-        if c == A.MAV_CMD_DO_FENCE_ENABLE:      # MAVProxy's "fence enable|disable": FENCE_ENABLE, as Rover
-            if int(p1) not in (0, 1):
-                return self._ack(c, A.MAV_RESULT_DENIED)
-            self.params.set("FENCE_ENABLE", float(int(p1)))
-            return self._ack(c, A.MAV_RESULT_ACCEPTED)
-        if c == A.MAV_CMD_DO_SET_HOME:          # param1 1: here; else param5/6 (x/y of COMMAND_INT)
-            if p1 >= 0.5:
-                lat, lon = self.frame.enu2geodetic(self.state.east_m, self.state.north_m)
-            elif msg.get_type() == "COMMAND_INT":
-                lat, lon = msg.x / 1e7, msg.y / 1e7
-            else:
-                lat, lon = msg.param5, msg.param6
-            if not (math.isfinite(lat) and math.isfinite(lon) and -90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0) \
-                    or (lat == 0.0 and lon == 0.0):
-                return self._ack(c, A.MAV_RESULT_DENIED)
-            self.home_deg = (float(lat), float(lon))
-            self.mission[0] = self._home_item()
-            self._pending.append((None, self._stream("HOME_POSITION", t_s)))
-            return self._ack(c, A.MAV_RESULT_ACCEPTED)
-        return self._ack(c, A.MAV_RESULT_UNSUPPORTED)
+        """COMMAND_LONG / COMMAND_INT: ``commands.command``."""
+        return commands.command(self, msg, link, t_s)
 
     def _autopilot_version(self):
         # what this SITL serves, and nothing more: no MAVFTP (refused)
@@ -430,7 +335,7 @@ class Autopilot(MissionServer):
         now = self.geofence.breached(self.state.east_m, self.state.north_m)
         if now and not self.fence_breached and self.armed:
             self.fence_breach_count += 1
-            self.fence_breach_time_ms = int(t_s * 1000)
+            self.fence_breach_time_ms = self._boot_ms(t_s)
             action = int(self.params["FENCE_ACTION"])
             self.say("Fence breach", mavlink.MAV_SEVERITY_CRITICAL)
             if action and self.mode not in (MODE_MANUAL, MODE_HOLD, MODE_RTL, MODE_SMART_RTL):
@@ -534,9 +439,25 @@ class Autopilot(MissionServer):
                 out.append((None, self._stream(name, t_s)))
         return out
 
+    def _boot_ms(self, t_s: float) -> int:
+        """``time_boot_ms`` at simulated time ``t_s``: since the last (re)boot."""
+        return int((t_s - self.boot_s) * 1000) & 0xFFFFFFFF
+
+    def reboot(self, t_s: float) -> None:
+        """As Rover comes back from MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: disarmed, in HOLD, its clock
+        (time_boot_ms) and its packet sequence from 0, mission and parameters kept (they are in
+        its storage); the hull keeps the way she has, with no thrust."""
+        self.boot_s = t_s
+        self.armed = False
+        self.mode = MODE_HOLD
+        self.mav.seq = 0
+        self.reboots += 1
+        for name in self.next_due:
+            self.next_due[name] = t_s
+
     def _stream(self, name: str, t_s: float):
         mav, s = self.mav, self.state
-        ms = int(t_s * 1000) & 0xFFFFFFFF
+        ms = self._boot_ms(t_s)
         lat, lon = self.frame.enu2geodetic(s.east_m, s.north_m)
         lat7, lon7 = int(round(lat * 1e7)), int(round(lon * 1e7))
         rad = math.radians(s.heading_deg)

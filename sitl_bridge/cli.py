@@ -230,6 +230,9 @@ def main(argv: list[str] | None = None) -> int:
         key = signing.load_key(args.signing_key) if args.signing_key is not None else None
         if key is not None:
             signing.enable(sitl.mav, key, sign_outgoing=True)
+        else:      # as a real autopilot without a key: said, so that nobody takes it for a signed one
+            log.warning("MAVLink unauthenticated (no --signing-key): anyone on these links is obeyed; "
+                        "usv-guidance demo signs by default, see docs/daemon.md for a key")
         links = []
         for ep in endpoints:
             if ep.kind not in ("udpin", "udpout"):

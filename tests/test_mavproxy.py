@@ -206,3 +206,34 @@ def test_wp_fence_and_rally_load_then_list_give_the_same_items(world, tmp_path):
                            round(lat, 7), round(lon, 7), round(float(g.group(5)), 1)))
         want = wpl_rows(text)
         assert listed[1:] == want[1:] if kind == "wp" else listed == want, (kind, listed, want)
+
+
+def test_an_operators_reboot_at_mavproxy_is_followed_and_never_re_engaged_by_the_daemon(world):
+    """Issue 31: the SITL refused MAVProxy's `reboot` and `fence enable`; and --arm made the
+    daemon arm and select GUIDED again after any reboot. Now the operator disarms and reboots
+    the boat from MAVProxy: the daemon follows the reboot and waits (no arm, no GUIDED, no
+    setpoint) until the operator arms and selects GUIDED, then the mission goes on."""
+    mp, s, record = world(with_daemon=True)
+    assert mp.expect(r"Mode GUIDED", 30.0), mp.text             # the daemon armed and engaged, once
+    time.sleep(2.0)
+    mp.cmd("disarm force")
+    assert mp.expect("DISARMED", 10.0), mp.text
+    mark = mp.cmd("fence enable")
+    assert mp.expect(r"DO_FENCE_ENABLE: ACCEPTED|FENCE_ENABLE.*ACCEPTED", 10.0, mark), mp.text[mark:]
+    mark = mp.cmd("reboot")
+    assert mp.expect(r"PREFLIGHT_REBOOT_SHUTDOWN: ACCEPTED", 10.0, mark), mp.text[mark:]
+    assert mp.expect(r"autopilot restarted: waiting for the operator", 20.0, mark), mp.text[mark:]
+    time.sleep(6.0)                                             # 30 s simulated at speedup 5: left alone
+    mp.cmd("arm throttle")
+    assert mp.expect("ARMED", 10.0), mp.text
+    mp.cmd("mode GUIDED")
+    time.sleep(4.0)
+    rec = stop_and_read(s, record)
+    ap_said = rec["autopilot_said"]
+    t_off = next(t for t, text in ap_said if text == "Disarmed")
+    t_armed = [t for t, text in ap_said if text == "Armed" and t > t_off]
+    t_guided = [t for t, m in rec["modes"] if m == "GUIDED" and t > t_off]
+    assert len(t_armed) == 1 and len(t_guided) == 1, (ap_said, rec["modes"])   # the operator's, once each
+    times = rec["guided_setpoint_times_s"]
+    assert not [t for t in times if t_off + 1.0 < t < t_guided[0]], times
+    assert any(t > t_guided[0] for t in times)                  # the mission resumed

@@ -396,3 +396,20 @@ def test_command_acks_are_addressed_to_the_sender_and_fence_enable_and_set_home_
     assert command(ap, A.MAV_CMD_DO_SET_HOME, 1)[0] == A.MAV_RESULT_ACCEPTED     # here
     assert ap.home_deg == pytest.approx(FRAME.enu2geodetic(0.0, 0.0))
     assert command(ap, A.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, 0.0, 0.0, 0)[0] == A.MAV_RESULT_DENIED
+
+
+def test_reboot_is_refused_while_armed_and_otherwise_comes_back_disarmed_in_hold_from_time_zero(ap):
+    """Issue 31: the SITL refused MAVProxy's `reboot`. As Rover: FAILED while armed; disarmed,
+    the ack goes out first, then it comes back in HOLD, disarmed, with time_boot_ms and its
+    packet sequence from 0, its mission kept."""
+    assert command(ap, A.MAV_CMD_COMPONENT_ARM_DISARM, 1)[0] == A.MAV_RESULT_ACCEPTED
+    assert command(ap, A.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1, t=50.0)[0] == A.MAV_RESULT_FAILED
+    assert command(ap, A.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 2, t=50.0)[0] == A.MAV_RESULT_UNSUPPORTED
+    assert command(ap, A.MAV_CMD_COMPONENT_ARM_DISARM, 0)[0] == A.MAV_RESULT_ACCEPTED
+    missions = len(ap.mission)
+    before = ap._stream("GLOBAL_POSITION_INT", 100.0).time_boot_ms
+    result, _ = command(ap, A.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1, t=100.0)
+    assert result == A.MAV_RESULT_ACCEPTED and ap.reboots == 1
+    after = ap._stream("GLOBAL_POSITION_INT", 101.5).time_boot_ms
+    assert before == 100_000 and after == 1_500
+    assert not ap.armed and ap.mode == MODE_HOLD and len(ap.mission) == missions
