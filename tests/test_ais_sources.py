@@ -159,3 +159,47 @@ def test_a_tcp_flood_of_1_mb_lines_is_read_a_bounded_amount_a_poll_and_the_sente
     assert src.too_long == 8
     assert polls >= 8_000_000 // MAX_BYTES_PER_POLL        # the flood took many bounded reads
     assert read_most <= 1
+
+
+def test_a_source_reads_at_most_its_budget_a_second_and_is_not_waited_on_while_it_is_spent():
+    """Issue 31: a flood read as fast as it came took the daemon's CPU. Within one second of
+    local time a source reads at most BYTES_PER_S; spent, it is not ready (the loop does not
+    wait on its socket) until the bucket refills."""
+    from usv_guidance.daemon.ais_sources import BYTES_PER_S
+
+    server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    server.bind(("127.0.0.1", 0))
+    server.listen(1)
+    port = server.getsockname()[1]
+    sentence = b"!AIVDM,1,1,,A,15M67FC000G?ufbE`FepT@3n00Sa,0*5C\r\n"
+    size = len(sentence)
+    blob = sentence * 20000                            # 1 MB of sentences
+
+    def serve():
+        conn, _ = server.accept()
+        try:
+            conn.sendall(blob)
+        except OSError:
+            pass
+        time.sleep(3.0)
+        conn.close()
+
+    threading.Thread(target=serve, daemon=True).start()
+    src = TcpAisSource(parse_ais_source(f"tcp://127.0.0.1:{port}"))
+    try:
+        src.poll(0.0)                                  # connects
+        time.sleep(0.3)
+        got = []
+        for _ in range(200):                           # all within the same instant of local time
+            got += src.poll(0.5)
+        taken = len(got) * size
+        assert BYTES_PER_S - size <= taken <= BYTES_PER_S, taken
+        assert not src.budget.ready(0.5) and src.budget.exhausted == 1
+        assert not src.budget.ready(0.55)              # run dry, it waits for a tenth of a second's worth
+        assert src.budget.ready(0.61)
+        more = src.poll(0.61)
+        assert 0 < len(more) * size <= 0.11 * BYTES_PER_S + size
+    finally:
+        src.close()
+        server.close()

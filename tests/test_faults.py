@@ -376,10 +376,12 @@ def test_an_ais_flood_on_the_link_leaves_the_ferry_tracked_and_avoided(tmp_path)
 def test_a_flood_of_1_mb_nmea_lines_over_tcp_keeps_the_setpoint_rate(tmp_path):
     """Issue 31: 1 MB lines over the AIS TCP input (3.1 GB in 40 s) took the daemon's CPU to
     98 % and its setpoints from about 1,850 to 187; the longest gap was 2.9 s, just under the
-    autopilot's 3 s GUIDED timeout. Now each pass of the loop reads at most 64 kB of it and
-    drops lines longer than a sentence whole: all through the passage, with the ferry coming
-    head-on, the setpoints keep their rate (no gap of 3 s, two a second on average), she
-    arrives clear of the ferry, and the flood is counted."""
+    autopilot's 3 s GUIDED timeout. Now the source is read at most 64 kB a pass and 256 kB a
+    second, and lines longer than a sentence are dropped whole: all through the passage,
+    with the ferry coming head-on, the setpoints keep their rate (no gap of 3 s, two a second
+    on average, no failsafe -- a fix 0.3 s late once made one, in a full suite, when the flood
+    was read as fast as it came and starved the SITL beside it), she arrives clear of the
+    ferry, and the flood is counted."""
     import socket
 
     from usv_guidance.link import tlog
@@ -425,7 +427,10 @@ def test_a_flood_of_1_mb_nmea_lines_over_tcp_keeps_the_setpoint_rate(tmp_path):
     out = rig.daemon.output()
     assert "Traceback" not in out and "failsafe" not in out, out[-3000:]
     assert not rig.gcs.said("guided: no setpoint"), rig.gcs.texts[-10:]
-    assert sent[0] > 50_000_000 and _counted(out)["nmea:line-too-long"] > 50, (sent, _counted(out))
+    counted = _counted(out)
+    # offered far faster than an AIS feed (TCP held the rest back), read at the budget's rate
+    assert sent[0] > 5_000_000 and counted["nmea:line-too-long"] > 5 and counted["nmea:input-over-budget"] > 5, \
+        (sent, counted)
     # the setpoints the daemon sent, in the autopilot's time
     parser, times_s = encoder(0, 0), []
     for _, frame in tlog.read(record):

@@ -7,8 +7,9 @@ OpenCPN forwarding), a recording replayed with its timing, or a serial port.
                              recorded, otherwise one line every 0.1 s; ``replay_speed`` scales both
     serial:///dev/ttyUSB0    a receiver on a serial port, 38400 baud (AIS's rate) unless ``?baud=N``
 
-Every source is polled without blocking (``poll(wall_s) -> [line, ...]``) and has a
-``fileno()`` for select() where it has one. A source that fails is reported and
+Every source is polled without blocking (``poll(wall_s) -> [line, ...]``), reads a bounded
+amount a pass and a second (``_Budget``), and has a ``fileno()`` for select() where it has one
+(``budget.ready``: not while its budget is spent). A source that fails is reported and
 retried; it never stops the daemon.
 """
 
@@ -71,6 +72,49 @@ def parse_ais_source(text: str) -> AisSourceSpec:
 
 MAX_LINE_BYTES = 512        # an NMEA 0183 sentence is at most 82 characters; a 4.0 tag block adds some
 MAX_BYTES_PER_POLL = 65536  # read per source and control-loop pass: a flood waits in the kernel's buffer
+# read per source and second: an AIS receiver on both VHF channels at full load sends about
+# 2,250 slots x 2 a minute, some 5 kB/s of NMEA; a feed merging many stations tens of kB/s
+BYTES_PER_S = 256 * 1024
+
+
+class _Budget:
+    """At most ``BYTES_PER_S`` a second from one source, in a bucket that holds one second.
+
+    Issue 31: a flood of 1 MB lines over loopback TCP was read as fast as it came (each pass of
+    the loop found the socket readable at once and took another 64 kB), and the daemon's CPU
+    went to it: the SITL beside it, starved, sent a fix 0.3 s late. With the bucket empty the
+    source is not read (``ready`` is False, so the loop does not wait on it either) and TCP
+    slows the sender; a UDP flood is dropped by the kernel. Said once per source."""
+
+    REFILL = BYTES_PER_S / 10     # run dry, it waits until a tenth of a second's worth is back
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.tokens = float(BYTES_PER_S)
+        self._at: float | None = None
+        self._dry = False
+        self.exhausted = 0            # times it ran dry
+
+    def allowed(self, wall_s: float) -> int:
+        if self._at is not None:
+            self.tokens = min(float(BYTES_PER_S), self.tokens + max(0.0, wall_s - self._at) * BYTES_PER_S)
+        self._at = wall_s
+        if self._dry and self.tokens < self.REFILL:     # not a few bytes every pass: the loop would spin
+            return 0
+        self._dry = False
+        return int(min(self.tokens, MAX_BYTES_PER_POLL))
+
+    def spend(self, n: int) -> None:
+        self.tokens -= n
+        if self.tokens < 1.0 and not self._dry:
+            self._dry = True
+            self.exhausted += 1
+            if self.exhausted in (1, 10, 100, 1000):
+                log.warning("AIS %s: more than %d kB/s of input: read at that rate, the rest waits or is dropped "
+                            "(%d times so far)", self.name, BYTES_PER_S // 1024, self.exhausted)
+
+    def ready(self, wall_s: float) -> bool:
+        return self.allowed(wall_s) >= 1
 
 
 class _Lines:
@@ -128,6 +172,7 @@ class UdpAisSource:
         self._heard_s = -float("inf")
         self.foreign = 0
         self.too_long = 0
+        self.budget = _Budget(str(spec))
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
@@ -138,8 +183,9 @@ class UdpAisSource:
 
     def poll(self, wall_s: float) -> list[bytes]:
         out = []
+        allowed = self.budget.allowed(wall_s)
         taken = 0
-        while taken < MAX_BYTES_PER_POLL:
+        while taken < allowed:
             try:
                 data, addr = self.sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
@@ -147,6 +193,7 @@ class UdpAisSource:
             except OSError:
                 break
             taken += len(data)
+            self.budget.spend(len(data))
             if self.receiver is None or wall_s - self._heard_s > self.RECEIVER_TIMEOUT_S:
                 self.receiver = addr
             if addr != self.receiver:
@@ -172,6 +219,7 @@ class TcpAisSource:
         self.lines = _Lines()
         self._next_try = 0.0
         self.connected = False
+        self.budget = _Budget(str(spec))
 
     def _connect(self, wall_s: float) -> None:
         self._next_try = wall_s + RECONNECT_S
@@ -191,8 +239,11 @@ class TcpAisSource:
             if wall_s >= self._next_try:
                 self._connect(wall_s)
             return []
+        allowed = self.budget.allowed(wall_s)
+        if allowed < 1:
+            return []
         try:
-            data = self.sock.recv(MAX_BYTES_PER_POLL)      # no more a pass: a flood waits in the kernel
+            data = self.sock.recv(allowed)      # no more a pass (and a second): a flood waits in the kernel
         except (BlockingIOError, InterruptedError):
             return []
         except OSError:
@@ -203,6 +254,7 @@ class TcpAisSource:
             self.sock, self.connected = None, False
             self._next_try = wall_s + RECONNECT_S
             return []
+        self.budget.spend(len(data))
         return self.lines.push(data)
 
     @property
@@ -269,13 +321,18 @@ class SerialAisSource:
         except (serial.SerialException, OSError) as exc:
             raise LinkError(f"cannot open {spec.path}: {exc}", field="--ais") from exc
         self.lines = _Lines()
+        self.budget = _Budget(str(spec))
 
     def poll(self, wall_s: float) -> list[bytes]:
+        allowed = min(4096, self.budget.allowed(wall_s))
+        if allowed < 1:
+            return []
         try:
-            data = self.port.read(4096)
+            data = self.port.read(allowed)
         except Exception as exc:
             log.warning("AIS %s: read failed (%s)", self.spec, exc)
             return []
+        self.budget.spend(len(data))
         return self.lines.push(data) if data else []
 
     @property

@@ -113,7 +113,8 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                 tlog_failed = True       # said once; the boat sails on without a record
                 daemon.counters["tlog-write-error"] += 1
                 daemon.say(f"tlog: {tlog.error}: recording stopped", "warning")
-            fds = [x.fileno() for x in (*transports, *ais_sources) if x.fileno() >= 0]
+            fds = [x.fileno() for x in (*transports, *ais_sources) if x.fileno() >= 0
+                   and (not hasattr(x, "budget") or x.budget.ready(time.monotonic()))]   # a spent source waits
             if fds:
                 select.select(fds, [], [], 0.005)
             else:
@@ -138,6 +139,9 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
             daemon.counters["udp:autopilot-new-address-unsigned"] += moved
         if daemon.out.suppressed:        # rate-limited, logged all the same
             daemon.counters["statustext-suppressed"] += daemon.out.suppressed
+        spent = sum(x.budget.exhausted for x in ais_sources if hasattr(x, "budget"))
+        if spent:
+            daemon.counters["nmea:input-over-budget"] += spent
         too_long = sum(getattr(x, "too_long", 0) for x in ais_sources)
         if too_long:
             daemon.counters["nmea:line-too-long"] += too_long
