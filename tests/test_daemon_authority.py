@@ -282,3 +282,13 @@ def test_a_mode_flapping_every_second_is_said_a_few_times_a_minute_not_every_tim
     logged = [r.getMessage() for r in caplog.records if r.getMessage().startswith("operator has the boat")]
     assert len(logged) == 30                # every one in the log
     assert d.out.suppressed == 60 - len(taken) - len(back)
+
+
+def test_a_statustext_kind_is_its_words_and_the_vessel_it_names_not_its_measures():
+    from usv_guidance.daemon.outbox import text_kind
+
+    a = text_kind("head-on with 257000001: alter to starboard; starboard 35 deg, CPA 62 m")
+    assert a == text_kind("head-on with 257000001: alter to starboard; starboard 60 deg, CPA 151.5 m")
+    assert a != text_kind("head-on with 257000002: alter to starboard; starboard 35 deg, CPA 62 m")
+    assert text_kind("position refused: a jump of 1834 m (10 so far)") == text_kind(
+        "position refused: a jump of 9 m (100 so far)")

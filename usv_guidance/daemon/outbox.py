@@ -2,7 +2,7 @@
 given one), STATUSTEXTs (logged too, and kept: the last 1000) and setpoints (counted, the
 last one kept).
 
-STATUSTEXTs are rate-limited per kind (the text with its numbers taken out): a burst of
+STATUSTEXTs are rate-limited per kind (the text with its measures taken out, ``text_kind``): a burst of
 ``BURST`` goes out at once, then one per ``REFILL_S`` of the daemon's clock (``now_s``, set
 by the daemon as its clock runs); the ones held back are counted (``suppressed``) and the
 next one of that kind says how many. Every one is still logged. Issue 31: MANUAL <-> GUIDED
@@ -21,11 +21,13 @@ log = logging.getLogger("usv_guidance.daemon")
 
 BURST = 3            # STATUSTEXTs of one kind that go out at once
 REFILL_S = 10.0      # then one per this many seconds of the daemon's clock
-_NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?")
+_NUMBER = re.compile(r"(?<!\d)[-+]?\d{1,5}(?:\.\d+)?(?!\d)")
 
 
 def text_kind(text: str) -> str:
-    """What makes two STATUSTEXTs "the same": the words, not the numbers."""
+    """What makes two STATUSTEXTs "the same": the words, not the measures -- but a vessel's
+    identity (an MMSI: six digits or more) is part of the words, so that a meeting with one
+    ship never holds back the news of a meeting with another."""
     return _NUMBER.sub("#", text)
 
 
