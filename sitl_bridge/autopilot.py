@@ -57,6 +57,7 @@ from usv_guidance.kinematics import KinematicState, VesselLimits, step
 from sitl_bridge.fence import Geofence
 from sitl_bridge.mission_server import Item, MissionServer
 from sitl_bridge.params import ParamTable, rover_table
+from sitl_bridge.record import Thinned
 from sitl_bridge.streams import DATA_STREAMS, DEFAULT_INTERVALS
 from sitl_bridge import commands
 
@@ -111,19 +112,20 @@ class Autopilot(MissionServer):
         self._arrived_said = False
         self.guided_timed_out = False
         self._upload: dict | None = None
-        self.statustexts: list[tuple[float, str]] = []   # what the autopilot said
-        self.received_texts: list[tuple[float, int, str]] = []   # what companions and GCS said
+        self.statustexts: list[tuple[float, str]] = Thinned()   # what the autopilot said (bounded)
+        self.received_texts: list[tuple[float, int, str]] = Thinned()   # what companions and GCS said
         self._texts = StatusTextJoiner()
         self.mode_log: list[tuple[float, str]] = []
         self.reached: list[tuple[float, int]] = []
-        self.setpoint_times_s: list[float] = []          # when each guided setpoint arrived
+        self.setpoint_times_s: list[float] = Thinned()   # when each guided setpoint arrived (bounded)
+        self._setpoints = 0
         self._pending: list = []
         self._t_s = 0.0
 
     @property
     def setpoints(self) -> int:
         """How many guided setpoints (velocity, attitude or location) have arrived."""
-        return len(self.setpoint_times_s)
+        return self._setpoints
 
     # --- parameters the boat uses ----------------------------------------------------
     @property
@@ -291,6 +293,7 @@ class Autopilot(MissionServer):
         if uses_position:   # position only, or position + velocity (its magnitude the speed), as Rover takes them
             speed = math.hypot(float(msg.vx), float(msg.vy)) if uses_velocity else None
             self.go_to(msg.lat_int / 1e7, msg.lon_int / 1e7, speed if speed and math.isfinite(speed) else None)
+            self._setpoints += 1
             self.setpoint_times_s.append(round(t_s, 3))
             return
         if not uses_velocity:
@@ -318,6 +321,7 @@ class Autopilot(MissionServer):
     def _guided(self, heading_deg: float, speed_mps: float, t_s: float) -> None:
         self.guided_cmd = (heading_deg, speed_mps, t_s)
         self.goal_m = None
+        self._setpoints += 1
         self.setpoint_times_s.append(round(t_s, 3))
         if self.guided_timed_out:
             self.guided_timed_out = False

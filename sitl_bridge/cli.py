@@ -34,6 +34,7 @@ from usv_guidance.messages import Target
 from usv_guidance.scenario import load_scenario
 from sitl_bridge.autopilot import Autopilot
 from sitl_bridge.params import ParamTable, rover_table
+from sitl_bridge.record import Thinned
 from sitl_bridge.traffic import Traffic
 
 log = logging.getLogger("sitl_bridge")
@@ -79,7 +80,7 @@ class Sitl:
         self.send_ais_vessel = True
         self.nmea_out = False
         self.nmea_lines: list[str] = []
-        self.boat_track: list = []
+        self.boat_track: list = Thinned()
         self.grounded = False
         # --lockstep: the traffic waits (at its start, sending no AIS) until a companion steers,
         # so its meeting with the boat does not hang on how fast the companion engaged

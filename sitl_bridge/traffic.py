@@ -22,6 +22,7 @@ from usv_guidance.kinematics import KinematicState, VesselLimits, step
 from usv_guidance.messages import OwnShip, Target
 from usv_guidance.scenario import KNOT_MPS, Scenario, VesselSpec
 from usv_guidance.sim.world import guidance_for
+from sitl_bridge.record import Thinned
 
 
 @dataclass
@@ -32,7 +33,7 @@ class Ship:
     state: KinematicState
     next_report_s: float = 0.0
     reports: int = 0
-    track: list = field(default_factory=list)
+    track: list = field(default_factory=Thinned)     # bounded (sitl_bridge.record)
     done: bool = False
 
     def as_target(self) -> Target:

@@ -413,3 +413,35 @@ def test_reboot_is_refused_while_armed_and_otherwise_comes_back_disarmed_in_hold
     after = ap._stream("GLOBAL_POSITION_INT", 101.5).time_boot_ms
     assert before == 100_000 and after == 1_500
     assert not ap.armed and ap.mode == MODE_HOLD and len(ap.mission) == missions
+
+
+def test_the_sitls_record_is_bounded_the_recent_past_whole_and_the_far_past_thinned(tmp_path, monkeypatch):
+    """Issue 31: the SITL's in-memory record grew 8.7 MB a minute in a soak. Every list of it is
+    bounded (``sitl_bridge.record.Thinned``): past its limit the older half keeps every second
+    row; the first and the last rows stay, times stay in order, and the setpoint count is still
+    every setpoint."""
+    from sitl_bridge import record
+    from sitl_bridge.record import Thinned
+
+    rows = Thinned(max_rows=100)
+    for k in range(10_000):
+        rows.append(k)
+    assert len(rows) <= 100 and rows[0] == 0 and rows[-1] == 9_999 and rows == sorted(rows)
+    assert rows[-40:] == list(range(9_960, 10_000))          # the recent past whole
+    assert rows.thinned == 10_000 - len(rows)
+
+    monkeypatch.setattr(record, "MAX_ROWS", 50)
+    from e2e import SHORT_RUN
+
+    from sitl_bridge.cli import Sitl
+
+    path = tmp_path / "short.toml"
+    path.write_text(SHORT_RUN)
+    sitl = Sitl(path)
+    for _ in range(2000):                                 # 200 s simulated, tracks at 2 Hz: 400 rows each
+        sitl.advance()
+    rec = sitl.record()
+    for v in rec["vessels"]:
+        track = v["track"]
+        assert len(track) <= 50 and track[0][0] < 1.0 and track[-1][0] == pytest.approx(200.0, abs=0.6)
+        assert [r[0] for r in track] == sorted(r[0] for r in track)
