@@ -22,7 +22,8 @@ Behaviour, as ArduPilot Rover 4.x shows it to a ground station or a companion:
   DO_SET_MODE, DO_CHANGE_SPEED, MISSION_START, SET_MESSAGE_INTERVAL, REQUEST_MESSAGE,
   DO_FENCE_ENABLE (FENCE_ENABLE), DO_SET_HOME (here, or a given place: the mission's item 0),
   PREFLIGHT_REBOOT_SHUTDOWN (refused while armed; otherwise it comes back disarmed in HOLD,
-  ``time_boot_ms`` and the packet sequence from 0);
+  ``time_boot_ms`` and the packet sequence from 0), DO_PAUSE_CONTINUE (AUTO and GUIDED: stop
+  where she is, in her mode, until continued or another mode is selected);
 * GUIDED: SET_POSITION_TARGET_GLOBAL_INT / _LOCAL_NED with velocity + yaw
   (0x09E7) or velocity only, and SET_ATTITUDE_TARGET (yaw, thrust as a fraction
   of cruise speed); with no fresh setpoint for GUID_TIMEOUT (3 s) the boat stops
@@ -119,6 +120,7 @@ class Autopilot(MissionServer):
         self.reached: list[tuple[float, int]] = []
         self.setpoint_times_s: list[float] = Thinned()   # when each guided setpoint arrived (bounded)
         self._setpoints = 0
+        self.paused = False               # DO_PAUSE_CONTINUE 0, until 1 or a mode change
         self._pending: list = []
         self._t_s = 0.0
 
@@ -160,6 +162,7 @@ class Autopilot(MissionServer):
             self.mode = mode
             self.mode_log.append((self._t_s, MODE_NAMES[mode]))
             self.goal_m = None
+            self.paused = False
             self._arrived_said = False
             if mode == MODE_GUIDED:
                 self.guided_cmd = None
@@ -365,6 +368,8 @@ class Autopilot(MissionServer):
                 self.say(f"guided: no setpoint for {timeout:g} s: stopping", mavlink.MAV_SEVERITY_WARNING)
         elif self.armed and self.mode == MODE_AUTO:
             heading, speed = self._auto()
+        if self.paused:                      # DO_PAUSE_CONTINUE: stopped where she is, in her mode
+            speed = 0.0
         self.state = step(self.state, heading, speed, dt_s, self.limits)
         self._check_fence(t_s)
         out = list(self._pending)

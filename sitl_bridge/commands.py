@@ -90,6 +90,11 @@ def command(ap, msg, link: int, t_s: float):
         ap._pending.append((None, ack))
         ap.reboot(t_s)
         return None
+    if c == A.MAV_CMD_DO_PAUSE_CONTINUE:        # 0 pause, 1 continue: AUTO and GUIDED only, as Rover
+        if ap.mode not in (MODE_AUTO, MODE_GUIDED) or int(p1) not in (0, 1):
+            return ap._ack(c, A.MAV_RESULT_FAILED if int(p1) in (0, 1) else A.MAV_RESULT_DENIED)
+        ap.paused = int(p1) == 0
+        return ap._ack(c, A.MAV_RESULT_ACCEPTED)
     if c == A.MAV_CMD_DO_FENCE_ENABLE:      # MAVProxy's "fence enable|disable": FENCE_ENABLE, as Rover
         if int(p1) not in (0, 1):
             return ap._ack(c, A.MAV_RESULT_DENIED)

@@ -445,3 +445,19 @@ def test_the_sitls_record_is_bounded_the_recent_past_whole_and_the_far_past_thin
         track = v["track"]
         assert len(track) <= 50 and track[0][0] < 1.0 and track[-1][0] == pytest.approx(200.0, abs=0.6)
         assert [r[0] for r in track] == sorted(r[0] for r in track)
+
+
+def test_pause_and_continue_stop_her_in_auto_and_sail_on(ap):
+    """Issue 31: DO_PAUSE_CONTINUE was refused. As Rover: in AUTO (or GUIDED) 0 stops her where
+    she is, still in AUTO, and 1 goes on; in HOLD it fails."""
+    assert command(ap, A.MAV_CMD_DO_PAUSE_CONTINUE, 0)[0] == A.MAV_RESULT_FAILED        # HOLD
+    assert command(ap, A.MAV_CMD_COMPONENT_ARM_DISARM, 1)[0] == A.MAV_RESULT_ACCEPTED
+    assert command(ap, A.MAV_CMD_MISSION_START)[0] == A.MAV_RESULT_ACCEPTED and ap.mode == MODE_AUTO
+    _, t = run(ap, 5.0)
+    assert ap.state.speed_mps > 1.0
+    assert command(ap, A.MAV_CMD_DO_PAUSE_CONTINUE, 0, t=t)[0] == A.MAV_RESULT_ACCEPTED
+    _, t = run(ap, 5.0, t)
+    assert ap.state.speed_mps < 0.01 and ap.mode == MODE_AUTO
+    assert command(ap, A.MAV_CMD_DO_PAUSE_CONTINUE, 1, t=t)[0] == A.MAV_RESULT_ACCEPTED
+    run(ap, 3.0, t)
+    assert ap.state.speed_mps > 1.0
