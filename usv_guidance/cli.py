@@ -79,7 +79,8 @@ def create_parser() -> argparse.ArgumentParser:
                           "serves only that autopilot and speaks as it from the first packet (default: the first "
                           "surface-boat autopilot heard; any other is ignored and said in a STATUSTEXT)")
     run.add_argument("--arm", action="store_true", default=None, help="arm the boat and select GUIDED once, at start; an operator's later mode change or "
-                          "disarm is obeyed (the daemon stands by until GUIDED is selected again)")
+                          "disarm is obeyed (the daemon stands by until GUIDED is selected again), and after an "
+                          "autopilot reboot the daemon waits for the operator to arm and select GUIDED")
     run.add_argument("--ais", action="append", default=[], metavar="SOURCE",
                      help="NMEA AIS receiver: udp://0.0.0.0:10110, tcp://HOST:PORT, file://REC.nmea or "
                      "serial:///dev/ttyUSB0[?baud=38400] (repeatable)")
