@@ -27,6 +27,10 @@ pytestmark = pytest.mark.slow
 # passed 3 of 3 there. The flood stays 2,000 reports a second of wall time: twice as dense in
 # simulated time.
 FAILSAFE_SPEEDUP = 10.0
+# the lossy link at 10x failed once in a whole suite run beside two busy loops (load 4-6: a
+# 300 ms stall of the SITL or the proxy -- 3 s simulated -- with 30 % of the fixes lost anyway,
+# issue 31); at 5x its wall margin is 600 ms
+LOSSY_SPEEDUP = 5.0
 
 
 def _counted(out: str) -> dict:
@@ -88,12 +92,13 @@ class Rig:
 def test_a_lossy_duplicating_reordering_delaying_link_still_brings_her_in_clear_of_the_ferry(tmp_path):
     """30 % loss, 30 % duplicates, 30 % reordering and 150-250 ms (simulated) of delay with
     jitter, both ways: she arrives, clear of the head-on ferry, with no failsafe stop. The
-    delay is set in simulated time; the real-time factor is ``FAILSAFE_SPEEDUP``."""
-    speedup = FAILSAFE_SPEEDUP
+    delay is set in simulated time; the real-time factor is ``LOSSY_SPEEDUP``."""
+    speedup = LOSSY_SPEEDUP
     rig = Rig(tmp_path, SHORT_RUN, Faults(drop=0.3, duplicate=0.3, reorder=0.3, delay_s=0.15 / speedup,
                                           jitter_s=0.1 / speedup), speedup=speedup)
     try:
-        assert rig.wait_daemon_said("mission complete", 90), rig.daemon.output()[-3000:]
+        # a passage of some 330 s simulated: about 70 s at 5x, more on a busy machine (an event waited on)
+        assert rig.wait_daemon_said("mission complete", 240), rig.daemon.output()[-3000:]
         s = rig.finish()
         # at the goal by the SITL's true track (its "mission complete" STATUSTEXT may be lost on this link)
         assert s["distance_to_goal_m"] <= 25.0 and not s["grounded"], s
