@@ -130,8 +130,10 @@ def test_a_pinned_udp_link_takes_its_peer_only_from_the_pinned_autopilot():
     rogue = encoder(2, 1)
     try:
         fake.sendto(rogue.heartbeat_encode(11, 3, 0, 0, 0).pack(rogue), ("127.0.0.1", port))
+        camera = encoder(1, 100)          # our own system's camera: it has no autopilot, and no say
+        fake.sendto(camera.heartbeat_encode(30, 8, 0, 0, 0).pack(camera), ("127.0.0.1", port))
         time.sleep(0.05)
-        assert [m.get_srcSystem() for m in tr.recv()] == [2] and tr.peer is None   # read (the daemon says it), not followed
+        assert [m.get_srcSystem() for m in tr.recv()] == [2, 1] and tr.peer is None   # read (the daemon says it), not followed
         real.sendto(frames(None)[0], ("127.0.0.1", port))
         time.sleep(0.05)
         assert [m.get_srcSystem() for m in tr.recv()] == [1] and tr.peer == ("127.0.0.1", real.getsockname()[1])

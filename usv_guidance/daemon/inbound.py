@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass
 
 from usv_guidance.ais import AisPosition, AisStatic
-from usv_guidance.link.mav import mavlink
+from usv_guidance.link.mav import is_autopilot_heartbeat, mavlink
 
 KNOWN_AUTOPILOT_TYPES = {mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_TYPE_GROUND_ROVER}
 
@@ -101,9 +101,7 @@ def ais_vessel(msg) -> tuple[AisPosition, AisStatic | None, float]:
 
 def autopilot_beat(msg) -> AutopilotBeat | None:
     """HEARTBEAT -> AutopilotBeat when it comes from a vehicle autopilot, else None."""
-    if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID or msg.type in (
-        mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER
-    ):
+    if not is_autopilot_heartbeat(msg):
         return None
     armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
     return AutopilotBeat(msg.get_srcSystem(), msg.get_srcComponent(), msg.type, armed, int(msg.custom_mode))

@@ -26,7 +26,7 @@ from collections import Counter
 from collections.abc import Callable
 
 from usv_guidance.daemon.inbound import AutopilotBeat
-from usv_guidance.link.mav import MODE_NAMES, mavlink
+from usv_guidance.link.mav import MODE_NAMES, would_serve
 
 log = logging.getLogger("usv_guidance.daemon")
 
@@ -226,7 +226,7 @@ class AutopilotLink:
         given ``--autopilot-sysid`` (issue 31: an impostor heard first was served). Any
         other autopilot is never followed and said once (``_stranger``)."""
         if self.system_id is None:
-            if beat.vehicle_type != mavlink.MAV_TYPE_SURFACE_BOAT:
+            if not would_serve(None, beat.system, beat.vehicle_type):
                 self._stranger(beat, link, f"not a surface boat: ignored; give --system-id {beat.system} to serve it")
                 return
             self._boats[(beat.system, link)] += 1
@@ -248,7 +248,7 @@ class AutopilotLink:
             self.system_id = beat.system
             if self.on_pin is not None:
                 self.on_pin(beat.system)
-        if beat.system != self.system_id or (
+        if not would_serve(self.system_id, beat.system, beat.vehicle_type) or (
                 self.autopilot is not None
                 and (beat.system, beat.component) != (self.autopilot.system, self.autopilot.component)):
             # another vehicle's autopilot, or a second one claiming ours: never followed, said loudly

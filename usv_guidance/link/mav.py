@@ -30,6 +30,22 @@ MASK_VELOCITY_YAW = 0x09E7       # use vx, vy and yaw: heading from yaw, speed f
 MASK_VELOCITY_ONLY = 0x0DE7      # use vx, vy: heading from the velocity
 
 
+def is_autopilot_heartbeat(msg) -> bool:
+    """A HEARTBEAT from a vehicle's autopilot: not a ground station's, not a companion's, not a
+    component's that says it has no autopilot (a camera, a gimbal)."""
+    return msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID and msg.type not in (
+        mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER)
+
+
+def would_serve(pinned_system: int | None, system: int, vehicle_type: int) -> bool:
+    """Whether the daemon serves an autopilot's heartbeat: the pinned system's, or before a pin
+    a surface boat's (MAV_TYPE_SURFACE_BOAT, as ArduPilot Rover in boat frame reports itself).
+    The one rule of the core (``daemon.links.AutopilotLink``) and the UDP transport's peer."""
+    if pinned_system is None:
+        return vehicle_type == mavlink.MAV_TYPE_SURFACE_BOAT
+    return system == pinned_system
+
+
 def encoder(source_system: int, source_component: int) -> "mavlink.MAVLink":
     """A MAVLink 2 encoder/decoder not bound to any file (for tests and for parsing bytes)."""
     mav = mavlink.MAVLink(None, srcSystem=source_system, srcComponent=source_component)

@@ -33,7 +33,7 @@ PEER_TIMEOUT_S = 3.0
 
 from usv_guidance.link import signing
 from usv_guidance.link.endpoints import Endpoint, LinkError
-from usv_guidance.link.mav import encoder, mavlink, mavutil
+from usv_guidance.link.mav import encoder, is_autopilot_heartbeat, mavlink, mavutil, would_serve
 
 
 class Transport:
@@ -121,13 +121,9 @@ class UdpTransport(Transport):
         return out
 
     def _autopilot_beat(self, m) -> bool:
-        """A heartbeat the daemon would serve: the pinned system's, or before a pin, a surface
-        boat's (``daemon.links.AutopilotLink.on_heartbeat`` chooses the same way)."""
-        system = self.pinned()
-        if system is not None:
-            return m.get_srcSystem() == system and m.type not in (mavlink.MAV_TYPE_GCS,
-                                                                   mavlink.MAV_TYPE_ONBOARD_CONTROLLER)
-        return m.type == mavlink.MAV_TYPE_SURFACE_BOAT
+        """An autopilot's heartbeat the daemon would serve (``mav.would_serve``: the rule its
+        core pins by)."""
+        return is_autopilot_heartbeat(m) and would_serve(self.pinned(), m.get_srcSystem(), m.type)
 
     def send(self, data: bytes) -> None:
         peer = self.peer or self._fallback_peer
