@@ -45,6 +45,14 @@ class VesselLimits:
                              f"not {self.max_accel_mps2:g}")
 
 
+def reach_m(fastest_mps: float, dt_s: float, *, factor: float, margin_mps: float, slack_m: float) -> float:
+    """How far a vessel can have gone in ``dt_s`` whose speed in play is ``fastest_mps``:
+    ``(factor x fastest + margin) x dt + slack`` -- the factor for a current and a wrong speed
+    report, the slack for position noise and a late report. The plausibility gate of the own fix
+    (``daemon.plausibility``) and of a target's reports (``tracking``) alike."""
+    return (factor * fastest_mps + margin_mps) * abs(dt_s) + slack_m
+
+
 MODEL_BOAT = VesselLimits()
 SMALL_BOAT = VesselLimits(max_turn_rate_deg_s=20.0, max_accel_mps2=0.5)
 

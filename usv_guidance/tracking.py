@@ -72,6 +72,7 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 
 from usv_guidance.geometry import bearing_deg
+from usv_guidance.kinematics import reach_m
 from usv_guidance.messages import Target
 from usv_guidance.traffic import Traffic
 
@@ -228,8 +229,7 @@ class Tracker:
             return self._count("non-finite")
         track = self.tracks.get(r.target_id)
         if track is None:
-            self.tracks[r.target_id] = Track(r.target_id, self._new_filter(r), r.t_s, r.t_s, r.mmsi, r.length_m, r.beam_m,
-                                             rot_deg_s=_rot(r))
+            self.tracks[r.target_id] = self._start(r.target_id, r)
             self.stats.created += 1
             if len(self.tracks) > self.params.max_tracks:
                 self._make_room(r.t_s)
@@ -263,19 +263,24 @@ class Tracker:
             key = r.target_id + SECOND
         else:      # a third place: the farther of the two is moved there, the nearer is never given up
             key = max(keys, key=self._range_m)
-        old = self.tracks.get(keys[0])
-        self.tracks[key] = Track(key, self._new_filter(r), r.t_s, r.t_s, r.mmsi or (old.mmsi if old else None),
-                                 r.length_m or (old.length_m if old else None), r.beam_m or (old.beam_m if old else None),
-                                 rot_deg_s=_rot(r))
+        self.tracks[key] = self._start(key, r, like=self.tracks[keys[0]])
         return None
+
+    def _start(self, key: str, r: Report, like: Track | None = None) -> Track:
+        """A track begun at ``r``, keeping what ``like`` (the vessel's track so far) knew of her
+        identity and hull where ``r`` does not say it."""
+        mmsi, length, beam = r.mmsi, r.length_m, r.beam_m
+        if like is not None:
+            mmsi, length, beam = mmsi or like.mmsi, length or like.length_m, beam or like.beam_m
+        return Track(key, self._new_filter(r), r.t_s, r.t_s, mmsi, length, beam, rot_deg_s=_rot(r))
 
     def _reach_m(self, track: Track, r: Report) -> float:
         """How far from ``track``'s prediction the vessel can be at ``r``: she cannot have sailed
         further since her last report."""
         p = self.params
         fastest = max(track.state[5], r.sog_mps if r.sog_mps is not None and math.isfinite(r.sog_mps) else 0.0)
-        dt = abs(r.t_s - track.last_report_s)
-        return (p.reach_speed_factor * fastest + p.reach_margin_mps) * dt + p.reach_slack_m
+        return reach_m(fastest, r.t_s - track.last_report_s, factor=p.reach_speed_factor,
+                       margin_mps=p.reach_margin_mps, slack_m=p.reach_slack_m)
 
     def _range_m(self, key: str) -> float:
         """A track's distance from the own ship (``reference_m``); unknown: her report's age, so
@@ -326,9 +331,7 @@ class Tracker:
             track.outliers_in_row += 1
             self.stats.outliers += 1
             if track.outliers_in_row >= self.params.max_outliers:
-                self.tracks[key] = Track(key, self._new_filter(r), r.t_s, r.t_s,
-                                         r.mmsi or track.mmsi, r.length_m or track.length_m,
-                                         r.beam_m or track.beam_m, rot_deg_s=_rot(r))
+                self.tracks[key] = self._start(key, r, like=track)
                 self.stats.restarts += 1
                 self._settle(key)
                 return "restarted"

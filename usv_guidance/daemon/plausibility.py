@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 
+from usv_guidance.kinematics import reach_m
+
 SLACK_M = 25.0
 SPEED_FACTOR = 2.0
 SPEED_MARGIN_MPS = 1.0
@@ -44,9 +46,8 @@ class PositionGate:
         self._pending.clear()
 
     def _reaches(self, a, t_s: float, lat: float, lon: float, speed: float) -> tuple[bool, float]:
-        dt = max(0.0, t_s - a[0])
         fastest = max(a[3], speed, self.cruise_speed_mps)
-        reach = (SPEED_FACTOR * fastest + SPEED_MARGIN_MPS) * dt + SLACK_M
+        reach = reach_m(fastest, max(0.0, t_s - a[0]), factor=SPEED_FACTOR, margin_mps=SPEED_MARGIN_MPS, slack_m=SLACK_M)
         d = distance_m(a[1], a[2], lat, lon)
         return d <= reach, d
 
