@@ -210,7 +210,8 @@ class AutopilotLink:
         self.links = LinkHealth(n_links, failover_s)
         self.autopilot: AutopilotBeat | None = None
         self.counters = counters
-        self.announce = announce          # (text, severity): a STATUSTEXT to the ground station
+        # (text, severity): a STATUSTEXT to the ground station; without one, a log line
+        self.announce = announce or (lambda text, _severity: log.warning(text))
         self._strangers: set[tuple[int, int]] = set()
         self._boats: Counter = Counter()          # surface-boat heartbeats by (system, link), before a pin
         self._undecided_said = False
@@ -237,10 +238,7 @@ class AutopilotLink:
                     text = (f"{len(systems)} surface-boat autopilots heard (systems "
                             f"{', '.join(str(x) for x in systems)}): not guessing which to serve; "
                             "give --autopilot-sysid")
-                    if self.announce is not None:
-                        self.announce(text, "critical")
-                    else:
-                        log.warning(text)
+                    self.announce(text, "critical")
                 self.counters["heartbeat-undecided"] += 1
                 return
             if self._boats[(beat.system, link)] < self.CHOOSE_BEATS:
@@ -273,10 +271,7 @@ class AutopilotLink:
         text = (f"{'second ' if self.autopilot is not None or self.system_id is not None else ''}autopilot heard: "
                 f"system {beat.system} component {beat.component} (MAV_TYPE {beat.vehicle_type}) on link {link}: "
                 f"{verdict}")
-        if self.announce is not None:
-            self.announce(text, "warning")
-        else:
-            log.warning(text)
+        self.announce(text, "warning")
 
     def from_autopilot(self, msg) -> bool:
         ap = self.autopilot
