@@ -154,6 +154,19 @@ def test_a_report_she_cannot_have_sailed_to_is_a_second_place_for_her_not_her_ne
     for k in range(10):
         tr2.update(Report("G", 2.0 + k, 4000.0, 0.0, 0.0, 0.0))
     assert set(tr2.tracks) == {"G", "G" + SECOND}              # the near one is never given up for it
+    # her first place expired, her second kept: a far report begins the free one, not over the kept one
+    tr3 = Tracker(TrackerParams(timeout_s=60.0))
+    tr3.reference_m = (0.0, 0.0)                               # the first place is the nearer: never settled away
+    tr3.update(Report("H", 0.0, 0.0, 0.0, 0.0, 0.0))
+    tr3.update(Report("H", 1.0, 4000.0, 0.0, 0.0, 0.0))         # second place
+    for k in range(70):
+        tr3.update(Report("H", 2.0 + k, 4000.0, 0.0, 0.0, 0.0))
+    tr3.targets(72.0)                                           # the first one expires here
+    assert set(tr3.tracks) == {"H" + SECOND}
+    assert tr3.update(Report("H", 72.5, 4000.0, 0.0, 0.0, 0.0)) == "updated"   # hers: not a new vessel
+    assert set(tr3.tracks) == {"H" + SECOND}
+    assert tr3.update(Report("H", 73.0, -4000.0, 0.0, 0.0, 0.0)) == "conflict"
+    assert set(tr3.tracks) == {"H", "H" + SECOND} and tr3.tracks["H" + SECOND].state[0] == pytest.approx(4000.0)
 
 
 def test_tracker_position_only_reports():

@@ -227,8 +227,7 @@ class Tracker:
         self.stats.reports += 1
         if not all(math.isfinite(v) for v in (r.t_s, r.east_m, r.north_m)):
             return self._count("non-finite")
-        track = self.tracks.get(r.target_id)
-        if track is None:
+        if r.target_id not in self.tracks and r.target_id + SECOND not in self.tracks:   # a vessel not seen yet
             self.tracks[r.target_id] = self._start(r.target_id, r)
             self.stats.created += 1
             if len(self.tracks) > self.params.max_tracks:
@@ -259,8 +258,8 @@ class Tracker:
         if fits:
             return min(fits)[1]
         self.stats.conflicts += 1
-        if len(keys) < 2:
-            key = r.target_id + SECOND
+        if len(keys) < 2:          # the free one of the two (her first may have expired, her second kept)
+            key = r.target_id + SECOND if keys[0] == r.target_id else r.target_id
         else:      # a third place: the farther of the two is moved there, the nearer is never given up
             key = max(keys, key=self._range_m)
         self.tracks[key] = self._start(key, r, like=self.tracks[keys[0]])

@@ -5,12 +5,13 @@ with the hull size from static reports widening that target's safety domain."""
 from __future__ import annotations
 
 import logging
+import math
 from collections import Counter
 from dataclasses import replace
 
 from usv_guidance.ais import AisDecoder, AisPosition, AisStatic
 from usv_guidance.geo import LocalFrame
-from usv_guidance.tracking import Report, Tracker, TrackerParams
+from usv_guidance.tracking import SECOND, Report, Tracker, TrackerParams
 from usv_guidance.traffic import Traffic
 
 log = logging.getLogger("usv_guidance.daemon")
@@ -24,7 +25,8 @@ class TrafficPicture:
         self.ais = AisDecoder()
         self.frame: LocalFrame | None = None   # positions are tracked once the mission's frame is known
         self.counters = counters
-        self.announce = announce          # (text, severity): a STATUSTEXT to the ground station
+        # (text, severity): a STATUSTEXT to the ground station; without one, a log line
+        self.announce = announce or (lambda text, _severity: log.warning(text))
         self._static: dict[int, tuple[float | None, float | None]] = {}
 
     def set_frame(self, frame) -> None:
@@ -70,15 +72,12 @@ class TrafficPicture:
                                              position.mmsi, length, beam, position.rot_deg_s))
         self.counters[f"{source}:{outcome}"] += 1
         if outcome == "conflict":       # tracking: two places for one vessel, both kept and avoided
-            track = self.tracker.tracks.get(str(position.mmsi))
-            apart = (f" {((track.state[0] - e) ** 2 + (track.state[1] - n) ** 2) ** 0.5:.0f} m from her track,"
-                     if track is not None else "")
-            text = (f"AIS: MMSI {position.mmsi} reported{apart} further than she can have sailed: both places "
-                    "kept and avoided until her reports show which is real")
-            if self.announce is not None:
-                self.announce(text, "warning")
-            else:
-                log.warning(text)
+            # her two places: the report began one of them (0 m off), the other is the one it cannot be
+            places = [self.tracker.tracks.get(str(position.mmsi) + tail) for tail in ("", SECOND)]
+            apart_m = max(math.hypot(t.state[0] - e, t.state[1] - n) for t in places if t is not None)
+            self.announce(f"AIS: MMSI {position.mmsi} reported {apart_m:.0f} m from her track, further than she "
+                          "can have sailed: both places kept and avoided until her reports show which is real",
+                          "warning")
 
     def targets(self, t_s: float, own_m: tuple[float, float] | None = None) -> Traffic:
         """The live tracks, predicted to ``t_s``, as arrays (a ``Target`` for any one of them on
