@@ -130,21 +130,18 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
             tlog.close()
             if tlog.dropped:
                 daemon.counters["tlog-frames-dropped"] += tlog.dropped
-        for what, sources in (("udp", transports), ("nmea-udp", ais_sources)):
-            foreign = sum(getattr(x, "foreign", 0) for x in sources)
-            if foreign:
-                daemon.counters[f"{what}:foreign-sender"] += foreign
-        moved = sum(getattr(x, "moved_unsigned", 0) for x in transports)
-        if moved:
-            daemon.counters["udp:autopilot-new-address-unsigned"] += moved
+        # what the links counted, into the report at stop
+        for key, sources, count in (
+                ("udp:foreign-sender", transports, lambda x: getattr(x, "foreign", 0)),
+                ("nmea-udp:foreign-sender", ais_sources, lambda x: getattr(x, "foreign", 0)),
+                ("udp:autopilot-new-address-unsigned", transports, lambda x: getattr(x, "moved_unsigned", 0)),
+                ("nmea:input-over-budget", ais_sources, lambda x: x.budget.exhausted if hasattr(x, "budget") else 0),
+                ("nmea:line-too-long", ais_sources, lambda x: getattr(x, "too_long", 0))):
+            total = sum(count(x) for x in sources)
+            if total:
+                daemon.counters[key] += total
         if daemon.out.suppressed:        # rate-limited, logged all the same
             daemon.counters["statustext-suppressed"] += daemon.out.suppressed
-        spent = sum(x.budget.exhausted for x in ais_sources if hasattr(x, "budget"))
-        if spent:
-            daemon.counters["nmea:input-over-budget"] += spent
-        too_long = sum(getattr(x, "too_long", 0) for x in ais_sources)
-        if too_long:
-            daemon.counters["nmea:line-too-long"] += too_long
         evicted = daemon.traffic.tracker.stats.evicted
         if evicted:      # made room for nearer vessels (TrackerParams.max_tracks)
             daemon.counters["tracks-evicted"] += evicted
