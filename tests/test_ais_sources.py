@@ -114,32 +114,37 @@ def test_lines_longer_than_an_nmea_sentence_are_dropped_whole_across_reads():
     assert len(lines.buf) == 0
 
 
+def _tcp_feed(*chunks: bytes, hold_s: float):
+    """A receiver on 127.0.0.1 that sends ``chunks`` to the first client, then holds the
+    connection ``hold_s``: (its server socket, its port)."""
+    server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    server.bind(("127.0.0.1", 0))
+    server.listen(1)
+
+    def serve():
+        conn, _ = server.accept()
+        try:
+            for chunk in chunks:
+                conn.sendall(chunk)
+        except OSError:
+            pass
+        time.sleep(hold_s)
+        conn.close()
+
+    threading.Thread(target=serve, daemon=True).start()
+    return server, server.getsockname()[1]
+
+
 def test_a_tcp_flood_of_1_mb_lines_is_read_a_bounded_amount_a_poll_and_the_sentences_still_come():
     """Issue 31: 1 MB lines over the AIS TCP input (3.1 GB in 40 s) took the daemon's CPU: each
     poll read up to 16 MB. Now a poll reads at most MAX_BYTES_PER_POLL, the rest waits in the
     kernel (TCP slows the sender), and a sentence sent after the flood is read."""
     from usv_guidance.daemon.ais_sources import MAX_BYTES_PER_POLL
 
-    server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    server.bind(("127.0.0.1", 0))
-    server.listen(1)
-    port = server.getsockname()[1]
     good = b"!AIVDM,1,1,,A,15M67FC000G?ufbE`FepT@3n00Sa,0*5C"
     blob = b"x" * 1_000_000 + b"\r\n"
-
-    def serve():
-        conn, _ = server.accept()
-        try:
-            for _ in range(8):
-                conn.sendall(blob)
-            conn.sendall(good + b"\r\n")
-        except OSError:
-            pass
-        time.sleep(2.0)
-        conn.close()
-
-    threading.Thread(target=serve, daemon=True).start()
+    server, port = _tcp_feed(*[blob] * 8, good + b"\r\n", hold_s=2.0)
     src = TcpAisSource(parse_ais_source(f"tcp://127.0.0.1:{port}"))
     got, polls, read_most = [], 0, 0
     deadline = time.monotonic() + 30
@@ -167,25 +172,9 @@ def test_a_source_reads_at_most_its_budget_a_second_and_is_not_waited_on_while_i
     wait on its socket) until the bucket refills."""
     from usv_guidance.daemon.ais_sources import BYTES_PER_S
 
-    server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    server.bind(("127.0.0.1", 0))
-    server.listen(1)
-    port = server.getsockname()[1]
     sentence = b"!AIVDM,1,1,,A,15M67FC000G?ufbE`FepT@3n00Sa,0*5C\r\n"
     size = len(sentence)
-    blob = sentence * 20000                            # 1 MB of sentences
-
-    def serve():
-        conn, _ = server.accept()
-        try:
-            conn.sendall(blob)
-        except OSError:
-            pass
-        time.sleep(3.0)
-        conn.close()
-
-    threading.Thread(target=serve, daemon=True).start()
+    server, port = _tcp_feed(sentence * 20000, hold_s=3.0)        # 1 MB of sentences
     src = TcpAisSource(parse_ais_source(f"tcp://127.0.0.1:{port}"))
     try:
         src.poll(0.0)                                  # connects

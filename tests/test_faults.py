@@ -527,37 +527,54 @@ def test_a_second_autopilot_heard_first_is_never_followed(tmp_path):
     assert "autopilot found: system 1 component 1" in out
 
 
+class Impostor:
+    """A stranger on its own UDP address: sends ``frames()`` (packed MAVLink) to the daemon's port
+    over and over, from ``start`` until ``stop``, and keeps the type of everything sent back to
+    it (``heard``)."""
+
+    def __init__(self, frames, recv_timeout_s: float = 0.05) -> None:
+        import socket
+
+        self.frames, self.stop_event, self.heard = frames, threading.Event(), []
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(recv_timeout_s)
+
+    def start(self, port: int) -> None:
+        threading.Thread(target=self._talk, args=(port,), daemon=True).start()
+
+    def _talk(self, port: int) -> None:
+        from usv_guidance.link.mav import encoder
+
+        parser = encoder(0, 0)
+        while not self.stop_event.is_set():
+            try:
+                for frame in self.frames():
+                    self.sock.sendto(frame, ("127.0.0.1", port))
+                self.heard.extend(m.get_type() for m in (parser.parse_buffer(self.sock.recv(65535)) or []))
+            except OSError:          # socket.timeout is one; a closed socket at stop another
+                pass
+
+    def stop(self) -> None:
+        self.stop_event.set()
+        self.sock.close()
+
+
 def test_an_impostor_boat_heard_first_from_another_address_gets_nothing_when_pinned(tmp_path):
     """Issue 31: a fake surface-boat autopilot (system 2) heartbeating from its own address
     before the real SITL started took the daemon's UDP link even with --autopilot-sysid 1:
     the real SITL's frames were dropped as foreign (30,186) and the boat got no setpoint.
     Now the link's peer comes from system 1's heartbeats only: she sails her mission, and
     the impostor, heard all through the run, receives no setpoint and no command."""
-    import socket
-
     from usv_guidance.link.mav import encoder
 
-    rogue, stop = encoder(2, 1), threading.Event()
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(("127.0.0.1", 0))
-    sock.settimeout(0.05)
-    heard: list[str] = []
-
-    def talk(rig):
-        parser = encoder(0, 0)
-        while not stop.is_set():
-            sock.sendto(rogue.heartbeat_encode(11, 3, 0, 4, 4).pack(rogue), ("127.0.0.1", rig.p_daemon))
-            sock.sendto(rogue.global_position_int_encode(int(time.monotonic() * 1000) % 2**31, 599_100_000,
-                                                         107_100_000, 0, 0, 0, 0, 0, 0).pack(rogue),
-                        ("127.0.0.1", rig.p_daemon))
-            try:
-                data = sock.recv(65535)
-                heard.extend(m.get_type() for m in (parser.parse_buffer(data) or []))
-            except (socket.timeout, OSError):
-                pass
+    rogue = encoder(2, 1)
+    impostor = Impostor(lambda: [rogue.heartbeat_encode(11, 3, 0, 4, 4).pack(rogue),
+                                 rogue.global_position_int_encode(int(time.monotonic() * 1000) % 2**31, 599_100_000,
+                                                                  107_100_000, 0, 0, 0, 0, 0, 0).pack(rogue)])
 
     def first(rig):
-        threading.Thread(target=talk, args=(rig,), daemon=True).start()
+        impostor.start(rig.p_daemon)
         assert rig.wait_daemon_said("second autopilot heard: system 2", 10), rig.daemon.output()
 
     rig = Rig(tmp_path, ALONE, speedup=20.0, before_sitl=first, daemon_args=("--autopilot-sysid", "1"))
@@ -567,11 +584,11 @@ def test_an_impostor_boat_heard_first_from_another_address_gets_nothing_when_pin
         assert s["arrived"] and not s["grounded"], s
         assert s["guided_setpoints"] > 100
     finally:
-        stop.set()
+        impostor.stop()
         rig.close()
-        sock.close()
     out = rig.daemon.output()
     assert "Traceback" not in out and "autopilot found: system 1 component 1" in out
+    heard = impostor.heard
     assert not {"SET_POSITION_TARGET_GLOBAL_INT", "COMMAND_LONG", "STATUSTEXT"} & set(heard), sorted(set(heard))
     assert _counted(out)["udp:foreign-sender"] > 100
 
@@ -583,24 +600,11 @@ def test_a_same_id_heartbeat_from_a_new_address_while_the_autopilot_is_frozen_do
     counted and said; the real boat is steered again when it wakes, and the impostor gets
     nothing at all."""
     import signal
-    import socket
 
     from usv_guidance.link.mav import encoder
 
-    fake, stop = encoder(1, 1), threading.Event()
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(("127.0.0.1", 0))
-    sock.settimeout(0.02)
-    heard: list[str] = []
-
-    def impostor(port):
-        parser = encoder(0, 0)
-        while not stop.is_set():
-            sock.sendto(fake.heartbeat_encode(11, 3, 0x81, 15, 4).pack(fake), ("127.0.0.1", port))   # armed, GUIDED
-            try:
-                heard.extend(m.get_type() for m in (parser.parse_buffer(sock.recv(65535)) or []))
-            except (socket.timeout, OSError):
-                pass
+    fake = encoder(1, 1)
+    impostor = Impostor(lambda: [fake.heartbeat_encode(11, 3, 0x81, 15, 4).pack(fake)], 0.02)   # armed, GUIDED
 
     rig = Rig(tmp_path, ALONE, speedup=20.0)
     try:
@@ -608,7 +612,7 @@ def test_a_same_id_heartbeat_from_a_new_address_while_the_autopilot_is_frozen_do
         os_kill = __import__("os").kill
         os_kill(rig.sitl.p.pid, signal.SIGSTOP)
         try:
-            threading.Thread(target=impostor, args=(rig.p_daemon,), daemon=True).start()
+            impostor.start(rig.p_daemon)
             assert rig.wait_daemon_said("heard from a new address after a silence", 10), rig.daemon.output()[-3000:]
             time.sleep(1.0)                                 # 4 s and more of silence in all
         finally:
@@ -617,12 +621,11 @@ def test_a_same_id_heartbeat_from_a_new_address_while_the_autopilot_is_frozen_do
         s = rig.finish()
         assert s["arrived"] and not s["grounded"], s
     finally:
-        stop.set()
+        impostor.stop()
         rig.close()
-        sock.close()
     out = rig.daemon.output()
     assert "Traceback" not in out
-    assert heard == [], sorted(set(heard))
+    assert impostor.heard == [], sorted(set(impostor.heard))
     assert _counted(out)["udp:autopilot-new-address-unsigned"] > 10
 
 
