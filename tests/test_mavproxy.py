@@ -7,6 +7,7 @@ import re
 import time
 
 import pytest
+from pymavlink import mavutil
 from e2e import LONG_RUN, MavProxy, daemon, free_port, sitl
 
 pytestmark = pytest.mark.slow
@@ -57,6 +58,25 @@ def test_param_fetch_set_and_link_quality(world):
     found = mp.expect(r"(\d+\.\d)% loss", 5.0, mark)
     assert found and float(found.group(1)) < 1.0, mp.text[mark:]
     assert "fence breach" not in mp.text
+
+
+def test_version_at_mavproxy_gets_the_autopilot_version_as_rovers(world):
+    """Issue 31: MAVProxy's `version` (MAV_CMD_REQUEST_MESSAGE for AUTOPILOT_VERSION) was refused.
+    The AUTOPILOT_VERSION comes back to MAVProxy (which prints no REQUEST_MESSAGE acks; the ack's
+    address is checked in test_sitl_autopilot), carrying the version the SITL claims (4.5.0,
+    ArduPilot's encoding) and MAVLink 2 among its capabilities."""
+    mp, s, record = world(with_daemon=False)
+    mp.cmd("version")
+    found = None
+    for _ in range(20):
+        time.sleep(0.5)
+        mark = mp.cmd("status AUTOPILOT_VERSION")
+        found = mp.expect(r"capabilities : (\d+), flight_sw_version : (\d+)", 1.0, mark)
+        if found:
+            break
+    assert found, mp.text
+    assert int(found.group(2)) >> 8 == 0x040500                  # major 4, minor 5, patch 0
+    assert int(found.group(1)) & mavutil.mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
 
 
 PLAIN_WPL = """QGC WPL 110
