@@ -6,7 +6,9 @@ The scenario's vessel with ``guidance = "mavlink"`` is the boat; every other
 vessel is traffic, reported as AIS_VESSEL. Each ``--out`` gets the full stream
 and may send commands back. ``--record FILE.json`` writes the true tracks, what
 was said and the mission events when the SITL stops (SIGINT/SIGTERM or
-``--max-time-s``), for plots and for tests.
+``--max-time-s``), for plots and for tests. Its links are signed (MAVLink 2) with
+``--signing-key FILE``, or by default with ``usv-sitl.key`` in the current directory,
+made with a fresh passphrase when it is not there; ``--no-signing`` opens them.
 """
 
 from __future__ import annotations
@@ -38,6 +40,9 @@ from sitl_bridge.record import Thinned
 from sitl_bridge.traffic import Traffic
 
 log = logging.getLogger("sitl_bridge")
+
+# the key signed with unless told otherwise (issue 31: where both ends are ours, signed by default)
+DEFAULT_KEY_FILE = Path("usv-sitl.key")
 PHYSICS_DT_S = 0.1
 
 
@@ -169,9 +174,14 @@ def create_parser() -> argparse.ArgumentParser:
     p.add_argument("--record", type=Path, metavar="FILE.json", help="write true tracks and events when stopping")
     p.add_argument("--params", type=Path, metavar="FILE.parm",
                    help="parameter file (NAME VALUE lines): loaded at start if it exists, saved on every PARAM_SET")
-    p.add_argument("--signing-key", type=Path, metavar="FILE",
-                   help="MAVLink 2 signing, as ArduPilot with a key set: sign every frame and accept only frames "
-                        "signed with this key (64 hex digits, or a passphrase as MAVProxy's 'signing setup')")
+    keys = p.add_mutually_exclusive_group()
+    keys.add_argument("--signing-key", type=Path, metavar="FILE",
+                      help="MAVLink 2 signing, as ArduPilot with a key set: sign every frame and accept only frames "
+                           "signed with this key (64 hex digits, or a passphrase as MAVProxy's 'signing setup'). "
+                           f"Default: {DEFAULT_KEY_FILE} in the current directory, made with a fresh passphrase "
+                           "if it is not there")
+    keys.add_argument("--no-signing", action="store_true",
+                      help="an open link, as a bare ArduPilot: frames unsigned, and anyone on the links is obeyed")
     p.add_argument("--lockstep", action="store_true",
                    help="reproducible runs (the tests): the traffic waits at its start until a companion "
                         "steers in GUIDED, and from then on simulated time waits after each GLOBAL_POSITION_INT "
@@ -185,6 +195,28 @@ def create_parser() -> argparse.ArgumentParser:
     p.add_argument("--draft-m", type=float, help="her draft with --chart, metres")
     p.add_argument("-v", "--verbose", action="count", default=0)
     return p
+
+
+def signing_key(path: Path | None) -> bytes:
+    """The key the SITL signs with. A file given is read (missing: refused, so that a typo never
+    makes a fresh key nobody else holds). None: ``DEFAULT_KEY_FILE`` in the current directory,
+    read if it is there -- so a restarted SITL keeps the key the daemon was started with, as an
+    autopilot keeps its key in its storage -- and otherwise made with a fresh passphrase. Either
+    way the log says where it is and how the daemon and MAVProxy join."""
+    if path is not None:
+        return signing.load_key(path)
+    path = DEFAULT_KEY_FILE.resolve()
+    if path.exists():
+        key, how = signing.load_key(path), "kept from an earlier start"
+    else:
+        try:
+            key, how = signing.new_key_file(path), "made now, a fresh passphrase"
+        except OSError as exc:
+            raise LinkError(f"cannot write the signing key: {exc.strerror} (give --signing-key FILE, or "
+                            "--no-signing)", source=str(path)) from None
+    log.warning("MAVLink signed with the key in %s (%s): start the daemon with --signing-key %s, and "
+                "MAVProxy with 'signing key' and the file's line; --no-signing for an open link", path, how, path)
+    return key
 
 
 def with_chart(scn, chart):
@@ -228,12 +260,11 @@ def main(argv: list[str] | None = None) -> int:
         sitl.nmea_out = bool(nmea_targets)
         sitl.send_ais_vessel = not args.no_ais_vessel
         sitl.traffic_waits = args.lockstep
-        key = signing.load_key(args.signing_key) if args.signing_key is not None else None
+        key = None if args.no_signing else signing_key(args.signing_key)
         if key is not None:
             signing.enable(sitl.mav, key, sign_outgoing=True)
         else:      # as a real autopilot without a key: said, so that nobody takes it for a signed one
-            log.warning("MAVLink unauthenticated (no --signing-key): anyone on these links is obeyed; "
-                        "usv-guidance demo signs by default, see docs/daemon.md for a key")
+            log.warning("MAVLink unauthenticated (--no-signing): anyone on these links is obeyed")
         links = []
         for ep in endpoints:
             if ep.kind not in ("udpin", "udpout"):

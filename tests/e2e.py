@@ -96,6 +96,8 @@ class Proc:
 def sitl(tmp: Path, scenario: Path, outs: list[int], speedup: float = 10.0, record: Path | None = None,
          extra: tuple[str, ...] = ()) -> Proc:
     args = ["-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", str(speedup), "-v", *extra]
+    if "--signing-key" not in extra:    # an open link unless the test gives a key (the default signs)
+        args.append("--no-signing")
     for port in outs:
         args += ["--out", f"udpout:127.0.0.1:{port}"]
     if record:

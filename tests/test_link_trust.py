@@ -168,3 +168,77 @@ def test_a_new_key_file_is_a_random_passphrase_for_its_owner_alone_that_mavproxy
     assert path.stat().st_mode & 0o777 == 0o600 and len(phrase) == 32
     assert key == hashlib.sha256(phrase.encode()).digest() == signing.load_key(path)
     assert signing.new_key_file(path) != key          # a new one each time, over the old file
+
+
+def run_sitl(cwd, *extra: str, port: int, max_time_s: float = 3.0):
+    """usv-sitl started as a user would in ``cwd`` (its default key lands there); its exit."""
+    import subprocess
+    import sys
+
+    from e2e import LONG_RUN
+
+    scenario = cwd / "long.toml"
+    scenario.write_text(LONG_RUN)
+    return subprocess.run([sys.executable, "-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", "10",
+                           "--max-time-s", str(max_time_s), "--out", f"udpout:127.0.0.1:{port}", *extra],
+                          cwd=cwd, capture_output=True, text=True, timeout=120)
+
+
+def signed_frame(m) -> bool:
+    """The frame carries a signature: MAVLink 2's incompatibility flag 0x01 (MAVLINK_IFLAG_SIGNED)."""
+    buf = m.get_msgbuf()
+    return buf[0] == 0xFD and bool(buf[2] & 0x01)
+
+
+def test_usv_sitl_signs_by_default_with_a_key_it_makes_once_and_says_where(tmp_path):
+    """Issue 31: the SITL signs unless told otherwise. Started bare, it makes usv-sitl.key (a
+    passphrase for its owner alone), says where and how to join, and every frame it sends is
+    signed with that key; started again it keeps the key (a daemon started with it still
+    hears it); --no-signing opens the link; a --signing-key file that is missing is refused."""
+    port = free_udp_port()
+    listener = UdpTransport(Endpoint("udpin", "127.0.0.1", port))       # no key: reads signed and unsigned
+    try:
+        first = run_sitl(tmp_path, port=port)
+        assert first.returncode == 0, first.stderr
+        key_file = tmp_path / "usv-sitl.key"
+        assert key_file.stat().st_mode & 0o777 == 0o600
+        said = [ln for ln in first.stderr.splitlines() if "signed with the key" in ln]
+        assert said == [f"WARNING sitl: MAVLink signed with the key in {key_file} (made now, a fresh passphrase): "
+                        f"start the daemon with --signing-key {key_file}, and MAVProxy with 'signing key' and the "
+                        "file's line; --no-signing for an open link"]
+        heard = listener.recv()
+        assert heard and all(signed_frame(m) for m in heard), [m.get_type() for m in heard]
+        key = signing.load_key(key_file)
+
+        keyed = UdpTransport(Endpoint("udpin", "127.0.0.1", port), key)      # as a daemon with --signing-key
+        listener.close()
+        try:
+            again = run_sitl(tmp_path, port=port)
+            assert "(kept from an earlier start)" in again.stderr and signing.load_key(key_file) == key
+            assert any(m.get_type() == "HEARTBEAT" for m in keyed.recv())
+        finally:
+            keyed.close()
+        listener = UdpTransport(Endpoint("udpin", "127.0.0.1", port))
+        opened = run_sitl(tmp_path, "--no-signing", port=port)
+        assert "MAVLink unauthenticated (--no-signing)" in opened.stderr
+        heard = listener.recv()
+        assert heard and not any(signed_frame(m) for m in heard)
+        missing = run_sitl(tmp_path, "--signing-key", str(tmp_path / "typo.key"), port=port)
+        assert missing.returncode == 2
+        assert missing.stderr.strip().splitlines() == [f"usv-sitl: error: {tmp_path / 'typo.key'}: signing key file not found"]
+    finally:
+        listener.close()
+
+
+def test_usv_sitl_that_cannot_write_its_default_key_says_so_in_one_line(tmp_path, monkeypatch):
+    from sitl_bridge import cli
+
+    def full(path):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(cli.signing, "new_key_file", full)
+    with pytest.raises(LinkError) as exc:
+        cli.signing_key(None)
+    assert str(exc.value) == (f"{tmp_path / 'usv-sitl.key'}: cannot write the signing key: No space left on device "
+                              "(give --signing-key FILE, or --no-signing)")

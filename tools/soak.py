@@ -27,6 +27,7 @@ from pathlib import Path
 import psutil
 
 from usv_guidance.demo import free_udp_port
+from usv_guidance.link import signing
 
 HEAD = """
 name = "soak"
@@ -88,12 +89,15 @@ def main(argv=None) -> int:
     path = tmp / "soak.toml"
     path.write_text(scenario(args.hours))
     p_daemon = free_udp_port()
+    key = tmp / "soak.key"           # signed, as the demo: both ends are ours
+    signing.new_key_file(key)
     daemon = subprocess.Popen([sys.executable, "-m", "usv_guidance.cli", "run", "--arm", "--connect",
-                               f"udpin:127.0.0.1:{p_daemon}", "--mission", str(path)],
+                               f"udpin:127.0.0.1:{p_daemon}", "--mission", str(path), "--signing-key", str(key)],
                               stdout=open(tmp / "daemon.log", "w"), stderr=subprocess.STDOUT)
     sitl = subprocess.Popen([sys.executable, "-m", "sitl_bridge.cli", "--scenario", str(path), "--speedup",
                              str(args.speedup), "--out", f"udpout:127.0.0.1:{p_daemon}", "--max-time-s",
-                             str(args.hours * 3600.0), "--record", str(tmp / "record.json")],
+                             str(args.hours * 3600.0), "--record", str(tmp / "record.json"),
+                             "--signing-key", str(key)],
                             stdout=open(tmp / "sitl.log", "w"), stderr=subprocess.STDOUT)
     procs = {"daemon": psutil.Process(daemon.pid), "sitl": psutil.Process(sitl.pid)}
     for p in procs.values():

@@ -214,17 +214,18 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     p_daemon, p_gcs = free_udp_port(), free_udp_port()
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{p_gcs}")
     key_args: list[str] = []
+    sitl_key_args = ["--no-signing"]
     if signing:
         from usv_guidance.link import signing as mav_signing
 
         key_path = out_dir / "demo.key"
         mav_signing.enable(gcs.mav, mav_signing.new_key_file(key_path), sign_outgoing=True)
-        key_args = ["--signing-key", str(key_path)]
+        key_args = sitl_key_args = ["--signing-key", str(key_path)]
     tlog = tlog_file.TlogWriter(tlog_path)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     sitl_cmd = [sys.executable, "-m", "sitl_bridge.cli", "--scenario", str(scenario), "--speedup", str(speedup),
                 "--out", f"udpout:127.0.0.1:{p_daemon}", "--out", f"udpout:127.0.0.1:{p_gcs}",
-                "--record", str(record_path), "--max-time-s", str(scn.max_time_s), "-v", *key_args]
+                "--record", str(record_path), "--max-time-s", str(scn.max_time_s), "-v", *sitl_key_args]
     if lockstep:
         sitl_cmd.append("--lockstep")
     plan = scenario.with_suffix(".plan")
