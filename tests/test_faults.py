@@ -536,6 +536,8 @@ class Impostor:
         import socket
 
         self.frames, self.stop_event, self.heard = frames, threading.Event(), []
+        self.sent = threading.Event()         # set once 50 rounds of frames have gone out
+        self._rounds = 0
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.settimeout(recv_timeout_s)
@@ -551,6 +553,9 @@ class Impostor:
             try:
                 for frame in self.frames():
                     self.sock.sendto(frame, ("127.0.0.1", port))
+                self._rounds += 1
+                if self._rounds >= 50:
+                    self.sent.set()
                 self.heard.extend(m.get_type() for m in (parser.parse_buffer(self.sock.recv(65535)) or []))
             except OSError:          # socket.timeout is one; a closed socket at stop another
                 pass
@@ -560,24 +565,39 @@ class Impostor:
         self.sock.close()
 
 
-def test_an_impostor_boat_heard_first_from_another_address_gets_nothing_when_pinned(tmp_path):
+@pytest.mark.parametrize("guard", ["pinned", "signed"])
+def test_an_impostor_boat_heard_first_from_another_address_gets_nothing(tmp_path, guard):
     """Issue 31: a fake surface-boat autopilot (system 2) heartbeating from its own address
     before the real SITL started took the daemon's UDP link even with --autopilot-sysid 1:
     the real SITL's frames were dropped as foreign (30,186) and the boat got no setpoint.
     Now the link's peer comes from system 1's heartbeats only: she sails her mission, and
-    the impostor, heard all through the run, receives no setpoint and no command."""
+    the impostor, heard all through the run, receives no setpoint and no command. The same
+    with no pin and both ends signed, as the demo and usv-sitl are by default: the
+    impostor's unsigned frames are dropped before anything reads them. (Unpinned and
+    unsigned, the first boat heard is the autopilot: nothing on the wire tells them apart;
+    the daemon says the link is unauthenticated, docs/daemon.md.)"""
     from usv_guidance.link.mav import encoder
 
     rogue = encoder(2, 1)
     impostor = Impostor(lambda: [rogue.heartbeat_encode(11, 3, 0, 4, 4).pack(rogue),
                                  rogue.global_position_int_encode(int(time.monotonic() * 1000) % 2**31, 599_100_000,
                                                                   107_100_000, 0, 0, 0, 0, 0, 0).pack(rogue)])
+    if guard == "pinned":
+        daemon_args, sitl_args, said = ("--autopilot-sysid", "1"), (), "second autopilot heard: system 2"
+    else:
+        key_file = tmp_path / "boat.key"
+        key_file.write_text("harbour launch 2026\n")
+        daemon_args = sitl_args = ("--signing-key", str(key_file))
+        said = None
 
     def first(rig):
         impostor.start(rig.p_daemon)
-        assert rig.wait_daemon_said("second autopilot heard: system 2", 10), rig.daemon.output()
+        if said:
+            assert rig.wait_daemon_said(said, 10), rig.daemon.output()
+        else:      # nothing to hear from a daemon that drops it all: the impostor's frames are ahead in its socket
+            assert impostor.sent.wait(10)
 
-    rig = Rig(tmp_path, ALONE, speedup=20.0, before_sitl=first, daemon_args=("--autopilot-sysid", "1"))
+    rig = Rig(tmp_path, ALONE, speedup=20.0, before_sitl=first, daemon_args=daemon_args, sitl_args=sitl_args)
     try:
         assert rig.wait_daemon_said("mission complete", 60), rig.daemon.output()[-3000:]
         s = rig.finish()
@@ -588,9 +608,11 @@ def test_an_impostor_boat_heard_first_from_another_address_gets_nothing_when_pin
         rig.close()
     out = rig.daemon.output()
     assert "Traceback" not in out and "autopilot found: system 1 component 1" in out
+    assert "autopilot found: system 2" not in out
     heard = impostor.heard
     assert not {"SET_POSITION_TARGET_GLOBAL_INT", "COMMAND_LONG", "STATUSTEXT"} & set(heard), sorted(set(heard))
-    assert _counted(out)["udp:foreign-sender"] > 100
+    counted = _counted(out)
+    assert counted["udp:foreign-sender" if guard == "pinned" else "unsigned-or-bad-signature"] > 100, counted
 
 
 def test_a_same_id_heartbeat_from_a_new_address_while_the_autopilot_is_frozen_does_not_take_the_link(tmp_path):
