@@ -6,6 +6,7 @@ it deserves: arrived, no grounding, separation >= the safe distance, no tracebac
 import json
 import math
 import random
+import re
 import threading
 import time
 from pathlib import Path
@@ -386,7 +387,13 @@ def test_a_flood_of_1_mb_nmea_lines_over_tcp_keeps_the_setpoint_rate(tmp_path):
     with the ferry coming head-on, the setpoints keep their rate (no gap of 3 s, two a second
     on average, no failsafe -- a fix 0.3 s late once made one, in a full suite, when the flood
     was read as fast as it came and starved the SITL beside it), she arrives clear of the
-    ferry, and the flood is counted."""
+    ferry, and the flood is counted.
+
+    "A flood never delays a setpoint by more than one control period": the work the flood
+    puts into one control step, the AIS input's longest pass in the daemon's CPU time, is
+    under one control period as this run's autopilot clock ticks (0.5 s at 10x: 50 ms of wall
+    time; 2.3 ms measured idle). CPU time, because a busy machine's scheduler stretches the
+    wall-time gaps between setpoints whether the input floods or not."""
     import socket
 
     from usv_guidance.link import tlog
@@ -446,6 +453,8 @@ def test_a_flood_of_1_mb_nmea_lines_over_tcp_keeps_the_setpoint_rate(tmp_path):
     gaps = [b - a for a, b in zip(times_s, times_s[1:])]
     assert max(gaps) < 3.0, sorted(gaps)[-5:]
     assert len(times_s) >= 0.8 * 2.0 * (times_s[-1] - times_s[0]), (len(times_s), times_s[0], times_s[-1])
+    pass_ms = float(re.search(r"AIS input: the longest pass took ([0-9.]+) ms of CPU", out).group(1))
+    assert pass_ms < 500.0 / FAILSAFE_SPEEDUP, pass_ms
 
 
 def test_ais_reports_for_the_ferrys_mmsi_from_5_km_away_do_not_hide_her(tmp_path):

@@ -55,6 +55,9 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     frozen = False
     tlog_failed = False
     moved_said = 0
+    # the AIS input's longest pass in this thread's CPU time: the work a flood can put into one
+    # control step, which a busy machine's scheduler does not inflate (wall time is in "slow step")
+    ais_cpu_max_s = 0.0
     try:
         while not stop.is_set():
             if not frozen and daemon.guidance is not None:
@@ -74,7 +77,7 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                     if got_position is None and msg.get_type() == "GLOBAL_POSITION_INT":
                         got_position = time.monotonic()
                     daemon.on_message(msg, i, now)
-            t_ais = time.monotonic()
+            t_ais, cpu_ais = time.monotonic(), time.thread_time()
             for src in ais_sources:       # each poll reads a bounded amount (ais_sources.MAX_BYTES_PER_POLL)
                 try:
                     lines = src.poll(now)
@@ -83,6 +86,7 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                     lines = []
                 for line in lines:
                     daemon.on_ais_line(line, now)
+            ais_cpu_max_s = max(ais_cpu_max_s, time.thread_time() - cpu_ais)
             t_tick = time.monotonic()
             outgoing = daemon.tick(t_tick)
             took = time.monotonic() - t_tick
@@ -150,6 +154,8 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
         if daemon.counters:
             log.info("ignored or counted: %s", dict(daemon.counters))
         log.info("stopped after %.0f s", time.monotonic() - t0)
+        if ais_sources:
+            log.info("AIS input: the longest pass took %.1f ms of CPU", ais_cpu_max_s * 1000.0)
         if latencies_ms:
             a = sorted(latencies_ms)
             log.info("position-to-setpoint inside the daemon: p50 %.2f ms, p99 %.2f ms, max %.2f ms over the last %d "
