@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from e2e import ALONE, SHORT_RUN, Gcs, daemon, free_port, sitl
+from e2e import ALONE, DAEMON_READY_S, SHORT_RUN, Gcs, daemon, free_port, sitl
 from faults import FaultProxy, Faults
 from test_e2e import fuzz_datagrams
 
@@ -273,6 +273,40 @@ def test_a_tlog_on_a_full_disk_stops_the_record_not_the_boat(tmp_path):
     assert any(text.startswith("tlog: /dev/full: No space left") for _, _, text in rig.gcs.texts), rig.gcs.texts[-10:]
     counted = _counted(out)
     assert counted["tlog-write-error"] == 1 and counted["tlog-frames-dropped"] > 100, counted
+
+
+def test_a_daemon_log_on_a_full_disk_stops_neither_the_daemon_nor_the_boat(tmp_path):
+    """Issue 31 deliver 4, the log beside the tlog: the daemon's log is its stderr (a service
+    manager's journal, or a file it is sent to). Sent to a full disk (/dev/full, -v: every
+    line fails), she still sails her mission: the daemon's own "mission complete" reaches the
+    ground station, the SITL's true track arrives, and the daemon exits 0 when stopped."""
+    import os
+
+    from e2e import Proc
+
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full on this system")
+
+    class Unread(Proc):
+        def output(self) -> str:          # /dev/full reads as endless zeros: nothing to read
+            return ""
+
+    class FullLog(Rig):
+        def start_daemon(self):
+            return Unread(["-m", "usv_guidance.cli", "-v", "run", "--arm", "--connect",
+                           f"udpin:127.0.0.1:{self.p_daemon}", "--mission", str(self.mission)], Path("/dev/full"))
+
+    rig = FullLog(tmp_path, ALONE, speedup=20.0)
+    try:
+        # an event waited on: the first start may compile the kernels; a daemon that died ends the wait
+        rig.gcs.wait_for(lambda: rig.gcs.said("mission complete") is not None or not rig.daemon.alive(), DAEMON_READY_S)
+        assert rig.gcs.said("mission complete") is not None, (rig.daemon.alive(), rig.gcs.texts[-10:])
+        s = rig.finish()
+        assert s["arrived"] and not s["grounded"], s
+        assert rig.daemon.alive()
+        assert rig.daemon.stop() == 0
+    finally:
+        rig.close()
 
 
 @pytest.mark.parametrize("one_way_s", [1.0, 2.0])
