@@ -808,8 +808,9 @@ def test_the_link_delay_is_measured_with_timesync_and_slows_then_holds_the_boat(
 def test_timesync_answers_that_come_in_a_burst_after_a_freeze_are_one_sample_not_a_slow_link():
     """Issue 31: after the autopilot was frozen 4 s, the answers to the requests sent meanwhile
     came together and counted as round trips of 1-4 s: "link delay 52.4 s ... holding". Answers
-    arriving together are one sample, the newest request's."""
-    from usv_guidance.daemon.latency import LinkDelay
+    arriving together are one sample, the newest request's; one overtaken by a newer request's
+    answer is none; a link really slow is measured all the same."""
+    from usv_guidance.daemon.latency import WINDOW, LinkDelay
     from usv_guidance.link.mav import encoder
 
     link, mav = LinkDelay(), encoder(1, 191)
@@ -839,6 +840,15 @@ def test_timesync_answers_that_come_in_a_burst_after_a_freeze_are_one_sample_not
             assert reply(in_flight.pop(0)[1], now)
     assert link.rtt_s(1.0) == pytest.approx(6.0, abs=0.15)
     assert link.held_up == 3
+    # reordered: the answer to a request comes 2 s after the next one's (0.1 s): late, not a sample
+    wall += 100.0
+    for _ in range(WINDOW):
+        req = link.request(mav, wall)
+        assert reply(req, wall + 0.1)
+        wall += 1.0
+    older, newer = link.request(mav, wall), link.request(mav, wall + 1.0)
+    assert reply(newer, wall + 1.1) and reply(older, wall + 3.1)
+    assert link.rtt_s(1.0) == pytest.approx(0.1, abs=0.01) and link.held_up == 4
 
 
 @pytest.mark.parametrize("signed", [False, True])

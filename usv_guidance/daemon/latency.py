@@ -15,6 +15,10 @@ the autopilot or on the way -- not each by its own round trip: only the newest r
 the shortest, is a sample. Issue 31: after an autopilot frozen for 4 s, the answers to
 the four requests sent meanwhile came at once, counted as round trips of 1-4 s (x10 at
 the SITL's rate: "link delay 52.4 s ... holding"), and she held for 0.7-2 s for nothing.
+An answer to a request older than one already answered came late behind a newer one
+(reordered on the way): not a sample either. The issue asked to ignore every answer
+older than the request in flight; on a link slower than ``INTERVAL_S`` each way every
+answer is, and the delay the daemon exists to measure would never be measured.
 
 What the round trip ``rtt`` does to each control step (``GuidanceDaemon._control``):
 
@@ -46,7 +50,8 @@ class LinkDelay:
         self._rtts: deque[float] = deque(maxlen=WINDOW)
         self._last_ask_wall = -float("inf")
         self._last_answer_wall = -float("inf")
-        self.held_up = 0                         # answers that came in a burst with a newer one
+        self._newest_answered = -1               # ts1 of the newest request answered so far
+        self.held_up = 0                         # answers that came in a burst with, or behind, a newer one
 
     def request(self, mav, wall_s: float):
         """A TIMESYNC request when one is due, else None."""
@@ -67,6 +72,10 @@ class LinkDelay:
         asked = self._asked.pop(int(msg.ts1), None)
         if asked is None:
             return False
+        if int(msg.ts1) < self._newest_answered:
+            self.held_up += 1                    # overtaken by a newer request's answer: late, not a round trip
+            return True
+        self._newest_answered = int(msg.ts1)
         rtt = max(0.0, wall_s - asked)
         if self._rtts and wall_s - self._last_answer_wall <= BURST_S:
             self.held_up += 1                    # one sample for the burst: its shortest round trip
