@@ -230,6 +230,82 @@ def test_fixes_stamped_5_s_ahead_in_hold_never_take_the_boat_from_her_operator(t
     assert counted.get("time_boot_ms:implausible-jump", 0) + counted.get("time_boot_ms:pulled-ahead", 0) >= 25, counted
 
 
+def test_in_hold_every_attack_at_once_never_takes_the_boat_from_her_operator(tmp_path):
+    """Issue 31: "the README's claim 'never takes the boat from its operator' is a tested
+    property, held under every attack". The operator holds the boat (HOLD, armed) while,
+    all at once: the tlog is on a full disk, the AIS input floods with 1 MB lines, a second
+    boat (system 2) and a stranger with the autopilot's own ids heartbeat "armed, GUIDED"
+    from their own addresses, the autopilot freezes for 4 s (SIGSTOP), fixes at her place
+    stamped 5 s ahead arrive, and one MMSI is reported 200 m and 5 km away by turns. For
+    30 s of her time after it: no mode but the operator's HOLD (the SITL's record of its
+    modes), stopped, nothing sent to either stranger, no reboot believed. Then the operator
+    selects GUIDED, and the daemon steers her on."""
+    import os
+    import signal
+
+    from usv_guidance.geo import LocalFrame
+    from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, encoder, mavlink
+
+    flood = NmeaFlood()
+    rogue, twin = encoder(2, 1), encoder(1, 1)
+    second_boat = Impostor(lambda: [rogue.heartbeat_encode(11, 3, 0x81, 15, 4).pack(rogue)])   # armed, GUIDED
+    same_ids = Impostor(lambda: [twin.heartbeat_encode(11, 3, 0x81, 15, 4).pack(twin)])
+    frame, mav = LocalFrame(59.9, 10.7), encoder(1, 1)
+
+    def ais(east_m, north_m):
+        lat, lon = frame.enu2geodetic(east_m, north_m)
+        return mav.ais_vessel_encode(257000009, int(lat * 1e7), int(lon * 1e7), 18000, 18000, 400, 0,
+                                     mavlink.AIS_NAV_STATUS_UNDER_WAY, mavlink.AIS_TYPE_PASSENGER, 60, 20, 8, 8, b"",
+                                     b"GHOST", 0, mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY
+                                     | mavlink.AIS_FLAGS_VALID_DIMENSIONS).pack(mav)
+
+    rig = Rig(tmp_path, ALONE, speedup=10.0, daemon_args=("--tlog", "/dev/full", "--ais", flood.url))
+    try:
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 60), rig.daemon.output()[-3000:]
+        rig.gcs.take(MODE_HOLD, arm=False)
+        assert rig.wait_daemon_said("operator has the boat (HOLD)", 20), rig.daemon.output()[-3000:]
+        second_boat.start(rig.p_daemon)
+        same_ids.start(rig.p_daemon)
+        os.kill(rig.sitl.p.pid, signal.SIGSTOP)
+        try:
+            time.sleep(4.0)
+        finally:
+            os.kill(rig.sitl.p.pid, signal.SIGCONT)
+        rig.gcs.pump(0.5)              # the SITL's clock, paced by the wall, has jumped the freeze
+        t0, k = rig.gcs.t_s, [0]
+
+        def until():
+            k[0] += 1
+            if k[0] % 25 == 0:
+                rig.proxy.inject(ais(0.0, 200.0) if k[0] % 50 else ais(5000.0, 0.0))
+            return rig.gcs.t_s > t0 + 30.0
+
+        assert _inject_ahead(rig, 5.0, until) >= 25
+        rig.gcs.pump(1.0)
+        assert rig.gcs.mode == MODE_HOLD and rig.gcs.speed_mps < 0.1, (rig.gcs.mode, rig.gcs.speed_mps)
+        t_guided = rig.gcs.t_s
+        rig.gcs.take(MODE_GUIDED, arm=False)
+        assert rig.wait_daemon_said("GUIDED again: resuming the mission", 20), rig.daemon.output()[-3000:]
+        assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.gcs.texts[-10:]
+        rig.daemon.stop()           # its report at stop
+        rig.finish()
+    finally:
+        second_boat.stop()
+        same_ids.stop()
+        flood.stop()
+        rig.close()
+    out = rig.daemon.output()
+    assert "Traceback" not in out and "autopilot restarted" not in out, out[-3000:]
+    modes = json.loads(rig.record.read_text())["modes"]
+    t_hold = next(t for t, m in modes if m == "HOLD")
+    t_next, m_next = next((t, m) for t, m in modes if t > t_hold)
+    assert m_next == "GUIDED" and t_next >= t_guided - 0.5, (modes, t_guided)     # the operator's, nobody's before
+    for stranger in (second_boat, same_ids):
+        assert not {"SET_POSITION_TARGET_GLOBAL_INT", "COMMAND_LONG", "STATUSTEXT"} & set(stranger.heard)
+    counted = _counted(out)
+    assert counted["tlog-write-error"] == 1 and counted["nmea:line-too-long"] > 0, counted
+
+
 def test_fixes_stamped_5_s_ahead_while_sailing_neither_restart_nor_stop_her(tmp_path):
     """Issue 31: positions stamped 5 s ahead while she sails made 283 "autopilot restarted" and
     92 failsafe flips. Now: refused and counted, no reboot, no failsafe, and she completes the
@@ -413,6 +489,42 @@ def test_an_ais_flood_on_the_link_leaves_the_ferry_tracked_and_avoided(tmp_path)
     assert counted["AIS_VESSEL:created"] > 9000 and counted["tracks-evicted"] > 5000, counted
 
 
+class NmeaFlood:
+    """An AIS receiver gone mad on TCP (``url`` for --ais): 1 MB "lines" as fast as they are taken."""
+
+    def __init__(self) -> None:
+        import socket
+
+        self.server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self.server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.server.bind(("127.0.0.1", 0))
+        self.server.listen(1)
+        self.url = f"tcp://127.0.0.1:{self.server.getsockname()[1]}"
+        self.stop_event, self.sent = threading.Event(), 0
+        threading.Thread(target=self._flood, daemon=True).start()
+
+    def _flood(self) -> None:
+        blob = b"!AIVDM," + b"x" * 1_000_000 + b"\r\n"
+        self.server.settimeout(1.0)
+        while not self.stop_event.is_set():
+            try:
+                conn, _ = self.server.accept()
+            except OSError:
+                continue
+            try:
+                while not self.stop_event.is_set():
+                    conn.sendall(blob)
+                    self.sent += len(blob)
+            except OSError:
+                pass
+            finally:
+                conn.close()
+
+    def stop(self) -> None:
+        self.stop_event.set()
+        self.server.close()
+
+
 def test_a_flood_of_1_mb_nmea_lines_over_tcp_keeps_the_setpoint_rate(tmp_path):
     """Issue 31: 1 MB lines over the AIS TCP input (3.1 GB in 40 s) took the daemon's CPU to
     98 % and its setpoints from about 1,850 to 187; the longest gap was 2.9 s, just under the
@@ -428,38 +540,13 @@ def test_a_flood_of_1_mb_nmea_lines_over_tcp_keeps_the_setpoint_rate(tmp_path):
     under one control period as this run's autopilot clock ticks (0.5 s at 10x: 50 ms of wall
     time; 2.3 ms measured idle). CPU time, because a busy machine's scheduler stretches the
     wall-time gaps between setpoints whether the input floods or not."""
-    import socket
-
     from usv_guidance.link import tlog
     from usv_guidance.link.mav import encoder
 
-    server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    server.bind(("127.0.0.1", 0))
-    server.listen(1)
-    port, stop, sent = server.getsockname()[1], threading.Event(), [0]
-    blob = b"!AIVDM," + b"x" * 1_000_000 + b"\r\n"
-
-    def flood():
-        server.settimeout(1.0)
-        while not stop.is_set():
-            try:
-                conn, _ = server.accept()
-            except OSError:
-                continue
-            try:
-                while not stop.is_set():
-                    conn.sendall(blob)
-                    sent[0] += len(blob)
-            except OSError:
-                pass
-            finally:
-                conn.close()
-
-    threading.Thread(target=flood, daemon=True).start()
+    flood = NmeaFlood()
     record = tmp_path / "daemon.tlog"
     rig = Rig(tmp_path, SHORT_RUN, speedup=FAILSAFE_SPEEDUP,
-              daemon_args=("--ais", f"tcp://127.0.0.1:{port}", "--tlog", str(record)))
+              daemon_args=("--ais", flood.url, "--tlog", str(record)))
     try:
         assert rig.wait_daemon_said("mission complete", 120), rig.daemon.output()[-3000:]
         s = rig.finish()
@@ -467,9 +554,9 @@ def test_a_flood_of_1_mb_nmea_lines_over_tcp_keeps_the_setpoint_rate(tmp_path):
         assert s["min_separation_m"] >= s["safe_distance_m"], s["ships"]
         rig.daemon.stop()
     finally:
-        stop.set()
+        flood.stop()
         rig.close()
-        server.close()
+    sent = [flood.sent]
     out = rig.daemon.output()
     assert "Traceback" not in out and "failsafe" not in out, out[-3000:]
     assert not rig.gcs.said("guided: no setpoint"), rig.gcs.texts[-10:]
