@@ -293,6 +293,28 @@ def test_paper_scenarios_ship_as_georeferenced_plans(name):
     assert len(m.fences.exclusion_polygons) > 0
 
 
+@pytest.mark.parametrize("name", ["local_optimum", "head_on", "crossing", "overtaking", "static_obstacles"])
+def test_a_point_too_near_a_fence_is_refused_with_its_distance_and_a_margin_that_keeps_it(name, capsys):
+    """Issue 30: every paper_*.plan failed `usv-guidance mission` with the default 50 m margin
+    ("lies within 50 m of a fence"), and nothing said what margin would do: the paper's
+    scenarios are tens of metres across. The refusal now says how far the point is and a
+    margin that keeps it, and that margin is accepted."""
+    import re
+
+    from usv_guidance.cli import main
+
+    path = ROOT / "mission_files" / f"paper_{name}.plan"
+    assert main(["mission", str(path)]) == 2
+    (err,) = capsys.readouterr().err.strip().splitlines()
+    found = re.fullmatch(rf"usv-guidance: error: {re.escape(str(path))}: item 2 \(NAV_WAYPOINT\): lies ([0-9.]+) m from "
+                         r"a fence, within the 50 m margin kept from fences; move it, or give a margin of ([0-9.]+) m "
+                         r"or less", err)
+    assert found, err
+    away_m, fits_m = float(found.group(1)), float(found.group(2))
+    assert 0 < fits_m < away_m < 50
+    assert main(["mission", str(path), "--margin-m", str(fits_m)]) == 0
+
+
 ROVER_WPL = """QGC WPL 110
 0\t1\t0\t16\t0\t0\t0\t0\t59.900000\t10.700000\t0\t1
 1\t0\t3\t22\t0\t0\t0\t0\t59.900500\t10.700000\t10\t1

@@ -8,6 +8,7 @@ cannot be reached from the previous one, is an error that names the point.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from usv_guidance.mission.chart import Chart
@@ -36,8 +37,12 @@ def plan_global_path(chart: Chart, start_m: tuple[float, float] | None = None) -
             raise MissionError(f"lies inside an exclusion zone (or outside the inclusion fence){charted}", source=src,
                                field=rp.label)
         if bool(grid.is_occupied(*p)):
-            raise MissionError(f"lies within {chart.margin_m:g} m of a fence; move it or give a smaller margin",
-                               source=src, field=rp.label)
+            # how far it is, and a margin that keeps it: one cell less, as the margin is laid in cells
+            away_m = float(raw.obstacle_distance_m(*p))
+            fits_m = math.floor(10.0 * max(away_m - raw.cell_size_m, 0.0)) / 10.0
+            hint = f"give a margin of {fits_m:g} m or less" if fits_m > 0 else "it is too close for any margin"
+            raise MissionError(f"lies {away_m:.1f} m from a fence, within the {chart.margin_m:g} m margin kept from "
+                               f"fences; move it, or {hint}", source=src, field=rp.label)
     start = start_m if start_m is not None else chart.home_m
     if bool(grid.is_occupied(*start)):
         raise MissionError(f"the start ({start[0]:.0f}, {start[1]:.0f}) m lies inside a fence or its margin",
