@@ -162,3 +162,35 @@ def test_simulate_writes_compact_json_unless_asked_to_indent(tmp_path, scenarios
     capsys.readouterr()
     assert main(["simulate", str(scenarios_dir / "crossing.toml"), "--json-indent", "99"]) == 2
     assert capsys.readouterr().err.strip().endswith("--json-indent must be 0 to 16, not 99")
+
+
+@pytest.mark.parametrize("where", ["after", "before"])
+def test_simulate_v_says_each_encounter_and_vv_every_decision(scenarios_dir, where):
+    """Issue 30: `usv-guidance simulate -v`, as the docs write it, was refused ("unrecognized
+    arguments: -v"), and `-v simulate` printed the same 5 lines as without. -v, before or after
+    the command, now logs each encounter as it opens and closes, in the daemon's words; -vv
+    every vessel's every decision."""
+    import subprocess
+    import sys
+
+    scenario = str(scenarios_dir / "head_on.toml")
+
+    def run(*flags):
+        args = ["simulate", *flags, scenario] if where == "after" else [*flags, "simulate", scenario]
+        done = subprocess.run([sys.executable, "-m", "usv_guidance.cli", *args], capture_output=True, text=True,
+                              timeout=300)
+        assert done.returncode == 0, done.stderr
+        assert done.stdout.startswith("scenario head-on: 2 vessels")
+        return [line.split(": ", 1)[1] for line in done.stderr.splitlines() if " usv_guidance.sim: " in line]
+
+    assert run() == []
+    said = run("-v")
+    assert [x for x in said if "head-on with" in x] == [
+        "t=   0.0 s  USV1: head-on with USV2: alter to starboard; starboard 30 deg, CPA 5 m",
+        "t=   0.0 s  USV2: head-on with USV1: alter to starboard; starboard 60 deg, CPA 5 m"]
+    assert "t=  15.0 s  USV1: clear of USV2 (head-on)" in said
+    every = run("-vv")
+    steps = [x for x in every if "-> heading" in x]
+    assert len(steps) >= 50 and set(said) <= set(every)     # both vessels' steps of a 30 s run, at 1 s
+    assert any(x.startswith("t=   1.0 s  USV1: local (head-on with USV2: alter to starboard -> course 75 ")
+               and "by rule 14 (USV2)" in x for x in steps), steps[:5]

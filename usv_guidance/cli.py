@@ -28,10 +28,15 @@ def create_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="usv-guidance", description="LSDA-APF guidance for unmanned surface vessels.")
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv: every decision)")
+    # -v after the command too ("usv-guidance simulate -v", as the docs write it): the same count,
+    # SUPPRESS so that a command's own default never overwrites one given before it
+    verbose = _Parser(add_help=False)
+    verbose.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS,
+                         help="more log output: each encounter as it opens and closes (-vv: every decision)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     sim = sub.add_parser(
-        "simulate",
+        "simulate", parents=[verbose],
         help="run a scenario file in the in-process simulator",
         description="Run a scenario (TOML) in the deterministic in-process simulator and report who arrived, "
         "who met whom and what the rules made each vessel do. Exit 0 when the simulation ran, whatever its "
@@ -53,7 +58,7 @@ def create_parser() -> argparse.ArgumentParser:
     from usv_guidance.link.endpoints import FORMS
 
     run = sub.add_parser(
-        "run",
+        "run", parents=[verbose],
         help="run the guidance daemon beside an autopilot (MAVLink)",
         description="Steer a boat through its mission with LSDA-APF: positions and AIS_VESSEL traffic in, "
         "GUIDED velocity + heading setpoints out. Without --mission the mission is downloaded from the autopilot. "
@@ -95,7 +100,7 @@ def create_parser() -> argparse.ArgumentParser:
     run.set_defaults(handler=cmd_run)
 
     mis = sub.add_parser(
-        "mission",
+        "mission", parents=[verbose],
         help="read a QGroundControl mission (.plan or QGC WPL 110): summary, JSON, plot, global path",
         description="Read a mission file, say what the boat will make of it (waypoints, speeds, holds, fences, "
         "warnings for commands a boat ignores), plan the global path around the fences (A*, line of sight) and "
@@ -112,7 +117,7 @@ def create_parser() -> argparse.ArgumentParser:
     mis.set_defaults(handler=cmd_mission)
 
     ais = sub.add_parser(
-        "ais",
+        "ais", parents=[verbose],
         help="decode NMEA AIS (!AIVDM) from a file or a live source and list the vessels",
         description="Decode AIS sentences with pyais and list each vessel (MMSI, name, last position, COG, SOG, "
         "age, dimensions), with the count of dropped sentences by reason. A file is read whole; a live source "
@@ -124,7 +129,7 @@ def create_parser() -> argparse.ArgumentParser:
     ais.set_defaults(handler=cmd_ais)
 
     ev = sub.add_parser(
-        "evaluate",
+        "evaluate", parents=[verbose],
         help="run a suite of scenarios (paper, imazu, random or a folder) and report metrics and COLREGS compliance",
         description="Run every scenario of a suite in the simulator, in parallel, and report collisions, near "
         "misses, minimum separation, arrival, time, path efficiency, inflection points, cost (Eq. 15) and the "
@@ -160,7 +165,7 @@ def create_parser() -> argparse.ArgumentParser:
     ev.set_defaults(handler=cmd_evaluate)
 
     demo = sub.add_parser(
-        "demo",
+        "demo", parents=[verbose],
         help="sail the built-in mission: SITL + daemon over UDP, summary, plot and .tlog",
         description="Start the SITL autopilot and the guidance daemon as two processes on 127.0.0.1, sail the "
         "built-in harbour mission (a head-on ferry, a crossing cargo ship, two islets) faster than real time, and "
@@ -185,7 +190,7 @@ def create_parser() -> argparse.ArgumentParser:
     demo.set_defaults(handler=cmd_demo)
 
     chart = sub.add_parser(
-        "chart",
+        "chart", parents=[verbose],
         help="read S-57 chart cells for a draft: summary, point queries, plot",
         description="Read IHO S-57 ENC cells (NAME.000; GDAL applies the updates NAME.001, ... beside it) for a "
         "vessel's draft, under-keel clearance and air draft, and say what each point is: land, shallow (less "

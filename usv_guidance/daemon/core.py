@@ -44,7 +44,7 @@ from usv_guidance.daemon.progress import Pace, Progress
 from usv_guidance.daemon.traffic import TrafficPicture
 from usv_guidance.daemon.watchers import BackOut, Delay, Failsafe, Stopped
 from usv_guidance.daemon.water import WaterWatch
-from usv_guidance.geometry import wrap_deg_180
+from usv_guidance.wording import decision_text, encounter_text
 from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.link import signing
 from usv_guidance.link.mav import MODE_GUIDED, MODE_HOLD, MODE_NAMES, encoder, mavlink
@@ -129,26 +129,6 @@ class DaemonConfig:
     # the planner's figures the daemon itself reads
     safe_distance_m = property(lambda self: self.planner.encounters.safe_distance_m)
     max_turn_rate_deg_s = property(lambda self: self.planner.limits.max_turn_rate_deg_s)
-
-
-def _decision_text(own: OwnShip, sp) -> str:
-    """What the vessel decided, in an operator's words: "starboard 35 deg, CPA 62 m"."""
-    turn = wrap_deg_180(sp.heading_deg - own.heading_deg)
-    parts = ["course kept" if abs(turn) < 2.0 else f"{'starboard' if turn > 0 else 'port'} {abs(turn):.0f} deg"]
-    if sp.speed_mps < own.speed_mps - 0.1:
-        parts.append("stop" if sp.speed_mps < 0.05 else f"slow to {sp.speed_mps:.1f} m/s")
-    if math.isfinite(sp.predicted_cpa_m):
-        parts.append(f"CPA {sp.predicted_cpa_m:.0f} m")
-    return ", ".join(parts)
-
-
-def _encounter_text(ev, decision: str = "") -> str:
-    """A STATUSTEXT for an encounter event: the meeting, the rule's action and what was decided
-    (longer than 50 characters, it goes out in MAVLink 2 chunks: ``outbound.statustexts``)."""
-    if not ev.started:
-        return f"clear of {ev.other} ({ev.type})"
-    text = f"{ev.type} with {ev.other}: {ev.action}"
-    return f"{text}; {decision}" if decision else text
 
 
 class Watch:
@@ -495,9 +475,9 @@ class GuidanceDaemon:
         targets = self.traffic.targets(ap_now + rtt, (e, n))
         sp = self.guidance.step(Snapshot(own, targets))
         self.progress.last_mode = f"{sp.mode}: {sp.reason}"
-        decision = _decision_text(own, sp) if sp.mode == "local" else ""
+        decision = decision_text(own, sp) if sp.mode == "local" else ""
         for ev in sp.events:
-            self.say(_encounter_text(ev, decision), "notice")
+            self.say(encounter_text(ev, decision), "notice")
         log.debug("t=%.1f own (%.0f, %.0f) hdg %.0f %.1f m/s, %d targets -> %s %.0f deg %.2f m/s: %s",
                   ap_now, e, n, own.heading_deg, own.speed_mps, len(targets), sp.mode, sp.heading_deg,
                   sp.speed_mps, sp.reason)

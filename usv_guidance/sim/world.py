@@ -27,6 +27,7 @@ guided vessel still under way has reported ``stuck`` or ``blocked`` for
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
 
@@ -48,6 +49,10 @@ from usv_guidance.sea.sea_world import SeaWorld
 from usv_guidance.traffic import Traffic
 from usv_guidance.kernels import pairs_closest_approach
 from usv_guidance.sim.metrics import flip_flop, inflection_points, path_length_m, total_turn_deg
+from usv_guidance.wording import decision_text, encounter_text
+
+# -v (INFO): each encounter as the daemon says it; -vv (DEBUG): every vessel's every decision
+log = logging.getLogger("usv_guidance.sim")
 
 STALL_TIMEOUT_S = 30.0
 
@@ -290,6 +295,13 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
                 run.last_commands, flipped = flip_flop(run.last_commands, sp.heading_deg)
                 run.flip_flops += flipped
             run.last_mode, run.last_reason = sp.mode, sp.reason
+            if sp.events and log.isEnabledFor(logging.INFO):
+                decision = decision_text(own, sp) if sp.mode == "local" else ""
+                for ev in sp.events:
+                    log.info("t=%6.1f s  %s: %s", t_prev, run.spec.name, encounter_text(ev, decision))
+            if log.isEnabledFor(logging.DEBUG):
+                log.debug("t=%6.1f s  %s: %s (%s) -> heading %.0f deg, %.2f m/s", t_prev, run.spec.name, sp.mode,
+                          sp.reason, sp.heading_deg, sp.speed_mps)
             for ev in sp.events:
                 run.encounters.append({
                     "t_s": ev.t_s, "other": ev.other, "type": ev.type, "action": ev.action,
