@@ -55,19 +55,8 @@ class Sitl:
         scn = load_scenario(scenario_path)
         if chart is not None:
             scn = with_chart(scn, chart)
-        boats = [v for v in scn.vessels if v.guidance == "mavlink"]
-        if len(boats) != 1:
-            raise ScenarioError(f"needs exactly one vessel with guidance = \"mavlink\", found {len(boats)}",
-                                source=scn.source, field="vessel")
-        if scn.grid.geo_origin is None:
-            raise ScenarioError("the SITL needs grid.geo_origin (lat, lon of local 0, 0)", source=scn.source,
-                                field="grid.geo_origin")
-        for i, v in enumerate(scn.vessels):
-            if v.guidance != "mavlink" and v.mmsi is None:
-                raise ScenarioError("traffic needs an mmsi for its AIS reports", source=scn.source,
-                                    field=f"vessel[{i}].mmsi")
+        self.boat_spec = scn.sitl_boat()
         self.scenario = scn
-        self.boat_spec = boats[0]
         self.frame = LocalFrame(*scn.grid.geo_origin)
         self.grid = scn.grid.build()
         # where she grounds: the chart's no-water cells themselves (the margin is the planners')

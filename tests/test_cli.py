@@ -194,3 +194,16 @@ def test_simulate_v_says_each_encounter_and_vv_every_decision(scenarios_dir, whe
     assert len(steps) >= 50 and set(said) <= set(every)     # both vessels' steps of a 30 s run, at 1 s
     assert any(x.startswith("t=   1.0 s  USV1: local (head-on with USV2: alter to starboard -> course 75 ")
                and "by rule 14 (USV2)" in x for x in steps), steps[:5]
+
+
+def test_demo_with_a_scenario_the_sitl_cannot_sail_says_why_in_one_line_before_starting(tmp_path, scenarios_dir, capsys):
+    """Issue 30: `demo --scenario mission_files/scenarios/head_on.toml` printed only "the SITL
+    wrote no record; see .../sitl.log", the reason in the log alone. It is refused now before
+    anything starts, with the reason."""
+    out = tmp_path / "out"
+    path = scenarios_dir / "head_on.toml"
+    assert main(["demo", "--scenario", str(path), "--out-dir", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"usv-guidance: error: {path}: vessel: needs exactly one vessel with guidance = \"mavlink\" "
+                   "(the boat a SITL sails), found 0"]
+    assert not out.exists()                 # nothing started, nothing written
