@@ -461,3 +461,15 @@ def test_pause_and_continue_stop_her_in_auto_and_sail_on(ap):
     assert command(ap, A.MAV_CMD_DO_PAUSE_CONTINUE, 1, t=t)[0] == A.MAV_RESULT_ACCEPTED
     run(ap, 3.0, t)
     assert ap.state.speed_mps > 1.0
+
+
+def test_the_sitl_scenario_in_mission_files_is_one_the_sitl_sails():
+    """Issue 30: mission_files/ had no scenario for usv-sitl. sitl_fairway.toml is one (docs/daemon.md
+    runs it beside the daemon): one boat for the companion, traffic with MMSIs, a geodetic origin."""
+    from pathlib import Path
+
+    from sitl_bridge.cli import Sitl
+
+    sitl = Sitl(Path(__file__).parent.parent / "mission_files" / "sitl_fairway.toml")
+    assert sitl.boat_spec.name == "USV" and sitl.boat_spec.guidance == "mavlink"
+    assert [s.spec.mmsi for s in sitl.traffic.ships] == [257000011, 257000012]
