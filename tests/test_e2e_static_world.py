@@ -67,7 +67,9 @@ def test_arm_with_no_chart_and_no_fence_refuses_unless_open_water(tmp_path, open
         else:
             assert gcs.wait_for(lambda: gcs.said("no chart and no fence") is not None, 60), d.output()
             gcs.pump(5.0)
-            refusals = [t for _, _, t in gcs.texts if t.startswith("no chart and no fence")]
+            # the refusal, once (its first 50-character chunk; the reminder every 60 s of the
+            # autopilot's time is the bare words, and on a busy machine 5 s of pumping can hold one)
+            refusals = [t for _, _, t in gcs.texts if t.startswith("no chart and no fence: the planner sees no rocks: ")]
             assert len(refusals) == 1, refusals
             assert gcs.said("armed in GUIDED") is None and gcs.speed_mps < 0.05
             assert "--arm refused" in d.output()
