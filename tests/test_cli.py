@@ -207,3 +207,12 @@ def test_demo_with_a_scenario_the_sitl_cannot_sail_says_why_in_one_line_before_s
     assert err == [f"usv-guidance: error: {path}: vessel: needs exactly one vessel with guidance = \"mavlink\" "
                    "(the boat a SITL sails), found 0"]
     assert not out.exists()                 # nothing started, nothing written
+
+
+def test_counts_of_one_are_said_in_the_singular(scenarios_dir, capsys):
+    """Issue 30: "1 vessels", "1 waypoints". One rule (``wording.counted``) for every count said."""
+    from usv_guidance.wording import counted
+
+    assert [counted(n, "rally point") for n in (0, 1, 2)] == ["0 rally points", "1 rally point", "2 rally points"]
+    assert main(["simulate", str(scenarios_dir / "static_obstacles.toml")]) == 0
+    assert capsys.readouterr().out.startswith("scenario static-obstacles: 1 vessel, ")

@@ -69,7 +69,7 @@ def test_the_fence_and_rally_points_come_with_the_mission_and_the_fence_is_rock(
     d = w.d
     assert d.mission is not None and d.mission.fenced and len(d.mission.rally_deg) == 1
     said = texts(w.out)
-    assert "mission: 3 waypoints from the autopilot, fence: 0 inclusion and 1 exclusion zones, 1 rally points" in said
+    assert "mission: 3 waypoints from the autopilot, fence: 0 inclusion and 1 exclusion zone, 1 rally point" in said
     grid = d.guidance.planner.grid
     e, n, r = ISLET
     assert grid.is_occupied(e, n) and grid.is_occupied(e + r + 10.0, n)      # the circle and its 20 m margin
@@ -98,7 +98,7 @@ def test_a_new_mission_or_fence_on_the_autopilot_is_downloaded_again():
     w.run(10.0)
     assert len(w.d.mission.waypoints_deg) == 5 and w.d.guidance is not first
     assert any(s.startswith("the autopilot's mission changed across a new mission on the autopilot: 5 waypoints, "
-                            "fence: 0 inclusion and 1 exclusion zones") for s in texts(w.out))
+                            "fence: 0 inclusion and 1 exclusion zone") for s in texts(w.out))
     # then only the fence: a bigger islet; the autopilot's MISSION_ACK to the ground station, as a router
     # forwards it, makes the daemon look again
     bigger = [item(0, A.MAV_MISSION_TYPE_FENCE, A.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, 0.0, 1000.0, 60.0)]

@@ -43,7 +43,7 @@ def test_harbour_plan_uploaded_by_a_ground_station_keeps_her_off_the_islets(tmp_
         s.stop()
         gcs.close()
     log = d.output()
-    assert "fence: 0 inclusion and 4 exclusion zones, 1 rally points" in log, log[-3000:]
+    assert "fence: 0 inclusion and 4 exclusion zones, 1 rally point" in log, log[-3000:]
     rec = json.loads(record.read_text())
     boat = next(v for v in rec["vessels"] if v["guidance"] == "mavlink")
     assert boat["grounded"] is False and len(boat["track"]) > 100

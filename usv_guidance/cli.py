@@ -15,6 +15,7 @@ from pathlib import Path
 from usv_guidance import __version__
 from usv_guidance.cli_chart import _chart_flags, _vessel_depth_flags, chart_features_of, cmd_chart
 from usv_guidance.errors import UsvGuidanceError
+from usv_guidance.wording import counted
 
 log = logging.getLogger("usv_guidance")
 
@@ -237,7 +238,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                 if ref:
                     astar_paths[f"A* for {spec.name}"] = ref["path_m"]
     sep = data["min_separation_m"]
-    print(f"scenario {scn.name}: {len(scn.vessels)} vessels, {data['t_end_s']:.0f} s simulated, "
+    print(f"scenario {scn.name}: {counted(len(scn.vessels), 'vessel')}, {data['t_end_s']:.0f} s simulated, "
           f"{data['collisions']} collisions, min separation "
           f"{'n/a' if sep is None else f'{sep:.2f} m'} (safe distance {scn.safe_distance_m:g} m)")
     for v in data["vessels"]:
@@ -345,7 +346,7 @@ def cmd_mission(args: argparse.Namespace) -> int:
                 print(f"  {text}")
             if problems:
                 print(f"  path around: {no_path}" if no_path else
-                      f"  path around (A* on the chart): {path.length_m:.0f} m, {len(path.points_m)} legs")
+                      f"  path around (A* on the chart): {path.length_m:.0f} m, {counted(len(path.points_m), 'leg')}")
     if args.save:
         print(f"wrote {save_plan(m, args.save)}", file=sys.stderr if args.json else sys.stdout)
     if args.plot:
@@ -353,7 +354,7 @@ def cmd_mission(args: argparse.Namespace) -> int:
             raise UsvGuidanceError("nothing to plot: no waypoints and no fences", source=str(args.file))
         from usv_guidance.mission.plot import plot_mission
 
-        out = plot_mission(chart, path, args.plot, title=f"{args.file.name}: {len(route)} waypoints")
+        out = plot_mission(chart, path, args.plot, title=f"{args.file.name}: {counted(len(route), 'waypoint')}")
         print(f"wrote {out}", file=sys.stderr if args.json else sys.stdout)
     return 1 if problems else 0
 
@@ -407,7 +408,7 @@ def cmd_ais(args: argparse.Namespace) -> int:
         print(json.dumps({"vessels": listing, "decoded": dict(decoder.counts), "dropped": dict(decoder.dropped)},
                          indent=1))
         return 0
-    print(f"{len(listing)} vessels from {src}")
+    print(f"{counted(len(listing), 'vessel')} from {src}")
     print(f"  {'MMSI':>9}  {'name':<20} {'lat':>10} {'lon':>11} {'COG':>5} {'SOG m/s':>7} {'age s':>6}  size")
     for v in listing:
         fmt = (lambda x, f: f.format(x) if x is not None else "-")
@@ -505,7 +506,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         plot_dir = out / "scenarios"
         plot_dir.mkdir(parents=True, exist_ok=True)
     where = f"the Dask cluster at {args.scheduler}" if args.scheduler else f"{workers} worker process(es)"
-    print(f"evaluating {len(specs)} scenarios of {args.suite} on {where}", file=sys.stderr)
+    print(f"evaluating {counted(len(specs), 'scenario')} of {args.suite} on {where}", file=sys.stderr)
     t0 = time.monotonic()
     try:
         from tqdm import tqdm

@@ -15,6 +15,7 @@ from usv_guidance.geo import LocalFrame
 from usv_guidance.geometry import segment_distance
 from usv_guidance.guidance import Guidance
 from usv_guidance.planners import make_planner
+from usv_guidance.wording import counted
 
 log = logging.getLogger("usv_guidance.daemon")
 
@@ -109,8 +110,8 @@ def build_guidance(cfg, m: MissionSpec, own_lat_deg: float, own_lon_deg: float,
                                        start_m=home_m, margin_m=cfg.safe_distance_m)
     if guidance.index > 0:
         log.info("picking the mission up at waypoint %d of %d (%s)", guidance.index + 1, len(wps_m), why)
-    log.info("guidance ready: %d waypoints, %.1f m/s, grid %d x %d cells of %.1f m, origin %.6f, %.6f",
-             len(wps_m), speed, grid.width, grid.height, grid.cell_size_m, *m.origin_deg)
+    log.info("guidance ready: %s, %.1f m/s, grid %d x %d cells of %.1f m, origin %.6f, %.6f",
+             counted(len(wps_m), "waypoint"), speed, grid.width, grid.height, grid.cell_size_m, *m.origin_deg)
     log.info("COLREGS timing at %.1f m/s, safe distance %.0f m: %s", speed, cfg.safe_distance_m,
              planner.timing(speed).describe())
     return frame, guidance

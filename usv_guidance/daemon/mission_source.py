@@ -13,6 +13,7 @@ import logging
 from usv_guidance.daemon.mission_client import MissionDownload, MissionSpec, fences_from_items, mission_from_items
 from usv_guidance.link.mav import mavlink
 from usv_guidance.mission.model import MissionError
+from usv_guidance.wording import counted
 
 log = logging.getLogger("usv_guidance.daemon")
 _NAMES = {0: "mission", 1: "fence", 2: "rally points"}
@@ -120,20 +121,20 @@ class MissionSource:
         self.download, self._stage, self._parts = None, 0, {}
         fence_text = "" if not spec.fenced else (
             f", fence: {len(fences.inclusion_polygons) + len(fences.inclusion_circles)} inclusion and "
-            f"{len(fences.exclusion_polygons) + len(fences.exclusion_circles)} exclusion zones")
-        rally_text = f", {len(rally)} rally points" if rally else ""
+            f"{counted(len(fences.exclusion_polygons) + len(fences.exclusion_circles), 'exclusion zone')}")
+        rally_text = f", {counted(len(rally), 'rally point')}" if rally else ""
         if self.rechecking:
             self.rechecking = False
             if spec == self.mission:
                 return text or f"mission unchanged across {self._why}"
             self.mission, self.changed = spec, True
-            return (f"the autopilot's mission changed across {self._why}: {len(spec.waypoints_deg)} waypoints"
+            return (f"the autopilot's mission changed across {self._why}: {counted(len(spec.waypoints_deg), 'waypoint')}"
                     f"{fence_text}{rally_text}, picked up at the nearest leg")
         if self.refused is not None and spec == self.refused:     # still the one refused: wait for another
             self._next_download_s = ap_now_s + self.REFUSED_RETRY_S
             return None
         self.mission = spec
-        return text or f"mission: {len(spec.waypoints_deg)} waypoints from the autopilot{fence_text}{rally_text}"
+        return text or f"mission: {counted(len(spec.waypoints_deg), 'waypoint')} from the autopilot{fence_text}{rally_text}"
 
     def on_message(self, mav, msg, ap_now_s: float) -> list:
         """MISSION_COUNT, MISSION_ITEM_INT and MISSION_ACK during a download; the replies."""

@@ -7,6 +7,7 @@ import math
 from usv_guidance.mission.chart import Chart
 from usv_guidance.mission.global_path import GlobalPath
 from usv_guidance.mission.model import Mission
+from usv_guidance.wording import counted
 
 
 def mission_json(m: Mission, route_warnings: list[str], chart: Chart | None, path: GlobalPath | None,
@@ -62,7 +63,7 @@ def mission_text(d: dict) -> str:
     lines = [f"mission {d['source']}"]
     home = d["home"]
     lines.append(f"  home: {home['lat']:.7f}, {home['lon']:.7f}" if home else "  home: none in the file")
-    lines.append(f"  {len(d['waypoints'])} waypoints:")
+    lines.append(f"  {counted(len(d['waypoints']), 'waypoint')}:")
     for k, w in enumerate(d["waypoints"], start=1):
         dist = f"{w['distance_m']:8.0f} m" if w["distance_m"] is not None else "        "
         hold = f"  hold {w['hold_s']}" + (" s" if isinstance(w["hold_s"], float) else "") if w["hold_s"] else ""
