@@ -328,6 +328,24 @@ def test_warm_compiles_every_kernel():
               if isinstance(f, numba.core.registry.CPUDispatcher)}
     assert len(public) >= 10
     assert [name for name, f in public.items() if not f.signatures] == []
+    assert warm() == 0          # all there now: a daemon starting on a warm cache says no "compiled"
+
+
+def test_warm_counts_the_kernels_it_compiled_not_those_it_loaded(monkeypatch):
+    """Issue 30: every daemon start said "compiled the planner's kernels in 1.5 s (a first
+    run...)", from a warm cache too (its test was the time taken). warm() now counts numba's
+    compile events: one new kernel, one compile; the same again, none."""
+    import numba
+
+    from usv_guidance import warm as warm_module
+
+    @numba.njit
+    def fresh(x):
+        return x + 1.0
+
+    monkeypatch.setattr(warm_module, "_reach_every_kernel", lambda: fresh(1.0))
+    assert warm_module.warm() == 1
+    assert warm_module.warm() == 0
 
 
 def chart(seed, w=40, h=30, fill=0.08):

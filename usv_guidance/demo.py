@@ -256,8 +256,7 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     from usv_guidance.warm import warm
 
     t_warm = time.monotonic()
-    warm()
-    if time.monotonic() - t_warm > 3.0:
+    if warm():
         echo(f"compiled the planner's kernels in {time.monotonic() - t_warm:.0f} s (once per install; cached)")
     echo(f"starting the SITL (x{speedup:g}) and the daemon on 127.0.0.1:{p_daemon}; ground-station stream on "
          f"127.0.0.1:{p_gcs} -> {tlog_path}; " + (f"MAVLink 2 signed with the new key {key_args[1]}" if key_args else

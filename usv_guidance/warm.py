@@ -10,11 +10,21 @@ from usv_guidance.grid import OccupancyGrid
 from usv_guidance.planners.distance_field import warm as warm_distance_field
 
 
-def warm() -> None:
+def warm() -> int:
     """Import numba and compile (or load from the cache) every kernel now, on tiny inputs, with
     the escape's distance field (``planners.distance_field``): a first use inside a control
     step would stall it (seconds on a machine's first run, tenths of a second from the cache).
-    ``tests/test_kernels.py`` checks that every kernel is reached."""
+    ``tests/test_kernels.py`` checks that every kernel is reached. Returns how many kernels
+    were compiled rather than loaded from numba's cache (0 on a warm cache, or uncompiled):
+    what its callers tell the user, who would otherwise hear of a compile at every start."""
+    from numba.core import event
+
+    with event.install_recorder("numba:compile") as compiled:
+        _reach_every_kernel()
+    return sum(1 for _, ev in compiled.buffer if ev.is_start)
+
+
+def _reach_every_kernel() -> None:
     warm_distance_field()
     z = np.zeros((2, 3))
     one = np.ones(2)

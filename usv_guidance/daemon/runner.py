@@ -35,10 +35,12 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     # the loop: compile or load them now, so that no control step waits for it (seconds on a
     # machine's first run, 12 s here; 0.9 s from numba's cache, with its import)
     t0 = time.monotonic()
-    warm()
+    compiled = warm()
     took_s = time.monotonic() - t0
-    if took_s > 1.0:
-        log.info("compiled the planner's kernels in %.1f s (a first run: numba caches them)", took_s)
+    if compiled:
+        log.info("compiled %d of the planner's kernels in %.1f s (a first run: numba caches them)", compiled, took_s)
+    else:
+        log.debug("loaded the planner's kernels from numba's cache in %.1f s", took_s)
     # a UDP link takes its peer's address from the heartbeats of the autopilot the daemon serves
     transports = [open_transport(ep, daemon.signing_key, pinned=lambda: daemon.link.system_id) for ep in endpoints]
     sequencer = LinkSequencer(len(transports))
