@@ -216,3 +216,23 @@ def test_counts_of_one_are_said_in_the_singular(scenarios_dir, capsys):
     assert [counted(n, "rally point") for n in (0, 1, 2)] == ["0 rally points", "1 rally point", "2 rally points"]
     assert main(["simulate", str(scenarios_dir / "static_obstacles.toml")]) == 0
     assert capsys.readouterr().out.startswith("scenario static-obstacles: 1 vessel, ")
+
+
+def test_no_help_text_stops_mid_sentence():
+    """Issue 30: `evaluate --help` for --scale ended "... from the vessel at each". No option's
+    help, in any command of either program, ends on a word a sentence cannot end on."""
+    import argparse
+
+    from sitl_bridge.cli import create_parser as sitl_parser
+    from usv_guidance.cli import create_parser
+
+    dangling = {"a", "an", "the", "of", "at", "each", "and", "or", "with", "for", "by", "from", "its",
+                "is", "as", "every"}
+    parsers = [create_parser(), sitl_parser()]
+    for p in list(parsers):
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                parsers += list(action.choices.values())
+    cut = [(p.prog, a.option_strings or a.dest, a.help) for p in parsers for a in p._actions
+           if a.help and a.help != argparse.SUPPRESS and a.help.rstrip(" .)").split()[-1].lower() in dangling]
+    assert len(parsers) >= 9 and cut == []

@@ -154,8 +154,8 @@ def create_parser() -> argparse.ArgumentParser:
     ev.add_argument("--obstacles", action="store_true", help="random suite: add islets off the own track")
     ev.add_argument("--scale", choices=["ship", "usv", "model"], default="ship",
                     help="imazu and random suites: ship (1 NM = 1852 m, 5 m/s, default), usv (2 m/s, 30 m safe "
-                    "distance, 15 deg/s) or model (the paper's 1 m cells and knots); the planner derives every time "
-                    "threshold from the vessel at each")
+                    "distance, 15 deg/s) or model (the paper's 1 m cells and knots); at each scale the planner derives "
+                    "every time threshold from the vessel's own speed and turn rate")
     ev.add_argument("--no-plots", action="store_true", help="no plot per scenario (the summary plots are written)")
     ev.add_argument("--markdown", type=Path, metavar="FILE.md",
                     help="also write the table as Markdown, headed by the command that made it")
