@@ -1,5 +1,6 @@
 import json
 import math
+from pathlib import Path
 
 import pytest
 
@@ -190,3 +191,29 @@ def test_the_suite_report_counts_flip_flops_per_run():
     assert s["flip_flops"] == 5 and s["runs_flip_flopping"] == 2
     assert "steadiness: 5 commands undid the one before (30 deg or more off it, then back within 10 deg) in 2 runs" \
         in table(rows, s)
+
+
+def test_the_plot_says_what_its_marks_mean_and_the_safe_distance_it_draws(scenarios_dir, monkeypatch, tmp_path):
+    """Issue 30: the title read "dashed circles of diameter m at closest approach" with no number,
+    the legend did not explain the markers, and the legend sat over the top-left corner (a
+    goal there was hidden). Now the title gives the safe distance, the legend (below the
+    chart) names every mark and the circles' size, and the distance label sits beside the line
+    joining the two vessels, not on it."""
+    from usv_guidance.scenario import load_scenario
+    from usv_guidance.sim import plot
+    from usv_guidance.sim.world import simulate
+
+    figs = []
+    monkeypatch.setattr(plot, "save_png", lambda fig, out: figs.append(fig) or Path(out))
+    plot.plot_result(simulate(load_scenario(scenarios_dir / "crossing.toml")), tmp_path / "x.png")
+    (fig,) = figs
+    ax = fig.axes[0]
+    assert ax.get_title() == "crossing: 0 collisions, min separation 2.55 m (safe distance 2 m)"
+    legend = ax.get_legend()
+    labels = [t.get_text() for t in legend.get_texts()]
+    assert labels == ["USV1 (lsda-apf): arrived", "USV2 (lsda-apf): arrived", "start", "every 5 s",
+                      "encounter begins (rule, action)", "goal",
+                      "closest approach: circles 2 m across round each (safe distance)"]
+    assert legend.get_bbox_to_anchor().y1 < ax.get_window_extent().y0 + 1      # below the chart
+    (label,) = [a for a in ax.texts if a.get_text().endswith(" s") and " m at " in a.get_text()]
+    assert label.get_text() == "2.5 m at 25 s" and abs(label.xyann[1]) > 10      # pushed off the east-west line

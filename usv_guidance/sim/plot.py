@@ -17,7 +17,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
+from matplotlib.lines import Line2D  # noqa: E402
+
 from usv_guidance.sim.world import SimResult  # noqa: E402
+from usv_guidance.wording import counted  # noqa: E402
 
 _COLOURS = ["tab:green", "goldenrod", "tab:blue", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:cyan"]
 
@@ -44,8 +47,8 @@ def plot_result(result: SimResult, out_png: str | Path, *, extra_paths: dict | N
     closest = [(i, j, sep, t, pa, pb) for (i, j), (sep, t, pa, pb) in result.closest.items()]
     sep = result.min_separation_m
     sep_txt = f"{sep:.2f} m" if math.isfinite(sep) else "n/a"
-    title = (f"{result.scenario.name}: {result.collisions} collisions, min separation {sep_txt} "
-             f"(safe {result.scenario.safe_distance_m:g} m; dashed circles of diameter m at closest approach)")
+    title = (f"{result.scenario.name}: {counted(result.collisions, 'collision')}, min separation {sep_txt} "
+             f"(safe distance {result.scenario.safe_distance_m:g} m)")
     spec = result.scenario.grid
     if spec.chart is not None:
         title += f"; dark: no water for her draft, grey: the {spec.chart.margin_m:g} m margin and clearance"
@@ -99,7 +102,12 @@ def plot_tracks(grid, views: list[TrackView], closest, safe_distance_m: float, t
             ax.add_patch(Circle(p, m / 2, fill=False, ls="--", color=_COLOURS[k % len(_COLOURS)], lw=1))
         ax.plot([pa[0], pb[0]], [pa[1], pb[1]], ":", color="k", lw=1)
         mid = ((pa[0] + pb[0]) / 2, (pa[1] + pb[1]) / 2)
-        ax.annotate(f"{sep:.1f} m at {t:.0f} s", mid, fontsize=7, xytext=(4, 4), textcoords="offset points")
+        # beside the line joining them, not along it: the tracks run through its ends
+        de, dn = pb[0] - pa[0], pb[1] - pa[1]
+        norm = math.hypot(de, dn) or 1.0
+        ax.annotate(f"{sep:.1f} m at {t:.0f} s", mid, fontsize=7, xytext=(-16 * dn / norm, 16 * de / norm),
+                    textcoords="offset points", ha="center", va="center",
+                    bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8))
     for label, pts in (extra_paths or {}).items():
         ax.plot([p[0] for p in pts], [p[1] for p in pts], "--", color="0.3", lw=1.5, label=label)
     ax.set_xlim(ox, ox + w_m)
@@ -108,7 +116,21 @@ def plot_tracks(grid, views: list[TrackView], closest, safe_distance_m: float, t
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
     ax.set_title(title, fontsize=9)
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.9)
+    # the vessels, then what each mark means (in black: every vessel's marks are in her colour)
+    marks = [Line2D([], [], ls="", marker="o", color="0.5", mec="k", ms=7, label="start"),
+             Line2D([], [], ls="", marker=".", color="0.5", ms=5, label=f"every {dot_s:g} s"),
+             Line2D([], [], ls="", marker="D", color="0.5", mec="k", ms=6, label="encounter begins (rule, action)")]
+    if any(v.waypoints_m for v in views):
+        marks.append(Line2D([], [], ls="", marker="P", color="0.5", mec="k", ms=8, label="waypoint"))
+    if any(v.goal_m is not None for v in views):
+        marks.append(Line2D([], [], ls="", marker="*", color="0.5", mec="k", ms=11, label="goal"))
+    if closest:
+        marks.append(Line2D([], [], ls="--", color="0.3", lw=1,
+                            label=f"closest approach: circles {m:g} m across round each (safe distance)"))
+    handles, _ = ax.get_legend_handles_labels()
+    # below the chart, never over a start, a goal or a track
+    ax.legend(handles=handles + marks, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=7,
+              frameon=False)
     return save_png(fig, out_png)
 
 
