@@ -34,7 +34,7 @@ def test_demo_mission_with_a_crossing_and_a_head_on_ship(tmp_path):
         assert ship["min_separation_m"] >= s["safe_distance_m"], ship
     said = [e["text"] for e in s["encounters"]]
     assert any(t.startswith("head-on with 257000001: alter to starboard; starboard") for t in said), said
-    assert any(t.startswith("crossing-give-way with 257000002") for t in said)
+    assert any(t.startswith("crossing-give-way with 257000002: alter to starboard") for t in said), said
     assert (tmp_path / "demo" / "demo.png").stat().st_size > 10_000
     # issue 31: the demo controls both ends, so it signs (a fresh key, its owner's alone), and
     # every frame the daemon took was signed with it
