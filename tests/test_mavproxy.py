@@ -8,7 +8,7 @@ import time
 
 import pytest
 from pymavlink import mavutil
-from e2e import LONG_RUN, MavProxy, daemon, free_port, sitl
+from e2e import LONG_RUN, SHORT_RUN, MavProxy, daemon, free_port, sitl
 
 pytestmark = pytest.mark.slow
 pytest.importorskip("MAVProxy")
@@ -257,3 +257,31 @@ def test_an_operators_reboot_at_mavproxy_is_followed_and_never_re_engaged_by_the
     times = rec["guided_setpoint_times_s"]
     assert not [t for t in times if t_off + 1.0 < t < t_guided[0]], times
     assert any(t > t_guided[0] for t in times)                  # the mission resumed
+
+
+def test_mavproxy_as_the_router_shows_the_daemons_words_with_watch_statustext(tmp_path):
+    """Issue 30: with SITL -> MAVProxy (--out) -> daemon, MAVProxy showed only the autopilot's
+    texts, never the daemon's ("head-on with ..."). The daemon is not at fault: MAVProxy
+    forwards what its outputs send to the autopilot and displays only what its master sends,
+    and an autopilot routes a broadcast STATUSTEXT to its other links, never back down the
+    one it came on (ArduPilot's MAVLink_routing.cpp; the SITL does the same). MAVProxy's
+    `watch STATUSTEXT` prints what its outputs send too: the operator's recipe
+    (docs/daemon.md), and this is the test of it -- with a head-on ferry, MAVProxy prints the
+    daemon's "head-on with 257000001" and she is steered (GUIDED)."""
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(SHORT_RUN)
+    p_mav, p_daemon = free_port(), free_port()
+    procs = [daemon(tmp_path, [p_daemon], scenario)]
+    try:
+        mp = MavProxy(p_mav, tmp_path / "mavproxy.log", "--out", f"udpout:127.0.0.1:{p_daemon}")
+        procs.append(mp)
+        procs.append(sitl(tmp_path, scenario, [p_mav], speedup=5.0))
+        assert mp.expect(r"online system 1|Detected vehicle 1:1", 30.0), mp.text
+        mark = mp.cmd("watch STATUSTEXT")
+        assert mp.expect(r"Mode GUIDED", 60.0), mp.text[-3000:]
+        found = mp.expect(r"> STATUSTEXT \{[^}]*text : (head-on with 257000001[^,]*)", 120.0, mark)
+        assert found, mp.text[-3000:]
+        assert found.group(1).startswith("head-on with 257000001: alter to starboard")
+    finally:
+        for p in reversed(procs):
+            p.stop()
