@@ -25,9 +25,15 @@ pytestmark = pytest.mark.slow
 # the daemon's 3 s failsafe is 3 s of the autopilot's time, 150 ms of wall time at 20x -- with
 # both cores busy the SITL, the proxy and the daemon, all runnable, missed that by scheduling
 # alone (the flood 2 of 3 runs, the lossy link once in a full suite); at 10x (300 ms) each
-# passed 3 of 3 there. The flood stays 2,000 reports a second of wall time: twice as dense in
-# simulated time.
-FAILSAFE_SPEEDUP = 10.0
+# passed 3 of 3 there, but the 1 MB flood failed once in CI beside two busy loops (a position
+# 300 ms late, issue 31); at 5x the margin is 600 ms, as the lossy link's. The flood stays
+# 2,000 reports a second of wall time: four times as dense in simulated time as at 20x. They
+# sail a shorter passage than SHORT_RUN's (500 m, the ferry met 86 s in), so that the slower
+# clock costs no wall time.
+FAILSAFE_SPEEDUP = 5.0
+SHORT_PASSAGE = (SHORT_RUN.replace("start_m = [0.0, -450.0]", "start_m = [0.0, -250.0]")
+                 .replace("goal_m = [0.0, 450.0]", "goal_m = [0.0, 250.0]")
+                 .replace("start_m = [10.0, 500.0]", "start_m = [10.0, 350.0]"))
 # the lossy link at 10x failed once in a whole suite run beside two busy loops (load 4-6: a
 # 300 ms stall of the SITL or the proxy -- 3 s simulated -- with 30 % of the fixes lost anyway,
 # issue 31); at 5x its wall margin is 600 ms
@@ -467,7 +473,7 @@ def test_an_ais_flood_on_the_link_leaves_the_ferry_tracked_and_avoided(tmp_path)
             300_000_000 + k, int(lat * 1e7), int(lon * 1e7), rng.randrange(36000), rng.randrange(36000), 500, 0,
             mavlink.AIS_NAV_STATUS_UNDER_WAY, mavlink.AIS_TYPE_CARGO, 10, 10, 3, 3, b"", b"FLOOD", 0,
             mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY).pack(mav))
-    rig = Rig(tmp_path, SHORT_RUN, speedup=FAILSAFE_SPEEDUP)
+    rig = Rig(tmp_path, SHORT_PASSAGE, speedup=FAILSAFE_SPEEDUP)
     try:
         assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
         t0 = time.monotonic()
@@ -545,7 +551,7 @@ def test_a_flood_of_1_mb_nmea_lines_over_tcp_keeps_the_setpoint_rate(tmp_path):
 
     flood = NmeaFlood()
     record = tmp_path / "daemon.tlog"
-    rig = Rig(tmp_path, SHORT_RUN, speedup=FAILSAFE_SPEEDUP,
+    rig = Rig(tmp_path, SHORT_PASSAGE, speedup=FAILSAFE_SPEEDUP,
               daemon_args=("--ais", flood.url, "--tlog", str(record)))
     try:
         assert rig.wait_daemon_said("mission complete", 120), rig.daemon.output()[-3000:]
@@ -593,7 +599,7 @@ def test_ais_reports_for_the_ferrys_mmsi_from_5_km_away_do_not_hide_her(tmp_path
                                   mavlink.AIS_NAV_STATUS_UNDER_WAY, mavlink.AIS_TYPE_PASSENGER, 60, 20, 8, 8, b"",
                                   b"FERRY", 0, mavlink.AIS_FLAGS_VALID_COG | mavlink.AIS_FLAGS_VALID_VELOCITY
                                   | mavlink.AIS_FLAGS_VALID_DIMENSIONS).pack(mav)
-    rig = Rig(tmp_path, SHORT_RUN, speedup=FAILSAFE_SPEEDUP)
+    rig = Rig(tmp_path, SHORT_PASSAGE, speedup=FAILSAFE_SPEEDUP)
     sent = 0
     try:
         assert rig.gcs.wait_for(lambda: rig.gcs.speed_mps > 2.5, 30), rig.daemon.output()[-3000:]
