@@ -22,6 +22,7 @@ nav:
   - Missions: missions.md
   - Real waters: charts.md
   - The daemon (operator manual): daemon.md
+  - On a real boat: companion.md
   - Evaluation: evaluation.md
   - Benchmarks: benchmarks.md
   - What is where: layout.md

@@ -88,3 +88,16 @@ def test_the_readmes_quick_commands_run(line, tmp_path):
     out = subprocess.run([sys.executable, "-m", "usv_guidance.cli", *words[1:]], cwd=ROOT, capture_output=True,
                          text=True, timeout=300)
     assert out.returncode == 0, out.stderr
+
+
+def test_the_service_unit_starts_a_command_the_daemon_takes():
+    """docs/companion.md: deploy/usv-guidance.service's ExecStart is a `usv-guidance run` that
+    parses as written, on a serial link, signed, pinned and without --arm (the operator arms)."""
+    unit = (ROOT / "deploy" / "usv-guidance.service").read_text(encoding="utf-8")
+    (line,) = [x for x in unit.splitlines() if x.startswith("ExecStart=")]
+    words = shlex.split(line.split("=", 1)[1])
+    assert words[0].endswith("/usv-guidance") and words[1] == "run"
+    args = create_parser().parse_args(words[1:])
+    assert args.connect == ["/dev/ttyAMA0"] and args.baud == 921600 and args.system_id == 1
+    assert args.signing_key is not None and not args.arm
+    assert "KillSignal=SIGTERM" in unit and "Restart=on-failure" in unit
