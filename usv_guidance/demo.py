@@ -318,9 +318,10 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
         ids = {tlog_file.source(f) for _, f in ours}
         tlog_file.write(tlog_path, [r for r in tlog_file.read(tlog_path) if tlog_file.source(r[1]) not in ids] + ours)
     if not record_path.exists():
-        said = [ln for ln in log_sitl.read_text(errors="replace").splitlines() if ln.startswith("usv-sitl: error: ")] \
-            if log_sitl.exists() else []
-        raise UsvGuidanceError(f"the SITL wrote no record ({said[-1][len('usv-sitl: error: '):]}); see {log_sitl}"
+        prefix = "usv-sitl: error: "
+        said = [ln.removeprefix(prefix) for ln in log_sitl.read_text(errors="replace").splitlines()
+                if ln.startswith(prefix)] if log_sitl.exists() else []
+        raise UsvGuidanceError(f"the SITL wrote no record ({said[-1]}); see {log_sitl}"
                                if said else f"the SITL wrote no record; see {log_sitl}")
     record = json.loads(record_path.read_text())
     summary = summarize(record)

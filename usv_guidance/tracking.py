@@ -309,8 +309,7 @@ class Tracker:
             self.tracks[base] = track
 
     def _fold(self, track: Track, key: str, r: Report) -> str:
-        """Fold ``r`` into ``track`` (already predicted to its time)."""
-        self._predict(track, r.t_s)
+        """Fold ``r`` into ``track`` (already predicted to its time, by ``_hypothesis``)."""
         kf = track.kf
         ve, vn = _velocity(r)
         if ve is None:

@@ -9,9 +9,9 @@ import math
 from usv_guidance.geometry import wrap_deg_180
 
 
-def counted(n: int, noun: str, plural: str | None = None) -> str:
-    """"1 waypoint", "2 waypoints", "0 exclusion zones" (``plural``: where it is not noun + s)."""
-    return f"{n} {noun if n == 1 else plural or noun + 's'}"
+def counted(n: int, noun: str) -> str:
+    """"1 waypoint", "2 waypoints", "0 exclusion zones"."""
+    return f"{n} {noun if n == 1 else noun + 's'}"
 
 
 def decision_text(own, sp) -> str:

@@ -15,9 +15,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
-
 from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
 
 from usv_guidance.sim.world import SimResult  # noqa: E402
 from usv_guidance.wording import counted  # noqa: E402
