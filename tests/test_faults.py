@@ -331,6 +331,16 @@ def test_fixes_stamped_5_s_ahead_while_sailing_neither_restart_nor_stop_her(tmp_
     assert _counted(out).get("time_boot_ms:implausible-jump", 0) >= sent - 2
 
 
+def _arrived_and_stops_cleanly(rig) -> dict:
+    """The run's summary, once she is at her goal, not aground, with the daemon still up and
+    stopping with exit 0 when told (the full-disk tests: logging never stops the boat)."""
+    s = rig.finish()
+    assert s["arrived"] and not s["grounded"], s
+    assert rig.daemon.alive()
+    assert rig.daemon.stop() == 0
+    return s
+
+
 def test_a_tlog_on_a_full_disk_stops_the_record_not_the_boat(tmp_path):
     """Issue 31: with --tlog on a full filesystem (/dev/full) the daemon exited with code 2
     after 11 setpoints ("usv-guidance: error: : No space left on device"). Now the tlog is
@@ -343,10 +353,7 @@ def test_a_tlog_on_a_full_disk_stops_the_record_not_the_boat(tmp_path):
     rig = Rig(tmp_path, ALONE, speedup=20.0, daemon_args=("--tlog", "/dev/full"))
     try:
         assert rig.wait_daemon_said("mission complete", 60), rig.daemon.output()[-3000:]
-        s = rig.finish()
-        assert s["arrived"] and not s["grounded"], s
-        assert rig.daemon.alive()
-        assert rig.daemon.stop() == 0
+        _arrived_and_stops_cleanly(rig)
     finally:
         rig.close()
     out = rig.daemon.output()
@@ -383,10 +390,7 @@ def test_a_daemon_log_on_a_full_disk_stops_neither_the_daemon_nor_the_boat(tmp_p
         # an event waited on: the first start may compile the kernels; a daemon that died ends the wait
         rig.gcs.wait_for(lambda: rig.gcs.said("mission complete") is not None or not rig.daemon.alive(), DAEMON_READY_S)
         assert rig.gcs.said("mission complete") is not None, (rig.daemon.alive(), rig.gcs.texts[-10:])
-        s = rig.finish()
-        assert s["arrived"] and not s["grounded"], s
-        assert rig.daemon.alive()
-        assert rig.daemon.stop() == 0
+        _arrived_and_stops_cleanly(rig)
     finally:
         rig.close()
 
