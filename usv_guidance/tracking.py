@@ -9,7 +9,9 @@ Choices, as a seaman would expect them:
 
 * process noise: white acceleration of ``accel_noise_mps2`` (0.05 m/s^2, a ship
   that changes speed or course gently between AIS reports);
-* measurement noise: ``pos_sigma_m`` (10 m, AIS/GNSS) and the velocity at AIS accuracy,
+* measurement noise: ``pos_sigma_m`` (10 m, AIS/GNSS), or the report's own ``pos_sigma_m``
+  where it gives one (a radar's, which grows with range: ``fusion``; its reach, below, grows by
+  ``gate_sigma`` of it), and the velocity at AIS accuracy,
   worked out per report from its own speed: along the course ``sog_sigma_mps`` (0.1 m/s:
   ITU-R M.1371 reports SOG to 0.1 kn, from a GNSS good to about that), across it the COG's
   ``cog_sigma_deg`` (2 deg) times the speed -- a fast ship's course is known far better in
@@ -114,6 +116,7 @@ class Report:
     length_m: float | None = None
     beam_m: float | None = None
     rot_deg_s: float | None = None     # AIS rate of turn (Class A), deg/s, + = to starboard
+    pos_sigma_m: float | None = None   # this report's position accuracy (a radar's grows with range); None: the params'
 
 
 @dataclass
@@ -190,11 +193,17 @@ class Tracker:
         kf = KalmanFilter(dim_x=4, dim_z=4)
         ve, vn = _velocity(r)
         kf.x = np.array([r.east_m, r.north_m, ve or 0.0, vn or 0.0])
-        kf.P = np.eye(4) * p.pos_sigma_m**2
+        sigma = self._pos_sigma_m(r)
+        kf.P = np.eye(4) * sigma**2
         kf.P[2:, 2:] = self._velocity_noise(r) if ve is not None else np.eye(2) * 25.0  # unknown speed: +-5 m/s
         kf.H = np.eye(4)
-        kf.R = np.diag([p.pos_sigma_m**2, p.pos_sigma_m**2, 1.0, 1.0])   # the velocity block: per report
+        kf.R = np.diag([p.pos_sigma_m**2, p.pos_sigma_m**2, 1.0, 1.0])   # per report: _fold
         return kf
+
+    def _pos_sigma_m(self, r: Report) -> float:
+        """The report's own position accuracy if it gives one (a radar's), else ``pos_sigma_m``."""
+        s = r.pos_sigma_m
+        return s if s is not None and math.isfinite(s) and s > 0.0 else self.params.pos_sigma_m
 
     def _velocity_noise(self, r: Report) -> np.ndarray:
         """[2, 2] (east, north) covariance of a report's velocity: ``sog_sigma_mps`` along its
@@ -278,8 +287,10 @@ class Tracker:
         further since her last report."""
         p = self.params
         fastest = max(track.state[5], r.sog_mps if r.sog_mps is not None and math.isfinite(r.sog_mps) else 0.0)
+        # a report that says how far off it may be (a radar's, tens of metres at a few km) may be that much more
+        slack = p.reach_slack_m + (p.gate_sigma * self._pos_sigma_m(r) if r.pos_sigma_m is not None else 0.0)
         return reach_m(fastest, r.t_s - track.last_report_s, factor=p.reach_speed_factor,
-                       margin_mps=p.reach_margin_mps, slack_m=p.reach_slack_m)
+                       margin_mps=p.reach_margin_mps, slack_m=slack)
 
     def _range_m(self, key: str) -> float:
         """A track's distance from the own ship (``reference_m``); unknown: her report's age, so
@@ -312,17 +323,19 @@ class Tracker:
         """Fold ``r`` into ``track`` (already predicted to its time, by ``_hypothesis``)."""
         kf = track.kf
         ve, vn = _velocity(r)
+        var = self._pos_sigma_m(r) ** 2
         if ve is None:
             H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
-            R = np.diag([self.params.pos_sigma_m**2] * 2)
+            R = np.diag([var] * 2)
             z = np.array([r.east_m, r.north_m])
         else:
             H, R = kf.H, kf.R.copy()
+            R[0, 0] = R[1, 1] = var
             R[2:, 2:] = self._velocity_noise(r)
             z = np.array([r.east_m, r.north_m, ve, vn])
             self._manoeuvre(track, z[2:], R[2:, 2:], r.t_s)
         # gate on position: Mahalanobis distance of the innovation
-        S = kf.P[:2, :2] + np.diag([self.params.pos_sigma_m**2] * 2)
+        S = kf.P[:2, :2] + np.diag([var] * 2)
         nu = z[:2] - kf.x[:2]
         d2 = float(nu @ np.linalg.solve(S, nu))
         if d2 > self.params.gate_sigma**2:
