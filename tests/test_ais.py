@@ -180,7 +180,11 @@ def test_decoder_survives_mutated_sentences():
 def test_ais_cli_lists_vessels_and_drops(capsys):
     assert main(["ais", str(AIS / "pyais_mixed.txt"), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["dropped"] == {"comment": 5, "not-ais": 6, "junk": 2, "no-checksum": 1}
+    assert data["dropped"] == {"comment": 5, "junk": 2, "no-checksum": 1}
+    # its six $ sentences go to the radar's decoder: the own ship's GGA is read, the rest is not a radar's
+    assert data["radar"] == {"decoded": {"GGA": 1}, "dropped": {"sentence-RTE": 1, "sentence-R00": 1,
+                                                                 "sentence-MWV": 1, "sentence-?": 1, "bad-checksum": 1}}
+    assert all(v["sources"] == ["ais"] for v in data["vessels"])
     by_mmsi = {v["mmsi"]: v for v in data["vessels"]}
     for v in data["vessels"]:
         assert set(v) >= {"mmsi", "name", "lat", "lon", "cog_deg", "sog_mps", "length_m", "beam_m"}

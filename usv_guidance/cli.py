@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from usv_guidance import __version__
+from usv_guidance.cli_ais import cmd_ais
 from usv_guidance.cli_chart import _chart_flags, _vessel_depth_flags, chart_features_of, cmd_chart
 from usv_guidance.errors import UsvGuidanceError
 from usv_guidance.wording import counted
@@ -89,7 +90,12 @@ def create_parser() -> argparse.ArgumentParser:
                           "autopilot reboot the daemon waits for the operator to arm and select GUIDED")
     run.add_argument("--ais", action="append", default=[], metavar="SOURCE",
                      help="NMEA AIS receiver: udp://0.0.0.0:10110, tcp://HOST:PORT, file://REC.nmea or "
-                     "serial:///dev/ttyUSB0[?baud=38400] (repeatable)")
+                     "serial:///dev/ttyUSB0[?baud=38400] (repeatable; a multiplexer's radar TTM/TLL on it are "
+                     "taken too)")
+    run.add_argument("--radar", action="append", default=[], metavar="SOURCE",
+                     help="a radar's ARPA targets as NMEA TTM/TLL, in the same forms as --ais (a radar's serial "
+                     "port: serial:///dev/ttyUSB1?baud=4800); targets without AIS are tracked and avoided, one seen "
+                     "by both is one target (docs/daemon.md, radar) (repeatable)")
     run.add_argument("--ais-replay-speed", type=float, default=1.0, help="speed of file:// replays (default 1)")
     run.add_argument("--max-time-s", type=float, help="stop after this many wall-clock seconds")
     run.add_argument("--tlog", type=Path, metavar="FILE.tlog",
@@ -119,10 +125,13 @@ def create_parser() -> argparse.ArgumentParser:
 
     ais = sub.add_parser(
         "ais", parents=[verbose],
-        help="decode NMEA AIS (!AIVDM) from a file or a live source and list the vessels",
-        description="Decode AIS sentences with pyais and list each vessel (MMSI, name, last position, COG, SOG, "
-        "age, dimensions), with the count of dropped sentences by reason. A file is read whole; a live source "
-        "(udp://, tcp://, serial://) is listened to for --seconds.",
+        help="decode NMEA AIS (!AIVDM) and radar targets (TTM/TLL) from a file or a live source and list the vessels",
+        description="Decode AIS sentences (pyais) and a radar's ARPA targets (TTM, TLL: pynmea2) and list each vessel "
+        "once (MMSI, name, last position, COG, SOG, age, dimensions, and the sensors that saw her: ais, radar or "
+        "both), with the count of dropped sentences by reason. A TTM's range and bearing are taken from the own "
+        "ship's position in the same input (RMC, GGA, GLL); a radar target that moves as an AIS vessel does is "
+        "that vessel, one without is listed with no MMSI. A file is read whole, with the times of its tag blocks "
+        "and sentences; a live source (udp://, tcp://, serial://) is listened to for --seconds.",
     )
     ais.add_argument("source", help="FILE, file://FILE, udp://HOST:PORT, tcp://HOST:PORT or serial://DEVICE")
     ais.add_argument("--json", action="store_true", help="print JSON")
@@ -185,6 +194,9 @@ def create_parser() -> argparse.ArgumentParser:
                            "is given the chart and downloads its mission; also writes demo_chart.png")
     demo.add_argument("--ais-nmea", action="store_true",
                       help="send the traffic as NMEA !AIVDM over UDP to the daemon's --ais, not as AIS_VESSEL")
+    demo.add_argument("--radar", action="store_true",
+                      help="the SITL's radar also sends every vessel as ARPA targets (NMEA TTM over UDP) to the "
+                           "daemon's --radar; a --scenario vessel without an mmsi is seen by the radar alone")
     demo.add_argument("--no-signing", action="store_true",
                       help="run the link unauthenticated (default: SITL, daemon and ground station sign with a new "
                            "key written to OUT_DIR/demo.key)")
@@ -290,6 +302,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from usv_guidance.daemon.ais_sources import open_ais_source, parse_ais_source
 
     ais = [open_ais_source(parse_ais_source(s), args.ais_replay_speed) for s in args.ais]
+    ais += [open_ais_source(parse_ais_source(s, "--radar"), args.ais_replay_speed) for s in args.radar]
     daemon = GuidanceDaemon(config, n_links=len(endpoints), mission=mission, chart=enc)
     tlog = None
     if args.tlog is not None:
@@ -357,67 +370,6 @@ def cmd_mission(args: argparse.Namespace) -> int:
         out = plot_mission(chart, path, args.plot, title=f"{args.file.name}: {counted(len(route), 'waypoint')}")
         print(f"wrote {out}", file=sys.stderr if args.json else sys.stdout)
     return 1 if problems else 0
-
-
-def cmd_ais(args: argparse.Namespace) -> int:
-    import time
-
-    from usv_guidance.ais import AisDecoder, AisPosition, AisStatic
-    from usv_guidance.daemon.ais_sources import open_ais_source, parse_ais_source
-
-    decoder = AisDecoder()
-    vessels: dict[int, dict] = {}
-    src = args.source
-    t0 = time.monotonic()
-    if "://" not in src or src.startswith("file://"):
-        path = Path(src[len("file://"):] if src.startswith("file://") else src)
-        try:
-            lines = path.read_bytes().splitlines()
-        except FileNotFoundError:
-            raise UsvGuidanceError("file not found", source=str(path)) from None
-        except OSError as exc:
-            raise UsvGuidanceError(f"cannot read: {exc.strerror or exc}", source=str(path)) from exc
-        feed = [(line, 0.0) for line in lines]
-    else:
-        source = open_ais_source(parse_ais_source(src))
-        feed = []
-        end = t0 + args.seconds
-        while time.monotonic() < end:
-            now = time.monotonic()
-            feed.extend((line, now - t0) for line in source.poll(now))
-            time.sleep(0.02)
-        source.close()
-    t_end = max((t for _, t in feed), default=0.0)
-    for line, t in feed:
-        for r in decoder.feed(line):
-            v = vessels.setdefault(r.mmsi, {"mmsi": r.mmsi, "name": None, "lat": None, "lon": None, "cog_deg": None,
-                                            "sog_mps": None, "length_m": None, "beam_m": None, "age_s": None,
-                                            "positions": 0})
-            if isinstance(r, AisPosition):
-                v.update(lat=r.lat_deg, lon=r.lon_deg, cog_deg=r.cog_deg, sog_mps=r.sog_mps, _t=t)
-                v["positions"] += 1
-            elif isinstance(r, AisStatic):
-                v.update({k: val for k, val in (("name", r.name), ("length_m", r.length_m), ("beam_m", r.beam_m))
-                          if val is not None})
-    decoder.flush()
-    for v in vessels.values():
-        if "_t" in v:
-            v["age_s"] = round(t_end - v.pop("_t"), 1)
-    listing = sorted(vessels.values(), key=lambda v: v["mmsi"])
-    if args.json:
-        print(json.dumps({"vessels": listing, "decoded": dict(decoder.counts), "dropped": dict(decoder.dropped)},
-                         indent=1))
-        return 0
-    print(f"{counted(len(listing), 'vessel')} from {src}")
-    print(f"  {'MMSI':>9}  {'name':<20} {'lat':>10} {'lon':>11} {'COG':>5} {'SOG m/s':>7} {'age s':>6}  size")
-    for v in listing:
-        fmt = (lambda x, f: f.format(x) if x is not None else "-")
-        size = f"{v['length_m']:.0f} x {v['beam_m']:.0f} m" if v["length_m"] and v["beam_m"] else "-"
-        print(f"  {v['mmsi']:>9}  {(v['name'] or '-'):<20} {fmt(v['lat'], '{:.5f}'):>10} {fmt(v['lon'], '{:.5f}'):>11} "
-              f"{fmt(v['cog_deg'], '{:.0f}'):>5} {fmt(v['sog_mps'], '{:.1f}'):>7} {fmt(v['age_s'], '{:.0f}'):>6}  {size}")
-    print(f"decoded: {dict(decoder.counts)}")
-    print(f"dropped: {dict(decoder.dropped) or 'none'}")
-    return 0
 
 
 def suite_specs(args: argparse.Namespace) -> list[dict]:
@@ -544,7 +496,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if args.chart is not None and args.scenario is not None:
         raise UsvGuidanceError("give --chart or --scenario, not both (a scenario may have a [chart] of its own)")
     s = run_demo(args.out_dir, speedup=speedup, scenario=args.scenario, ais_nmea=args.ais_nmea,
-                 lockstep=args.lockstep, chart=args.chart, signing=not args.no_signing)
+                 lockstep=args.lockstep, chart=args.chart, signing=not args.no_signing, radar=args.radar)
     print(f"ended: {s['ended_because']} after {s['t_end_s']:.0f} s simulated; "
           f"{'ARRIVED' if s['arrived'] else 'NOT arrived'} ({s['distance_to_goal_m']:.0f} m from the last waypoint)"
           f"{'; GROUNDED' if s['grounded'] else ''}")

@@ -1,11 +1,13 @@
-"""Where NMEA AIS comes from: UDP (port 10110 by custom), TCP (dAISy, AIS-catcher,
-OpenCPN forwarding), a recording replayed with its timing, or a serial port.
+"""Where NMEA comes from -- an AIS receiver's (``--ais``) or a radar's (``--radar``): UDP
+(port 10110 by custom), TCP (dAISy, AIS-catcher, OpenCPN forwarding, a radar's NMEA
+server), a recording replayed with its timing, or a serial port.
 
     udp://0.0.0.0:10110      listen for datagrams (one or more sentences each)
     tcp://host:port          connect; reconnect every ``RECONNECT_S`` when the peer goes away
     file://path.nmea         replay: with NMEA 4.0 tag-block times (``c:``, Unix seconds) as
                              recorded, otherwise one line every 0.1 s; ``replay_speed`` scales both
     serial:///dev/ttyUSB0    a receiver on a serial port, 38400 baud (AIS's rate) unless ``?baud=N``
+                             (a radar's NMEA 0183 port is usually 4800: ``?baud=4800``)
 
 Every source is polled without blocking (``poll(wall_s) -> [line, ...]``), reads a bounded
 amount a pass and a second (``_Budget``), and has a ``fileno()`` for select() where it has one
@@ -36,6 +38,11 @@ class AisSourceSpec:
     port: int = 0
     path: str = ""
     baud: int = 38400
+    flag: str = "--ais"          # the flag that named it: errors name it, logs say what it is
+
+    @property
+    def label(self) -> str:
+        return "radar" if self.flag == "--radar" else "AIS"
 
     def __str__(self) -> str:
         if self.kind in ("udp", "tcp"):
@@ -43,18 +50,19 @@ class AisSourceSpec:
         return f"{self.kind}://{self.path}"
 
 
-def parse_ais_source(text: str) -> AisSourceSpec:
+def parse_ais_source(text: str, flag: str = "--ais") -> AisSourceSpec:
+    """``text`` (one of ``FORMS``) as a source; an error names ``flag``."""
     m = re.fullmatch(r"(udp|tcp)://([^:/]+):(\d+)", text.strip())
     if m:
         port = int(m.group(3))
         if not 0 < port < 65536:
-            raise LinkError(f"{text!r}: port {port} is out of range", field="--ais")
-        return AisSourceSpec(m.group(1), m.group(2), port)
+            raise LinkError(f"{text!r}: port {port} is out of range", field=flag)
+        return AisSourceSpec(m.group(1), m.group(2), port, flag=flag)
     if text.startswith("file://"):
         path = text[len("file://"):]
         if not path:
-            raise LinkError(f"{text!r}: file:// needs a path", field="--ais")
-        return AisSourceSpec("file", path=path)
+            raise LinkError(f"{text!r}: file:// needs a path", field=flag)
+        return AisSourceSpec("file", path=path, flag=flag)
     if text.startswith("serial://"):
         rest = text[len("serial://"):]
         dev, _, query = rest.partition("?")
@@ -62,12 +70,12 @@ def parse_ais_source(text: str) -> AisSourceSpec:
         if query:
             qm = re.fullmatch(r"baud=(\d+)", query)
             if not qm:
-                raise LinkError(f"{text!r}: expected ?baud=N", field="--ais")
+                raise LinkError(f"{text!r}: expected ?baud=N", field=flag)
             baud = int(qm.group(1))
         if not dev:
-            raise LinkError(f"{text!r}: serial:// needs a device", field="--ais")
-        return AisSourceSpec("serial", path=dev, baud=baud)
-    raise LinkError(f"{text!r} is not an AIS source; use {FORMS}", field="--ais")
+            raise LinkError(f"{text!r}: serial:// needs a device", field=flag)
+        return AisSourceSpec("serial", path=dev, baud=baud, flag=flag)
+    raise LinkError(f"{text!r} is not an NMEA source; use {FORMS}", field=flag)
 
 
 MAX_LINE_BYTES = 512        # an NMEA 0183 sentence is at most 82 characters; a 4.0 tag block adds some
@@ -110,7 +118,7 @@ class _Budget:
             self._dry = True
             self.exhausted += 1
             if self.exhausted in (1, 10, 100, 1000):
-                log.warning("AIS %s: more than %d kB/s of input: read at that rate, the rest waits or is dropped "
+                log.warning("%s: more than %d kB/s of input: read at that rate, the rest waits or is dropped "
                             "(%d times so far)", self.name, BYTES_PER_S // 1024, self.exhausted)
 
     def ready(self, wall_s: float) -> bool:
@@ -172,13 +180,13 @@ class UdpAisSource:
         self._heard_s = -float("inf")
         self.foreign = 0
         self.too_long = 0
-        self.budget = _Budget(str(spec))
+        self.budget = _Budget(f"{spec.label} {spec}")
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             self.sock.bind((spec.host, spec.port))
         except OSError as exc:
-            raise LinkError(f"cannot listen on {spec}: {exc.strerror or exc}", field="--ais") from exc
+            raise LinkError(f"cannot listen on {spec}: {exc.strerror or exc}", field=spec.flag) from exc
         self.sock.setblocking(False)
 
     def poll(self, wall_s: float) -> list[bytes]:
@@ -219,20 +227,20 @@ class TcpAisSource:
         self.lines = _Lines()
         self._next_try = 0.0
         self.connected = False
-        self.budget = _Budget(str(spec))
+        self.budget = _Budget(f"{spec.label} {spec}")
 
     def _connect(self, wall_s: float) -> None:
         self._next_try = wall_s + RECONNECT_S
         try:
             sock = socket.create_connection((self.spec.host, self.spec.port), timeout=0.5)
         except OSError as exc:
-            log.warning("AIS %s: cannot connect (%s); retrying in %.0f s", self.spec, exc.strerror or exc, RECONNECT_S)
+            log.warning("%s %s: cannot connect (%s); retrying in %.0f s", self.spec.label, self.spec, exc.strerror or exc, RECONNECT_S)
             return
         sock.setblocking(False)
         self.sock, self.connected = sock, True
         dropped, self.lines = self.lines.too_long, _Lines()
         self.lines.too_long = dropped
-        log.info("AIS %s: connected", self.spec)
+        log.info("%s %s: connected", self.spec.label, self.spec)
 
     def poll(self, wall_s: float) -> list[bytes]:
         if self.sock is None:
@@ -249,7 +257,7 @@ class TcpAisSource:
         except OSError:
             data = b""
         if not data:  # the peer went away
-            log.warning("AIS %s: connection lost; reconnecting", self.spec)
+            log.warning("%s %s: connection lost; reconnecting", self.spec.label, self.spec)
             self.sock.close()
             self.sock, self.connected = None, False
             self._next_try = wall_s + RECONNECT_S
@@ -269,7 +277,7 @@ class TcpAisSource:
             self.sock.close()
 
 
-_TAG_TIME = re.compile(rb"^\\[^\\]*\bc:(\d+(?:\.\d+)?)")
+TAG_TIME = re.compile(rb"^\\[^\\]*\bc:(\d+(?:\.\d+)?)")
 
 
 class FileAisSource:
@@ -278,14 +286,14 @@ class FileAisSource:
         try:
             raw = Path(spec.path).read_bytes()
         except OSError as exc:
-            raise LinkError(f"cannot read {spec.path}: {exc.strerror or exc}", field="--ais") from exc
+            raise LinkError(f"cannot read {spec.path}: {exc.strerror or exc}", field=spec.flag) from exc
         self.lines = [ln for ln in re.split(rb"\r\n|\r|\n", raw) if ln.strip()]
         self.speed = replay_speed if replay_speed > 0 else 1.0
         # when each line is due, in recorded seconds: its tag-block time, else 0.1 s after the previous
         self.times: list[float] = []
         t = 0.0
         for line in self.lines:
-            m = _TAG_TIME.match(line)
+            m = TAG_TIME.match(line)
             t = float(m.group(1)) if m else t + FILE_LINE_INTERVAL_S
             self.times.append(t)
         self.k = 0
@@ -319,9 +327,9 @@ class SerialAisSource:
         try:
             self.port = serial.Serial(spec.path, spec.baud, timeout=0)
         except (serial.SerialException, OSError) as exc:
-            raise LinkError(f"cannot open {spec.path}: {exc}", field="--ais") from exc
+            raise LinkError(f"cannot open {spec.path}: {exc}", field=spec.flag) from exc
         self.lines = _Lines()
-        self.budget = _Budget(str(spec))
+        self.budget = _Budget(f"{spec.label} {spec}")
 
     def poll(self, wall_s: float) -> list[bytes]:
         allowed = min(4096, self.budget.allowed(wall_s))
@@ -330,7 +338,7 @@ class SerialAisSource:
         try:
             data = self.port.read(allowed)
         except Exception as exc:
-            log.warning("AIS %s: read failed (%s)", self.spec, exc)
+            log.warning("%s %s: read failed (%s)", self.spec.label, self.spec, exc)
             return []
         self.budget.spend(len(data))
         return self.lines.push(data) if data else []

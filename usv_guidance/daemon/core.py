@@ -259,6 +259,8 @@ class GuidanceDaemon:
         log.warning("the autopilot restarted (time_boot_ms went back to %.1f s): the daemon's clock runs on "
                     "across it; the last fix is dropped", msg.time_boot_ms / 1000.0)
         self.own.reset()
+        self.traffic.fusion.own.clear()   # her positions before the restart, and its UTC, are not this clock's
+        self.traffic.utc_minus_local_s = None
         self.missions.recheck()          # it may have come back with another mission
         self.progress.retell = True      # and it forgot the item it was told we sail for
         # a restarted autopilot comes back disarmed, in its initial mode: the daemon never
@@ -280,7 +282,11 @@ class GuidanceDaemon:
 
     def _on_position(self, msg, wall_s: float) -> None:
         fix = inbound.own_fix(msg)
-        verdict = self.own.on_fix(fix, self.clock.local_s(fix.time_boot_ms))
+        local_s = self.clock.local_s(fix.time_boot_ms)
+        verdict = self.own.on_fix(fix, local_s)
+        if verdict in ("ok", "confirmed") and self.frame is not None:   # where a radar measures from
+            e, n = self.frame.geodetic2enu(fix.lat_deg, fix.lon_deg)
+            self.traffic.on_own(local_s, e, n, self.own.heading_deg, msg.vy / 100.0, msg.vx / 100.0)
         if verdict == "duplicate":
             self.counters["GLOBAL_POSITION_INT:duplicate"] += 1
         elif verdict == "jump":
@@ -291,6 +297,11 @@ class GuidanceDaemon:
         elif verdict == "confirmed":
             self.say(f"position jumped {self.own.last_jump_m:.0f} m and the fixes since agree: "
                      "following the new position", "warning")
+
+    def _on_system_time(self, msg, wall_s: float) -> None:
+        """UTC on the autopilot's clock (0: it has no GNSS time yet): a radar's sentence times."""
+        if msg.time_unix_usec > 0 and msg.time_boot_ms > 0:
+            self.traffic.set_utc(msg.time_unix_usec / 1e6, self.clock.local_s(msg.time_boot_ms))
 
     def _on_ais_vessel(self, msg, wall_s: float) -> None:
         position, static, tslc_s = inbound.ais_vessel(msg)
@@ -326,6 +337,7 @@ class GuidanceDaemon:
 
     _HANDLERS = {
         "GLOBAL_POSITION_INT": _on_position,
+        "SYSTEM_TIME": _on_system_time,
         "AIS_VESSEL": _on_ais_vessel,
         "MISSION_COUNT": _on_mission,
         "MISSION_ITEM_INT": _on_mission,
@@ -348,7 +360,8 @@ class GuidanceDaemon:
         self.out.put(self.mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent()))
 
     def on_ais_line(self, line, wall_s: float) -> None:
-        """One NMEA line from an AIS receiver (``!AIVDM``): same tracks as AIS_VESSEL, keyed by MMSI."""
+        """One NMEA line from an AIS receiver (``!AIVDM``: same tracks as AIS_VESSEL, keyed by MMSI)
+        or a radar (``$--TTM``/``$--TLL``: a track per radar target, ``fusion``)."""
         self.traffic.on_nmea(line, self.clock.now_s(wall_s))
 
     # --- output -----------------------------------------------------------------

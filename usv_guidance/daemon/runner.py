@@ -153,6 +153,12 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
             daemon.counters["tracks-evicted"] += evicted
         if daemon.ais.dropped:
             log.info("AIS NMEA dropped: %s", dict(daemon.ais.dropped))
+        radar = daemon.traffic.radar
+        if radar.counts or radar.dropped:
+            fusion = daemon.traffic.fusion
+            log.info("radar NMEA: decoded %s, dropped %s; %d radar target%s paired with AIS, %d parted",
+                     dict(radar.counts), dict(radar.dropped) or "none", fusion.stats["associated"],
+                     "" if fusion.stats["associated"] == 1 else "s", fusion.stats["separated"])
         if daemon.counters:
             log.info("ignored or counted: %s", dict(daemon.counters))
         log.info("stopped after %.0f s", time.monotonic() - t0)
