@@ -37,7 +37,7 @@ from usv_guidance.scenario import load_scenario
 from sitl_bridge.autopilot import Autopilot
 from sitl_bridge.params import ParamTable, rover_table
 from sitl_bridge.record import Thinned
-from sitl_bridge.traffic import Traffic
+from sitl_bridge.traffic import RADAR_RANGE_M, Traffic
 
 log = logging.getLogger("sitl_bridge")
 
@@ -74,6 +74,10 @@ class Sitl:
         self.send_ais_vessel = True
         self.nmea_out = False
         self.nmea_lines: list[str] = []
+        self.radar_out = False            # --radar-out: the traffic as a radar's ARPA sees it (TTM, or TLL)
+        self.radar_tll = False
+        self.radar_range_m = RADAR_RANGE_M
+        self.radar_lines: list[str] = []
         self.boat_track: list = Thinned()
         self.grounded = False
         # --lockstep: the traffic waits (at its start, sending no AIS) until a companion steers,
@@ -123,6 +127,9 @@ class Sitl:
                 out.append((None, self.traffic.ais_vessel(ship, self.mav, lat, lon)))
             if self.nmea_out:
                 self.nmea_lines.extend(self.traffic.nmea(ship, lat, lon))
+        if self.radar_out and traffic_moves:
+            self.radar_lines.extend(self.traffic.radar(self.traffic_t_s, self.autopilot.epoch_unix_s + self.t_s,
+                                                       self.boat_target(), self.radar_range_m, self.radar_tll))
         out.extend(self.autopilot.poll_upload(self.t_s))
         return out
 
@@ -157,6 +164,14 @@ def create_parser() -> argparse.ArgumentParser:
                    help="also send the traffic as NMEA !AIVDM sentences over UDP, e.g. udpout:127.0.0.1:10110 "
                    "(repeatable; OpenCPN and usv-guidance run --ais take them)")
     p.add_argument("--no-ais-vessel", action="store_true", help="do not send traffic as MAVLink AIS_VESSEL")
+    p.add_argument("--radar-out", action="append", default=[], metavar="URL",
+                   help="also send every vessel within --radar-range-m, AIS or not (a vessel without an mmsi "
+                   "carries none), as a radar's ARPA targets: NMEA $RATTM every 2.5 s over UDP, e.g. "
+                   "udpout:127.0.0.1:10111 (repeatable; usv-guidance run --radar takes them)")
+    p.add_argument("--radar-range-m", type=float, default=RADAR_RANGE_M,
+                   help=f"how far the radar tracks (default {RADAR_RANGE_M:.0f} m, 12 NM: IMO's least)")
+    p.add_argument("--radar-tll", action="store_true",
+                   help="send $RATLL (latitude and longitude, no course or speed) instead of $RATTM")
     p.add_argument("--max-time-s", type=float, default=None,
                    help="stop after this much simulated time (with --lockstep: of the scenario's time, which "
                         "begins when a companion steers)")
@@ -247,6 +262,20 @@ def main(argv: list[str] | None = None) -> int:
                 raise LinkError(f"{url}: NMEA goes out as udpout:HOST:PORT", field="--ais-nmea")
             nmea_targets.append((ep.host, ep.port))
         sitl.nmea_out = bool(nmea_targets)
+        radar_targets = []
+        for url in args.radar_out:
+            ep = parse_endpoint(url)
+            if ep.kind != "udpout":
+                raise LinkError(f"{url}: NMEA goes out as udpout:HOST:PORT", field="--radar-out")
+            radar_targets.append((ep.host, ep.port))
+        if not args.radar_range_m > 0:
+            raise UsvGuidanceError(f"must be positive, not {args.radar_range_m:g}", field="--radar-range-m")
+        sitl.radar_out, sitl.radar_tll, sitl.radar_range_m = bool(radar_targets), args.radar_tll, args.radar_range_m
+        for ship in sitl.traffic.ships:
+            if ship.spec.mmsi is None:
+                log.warning("%s has no mmsi: she sends no AIS, %s", ship.spec.name,
+                            "and only the radar (--radar-out) shows her" if radar_targets else
+                            "and without --radar-out nothing tells a companion of her")
         sitl.send_ais_vessel = not args.no_ais_vessel
         sitl.traffic_waits = args.lockstep
         key = None if args.no_signing else signing_key(args.signing_key)
@@ -273,18 +302,19 @@ def main(argv: list[str] | None = None) -> int:
     wall0 = time.monotonic()
     mav = sitl.mav
     sequencer = LinkSequencer(len(links))
-    nmea_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM) if nmea_targets else None
+    nmea_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM) if nmea_targets or radar_targets else None
 
     def send_nmea():
-        if nmea_sock is None or not sitl.nmea_lines:
-            return
-        data = ("\r\n".join(sitl.nmea_lines) + "\r\n").encode("ascii")
-        sitl.nmea_lines.clear()
-        for addr in nmea_targets:
-            try:
-                nmea_sock.sendto(data, addr)
-            except OSError:
-                pass
+        for lines, targets in ((sitl.nmea_lines, nmea_targets), (sitl.radar_lines, radar_targets)):
+            if nmea_sock is None or not lines:
+                continue
+            data = ("\r\n".join(lines) + "\r\n").encode("ascii")
+            lines.clear()
+            for addr in targets:
+                try:
+                    nmea_sock.sendto(data, addr)
+                except OSError:
+                    pass
 
     def send(pairs, skip=None, forwarded=False):
         for link, msg in pairs:

@@ -5,11 +5,18 @@ the MAVLink boat as a target. AIS reports come at irregular intervals as class A
 transponders underway send them (uniform 2-10 s, seeded) with Gaussian position
 noise (``position_noise_m``, 3 m by default), as MAVLink AIS_VESSEL and/or as NMEA
 ``!AIVDM`` sentences (types 1 and 5), so that OpenCPN or the daemon's ``--ais`` can
-take them.
+take them. A vessel without an MMSI carries no AIS.
+
+A radar beside the autopilot (``usv-sitl --radar-out``) sees every vessel within its range,
+AIS or not, once a scan (``RADAR_SCAN_S``, 2.5 s: a 24 rpm antenna), and its ARPA sends each
+as a ``$RATTM`` (range and true bearing from the boat, true course and speed; or a ``$RATLL``,
+its latitude and longitude) with the errors ``radar.RadarParams`` allows, at the scenario's UTC
+time (the SYSTEM_TIME's clock).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -20,9 +27,14 @@ from usv_guidance.geo import LocalFrame
 from usv_guidance.guidance import Guidance, Snapshot
 from usv_guidance.kinematics import KinematicState, VesselLimits, step
 from usv_guidance.messages import OwnShip, Target
+from usv_guidance.radar import RadarParams, encode_tll, encode_ttm
 from usv_guidance.scenario import KNOT_MPS, Scenario, VesselSpec
 from usv_guidance.sim.world import guidance_for
 from sitl_bridge.record import Thinned
+
+
+RADAR_SCAN_S = 2.5
+RADAR_RANGE_M = 12 * 1852.0   # IMO MSC.192(79) 5.25.1.3: tracking to at least 12 NM
 
 
 @dataclass
@@ -49,6 +61,7 @@ class Traffic:
         self.noise_m = position_noise_m
         self.interval_s = interval_s
         self.ships: list[Ship] = []
+        self.next_scan_s = 0.0
         for spec in scenario.vessels:
             if spec.guidance == "mavlink":
                 continue
@@ -90,6 +103,36 @@ class Traffic:
             n = s.north_m + float(self.rng.normal(0.0, self.noise_m))
             ship.reports += 1
             out.append((ship, *self.frame.enu2geodetic(e, n)))
+        return out
+
+    def radar(self, t_s: float, utc_s: float, boat: Target, range_m: float = RADAR_RANGE_M, tll: bool = False,
+              params: RadarParams | None = None) -> list[str]:
+        """A scan's ARPA sentences, if one is due at ``t_s``: one per vessel within ``range_m``
+        of ``boat`` (the target number is her place in the scenario, from 1), with range, bearing,
+        course and speed errors of one standard deviation of ``params``."""
+        if t_s < self.next_scan_s:
+            return []
+        self.next_scan_s = t_s + RADAR_SCAN_S
+        p = params or RadarParams()
+        rng = self.rng
+        out = []
+        for number, ship in enumerate(self.ships, start=1):
+            s = ship.state
+            de, dn = s.east_m - boat.east_m, s.north_m - boat.north_m
+            true_range = math.hypot(de, dn)
+            if true_range > range_m or number > 99:      # TTM's target numbers are two digits
+                continue
+            rng_m = max(0.0, true_range + float(rng.normal(0.0, max(p.range_sigma_m, p.range_sigma_fraction * true_range))))
+            brg = math.degrees(math.atan2(de, dn)) + float(rng.normal(0.0, p.bearing_sigma_deg))
+            speed = max(0.0, s.speed_mps + float(rng.normal(0.0, p.speed_sigma_mps)))
+            course = s.heading_deg + float(rng.normal(0.0, p.course_sigma_deg))
+            name = ship.spec.name.upper()[:12]
+            if tll:
+                e = boat.east_m + rng_m * math.sin(math.radians(brg))
+                n = boat.north_m + rng_m * math.cos(math.radians(brg))
+                out.append(encode_tll(number, *self.frame.enu2geodetic(e, n), utc_s, name=name))
+            else:
+                out.append(encode_ttm(number, rng_m, brg, speed, course, utc_s, name=name))
         return out
 
     def ais_vessel(self, ship: Ship, mav, lat: float, lon: float):

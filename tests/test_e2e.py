@@ -214,6 +214,29 @@ def test_traffic_only_as_nmea_over_udp_is_avoided_as_with_ais_vessel(tmp_path):
     assert "NMEA:updated" in log and "AIS_VESSEL:" not in log   # the tracks came from NMEA alone
 
 
+def test_a_ship_without_ais_seen_only_by_radar_is_avoided_beyond_the_safe_distance(tmp_path):
+    """The demo's ferry carries no AIS (no mmsi): the SITL's radar sends her, and the cargo ship,
+    as ARPA targets ($RATTM over UDP, ``--radar-out``) to the daemon's ``--radar``. Without the
+    radar she came within 10 m of the boat (the same run, measured: nothing told the daemon of
+    her); with it the head-on is declared with the radar's target and kept beyond the safe
+    distance, and the cargo ship, seen by both, is one target under her MMSI."""
+    scenario = tmp_path / "harbour_no_ais.toml"
+    text = demo_scenario_path().read_text()
+    assert "mmsi = 257000001\n" in text
+    scenario.write_text(text.replace("mmsi = 257000001\n", ""))
+    scenario.with_suffix(".plan").write_text(demo_scenario_path().with_suffix(".plan").read_text())
+    s = run_demo(tmp_path / "radar", speedup=20.0, scenario=scenario, echo=lambda *_: None, lockstep=True,
+                 radar=True, plot=False)
+    assert s["ended_because"] == "mission complete" and s["arrived"]
+    ferry = next(x for x in s["ships"] if x["name"] == "ferry")
+    assert ferry["min_separation_m"] >= s["safe_distance_m"], ferry
+    said = [e["text"] for e in s["encounters"]]
+    assert any(t.startswith("head-on with radar:1: alter to starboard") for t in said), said
+    assert any(t.startswith("crossing-give-way with 257000002") for t in said), said    # fused: her MMSI
+    log = (tmp_path / "radar" / "daemon.log").read_text()
+    assert re.search(r"radar NMEA: decoded \{'TTM': \d+\}, dropped none; 1 radar target paired with AIS", log), log[-3000:]
+
+
 def test_fuzzed_nmea_source_keeps_the_daemon_steering(tmp_path, long_run):
     from pyais import encode_dict
 

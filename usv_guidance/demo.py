@@ -186,7 +186,7 @@ def plot_record_on_chart(record: dict, scn, summary: dict, out_png: Path) -> Pat
 
 def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = None, scenario: Path | None = None,
              plot: bool = True, echo=print, fence_margin_m: float = 20.0, ais_nmea: bool = False,
-             lockstep: bool = False, chart: Path | None = None, signing: bool = True) -> dict:
+             lockstep: bool = False, chart: Path | None = None, signing: bool = True, radar: bool = False) -> dict:
     """Run the demo; with ``ais_nmea`` the traffic goes only as NMEA over UDP (no AIS_VESSEL),
     to the daemon's ``--ais udp://`` source, as from a receiver beside the autopilot. With
     ``lockstep`` the SITL's time waits for each setpoint (``usv-sitl --lockstep``): the same
@@ -231,7 +231,7 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
         sitl_cmd.append("--lockstep")
     plan = scenario.with_suffix(".plan")
     mission = plan if plan.exists() else scenario  # the operator's QGC plan, rocks as exclusion fences
-    daemon_cmd = [sys.executable, "-m", "usv_guidance.cli", "run", "--connect", f"udpin:127.0.0.1:{p_daemon}",
+    daemon_cmd = [sys.executable, "-m", "usv_guidance.cli", "-vv", "run", "--connect", f"udpin:127.0.0.1:{p_daemon}",
                   "--arm", "--safe-distance-m", str(scn.safe_distance_m), "--fence-margin-m", str(fence_margin_m),
                   "--tlog", str(daemon_tlog), *key_args]
     if scn.grid.chart is not None:   # the chart is the static world; the mission is the autopilot's
@@ -249,6 +249,10 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
         p_ais = free_udp_port()
         sitl_cmd += ["--no-ais-vessel", "--ais-nmea", f"udpout:127.0.0.1:{p_ais}"]
         daemon_cmd += ["--ais", f"udp://127.0.0.1:{p_ais}"]
+    if radar:
+        p_radar = free_udp_port()
+        sitl_cmd += ["--radar-out", f"udpout:127.0.0.1:{p_radar}"]
+        daemon_cmd += ["--radar", f"udp://127.0.0.1:{p_radar}"]
     # numba compiles the planner's kernels once per install (about 20 s) and caches them on disk:
     # done here, before the clock starts, the daemon loads them from the cache in under a second,
     # and a first run on a new machine sails as every later one does (not with the traffic

@@ -173,8 +173,9 @@ class Scenario:
 
     def sitl_boat(self) -> VesselSpec:
         """The boat a SITL sails for a companion (``usv-sitl``, ``usv-guidance demo``): the one
-        vessel with ``guidance = "mavlink"``, on a grid with a geodetic origin, every other
-        vessel with an MMSI for its AIS reports; a ScenarioError naming the field otherwise."""
+        vessel with ``guidance = "mavlink"``, on a grid with a geodetic origin; a ScenarioError
+        naming the field otherwise. A vessel without an MMSI carries no AIS: only the SITL's
+        radar (``usv-sitl --radar-out``) shows her."""
         boats = [v for v in self.vessels if v.guidance == "mavlink"]
         if len(boats) != 1:
             raise ScenarioError(f"needs exactly one vessel with guidance = \"mavlink\" (the boat a SITL sails), "
@@ -182,10 +183,6 @@ class Scenario:
         if self.grid.geo_origin is None:
             raise ScenarioError("the SITL needs grid.geo_origin (lat, lon of local 0, 0)", source=self.source,
                                 field="grid.geo_origin")
-        for i, v in enumerate(self.vessels):
-            if v.guidance != "mavlink" and v.mmsi is None:
-                raise ScenarioError("traffic needs an mmsi for its AIS reports", source=self.source,
-                                    field=f"vessel[{i}].mmsi")
         return boats[0]
 
 
