@@ -117,20 +117,25 @@ def closest_approach(track_a: list, track_b: list) -> tuple[float, float, tuple,
     return best
 
 
-def summarize(record: dict) -> dict:
+def summarize(record: dict, arrive_m: float = 25.0) -> dict:
+    """What a SITL record says of the run. ``arrived``: the daemon said "mission complete" with
+    the boat within ``arrive_m`` of the last waypoint then (a ship still carrying her way when
+    she stops goes on past it: where she ends is ``distance_to_goal_m``)."""
     boat = record["vessels"][0]
     route = boat["route_m"]
     end = boat["track"][-1] if boat["track"] else [0.0, *boat["start_m"]]
     dist_goal = math.hypot(end[1] - route[-1][0], end[2] - route[-1][1]) if route else math.inf
     said = [t for t in record["received_texts"] if t[1] == 191]
     complete = next((t for t, _, text in said if text.startswith("mission complete")), None)
+    then = next((p for p in boat["track"] if complete is not None and p[0] >= complete), end)
+    dist_then = math.hypot(then[1] - route[-1][0], then[2] - route[-1][1]) if route else math.inf
     ships = []
     for ship in record["vessels"][1:]:
         sep, t, pa, pb = closest_approach(boat["track"], ship["track"])
         ships.append({"name": ship["name"], "mmsi": ship["mmsi"], "min_separation_m": sep, "t_s": t,
                       "boat_m": pa, "ship_m": pb})
     encounters = [{"t_s": t, "text": text} for t, _, text in said if " with " in text]
-    return {"arrived": complete is not None and dist_goal <= 25.0, "mission_complete_t_s": complete,
+    return {"arrived": complete is not None and dist_then <= arrive_m, "mission_complete_t_s": complete,
             "distance_to_goal_m": dist_goal, "grounded": boat.get("grounded", False), "ships": ships,
             "min_separation_m": min((s["min_separation_m"] for s in ships), default=math.inf),
             "safe_distance_m": record["safe_distance_m"], "encounters": encounters,
@@ -328,7 +333,7 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
         raise UsvGuidanceError(f"the SITL wrote no record ({said[-1]}); see {log_sitl}"
                                if said else f"the SITL wrote no record; see {log_sitl}")
     record = json.loads(record_path.read_text())
-    summary = summarize(record)
+    summary = summarize(record, arrive_m=max(25.0, scn.grid.cell_size_m))   # the guidance's: half a cell, or WP_RADIUS
     summary["ended_because"] = done_reason
     if plot:
         summary["plot"] = str(plot_record(record, scenario, summary, out_dir / "demo.png"))
