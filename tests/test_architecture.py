@@ -6,7 +6,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 CORE = ["behaviours", "planners", "mission", "eval", "sim", "colregs.py", "encounters.py", "fields.py", "geometry.py",
         "grid.py", "guidance.py", "kinematics.py", "messages.py", "scenario.py", "timing.py", "tracking.py", "cost.py",
-        "geo.py", "ais.py"]
+        "geo.py", "ais.py", "radar.py", "fusion.py", "traffic.py", "view/scene.py"]
 
 
 def imports(path: Path) -> set[str]:
@@ -28,11 +28,12 @@ def files(*parts: str) -> list[Path]:
 
 
 def test_the_core_never_touches_the_wire():
-    """Geometry, grid, fields, planner, COLREGS, tracking and missions: no pymavlink, no
-    sockets, no daemon, no SITL."""
+    """Geometry, grid, fields, planner, COLREGS, tracking, sensor fusion, missions and the
+    view's messages: no pymavlink, no sockets, no daemon, no SITL, no Foxglove server."""
     for path in files(*(f"usv_guidance/{c}" for c in CORE)):
-        bad = {m for m in imports(path) if m.split(".")[0] in ("pymavlink", "socket", "sitl_bridge", "select")
-               or m.startswith(("usv_guidance.daemon", "usv_guidance.link"))}
+        bad = {m for m in imports(path) if m.split(".")[0] in ("pymavlink", "socket", "sitl_bridge", "select",
+                                                                "foxglove", "websockets")
+               or m.startswith(("usv_guidance.daemon", "usv_guidance.link", "usv_guidance.view.foxglove_sink"))}
         assert not bad, (path, bad)
 
 

@@ -17,7 +17,7 @@ from usv_guidance.cli import create_parser
 
 ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-OUTPUTS = {"--json", "--plot", "--out", "--tlog", "--out-dir", "--save", "--log", "--record"}   # flags naming a file to write
+OUTPUTS = {"--json", "--plot", "--out", "--tlog", "--out-dir", "--save", "--log", "--record", "--mcap"}   # flags naming a file to write
 PLACEHOLDER = re.compile(r"^[A-Z][A-Z0-9_]*(\.[A-Za-z0-9]+)?$")
 
 

@@ -1,6 +1,7 @@
 """End to end: the SITL and the daemon as separate processes over UDP on 127.0.0.1."""
 
 import collections
+import json
 import random
 import re
 import socket
@@ -235,6 +236,51 @@ def test_a_ship_without_ais_seen_only_by_radar_is_avoided_beyond_the_safe_distan
     assert any(t.startswith("crossing-give-way with 257000002") for t in said), said    # fused: her MMSI
     log = (tmp_path / "radar" / "daemon.log").read_text()
     assert re.search(r"radar NMEA: decoded \{'TTM': \d+\}, dropped none; 1 radar target paired with AIS", log), log[-3000:]
+    # the demo's recording of the daemon's view: every channel, in time order, the radar's target in it
+    from test_view import read_mcap
+
+    msgs = read_mcap(tmp_path / "radar" / "demo.mcap")
+    schemas = {t: sch for t, sch, _, _ in msgs}
+    assert schemas["/own/fix"] == "foxglove.LocationFix" and schemas["/log"] == "foxglove.Log"
+    assert schemas["/mission"] == schemas["/chart"] == schemas["/tracks/map"] == "foxglove.GeoJSON"
+    assert {"/tracks", "/decision", "/encounters"} <= set(schemas)
+    times = [t for _, _, t, _ in msgs]
+    assert times == sorted(times)
+    sources = {tr["id"]: tr["sources"] for t, _, _, d in msgs if t == "/tracks" for tr in json.loads(d)["tracks"]}
+    assert sources["radar:1"] == ["radar"] and sources["257000002"] == ["ais", "radar"], sources
+    local = [json.loads(d) for t, _, _, d in msgs if t == "/decision" and json.loads(d)["mode"] == "local"]
+    assert local and local[0]["candidates"] and local[0]["rule"]
+    assert any(b"head-on with radar:1" in d for t, _, _, d in msgs if t == "/log")
+
+
+def test_a_live_daemon_serves_its_view_to_a_websocket_client(tmp_path, long_run):
+    """``run --foxglove 127.0.0.1:0``: the daemon says where its view is, and a client that
+    subscribes to the own ship's fix gets LocationFix frames while she sails."""
+    from websockets.sync.client import connect
+
+    p_d, p_g = free_port(), free_port()
+    gcs = Gcs(p_g)
+    d = daemon(tmp_path, [p_d], long_run, "--foxglove", "127.0.0.1:0")
+    s = sitl(tmp_path, long_run, [p_d, p_g], speedup=5.0)
+    try:
+        m = re.search(r"Foxglove live view on ws://127\.0\.0\.1:(\d+)", d.output())
+        assert m, d.output()[-2000:]
+        with connect(f"ws://127.0.0.1:{m.group(1)}", subprotocols=["foxglove.sdk.v1"], open_timeout=60) as ws:
+            channels = {}
+            while "/own/fix" not in channels:
+                msg = json.loads(ws.recv(timeout=60))
+                if msg["op"] == "advertise":
+                    channels.update({c["topic"]: c for c in msg["channels"]})
+            assert channels["/own/fix"]["schemaName"] == "foxglove.LocationFix"
+            ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": channels["/own/fix"]["id"]}]}))
+            got = 0
+            while got < 3:                     # she sails: fixes keep coming
+                frame = ws.recv(timeout=60)
+                if isinstance(frame, bytes) and frame[0] == 1:
+                    got += 1
+        assert gcs.wait_for(lambda: gcs.speed_mps > 2.5, 60), d.output()[-2000:]
+    finally:
+        s.stop(), d.stop(), gcs.close()
 
 
 def test_fuzzed_nmea_source_keeps_the_daemon_steering(tmp_path, long_run):

@@ -50,6 +50,9 @@ def create_parser() -> argparse.ArgumentParser:
     sim.add_argument("--json-indent", type=int, default=None, metavar="N",
                      help="indent the JSON by N spaces, for people (default: compact, a third the size)")
     sim.add_argument("--plot", type=Path, metavar="OUT.png", help="write a trajectory plot")
+    sim.add_argument("--mcap", type=Path, metavar="OUT.mcap",
+                     help="record what the first guided vessel sees and decides, and every vessel's true place, "
+                     "for Foxglove (the daemon's channels, and /truth)")
     sim.add_argument("--sea", type=int, nargs="?", const=1, default=None, metavar="SEED",
                      help="sail in the imperfect world (AIS through the tracker, GNSS noise, a slower hull, a current): "
                           "the scenario's [sea] with this seed (default 1), or the sea of the scale nearest its safe distance")
@@ -97,6 +100,12 @@ def create_parser() -> argparse.ArgumentParser:
                      "port: serial:///dev/ttyUSB1?baud=4800); targets without AIS are tracked and avoided, one seen "
                      "by both is one target (docs/daemon.md, radar) (repeatable)")
     run.add_argument("--ais-replay-speed", type=float, default=1.0, help="speed of file:// replays (default 1)")
+    run.add_argument("--foxglove", metavar="[HOST:]PORT",
+                     help="serve a live view for the Foxglove app (foxglove-sdk WebSocket) on 127.0.0.1 unless a host "
+                     "is given: the own ship, each track with its sources and uncertainty, the encounters, every "
+                     "decision with its candidates and costs, the mission, the chart and the daemon's texts "
+                     "(docs/daemon.md, Foxglove)")
+    run.add_argument("--mcap", type=Path, metavar="FILE.mcap", help="record the same channels to an MCAP file")
     run.add_argument("--max-time-s", type=float, help="stop after this many wall-clock seconds")
     run.add_argument("--tlog", type=Path, metavar="FILE.tlog",
                      help="record every MAVLink frame received and sent (MAVProxy's .tlog format)")
@@ -179,7 +188,7 @@ def create_parser() -> argparse.ArgumentParser:
         help="sail the built-in mission: SITL + daemon over UDP, summary, plot and .tlog",
         description="Start the SITL autopilot and the guidance daemon as two processes on 127.0.0.1, sail the "
         "built-in harbour mission (a head-on ferry, a crossing cargo ship, two islets) faster than real time, and "
-        "write demo.png, demo.tlog, record.json and summary.json.",
+        "write demo.png, demo.tlog, demo.mcap (the daemon's view, for Foxglove), record.json and summary.json.",
     )
     demo.add_argument("--out-dir", type=Path, default=Path("demo_out"), help="where to write (default ./demo_out)")
     demo.add_argument("--speedup", type=float, default=None,
@@ -236,7 +245,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         scn = parse_scenario(scenario_with_sea(read_scenario_table(args.scenario), args.sea), source=str(args.scenario))
     else:
         scn = load_scenario(args.scenario)
-    result = simulate(scn, planner=args.planner)
+    view = _sim_view(args.mcap, scn) if args.mcap is not None else None
+    try:
+        result = simulate(scn, planner=args.planner, observer=view)
+    finally:
+        if view is not None:
+            view.close()
     data = result.to_json()
     astar_paths = {}
     if args.astar:
@@ -312,7 +326,44 @@ def cmd_run(args: argparse.Namespace) -> int:
             tlog = TlogWriter(args.tlog)
         except OSError as err:
             raise ConfigError(f"cannot write: {err.strerror}", source=str(args.tlog), field="--tlog") from None
-    return run(endpoints, daemon, max_wall_s=args.max_time_s, ais_sources=ais, tlog=tlog)
+    view = _daemon_view(args, daemon)
+    try:
+        return run(endpoints, daemon, max_wall_s=args.max_time_s, ais_sources=ais, tlog=tlog)
+    finally:
+        if view is not None:
+            view.close()
+
+
+def _sim_view(path: Path, scn):
+    """``simulate --mcap``: a ``view.sim_view.SimView`` writing ``path``."""
+    from usv_guidance.view.sim_view import SimView
+
+    try:
+        return SimView(path, scn)
+    except Exception as exc:
+        raise UsvGuidanceError(f"cannot write: {exc}", source=str(path), field="--mcap") from None
+
+
+def _daemon_view(args: argparse.Namespace, daemon):
+    """``--foxglove [HOST:]PORT`` and ``--mcap FILE``: what the daemon decides, live and logged."""
+    if args.foxglove is None and args.mcap is None:
+        return None
+    from usv_guidance.daemon.view import DaemonView
+    from usv_guidance.view.foxglove_sink import FoxgloveSink, parse_serve
+
+    serve = parse_serve(args.foxglove) if args.foxglove is not None else None
+    try:
+        sink = FoxgloveSink(mcap_path=args.mcap, serve=serve)
+    except Exception as exc:        # a port taken, a file that cannot be written: one line, before sailing
+        raise UsvGuidanceError(f"cannot open the Foxglove view: {exc}",
+                               field="--foxglove" if serve is not None else "--mcap") from None
+    if serve is not None:
+        log.info("Foxglove live view on ws://%s:%d (open it in the Foxglove app: Open connection, Foxglove "
+                 "WebSocket; layout docs/foxglove_layout.json)", serve[0], sink.port)
+    if args.mcap is not None:
+        log.info("recording the view to %s (MCAP)", args.mcap)
+    daemon.view = DaemonView(sink, daemon.counters)
+    return daemon.view
 
 
 def cmd_mission(args: argparse.Namespace) -> int:
@@ -506,7 +557,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
               f"at {ship['t_s']:.0f} s ({ok}, safe {s['safe_distance_m']:g} m)")
     for e in s["encounters"]:
         print(f"  t={e['t_s']:>5.0f} s  {e['text']}")
-    print(f"wrote {s.get('plot', '(no plot)')}, " + (f"{s['chart_plot']}, " if s.get("chart_plot") else "") + s["tlog"])
+    print(f"wrote {s.get('plot', '(no plot)')}, " + (f"{s['chart_plot']}, " if s.get("chart_plot") else "") + s["tlog"]
+          + (f", {s['mcap']} (open it in Foxglove with docs/foxglove_layout.json)" if s.get("mcap") else ""))
     return 0
 
 

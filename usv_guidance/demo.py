@@ -214,7 +214,7 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     record_path, tlog_path = out_dir / "record.json", out_dir / "demo.tlog"
     daemon_tlog = out_dir / "daemon.tlog"
     log_sitl, log_daemon = out_dir / "sitl.log", out_dir / "daemon.log"
-    for p in (record_path, tlog_path, daemon_tlog):
+    for p in (record_path, tlog_path, daemon_tlog, out_dir / "demo.mcap"):
         if p.exists():
             p.unlink()
     p_daemon, p_gcs = free_udp_port(), free_udp_port()
@@ -238,7 +238,7 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     mission = plan if plan.exists() else scenario  # the operator's QGC plan, rocks as exclusion fences
     daemon_cmd = [sys.executable, "-m", "usv_guidance.cli", "-vv", "run", "--connect", f"udpin:127.0.0.1:{p_daemon}",
                   "--arm", "--safe-distance-m", str(scn.safe_distance_m), "--fence-margin-m", str(fence_margin_m),
-                  "--tlog", str(daemon_tlog), *key_args]
+                  "--tlog", str(daemon_tlog), "--mcap", str(out_dir / "demo.mcap"), *key_args]
     if scn.grid.chart is not None:   # the chart is the static world; the mission is the autopilot's
         c = scn.grid.chart
         boat = next(v for v in scn.vessels if v.guidance == "mavlink")
@@ -340,5 +340,7 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
         if scn.grid.chart is not None:
             summary["chart_plot"] = str(plot_record_on_chart(record, scn, summary, out_dir / "demo_chart.png"))
     summary["tlog"] = str(tlog_path)
+    if (out_dir / "demo.mcap").exists():
+        summary["mcap"] = str(out_dir / "demo.mcap")
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
     return summary

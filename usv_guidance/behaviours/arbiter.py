@@ -40,7 +40,7 @@ active ones for their objectives and adds them, and knows none of their arithmet
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -80,6 +80,10 @@ class Decision:
     cpa_target_id: str
     terms: dict              # name -> cost of the chosen candidate
     runners_up: tuple = ()   # (heading_deg, speed_mps, speed_factor, cpa_m) of the next cheapest candidates
+    # every candidate, for whoever shows the decision (``view``): their headings, speeds and total
+    # costs [C], and each term over them (the arrays ``terms_of`` made; nothing is computed for it)
+    candidates: tuple = ()   # (headings_deg [C], speeds_mps [C], total [C])
+    term_costs: dict = field(default_factory=dict)
 
 
 def ruled(s: Situation):
@@ -176,4 +180,5 @@ def decide(s: Situation) -> Decision:
                            s.cand.speed_factors[next_].tolist(), nearest))
     return Decision(float(s.cand.headings_deg[best]), float(s.cand.speeds_mps[best]),
                     float(s.cand.speed_factors[best]), rule, target, cpa, cpa_target,
-                    {k: float(v[best]) for k, v in terms.items()}, runners_up)
+                    {k: float(v[best]) for k, v in terms.items()}, runners_up,
+                    (s.cand.headings_deg, s.cand.speeds_mps, total), terms)

@@ -168,6 +168,8 @@ class GuidanceDaemon:
         self.progress = Progress()
         self.pace = Pace(cfg.rate_hz)
         self.authority = Authority(cfg.arm)
+        self.view = None     # a DaemonView (daemon.view: run --foxglove/--mcap) is told each step, or nothing
+        self._view_step = None
 
     # the parts, by the names the daemon has always had for them
     autopilot = property(lambda self: self.link.autopilot)
@@ -368,10 +370,19 @@ class GuidanceDaemon:
     def say(self, text: str, severity: str = "info") -> None:
         """STATUSTEXT to the autopilot (and so to the ground station) plus a log line."""
         self.out.say(text, severity)
+        if self.view is not None:
+            self.view.say(text, severity)
 
     def _say_all(self, texts) -> None:
         for text, severity in texts:
             self.say(text, severity)
+
+    def publish_view(self) -> None:
+        """Tell the view (``daemon.view``) what the last control step saw and decided: called by
+        the runner once that step's setpoint is on the wire."""
+        if self._view_step is not None:
+            step, self._view_step = self._view_step, None
+            self.view.step(*step)
 
     def tick(self, wall_s: float) -> list[tuple[int, object]]:
         out: list[tuple[int, object]] = []
@@ -437,6 +448,9 @@ class GuidanceDaemon:
         if not self.water.may_arm(self.authority.arm):
             self.authority.forbid_arming()
         self.guidance.set_default_acceptance(self.params.values.get("WP_RADIUS"))
+        if self.view is not None:
+            e0, n0 = frame.geodetic2enu(fix.lat_deg, fix.lon_deg)
+            self.view.started(ap_now, frame, (e0, n0), self.guidance.waypoints_m, self.guidance.planner.grid)
         self.progress.started(self.guidance.index)
         if self.guidance.index > 0:
             self.say(f"picking the mission up at waypoint {self.guidance.index + 1} of "
@@ -488,6 +502,10 @@ class GuidanceDaemon:
         targets = self.traffic.targets(ap_now + rtt, (e, n))
         sp = self.guidance.step(Snapshot(own, targets))
         self.progress.last_mode = f"{sp.mode}: {sp.reason}"
+        if self.view is not None:        # told after the setpoint is sent (``publish_view``): it never delays it
+            self._view_step = (ap_now, self.frame, own, (fix.lat_deg, fix.lon_deg), targets, sp, self.guidance.planner,
+                               cfg.safe_distance_m, self.traffic.fusion.sources,
+                               lambda tid: self.traffic.sigma_m(tid, ap_now))
         decision = decision_text(own, sp) if sp.mode == "local" else ""
         for ev in sp.events:
             self.say(encounter_text(ev, decision), "notice")

@@ -109,6 +109,7 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                     latencies_ms.append((time.monotonic() - got_position) * 1000.0)
                     measured += 1
                     got_position = None
+            daemon.publish_view()         # after the setpoint is sent: a viewer never delays it
             moved = sum(getattr(x, "moved_unsigned", 0) for x in transports)
             if moved in (1, 10, 100, 1000) and moved != moved_said:
                 moved_said = moved

@@ -168,6 +168,14 @@ class TrafficPicture:
                           "can have sailed: both places kept and avoided until her reports show which is real",
                           "warning")
 
+    def sigma_m(self, target_id: str, t_s: float) -> float | None:
+        """One standard deviation of a target's position at ``t_s`` (the track that gives it)."""
+        f = self.fusion
+        track = f.ais.tracks.get(target_id) or f.radar.tracks.get(target_id)
+        if track is None:
+            return None
+        return track.position_sigma_m(max(0.0, t_s - track.t_s), f.ais.params.accel_noise_mps2)
+
     def targets(self, t_s: float, own_m: tuple[float, float] | None = None) -> Traffic:
         """The live tracks, predicted to ``t_s``, as arrays (a ``Target`` for any one of them on
         demand); ``own_m`` (the own ship, local metres) tells the tracker which tracks to give up

@@ -84,6 +84,7 @@ class LsdaApf(Planner):
 
     def reset(self) -> None:
         self.book.reset()
+        self.last_decision = None       # the arbiter's last Decision (local mode), for a view
         self._goal: tuple[float, float] | None = None
         # Eq. (11)'s raised cells (the virtual escape): no array until a cell is raised, which the
         # default escape never does (a float per cell is 32 MB at 2000 x 2000)
@@ -420,6 +421,7 @@ class LsdaApf(Planner):
                               tuple((e, g, index[e.other]) for e, g in active if e.other in index),
                               m, timing, nominal, cruise, self._decision, goal_m, cfg.limits, held)
         d = decide(situation)
+        self.last_decision = d          # what it weighed, for whoever shows it (``view``)
         summary = "; ".join(f"{e.type} with {e.other}: {e.action}" for e, _ in active)
         why = d.rule if not d.target_id else f"{d.rule} ({d.target_id})"
         reason = (f"{summary} -> course {d.heading_deg:.0f} at {d.speed_factor:.0%} speed by {why}; "

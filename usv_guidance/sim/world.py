@@ -207,8 +207,11 @@ def guidance_for(scn: Scenario, spec: VesselSpec, grid, planner_override: str | 
     return name, Guidance(planner, route, spec.speed_mps)
 
 
-def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
+def simulate(scn: Scenario, planner: str | None = None, observer=None) -> SimResult:
     """Run a scenario to the end; ``planner`` replaces the guidance of every non-straight vessel.
+    ``observer(t_s, name, own, seen, setpoint, guidance, truth)``, if given, is told each step of
+    each guided vessel what she was told (``own``, ``seen``), what she decided and where every
+    vessel really was (``truth``, a ``Traffic``): a viewer's hook (``view``); it changes nothing.
 
     Scenery (straight ships with no waypoint) is moved without asking her planner, and once
     her heading and speed have settled (the first step wraps the heading and reaches her
@@ -291,6 +294,8 @@ def simulate(scn: Scenario, planner: str | None = None) -> SimResult:
                 seen = traffic.without(i)
             sp = run.guidance.step(Snapshot(own, seen))
             commands[i] = sp
+            if observer is not None:
+                observer(t_prev, run.spec.name, own, seen, sp, run.guidance, traffic)
             if sp.mode != "arrived":
                 run.last_commands, flipped = flip_flop(run.last_commands, sp.heading_deg)
                 run.flip_flops += flipped
