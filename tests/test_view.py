@@ -182,6 +182,7 @@ def test_a_view_that_fails_is_counted_once_and_never_stops_the_daemon(caplog):
     view = DaemonView(Full(), counters, clock_ns=lambda: 0)
     for _ in range(5):
         view.step(0.0, None, None, None, None, None, None, 50.0, None, None)
+        view.flush()
         view.say("head-on with 257000001", "notice")
     assert counters["view-error"] == 1 and Full.calls == 1
     assert "no more view this run, the boat sails on" in caplog.text

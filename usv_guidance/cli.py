@@ -362,7 +362,7 @@ def _daemon_view(args: argparse.Namespace, daemon):
                  "WebSocket; layout docs/foxglove_layout.json)", serve[0], sink.port)
     if args.mcap is not None:
         log.info("recording the view to %s (MCAP)", args.mcap)
-    daemon.view = DaemonView(sink, daemon.counters)
+    daemon.out.view = DaemonView(sink, daemon.counters)
     return daemon.view
 
 

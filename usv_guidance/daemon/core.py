@@ -168,8 +168,6 @@ class GuidanceDaemon:
         self.progress = Progress()
         self.pace = Pace(cfg.rate_hz)
         self.authority = Authority(cfg.arm)
-        self.view = None     # a DaemonView (daemon.view: run --foxglove/--mcap) is told each step, or nothing
-        self._view_step = None
 
     # the parts, by the names the daemon has always had for them
     autopilot = property(lambda self: self.link.autopilot)
@@ -186,6 +184,7 @@ class GuidanceDaemon:
     statustexts = property(lambda self: self.out.statustexts)
     setpoints_sent = property(lambda self: self.out.setpoints_sent)
     last_mode = property(lambda self: self.progress.last_mode)
+    view = property(lambda self: self.out.view)     # run --foxglove/--mcap: a DaemonView, or None
 
     @property
     def signing_key(self) -> bytes | None:
@@ -370,19 +369,10 @@ class GuidanceDaemon:
     def say(self, text: str, severity: str = "info") -> None:
         """STATUSTEXT to the autopilot (and so to the ground station) plus a log line."""
         self.out.say(text, severity)
-        if self.view is not None:
-            self.view.say(text, severity)
 
     def _say_all(self, texts) -> None:
         for text, severity in texts:
             self.say(text, severity)
-
-    def publish_view(self) -> None:
-        """Tell the view (``daemon.view``) what the last control step saw and decided: called by
-        the runner once that step's setpoint is on the wire."""
-        if self._view_step is not None:
-            step, self._view_step = self._view_step, None
-            self.view.step(*step)
 
     def tick(self, wall_s: float) -> list[tuple[int, object]]:
         out: list[tuple[int, object]] = []
@@ -502,10 +492,9 @@ class GuidanceDaemon:
         targets = self.traffic.targets(ap_now + rtt, (e, n))
         sp = self.guidance.step(Snapshot(own, targets))
         self.progress.last_mode = f"{sp.mode}: {sp.reason}"
-        if self.view is not None:        # told after the setpoint is sent (``publish_view``): it never delays it
-            self._view_step = (ap_now, self.frame, own, (fix.lat_deg, fix.lon_deg), targets, sp, self.guidance.planner,
-                               cfg.safe_distance_m, self.traffic.fusion.sources,
-                               lambda tid: self.traffic.sigma_m(tid, ap_now))
+        if self.view is not None:        # kept, and sent once the setpoint is on the wire (``DaemonView.flush``)
+            self.view.step(ap_now, self.frame, own, (fix.lat_deg, fix.lon_deg), targets, sp, self.guidance.planner,
+                           cfg.safe_distance_m, self.traffic.fusion.sources, lambda tid: self.traffic.sigma_m(tid, ap_now))
         decision = decision_text(own, sp) if sp.mode == "local" else ""
         for ev in sp.events:
             self.say(encounter_text(ev, decision), "notice")

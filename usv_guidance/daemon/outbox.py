@@ -43,6 +43,7 @@ class Outbox:
         self._tokens: dict[str, tuple[float, float]] = {}   # kind -> (tokens, at now_s)
         self._held: dict[str, int] = {}                      # kind -> held back since the last sent
         self.suppressed = 0
+        self.view = None           # the daemon's view (daemon.view.DaemonView), told every word said, or none
 
     def put(self, msg, link: int | None = None) -> None:
         self.pending.append((link, msg))
@@ -51,8 +52,10 @@ class Outbox:
         self.pending.extend((None, m) for m in msgs)
 
     def say(self, text: str, severity: str = "info") -> None:
-        """STATUSTEXT to the autopilot (and so to the ground station) plus a log line."""
+        """STATUSTEXT to the autopilot (and so to the ground station) plus a log line (and the view)."""
         log.log(logging.WARNING if severity in ("warning", "critical") else logging.INFO, "%s", text)
+        if self.view is not None:
+            self.view.say(text, severity)
         kind = text_kind(text)
         tokens, at = self._tokens.get(kind, (float(BURST), self.now_s))
         tokens = min(float(BURST), tokens + max(0.0, self.now_s - at) / REFILL_S)

@@ -109,7 +109,8 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
                     latencies_ms.append((time.monotonic() - got_position) * 1000.0)
                     measured += 1
                     got_position = None
-            daemon.publish_view()         # after the setpoint is sent: a viewer never delays it
+            if daemon.view is not None:   # after the setpoint is sent: a viewer never delays it
+                daemon.view.flush()
             moved = sum(getattr(x, "moved_unsigned", 0) for x in transports)
             if moved in (1, 10, 100, 1000) and moved != moved_said:
                 moved_said = moved

@@ -16,6 +16,7 @@ class DaemonView:
         self.counters = counters
         self.clock_ns = clock_ns
         self.failed = False
+        self._pending = None
 
     def _safely(self, what: str, call, *args) -> None:
         if self.failed:
@@ -32,8 +33,14 @@ class DaemonView:
 
     def step(self, t_s: float, frame, own, own_lat_lon, traffic, sp, planner, safe_distance_m: float, sources_of,
              sigma_of) -> None:
-        self._safely("a step", self.sink.step, t_s, frame, own, own_lat_lon, traffic, sp, planner, safe_distance_m,
-                     sources_of, sigma_of)
+        """A control step, kept until ``flush``: the runner sends its setpoint first."""
+        self._pending = (t_s, frame, own, own_lat_lon, traffic, sp, planner, safe_distance_m, sources_of, sigma_of)
+
+    def flush(self) -> None:
+        """Send the kept step (after its setpoint is on the wire: a viewer never delays it)."""
+        if self._pending is not None:
+            step, self._pending = self._pending, None
+            self._safely("a step", self.sink.step, *step)
 
     def say(self, text: str, severity: str) -> None:
         self._safely("a text", self.sink.say, text, severity)
