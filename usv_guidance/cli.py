@@ -192,10 +192,14 @@ def create_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("--out-dir", type=Path, default=Path("demo_out"), help="where to write (default ./demo_out)")
     demo.add_argument("--speedup", type=float, default=None,
-                      help="simulated seconds per wall second (default 10; 30 with --chart, a passage of 9 km)")
-    demo.add_argument("--lockstep", action="store_true",
-                      help="the SITL's time waits for each of the daemon's setpoints: the same run on a busy "
-                           "machine as on an idle one (default: real time x speedup, as an autopilot runs)")
+                      help="simulated seconds per wall second, at most (default 30; 10 with --wall-clock)")
+    clock = demo.add_mutually_exclusive_group()
+    clock.add_argument("--lockstep", action="store_true", default=True,
+                       help="the default: the SITL's time waits for each of the daemon's setpoints, so the run is "
+                            "the same on a busy machine as on an idle one, and the same every time")
+    clock.add_argument("--wall-clock", dest="lockstep", action="store_false",
+                       help="the SITL runs on the wall clock x speedup, as an autopilot runs, whatever the daemon "
+                            "does: the numbers then vary from run to run (README)")
     demo.add_argument("--scenario", type=Path, help="another scenario with a guidance = \"mavlink\" vessel")
     demo.add_argument("--chart", type=Path, metavar="CELL.000",
                       help="sail on a nautical chart: from Annapolis Roads across the Chesapeake to Kent Island on "
@@ -541,7 +545,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from usv_guidance.demo import run_demo
 
-    speedup = args.speedup if args.speedup is not None else (30.0 if args.chart is not None else 10.0)
+    speedup = args.speedup if args.speedup is not None else (30.0 if args.chart is not None or args.lockstep else 10.0)
     if not speedup > 0:
         raise UsvGuidanceError("--speedup must be positive")
     if args.chart is not None and args.scenario is not None:

@@ -265,7 +265,7 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
     from usv_guidance.warm import warm
 
     t_warm = time.monotonic()
-    if warm():
+    if warm(jobs=min(2, os.cpu_count() or 1)):      # a first run: two cores compile it in 16 s, one in 25
         echo(f"compiled the planner's kernels in {time.monotonic() - t_warm:.0f} s (once per install; cached)")
     echo(f"starting the SITL (x{speedup:g}) and the daemon on 127.0.0.1:{p_daemon}; ground-station stream on "
          f"127.0.0.1:{p_gcs} -> {tlog_path}; " + (f"MAVLink 2 signed with the new key {key_args[1]}" if key_args else

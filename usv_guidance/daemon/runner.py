@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gc
 import logging
+import os
 import select
 import signal
 import threading
@@ -35,7 +36,7 @@ def run(endpoints: list[Endpoint], daemon: GuidanceDaemon, *, stop: threading.Ev
     # the loop: compile or load them now, so that no control step waits for it (seconds on a
     # machine's first run, 12 s here; 0.9 s from numba's cache, with its import)
     t0 = time.monotonic()
-    compiled = warm()
+    compiled = warm(jobs=min(2, os.cpu_count() or 1))
     took_s = time.monotonic() - t0
     if compiled:
         log.info("compiled %d of the planner's kernels in %.1f s (a first run: numba caches them)", compiled, took_s)
