@@ -18,6 +18,8 @@ from usv_guidance.demo import demo_scenario_path, run_demo
 
 pytestmark = pytest.mark.slow
 
+ROOT = Path(__file__).resolve().parent.parent
+
 
 @pytest.fixture
 def long_run(tmp_path):
@@ -216,24 +218,21 @@ def test_traffic_only_as_nmea_over_udp_is_avoided_as_with_ais_vessel(tmp_path):
 
 
 def test_a_ship_without_ais_seen_only_by_radar_is_avoided_beyond_the_safe_distance(tmp_path):
-    """The demo's ferry carries no AIS (no mmsi): the SITL's radar sends her, and the cargo ship,
-    as ARPA targets ($RATTM over UDP, ``--radar-out``) to the daemon's ``--radar``. Without the
-    radar she came within 10 m of the boat (the same run, measured: nothing told the daemon of
-    her); with it the head-on is declared with the radar's target and kept beyond the safe
-    distance, and the cargo ship, seen by both, is one target under her MMSI."""
-    scenario = tmp_path / "harbour_no_ais.toml"
-    text = demo_scenario_path().read_text()
-    assert "mmsi = 257000001\n" in text
-    scenario.write_text(text.replace("mmsi = 257000001\n", ""))
-    scenario.with_suffix(".plan").write_text(demo_scenario_path().with_suffix(".plan").read_text())
-    s = run_demo(tmp_path / "radar", speedup=20.0, scenario=scenario, echo=lambda *_: None, lockstep=True,
+    """mission_files/sitl_radar.toml (docs/daemon.md): a fishing boat with no AIS meets the boat
+    head-on, a ferry with AIS crosses ahead. The SITL's radar sends both as ARPA targets ($RATTM
+    over UDP, ``--radar-out``) to the daemon's ``--radar``. Without the radar the fishing boat
+    came within 10 m of her (the same run, measured: nothing told the daemon of her); with it
+    the head-on is declared with the radar's target and kept beyond the safe distance, and the
+    ferry, seen by both, is one target under her MMSI."""
+    scenario = ROOT / "mission_files" / "sitl_radar.toml"
+    s = run_demo(tmp_path / "radar", speedup=40.0, scenario=scenario, echo=lambda *_: None, lockstep=True,
                  radar=True, plot=False)
     assert s["ended_because"] == "mission complete" and s["arrived"]
-    ferry = next(x for x in s["ships"] if x["name"] == "ferry")
-    assert ferry["min_separation_m"] >= s["safe_distance_m"], ferry
+    fishing = next(x for x in s["ships"] if x["name"] == "fishing boat")
+    assert fishing["mmsi"] is None and fishing["min_separation_m"] >= s["safe_distance_m"], fishing
     said = [e["text"] for e in s["encounters"]]
     assert any(t.startswith("head-on with radar:1: alter to starboard") for t in said), said
-    assert any(t.startswith("crossing-give-way with 257000002") for t in said), said    # fused: her MMSI
+    assert not any("radar:2" in t for t in said), said     # the ferry (the radar's target 2) is named by her MMSI
     log = (tmp_path / "radar" / "daemon.log").read_text()
     assert re.search(r"radar NMEA: decoded \{'TTM': \d+\}, dropped none; 1 radar target paired with AIS", log), log[-3000:]
     # the demo's recording of the daemon's view: every channel, in time order, the radar's target in it
@@ -247,7 +246,7 @@ def test_a_ship_without_ais_seen_only_by_radar_is_avoided_beyond_the_safe_distan
     times = [t for _, _, t, _ in msgs]
     assert times == sorted(times)
     sources = {tr["id"]: tr["sources"] for t, _, _, d in msgs if t == "/tracks" for tr in json.loads(d)["tracks"]}
-    assert sources["radar:1"] == ["radar"] and sources["257000002"] == ["ais", "radar"], sources
+    assert sources["radar:1"] == ["radar"] and sources["257000021"] == ["ais", "radar"], sources
     local = [json.loads(d) for t, _, _, d in msgs if t == "/decision" and json.loads(d)["mode"] == "local"]
     assert local and local[0]["candidates"] and local[0]["rule"]
     assert any(b"head-on with radar:1" in d for t, _, _, d in msgs if t == "/log")
