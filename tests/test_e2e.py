@@ -247,6 +247,8 @@ def test_a_ship_without_ais_seen_only_by_radar_is_avoided_beyond_the_safe_distan
     assert times == sorted(times)
     sources = {tr["id"]: tr["sources"] for t, _, _, d in msgs if t == "/tracks" for tr in json.loads(d)["tracks"]}
     assert sources["radar:1"] == ["radar"] and sources["257000021"] == ["ais", "radar"], sources
+    last = [json.loads(d)["tracks"] for t, _, _, d in msgs if t == "/tracks"][-1]
+    assert all(tr["ellipse"]["semi_major_m"] >= tr["ellipse"]["semi_minor_m"] > 0 for tr in last), last
     local = [json.loads(d) for t, _, _, d in msgs if t == "/decision" and json.loads(d)["mode"] == "local"]
     assert local and local[0]["candidates"] and local[0]["rule"]
     assert any(b"head-on with radar:1" in d for t, _, _, d in msgs if t == "/log")

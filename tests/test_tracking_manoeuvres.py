@@ -99,3 +99,25 @@ def test_the_room_kept_grows_with_the_reporting_interval_and_the_age_and_holds_s
     for k in range(3):
         capped.update(Report("T", 30.0 * k, 0.0, 90.0 * k, 0.0, 3.0, length_m=20.0))
     assert radius(capped, 200.0) == pytest.approx(10.0 + 5.0)
+
+
+def test_the_position_ellipse_is_the_filter_s_covariance_with_its_axes_and_direction():
+    """A track known to 10 m east-west and 5 m north-south has a 10 x 5 m ellipse whose major
+    axis points east (090); rotated by a correlation, the axis turns (045 when east and north
+    err together); carried forward, her velocity's uncertainty widens it."""
+    import numpy as np
+
+    from usv_guidance.tracking import Report, Tracker
+
+    tr = Tracker()
+    tr.update(Report("a", 0.0, 0.0, 0.0, 0.0, 5.0))
+    track = tr.tracks["a"]
+    track.kf.P = np.diag([100.0, 25.0, 0.0, 0.0])
+    major, minor, towards = track.position_ellipse(0.0, 0.0)
+    assert (major, minor, towards) == (pytest.approx(10.0), pytest.approx(5.0), pytest.approx(90.0))
+    track.kf.P = np.array([[50.0, 40.0, 0, 0], [40.0, 50.0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]])
+    major, minor, towards = track.position_ellipse(0.0, 0.0)
+    assert (major, minor, towards) == (pytest.approx(90.0 ** 0.5), pytest.approx(10.0 ** 0.5), pytest.approx(45.0))
+    track.kf.P = np.diag([1.0, 1.0, 4.0, 0.0])       # her east speed known to 2 m/s: 10 s on, 20 m east-west
+    major, minor, towards = track.position_ellipse(10.0, 0.0)
+    assert major == pytest.approx(401.0 ** 0.5) and minor == pytest.approx(1.0) and towards == pytest.approx(90.0)

@@ -81,13 +81,18 @@ def test_tracks_payload_says_each_target_s_sources_room_and_age():
     tr = Traffic(["257000001", "radar:3"], [100.0, -50.0], [200.0, 400.0], [90.0, 180.0], [3.0, 1.0], [30.0, 12.0],
                  [257000001, None], [8.0, 9.5])
     p = scene.tracks_payload(frame, tr, 10.0, lambda tid: ("radar",) if tid.startswith("radar") else ("ais", "radar"),
-                             lambda tid: 7.5)
+                             lambda tid: (7.5, 3.0, 90.0))
     a, b = p["tracks"]
     assert a["sources"] == ["ais", "radar"] and a["mmsi"] == 257000001 and a["age_s"] == 2.0 and a["room_m"] == 30.0
     assert b["sources"] == ["radar"] and b["mmsi"] is None and b["sigma_m"] == 7.5
+    assert b["ellipse"] == {"semi_major_m": 7.5, "semi_minor_m": 3.0, "orientation_deg": 90.0}
     geo = json.loads(scene.tracks_geojson(frame, p, 50.0))
-    rooms = [f for f in geo["features"] if f["geometry"]["type"] == "Polygon"]
+    rooms = [f for f in geo["features"] if "room_m" in f["properties"]]
     assert [f["properties"]["room_m"] for f in rooms] == [80.0, 62.0]
+    # the 2-sigma ellipse of the first: 15 m east-west (its major axis points east), 6 m north-south
+    ring = next(f for f in geo["features"] if f["properties"]["name"] == "257000001 2 sigma")["geometry"]["coordinates"][0]
+    east, north = frame.geodetic2enu([c[1] for c in ring], [c[0] for c in ring])
+    assert max(east) - 100.0 == pytest.approx(15.0, abs=0.1) and max(north) - 200.0 == pytest.approx(6.0, abs=0.1)
 
 
 def test_foxglove_address_is_host_and_port_on_loopback_unless_a_host_is_given():

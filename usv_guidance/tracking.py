@@ -154,6 +154,21 @@ class Track:
         P = self.kf.P
         self.spread = (float(P[0, 0]), float(P[0, 2]), float(P[2, 2]), float(P[1, 1]), float(P[1, 3]), float(P[3, 3]))
 
+    def position_ellipse(self, dt_s: float, accel_noise_mps2: float) -> tuple[float, float, float]:
+        """Her position's one-sigma ellipse ``dt_s`` after the filter's time: (semi-major m,
+        semi-minor m, the major axis's direction in degrees from north, clockwise, 0-180) -- the
+        filter's full position covariance carried forward as ``position_sigma_m`` carries its axes."""
+        P = self.kf.P
+        g = accel_noise_mps2 ** 2 * dt_s ** 4 / 4.0
+        # P_pos(dt) = P_pp + dt (P_pv + P_vp) + dt^2 P_vv + q dt^4 / 4 I  (east, north)
+        ee = P[0, 0] + 2.0 * dt_s * P[0, 2] + dt_s * dt_s * P[2, 2] + g
+        nn = P[1, 1] + 2.0 * dt_s * P[1, 3] + dt_s * dt_s * P[3, 3] + g
+        en = P[0, 1] + dt_s * (P[0, 3] + P[2, 1]) + dt_s * dt_s * P[2, 3]
+        mean, half = 0.5 * (ee + nn), math.hypot(0.5 * (ee - nn), en)
+        major, minor = math.sqrt(max(mean + half, 0.0)), math.sqrt(max(mean - half, 0.0))
+        east_of_major = 0.5 * math.atan2(2.0 * en, ee - nn)      # radians from east, anticlockwise
+        return major, minor, (90.0 - math.degrees(east_of_major)) % 180.0
+
     def position_sigma_m(self, dt_s: float, accel_noise_mps2: float) -> float:
         """One standard deviation of her position ``dt_s`` after the filter's time, along the
         worse axis: the filter's position and velocity uncertainty carried forward, and the

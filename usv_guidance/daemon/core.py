@@ -494,7 +494,7 @@ class GuidanceDaemon:
         self.progress.last_mode = f"{sp.mode}: {sp.reason}"
         if self.view is not None:        # kept, and sent once the setpoint is on the wire (``DaemonView.flush``)
             self.view.step(ap_now, self.frame, own, (fix.lat_deg, fix.lon_deg), targets, sp, self.guidance.planner,
-                           cfg.safe_distance_m, self.traffic.fusion.sources, lambda tid: self.traffic.sigma_m(tid, ap_now))
+                           cfg.safe_distance_m, self.traffic.fusion.sources, lambda tid: self.traffic.ellipse(tid, ap_now))
         decision = decision_text(own, sp) if sp.mode == "local" else ""
         for ev in sp.events:
             self.say(encounter_text(ev, decision), "notice")

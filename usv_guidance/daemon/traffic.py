@@ -168,13 +168,16 @@ class TrafficPicture:
                           "can have sailed: both places kept and avoided until her reports show which is real",
                           "warning")
 
-    def sigma_m(self, target_id: str, t_s: float) -> float | None:
-        """One standard deviation of a target's position at ``t_s`` (the track that gives it)."""
+    def ellipse(self, target_id: str, t_s: float) -> tuple[float, float, float] | None:
+        """A target's position one-sigma ellipse at ``t_s`` (``Track.position_ellipse``), from the
+        track that gives her position (a pair's: the better known of its two)."""
         f = self.fusion
-        track = f.ais.tracks.get(target_id) or f.radar.tracks.get(target_id)
-        if track is None:
+        tracks = [t for t in (f.ais.tracks.get(target_id), f.radar.tracks.get(f.partner(target_id) or ""),
+                              f.radar.tracks.get(target_id)) if t is not None]
+        if not tracks:
             return None
-        return track.position_sigma_m(max(0.0, t_s - track.t_s), f.ais.params.accel_noise_mps2)
+        q = f.ais.params.accel_noise_mps2
+        return min(t.position_ellipse(max(0.0, t_s - t.t_s), q) for t in tracks)
 
     def targets(self, t_s: float, own_m: tuple[float, float] | None = None) -> Traffic:
         """The live tracks, predicted to ``t_s``, as arrays (a ``Target`` for any one of them on

@@ -32,9 +32,9 @@ class DaemonView:
         self._safely("the mission", self.sink.static, t_s, frame, start_m, waypoints_m, grid)
 
     def step(self, t_s: float, frame, own, own_lat_lon, traffic, sp, planner, safe_distance_m: float, sources_of,
-             sigma_of) -> None:
+             ellipse_of) -> None:
         """A control step, kept until ``flush``: the runner sends its setpoint first."""
-        self._pending = (t_s, frame, own, own_lat_lon, traffic, sp, planner, safe_distance_m, sources_of, sigma_of)
+        self._pending = (t_s, frame, own, own_lat_lon, traffic, sp, planner, safe_distance_m, sources_of, ellipse_of)
 
     def flush(self) -> None:
         """Send the kept step (after its setpoint is on the wire: a viewer never delays it)."""

@@ -69,7 +69,7 @@ class FoxgloveSink:
         return self.server.port if self.server is not None else None
 
     def step(self, t_ns: int, t_s: float, frame, own, own_lat_lon, traffic, sp, planner, safe_distance_m: float,
-             sources_of=None, sigma_of=None) -> None:
+             sources_of=None, ellipse_of=None) -> None:
         """One control step: where she is, what she tracks, the open encounters and the decision."""
         stamp = _stamp(t_ns)
         heading = math.radians(own.heading_deg)
@@ -82,7 +82,7 @@ class FoxgloveSink:
         self.pose.log(PoseInFrame(timestamp=stamp, frame_id="local", pose=Pose(
             position=Vector3(x=own.east_m, y=own.north_m, z=0.0),
             orientation=Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2.0), w=math.cos(yaw / 2.0)))), log_time=t_ns)
-        tracks = scene.tracks_payload(frame, traffic, t_s, sources_of, sigma_of)
+        tracks = scene.tracks_payload(frame, traffic, t_s, sources_of, ellipse_of)
         self.json["/tracks"].log(tracks, log_time=t_ns)
         if t_s - self._map_at_s >= MAP_EVERY_S:
             self._map_at_s = t_s

@@ -8,9 +8,9 @@ topic              schema              what
 ``/own/fix``       foxglove.LocationFix  the own ship: lat, lon, heading, velocity
 ``/own/pose``      foxglove.PoseInFrame  the same in the local frame (``local``: x east, y north)
 ``/tracks``        JSON                every target: id, MMSI, sources, position, course, speed,
-                                       room kept, position sigma (its covariance ellipse as a
-                                       circle of the worse axis), age of its last report
-``/tracks/map``    foxglove.GeoJSON      the targets and their room, for the Map panel
+                                       room kept, its position's covariance ellipse (one sigma),
+                                       age of its last report
+``/tracks/map``    foxglove.GeoJSON      the targets, their 2-sigma ellipses and their room, for the Map panel
 ``/encounters``    JSON                each open encounter: class, the own role and action, the
                                        COLREGS rule, range, CPA, TCPA
 ``/decision``      JSON                mode, the command, the rule that decided and why, the
@@ -53,29 +53,49 @@ def _collection(features: list[dict]) -> str:
     return json.dumps({"type": "FeatureCollection", "features": features})
 
 
-def tracks_payload(frame, traffic, t_s: float, sources_of=None, sigma_of=None) -> dict:
+def tracks_payload(frame, traffic, t_s: float, sources_of=None, ellipse_of=None) -> dict:
     """``/tracks``: every target of ``traffic`` (a ``Traffic``) at ``t_s``; ``sources_of(id)`` and
-    ``sigma_of(id)`` (one standard deviation of her position, m) where the picture knows them."""
+    ``ellipse_of(id)`` (her position's one-sigma ellipse: semi-major m, semi-minor m, the major
+    axis's direction, deg from north) where the picture knows them. ``sigma_m`` is the semi-major."""
     out = []
     if len(traffic):
         lat, lon = frame.enu2geodetic(traffic.east_m, traffic.north_m)
         lat, lon = np.atleast_1d(lat), np.atleast_1d(lon)
     for i, tid in enumerate(traffic.ids):
         fixed = traffic.fixed_s[i] if traffic.fixed_s is not None else math.inf
+        ell = ellipse_of(tid) if ellipse_of else None
         out.append({"id": tid, "mmsi": traffic.mmsi[i], "sources": list(sources_of(tid)) if sources_of else ["truth"],
                     "lat": float(lat[i]), "lon": float(lon[i]), "east_m": _finite(traffic.east_m[i]),
                     "north_m": _finite(traffic.north_m[i]), "cog_deg": _finite(traffic.cog_deg[i]),
                     "sog_mps": _finite(traffic.sog_mps[i]), "room_m": _finite(traffic.radius_m[i]),
-                    "sigma_m": _finite(sigma_of(tid)) if sigma_of else None,
+                    "sigma_m": _finite(ell[0]) if ell else None,
+                    "ellipse": {"semi_major_m": _finite(ell[0]), "semi_minor_m": _finite(ell[1]),
+                                "orientation_deg": _finite(ell[2])} if ell else None,
                     "age_s": _finite(t_s - fixed) if math.isfinite(fixed) else None})
     return {"t_s": t_s, "tracks": out}
 
 
+def _ellipse(frame, east_m: float, north_m: float, ell: dict, sigmas: float) -> list[list[float]]:
+    a = np.linspace(0.0, 2.0 * math.pi, CIRCLE_POINTS + 1)
+    major, minor = sigmas * ell["semi_major_m"], sigmas * ell["semi_minor_m"]
+    th = math.radians(ell["orientation_deg"])      # the major axis, from north clockwise
+    u, v = major * np.cos(a), minor * np.sin(a)
+    e = east_m + u * math.sin(th) + v * math.cos(th)
+    n = north_m + u * math.cos(th) - v * math.sin(th)
+    lat, lon = frame.enu2geodetic(e, n)
+    return [[float(x), float(y)] for x, y in zip(lon, lat)]
+
+
 def tracks_geojson(frame, payload: dict, safe_distance_m: float) -> str:
-    """``/tracks/map``: each target a point, and a circle of the room the planner keeps from her
-    (the safe distance plus her hull and uncertainty)."""
+    """``/tracks/map``: each target a point, her position's two-sigma ellipse (about 86 % of
+    where she may be), and a circle of the room the planner keeps from her (the safe distance
+    plus her hull and uncertainty)."""
     features = []
     for tr in payload["tracks"]:
+        if tr.get("ellipse") and tr["east_m"] is not None and tr["north_m"] is not None:
+            features.append(_feature({"type": "Polygon", "coordinates": [_ellipse(frame, tr["east_m"], tr["north_m"],
+                                                                                  tr["ellipse"], 2.0)]},
+                                     name=f"{tr['id']} 2 sigma"))
         features.append(_feature({"type": "Point", "coordinates": [tr["lon"], tr["lat"]]}, name=tr["id"],
                                  sources="+".join(tr["sources"]), cog_deg=tr["cog_deg"], sog_mps=tr["sog_mps"]))
         room = safe_distance_m + (tr["room_m"] or 0.0)
