@@ -40,7 +40,8 @@ def cmd_ais(args: argparse.Namespace) -> int:
         source = open_ais_source(parse_ais_source(src))
         feed = []
         end = t0 + args.seconds
-        picture.utc_minus_local_s = time.time() - t0     # a radar's sentence times, on this machine's clock
+        # a radar's sentence times, on this machine's clock: UTC now, less the time since t0
+        picture.utc_minus_local_s = time.time() - (time.monotonic() - t0)
         while time.monotonic() < end:
             now = time.monotonic()
             feed.extend((line, now - t0) for line in source.poll(now))
