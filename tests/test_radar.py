@@ -314,3 +314,19 @@ def test_one_nmea_source_may_carry_ais_and_radar_and_each_goes_to_its_decoder():
     p.on_nmea(encode_ttm(8, 900.0, 90.0, 1.0, 0.0), 1.0)
     assert p.ais.counts["position"] == 1 and p.radar.counts["TTM"] == 1
     assert {t.target_id for t in p.targets(1.0)} == {"257000001", "radar:8"}
+
+
+def test_a_radar_target_reported_in_two_places_is_listed_twice_not_a_crash(tmp_path, capsys):
+    """A radar's target number jumps 5 km (a target swap, a ghost): the tracker keeps both places
+    (``radar:1`` and ``radar:1/2``, both avoided), and ``ais --json`` lists both as target 1."""
+    lines = []
+    for k in range(4):
+        utc = 36000.0 + 2.5 * k
+        lines.append(encode_rmc(59.88, 10.68, 0.0, 0.0, utc))
+        lines.append(encode_ttm(1, 500.0 if k < 2 else 5500.0, 90.0, 0.0, 0.0, utc))
+    path = tmp_path / "jump.nmea"
+    path.write_text("\n".join(lines) + "\n")
+    assert main(["ais", str(path), "--json"]) == 0
+    vessels = json.loads(capsys.readouterr().out)["vessels"]
+    assert [v["radar_target"] for v in vessels] == [1, 1] and all(v["mmsi"] is None for v in vessels)
+    assert sorted(round(FRAME.geodetic2enu(v["lat"], v["lon"])[0], -2) for v in vessels) == [500.0, 5500.0]

@@ -95,8 +95,11 @@ def _radar_listing(picture, vessels: dict[int, dict], t_end_s: float) -> list[di
     fusion = picture.fusion
     fusion.traffic(t_end_s)          # pairs whose tracks ended are undone (the listing keeps every track)
     out = []
-    for rid, track in sorted(fusion.radar.tracks.items(), key=lambda kv: int(kv[0][len(RADAR):])):
-        number = int(rid[len(RADAR):])
+    def number_of(rid: str) -> int:       # "radar:3", or "radar:3/2" (a second place for target 3: tracking)
+        return int(rid[len(RADAR):].split("/")[0])
+
+    for rid, track in sorted(fusion.radar.tracks.items(), key=lambda kv: (number_of(kv[0]), kv[0])):
+        number = number_of(rid)
         aid = fusion.pairs.get(rid)
         vessel = vessels.get(fusion.ais.tracks[aid].mmsi) if aid in fusion.ais.tracks else None
         if vessel is not None:
