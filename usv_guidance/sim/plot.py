@@ -104,7 +104,15 @@ def plot_tracks(grid, views: list[TrackView], closest, safe_distance_m: float, t
         # beside the line joining them, not along it: the tracks run through its ends
         de, dn = pb[0] - pa[0], pb[1] - pa[1]
         norm = math.hypot(de, dn) or 1.0
-        ax.annotate(f"{sep:.1f} m at {t:.0f} s", mid, fontsize=7, xytext=(-16 * dn / norm, 16 * de / norm),
+        # on the side of the line away from the encounter labels (they sit below and right of
+        # their diamonds): the side whose label lies farther from every one of them
+        starts = [(ev["east_m"] + 0.04 * w_m, ev["north_m"] - 0.02 * h_m) for v in views for ev in v.encounters
+                  if ev["event"] == "start"]
+        side = max((1.0, -1.0), key=lambda k: min(
+            (math.hypot(mid[0] - k * 0.03 * w_m * dn / norm - x, mid[1] + k * 0.03 * h_m * de / norm - y)
+             for x, y in starts), default=0.0))
+        ax.annotate(f"{sep:.1f} m at {t:.0f} s", mid, fontsize=7,
+                    xytext=(-16 * side * dn / norm, 16 * side * de / norm),
                     textcoords="offset points", ha="center", va="center",
                     bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8))
     for label, pts in (extra_paths or {}).items():
