@@ -236,7 +236,7 @@ def run_demo(out_dir: Path, speedup: float = 10.0, timeout_s: float | None = Non
         sitl_cmd.append("--lockstep")
     plan = scenario.with_suffix(".plan")
     mission = plan if plan.exists() else scenario  # the operator's QGC plan, rocks as exclusion fences
-    daemon_cmd = [sys.executable, "-m", "usv_guidance.cli", "-vv", "run", "--connect", f"udpin:127.0.0.1:{p_daemon}",
+    daemon_cmd = [sys.executable, "-m", "usv_guidance.cli", "run", "--connect", f"udpin:127.0.0.1:{p_daemon}",
                   "--arm", "--safe-distance-m", str(scn.safe_distance_m), "--fence-margin-m", str(fence_margin_m),
                   "--tlog", str(daemon_tlog), "--mcap", str(out_dir / "demo.mcap"), *key_args]
     if scn.grid.chart is not None:   # the chart is the static world; the mission is the autopilot's
