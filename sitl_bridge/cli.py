@@ -201,6 +201,17 @@ def create_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _udpout_targets(urls: list[str], flag: str) -> list[tuple[str, int]]:
+    """Where NMEA goes out (``--ais-nmea``, ``--radar-out``): (host, port) of each udpout:HOST:PORT."""
+    targets = []
+    for url in urls:
+        ep = parse_endpoint(url)
+        if ep.kind != "udpout":
+            raise LinkError(f"{url}: NMEA goes out as udpout:HOST:PORT", field=flag)
+        targets.append((ep.host, ep.port))
+    return targets
+
+
 def signing_key(path: Path | None) -> bytes:
     """The key the SITL signs with. A file given is read (missing: refused, so that a typo never
     makes a fresh key nobody else holds). None: ``DEFAULT_KEY_FILE`` in the current directory,
@@ -255,19 +266,9 @@ def main(argv: list[str] | None = None) -> int:
             chart.features()     # a bad cell is said here, in one line
         sitl = Sitl(args.scenario, args.seed, args.ais_noise_m, args.params, chart)
         endpoints = [parse_endpoint(u) for u in args.out]
-        nmea_targets = []
-        for url in args.ais_nmea:
-            ep = parse_endpoint(url)
-            if ep.kind != "udpout":
-                raise LinkError(f"{url}: NMEA goes out as udpout:HOST:PORT", field="--ais-nmea")
-            nmea_targets.append((ep.host, ep.port))
+        nmea_targets = _udpout_targets(args.ais_nmea, "--ais-nmea")
         sitl.nmea_out = bool(nmea_targets)
-        radar_targets = []
-        for url in args.radar_out:
-            ep = parse_endpoint(url)
-            if ep.kind != "udpout":
-                raise LinkError(f"{url}: NMEA goes out as udpout:HOST:PORT", field="--radar-out")
-            radar_targets.append((ep.host, ep.port))
+        radar_targets = _udpout_targets(args.radar_out, "--radar-out")
         if not args.radar_range_m > 0:
             raise UsvGuidanceError(f"must be positive, not {args.radar_range_m:g}", field="--radar-range-m")
         sitl.radar_out, sitl.radar_tll, sitl.radar_range_m = bool(radar_targets), args.radar_tll, args.radar_range_m

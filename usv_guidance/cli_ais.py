@@ -15,7 +15,6 @@ from usv_guidance.wording import counted
 
 
 def cmd_ais(args: argparse.Namespace) -> int:
-
     from usv_guidance.ais import AisPosition, AisStatic
     from usv_guidance.daemon.ais_sources import open_ais_source, parse_ais_source
     from usv_guidance.daemon.traffic import TrafficPicture
@@ -92,12 +91,12 @@ def _radar_listing(picture, vessels: dict[int, dict], t_end_s: float) -> list[di
     radar target), one without a partner is listed on its own, with no MMSI."""
     from usv_guidance.fusion import RADAR
 
-    fusion = picture.fusion
-    fusion.traffic(t_end_s)          # pairs whose tracks ended are undone (the listing keeps every track)
-    out = []
     def number_of(rid: str) -> int:       # "radar:3", or "radar:3/2" (a second place for target 3: tracking)
         return int(rid[len(RADAR):].split("/")[0])
 
+    fusion = picture.fusion
+    fusion.traffic(t_end_s)          # pairs whose tracks ended are undone (the listing keeps every track)
+    out = []
     for rid, track in sorted(fusion.radar.tracks.items(), key=lambda kv: (number_of(kv[0]), kv[0])):
         number = number_of(rid)
         aid = fusion.pairs.get(rid)
@@ -125,10 +124,9 @@ def nmea_line_times_s(lines: list[bytes]) -> list[float]:
     from usv_guidance.daemon.ais_sources import TAG_TIME
     from usv_guidance.radar import utc_s_of_day
 
-    tag = TAG_TIME
     raw: list[float | None] = []
     for line in lines:
-        m = tag.match(line.strip())
+        m = TAG_TIME.match(line.strip())
         t = None
         if m:
             t = float(m.group(1)) % 86400.0

@@ -147,12 +147,10 @@ class SensorFusion:
         """Fold one radar contact measured at ``t_s`` in; returns what happened: lost (a lost
         target: nothing to fold), no-own-position, or the tracker's outcome."""
         if c.status == "L":
-            self.stats["lost"] += 1
             return "lost"
         own = self.own.at(t_s)
         where = contact_position_m(c, own, frame)
         if where is None or not all(math.isfinite(v) for v in where):
-            self.stats["no-own-position"] += 1
             return "no-own-position"
         cog, sog = contact_velocity(c, own)
         rid = f"{RADAR}{c.target}"
@@ -165,6 +163,10 @@ class SensorFusion:
     # --- association --------------------------------------------------------------
     def same_vessel(self, radar_track: Track, ais_track: Track, t_s: float) -> bool:
         """The gate of the module docstring: could these two tracks be one vessel at ``t_s``?"""
+        return self._apart_m(radar_track, ais_track, t_s) is not None
+
+    def _apart_m(self, radar_track: Track, ais_track: Track, t_s: float) -> float | None:
+        """How far apart the two tracks put her at ``t_s`` when they pass the gate, else None."""
         er, nr, ver, vnr = _predicted(radar_track, t_s)
         ea, na, vea, vna = _predicted(ais_track, t_s)
         apart_m = math.hypot(er - ea, nr - na)
@@ -172,9 +174,9 @@ class SensorFusion:
         sr = radar_track.position_sigma_m(max(0.0, t_s - radar_track.t_s), accel)
         sa = ais_track.position_sigma_m(max(0.0, t_s - ais_track.t_s), accel)
         if apart_m > GATE_SIGMAS * math.hypot(sr, sa) + 0.5 * (ais_track.length_m or 0.0):
-            return False
+            return None
         gate_mps = GATE_SIGMAS * math.hypot(_velocity_sigma_mps(radar_track), _velocity_sigma_mps(ais_track))
-        return math.hypot(ver - vea, vnr - vna) <= gate_mps + SPEED_SLACK_MPS
+        return apart_m if math.hypot(ver - vea, vnr - vna) <= gate_mps + SPEED_SLACK_MPS else None
 
     def _associate(self, rid: str, t_s: float) -> None:
         rtrack = self.radar.tracks[rid]
@@ -198,11 +200,8 @@ class SensorFusion:
         taken = set(self.pairs.values())
         best = None
         for aid, atrack in self.ais.tracks.items():
-            if aid in taken or not self.same_vessel(rtrack, atrack, t_s):
-                continue
-            e, n, _, _ = _predicted(atrack, t_s)
-            d = math.hypot(e - rtrack.state[0], n - rtrack.state[1])
-            if best is None or d < best[0]:
+            d = None if aid in taken else self._apart_m(rtrack, atrack, t_s)
+            if d is not None and (best is None or d < best[0]):
                 best = (d, aid)
         if best is None:
             self._candidate.pop(rid, None)
@@ -224,6 +223,22 @@ class SensorFusion:
         if target_id in self.pairs:
             return self.pairs[target_id]
         return next((r for r, a in self.pairs.items() if a == target_id), None)
+
+    def radar_knows_better(self, radar_track: Track, ais_track: Track, t_s: float) -> bool:
+        """Of a pair, the radar's track gives her position and velocity at ``t_s``: its room for
+        what is not known (``Tracker.unknown_m``) is the smaller."""
+        return (self.radar.unknown_m(radar_track, max(0.0, t_s - radar_track.t_s))
+                < self.ais.unknown_m(ais_track, max(0.0, t_s - ais_track.t_s)))
+
+    def track_of(self, target_id: str, t_s: float) -> Track | None:
+        """The track that gives a target of ``traffic`` her position at ``t_s``."""
+        if target_id.startswith(RADAR):
+            return self.radar.tracks.get(target_id)
+        atrack = self.ais.tracks.get(target_id)
+        rtrack = self.radar.tracks.get(self.partner(target_id) or "")
+        if atrack is not None and rtrack is not None and self.radar_knows_better(rtrack, atrack, t_s):
+            return rtrack
+        return atrack
 
     def sources(self, target_id: str) -> tuple[str, ...]:
         """Which sensors a target of ``traffic`` comes from."""
@@ -260,8 +275,8 @@ class SensorFusion:
                 radius.append(radar.radius_m[j]), fixed.append(radar.fixed_s[j])
                 continue
             atrack = self.ais.tracks[ais.ids[i]]
-            hull_m = 0.5 * max(atrack.length_m or 0.0, atrack.beam_m or 0.0)
-            if radar.radius_m[j] < radius[i] - hull_m:     # the radar knows better where she is now
+            if self.radar_knows_better(self.radar.tracks[rid], atrack, t_s):
+                hull_m = 0.5 * max(atrack.length_m or 0.0, atrack.beam_m or 0.0)
                 east[i], north[i], cog[i], sog[i] = radar.east_m[j], radar.north_m[j], radar.cog_deg[j], radar.sog_mps[j]
                 radius[i], fixed[i] = hull_m + radar.radius_m[j], radar.fixed_s[j]
         return Traffic(ids, np.array(east), np.array(north), np.array(cog), np.array(sog), np.array(radius), mmsi,

@@ -109,10 +109,9 @@ class TrafficPicture:
         measured_s = self._measured_s(c.utc_s, t_s)
         outcome = self.fusion.on_radar(c, measured_s, self.frame)
         self.counters[f"radar:{outcome}"] += 1
-        if outcome in ("conflict", "restarted", "outlier"):
-            own = self.fusion.own.at(measured_s)
+        if outcome in ("conflict", "restarted", "outlier") and log.isEnabledFor(logging.DEBUG):
             log.debug("radar target %d: %s at %.1f s (heard %.1f s), %s from %s", c.target, outcome, measured_s, t_s,
-                      c, own)
+                      c, self.fusion.own.at(measured_s))
 
     def _measured_s(self, utc_s: float | None, t_s: float) -> float:
         """When a sentence heard at ``t_s`` was measured: at its own UTC time of day if it has
@@ -171,13 +170,10 @@ class TrafficPicture:
     def ellipse(self, target_id: str, t_s: float) -> tuple[float, float, float] | None:
         """A target's position one-sigma ellipse at ``t_s`` (``Track.position_ellipse``), from the
         track that gives her position (a pair's: the better known of its two)."""
-        f = self.fusion
-        tracks = [t for t in (f.ais.tracks.get(target_id), f.radar.tracks.get(f.partner(target_id) or ""),
-                              f.radar.tracks.get(target_id)) if t is not None]
-        if not tracks:
+        track = self.fusion.track_of(target_id, t_s)
+        if track is None:
             return None
-        q = f.ais.params.accel_noise_mps2
-        return min(t.position_ellipse(max(0.0, t_s - t.t_s), q) for t in tracks)
+        return track.position_ellipse(max(0.0, t_s - track.t_s), self.fusion.ais.params.accel_noise_mps2)
 
     def targets(self, t_s: float, own_m: tuple[float, float] | None = None) -> Traffic:
         """The live tracks, predicted to ``t_s``, as arrays (a ``Target`` for any one of them on
@@ -192,7 +188,10 @@ MAX_CONTACT_AGE_S = 10.0   # a radar contact's own time may say it is this old (
 
 
 def _is_sentence(line) -> bool:
-    """An NMEA ``$`` sentence (radar, GNSS), not an AIS ``!`` one: the first of the two marks."""
-    text = line.decode("ascii", "replace") if isinstance(line, bytes) else str(line)
-    dollar, bang = text.find("$"), text.find("!")
+    """An NMEA ``$`` sentence (radar, GNSS), not an AIS ``!`` one: the first of the two marks
+    (bytes as a source gives them, or text; read by the decoder it goes to, not here)."""
+    if not isinstance(line, (bytes, str)):
+        line = str(line)
+    marks = (b"$", b"!") if isinstance(line, bytes) else ("$", "!")
+    dollar, bang = line.find(marks[0]), line.find(marks[1])
     return dollar != -1 and (bang == -1 or dollar < bang)

@@ -61,7 +61,6 @@ class FoxgloveSink:
         self._static_at_s = -math.inf
         self._map_at_s = -math.inf
         self._static_args = None
-        self.published = 0
 
     @property
     def port(self) -> int | None:
@@ -92,7 +91,6 @@ class FoxgloveSink:
         self.json["/encounters"].log(scene.encounters_payload(book, t_s), log_time=t_ns)
         self.json["/decision"].log(scene.decision_payload(sp, getattr(planner, "last_decision", None), t_s),
                                    log_time=t_ns)
-        self.published += 1
         if self._static_args is not None and t_s - self._static_at_s >= STATIC_EVERY_S:
             self._send_static(t_ns, t_s)
 

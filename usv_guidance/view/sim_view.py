@@ -23,7 +23,6 @@ class SimView:
         self.sea = scn.sea is not None
         self.start_ns = time.time_ns()
         self.started = False
-        self.said: set = set()
 
     def _ns(self, t_s: float) -> int:
         return self.start_ns + int(round(t_s * 1e9))
