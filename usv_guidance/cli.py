@@ -192,7 +192,7 @@ def create_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("--out-dir", type=Path, default=Path("demo_out"), help="where to write (default ./demo_out)")
     demo.add_argument("--speedup", type=float, default=None,
-                      help="simulated seconds per wall second, at most (default 30; 10 with --wall-clock)")
+                      help="simulated seconds per wall second, at most (default 40; 30 with --chart, 10 with --wall-clock)")
     clock = demo.add_mutually_exclusive_group()
     clock.add_argument("--lockstep", action="store_true", default=True,
                        help="the default: the SITL's time waits for each of the daemon's setpoints, so the run is "
@@ -545,7 +545,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from usv_guidance.demo import run_demo
 
-    speedup = args.speedup if args.speedup is not None else (30.0 if args.chart is not None or args.lockstep else 10.0)
+    speedup = args.speedup if args.speedup is not None else (
+        30.0 if args.chart is not None else 40.0 if args.lockstep else 10.0)
     if not speedup > 0:
         raise UsvGuidanceError("--speedup must be positive")
     if args.chart is not None and args.scenario is not None:
